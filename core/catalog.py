@@ -1,0 +1,209 @@
+"""Loading a catalog directory, looking parts up, and the connection rules between them.
+
+Connection rules: a child part may follow a parent when the parent's output interface
+and the child's input interface have the same type and opposite polarities. The child
+may be mounted at each of its input's ``mount_orientations_deg`` (rotation about the
+interface z axis). The child's frame is then
+
+    child_in_parent = output_in_parent · Rz(orientation)
+
+(mating frames coincide: both interface frames have z pointing away from the parent).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from pydantic import ValidationError
+
+from core.catalog_schema import CatalogHeader, PartFile, to_part
+from core.errors import FieldProblem, InvalidCatalog, UnknownCatalog, UnknownPart
+from core.parts import Mesh, Part, PartKind, can_connect
+from parts_catalog import CATALOGS_DIR
+
+
+def _field_path(loc: tuple[int | str, ...]) -> str:
+    return ".".join(str(p) for p in loc)
+
+
+@dataclass(frozen=True, slots=True)
+class Connection:
+    """A child part mounted on a parent's output at ``orientation_deg`` about its z."""
+
+    part_id: str
+    orientation_deg: float = 0.0
+
+
+@dataclass(frozen=True)
+class Catalog:
+    """An immutable set of parts with their connection rules.
+
+    ``variant_groups`` maps each actuator id to the ids of every actuator that is
+    kinematically the same (same interfaces, joint frame, limits and geometry), so that
+    a search can branch over one and choose among the others by torque, speed and cost.
+    """
+
+    name: str
+    description: str
+    currency: str
+    directory: str
+    parts: Mapping[str, Part]
+    variant_groups: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
+
+    def part(self, part_id: str, field_name: str = "part") -> Part:
+        """The part of that id; `UnknownPart` names ``field_name`` otherwise."""
+        try:
+            return self.parts[part_id]
+        except KeyError:
+            raise UnknownPart(field_name, part_id, self.name) from None
+
+    def of_kind(self, kind: PartKind) -> tuple[Part, ...]:
+        """Parts of one kind, in catalog order."""
+        return tuple(p for p in self.parts.values() if p.kind == kind)
+
+    def __iter__(self) -> Iterator[Part]:
+        return iter(self.parts.values())
+
+    def children(self, parent: Part) -> tuple[Connection, ...]:
+        """Every (part, orientation) that may follow ``parent``, in catalog order."""
+        if parent.output is None:
+            return ()
+        out: list[Connection] = []
+        for child in self.parts.values():
+            if child.input is None or can_connect(parent.output, child.input) is not None:
+                continue
+            out.extend(Connection(child.id, o) for o in child.input.mount_orientations_deg)
+        return tuple(out)
+
+    def connection_problem(self, parent: Part, child: Part, orientation_deg: float) -> str | None:
+        """None when ``child`` may follow ``parent`` at that orientation, else why not."""
+        if parent.output is None:
+            return f"{parent.id!r} has no output interface"
+        if child.input is None:
+            return f"{child.id!r} has no input interface"
+        why = can_connect(parent.output, child.input)
+        if why is not None:
+            return why
+        allowed = child.input.mount_orientations_deg
+        if not any(math.isclose(orientation_deg, a, abs_tol=1e-9) for a in allowed):
+            return f"orientation {orientation_deg:g} deg is not one of {list(allowed)}"
+        return None
+
+
+def _variant_signature(part: Part) -> tuple[object, ...]:
+    assert part.actuator is not None
+    a = part.actuator
+    return (part.input, part.output, a.joint_pose, a.position_limits_rad, part.geometry)
+
+
+def _group_variants(parts: Mapping[str, Part]) -> dict[str, tuple[str, ...]]:
+    by_signature: dict[tuple[object, ...], list[str]] = {}
+    for p in parts.values():
+        if p.actuator is not None:
+            by_signature.setdefault(_variant_signature(p), []).append(p.id)
+    return {pid: tuple(ids) for ids in by_signature.values() for pid in ids}
+
+
+def _load_json(path: Path, problems: list[FieldProblem]) -> object | None:
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        problems.append(FieldProblem(path.name, f"cannot read JSON: {exc}"))
+        return None
+
+
+def load_catalog(directory: str | os.PathLike[str]) -> Catalog:
+    """Load and validate the catalog in ``directory``.
+
+    Raises `InvalidCatalog` listing every problem, each naming file, part and field.
+    """
+    root = Path(directory)
+    problems: list[FieldProblem] = []
+    header_raw = _load_json(root / "catalog.json", problems)
+    header = None
+    if header_raw is not None:
+        try:
+            header = CatalogHeader.model_validate(header_raw)
+        except ValidationError as exc:
+            for err in exc.errors():
+                problems.append(FieldProblem(f"catalog.json:{_field_path(err['loc'])}", err["msg"]))
+    parts: dict[str, Part] = {}
+    for path in sorted(root.glob("*.json")):
+        if path.name == "catalog.json":
+            continue
+        raw = _load_json(path, problems)
+        if raw is None:
+            continue
+        try:
+            spec = PartFile.model_validate(raw)
+        except ValidationError as exc:
+            for err in exc.errors():
+                loc = err["loc"]
+                where = path.name
+                if len(loc) >= 2 and loc[0] == "parts" and isinstance(raw, dict):
+                    try:
+                        pid = raw["parts"][int(loc[1])].get("id", f"#{loc[1]}")
+                    except (KeyError, IndexError, TypeError, ValueError, AttributeError):
+                        pid = f"#{loc[1]}"
+                    where = f"{path.name}:part {pid}:{_field_path(loc[2:]) or '(entry)'}"
+                else:
+                    where = f"{path.name}:{_field_path(loc)}"
+                problems.append(FieldProblem(where, err["msg"]))
+            continue
+        for entry in spec.parts:
+            if entry.id in parts:
+                problems.append(
+                    FieldProblem(f"{path.name}:part {entry.id}:id", "duplicate part id")
+                )
+                continue
+            part = to_part(entry, str(root))
+            for n, g in enumerate(part.geometry):
+                if isinstance(g.shape, Mesh) and not os.path.isfile(g.shape.path):
+                    problems.append(
+                        FieldProblem(
+                            f"{path.name}:part {entry.id}:geometry.{n}.mesh.file",
+                            f"no such file {g.shape.path}",
+                        )
+                    )
+            parts[entry.id] = part
+    if not problems and not any(p.kind == PartKind.BASE for p in parts.values()):
+        problems.append(FieldProblem(root.name, "a catalog needs at least one base part"))
+    if problems or header is None:
+        raise InvalidCatalog(problems)
+    return Catalog(
+        name=header.name,
+        description=header.description,
+        currency=header.currency,
+        directory=str(root.resolve()),
+        parts=parts,
+        variant_groups=_group_variants(parts),
+    )
+
+
+def shipped_catalogs() -> tuple[str, ...]:
+    """Names of the catalogs that ship in ``parts_catalog/``."""
+    return tuple(sorted(p.parent.name for p in CATALOGS_DIR.glob("*/catalog.json")))
+
+
+_CACHE: dict[str, Catalog] = {}
+
+
+def get_catalog(name_or_path: str) -> Catalog:
+    """A shipped catalog by name, or a user's catalog directory by path (cached)."""
+    if name_or_path in _CACHE:
+        return _CACHE[name_or_path]
+    shipped = CATALOGS_DIR / name_or_path
+    if (shipped / "catalog.json").is_file() and "/" not in name_or_path:
+        directory = shipped
+    elif os.path.isdir(name_or_path):
+        directory = Path(name_or_path)
+    else:
+        raise UnknownCatalog(name_or_path, shipped_catalogs())
+    catalog = load_catalog(directory)
+    _CACHE[name_or_path] = catalog
+    return catalog

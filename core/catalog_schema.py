@@ -1,0 +1,226 @@
+"""The JSON schema of catalog data files (pydantic), and its conversion to `Part` values.
+
+A catalog directory holds ``catalog.json`` (``{"name", "description", "currency"}``)
+and any number of part files ``*.json``, each ``{"parts": [ ... ]}``. Lengths in m,
+masses in kg, torques in N·m, speeds in rad/s, angles in rad except mounting
+orientations (deg, so that they compare exactly).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+from core.parts import (
+    ActuatorSpec,
+    Box,
+    Cylinder,
+    Geometry,
+    Inertial,
+    Interface,
+    Mesh,
+    Part,
+    PartKind,
+    Sphere,
+)
+from core.transforms import Pose, matrix_to_quat, rpy_to_matrix
+
+Finite = Annotated[float, Field(allow_inf_nan=False)]
+Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+Vec3 = tuple[Finite, Finite, Finite]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class PoseSpec(_Strict):
+    """A pose: ``xyz`` (m) and at most one of ``rpy`` (rad) or ``quat_xyzw``."""
+
+    xyz: Vec3 = (0.0, 0.0, 0.0)
+    rpy: Vec3 | None = None
+    quat_xyzw: tuple[Finite, Finite, Finite, Finite] | None = None
+
+    @model_validator(mode="after")
+    def _one_rotation(self) -> PoseSpec:
+        if self.rpy is not None and self.quat_xyzw is not None:
+            raise ValueError("give at most one of rpy or quat_xyzw")
+        if self.quat_xyzw is not None:
+            norm = math.sqrt(sum(c * c for c in self.quat_xyzw))
+            if abs(norm - 1.0) > 1e-6:
+                raise ValueError(f"quat_xyzw must be a unit quaternion (its norm is {norm:.6g})")
+        return self
+
+    def to_pose(self) -> Pose:
+        xyz = (float(self.xyz[0]), float(self.xyz[1]), float(self.xyz[2]))
+        if self.quat_xyzw is not None:
+            norm = math.sqrt(sum(c * c for c in self.quat_xyzw))
+            x, y, z, w = (float(c) / norm for c in self.quat_xyzw)
+            return Pose(xyz, (x, y, z, w))
+        if self.rpy is not None:
+            return Pose(xyz, matrix_to_quat(rpy_to_matrix(*self.rpy)))
+        return Pose(xyz)
+
+
+class BoxSpec(_Strict):
+    size: tuple[Positive, Positive, Positive]
+
+
+class CylinderSpec(_Strict):
+    radius: Positive
+    length: Positive
+
+
+class SphereSpec(_Strict):
+    radius: Positive
+
+
+class MeshSpec(_Strict):
+    file: str = Field(description="STL file, relative to the catalog directory")
+    scale: Positive = 1.0
+
+
+class GeometrySpec(_Strict):
+    """One shape: exactly one of box, cylinder, sphere, mesh, and its pose."""
+
+    box: BoxSpec | None = None
+    cylinder: CylinderSpec | None = None
+    sphere: SphereSpec | None = None
+    mesh: MeshSpec | None = None
+    pose: PoseSpec = PoseSpec()
+
+    @model_validator(mode="after")
+    def _exactly_one(self) -> GeometrySpec:
+        given = [k for k in ("box", "cylinder", "sphere", "mesh") if getattr(self, k) is not None]
+        if len(given) != 1:
+            raise ValueError(f"give exactly one of box, cylinder, sphere, mesh (got {given})")
+        return self
+
+
+class InterfaceSpec(_Strict):
+    type: str = Field(min_length=1)
+    polarity: str = Field(min_length=1)
+    pose: PoseSpec = PoseSpec()
+    mount_orientations_deg: tuple[Finite, ...] = (0.0,)
+
+    @field_validator("mount_orientations_deg")
+    @classmethod
+    def _distinct(cls, value: tuple[float, ...]) -> tuple[float, ...]:
+        if not value:
+            raise ValueError("list at least one orientation")
+        if len(set(value)) != len(value):
+            raise ValueError("orientations must be distinct")
+        return value
+
+
+class InertiaSpec(_Strict):
+    ixx: NonNegative
+    iyy: NonNegative
+    izz: NonNegative
+    ixy: Finite = 0.0
+    ixz: Finite = 0.0
+    iyz: Finite = 0.0
+
+
+class ActuatorFields(_Strict):
+    joint_pose: PoseSpec
+    peak_torque_nm: Positive
+    continuous_torque_nm: Positive
+    max_speed_rad_s: Positive
+    position_limits_rad: tuple[Finite, Finite] | None = None
+
+    @model_validator(mode="after")
+    def _ordered(self) -> ActuatorFields:
+        if self.continuous_torque_nm > self.peak_torque_nm:
+            raise ValueError("continuous_torque_nm exceeds peak_torque_nm")
+        lim = self.position_limits_rad
+        if lim is not None and not lim[0] < lim[1]:
+            raise ValueError("position_limits_rad must be [lower, upper] with lower < upper")
+        return self
+
+
+class PartSpec(_Strict):
+    id: str = Field(min_length=1, pattern=r"^[A-Za-z0-9_.\-]+$")
+    name: str = Field(min_length=1)
+    kind: Literal["base", "actuator", "link", "bracket", "end_effector"]
+    label: str | None = None
+    price: NonNegative
+    mass_kg: Positive
+    com_m: Vec3 = (0.0, 0.0, 0.0)
+    inertia_kgm2: InertiaSpec
+    geometry: tuple[GeometrySpec, ...] = ()
+    input: InterfaceSpec | None = None
+    output: InterfaceSpec | None = None
+    actuator: ActuatorFields | None = None
+    tool_pose: PoseSpec | None = None
+
+    @model_validator(mode="after")
+    def _fields_of_kind(self) -> PartSpec:
+        need_input = self.kind != "base"
+        need_output = self.kind != "end_effector"
+        if need_input != (self.input is not None):
+            raise ValueError(f"a {self.kind} {'needs' if need_input else 'has no'} input")
+        if need_output != (self.output is not None):
+            raise ValueError(f"a {self.kind} {'needs' if need_output else 'has no'} output")
+        if (self.kind == "actuator") != (self.actuator is not None):
+            raise ValueError("actuator fields go with kind 'actuator', and only with it")
+        if (self.kind == "end_effector") != (self.tool_pose is not None):
+            raise ValueError("tool_pose goes with kind 'end_effector', and only with it")
+        return self
+
+
+class CatalogHeader(_Strict):
+    name: str = Field(min_length=1, pattern=r"^[A-Za-z0-9_.\-]+$")
+    description: str = ""
+    currency: str = "USD"
+
+
+class PartFile(_Strict):
+    parts: tuple[PartSpec, ...]
+
+
+def _shape(spec: GeometrySpec, directory: str) -> Box | Cylinder | Sphere | Mesh:
+    if spec.box is not None:
+        return Box(tuple(float(v) for v in spec.box.size))  # type: ignore[arg-type]
+    if spec.cylinder is not None:
+        return Cylinder(spec.cylinder.radius, spec.cylinder.length)
+    if spec.sphere is not None:
+        return Sphere(spec.sphere.radius)
+    assert spec.mesh is not None
+    return Mesh(os.path.abspath(os.path.join(directory, spec.mesh.file)), spec.mesh.scale)
+
+
+def _interface(spec: InterfaceSpec) -> Interface:
+    return Interface(spec.type, spec.polarity, spec.pose.to_pose(), spec.mount_orientations_deg)
+
+
+def to_part(spec: PartSpec, directory: str) -> Part:
+    """The domain value of a validated part entry; mesh paths resolve in ``directory``."""
+    i = spec.inertia_kgm2
+    actuator = None
+    if spec.actuator is not None:
+        a = spec.actuator
+        actuator = ActuatorSpec(
+            a.joint_pose.to_pose(),
+            a.peak_torque_nm,
+            a.continuous_torque_nm,
+            a.max_speed_rad_s,
+            a.position_limits_rad,
+        )
+    return Part(
+        id=spec.id,
+        name=spec.name,
+        kind=PartKind(spec.kind),
+        label=spec.label or spec.id,
+        price=spec.price,
+        inertial=Inertial(spec.mass_kg, spec.com_m, (i.ixx, i.iyy, i.izz, i.ixy, i.ixz, i.iyz)),
+        geometry=tuple(Geometry(_shape(g, directory), g.pose.to_pose()) for g in spec.geometry),
+        input=_interface(spec.input) if spec.input else None,
+        output=_interface(spec.output) if spec.output else None,
+        actuator=actuator,
+        tool_pose=spec.tool_pose.to_pose() if spec.tool_pose else None,
+    )

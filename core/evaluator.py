@@ -1,0 +1,453 @@
+"""The evaluator: can this design do this task, and if not, why?
+
+For each trajectory: solve the first frame from seeded starts, follow the trajectory
+warm-starting frame to frame from each distinct first-frame solution (a *branch*) until
+one branch passes, then check collisions, joint steps and speeds on it. Static torques
+are checked over every chosen frame, with the payload at the tool. Deterministic: the
+seeds come from ``options.seed``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from core.design import Design
+from core.evaluation import (
+    Evaluation,
+    FrameResult,
+    JointLoad,
+    Reason,
+    ReasonCode,
+    TrajectoryResult,
+)
+from core.ik import IkOptions, IkSolver
+from core.kinematics import ArmModel, build_arm, colliding_pairs
+from core.parts import Part
+from core.prepared import PreparedTask
+from core.targets import Targets
+
+
+@dataclass(frozen=True, slots=True)
+class EvaluatorOptions:
+    """Settings of an evaluation.
+
+    ``seeds``: first-frame starts tried per trajectory (the first is q = 0, the others
+    uniform in [-π, π] from ``seed``); ``branches``: distinct first-frame solutions
+    followed before giving up. ``max_joint_step_rad``: the largest joint change allowed
+    between consecutive frames (a larger one means the arm flips branch). ``clearance``:
+    compute distances (m) to obstacles, not only contact. ``frame_stride``: solve every
+    n-th frame only (a cheap score for search). ``stop_at_first_failure``: give up a
+    branch at its first failing frame (only for a goal check: it ruins the score).
+    """
+
+    ik: IkOptions = field(default_factory=IkOptions)
+    seeds: int = 8
+    branches: int = 3
+    seed: int = 0
+    max_joint_step_rad: float = 0.5
+    check_collisions: bool = True
+    clearance: bool = True
+    check_torque: bool = True
+    frame_stride: int = 1
+    stop_at_first_failure: bool = False
+    distinct_solution_rad: float = 0.2
+
+
+@dataclass(slots=True)
+class _Branch:
+    frames: list[FrameResult]
+    indices: list[int]
+    failed: int  # frames unreached, colliding or discontinuous
+    error: float  # sum of weighted errors
+
+
+def _wrap(q: NDArray[np.float64]) -> NDArray[np.float64]:
+    return np.asarray((q + math.pi) % (2 * math.pi) - math.pi)
+
+
+class _Run:
+    """One evaluation's state: the built arm, the solver, and counters."""
+
+    def __init__(
+        self,
+        arm: ArmModel,
+        prepared: PreparedTask,
+        parts: Sequence[Part],
+        options: EvaluatorOptions,
+    ) -> None:
+        tol = prepared.task.tolerance
+        self.arm = arm
+        self.parts = parts
+        self.options = options
+        self.prepared = prepared
+        self.solver = IkSolver(arm, options.ik, tol.position, tol.orientation, tol.free_axis)
+        self.tol_p = tol.position
+        self.tol_o = tol.orientation
+        self.w = options.ik.orientation_weight_m_per_rad
+        self.iterations = 0
+        self.rng = np.random.default_rng(options.seed)
+
+    # -- one frame ----------------------------------------------------------------------
+    def contacts(
+        self, q: NDArray[np.float64]
+    ) -> tuple[tuple[str, ...], tuple[tuple[str, float], ...]]:
+        arm = self.arm
+        if not self.options.check_collisions or not arm.geometry.collisionPairs:
+            return (), ()
+        gm, gd = arm.geometry, arm.geometry_data
+        hits: list[str] = []
+        pairs = gm.collisionPairs
+        n_arm = arm.arm_geometry_count
+        for k in colliding_pairs(arm, q):
+            first, second = pairs[k].first, pairs[k].second
+            if second >= n_arm:
+                tag = arm.obstacle_names[second - n_arm]
+            else:
+                a = self.parts[arm.geometry_parts[first]].id
+                b = self.parts[arm.geometry_parts[second]].id
+                tag = f"self:{a}/{b}"
+            if tag not in hits:
+                hits.append(tag)
+        clearances: list[tuple[str, float]] = []
+        if self.options.clearance:
+            pin.updateGeometryPlacements(arm.model, arm.data, gm, gd, q)
+            pin.computeDistances(gm, gd)
+            dist = gd.distanceResults
+            best = dict.fromkeys(arm.obstacle_names, math.inf)
+            for k in arm.obstacle_pairs:
+                name = arm.obstacle_names[pairs[k].second - n_arm]
+                best[name] = min(best[name], float(dist[k].min_distance))
+            if arm.self_pairs:
+                best["self"] = min(float(dist[k].min_distance) for k in arm.self_pairs)
+            clearances = list(best.items())
+        return tuple(hits), tuple(clearances)
+
+    def frame(self, q: NDArray[np.float64], p_err: float, o_err: float) -> FrameResult:
+        reached = p_err <= self.tol_p and o_err <= self.tol_o
+        hits, clearances = self.contacts(q) if reached else ((), ())
+        arm = self.arm
+        within = bool(np.all((q >= arm.lower_rad - 1e-9) & (q <= arm.upper_rad + 1e-9)))
+        return FrameResult(
+            tuple(float(v) for v in q), p_err, o_err, reached, hits, clearances, within
+        )
+
+    # -- one trajectory -----------------------------------------------------------------
+    def first_frame_starts(self) -> list[NDArray[np.float64]]:
+        n = self.arm.nq
+        starts = [np.zeros(n)]
+        for _ in range(self.options.seeds - 1):
+            lo = np.where(self.arm.limited, self.arm.lower_rad, -math.pi)
+            hi = np.where(self.arm.limited, self.arm.upper_rad, math.pi)
+            starts.append(self.rng.uniform(lo, hi))
+        return starts
+
+    def follow(self, targets: Targets, q0: NDArray[np.float64], p0: float, o0: float) -> _Branch:
+        opt = self.options
+        n = len(targets)
+        indices = list(range(0, n, opt.frame_stride))
+        if indices[-1] != n - 1:
+            indices.append(n - 1)
+        frames = [self.frame(q0, p0, o0)]
+        failed = 0 if self._frame_ok(frames[0], None) else 1
+        error = p0 + self.w * o0
+        q = q0
+        for pos in range(1, len(indices)):
+            if failed and opt.stop_at_first_failure:
+                break
+            result = self.solver.solve(
+                targets.tool_in_world[indices[pos]], q, opt.ik.max_iterations
+            )
+            self.iterations += result.iterations
+            fr = self.frame(result.q_rad, result.position_error_m, result.orientation_error_rad)
+            frames.append(fr)
+            error += result.position_error_m + self.w * result.orientation_error_rad
+            if not self._frame_ok(fr, frames[-2]):
+                failed += 1
+            q = result.q_rad
+        return _Branch(frames, indices[: len(frames)], failed, error)
+
+    def _frame_ok(self, fr: FrameResult, previous: FrameResult | None) -> bool:
+        if not fr.reached or fr.collisions or not fr.within_limits:
+            return False
+        if previous is None or not self.arm.nq:
+            return True
+        step = max(abs(a - b) for a, b in zip(fr.q_rad, previous.q_rad, strict=True))
+        return step <= self.options.max_joint_step_rad
+
+    def trajectory(self, targets: Targets) -> _Branch:
+        opt = self.options
+        first = targets.tool_in_world[0]
+        solutions: list[NDArray[np.float64]] = []
+        best: _Branch | None = None
+        for start in self.first_frame_starts():
+            if self.arm.nq == 0:
+                p, o = self.solver.errors(start, first)
+                return self.follow(targets, start, p, o)
+            result = self.solver.solve(first, start, opt.ik.first_frame_iterations)
+            self.iterations += result.iterations
+            reached = (
+                result.position_error_m <= self.tol_p and result.orientation_error_rad <= self.tol_o
+            )
+            if reached:
+                wrapped = _wrap(result.q_rad)
+                if any(
+                    float(np.abs(_wrap(wrapped - s)).max()) < opt.distinct_solution_rad
+                    for s in solutions
+                ):
+                    continue
+                solutions.append(wrapped)
+            elif solutions or (best is not None and best.frames[0].reached):
+                continue
+            branch = self.follow(
+                targets, result.q_rad, result.position_error_m, result.orientation_error_rad
+            )
+            if best is None or (branch.failed, branch.error) < (best.failed, best.error):
+                best = branch
+            if best.failed == 0 or len(solutions) >= opt.branches:
+                break
+        assert best is not None
+        return best
+
+
+def _frames_where(
+    frames: Sequence[FrameResult], indices: Sequence[int], test: object
+) -> tuple[int, ...]:
+    return tuple(i for fr, i in zip(frames, indices, strict=True) if test(fr))  # type: ignore[operator]
+
+
+def evaluate(
+    design: Design, prepared: PreparedTask, options: EvaluatorOptions | None = None
+) -> Evaluation:
+    """Evaluate ``design`` on the prepared task. Never raises for a design that fails:
+    the verdict says why. Raises `InvalidDesign` for parts unknown to the catalog."""
+    options = options or EvaluatorOptions()
+    started = time.perf_counter()
+    catalog = prepared.catalog
+    parts = design.parts(catalog)
+    complete = design.is_complete(catalog)
+    virtual = None if complete else prepared.end_effector
+    arm = build_arm(list(zip(parts, design.chain, strict=True)), prepared.context, virtual)
+    all_parts: list[Part] = list(parts) + ([virtual] if virtual else [])
+    run = _Run(arm, prepared, all_parts, options)
+    built = time.perf_counter()
+    reasons: list[Reason] = []
+    if not complete:
+        reasons.append(
+            Reason(
+                ReasonCode.INCOMPLETE,
+                "the design has no end effector (scored with a virtual "
+                f"{prepared.end_effector.id})",
+            )
+        )
+    elif parts[-1].id != prepared.end_effector.id:
+        reasons.append(
+            Reason(
+                ReasonCode.WRONG_END_EFFECTOR,
+                f"the design ends in {parts[-1].id}, the task needs {prepared.end_effector.id}",
+            )
+        )
+    trajectories: list[TrajectoryResult] = []
+    chosen: list[tuple[Targets, _Branch]] = []
+    error_sum, evaluated, reached_total = 0.0, 0, 0
+    for targets in prepared.targets:
+        branch = run.trajectory(targets)
+        chosen.append((targets, branch))
+        error_sum += branch.error
+        evaluated += len(branch.frames)
+        reached_total += sum(1 for f in branch.frames if f.reached)
+        trajectories.append(_trajectory_result(targets, branch, arm))
+        reasons.extend(_trajectory_reasons(targets, branch, run, all_parts, trajectories[-1]))
+    loads = _loads(run, chosen, all_parts) if options.check_torque and arm.nq else ()
+    for load in loads:
+        if not load.ok:
+            reasons.append(
+                Reason(
+                    ReasonCode.OVER_TORQUE,
+                    f"joint_{load.joint} ({load.part_id}) needs {load.max_torque_nm:.2f} N·m static "
+                    f"torque, above its continuous rating {load.continuous_torque_nm:g} N·m "
+                    f"({load.trajectory} frame {load.frame})",
+                    trajectory=load.trajectory,
+                    frames=(load.frame,),
+                    joint=load.joint,
+                )
+            )
+    finished = time.perf_counter()
+    return Evaluation(
+        ok=not reasons,
+        reasons=tuple(reasons),
+        trajectories=tuple(trajectories),
+        loads=loads,
+        ik_error=error_sum / max(1, evaluated),
+        frames_reached=reached_total,
+        frames_total=prepared.frame_count,
+        design=design.one_line(catalog),
+        stats={
+            "build_s": built - started,
+            "solve_s": finished - built,
+            "ik_iterations": float(run.iterations),
+        },
+    )
+
+
+def _trajectory_result(targets: Targets, branch: _Branch, arm: ArmModel) -> TrajectoryResult:
+    qs = np.array([f.q_rad for f in branch.frames]).reshape(len(branch.frames), arm.nq)
+    steps = np.abs(np.diff(qs, axis=0)) if len(qs) > 1 and arm.nq else np.zeros((0, arm.nq))
+    max_step = float(steps.max()) if steps.size else 0.0
+    times = None
+    speeds = None
+    if targets.times_s is not None:
+        times = tuple(float(targets.times_s[i]) for i in branch.indices)
+        if steps.size:
+            dt = np.diff(np.array(times))
+            speeds = tuple(float(v) for v in (steps / dt[:, None]).max(axis=0))
+        else:
+            speeds = tuple(0.0 for _ in range(arm.nq))
+    return TrajectoryResult(targets.name, tuple(branch.frames), times, max_step, speeds)
+
+
+def _trajectory_reasons(
+    targets: Targets, branch: _Branch, run: _Run, parts: Sequence[Part], result: TrajectoryResult
+) -> list[Reason]:
+    frames, idx, name = branch.frames, branch.indices, targets.name
+    reasons: list[Reason] = []
+    unreached = _frames_where(frames, idx, lambda f: not f.reached)
+    if unreached:
+        worst = max((f for f in frames if not f.reached), key=lambda f: f.position_error_m)
+        reasons.append(
+            Reason(
+                ReasonCode.UNREACHABLE,
+                f"{len(unreached)} of {len(targets)} frames of {name!r} are out of reach "
+                f"(frames {_ranges(unreached)}; worst position error {worst.position_error_m:.4f} m, "
+                f"orientation error {worst.orientation_error_rad:.3f} rad)",
+                trajectory=name,
+                frames=unreached,
+            )
+        )
+    hit_names: list[str] = []
+    for f in frames:
+        hit_names.extend(h for h in f.collisions if h not in hit_names)
+    for hit in hit_names:
+        where = _frames_where(frames, idx, lambda f, h=hit: h in f.collisions)
+        if hit.startswith("self:"):
+            reasons.append(
+                Reason(
+                    ReasonCode.SELF_COLLISION,
+                    f"parts {hit[5:]} collide in {name!r} (frames {_ranges(where)})",
+                    trajectory=name,
+                    frames=where,
+                )
+            )
+        else:
+            reasons.append(
+                Reason(
+                    ReasonCode.COLLISION,
+                    f"the arm hits obstacle {hit!r} in {name!r} (frames {_ranges(where)})",
+                    trajectory=name,
+                    frames=where,
+                    obstacle=hit,
+                )
+            )
+    out_of_limits = _frames_where(frames, idx, lambda f: not f.within_limits)
+    if out_of_limits:
+        reasons.append(
+            Reason(
+                ReasonCode.JOINT_LIMIT,
+                f"joint limits exceeded in {name!r}",
+                trajectory=name,
+                frames=out_of_limits,
+            )
+        )
+    arm = run.arm
+    if arm.nq and len(frames) > 1:
+        qs = np.array([f.q_rad for f in frames])
+        steps = np.abs(np.diff(qs, axis=0))
+        jumps = tuple(
+            idx[k + 1] for k in range(len(steps)) if steps[k].max() > run.options.max_joint_step_rad
+        )
+        if jumps:
+            joint = int(np.argmax(steps.max(axis=0))) + 1
+            reasons.append(
+                Reason(
+                    ReasonCode.DISCONTINUITY,
+                    f"joints jump by up to {steps.max():.2f} rad between frames of {name!r} "
+                    f"(into frames {_ranges(jumps)}; limit {run.options.max_joint_step_rad} rad)",
+                    trajectory=name,
+                    frames=jumps,
+                    joint=joint,
+                )
+            )
+        if result.max_joint_speed_rad_s is not None and result.times_s is not None:
+            dt = np.diff(np.array(result.times_s))
+            speed = steps / dt[:, None]
+            for k in range(arm.nq):
+                actuator = parts[arm.joint_parts[k]].actuator
+                assert actuator is not None
+                fast = tuple(
+                    idx[j + 1] for j in range(len(speed)) if speed[j, k] > actuator.max_speed_rad_s
+                )
+                if fast:
+                    reasons.append(
+                        Reason(
+                            ReasonCode.OVER_SPEED,
+                            f"joint_{k + 1} ({parts[arm.joint_parts[k]].id}) must turn at up to "
+                            f"{speed[:, k].max():.2f} rad/s, above its {actuator.max_speed_rad_s:g} rad/s "
+                            f"(frames {_ranges(fast)} of {name!r})",
+                            trajectory=name,
+                            frames=fast,
+                            joint=k + 1,
+                        )
+                    )
+    return reasons
+
+
+def _loads(
+    run: _Run, chosen: Sequence[tuple[Targets, _Branch]], parts: Sequence[Part]
+) -> tuple[JointLoad, ...]:
+    arm = run.arm
+    best = np.zeros(arm.nq)
+    where: list[tuple[str, int]] = [("", 0)] * arm.nq
+    for targets, branch in chosen:
+        for fr, i in zip(branch.frames, branch.indices, strict=True):
+            tau = np.abs(pin.computeGeneralizedGravity(arm.model, arm.data, np.array(fr.q_rad)))
+            for k in np.nonzero(tau > best)[0]:
+                best[k] = tau[k]
+                where[k] = (targets.name, i)
+    loads = []
+    for k in range(arm.nq):
+        part = parts[arm.joint_parts[k]]
+        assert part.actuator is not None
+        loads.append(
+            JointLoad(
+                k + 1,
+                part.id,
+                float(best[k]),
+                part.actuator.continuous_torque_nm,
+                where[k][0],
+                where[k][1],
+            )
+        )
+    return tuple(loads)
+
+
+def _ranges(indices: Sequence[int]) -> str:
+    """'0-3, 7, 9-10' for [0, 1, 2, 3, 7, 9, 10]."""
+    out: list[str] = []
+    start = prev = None
+    for i in indices:
+        if start is None:
+            start = prev = i
+        elif i == prev + 1:  # type: ignore[operator]
+            prev = i
+        else:
+            out.append(f"{start}" if start == prev else f"{start}-{prev}")
+            start = prev = i
+    if start is not None:
+        out.append(f"{start}" if start == prev else f"{start}-{prev}")
+    return ", ".join(out)

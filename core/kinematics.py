@@ -1,0 +1,299 @@
+"""Build a design into a Pinocchio model with a coal collision model, directly (no URDF).
+
+Bodies: everything rigidly joined between two actuators is one Pinocchio body. An
+actuator's housing belongs to the body it is mounted on; its joint starts the next one.
+Frames ``flange`` (the end effector's mounting face) and ``tool0`` (its tool point) are
+added when the chain ends in an end effector (or a virtual one).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import coal
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from core.catalog import Connection
+from core.parts import Box, Cylinder, Geometry, Mesh, Part, Sphere
+from core.stl import parse_stl
+from core.transforms import Matrix, rot_z
+
+CONTINUOUS_LIMIT_RAD = 1e9  # stands for "no limit" in Pinocchio's bounds
+
+
+def _triangles_to_bvh(triangles: NDArray[np.float64]) -> coal.BVHModelOBBRSS:
+    vertices = triangles.reshape(-1, 3)
+    faces = np.arange(len(vertices), dtype=np.int64).reshape(-1, 3)
+    bvh = coal.BVHModelOBBRSS()
+    bvh.beginModel(len(faces), len(vertices))
+    bvh.addVertices(vertices)
+    bvh.addTriangles(faces)
+    bvh.endModel()
+    return bvh
+
+
+_MESH_CACHE: dict[tuple[str, float], coal.BVHModelOBBRSS] = {}
+
+
+def coal_shape(shape: Box | Cylinder | Sphere | Mesh) -> coal.CollisionGeometry:
+    """The coal collision geometry of a shape (meshes are read once and cached)."""
+    if isinstance(shape, Box):
+        return coal.Box(*shape.size_m)
+    if isinstance(shape, Cylinder):
+        return coal.Cylinder(shape.radius_m, shape.length_m)
+    if isinstance(shape, Sphere):
+        return coal.Sphere(shape.radius_m)
+    key = (shape.path, shape.scale)
+    if key not in _MESH_CACHE:
+        with open(shape.path, "rb") as f:
+            _MESH_CACHE[key] = _triangles_to_bvh(parse_stl(f.read()) * shape.scale)
+    return _MESH_CACHE[key]
+
+
+@dataclass(frozen=True, slots=True)
+class Obstacle:
+    """A static obstacle: a name, a coal shape and its pose in the world (4x4)."""
+
+    name: str
+    shape: coal.CollisionGeometry
+    pose_in_world: Matrix
+
+
+def mesh_obstacle(name: str, triangles: NDArray[np.float64], pose_in_world: Matrix) -> Obstacle:
+    """An obstacle of triangles (n, 3, 3) in metres."""
+    return Obstacle(name, _triangles_to_bvh(triangles), pose_in_world)
+
+
+@dataclass(frozen=True, slots=True)
+class ArmContext:
+    """What a task adds to a design: the base pose, the payload, the obstacles.
+
+    ``base_in_world``: 4x4. ``payload_mass_kg`` at ``payload_com_m`` (tool frame, m).
+    """
+
+    base_in_world: Matrix = field(default_factory=lambda: np.eye(4))
+    payload_mass_kg: float = 0.0
+    payload_com_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    obstacles: tuple[Obstacle, ...] = ()
+
+
+@dataclass(slots=True)
+class ArmModel:
+    """A built design: Pinocchio model and data, collision model, and bookkeeping.
+
+    ``joint_parts[k]``: chain index of the actuator of joint k (q[k]).
+    ``geometry_parts[g]``: chain index of the part of arm geometry g; obstacles follow
+    the arm geometries and have index -1. ``obstacle_pairs`` / ``self_pairs``: indices
+    into the collision pairs of ``geometry``.
+    """
+
+    model: pin.Model
+    data: pin.Data
+    geometry: pin.GeometryModel
+    geometry_data: pin.GeometryData
+    tool_frame: int
+    flange_frame: int
+    joint_parts: tuple[int, ...]
+    geometry_parts: tuple[int, ...]
+    obstacle_names: tuple[str, ...]
+    obstacle_pairs: tuple[int, ...]
+    self_pairs: tuple[int, ...]
+    lower_rad: NDArray[np.float64]
+    upper_rad: NDArray[np.float64]
+    limited: NDArray[np.bool_]
+    sphere_joint: NDArray[np.int64]
+    sphere_center_m: NDArray[np.float64]
+    sphere_radius_m: NDArray[np.float64]
+    pair_first: NDArray[np.int64]
+    pair_second: NDArray[np.int64]
+
+    @property
+    def nq(self) -> int:
+        """Number of joints."""
+        return int(self.model.nq)
+
+    @property
+    def arm_geometry_count(self) -> int:
+        """Number of geometry objects of the arm (obstacles come after them)."""
+        return len(self.geometry_parts) - len(self.obstacle_names)
+
+
+def _se3(matrix: Matrix) -> pin.SE3:
+    return pin.SE3(np.ascontiguousarray(matrix[:3, :3]), np.ascontiguousarray(matrix[:3, 3]))
+
+
+def _inertia(part: Part) -> pin.Inertia:
+    ixx, iyy, izz, ixy, ixz, iyz = part.inertial.inertia_kgm2
+    tensor = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+    return pin.Inertia(part.inertial.mass_kg, np.array(part.inertial.com_m), tensor)
+
+
+def build_arm(
+    chain: Sequence[tuple[Part, Connection]],
+    context: ArmContext,
+    virtual_end_effector: Part | None = None,
+) -> ArmModel:
+    """Build the chain (base first) into Pinocchio and coal.
+
+    ``virtual_end_effector``: appended after the last part whatever its interfaces, to
+    score a partial design with the task's tool point and geometry.
+    """
+    model = pin.Model()
+    model.name = "arm"
+    geometry = pin.GeometryModel()
+    items = list(chain)
+    if virtual_end_effector is not None:
+        items.append((virtual_end_effector, Connection(virtual_end_effector.id)))
+    joint = 0
+    here = context.base_in_world.copy()  # current part frame in the current joint frame
+    joint_parts: list[int] = []
+    geometry_parts: list[int] = []
+    geometry_joint: list[int] = []
+    lower: list[float] = []
+    upper: list[float] = []
+    tool_frame = flange_frame = -1
+    joint_frame = 0  # frame index of the current joint (0: the universe frame)
+    for index, (part, connection) in enumerate(items):
+        if index > 0 and connection.orientation_deg != 0.0:
+            here = here.copy()
+            here[:3, :3] = here[:3, :3] @ rot_z(np.radians(connection.orientation_deg))
+        part_in_joint = here
+        if part.inertial.mass_kg > 0:
+            model.appendBodyToJoint(joint, _inertia(part), _se3(part_in_joint))
+        for g_index, geom in enumerate(part.geometry):
+            _add_geometry(geometry, f"{index}:{part.id}:{g_index}", joint, part_in_joint, geom)
+            geometry_parts.append(index)
+            geometry_joint.append(joint)
+        if part.actuator is not None:
+            a = part.actuator
+            limits = a.position_limits_rad or (-CONTINUOUS_LIMIT_RAD, CONTINUOUS_LIMIT_RAD)
+            joint = model.addJoint(
+                joint,
+                pin.JointModelRZ(),
+                _se3(part_in_joint @ a.joint_pose.matrix()),
+                f"joint_{len(joint_parts) + 1}",
+                np.array([a.peak_torque_nm]),
+                np.array([a.max_speed_rad_s]),
+                np.array([limits[0]]),
+                np.array([limits[1]]),
+            )
+            joint_frame = model.addJointFrame(joint)
+            joint_parts.append(index)
+            lower.append(limits[0])
+            upper.append(limits[1])
+            assert part.output is not None
+            here = part.output.pose.matrix()
+        elif part.tool_pose is not None:
+            frame_parent = joint_frame
+            flange_frame = model.addFrame(
+                pin.Frame(
+                    "flange", joint, frame_parent, _se3(part_in_joint), pin.FrameType.OP_FRAME
+                )
+            )
+            tool_in_joint = part_in_joint @ part.tool_pose.matrix()
+            tool_frame = model.addFrame(
+                pin.Frame("tool0", joint, frame_parent, _se3(tool_in_joint), pin.FrameType.OP_FRAME)
+            )
+            if context.payload_mass_kg > 0:
+                inertia = pin.Inertia(
+                    context.payload_mass_kg, np.array(context.payload_com_m), np.zeros((3, 3))
+                )
+                model.appendBodyToJoint(joint, inertia, _se3(tool_in_joint))
+        else:
+            assert part.output is not None
+            here = part_in_joint @ part.output.pose.matrix()
+    n_arm = len(geometry_parts)
+    for obstacle in context.obstacles:
+        obj = pin.GeometryObject(
+            f"obstacle:{obstacle.name}", 0, _se3(obstacle.pose_in_world), obstacle.shape
+        )
+        geometry.addGeometryObject(obj)
+    obstacle_pairs: list[int] = []
+    self_pairs: list[int] = []
+    for a_ in range(n_arm):
+        for b_ in range(a_ + 1, n_arm):
+            pa, pb = geometry_parts[a_], geometry_parts[b_]
+            if abs(pa - pb) <= 1 or geometry_joint[a_] == geometry_joint[b_]:
+                continue
+            self_pairs.append(len(geometry.collisionPairs))
+            geometry.addCollisionPair(pin.CollisionPair(a_, b_))
+    for o in range(len(context.obstacles)):
+        for a_ in range(n_arm):
+            if geometry_parts[a_] == 0:  # the base is mounted on the environment
+                continue
+            obstacle_pairs.append(len(geometry.collisionPairs))
+            geometry.addCollisionPair(pin.CollisionPair(a_, n_arm + o))
+    centers, radii, joints = [], [], []
+    for obj in geometry.geometryObjects:
+        shape = obj.geometry
+        shape.computeLocalAABB()
+        centers.append(obj.placement.act(np.asarray(shape.aabb_center)))
+        radii.append(float(shape.aabb_radius))
+        joints.append(obj.parentJoint)
+    firsts = [p.first for p in geometry.collisionPairs]
+    seconds = [p.second for p in geometry.collisionPairs]
+    data = model.createData()
+    geometry_data = pin.GeometryData(geometry)
+    lower_a = np.array(lower, dtype=np.float64)
+    upper_a = np.array(upper, dtype=np.float64)
+    return ArmModel(
+        model=model,
+        data=data,
+        geometry=geometry,
+        geometry_data=geometry_data,
+        tool_frame=tool_frame,
+        flange_frame=flange_frame,
+        joint_parts=tuple(joint_parts),
+        geometry_parts=tuple(geometry_parts) + (-1,) * len(context.obstacles),
+        obstacle_names=tuple(o.name for o in context.obstacles),
+        obstacle_pairs=tuple(obstacle_pairs),
+        self_pairs=tuple(self_pairs),
+        lower_rad=lower_a,
+        upper_rad=upper_a,
+        limited=upper_a < CONTINUOUS_LIMIT_RAD,
+        sphere_joint=np.array(joints, dtype=np.int64),
+        sphere_center_m=np.array(centers, dtype=np.float64).reshape(-1, 3),
+        sphere_radius_m=np.array(radii, dtype=np.float64),
+        pair_first=np.array(firsts, dtype=np.int64),
+        pair_second=np.array(seconds, dtype=np.int64),
+    )
+
+
+def colliding_pairs(arm: ArmModel, q: NDArray[np.float64]) -> list[int]:
+    """Indices of the collision pairs in contact at ``q`` (rad).
+
+    Bounding spheres rule out most pairs in numpy; coal checks the rest exactly.
+    """
+    model, data = arm.model, arm.data
+    if not len(arm.pair_first):
+        return []
+    pin.forwardKinematics(model, data, q)
+    rotations = np.array([data.oMi[j].rotation for j in range(model.njoints)])
+    translations = np.array([data.oMi[j].translation for j in range(model.njoints)])
+    j = arm.sphere_joint
+    centers = np.einsum("gij,gj->gi", rotations[j], arm.sphere_center_m) + translations[j]
+    gap = np.linalg.norm(centers[arm.pair_first] - centers[arm.pair_second], axis=1)
+    gap -= arm.sphere_radius_m[arm.pair_first] + arm.sphere_radius_m[arm.pair_second]
+    candidates = np.flatnonzero(gap <= 0.0)
+    if not len(candidates):
+        return []
+    pin.updateGeometryPlacements(model, data, arm.geometry, arm.geometry_data)
+    gm, gd = arm.geometry, arm.geometry_data
+    return [int(k) for k in candidates if pin.computeCollision(gm, gd, int(k))]
+
+
+def _add_geometry(
+    geometry: pin.GeometryModel, name: str, joint: int, part_in_joint: Matrix, geom: Geometry
+) -> None:
+    placement = _se3(part_in_joint @ geom.pose.matrix())
+    obj = pin.GeometryObject(name, joint, placement, coal_shape(geom.shape))
+    geometry.addGeometryObject(obj)
+
+
+def tool_pose(arm: ArmModel, q: NDArray[np.float64]) -> Matrix:
+    """The tool frame in the world at joint values ``q`` (rad), 4x4."""
+    pin.framesForwardKinematics(arm.model, arm.data, q)
+    return np.asarray(arm.data.oMf[arm.tool_frame].homogeneous)

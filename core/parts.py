@@ -1,0 +1,151 @@
+"""Modular parts as immutable values: interfaces, inertia, geometry, actuator ratings.
+
+Frames: every part's own frame is its *input* interface frame (a base has none and
+uses its mounting frame). All poses, centres of mass and geometries of a part are
+expressed in that frame. An actuator's joint turns about +z of its joint frame, and
+its output interface is given in the joint's moving frame.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import StrEnum
+
+from core.transforms import IDENTITY, Pose
+
+
+class PartKind(StrEnum):
+    """What a part is; decides which fields it must have."""
+
+    BASE = "base"
+    ACTUATOR = "actuator"
+    LINK = "link"
+    BRACKET = "bracket"
+    END_EFFECTOR = "end_effector"
+
+
+@dataclass(frozen=True, slots=True)
+class Interface:
+    """A mechanical interface: parts join where types match and polarities differ.
+
+    ``pose``: the interface frame in the part frame (identity for inputs).
+    ``mount_orientations_deg``: rotations about the interface's z axis (deg) at which a
+    child may be mounted on it; only on inputs.
+    """
+
+    type: str
+    polarity: str
+    pose: Pose = IDENTITY
+    mount_orientations_deg: tuple[float, ...] = (0.0,)
+
+
+@dataclass(frozen=True, slots=True)
+class Inertial:
+    """Mass (kg), centre of mass (m, part frame) and inertia about the COM (kg·m²).
+
+    ``inertia_kgm2`` is (ixx, iyy, izz, ixy, ixz, iyz), axes parallel to the part frame.
+    """
+
+    mass_kg: float
+    com_m: tuple[float, float, float]
+    inertia_kgm2: tuple[float, float, float, float, float, float]
+
+
+@dataclass(frozen=True, slots=True)
+class Box:
+    """A box with edge lengths ``size_m`` (m), centred on its pose."""
+
+    size_m: tuple[float, float, float]
+
+
+@dataclass(frozen=True, slots=True)
+class Cylinder:
+    """A cylinder about the z axis of its pose, centred on it; radius and length in m."""
+
+    radius_m: float
+    length_m: float
+
+
+@dataclass(frozen=True, slots=True)
+class Sphere:
+    """A sphere of radius ``radius_m`` (m) centred on its pose."""
+
+    radius_m: float
+
+
+@dataclass(frozen=True, slots=True)
+class Mesh:
+    """A triangle mesh from an STL file (absolute path), scaled by ``scale``."""
+
+    path: str
+    scale: float = 1.0
+
+
+Shape = Box | Cylinder | Sphere | Mesh
+
+
+@dataclass(frozen=True, slots=True)
+class Geometry:
+    """A collision (and visual) shape placed in the part frame."""
+
+    shape: Shape
+    pose: Pose = IDENTITY
+
+
+@dataclass(frozen=True, slots=True)
+class ActuatorSpec:
+    """A revolute joint and its ratings.
+
+    ``joint_pose``: joint frame in the part frame; the joint turns about its +z.
+    Torques in N·m, speed in rad/s, limits in rad (``None``: continuous rotation).
+    """
+
+    joint_pose: Pose
+    peak_torque_nm: float
+    continuous_torque_nm: float
+    max_speed_rad_s: float
+    position_limits_rad: tuple[float, float] | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class Part:
+    """One modular part of a catalog.
+
+    ``price``: a user-editable cost in the catalog's currency. ``tool_pose`` (end
+    effectors only): the tool point in the part frame. ``label``: short text for the
+    one-line form of a design.
+    """
+
+    id: str
+    name: str
+    kind: PartKind
+    label: str
+    price: float
+    inertial: Inertial
+    geometry: tuple[Geometry, ...]
+    input: Interface | None
+    output: Interface | None
+    actuator: ActuatorSpec | None = None
+    tool_pose: Pose | None = None
+
+    @property
+    def is_actuator(self) -> bool:
+        """True for parts that add a joint."""
+        return self.actuator is not None
+
+    def output_in_part(self) -> Pose:
+        """The output interface frame in the part frame, joint at zero (actuators)."""
+        if self.output is None:
+            raise ValueError(f"part {self.id!r} has no output interface")
+        if self.actuator is None:
+            return self.output.pose
+        return Pose.from_matrix(self.actuator.joint_pose.matrix() @ self.output.pose.matrix())
+
+
+def can_connect(parent_output: Interface, child_input: Interface) -> str | None:
+    """None when the child's input mates with the parent's output, else why not."""
+    if parent_output.type != child_input.type:
+        return f"interface types differ ({parent_output.type} vs {child_input.type})"
+    if parent_output.polarity == child_input.polarity:
+        return f"both interfaces have polarity {child_input.polarity}"
+    return None

@@ -1,0 +1,86 @@
+"""A task's trajectories as arrays of target tool frames in the world, resampled."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from core.task import Task, TrajectoryIn
+from core.transforms import quat_to_matrix
+
+ARC_LENGTH_M_PER_RAD = 0.1  # weighs rotation against translation when spacing samples
+
+
+@dataclass(frozen=True, slots=True)
+class Targets:
+    """One trajectory's target tool frames.
+
+    ``tool_in_world``: (n, 4, 4) homogeneous matrices. ``times_s``: (n,) or None.
+    """
+
+    name: str
+    tool_in_world: NDArray[np.float64]
+    times_s: NDArray[np.float64] | None
+
+    def __len__(self) -> int:
+        return len(self.tool_in_world)
+
+
+def _slerp(q0: NDArray[np.float64], q1: NDArray[np.float64], u: float) -> NDArray[np.float64]:
+    dot = float(np.dot(q0, q1))
+    if dot < 0:
+        q1, dot = -q1, -dot
+    if dot > 0.9995:
+        q = q0 + u * (q1 - q0)
+        return q / np.linalg.norm(q)
+    theta = math.acos(dot)
+    return (math.sin((1 - u) * theta) * q0 + math.sin(u * theta) * q1) / math.sin(theta)
+
+
+def resolve(trajectory: TrajectoryIn) -> Targets:
+    """Targets of one trajectory, resampled to ``samples`` frames when given.
+
+    Resampling is linear in position and slerp in rotation, spaced evenly in time when
+    the frames are timed, else evenly along the path (m, with rad weighed 0.1 m/rad).
+    """
+    poses = [f.to_pose() for f in trajectory.frames]
+    xyz = np.array([p.xyz_m for p in poses])
+    quats = np.array([p.quat_xyzw for p in poses])
+    times = (
+        np.array([float(f.t) for f in trajectory.frames])  # type: ignore[arg-type]
+        if trajectory.frames[0].t is not None
+        else None
+    )
+    if trajectory.samples is not None:
+        if times is not None:
+            knots = times
+        else:
+            steps = [0.0]
+            for i in range(1, len(poses)):
+                d = float(np.linalg.norm(xyz[i] - xyz[i - 1]))
+                dq = min(1.0, abs(float(np.dot(quats[i], quats[i - 1]))))
+                steps.append(steps[-1] + d + ARC_LENGTH_M_PER_RAD * 2 * math.acos(dq) + 1e-12)
+            knots = np.array(steps)
+        wanted = np.linspace(knots[0], knots[-1], trajectory.samples)
+        new_xyz, new_quats = [], []
+        for s in wanted:
+            k = int(np.clip(np.searchsorted(knots, s, side="right") - 1, 0, len(knots) - 2))
+            u = float((s - knots[k]) / (knots[k + 1] - knots[k]))
+            new_xyz.append(xyz[k] + u * (xyz[k + 1] - xyz[k]))
+            new_quats.append(_slerp(quats[k], quats[k + 1], u))
+        xyz, quats = np.array(new_xyz), np.array(new_quats)
+        times = wanted if times is not None else None
+    frames = np.repeat(np.eye(4)[None], len(xyz), axis=0)
+    for i in range(len(xyz)):
+        x, y, z, w = quats[i]
+        frames[i, :3, :3] = quat_to_matrix((x, y, z, w))
+        frames[i, :3, 3] = xyz[i]
+    return Targets(trajectory.name, frames, times)
+
+
+def resolve_task(task: Task) -> tuple[Targets, ...]:
+    """Targets of every trajectory of a task, in task order."""
+    return tuple(resolve(t) for t in task.trajectories)

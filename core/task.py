@@ -1,0 +1,214 @@
+"""The task format (JSON; lengths in m, angles in rad, times in s) and its validation.
+
+`parse_task` turns JSON into a frozen `Task` or raises `InvalidTask` naming every field
+at fault. `Task.model_json_schema()` is the published JSON Schema.
+"""
+
+from __future__ import annotations
+
+import base64
+import binascii
+import math
+from collections.abc import Mapping
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from core.errors import FieldProblem, InvalidTask
+from core.stl import parse_stl
+from core.transforms import Pose, matrix_to_quat, rpy_to_matrix
+
+MAX_TRAJECTORIES = 16
+MAX_FRAMES = 2000
+MAX_OBSTACLES = 64
+MAX_MESH_BASE64_CHARS = 4_000_000
+QUAT_NORM_TOLERANCE = 1e-3
+
+Finite = Annotated[float, Field(allow_inf_nan=False)]
+Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+Vec3 = tuple[Finite, Finite, Finite]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+def _check_quat(q: tuple[float, float, float, float] | None) -> None:
+    if q is None:
+        return
+    norm = math.sqrt(sum(c * c for c in q))
+    if abs(norm - 1.0) > QUAT_NORM_TOLERANCE:
+        raise ValueError(f"quat_xyzw must be a unit quaternion (its norm is {norm:.6g})")
+
+
+class PoseIn(_Strict):
+    """A pose: ``xyz`` (m) and at most one of ``rpy`` (rad, URDF order) or ``quat_xyzw``."""
+
+    xyz: Vec3 = (0.0, 0.0, 0.0)
+    rpy: Vec3 | None = None
+    quat_xyzw: tuple[Finite, Finite, Finite, Finite] | None = None
+
+    @model_validator(mode="after")
+    def _rotation(self) -> PoseIn:
+        if self.rpy is not None and self.quat_xyzw is not None:
+            raise ValueError("give at most one of rpy or quat_xyzw")
+        _check_quat(self.quat_xyzw)
+        return self
+
+    def to_pose(self) -> Pose:
+        xyz = (float(self.xyz[0]), float(self.xyz[1]), float(self.xyz[2]))
+        if self.quat_xyzw is not None:
+            norm = math.sqrt(sum(c * c for c in self.quat_xyzw))
+            x, y, z, w = (float(c) / norm for c in self.quat_xyzw)
+            return Pose(xyz, (x, y, z, w))
+        if self.rpy is not None:
+            return Pose(xyz, matrix_to_quat(rpy_to_matrix(*self.rpy)))
+        return Pose(xyz)
+
+
+class FrameIn(PoseIn):
+    """A target tool frame in the world, with an optional time ``t`` (s)."""
+
+    t: Finite | None = None
+
+
+class TrajectoryIn(_Strict):
+    name: str = Field(default="trajectory", min_length=1, max_length=100)
+    samples: int | None = Field(default=None, ge=2, le=MAX_FRAMES)
+    frames: tuple[FrameIn, ...] = Field(min_length=1, max_length=MAX_FRAMES)
+
+    @model_validator(mode="after")
+    def _times(self) -> TrajectoryIn:
+        timed = [f.t is not None for f in self.frames]
+        if any(timed) and not all(timed):
+            raise ValueError("give t on every frame or on none")
+        if all(timed):
+            times = [f.t for f in self.frames]
+            for i in range(1, len(times)):
+                if not times[i] > times[i - 1]:  # type: ignore[operator]
+                    raise ValueError(
+                        f"t must increase: frame {i} has t={times[i]} <= {times[i - 1]}"
+                    )
+        if self.samples is not None and len(self.frames) < 2:
+            raise ValueError("resampling (samples) needs at least two frames")
+        return self
+
+
+class ToleranceIn(_Strict):
+    position: Positive = Field(default=0.002, description="m")
+    orientation: Positive = Field(default=0.035, description="rad")
+    free_axis: Literal["x", "y", "z"] | None = Field(
+        default=None, description="tool axis that must match; rotation about it is free"
+    )
+
+
+class BoxIn(_Strict):
+    size: tuple[Positive, Positive, Positive]
+
+
+class CylinderIn(_Strict):
+    radius: Positive
+    length: Positive
+
+
+class SphereIn(_Strict):
+    radius: Positive
+
+
+class MeshIn(_Strict):
+    stl_base64: str = Field(min_length=1, max_length=MAX_MESH_BASE64_CHARS)
+    scale: Positive = 1.0
+
+    @field_validator("stl_base64")
+    @classmethod
+    def _readable(cls, value: str) -> str:
+        try:
+            parse_stl(base64.b64decode(value, validate=True))
+        except (binascii.Error, ValueError) as exc:
+            raise ValueError(f"not a base64-encoded STL mesh: {exc}") from None
+        return value
+
+    def triangles(self) -> Any:
+        return parse_stl(base64.b64decode(self.stl_base64)) * self.scale
+
+
+class ObstacleIn(_Strict):
+    name: str = Field(min_length=1, max_length=100)
+    box: BoxIn | None = None
+    cylinder: CylinderIn | None = None
+    sphere: SphereIn | None = None
+    mesh: MeshIn | None = None
+    pose: PoseIn = PoseIn()
+
+    @model_validator(mode="after")
+    def _one_shape(self) -> ObstacleIn:
+        given = [k for k in ("box", "cylinder", "sphere", "mesh") if getattr(self, k) is not None]
+        if len(given) != 1:
+            raise ValueError(f"give exactly one of box, cylinder, sphere, mesh (got {given})")
+        return self
+
+
+class PayloadIn(_Strict):
+    mass: Annotated[float, Field(ge=0, le=100, allow_inf_nan=False)] = 0.0
+    com: Vec3 = Field(default=(0.0, 0.0, 0.0), description="m, in the tool frame")
+
+
+Objective = Literal["count", "price", "mass"] | dict[str, Annotated[float, Field(ge=0)]]
+
+
+class Task(_Strict):
+    """A design task: where the arm stands, what its tool must follow, what is in the way."""
+
+    name: str = Field(default="task", min_length=1, max_length=100)
+    base: PoseIn = PoseIn()
+    end_effector: str = Field(min_length=1)
+    trajectories: tuple[TrajectoryIn, ...] = Field(min_length=1, max_length=MAX_TRAJECTORIES)
+    tolerance: ToleranceIn = ToleranceIn()
+    obstacles: tuple[ObstacleIn, ...] = Field(default=(), max_length=MAX_OBSTACLES)
+    payload: PayloadIn = PayloadIn()
+    objective: Objective = "count"
+
+    @model_validator(mode="after")
+    def _unique_names(self) -> Task:
+        for what, names in (
+            ("obstacle", [o.name for o in self.obstacles]),
+            ("trajectory", [t.name for t in self.trajectories]),
+        ):
+            seen: set[str] = set()
+            for n in names:
+                if n in seen:
+                    raise ValueError(f"{what} names must be unique: {n!r} appears twice")
+                seen.add(n)
+        return self
+
+
+def _problems(exc: ValidationError) -> list[FieldProblem]:
+    out = []
+    for err in exc.errors():
+        loc = [str(p) for p in err["loc"]]
+        # pydantic adds the union member or validator name; drop those that are not fields
+        loc = [p for p in loc if not p.startswith(("function-", "literal[", "dict["))]
+        msg = err["msg"].removeprefix("Value error, ")
+        out.append(FieldProblem(".".join(loc), msg))
+    return out
+
+
+def parse_task(data: Mapping[str, Any] | Any) -> Task:
+    """Validate task JSON (already decoded); raise `InvalidTask` naming each bad field."""
+    if not isinstance(data, Mapping):
+        raise InvalidTask([FieldProblem("", "a task is a JSON object")])
+    try:
+        return Task.model_validate(data)
+    except ValidationError as exc:
+        raise InvalidTask(_problems(exc)) from None
+
+
+def task_json_schema() -> dict[str, Any]:
+    """The JSON Schema of the task format."""
+    schema = Task.model_json_schema()
+    schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
+    schema["title"] = "armsynth task"
+    return schema
+
+
+__all__ = ["Task", "parse_task", "task_json_schema"]
