@@ -111,7 +111,8 @@ def _group_variants(parts: Mapping[str, Part]) -> dict[str, tuple[str, ...]]:
 
 def _load_json(path: Path, problems: list[FieldProblem]) -> object | None:
     try:
-        return json.loads(path.read_text(encoding="utf-8"))
+        data: object = json.loads(path.read_text(encoding="utf-8"))
+        return data
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         problems.append(FieldProblem(path.name, f"cannot read JSON: {exc}"))
         return None

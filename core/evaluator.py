@@ -270,8 +270,8 @@ def evaluate(
             reasons.append(
                 Reason(
                     ReasonCode.OVER_TORQUE,
-                    f"joint_{load.joint} ({load.part_id}) needs {load.max_torque_nm:.2f} N·m static "
-                    f"torque, above its continuous rating {load.continuous_torque_nm:g} N·m "
+                    f"joint_{load.joint} ({load.part_id}) needs {load.max_torque_nm:.2f} N·m "
+                    f"static torque, above its continuous rating {load.continuous_torque_nm:g} N·m "
                     f"({load.trajectory} frame {load.frame})",
                     trajectory=load.trajectory,
                     frames=(load.frame,),
@@ -324,8 +324,9 @@ def _trajectory_reasons(
             Reason(
                 ReasonCode.UNREACHABLE,
                 f"{len(unreached)} of {len(targets)} frames of {name!r} are out of reach "
-                f"(frames {_ranges(unreached)}; worst position error {worst.position_error_m:.4f} m, "
-                f"orientation error {worst.orientation_error_rad:.3f} rad)",
+                f"(frames {_ranges(unreached)}; worst position error "
+                f"{worst.position_error_m:.4f} m, orientation error "
+                f"{worst.orientation_error_rad:.3f} rad)",
                 trajectory=name,
                 frames=unreached,
             )
@@ -397,7 +398,8 @@ def _trajectory_reasons(
                         Reason(
                             ReasonCode.OVER_SPEED,
                             f"joint_{k + 1} ({parts[arm.joint_parts[k]].id}) must turn at up to "
-                            f"{speed[:, k].max():.2f} rad/s, above its {actuator.max_speed_rad_s:g} rad/s "
+                            f"{speed[:, k].max():.2f} rad/s, above its "
+                            f"{actuator.max_speed_rad_s:g} rad/s "
                             f"(frames {_ranges(fast)} of {name!r})",
                             trajectory=name,
                             frames=fast,
@@ -416,9 +418,9 @@ def _loads(
     for targets, branch in chosen:
         for fr, i in zip(branch.frames, branch.indices, strict=True):
             tau = np.abs(pin.computeGeneralizedGravity(arm.model, arm.data, np.array(fr.q_rad)))
-            for k in np.nonzero(tau > best)[0]:
-                best[k] = tau[k]
-                where[k] = (targets.name, i)
+            for j in np.flatnonzero(tau > best).tolist():
+                best[j] = tau[j]
+                where[j] = (targets.name, i)
     loads = []
     for k in range(arm.nq):
         part = parts[arm.joint_parts[k]]

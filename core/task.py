@@ -183,13 +183,16 @@ class Task(_Strict):
 
 
 def _problems(exc: ValidationError) -> list[FieldProblem]:
+    errors = exc.errors()
+    locs = [tuple(str(p) for p in e["loc"]) for e in errors]
     out = []
-    for err in exc.errors():
-        loc = [str(p) for p in err["loc"]]
-        # pydantic adds the union member or validator name; drop those that are not fields
-        loc = [p for p in loc if not p.startswith(("function-", "literal[", "dict["))]
-        msg = err["msg"].removeprefix("Value error, ")
-        out.append(FieldProblem(".".join(loc), msg))
+    for err, loc in zip(errors, locs, strict=True):
+        # a failed item makes its enclosing list "too short" as well: report the item only
+        if err["type"] == "too_short" and any(o[: len(loc)] == loc and o != loc for o in locs):
+            continue
+        # pydantic adds union members and validator names to locations; they are not fields
+        fields = [p for p in loc if not p.startswith(("function-", "literal[", "dict["))]
+        out.append(FieldProblem(".".join(fields), err["msg"].removeprefix("Value error, ")))
     return out
 
 

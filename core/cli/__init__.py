@@ -1,0 +1,1 @@
+"""Engine commands of the ``armsynth`` command line (evaluate, design, catalog)."""

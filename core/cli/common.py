@@ -1,0 +1,41 @@
+"""Shared pieces of the command line: reading JSON inputs, exit codes, error output."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+from core.errors import ArmsynthError, InvalidInput
+
+EXIT_OK = 0
+EXIT_FAILED = 1
+EXIT_BAD_INPUT = 2
+
+
+class BadInput(ArmsynthError):
+    """A command-line input cannot be read (missing file, not JSON)."""
+
+
+def read_json(path: str, what: str) -> Any:
+    """The decoded JSON of ``path`` (``-`` for standard input)."""
+    try:
+        text = sys.stdin.read() if path == "-" else Path(path).read_text(encoding="utf-8")
+    except OSError as exc:
+        raise BadInput(f"cannot read {what} file {path}: {exc.strerror}") from None
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise BadInput(f"{what} file {path} is not JSON: {exc}") from None
+
+
+def report_error(exc: ArmsynthError) -> int:
+    """Print an input error to standard error; return the bad-input exit code."""
+    if isinstance(exc, InvalidInput):
+        print(f"error: invalid {exc.what}:", file=sys.stderr)
+        for p in exc.problems:
+            print(f"  {p}", file=sys.stderr)
+    else:
+        print(f"error: {exc}", file=sys.stderr)
+    return EXIT_BAD_INPUT

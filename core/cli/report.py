@@ -1,0 +1,48 @@
+"""Readable text of an evaluation, for the terminal."""
+
+from __future__ import annotations
+
+import math
+
+from core.evaluation import Evaluation
+
+
+def _fmt(value: float, scale: float = 1.0, digits: int = 1) -> str:
+    return "-" if not math.isfinite(value) else f"{value * scale:.{digits}f}"
+
+
+def evaluation_text(ev: Evaluation, task_name: str) -> str:
+    """A few lines: the design, the verdict and its reasons, per-trajectory figures, loads."""
+    lines = [f"design   {ev.design}", f"task     {task_name}: {ev.frames_total} frames"]
+    if ev.ok:
+        lines.append("verdict  OK: the design does the task")
+    else:
+        lines.append(f"verdict  FAILS ({len(ev.reasons)} reason{'s' * (len(ev.reasons) != 1)})")
+        lines.extend(f"  - {r.code}: {r.message}" for r in ev.reasons)
+    for t in ev.trajectories:
+        reached = sum(1 for f in t.frames if f.reached)
+        worst_p = max((f.position_error_m for f in t.frames), default=0.0)
+        worst_o = max((f.orientation_error_rad for f in t.frames), default=0.0)
+        clear: dict[str, float] = {}
+        for f in t.frames:
+            for name, d in f.clearance_m:
+                clear[name] = min(clear.get(name, math.inf), d)
+        lines.append(
+            f"trajectory {t.name}: {reached}/{len(t.frames)} frames reached; worst error "
+            f"{_fmt(worst_p, 1000)} mm, {_fmt(worst_o, 1, 3)} rad; largest joint step "
+            f"{t.max_joint_step_rad:.3f} rad"
+        )
+        if t.max_joint_speed_rad_s is not None:
+            speeds = ", ".join(f"{v:.2f}" for v in t.max_joint_speed_rad_s)
+            lines.append(f"  joint speeds (rad/s): {speeds}")
+        if clear:
+            text = ", ".join(f"{k} {_fmt(v, 1000)} mm" for k, v in clear.items())
+            lines.append(f"  least clearance: {text}")
+    if ev.loads:
+        lines.append("static torque (N·m, with payload) / continuous rating:")
+        lines.extend(
+            f"  joint_{ld.joint} {ld.part_id}: {ld.max_torque_nm:.2f} / "
+            f"{ld.continuous_torque_nm:g}{'' if ld.ok else '  OVER'}"
+            for ld in ev.loads
+        )
+    return "\n".join(lines)

@@ -1,0 +1,69 @@
+"""The armsynth command line, run as a real process."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+from tests.helpers import ROOT
+
+KIT_05 = ROOT / "parts_catalog" / "hebi-x" / "kits" / "A-2085-05.json"
+KIT_03 = ROOT / "parts_catalog" / "hebi-x" / "kits" / "A-2085-03.json"
+PICK = ROOT / "examples" / "pick-place.json"
+
+
+def _run(*args: str, stdin: str | None = None) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "service.cli", *args],
+        capture_output=True,
+        text=True,
+        input=stdin,
+        cwd=ROOT,
+        timeout=120,
+        check=False,
+    )
+
+
+def test_evaluate_exits_0_when_the_design_does_the_task() -> None:
+    """Kit A-2085-05 does the pick-and-place example: exit 0, verdict OK."""
+    result = _run("evaluate", str(KIT_05), str(PICK))
+    assert result.returncode == 0, result.stderr
+    assert "verdict  OK" in result.stdout
+
+
+def test_evaluate_exits_1_and_says_why_when_it_does_not() -> None:
+    """Kit A-2085-03 cannot do it: exit 1 with the reason in the report."""
+    result = _run("evaluate", str(KIT_03), str(PICK))
+    assert result.returncode == 1
+    assert "unreachable" in result.stdout
+
+
+def test_evaluate_json_is_the_evaluation() -> None:
+    """--json prints the evaluation as JSON with its verdict."""
+    result = _run("evaluate", str(KIT_05), str(PICK), "--json")
+    data = json.loads(result.stdout)
+    assert data["ok"] is True and data["frames_total"] == 20
+
+
+def test_evaluate_exits_2_on_a_bad_design_naming_the_field() -> None:
+    """An actuator on an actuator: exit 2, field parts.2 named, no traceback."""
+    design = json.dumps({"parts": ["base-plate", "X5-4", "X5-9"]})
+    result = _run("evaluate", "-", str(PICK), stdin=design)
+    assert result.returncode == 2
+    assert "parts.2" in result.stderr and "Traceback" not in result.stderr
+
+
+def test_evaluate_exits_2_on_a_missing_file(tmp_path: Path) -> None:
+    """A task file that does not exist is a bad input, said plainly."""
+    result = _run("evaluate", str(KIT_05), str(tmp_path / "nope.json"))
+    assert result.returncode == 2
+    assert "cannot read task file" in result.stderr
+
+
+def test_catalog_show_lists_the_parts() -> None:
+    """catalog show hebi-x lists every actuator with its ratings."""
+    result = _run("catalog", "show", "hebi-x")
+    assert result.returncode == 0
+    assert "X8-16" in result.stdout and "peak 38 N·m" in result.stdout

@@ -1,0 +1,1 @@
+"""Worker processes: claim design jobs from the queue and run the engine."""
