@@ -146,6 +146,7 @@ class Evaluation:
     frames_reached: int
     frames_total: int
     design: str = ""
+    frames_evaluated: int = 0
     stats: dict[str, float] = field(default_factory=dict)
 
     def to_json(self) -> dict[str, Any]:
@@ -156,6 +157,7 @@ class Evaluation:
             "ik_error": _num(self.ik_error),
             "frames_reached": self.frames_reached,
             "frames_total": self.frames_total,
+            "frames_evaluated": self.frames_evaluated,
             "loads": [ld.to_json() for ld in self.loads],
             "trajectories": [t.to_json() for t in self.trajectories],
         }

@@ -55,6 +55,7 @@ class EvaluatorOptions:
     check_collisions: bool = True
     clearance: bool = True
     check_torque: bool = True
+    check_speed: bool = True
     frame_stride: int = 1
     stop_at_first_failure: bool = False
     distinct_solution_rad: float = 0.2
@@ -233,7 +234,12 @@ def evaluate(
     parts = design.parts(catalog)
     complete = design.is_complete(catalog)
     virtual = None if complete else prepared.end_effector
-    arm = build_arm(list(zip(parts, design.chain, strict=True)), prepared.context, virtual)
+    arm = build_arm(
+        list(zip(parts, design.chain, strict=True)),
+        prepared.context,
+        virtual,
+        with_geometry=options.check_collisions,
+    )
     all_parts: list[Part] = list(parts) + ([virtual] if virtual else [])
     run = _Run(arm, prepared, all_parts, options)
     built = time.perf_counter()
@@ -288,6 +294,7 @@ def evaluate(
         frames_reached=reached_total,
         frames_total=prepared.frame_count,
         design=design.one_line(catalog),
+        frames_evaluated=evaluated,
         stats={
             "build_s": built - started,
             "solve_s": finished - built,
@@ -384,7 +391,11 @@ def _trajectory_reasons(
                     joint=joint,
                 )
             )
-        if result.max_joint_speed_rad_s is not None and result.times_s is not None:
+        if (
+            run.options.check_speed
+            and result.max_joint_speed_rad_s is not None
+            and result.times_s is not None
+        ):
             dt = np.diff(np.array(result.times_s))
             speed = steps / dt[:, None]
             for k in range(arm.nq):

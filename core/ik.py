@@ -107,6 +107,9 @@ class IkSolver:
         done_o = self.tol_o * opt.converged_fraction
         lower, upper, limited = arm.lower_rad, arm.upper_rad, arm.limited.any()
         nq = arm.nq
+        if nq == 0:
+            p_err, o_err = self.errors(q_start, target)
+            return IkResult(q_start.copy(), p_err, o_err, 0)
         q = q_start.copy()
         best_q, best_p, best_o, best_w = q.copy(), math.inf, math.inf, math.inf
         e = np.empty(6)

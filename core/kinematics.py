@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 from core.catalog import Connection
 from core.parts import Box, Cylinder, Geometry, Mesh, Part, Sphere
 from core.stl import parse_stl
-from core.transforms import Matrix, rot_z
+from core.transforms import Matrix, pose_matrix, rot_z
 
 CONTINUOUS_LIMIT_RAD = 1e9  # stands for "no limit" in Pinocchio's bounds
 
@@ -109,6 +109,7 @@ class ArmModel:
     sphere_radius_m: NDArray[np.float64]
     pair_first: NDArray[np.int64]
     pair_second: NDArray[np.int64]
+    point_frames: tuple[int, ...] = ()
 
     @property
     def nq(self) -> int:
@@ -125,7 +126,19 @@ def _se3(matrix: Matrix) -> pin.SE3:
     return pin.SE3(np.ascontiguousarray(matrix[:3, :3]), np.ascontiguousarray(matrix[:3, 3]))
 
 
+_INERTIAS: dict[str, tuple[Part, pin.Inertia]] = {}
+
+
 def _inertia(part: Part) -> pin.Inertia:
+    cached = _INERTIAS.get(part.id)
+    if cached is not None and cached[0] is part:
+        return cached[1]
+    inertia = _make_inertia(part)
+    _INERTIAS[part.id] = (part, inertia)
+    return inertia
+
+
+def _make_inertia(part: Part) -> pin.Inertia:
     ixx, iyy, izz, ixy, ixz, iyz = part.inertial.inertia_kgm2
     tensor = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
     return pin.Inertia(part.inertial.mass_kg, np.array(part.inertial.com_m), tensor)
@@ -135,11 +148,16 @@ def build_arm(
     chain: Sequence[tuple[Part, Connection]],
     context: ArmContext,
     virtual_end_effector: Part | None = None,
+    points: Sequence[tuple[int, tuple[float, float, float]]] = (),
+    with_geometry: bool = True,
 ) -> ArmModel:
     """Build the chain (base first) into Pinocchio and coal.
 
     ``virtual_end_effector``: appended after the last part whatever its interfaces, to
-    score a partial design with the task's tool point and geometry.
+    score a partial design with the task's tool point and geometry. ``points``: (chain
+    index, point in that part's frame, m) pairs that get frames ``point_<k>``, in
+    ``ArmModel.point_frames``. ``with_geometry``: build the collision model (skip it
+    when no collision will be checked).
     """
     model = pin.Model()
     model.name = "arm"
@@ -156,24 +174,36 @@ def build_arm(
     upper: list[float] = []
     tool_frame = flange_frame = -1
     joint_frame = 0  # frame index of the current joint (0: the universe frame)
+    point_frames: list[int] = [-1] * len(points)
     for index, (part, connection) in enumerate(items):
         if index > 0 and connection.orientation_deg != 0.0:
             here = here.copy()
             here[:3, :3] = here[:3, :3] @ rot_z(np.radians(connection.orientation_deg))
         part_in_joint = here
+        for k, (point_index, xyz) in enumerate(points):
+            if point_index == index:
+                placement = part_in_joint.copy()
+                placement[:3, 3] = part_in_joint[:3, :3] @ np.array(xyz) + part_in_joint[:3, 3]
+                placement[:3, :3] = np.eye(3)
+                point_frames[k] = model.addFrame(
+                    pin.Frame(
+                        f"point_{k}", joint, joint_frame, _se3(placement), pin.FrameType.OP_FRAME
+                    )
+                )
         if part.inertial.mass_kg > 0:
             model.appendBodyToJoint(joint, _inertia(part), _se3(part_in_joint))
-        for g_index, geom in enumerate(part.geometry):
-            _add_geometry(geometry, f"{index}:{part.id}:{g_index}", joint, part_in_joint, geom)
-            geometry_parts.append(index)
-            geometry_joint.append(joint)
+        if with_geometry:
+            for g_index, geom in enumerate(part.geometry):
+                _add_geometry(geometry, f"{index}:{part.id}:{g_index}", joint, part_in_joint, geom)
+                geometry_parts.append(index)
+                geometry_joint.append(joint)
         if part.actuator is not None:
             a = part.actuator
             limits = a.position_limits_rad or (-CONTINUOUS_LIMIT_RAD, CONTINUOUS_LIMIT_RAD)
             joint = model.addJoint(
                 joint,
                 pin.JointModelRZ(),
-                _se3(part_in_joint @ a.joint_pose.matrix()),
+                _se3(part_in_joint @ pose_matrix(a.joint_pose)),
                 f"joint_{len(joint_parts) + 1}",
                 np.array([a.peak_torque_nm]),
                 np.array([a.max_speed_rad_s]),
@@ -185,7 +215,7 @@ def build_arm(
             lower.append(limits[0])
             upper.append(limits[1])
             assert part.output is not None
-            here = part.output.pose.matrix()
+            here = pose_matrix(part.output.pose)
         elif part.tool_pose is not None:
             frame_parent = joint_frame
             flange_frame = model.addFrame(
@@ -193,7 +223,7 @@ def build_arm(
                     "flange", joint, frame_parent, _se3(part_in_joint), pin.FrameType.OP_FRAME
                 )
             )
-            tool_in_joint = part_in_joint @ part.tool_pose.matrix()
+            tool_in_joint = part_in_joint @ pose_matrix(part.tool_pose)
             tool_frame = model.addFrame(
                 pin.Frame("tool0", joint, frame_parent, _se3(tool_in_joint), pin.FrameType.OP_FRAME)
             )
@@ -204,9 +234,9 @@ def build_arm(
                 model.appendBodyToJoint(joint, inertia, _se3(tool_in_joint))
         else:
             assert part.output is not None
-            here = part_in_joint @ part.output.pose.matrix()
+            here = part_in_joint @ pose_matrix(part.output.pose)
     n_arm = len(geometry_parts)
-    for obstacle in context.obstacles:
+    for obstacle in context.obstacles if with_geometry else ():
         obj = pin.GeometryObject(
             f"obstacle:{obstacle.name}", 0, _se3(obstacle.pose_in_world), obstacle.shape
         )
@@ -220,7 +250,8 @@ def build_arm(
                 continue
             self_pairs.append(len(geometry.collisionPairs))
             geometry.addCollisionPair(pin.CollisionPair(a_, b_))
-    for o in range(len(context.obstacles)):
+    obstacles = context.obstacles if with_geometry else ()
+    for o in range(len(obstacles)):
         for a_ in range(n_arm):
             if geometry_parts[a_] == 0:  # the base is mounted on the environment
                 continue
@@ -247,8 +278,8 @@ def build_arm(
         tool_frame=tool_frame,
         flange_frame=flange_frame,
         joint_parts=tuple(joint_parts),
-        geometry_parts=tuple(geometry_parts) + (-1,) * len(context.obstacles),
-        obstacle_names=tuple(o.name for o in context.obstacles),
+        geometry_parts=tuple(geometry_parts) + (-1,) * len(obstacles),
+        obstacle_names=tuple(o.name for o in obstacles),
         obstacle_pairs=tuple(obstacle_pairs),
         self_pairs=tuple(self_pairs),
         lower_rad=lower_a,
@@ -259,6 +290,7 @@ def build_arm(
         sphere_radius_m=np.array(radii, dtype=np.float64),
         pair_first=np.array(firsts, dtype=np.int64),
         pair_second=np.array(seconds, dtype=np.int64),
+        point_frames=tuple(point_frames),
     )
 
 
@@ -288,7 +320,7 @@ def colliding_pairs(arm: ArmModel, q: NDArray[np.float64]) -> list[int]:
 def _add_geometry(
     geometry: pin.GeometryModel, name: str, joint: int, part_in_joint: Matrix, geom: Geometry
 ) -> None:
-    placement = _se3(part_in_joint @ geom.pose.matrix())
+    placement = _se3(part_in_joint @ pose_matrix(geom.pose))
     obj = pin.GeometryObject(name, joint, placement, coal_shape(geom.shape))
     geometry.addGeometryObject(obj)
 

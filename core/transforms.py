@@ -127,3 +127,16 @@ class Pose:
 
 
 IDENTITY = Pose()
+
+_MATRICES: dict[Pose, Matrix] = {}
+
+
+def pose_matrix(pose: Pose) -> Matrix:
+    """``pose.matrix()``, computed once per distinct pose; the array is read-only."""
+    cached = _MATRICES.get(pose)
+    if cached is None:
+        cached = pose.matrix()
+        cached.flags.writeable = False
+        if len(_MATRICES) < 100_000:
+            _MATRICES[pose] = cached
+    return cached

@@ -1,0 +1,302 @@
+"""Batched damped least-squares IK over many chains at once (structure of arrays).
+
+The search scores all children of a node together: they share their joint count, so
+their kinematics stack into arrays. A chain of n revolute joints about z is
+
+    tool_in_world(q) = A_0 · Rz(q_1) · A_1 · … · Rz(q_n) · A_n
+
+with fixed transforms A_k (4x4). Forward kinematics, Jacobians (world-aligned, at the
+tool point), errors and Levenberg-Marquardt steps run in numpy over the whole batch,
+with the same error measure, damping, stopping rules and step bound as `core.ik`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from core.catalog import Connection
+from core.ik import IkOptions
+from core.parts import Part
+from core.targets import Targets
+from core.transforms import Matrix, pose_matrix, rot_z
+
+Array = NDArray[np.float64]
+AXES = {"x": 0, "y": 1, "z": 2}
+
+
+def chain_transforms(
+    parts: Sequence[tuple[Part, Connection]], base_in_world: Matrix
+) -> tuple[Array, Array, Array]:
+    """Fixed transforms A_0..A_n (n+1, 4, 4) of a chain ending in a tool, and its limits.
+
+    The last part must carry a tool point (an end effector, real or virtual).
+    """
+    fixed: list[Array] = []
+    lower: list[float] = []
+    upper: list[float] = []
+    here = np.array(base_in_world, dtype=np.float64)
+    for index, (part, connection) in enumerate(parts):
+        if index > 0 and connection.orientation_deg != 0.0:
+            here = here.copy()
+            here[:3, :3] = here[:3, :3] @ rot_z(math.radians(connection.orientation_deg))
+        if part.actuator is not None:
+            fixed.append(here @ pose_matrix(part.actuator.joint_pose))
+            limits = part.actuator.position_limits_rad or (-math.inf, math.inf)
+            lower.append(limits[0])
+            upper.append(limits[1])
+            assert part.output is not None
+            here = pose_matrix(part.output.pose)
+        elif part.tool_pose is not None:
+            here = here @ pose_matrix(part.tool_pose)
+            break
+        else:
+            assert part.output is not None
+            here = here @ pose_matrix(part.output.pose)
+    fixed.append(here)
+    return np.array(fixed), np.array(lower), np.array(upper)
+
+
+def forward(fixed: Array, q: Array) -> tuple[Array, Array, Array]:
+    """Tool frames (B, 4, 4), joint axes (B, n, 3) and joint origins (B, n, 3), world."""
+    n = q.shape[1]
+    frame = fixed[:, 0]
+    axes = np.empty((len(q), n, 3))
+    origins = np.empty((len(q), n, 3))
+    for k in range(n):
+        axes[:, k] = frame[:, :3, 2]
+        origins[:, k] = frame[:, :3, 3]
+        c = np.cos(q[:, k])[:, None]
+        s = np.sin(q[:, k])[:, None]
+        turned = frame.copy()
+        turned[:, :3, 0] = c * frame[:, :3, 0] + s * frame[:, :3, 1]
+        turned[:, :3, 1] = c * frame[:, :3, 1] - s * frame[:, :3, 0]
+        frame = turned @ fixed[:, k + 1]
+    return frame, axes, origins
+
+
+def _cross(a: Array, b: Array) -> Array:
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    return out
+
+
+def _log3(rotation: Array) -> Array:
+    """Rotation vectors (B, 3) of rotations (B, 3, 3), robust near 0 and π."""
+    r = rotation
+    cos = np.clip((r[:, 0, 0] + r[:, 1, 1] + r[:, 2, 2] - 1.0) / 2.0, -1.0, 1.0)
+    angle = np.arccos(cos)
+    v = np.stack([r[:, 2, 1] - r[:, 1, 2], r[:, 0, 2] - r[:, 2, 0], r[:, 1, 0] - r[:, 0, 1]], 1)
+    sin = np.sin(angle)
+    factor = np.where(angle < 1e-6, 0.5, angle / np.where(sin > 1e-9, 2.0 * sin, 1.0))
+    out = v * factor[:, None]
+    near_pi = angle > math.pi - 1e-3
+    if near_pi.any():
+        for i in np.flatnonzero(near_pi):
+            diag = np.sqrt(np.clip((np.diag(r[i]) + 1.0) / 2.0, 0.0, None))
+            k = int(np.argmax(diag))
+            axis = r[i][:, k] + np.eye(3)[k]
+            out[i] = axis / np.linalg.norm(axis) * angle[i]
+    return out
+
+
+@dataclass(frozen=True, slots=True)
+class BatchSolve:
+    """Solutions for a batch: joint values (B, n) rad, errors (B,) m and rad."""
+
+    q_rad: Array
+    position_error_m: Array
+    orientation_error_rad: Array
+    iterations: int
+
+
+class BatchIk:
+    """LM over a batch of chains with a common joint count; see `core.ik` for the rules."""
+
+    def __init__(
+        self,
+        fixed: Array,
+        lower: Array,
+        upper: Array,
+        options: IkOptions,
+        position_tolerance_m: float,
+        orientation_tolerance_rad: float,
+        free_axis: str | None,
+    ) -> None:
+        self.fixed = fixed
+        self.lower = lower
+        self.upper = upper
+        self.limited = bool(np.isfinite(lower).any() or np.isfinite(upper).any())
+        self.options = options
+        self.tol_p = position_tolerance_m
+        self.tol_o = orientation_tolerance_rad
+        self.axis = AXES[free_axis] if free_axis else None
+
+    def errors(self, tool: Array, target: Array) -> tuple[Array, Array, Array]:
+        """Error 6-vectors (B, 6, unweighted), position (B,) m and orientation (B,) rad."""
+        e = np.empty((len(tool), 6))
+        e[:, :3] = target[:, :3, 3] - tool[:, :3, 3]
+        if self.axis is None:
+            e[:, 3:] = _log3(target[:, :3, :3] @ np.transpose(tool[:, :3, :3], (0, 2, 1)))
+            o_err = np.linalg.norm(e[:, 3:], axis=1)
+        else:
+            a = tool[:, :3, self.axis]
+            b = target[:, :3, self.axis]
+            cross = _cross(a, b)
+            s = np.linalg.norm(cross, axis=1)
+            o_err = np.arctan2(s, np.einsum("bi,bi->b", a, b))
+            scale = np.where(s > 1e-12, o_err / np.where(s > 1e-12, s, 1.0), 0.0)
+            e[:, 3:] = cross * scale[:, None]
+            flipped = (s <= 1e-12) & (o_err > 1.0)
+            if flipped.any():  # antiparallel: turn about any normal to the tool axis
+                helper = np.where(
+                    np.abs(a[:, :1]) < 0.9, np.array([[1.0, 0, 0]]), np.array([[0, 1.0, 0]])
+                )
+                normal = _cross(a, helper)
+                normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+                e[flipped, 3:] = normal[flipped] * o_err[flipped, None]
+        return e, np.linalg.norm(e[:, :3], axis=1), o_err
+
+    def solve(self, rows: Array, target: Array, q_start: Array, max_iterations: int) -> BatchSolve:
+        """Solve chains ``rows`` (indices into the batch) to targets (B, 4, 4)."""
+        opt = self.options
+        w = opt.orientation_weight_m_per_rad
+        fixed = self.fixed[rows]
+        lower, upper = self.lower[rows], self.upper[rows]
+        q = q_start.copy()
+        count, n = q.shape
+        best_q = q.copy()
+        best_w = np.full(count, np.inf)
+        best_p = np.full(count, np.inf)
+        best_o = np.full(count, np.inf)
+        previous = np.full(count, np.inf)
+        active = np.ones(count, dtype=bool)
+        done_p = self.tol_p * opt.converged_fraction
+        done_o = self.tol_o * opt.converged_fraction
+        if n == 0:
+            tool, _, _ = forward(fixed, q)
+            _, p_err, o_err = self.errors(tool, target)
+            return BatchSolve(q, p_err, o_err, 0)
+        eye = np.eye(n)
+        iterations = 0
+        for iterations in range(1, max_iterations + 1):
+            idx = np.flatnonzero(active)
+            tool, axes, origins = forward(fixed[idx], q[idx])
+            e, p_err, o_err = self.errors(tool, target[idx])
+            weighted = p_err + w * o_err
+            better = weighted < best_w[idx]
+            upd = idx[better]
+            best_q[upd], best_w[upd] = q[upd], weighted[better]
+            best_p[upd], best_o[upd] = p_err[better], o_err[better]
+            stop = (p_err <= done_p) & (o_err <= done_o)
+            if iterations > 2:
+                stop |= weighted > previous[idx] * (1.0 - opt.min_improvement)
+            previous[idx] = weighted
+            active[idx[stop]] = False
+            go = ~stop
+            if not go.any():
+                break
+            idx, e, axes, origins, tool = idx[go], e[go], axes[go], origins[go], tool[go]
+            jac = np.empty((len(idx), 6, n))
+            jac[:, :3, :] = np.transpose(_cross(axes, tool[:, None, :3, 3] - origins), (0, 2, 1))
+            jac[:, 3:, :] = np.transpose(axes, (0, 2, 1)) * w
+            if self.axis is not None:
+                a = tool[:, :3, self.axis]
+                jac[:, 3:, :] -= a[:, :, None] * np.einsum("bi,bij->bj", a, jac[:, 3:, :])[:, None]
+            e[:, 3:] *= w
+            hessian = np.transpose(jac, (0, 2, 1)) @ jac
+            damping = 0.5 * np.einsum("bi,bi->b", e, e) + opt.damping
+            hessian += damping[:, None, None] * eye
+            gradient = np.einsum("bij,bi->bj", jac, e)
+            step = np.linalg.solve(hessian, gradient[:, :, None])[:, :, 0]
+            biggest = np.abs(step).max(axis=1)
+            scale = np.where(
+                biggest > opt.max_step_rad, opt.max_step_rad / np.maximum(biggest, 1e-300), 1.0
+            )
+            q[idx] += step * scale[:, None]
+            if self.limited:
+                q[idx] = np.clip(q[idx], lower[idx], upper[idx])
+        return BatchSolve(best_q, best_p, best_o, iterations)
+
+
+@dataclass(frozen=True, slots=True)
+class QuickScore:
+    """A chain's score on the sampled frames: mean weighted error (m, with rad weighed
+    by the orientation weight), and how many sampled frames are within tolerance."""
+
+    ik_error: float
+    frames_reached: int
+    frames_evaluated: int
+
+    @property
+    def all_reached(self) -> bool:
+        return self.frames_reached == self.frames_evaluated
+
+
+def quick_scores(
+    chains: Sequence[Sequence[tuple[Part, Connection]]],
+    base_in_world: Matrix,
+    trajectories: Sequence[Targets],
+    options: IkOptions,
+    tolerance: tuple[float, float, str | None],
+    seeds: int = 2,
+    seed: int = 0,
+    frame_stride: int = 4,
+) -> list[QuickScore]:
+    """Scores of chains that share their joint count, on every ``frame_stride``-th frame.
+
+    Per trajectory, the first frame is solved from ``seeds`` starts (q = 0, then uniform
+    in [-π, π] from ``seed``); the best start is followed frame to frame.
+    """
+    if not chains:
+        return []
+    built = [chain_transforms(c, base_in_world) for c in chains]
+    n = len(built[0][1])
+    if any(len(b[1]) != n for b in built):
+        raise ValueError("quick_scores takes chains of one joint count")
+    fixed = np.array([b[0] for b in built])
+    lower = np.array([b[1] for b in built]).reshape(len(chains), n)
+    upper = np.array([b[2] for b in built]).reshape(len(chains), n)
+    solver = BatchIk(fixed, lower, upper, options, *tolerance)
+    w = options.orientation_weight_m_per_rad
+    count = len(chains)
+    error_sum = np.zeros(count)
+    reached = np.zeros(count, dtype=np.int64)
+    evaluated = 0
+    rng = np.random.default_rng(seed)
+    starts = [np.zeros(n)] + [rng.uniform(-math.pi, math.pi, n) for _ in range(seeds - 1)]
+    for targets in trajectories:
+        frames = list(range(0, len(targets), frame_stride))
+        if frames[-1] != len(targets) - 1:
+            frames.append(len(targets) - 1)
+        evaluated += len(frames)
+        first = targets.tool_in_world[frames[0]]
+        rows = np.tile(np.arange(count), len(starts))
+        q0 = np.repeat(np.array(starts), count, axis=0)
+        q0 = np.clip(q0, lower[rows], upper[rows])
+        sol = solver.solve(
+            rows, np.broadcast_to(first, (len(rows), 4, 4)), q0, options.first_frame_iterations
+        )
+        ok = (sol.position_error_m <= solver.tol_p) & (sol.orientation_error_rad <= solver.tol_o)
+        rank = sol.position_error_m + w * sol.orientation_error_rad - ok * 1e6
+        pick = np.argmin(rank.reshape(len(starts), count), axis=0) * count + np.arange(count)
+        q = sol.q_rad[pick]
+        p_err, o_err = sol.position_error_m[pick], sol.orientation_error_rad[pick]
+        rows = np.arange(count)
+        for position in range(len(frames)):
+            if position:
+                target = np.broadcast_to(targets.tool_in_world[frames[position]], (count, 4, 4))
+                sol = solver.solve(rows, target, q, options.max_iterations)
+                q, p_err, o_err = sol.q_rad, sol.position_error_m, sol.orientation_error_rad
+            error_sum += p_err + w * o_err
+            reached += (p_err <= solver.tol_p) & (o_err <= solver.tol_o)
+    return [
+        QuickScore(float(error_sum[i] / evaluated), int(reached[i]), evaluated)
+        for i in range(count)
+    ]

@@ -1,0 +1,474 @@
+"""The design search: a greedy dive for an early design, then focal A* below its cost.
+
+The tree: the root is a base; a child appends parts by the connection rules. Each edge
+is a *macro step* of up to ``max_connectors_in_row`` passive parts (brackets, links)
+and then one actuator, so that every scored node has a joint more than its parent: a
+bracket alone adds no motion, and its IK error says nothing of its worth. The designs
+at the leaves are the same as with one part per edge, and costs add up the same way.
+Actuators are represented by one member of their variant group (see
+`core.search.variants`). When a design can take the task's end effector directly, that
+completion is goal-checked at once; the design's f then bounds the rest of its subtree
+(at least one more part).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import heapq
+import itertools
+import logging
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from core.batch_ik import QuickScore, quick_scores
+from core.catalog import Catalog, Connection
+from core.design import Design
+from core.evaluation import Evaluation
+from core.evaluator import EvaluatorOptions, evaluate
+from core.parts import PartKind
+from core.prepared import PreparedTask, prepare
+from core.search.costs import CostModel, build_cost_model, part_cost, part_length_m
+from core.search.options import SearchOptions
+from core.search.result import SearchProgress, SearchResult, SearchStatus
+from core.search.variants import assign_variants
+from core.task import Task
+
+log = logging.getLogger(__name__)
+
+ProgressCallback = Callable[[SearchProgress], bool | None]
+
+
+@dataclass(frozen=True, slots=True)
+class _Node:
+    """A partial design and its figures; the search's sets refer to nodes by index."""
+
+    design: Design
+    g: float
+    f: float
+    score: float
+    reach_m: float
+    dof: int
+    frames_reached: int
+
+
+class _Search:
+    def __init__(
+        self, prepared: PreparedTask, options: SearchOptions, progress: ProgressCallback | None
+    ) -> None:
+        self.prepared = prepared
+        self.catalog: Catalog = prepared.catalog
+        self.options = options
+        self.report = progress
+        self.quick_options = dataclasses.replace(options.quick, seed=options.seed)
+        self.goal = dataclasses.replace(options.goal, seed=options.seed, check_speed=False)
+        self.ee = prepared.end_effector
+        self.objective = prepared.task.objective
+        catalog = self.catalog
+        members: dict[str, tuple[str, ...]] = {}
+        self.representative: dict[str, str] = {}
+        for part in catalog:
+            if part.kind == PartKind.END_EFFECTOR:
+                continue
+            group = catalog.variant_groups.get(part.id, (part.id,))
+            rep = group[0]
+            self.representative[part.id] = rep
+            members[rep] = group
+        self.costs: CostModel = build_cost_model(catalog, self.objective, self.ee, members)
+        self.members = members
+        self.started = time.perf_counter()
+        self.nodes: list[_Node] = []
+        self.closed: set[int] = set()
+        self.seen: set[Design] = set()
+        self.counter = itertools.count()
+        self.open_f: list[tuple[float, int, int]] = []
+        self.open_score: list[tuple[float, float, int, int]] = []
+        self.pending: list[tuple[float, int, int]] = []
+        self.focal: list[tuple[float, float, int, int]] = []
+        self.greedy = options.greedy_evaluations > 0
+        self.expanded = 0
+        self.evaluations = 0
+        self.best: tuple[Design, float] | None = None
+        self.first_found_s: float | None = None
+        self.history: list[tuple[float, float]] = []
+        self.closest: int | None = None
+        self.last_report = -math.inf
+        self.children_cache: dict[str, tuple[Connection, ...]] = {}
+        base_targets = []
+        for targets in prepared.targets:
+            base_targets.append(targets.tool_in_world[:, :3, 3])
+        self.target_points = np.concatenate(base_targets)
+
+    # -- bookkeeping ----------------------------------------------------------------------
+    def elapsed(self) -> float:
+        return time.perf_counter() - self.started
+
+    def lowest_open_f(self) -> float:
+        while self.open_f and self.open_f[0][2] in self.closed:
+            heapq.heappop(self.open_f)
+        return self.open_f[0][0] if self.open_f else math.inf
+
+    def lower_bound(self) -> float:
+        best = self.best[1] if self.best else math.inf
+        return min(best, self.lowest_open_f())
+
+    def progress(self) -> SearchProgress:
+        best = self.best[1] if self.best else math.inf
+        lower = self.lower_bound()
+        return SearchProgress(
+            expanded=self.expanded,
+            generated=len(self.nodes),
+            evaluations=self.evaluations,
+            lower_bound=lower,
+            best_cost=best,
+            gap=best - lower if self.best else math.inf,
+            elapsed_s=self.elapsed(),
+            best_design=self.best[0].one_line(self.catalog) if self.best else "",
+        )
+
+    def maybe_report(self, force: bool = False) -> bool:
+        """Report progress at a bounded rate; True when the callback asks to stop."""
+        now = self.elapsed()
+        if self.report is None or (
+            not force and now - self.last_report < self.options.progress_interval_s
+        ):
+            return False
+        self.last_report = now
+        return bool(self.report(self.progress()))
+
+    # -- the tree -----------------------------------------------------------------------------
+    def children(self, design: Design) -> tuple[Connection, ...]:
+        last = design.chain[-1].part_id
+        if last not in self.children_cache:
+            out: list[Connection] = []
+            for c in self.catalog.children(self.catalog.part(last)):
+                part = self.catalog.part(c.part_id)
+                if part.kind in (PartKind.END_EFFECTOR, PartKind.BASE):
+                    continue
+                conn = Connection(self.representative[c.part_id], c.orientation_deg)
+                if conn not in out:
+                    out.append(conn)
+            self.children_cache[last] = tuple(out)
+        return self.children_cache[last]
+
+    def takes_end_effector(self, part_id: str) -> bool:
+        part = self.catalog.part(part_id)
+        return self.catalog.connection_problem(part, self.ee, 0.0) is None
+
+    def reach_bound(self, reach_m: float, base_point: np.ndarray) -> tuple[float, int]:
+        """(cost, parts) at least needed to lengthen the arm to the farthest target."""
+        farthest = float(np.linalg.norm(self.target_points - base_point, axis=1).max())
+        missing = farthest - reach_m - self.costs.tool_length_m
+        if missing <= 1e-9:
+            return 0.0, 0
+        return missing * self.costs.cost_per_m, math.ceil(missing * self.costs.parts_per_m - 1e-9)
+
+    # -- evaluations ----------------------------------------------------------------------
+    def evaluate(self, design: Design, options: EvaluatorOptions) -> Evaluation:
+        self.evaluations += 1
+        return evaluate(design, self.prepared, options)
+
+    def goal_check(self, complete: Design) -> None:
+        ev = self.evaluate(complete, self.goal)
+        if not ev.ok:
+            return
+        paths = [np.array([f.q_rad for f in t.frames]) for t in ev.trajectories]
+        speeds = None
+        timed = [t.max_joint_speed_rad_s for t in ev.trajectories if t.max_joint_speed_rad_s]
+        if timed:
+            speeds = np.max(np.array(timed), axis=0)
+        choice = assign_variants(
+            complete,
+            self.catalog,
+            self.prepared.context,
+            paths,
+            speeds,
+            lambda pid: part_cost(self.catalog.part(pid), self.objective),
+        )
+        if choice.design is None:
+            log.debug("variants", extra={"action": "variants_infeasible", "why": choice.reason})
+            return
+        if self.best is None or choice.cost < self.best[1] - 1e-9:
+            self.best = (choice.design, choice.cost)
+            now = self.elapsed()
+            self.history.append((now, choice.cost))
+            if self.first_found_s is None:
+                self.first_found_s = now
+            log.info(
+                "incumbent %s cost %.4g",
+                choice.design.one_line(self.catalog),
+                choice.cost,
+                extra={"action": "incumbent", "cost": choice.cost},
+            )
+
+    def quick(self, designs: list[Design]) -> list[QuickScore]:
+        """Quick scores of designs of one joint count, in one batch (virtual end effector)."""
+        if not designs:
+            return []
+        self.evaluations += len(designs)
+        chains = []
+        for d in designs:
+            chain = list(zip(d.parts(self.catalog), d.chain, strict=True))
+            chain.append((self.ee, Connection(self.ee.id)))
+            chains.append(chain)
+        tol = self.prepared.task.tolerance
+        q = self.quick_options
+        return quick_scores(
+            chains,
+            self.prepared.context.base_in_world,
+            self.prepared.targets,
+            q.ik,
+            (tol.position, tol.orientation, tol.free_axis),
+            seeds=q.seeds,
+            seed=q.seed,
+            frame_stride=q.frame_stride,
+        )
+
+    def admit(
+        self,
+        design: Design,
+        score: QuickScore,
+        g: float,
+        reach_m: float,
+        dof: int,
+        base_point: np.ndarray,
+    ) -> None:
+        """Goal-check a design's direct completion, bound its subtree, and open it."""
+        last = design.chain[-1].part_id
+        direct = self.takes_end_effector(last)
+        if direct and score.all_reached and len(design) + 1 <= self.options.max_parts:
+            self.goal_check(design.append(Connection(self.ee.id)))
+        if (
+            self.catalog.part(last).actuator is None
+            and design.dof(self.catalog) == dof
+            and len(design) > 1
+        ):
+            return  # a connector-ending prefix: checked for completion only
+        extra = 1 if direct else 0
+        h_struct = self.costs.finish[(last, extra)]
+        parts_struct = self.costs.finish_parts[(last, extra)]
+        h_reach, parts_reach = self.reach_bound(reach_m, base_point)
+        h = max(h_struct, self.costs.end_effector_cost + h_reach)
+        node = _Node(design, g, g + h, score.ik_error, reach_m, dof, score.frames_reached)
+        index = len(self.nodes)
+        self.nodes.append(node)
+        if self.closest is None or (node.frames_reached, -node.score) > (
+            self.nodes[self.closest].frames_reached,
+            -self.nodes[self.closest].score,
+        ):
+            self.closest = index
+        if len(design) + max(parts_struct, parts_reach + 1) > self.options.max_parts:
+            self.closed.add(index)
+            return
+        if not math.isfinite(node.f) or (self.best and node.f >= self.best[1] - 1e-9):
+            self.closed.add(index)
+            return
+        tie = next(self.counter)
+        heapq.heappush(self.open_f, (node.f, tie, index))
+        if self.greedy:
+            heapq.heappush(self.open_score, (node.score, node.f, tie, index))
+        else:
+            heapq.heappush(self.pending, (node.f, tie, index))
+
+    def expand(self, index: int) -> None:
+        node = self.nodes[index]
+        self.closed.add(index)
+        self.expanded += 1
+        base_point = self.base_point(node.design)
+        steps: list[tuple[Design, float, float, int]] = []
+        self.collect(node.design, node.g, node.reach_m, node.dof, 0, steps)
+        by_dof: dict[int, list[tuple[Design, float, float, int]]] = {}
+        for step in steps:
+            by_dof.setdefault(step[0].dof(self.catalog), []).append(step)
+        for group in by_dof.values():
+            scores = self.quick([d for d, _, _, _ in group])
+            for (design, g, reach, dof), score in zip(group, scores, strict=True):
+                self.admit(design, score, g, reach, dof, base_point)
+
+    def collect(
+        self,
+        design: Design,
+        g: float,
+        reach_m: float,
+        dof: int,
+        connectors: int,
+        out: list[tuple[Design, float, float, int]],
+    ) -> None:
+        """Macro steps below ``design`` (connectors, then an actuator) and, among the
+        connector-ending prefixes, those that can take the end effector."""
+        for conn in self.children(design):
+            part = self.catalog.part(conn.part_id)
+            child = design.append(conn)
+            if len(child) + 1 > self.options.max_parts or child in self.seen:
+                continue
+            cost = g + self.costs.cost(conn.part_id)
+            reach = reach_m + part_length_m(part)
+            if part.actuator is not None:
+                if dof + 1 <= self.options.max_dof:
+                    self.seen.add(child)
+                    out.append((child, cost, reach, dof + 1))
+            elif connectors < self.options.max_connectors_in_row:
+                self.seen.add(child)
+                if self.takes_end_effector(conn.part_id):
+                    out.append((child, cost, reach, dof))
+                self.collect(child, cost, reach, dof, connectors + 1, out)
+
+    def base_point(self, design: Design) -> np.ndarray:
+        base = self.catalog.part(design.chain[0].part_id)
+        point = self.prepared.context.base_in_world @ base.output_in_part().matrix()
+        return np.asarray(point[:3, 3])
+
+    # -- selection --------------------------------------------------------------------------
+    def select(self) -> int | None:
+        """The next node to expand, or None when no open node remains."""
+        if self.greedy:
+            while self.open_score:
+                _, _, _, index = heapq.heappop(self.open_score)
+                if index not in self.closed:
+                    return index
+            return None
+        f_min = self.lowest_open_f()
+        if not math.isfinite(f_min):
+            return None
+        bound = f_min * (1.0 + self.options.epsilon) + 1e-9
+        while self.pending and self.pending[0][0] <= bound:
+            f, tie, index = heapq.heappop(self.pending)
+            if index not in self.closed:
+                heapq.heappush(self.focal, (self.nodes[index].score, f, tie, index))
+        while self.focal:
+            score, f, tie, index = heapq.heappop(self.focal)
+            if index in self.closed:
+                continue
+            if f > bound:  # the bound fell since it was moved here
+                heapq.heappush(self.pending, (f, tie, index))
+                continue
+            return index
+        return None
+
+    def end_greedy(self) -> None:
+        self.greedy = False
+        self.open_score = []
+        for f, tie, index in self.open_f:
+            if index not in self.closed:
+                heapq.heappush(self.pending, (f, tie, index))
+
+    # -- the loop ----------------------------------------------------------------------------
+    def run(self) -> SearchResult:
+        opt = self.options
+        for base in self.catalog.of_kind(PartKind.BASE):
+            design = Design((Connection(base.id),))
+            self.seen.add(design)
+            (score,) = self.quick([design])
+            self.admit(design, score, 0.0, part_length_m(base), 0, self.base_point(design))
+        status: SearchStatus | None = None
+        while True:
+            if self.greedy and (
+                self.best is not None or self.evaluations >= opt.greedy_evaluations
+            ):
+                self.end_greedy()
+            if self.maybe_report():
+                status = SearchStatus.CANCELLED
+                break
+            lower = self.lowest_open_f()
+            if self.best is not None and self.best[1] <= lower * (1 + opt.epsilon) + 1e-9:
+                status = SearchStatus.OPTIMAL
+                break
+            if self.elapsed() >= opt.time_limit_s or self.expanded >= opt.max_expansions:
+                break
+            index = self.select()
+            if index is None:
+                if self.greedy:
+                    self.end_greedy()
+                    continue
+                status = SearchStatus.OPTIMAL if self.best else SearchStatus.NOT_FOUND
+                break
+            if self.best is not None and self.nodes[index].f >= self.best[1] - 1e-9:
+                self.closed.add(index)
+                continue
+            self.expand(index)
+        return self.finish(status)
+
+    def finish(self, status: SearchStatus | None) -> SearchResult:
+        progress = self.progress()
+        if self.report is not None:
+            self.report(progress)
+        final = dataclasses.replace(
+            self.goal,
+            stop_at_first_failure=False,
+            clearance=True,
+            check_torque=True,
+            check_speed=True,
+        )
+        if self.best is not None:
+            design, cost = self.best
+            evaluation = evaluate(design, self.prepared, final)
+            if status is None:
+                status = SearchStatus.FOUND
+            gap = progress.gap
+            how = (
+                "proven optimal"
+                if gap <= 1e-9
+                else f"within {1 + self.options.epsilon:g}× of the optimum"
+                if status == SearchStatus.OPTIMAL
+                else f"gap {gap:.4g} to the lower bound"
+            )
+            message = f"found {design.one_line(self.catalog)} at cost {cost:.4g}, {how}"
+            return SearchResult(
+                status,
+                design,
+                cost,
+                progress.lower_bound,
+                evaluation,
+                None,
+                message,
+                progress,
+                self.first_found_s,
+                tuple(self.history),
+            )
+        closest = self.nodes[self.closest].design if self.closest is not None else None
+        evaluation = evaluate(closest, self.prepared, final) if closest is not None else None
+        if status is None:
+            status = SearchStatus.NOT_FOUND
+        why = (
+            "; ".join(r.message for r in evaluation.reasons if r.code != "incomplete")
+            if evaluation
+            else ""
+        )
+        budget = (
+            "the search space is exhausted"
+            if progress.lower_bound == math.inf
+            else "the budget ran out"
+        )
+        message = f"no design found ({budget})"
+        if closest is not None:
+            message += f"; closest: {closest.one_line(self.catalog)}: {why}"
+        return SearchResult(
+            status,
+            None,
+            math.inf,
+            progress.lower_bound,
+            evaluation,
+            closest,
+            message,
+            progress,
+            None,
+            tuple(self.history),
+        )
+
+
+def search(
+    task: Task | PreparedTask,
+    catalog: Catalog,
+    options: SearchOptions | None = None,
+    progress: ProgressCallback | None = None,
+) -> SearchResult:
+    """Find the cheapest design (under the task's objective) that does the task.
+
+    ``progress`` is called at most every ``options.progress_interval_s`` with a
+    `SearchProgress`; returning True stops the search, which returns what it has.
+    """
+    prepared = task if isinstance(task, PreparedTask) else prepare(task, catalog)
+    return _Search(prepared, options or SearchOptions(), progress).run()

@@ -1,0 +1,69 @@
+"""Settings of the design search, with what each guarantees."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from core.evaluator import EvaluatorOptions
+from core.ik import IkOptions
+
+
+def _quick_evaluator() -> EvaluatorOptions:
+    return EvaluatorOptions(
+        ik=IkOptions(),
+        seeds=2,
+        branches=1,
+        check_collisions=False,
+        clearance=False,
+        check_torque=False,
+        frame_stride=4,
+    )
+
+
+def _goal_evaluator() -> EvaluatorOptions:
+    return EvaluatorOptions(clearance=False, check_torque=False, stop_at_first_failure=True)
+
+
+@dataclass(frozen=True, slots=True)
+class SearchOptions:
+    """How the search runs.
+
+    ``epsilon``: the design returned costs at most (1 + ε) times the cheapest design
+    the search's acceptance test admits. ε = 0 is A*: the cheapest, proven (gap 0)
+    when the search ends before its budget. ε > 0 is focal search: among open designs
+    whose f is within (1 + ε) of the lowest, the one with the least IK error goes
+    first, which finds good designs much sooner; the (1 + ε) bound still holds.
+    In every case the result reports the lowest f still open, so the gap to the
+    optimum is known whenever the budget runs out.
+
+    ``time_limit_s`` and ``max_expansions`` bound the work. ``max_dof`` and
+    ``max_parts`` (base and end effector included) bound the designs considered.
+    ``greedy_evaluations``: a greedy dive on IK error first, for an early incumbent,
+    for at most this many evaluations.
+    ``max_connectors_in_row``: passive parts (brackets, links) allowed between two
+    actuators in one step of the tree.
+    ``quick`` scores partial designs (every 4th frame, two first-frame starts, in
+    batches: `core.batch_ik`);
+    ``goal`` checks complete ones on every frame, collisions included, stopping at the
+    first failing frame. A complete design is accepted when both pass and some
+    assignment of actuator variants meets its torques and speeds.
+    ``progress_interval_s``: least time between two progress reports.
+    """
+
+    epsilon: float = 0.0
+    time_limit_s: float = 60.0
+    max_expansions: int = 100_000
+    max_dof: int = 7
+    max_parts: int = 16
+    greedy_evaluations: int = 1500
+    max_connectors_in_row: int = 2
+    seed: int = 0
+    quick: EvaluatorOptions = field(default_factory=_quick_evaluator)
+    goal: EvaluatorOptions = field(default_factory=_goal_evaluator)
+    progress_interval_s: float = 0.25
+
+    def __post_init__(self) -> None:
+        if not self.epsilon >= 0:
+            raise ValueError("epsilon must be >= 0")
+        if not self.time_limit_s > 0:
+            raise ValueError("time_limit_s must be > 0")

@@ -1,0 +1,83 @@
+"""What a search reports while it runs and when it ends."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from enum import StrEnum
+from typing import Any
+
+from core.design import Design
+from core.evaluation import Evaluation
+
+
+class SearchStatus(StrEnum):
+    """How a search ended."""
+
+    OPTIMAL = "optimal"  # found, and no open design can be cheaper (gap within ε)
+    FOUND = "found"  # found, but a budget ran out before the gap closed
+    NOT_FOUND = "not_found"  # the tree was searched, or the budget ran out, with no design
+    CANCELLED = "cancelled"  # the progress callback asked to stop
+
+
+@dataclass(frozen=True, slots=True)
+class SearchProgress:
+    """A progress report. Costs are in the task objective's unit.
+
+    ``lower_bound``: no design the search can still find costs less. ``gap``: best
+    cost minus lower bound (0 when proven optimal; inf before a design is found).
+    """
+
+    expanded: int
+    generated: int
+    evaluations: int
+    lower_bound: float
+    best_cost: float
+    gap: float
+    elapsed_s: float
+    best_design: str = ""
+
+    def to_json(self) -> dict[str, Any]:
+        def num(v: float) -> float | None:
+            return None if not math.isfinite(v) else round(v, 9)
+
+        return {
+            "expanded": self.expanded,
+            "generated": self.generated,
+            "evaluations": self.evaluations,
+            "lower_bound": num(self.lower_bound),
+            "best_cost": num(self.best_cost),
+            "gap": num(self.gap),
+            "elapsed_s": round(self.elapsed_s, 3),
+            "best_design": self.best_design,
+        }
+
+
+@dataclass(frozen=True)
+class SearchResult:
+    """The end of a search.
+
+    With a design: ``design`` (actuator variants chosen), ``cost``, ``evaluation`` (the
+    full evaluation of it: joint trajectories, clearances, loads). Without one:
+    ``closest`` (the partial design that came nearest) and its ``evaluation``, whose
+    reasons say which frames fail and why. ``message`` says it in a sentence.
+    """
+
+    status: SearchStatus
+    design: Design | None
+    cost: float
+    lower_bound: float
+    evaluation: Evaluation | None
+    closest: Design | None
+    message: str
+    progress: SearchProgress
+    first_found_s: float | None = None
+    history: tuple[tuple[float, float], ...] = field(default=())  # (elapsed s, best cost)
+
+    @property
+    def found(self) -> bool:
+        return self.design is not None
+
+    @property
+    def gap(self) -> float:
+        return self.progress.gap

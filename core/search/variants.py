@@ -1,0 +1,144 @@
+"""Choosing actuator variants: the cheapest assignment that meets torque and speed.
+
+Actuators of one variant group share kinematics and geometry, so a joint trajectory
+found for one serves them all. What differs is mass (which changes the static torques
+at the joints before it), continuous torque, speed and cost. The static torque is
+linear in each housing's mass contribution, so for every frame
+
+    τ(assignment) = τ(without the housings) + Σ_j m_v(j) · J_c(j,v)(q)ᵀ · (0, 0, 9.81)
+
+with J_c the translational Jacobian at the centre of mass of variant v of actuator j.
+Every assignment is checked exactly (vectorised); the cheapest feasible one wins, ties
+going to the catalog's order.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from core.catalog import Catalog, Connection
+from core.design import Design
+from core.kinematics import ArmContext, build_arm
+
+GRAVITY_UP_M_S2 = np.array([0.0, 0.0, 9.81])
+MAX_ASSIGNMENTS = 60_000
+
+
+@dataclass(frozen=True, slots=True)
+class VariantChoice:
+    """The result of an assignment: the concrete design, or why none exists.
+
+    ``joint`` (1-based) names the joint no variant can serve, when ``design`` is None.
+    """
+
+    design: Design | None
+    cost: float
+    max_torque_nm: tuple[float, ...] = ()
+    reason: str = ""
+    joint: int | None = None
+
+
+def assign_variants(
+    design: Design,
+    catalog: Catalog,
+    context: ArmContext,
+    joint_paths: Sequence[NDArray[np.float64]],
+    joint_speeds_rad_s: NDArray[np.float64] | None,
+    cost_of: Callable[[str], float],
+) -> VariantChoice:
+    """Cheapest variants for the actuators of ``design`` along ``joint_paths``.
+
+    ``joint_paths``: one (frames, nq) array of joint values (rad) per trajectory.
+    ``joint_speeds_rad_s``: the largest speed each joint needs, or None when untimed.
+    """
+    parts = design.parts(catalog)
+    actuator_index = [i for i, p in enumerate(parts) if p.actuator is not None]
+    options = [catalog.variant_groups.get(parts[i].id, (parts[i].id,)) for i in actuator_index]
+    points: list[tuple[int, tuple[float, float, float]]] = []
+    for i, variants in zip(actuator_index, options, strict=True):
+        points.extend((i, catalog.part(v).inertial.com_m) for v in variants)
+    arm = build_arm(list(zip(parts, design.chain, strict=True)), context, points=points)
+    n = arm.nq
+    frames = np.concatenate([np.asarray(p).reshape(-1, n) for p in joint_paths]) if n else None
+    if n == 0 or frames is None:
+        return VariantChoice(design, sum(cost_of(c.part_id) for c in design.chain[1:]))
+    # contributions[f, j, v, :]: torque at every joint from variant v of actuator j
+    widest = max(len(v) for v in options)
+    contributions = np.zeros((len(frames), n, widest, n))
+    base_torque = np.zeros((len(frames), n))
+    for f, q in enumerate(frames):
+        base_torque[f] = pin.computeGeneralizedGravity(arm.model, arm.data, q)
+        k = 0
+        for j, variants in enumerate(options):
+            for v, variant in enumerate(variants):
+                fid = arm.point_frames[k]
+                jac = pin.computeFrameJacobian(
+                    arm.model, arm.data, q, fid, pin.LOCAL_WORLD_ALIGNED
+                ).reshape(6, n)
+                contributions[f, j, v] = catalog.part(variant).inertial.mass_kg * (
+                    jac[:3].T @ GRAVITY_UP_M_S2
+                )
+                k += 1
+            # the built model carries the representative's mass: take it out
+            rep = options[j].index(parts[actuator_index[j]].id)
+            base_torque[f] -= contributions[f, j, rep]
+    ratings = [[catalog.part(v).actuator for v in variants] for variants in options]
+    cont = [np.array([a.continuous_torque_nm for a in r if a]) for r in ratings]
+    speed = [np.array([a.max_speed_rad_s for a in r if a]) for r in ratings]
+    costs = [np.array([cost_of(v) for v in variants]) for variants in options]
+    # joints no variant can serve for speed are infeasible whatever the torques
+    allowed = []
+    for j in range(n):
+        ok = np.ones(len(options[j]), dtype=bool)
+        if joint_speeds_rad_s is not None:
+            ok &= speed[j] >= joint_speeds_rad_s[j] - 1e-12
+        if not ok.any():
+            return VariantChoice(
+                None,
+                np.inf,
+                reason=(
+                    f"joint_{j + 1} must turn at {joint_speeds_rad_s[j]:.2f} rad/s "  # type: ignore[index]
+                    f"and no variant of {parts[actuator_index[j]].id} is that fast"
+                ),
+                joint=j + 1,
+            )
+        allowed.append(np.flatnonzero(ok))
+    combos = np.array(list(itertools.islice(itertools.product(*allowed), MAX_ASSIGNMENTS)))
+    torque = base_torque[:, None, :].repeat(len(combos), axis=1)
+    for j in range(n):
+        torque += contributions[:, j, combos[:, j], :]
+    peak = np.abs(torque).max(axis=0)  # (combos, joints)
+    limits = np.stack([cont[j][combos[:, j]] for j in range(n)], axis=1)
+    feasible = np.all(peak <= limits + 1e-9, axis=1)
+    total = sum(costs[j][combos[:, j]] for j in range(n))
+    fixed = sum(
+        cost_of(c.part_id)
+        for i, c in enumerate(design.chain[1:], start=1)
+        if i not in actuator_index
+    )
+    if not feasible.any():
+        worst = int(np.argmax((peak / limits).min(axis=0)))
+        best_ratio = float((peak[:, worst] / limits[:, worst]).min())
+        return VariantChoice(
+            None,
+            np.inf,
+            reason=(
+                f"joint_{worst + 1} ({parts[actuator_index[worst]].id}): no variant carries the "
+                f"static torque ({best_ratio:.2f}× the strongest rating at best)"
+            ),
+            joint=worst + 1,
+        )
+    order = np.lexsort((np.arange(len(combos)), np.where(feasible, total, np.inf)))
+    best = int(order[0])
+    chain = list(design.chain)
+    for j, i in enumerate(actuator_index):
+        chain[i] = Connection(options[j][int(combos[best, j])], chain[i].orientation_deg)
+    return VariantChoice(
+        Design(tuple(chain)), float(total[best] + fixed), tuple(float(v) for v in peak[best])
+    )
