@@ -163,7 +163,9 @@ class BatchIk:
                 e[flipped, 3:] = normal[flipped] * o_err[flipped, None]
         return e, np.linalg.norm(e[:, :3], axis=1), o_err
 
-    def solve(self, rows: Array, target: Array, q_start: Array, max_iterations: int) -> BatchSolve:
+    def solve(
+        self, rows: NDArray[np.intp], target: Array, q_start: Array, max_iterations: int
+    ) -> BatchSolve:
         """Solve chains ``rows`` (indices into the batch) to targets (B, 4, 4)."""
         opt = self.options
         w = opt.orientation_weight_m_per_rad

@@ -7,6 +7,7 @@ import json
 
 from core.catalog import get_catalog, shipped_catalogs
 from core.cli.common import EXIT_FAILED, EXIT_OK, read_json
+from core.cli.design import add_design_command
 from core.cli.report import evaluation_text
 from core.design import Design
 from core.evaluator import evaluate
@@ -68,3 +69,4 @@ def add_engine_commands(commands: argparse._SubParsersAction[argparse.ArgumentPa
     show = cat_commands.add_parser("show", help="list catalogs, or one catalog's parts")
     show.add_argument("name", nargs="?", help="catalog name or directory")
     show.set_defaults(func=cmd_catalog_show)
+    add_design_command(commands)

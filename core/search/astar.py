@@ -27,14 +27,13 @@ import numpy as np
 from core.batch_ik import QuickScore, quick_scores
 from core.catalog import Catalog, Connection
 from core.design import Design
-from core.evaluation import Evaluation
-from core.evaluator import EvaluatorOptions, evaluate
+from core.evaluator import evaluate
 from core.parts import PartKind
 from core.prepared import PreparedTask, prepare
+from core.search.acceptance import accept_complete
 from core.search.costs import CostModel, build_cost_model, part_cost, part_length_m
 from core.search.options import SearchOptions
 from core.search.result import SearchProgress, SearchResult, SearchStatus
-from core.search.variants import assign_variants
 from core.task import Task
 
 log = logging.getLogger(__name__)
@@ -89,6 +88,7 @@ class _Search:
         self.pending: list[tuple[float, int, int]] = []
         self.focal: list[tuple[float, float, int, int]] = []
         self.greedy = options.greedy_evaluations > 0
+        self.turn = 0
         self.expanded = 0
         self.evaluations = 0
         self.best: tuple[Design, float] | None = None
@@ -167,25 +167,12 @@ class _Search:
         return missing * self.costs.cost_per_m, math.ceil(missing * self.costs.parts_per_m - 1e-9)
 
     # -- evaluations ----------------------------------------------------------------------
-    def evaluate(self, design: Design, options: EvaluatorOptions) -> Evaluation:
-        self.evaluations += 1
-        return evaluate(design, self.prepared, options)
-
     def goal_check(self, complete: Design) -> None:
-        ev = self.evaluate(complete, self.goal)
-        if not ev.ok:
-            return
-        paths = [np.array([f.q_rad for f in t.frames]) for t in ev.trajectories]
-        speeds = None
-        timed = [t.max_joint_speed_rad_s for t in ev.trajectories if t.max_joint_speed_rad_s]
-        if timed:
-            speeds = np.max(np.array(timed), axis=0)
-        choice = assign_variants(
+        self.evaluations += 1
+        choice = accept_complete(
             complete,
-            self.catalog,
-            self.prepared.context,
-            paths,
-            speeds,
+            self.prepared,
+            self.goal,
             lambda pid: part_cost(self.catalog.part(pid), self.objective),
         )
         if choice.design is None:
@@ -268,9 +255,8 @@ class _Search:
             return
         tie = next(self.counter)
         heapq.heappush(self.open_f, (node.f, tie, index))
-        if self.greedy:
-            heapq.heappush(self.open_score, (node.score, node.f, tie, index))
-        else:
+        heapq.heappush(self.open_score, (node.score, node.f, tie, index))
+        if not self.greedy:
             heapq.heappush(self.pending, (node.f, tie, index))
 
     def expand(self, index: int) -> None:
@@ -316,20 +302,57 @@ class _Search:
                     out.append((child, cost, reach, dof))
                 self.collect(child, cost, reach, dof, connectors + 1, out)
 
+    def beyond_reach(self) -> tuple[tuple[str, tuple[int, ...]], ...]:
+        """Frames no design within ``max_parts`` can reach, by the reach bound."""
+        longest = max((part_length_m(self.catalog.part(p)) for p in self.members), default=0.0)
+        out = []
+        for base in self.catalog.of_kind(PartKind.BASE):
+            point = self.base_point(Design((Connection(base.id),)))
+            reach = (
+                part_length_m(base)
+                + self.costs.tool_length_m
+                + longest * (self.options.max_parts - 2)
+            )
+            for targets in self.prepared.targets:
+                far = np.linalg.norm(targets.tool_in_world[:, :3, 3] - point, axis=1) > reach
+                if far.any():
+                    out.append((targets.name, tuple(int(i) for i in np.flatnonzero(far))))
+        return tuple(out)
+
     def base_point(self, design: Design) -> np.ndarray:
         base = self.catalog.part(design.chain[0].part_id)
         point = self.prepared.context.base_in_world @ base.output_in_part().matrix()
         return np.asarray(point[:3, 3])
 
     # -- selection --------------------------------------------------------------------------
+    def dive(self) -> int | None:
+        """The open node of least IK error."""
+        while self.open_score:
+            _, _, _, index = heapq.heappop(self.open_score)
+            if index not in self.closed:
+                return index
+        return None
+
     def select(self) -> int | None:
-        """The next node to expand, or None when no open node remains."""
+        """The next node to expand, or None when no open node remains.
+
+        In the greedy phase, and for a share ``dive_share`` of expansions after it, the
+        open node of least IK error (dives find designs early); otherwise the focal
+        choice (which raises the lower bound). The result's guarantee rests only on the
+        f order, so dives cost time, never optimality.
+        """
         if self.greedy:
-            while self.open_score:
-                _, _, _, index = heapq.heappop(self.open_score)
-                if index not in self.closed:
-                    return index
-            return None
+            return self.dive()
+        self.turn += 1
+        share = self.options.dive_share
+        if (
+            share > 0
+            and self.best is None
+            and int(self.turn * share) != int((self.turn - 1) * share)
+        ):
+            index = self.dive()
+            if index is not None:
+                return index
         f_min = self.lowest_open_f()
         if not math.isfinite(f_min):
             return None
@@ -339,7 +362,7 @@ class _Search:
             if index not in self.closed:
                 heapq.heappush(self.focal, (self.nodes[index].score, f, tie, index))
         while self.focal:
-            score, f, tie, index = heapq.heappop(self.focal)
+            _, f, tie, index = heapq.heappop(self.focal)
             if index in self.closed:
                 continue
             if f > bound:  # the bound fell since it was moved here
@@ -350,7 +373,6 @@ class _Search:
 
     def end_greedy(self) -> None:
         self.greedy = False
-        self.open_score = []
         for f, tie, index in self.open_f:
             if index not in self.closed:
                 heapq.heappush(self.pending, (f, tie, index))
@@ -429,12 +451,15 @@ class _Search:
                 tuple(self.history),
             )
         closest = self.nodes[self.closest].design if self.closest is not None else None
-        evaluation = evaluate(closest, self.prepared, final) if closest is not None else None
+        closest_evaluation = (
+            evaluate(closest, self.prepared, final) if closest is not None else None
+        )
         if status is None:
             status = SearchStatus.NOT_FOUND
+        beyond = self.beyond_reach()
         why = (
-            "; ".join(r.message for r in evaluation.reasons if r.code != "incomplete")
-            if evaluation
+            "; ".join(r.message for r in closest_evaluation.reasons if r.code != "incomplete")
+            if closest_evaluation
             else ""
         )
         budget = (
@@ -443,6 +468,12 @@ class _Search:
             else "the budget ran out"
         )
         message = f"no design found ({budget})"
+        for name, frames in beyond:
+            shown = ", ".join(str(i) for i in frames[:10]) + (" …" if len(frames) > 10 else "")
+            message += (
+                f"; frames {shown} of {name!r} are beyond the reach of any design of "
+                f"at most {self.options.max_parts} parts"
+            )
         if closest is not None:
             message += f"; closest: {closest.one_line(self.catalog)}: {why}"
         return SearchResult(
@@ -450,12 +481,13 @@ class _Search:
             None,
             math.inf,
             progress.lower_bound,
-            evaluation,
+            closest_evaluation,
             closest,
             message,
             progress,
             None,
             tuple(self.history),
+            beyond,
         )
 
 

@@ -39,7 +39,8 @@ class SearchOptions:
     ``time_limit_s`` and ``max_expansions`` bound the work. ``max_dof`` and
     ``max_parts`` (base and end effector included) bound the designs considered.
     ``greedy_evaluations``: a greedy dive on IK error first, for an early incumbent,
-    for at most this many evaluations.
+    for at most this many evaluations; ``dive_share``: after it, while no design is
+    known, that share of expansions keeps diving on IK error.
     ``max_connectors_in_row``: passive parts (brackets, links) allowed between two
     actuators in one step of the tree.
     ``quick`` scores partial designs (every 4th frame, two first-frame starts, in
@@ -56,6 +57,7 @@ class SearchOptions:
     max_dof: int = 7
     max_parts: int = 16
     greedy_evaluations: int = 1500
+    dive_share: float = 0.25
     max_connectors_in_row: int = 2
     seed: int = 0
     quick: EvaluatorOptions = field(default_factory=_quick_evaluator)

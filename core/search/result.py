@@ -60,7 +60,9 @@ class SearchResult:
     With a design: ``design`` (actuator variants chosen), ``cost``, ``evaluation`` (the
     full evaluation of it: joint trajectories, clearances, loads). Without one:
     ``closest`` (the partial design that came nearest) and its ``evaluation``, whose
-    reasons say which frames fail and why. ``message`` says it in a sentence.
+    reasons say which frames fail and why; ``beyond_reach`` lists frames farther from
+    the base than any design of at most ``max_parts`` parts can reach. ``message``
+    says it in a sentence.
     """
 
     status: SearchStatus
@@ -73,6 +75,7 @@ class SearchResult:
     progress: SearchProgress
     first_found_s: float | None = None
     history: tuple[tuple[float, float], ...] = field(default=())  # (elapsed s, best cost)
+    beyond_reach: tuple[tuple[str, tuple[int, ...]], ...] = ()  # (trajectory, frames)
 
     @property
     def found(self) -> bool:

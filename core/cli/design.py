@@ -1,0 +1,118 @@
+"""``armsynth design``: search for the cheapest arm, show progress, write the package."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+from core.catalog import get_catalog
+from core.cli.common import EXIT_FAILED, EXIT_OK, BadInput, read_json
+from core.package import package_name, write_package
+from core.prepared import prepare
+from core.search import SearchOptions, SearchProgress, SearchResult, search
+from core.task import parse_task
+
+
+def _cost(v: float) -> str:
+    return "-" if not math.isfinite(v) else f"{v:.4g}"
+
+
+class ProgressBar:
+    """One line on standard error, rewritten at each report (a terminal), or a line per
+    report at most every few seconds (a log)."""
+
+    def __init__(self, time_limit_s: float) -> None:
+        self.time_limit_s = time_limit_s
+        self.tty = sys.stderr.isatty()
+        self.last_line = -math.inf
+
+    def __call__(self, p: SearchProgress) -> bool:
+        width = 20
+        filled = min(width, int(width * p.elapsed_s / self.time_limit_s))
+        line = (
+            f"[{'#' * filled}{'.' * (width - filled)}] {p.elapsed_s:6.1f}s  "
+            f"expanded {p.expanded}  evaluations {p.evaluations}  best {_cost(p.best_cost)}  "
+            f"lower bound {_cost(p.lower_bound)}"
+        )
+        if self.tty:
+            print("\r" + line, end="", file=sys.stderr, flush=True)
+        elif p.elapsed_s - self.last_line >= 5.0:
+            self.last_line = p.elapsed_s
+            print(line, file=sys.stderr, flush=True)
+        return False
+
+    def close(self) -> None:
+        if self.tty:
+            print(file=sys.stderr)
+
+
+def summary(result: SearchResult) -> dict[str, object]:
+    """The search's figures for report.json and the API."""
+    return {
+        "status": str(result.status),
+        "message": result.message,
+        "cost": None if not math.isfinite(result.cost) else result.cost,
+        "lower_bound": None if not math.isfinite(result.lower_bound) else result.lower_bound,
+        "first_found_s": result.first_found_s,
+        "progress": result.progress.to_json(),
+        "history": [list(h) for h in result.history],
+    }
+
+
+def cmd_design(args: argparse.Namespace) -> int:
+    """Search for a design; exit 0 when found, 1 when not."""
+    catalog = get_catalog(args.catalog)
+    task = parse_task(read_json(args.task, "task"))
+    try:
+        options = SearchOptions(epsilon=args.epsilon, time_limit_s=args.time_limit, seed=args.seed)
+    except ValueError as exc:
+        raise BadInput(str(exc)) from None
+    prepared = prepare(task, catalog)
+    bar = ProgressBar(args.time_limit)
+    try:
+        result = search(prepared, catalog, options, bar)
+    finally:
+        bar.close()
+    p = result.progress
+    if result.design is None:
+        print(f"no design found in {p.elapsed_s:.1f} s ({p.evaluations} evaluations)")
+        print(result.message)
+        return EXIT_FAILED
+    assert result.evaluation is not None
+    out = Path(args.out) / package_name(task)
+    write_package(out, result.design, catalog, task, result.evaluation, summary(result))
+    print(f"design   {result.design.one_line(catalog)}")
+    print(f"cost     {result.cost:g} ({_objective(task.objective)})")
+    gap = (
+        "0 (proven optimal)" if p.gap <= 1e-9 else f"{p.gap:.4g} (lower bound {p.lower_bound:.4g})"
+    )
+    print(f"gap      {gap}")
+    print(
+        f"time     {p.elapsed_s:.1f} s, first design after {result.first_found_s:.2f} s, "
+        f"{p.evaluations} evaluations"
+    )
+    print(f"package  {out}")
+    return EXIT_OK
+
+
+def _objective(objective: object) -> str:
+    return objective if isinstance(objective, str) else "weights " + json.dumps(objective)
+
+
+def add_design_command(commands: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    d = commands.add_parser("design", help="search for the cheapest arm that does a task")
+    d.add_argument("task", help="task JSON file")
+    d.add_argument("--catalog", default="hebi-x", help="catalog name or directory")
+    d.add_argument("--out", default="out", help="directory for the package (default: out)")
+    d.add_argument(
+        "--epsilon",
+        type=float,
+        default=0.0,
+        help="accept designs up to (1 + ε) × the optimum (default 0: optimal)",
+    )
+    d.add_argument("--time-limit", type=float, default=60.0, help="seconds (default 60)")
+    d.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    d.set_defaults(func=cmd_design)

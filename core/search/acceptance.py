@@ -1,0 +1,56 @@
+"""The search's acceptance test for a complete design, usable on its own.
+
+A complete design is accepted when (1) its quick score (every 4th frame, batched IK)
+reaches every sampled frame, (2) the evaluator with the goal options passes on every
+frame (collisions included), and (3) some assignment of actuator variants meets its
+static torques and joint speeds. The search returns the cheapest accepted design.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from core.batch_ik import QuickScore, quick_scores
+from core.catalog import Connection
+from core.design import Design
+from core.evaluator import EvaluatorOptions, evaluate
+from core.prepared import PreparedTask
+from core.search.variants import VariantChoice, assign_variants
+
+
+def quick_score(design: Design, prepared: PreparedTask, options: EvaluatorOptions) -> QuickScore:
+    """The quick score of a design (partial ones with the task's end effector appended)."""
+    catalog = prepared.catalog
+    chain = list(zip(design.parts(catalog), design.chain, strict=True))
+    if not design.is_complete(catalog):
+        chain.append((prepared.end_effector, Connection(prepared.end_effector.id)))
+    tol = prepared.task.tolerance
+    (score,) = quick_scores(
+        [chain],
+        prepared.context.base_in_world,
+        prepared.targets,
+        options.ik,
+        (tol.position, tol.orientation, tol.free_axis),
+        seeds=options.seeds,
+        seed=options.seed,
+        frame_stride=options.frame_stride,
+    )
+    return score
+
+
+def accept_complete(
+    design: Design, prepared: PreparedTask, goal: EvaluatorOptions, cost_of: Callable[[str], float]
+) -> VariantChoice:
+    """Stages (2) and (3) of the test: the goal evaluation and the variant assignment.
+
+    Returns the concrete design and its cost, or ``design=None`` with the reason.
+    """
+    ev = evaluate(design, prepared, goal)
+    if not ev.ok:
+        return VariantChoice(None, np.inf, reason="; ".join(r.message for r in ev.reasons))
+    paths = [np.array([f.q_rad for f in t.frames]) for t in ev.trajectories]
+    timed = [t.max_joint_speed_rad_s for t in ev.trajectories if t.max_joint_speed_rad_s]
+    speeds = np.max(np.array(timed), axis=0) if timed else None
+    return assign_variants(design, prepared.catalog, prepared.context, paths, speeds, cost_of)

@@ -1,0 +1,259 @@
+"""The design search: optimality by brute force, admissibility, recovery, diagnoses."""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import math
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from core.catalog import Catalog, Connection
+from core.design import Design
+from core.kinematics import build_arm
+from core.parts import PartKind
+from core.prepared import PreparedTask, prepare
+from core.search import SearchOptions, SearchStatus, search
+from core.search.acceptance import accept_complete, quick_score
+from core.search.astar import _Search
+from core.search.costs import part_cost
+from core.task import parse_task
+from tests.helpers import fk_frames, kit, smooth_motion, task_json
+
+TINY_2R = ["tbase", "J1", "rod-350", "J1", "tip"]
+TINY_3R = ["tbase", "J1", "elbow", "J1", "rod-200", "J1", "tip"]
+
+
+def _tiny_task(
+    tiny: Catalog, chain: list[str], q0: list[float], amp: list[float], **extra: Any
+) -> PreparedTask:
+    design = Design.of(chain)
+    qs = smooth_motion(np.array(q0), np.array(amp), 12)
+    return prepare(parse_task(task_json("tip", fk_frames(design, tiny, qs), **extra)), tiny)
+
+
+def _enumerate(catalog: Catalog, max_dof: int, max_connectors: int) -> list[Design]:
+    """Every complete design of the tiny catalog with the search's representatives."""
+    connectors = [
+        c
+        for c in catalog.children(catalog.part("J1"))
+        if catalog.part(c.part_id).kind != PartKind.END_EFFECTOR
+    ]
+    steps: list[tuple[Connection, ...]] = []
+    for k in range(max_connectors + 1):
+        for run in itertools.product(connectors, repeat=k):
+            steps.append((*run, Connection("J1")))
+    out = []
+    frontier = [Design.of(["tbase", "J1"])]
+    for _ in range(max_dof):
+        nxt = []
+        for d in frontier:
+            out.append(d.append(Connection("tip")))
+            for step in steps:
+                candidate = Design((*d.chain, *step))
+                try:
+                    from core.design import check_design
+
+                    check_design(candidate, catalog)
+                except Exception:
+                    continue
+                nxt.append(candidate)
+        frontier = nxt
+    return out
+
+
+def _brute_force(prepared: PreparedTask, options: SearchOptions) -> float:
+    catalog = prepared.catalog
+    objective = prepared.task.objective
+    best = math.inf
+    for complete in _enumerate(catalog, options.max_dof, options.max_connectors_in_row):
+        if len(complete) > options.max_parts:
+            continue
+        partial = Design(complete.chain[:-1])
+        if not quick_score(partial, prepared, options.quick).all_reached:
+            continue
+        choice = accept_complete(
+            complete,
+            prepared,
+            dataclasses.replace(options.goal, check_speed=False),
+            lambda p: part_cost(catalog.part(p), objective),
+        )
+        best = min(best, choice.cost)
+    return best
+
+
+SMALL = SearchOptions(max_dof=3, max_parts=9, time_limit_s=120)
+
+
+@pytest.mark.parametrize(
+    ("chain", "q0", "amp", "objective"),
+    [
+        (TINY_2R, [0.2, 0.9], [0.6, -0.5], "count"),
+        (TINY_2R, [0.2, 0.9], [0.6, -0.5], "price"),
+        (TINY_3R, [0.3, 0.8, -0.6], [0.4, 0.3, 0.5], "count"),
+        (TINY_3R, [0.3, 0.8, -0.6], [0.4, 0.3, 0.5], "mass"),
+    ],
+)
+def test_search_returns_the_cheapest_design_brute_force_accepts(
+    tiny: Catalog, chain: list[str], q0: list[float], amp: list[float], objective: str
+) -> None:
+    """On the tiny catalog, A* (ε = 0) costs exactly the brute-force minimum."""
+    prepared = _tiny_task(tiny, chain, q0, amp, objective=objective)
+    result = search(prepared, tiny, SMALL)
+    assert result.status == SearchStatus.OPTIMAL
+    assert result.cost == pytest.approx(_brute_force(prepared, SMALL))
+    assert result.evaluation is not None and result.evaluation.ok
+
+
+def test_no_design_is_reported_when_brute_force_finds_none(tiny: Catalog) -> None:
+    """A 3-DoF full-orientation motion with one joint allowed: nothing, as brute force."""
+    prepared = _tiny_task(tiny, TINY_3R, [0.3, 0.8, -0.6], [0.4, 0.3, 0.5])
+    options = dataclasses.replace(SMALL, max_dof=1)
+    assert _brute_force(prepared, options) == math.inf
+    result = search(prepared, tiny, options)
+    assert result.status == SearchStatus.NOT_FOUND and result.design is None
+
+
+def test_f_never_exceeds_the_cheapest_accepted_completion(tiny: Catalog) -> None:
+    """For every node of a small search, f <= the cost of its cheapest accepted leaf."""
+    prepared = _tiny_task(tiny, TINY_3R, [0.3, 0.8, -0.6], [0.4, 0.3, 0.5])
+    run = _Search(prepared, SMALL, None)
+    run.run()
+    objective = prepared.task.objective
+    accepted: dict[Design, float] = {}
+    for complete in _enumerate(tiny, SMALL.max_dof, SMALL.max_connectors_in_row):
+        partial = Design(complete.chain[:-1])
+        if (
+            len(complete) <= SMALL.max_parts
+            and quick_score(partial, prepared, SMALL.quick).all_reached
+        ):
+            choice = accept_complete(
+                complete,
+                prepared,
+                dataclasses.replace(SMALL.goal, check_speed=False),
+                lambda p: part_cost(tiny.part(p), objective),
+            )
+            if choice.design is not None:
+                accepted[complete] = choice.cost
+    checked = 0
+    for node in run.nodes:
+        below = [
+            cost
+            for d, cost in accepted.items()
+            if d.chain[: len(node.design)] == node.design.chain and len(d) > len(node.design) + 1
+        ]
+        if below:
+            assert node.f <= min(below) + 1e-9, node.design.one_line(tiny)
+            checked += 1
+    assert checked > 0
+
+
+def _kit_task(hebi: Catalog, design: Design, seed: int) -> PreparedTask:
+    rng = np.random.default_rng(seed)
+    n = design.dof(hebi)
+    qs = smooth_motion(rng.uniform(-1, 1, n), rng.uniform(-0.6, 0.6, n), 24)
+    return prepare(parse_task(task_json("gripper", fk_frames(design, hebi, qs))), hebi)
+
+
+def _until_cost(cost: float) -> Any:
+    """A progress callback that stops the search once it holds a design this cheap."""
+    return lambda progress: progress.best_cost <= cost
+
+
+@pytest.mark.parametrize("kit_name", ["A-2085-03", "A-2085-04"])
+def test_a_kit_motion_is_recovered_with_no_more_parts(kit_name: str, hebi: Catalog) -> None:
+    """Synthesis on a kit's own motion gives a valid design costing no more than the kit."""
+    original = kit(kit_name, hebi)
+    result = search(
+        _kit_task(hebi, original, 0),
+        hebi,
+        SearchOptions(time_limit_s=90),
+        _until_cost(len(original) - 1),
+    )
+    assert result.evaluation is not None and result.evaluation.ok
+    assert result.cost <= len(original) - 1
+
+
+def _random_chain(hebi: Catalog, dof: int, rng: np.random.Generator) -> Design:
+    actuators = ["X5-4", "X5-9", "X8-9", "X8-16"]
+    connectors = [p.id for p in hebi if p.kind in (PartKind.LINK, PartKind.BRACKET)]
+    chain = ["base-plate", str(rng.choice(actuators))]
+    for _ in range(dof - 1):
+        chain += [str(rng.choice(connectors)), str(rng.choice(actuators))]
+    return Design.of([*chain, "gripper"])
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_a_random_chain_motion_is_recovered_with_no_more_parts(seed: int, hebi: Catalog) -> None:
+    """Random 2- to 4-DoF chains: the design found is valid and no costlier."""
+    rng = np.random.default_rng(seed)
+    original = _random_chain(hebi, int(rng.integers(2, 5)), rng)
+    result = search(
+        _kit_task(hebi, original, seed),
+        hebi,
+        SearchOptions(time_limit_s=240),
+        _until_cost(len(original) - 1),
+    )
+    assert result.evaluation is not None and result.evaluation.ok, result.message
+    assert result.cost <= len(original) - 1
+
+
+def test_an_obstacle_on_the_simplest_arm_gives_another_valid_arm(hebi: Catalog) -> None:
+    """A ball where the simplest arm's elbow passes makes the search pick another arm."""
+    from tests.helpers import ROOT
+
+    task_data = __import__("json").loads((ROOT / "examples" / "weld-seam.json").read_text())
+    prepared = prepare(parse_task(task_data), hebi)
+    first = search(prepared, hebi, SearchOptions(time_limit_s=60))
+    assert first.design is not None and first.evaluation is not None
+    arm = build_arm(
+        list(zip(first.design.parts(hebi), first.design.chain, strict=True)), prepared.context
+    )
+    middle = first.evaluation.trajectories[0].frames[12]
+    pin.forwardKinematics(arm.model, arm.data, np.array(middle.q_rad))
+    elbow = arm.data.oMi[3].translation
+    task_data["obstacles"].append(
+        {"name": "ball", "sphere": {"radius": 0.05}, "pose": {"xyz": [float(v) for v in elbow]}}
+    )
+    second = search(parse_task(task_data), hebi, SearchOptions(time_limit_s=60))
+    assert second.design is not None and second.design != first.design
+    assert second.evaluation is not None and second.evaluation.ok
+
+
+def test_an_unreachable_frame_gives_no_design_and_is_named(hebi: Catalog) -> None:
+    """Frame 3 placed 10 m away: no design, and the result names frame 3."""
+    frames = fk_frames(
+        kit("A-2085-03", hebi),
+        hebi,
+        smooth_motion(np.array([0.0, 0.5, 1.0]), np.array([0.5, 0.2, 0.2]), 8),
+    )
+    frames[3] = {"xyz": [10.0, 0.0, 0.3]}
+    result = search(parse_task(task_json("gripper", frames)), hebi, SearchOptions(time_limit_s=30))
+    assert result.status == SearchStatus.NOT_FOUND
+    assert result.beyond_reach == (("path", (3,)),)
+    assert "frames 3 of 'path'" in result.message
+
+
+def test_the_progress_callback_can_stop_the_search(hebi: Catalog) -> None:
+    """A callback that returns True ends the search as cancelled, at once."""
+    calls = []
+
+    def stop(progress: Any) -> bool:
+        calls.append(progress)
+        return True
+
+    prepared = _kit_task(hebi, kit("A-2085-04", hebi), 0)
+    result = search(prepared, hebi, SearchOptions(progress_interval_s=0.0), stop)
+    assert result.status == SearchStatus.CANCELLED
+    assert calls[0].expanded <= 1
+
+
+def test_the_search_is_deterministic_for_a_seed(tiny: Catalog) -> None:
+    """Two searches with one seed return the same design after the same evaluations."""
+    prepared = _tiny_task(tiny, TINY_3R, [0.3, 0.8, -0.6], [0.4, 0.3, 0.5])
+    a = search(prepared, tiny, SMALL)
+    b = search(prepared, tiny, SMALL)
+    assert a.design == b.design and a.progress.evaluations == b.progress.evaluations
