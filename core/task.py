@@ -183,7 +183,11 @@ class Task(_Strict):
 
 
 def _problems(exc: ValidationError) -> list[FieldProblem]:
-    errors = exc.errors()
+    return validation_problems(list(exc.errors()))
+
+
+def validation_problems(errors: list[Any]) -> list[FieldProblem]:
+    """Field problems of pydantic errors (dicts with ``loc``, ``msg``, ``type``)."""
     locs = [tuple(str(p) for p in e["loc"]) for e in errors]
     out = []
     for err, loc in zip(errors, locs, strict=True):

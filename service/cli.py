@@ -10,6 +10,7 @@ from collections.abc import Sequence
 from core.cli.common import report_error
 from core.cli.engine import add_engine_commands
 from core.errors import ArmsynthError
+from service.serve import add_service_commands
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -18,6 +19,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     commands = parser.add_subparsers(dest="command", required=True)
     add_engine_commands(commands)
+    add_service_commands(commands)
     return parser
 
 

@@ -1,0 +1,115 @@
+"""RFC 9457 problem details for every error the API returns."""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Sequence
+from typing import Any
+
+from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import JSONResponse
+from starlette.exceptions import HTTPException as StarletteHTTPException
+
+from core.errors import ArmsynthError, FieldProblem, InvalidInput, UnknownCatalog
+from core.task import validation_problems
+
+log = logging.getLogger(__name__)
+MEDIA_TYPE = "application/problem+json"
+
+
+class Problem(Exception):
+    """An error answer: HTTP status, a title, a detail, optional field problems."""
+
+    def __init__(
+        self,
+        status: int,
+        title: str,
+        detail: str = "",
+        errors: Sequence[FieldProblem] = (),
+        headers: dict[str, str] | None = None,
+    ) -> None:
+        super().__init__(detail or title)
+        self.status, self.title, self.detail = status, title, detail
+        self.errors = tuple(errors)
+        self.headers = headers or {}
+
+
+def problem_response(
+    status: int,
+    title: str,
+    detail: str,
+    instance: str,
+    errors: Sequence[FieldProblem] = (),
+    headers: dict[str, str] | None = None,
+) -> JSONResponse:
+    body: dict[str, Any] = {
+        "type": "about:blank",
+        "title": title,
+        "status": status,
+        "detail": detail,
+        "instance": instance,
+    }
+    if errors:
+        body["errors"] = [{"field": e.field, "problem": e.problem} for e in errors]
+    return JSONResponse(body, status_code=status, media_type=MEDIA_TYPE, headers=headers)
+
+
+def _invalid(problems: Sequence[FieldProblem], request: Request) -> JSONResponse:
+    detail = "; ".join(str(p) for p in problems[:5])
+    if len(problems) > 5:
+        detail += f"; and {len(problems) - 5} more"
+    return problem_response(422, "Invalid request", detail, request.url.path, problems)
+
+
+def install(app: FastAPI) -> None:
+    """Register the handlers that turn every error into problem+json."""
+
+    @app.exception_handler(Problem)
+    async def _problem(request: Request, exc: Problem) -> JSONResponse:
+        return problem_response(
+            exc.status, exc.title, exc.detail, request.url.path, exc.errors, exc.headers
+        )
+
+    @app.exception_handler(RequestValidationError)
+    async def _validation(request: Request, exc: RequestValidationError) -> JSONResponse:
+        errors = []
+        for e in exc.errors():
+            loc = tuple(e.get("loc", ()))
+            if loc and loc[0] in ("body", "query", "path", "header"):
+                loc = loc[1:]
+            errors.append({**e, "loc": loc})
+        return _invalid(validation_problems(errors), request)
+
+    @app.exception_handler(UnknownCatalog)
+    async def _catalog(request: Request, exc: UnknownCatalog) -> JSONResponse:
+        return _invalid([FieldProblem("catalog", str(exc))], request)
+
+    @app.exception_handler(InvalidInput)
+    async def _input(request: Request, exc: InvalidInput) -> JSONResponse:
+        prefix = {"task": "task.", "design": "design."}.get(exc.what, "")
+        return _invalid(
+            [
+                FieldProblem(prefix + p.field if p.field else exc.what, p.problem)
+                for p in exc.problems
+            ],
+            request,
+        )
+
+    @app.exception_handler(ArmsynthError)
+    async def _engine(request: Request, exc: ArmsynthError) -> JSONResponse:
+        return problem_response(422, "Invalid request", str(exc), request.url.path)
+
+    @app.exception_handler(StarletteHTTPException)
+    async def _http(request: Request, exc: StarletteHTTPException) -> JSONResponse:
+        title = {404: "Not found", 405: "Method not allowed", 413: "Request too large"}.get(
+            exc.status_code, "Error"
+        )
+        return problem_response(exc.status_code, title, str(exc.detail), request.url.path)
+
+    @app.exception_handler(Exception)
+    async def _internal(request: Request, exc: Exception) -> JSONResponse:
+        log.exception("internal error", extra={"action": "internal_error"})
+        return problem_response(
+            500, "Internal error", "the server failed; it is logged", request.url.path
+        )

@@ -1,0 +1,262 @@
+"""/v1/jobs: submit, read, list, follow (SSE), cancel, download."""
+
+from __future__ import annotations
+
+import asyncio
+import base64
+import binascii
+import hashlib
+import json
+import time
+from collections.abc import AsyncIterator
+from pathlib import Path
+from typing import Annotated
+
+from fastapi import APIRouter, Header, Query, Request, Response
+from fastapi.responses import FileResponse, JSONResponse, StreamingResponse
+from sqlmodel import Session, col, select
+
+from core.catalog import get_catalog
+from core.errors import FieldProblem
+from core.prepared import prepare
+from service.deps import EngineDep, QueueDep, SettingsDep
+from service.jobs_view import etag, job_out
+from service.problems import Problem
+from service.schemas import JobCreate, JobOut, JobPage, JobStatus
+from worker.db import TERMINAL, Job
+from worker.queue import new_job_id
+
+router = APIRouter(prefix="/v1/jobs", tags=["jobs"])
+
+
+def total_frames(body: JobCreate) -> int:
+    return sum(t.samples or len(t.frames) for t in body.task.trajectories)
+
+
+def _check_job(body: JobCreate, max_frames: int, max_time_limit_s: float) -> None:
+    problems = []
+    frames = total_frames(body)
+    if frames > max_frames:
+        problems.append(
+            FieldProblem(
+                "task.trajectories",
+                f"{frames} frames in all (after resampling); the limit is {max_frames}",
+            )
+        )
+    if body.options.time_limit > max_time_limit_s:
+        problems.append(
+            FieldProblem(
+                "options.time_limit",
+                f"{body.options.time_limit:g} s is above the limit of {max_time_limit_s:g} s",
+            )
+        )
+    if problems:
+        raise Problem(422, "Invalid request", "; ".join(map(str, problems)), problems)
+    prepare(body.task, get_catalog(body.catalog))  # unknown catalog or end effector: 422
+
+
+def _load(engine: EngineDep, job_id: str) -> Job:
+    with Session(engine) as session:
+        job = session.get(Job, job_id)
+    if job is None:
+        raise Problem(404, "Not found", f"no job {job_id}")
+    return job
+
+
+@router.post(
+    "",
+    status_code=202,
+    response_model=JobOut,
+    responses={202: {"description": "accepted"}, 422: {"description": "invalid"}},
+)
+def create_job(
+    body: JobCreate,
+    engine: EngineDep,
+    settings: SettingsDep,
+    response: Response,
+    idempotency_key: Annotated[str | None, Header(max_length=200)] = None,
+) -> JobOut:
+    """Submit a design job; it is queued and a worker takes it up."""
+    canonical = json.dumps(body.model_dump(mode="json"), sort_keys=True)
+    digest = hashlib.sha256(canonical.encode()).hexdigest()
+    if idempotency_key is not None:
+        with Session(engine) as session:
+            existing = session.exec(
+                select(Job).where(Job.idempotency_key == idempotency_key)
+            ).first()
+        if existing is not None:
+            if existing.request_hash != digest:
+                raise Problem(
+                    422,
+                    "Idempotency key reused",
+                    "this Idempotency-Key was used with a different request body",
+                    [FieldProblem("Idempotency-Key", "used before with another body")],
+                )
+            response.headers["Location"] = f"/v1/jobs/{existing.id}"
+            response.headers["Idempotent-Replayed"] = "true"
+            return job_out(existing)
+    _check_job(body, settings.max_job_frames, settings.max_time_limit_s)
+    now = time.time()
+    job = Job(
+        id=new_job_id(),
+        catalog=body.catalog,
+        task_json=json.dumps(body.task.model_dump(mode="json", exclude_none=True)),
+        options_json=json.dumps(body.options.model_dump(mode="json")),
+        task_name=body.task.name,
+        idempotency_key=idempotency_key,
+        request_hash=digest,
+        created_at=now,
+        updated_at=now,
+        max_attempts=settings.max_attempts,
+    )
+    with Session(engine) as session:
+        session.add(job)
+        try:
+            session.commit()
+        except Exception:
+            session.rollback()
+            if idempotency_key is None:
+                raise
+            # a concurrent submission with the same key won the race: answer with its job
+            existing = session.exec(select(Job).where(Job.idempotency_key == idempotency_key)).one()
+            response.headers["Location"] = f"/v1/jobs/{existing.id}"
+            return job_out(existing)
+        session.refresh(job)
+    response.headers["Location"] = f"/v1/jobs/{job.id}"
+    return job_out(job)
+
+
+@router.get("", response_model=JobPage)
+def list_jobs(
+    engine: EngineDep,
+    status: Annotated[JobStatus | None, Query()] = None,
+    limit: Annotated[int, Query(ge=1, le=100)] = 20,
+    cursor: Annotated[str | None, Query(max_length=200)] = None,
+) -> JobPage:
+    """Jobs, newest first; ``next_cursor`` fetches the following page."""
+    query = select(Job)
+    if status is not None:
+        query = query.where(Job.status == status)
+    if cursor is not None:
+        try:
+            created_s, job_id = base64.urlsafe_b64decode(cursor.encode()).decode().split("|")
+            created = float(created_s)
+        except (ValueError, binascii.Error, UnicodeDecodeError):
+            raise Problem(
+                422,
+                "Invalid request",
+                "cursor: not a cursor from this API",
+                [FieldProblem("cursor", "not a cursor from this API")],
+            ) from None
+        query = query.where(
+            (col(Job.created_at) < created)
+            | ((col(Job.created_at) == created) & (col(Job.id) < job_id))
+        )
+    query = query.order_by(col(Job.created_at).desc(), col(Job.id).desc()).limit(limit + 1)
+    with Session(engine) as session:
+        rows = list(session.exec(query))
+    next_cursor = None
+    if len(rows) > limit:
+        last = rows[limit - 1]
+        next_cursor = base64.urlsafe_b64encode(f"{last.created_at!r}|{last.id}".encode()).decode()
+        rows = rows[:limit]
+    return JobPage(items=[job_out(j) for j in rows], next_cursor=next_cursor)
+
+
+@router.get(
+    "/{job_id}",
+    response_model=JobOut,
+    responses={304: {"description": "not modified"}, 404: {"description": "no job"}},
+)
+def get_job(
+    job_id: str, engine: EngineDep, if_none_match: Annotated[str | None, Header()] = None
+) -> Response:
+    """A job's status, progress and result; ``If-None-Match`` gives 304 when unchanged."""
+    job = _load(engine, job_id)
+    tag = etag(job)
+    if if_none_match is not None and tag in [t.strip() for t in if_none_match.split(",")]:
+        return Response(status_code=304, headers={"ETag": tag})
+    return JSONResponse(job_out(job).model_dump(mode="json"), headers={"ETag": tag})
+
+
+@router.post(
+    "/{job_id}/cancel",
+    status_code=202,
+    response_model=JobOut,
+    responses={409: {"description": "the job has ended"}},
+)
+def cancel_job(job_id: str, engine: EngineDep, queue: QueueDep) -> JobOut:
+    """Cancel: a queued job at once, a running one within a second or two."""
+    job = _load(engine, job_id)
+    if queue.cancel(job_id) is None and job.status in TERMINAL:
+        raise Problem(409, "Job has ended", f"job {job_id} is {job.status}")
+    return job_out(_load(engine, job_id))
+
+
+def _finished(engine: EngineDep, job_id: str) -> Job:
+    job = _load(engine, job_id)
+    if job.status not in TERMINAL:
+        raise Problem(409, "Job not finished", f"job {job_id} is {job.status}")
+    if job.status != "succeeded":
+        raise Problem(404, "No design", f"job {job_id} ended {job.status} without a design")
+    return job
+
+
+@router.get("/{job_id}/design", responses={409: {"description": "not finished"}})
+def job_design(job_id: str, engine: EngineDep) -> JSONResponse:
+    """The design document (parts, connections, bill of materials, cost)."""
+    job = _finished(engine, job_id)
+    return JSONResponse(json.loads(job.design_json or "{}"))
+
+
+@router.get(
+    "/{job_id}/package",
+    response_class=FileResponse,
+    responses={200: {"content": {"application/zip": {}}}, 409: {"description": "not finished"}},
+)
+def job_package(job_id: str, engine: EngineDep) -> FileResponse:
+    """The URDF package, zipped."""
+    job = _finished(engine, job_id)
+    path = Path(job.package_path or "")
+    if not path.is_file():
+        raise Problem(404, "Package missing", f"the package of job {job_id} is not on disk")
+    return FileResponse(
+        path, media_type="application/zip", filename=f"{job.task_name or 'arm'}-{job_id[:8]}.zip"
+    )
+
+
+@router.get(
+    "/{job_id}/events",
+    response_class=StreamingResponse,
+    responses={200: {"content": {"text/event-stream": {}}}},
+)
+async def job_events(
+    job_id: str, request: Request, engine: EngineDep, settings: SettingsDep
+) -> StreamingResponse:
+    """Server-Sent Events: the job at each change, then ``end`` when it has ended."""
+    _load(engine, job_id)
+
+    async def stream() -> AsyncIterator[str]:
+        seen = -1
+        quiet = 0.0
+        while True:
+            job = await asyncio.to_thread(_load, engine, job_id)
+            if job.version != seen:
+                seen = job.version
+                data = json.dumps(job_out(job).model_dump(mode="json"))
+                yield f"id: {job.version}\nevent: job\ndata: {data}\n\n"
+                quiet = 0.0
+            if job.status in TERMINAL:
+                yield f"event: end\ndata: {json.dumps({'status': job.status})}\n\n"
+                return
+            if await request.is_disconnected():
+                return
+            await asyncio.sleep(settings.events_poll_s)
+            quiet += settings.events_poll_s
+            if quiet >= 15:
+                yield ": keep-alive\n\n"
+                quiet = 0.0
+
+    return StreamingResponse(
+        stream(), media_type="text/event-stream", headers={"Cache-Control": "no-cache"}
+    )

@@ -1,0 +1,105 @@
+"""Request and response bodies of the API (separate models, frozen, strict)."""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from core.task import Task
+
+JobStatus = Literal["queued", "running", "succeeded", "failed", "cancelled"]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class JobOptions(_Strict):
+    epsilon: float = Field(
+        default=0.0,
+        ge=0,
+        le=10,
+        allow_inf_nan=False,
+        description="accept up to (1 + ε) × the optimal cost",
+    )
+    time_limit: float = Field(default=60.0, gt=0, allow_inf_nan=False, description="s")
+    seed: int = Field(default=0, ge=0, le=2**31 - 1)
+
+
+class JobCreate(_Strict):
+    task: Task
+    catalog: str = Field(default="hebi-x", min_length=1, max_length=200)
+    options: JobOptions = JobOptions()
+
+
+class Progress(BaseModel):
+    expanded: int = 0
+    generated: int = 0
+    evaluations: int = 0
+    lower_bound: float | None = None
+    best_cost: float | None = None
+    gap: float | None = None
+    elapsed_s: float = 0.0
+    best_design: str = ""
+
+
+class ResultSummary(BaseModel):
+    design: str
+    cost: float | None
+    gap: float | None
+    status: str
+    message: str
+    first_found_s: float | None = None
+
+
+class JobOut(BaseModel):
+    id: str
+    status: JobStatus
+    task_name: str
+    catalog: str
+    options: JobOptions
+    created_at: str
+    started_at: str | None
+    finished_at: str | None
+    attempts: int
+    cancel_requested: bool
+    progress: Progress | None
+    result: ResultSummary | None
+    error: str | None
+    links: dict[str, str]
+
+
+class JobPage(BaseModel):
+    items: list[JobOut]
+    next_cursor: str | None
+
+
+class PartOut(BaseModel):
+    id: str
+    name: str
+    kind: str
+    label: str
+    price: float
+    mass_kg: float
+    actuator: dict[str, Any] | None
+    tool_xyz_m: list[float] | None
+    input: dict[str, Any] | None
+    output: dict[str, Any] | None
+
+
+class CatalogOut(BaseModel):
+    name: str
+    description: str
+    currency: str
+    part_count: int
+
+
+class CatalogDetail(CatalogOut):
+    parts: list[PartOut]
+
+
+class EvaluationRequest(_Strict):
+    design: dict[str, Any] = Field(description='{"parts": [{"part": id}, ...]}')
+    task: Task
+    catalog: str = Field(default="hebi-x", min_length=1, max_length=200)

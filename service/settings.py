@@ -1,0 +1,32 @@
+"""One `Settings` object, read from the environment (``ARMSYNTH_*``)."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+
+
+def _env(name: str, default: str) -> str:
+    return os.environ.get(f"ARMSYNTH_{name}", default)
+
+
+@dataclass(frozen=True, slots=True)
+class Settings:
+    """Service limits and locations.
+
+    ``data_dir``: SQLite database and packages. Bounds: ``max_body_bytes`` per request,
+    ``max_time_limit_s`` per job, ``max_job_frames`` frames per job (after resampling),
+    ``max_evaluation_frames`` for synchronous evaluations, ``max_mesh_bytes`` per mesh.
+    ``lease_s``: a worker's claim without heartbeat (s).
+    """
+
+    data_dir: str = field(default_factory=lambda: _env("DATA_DIR", "data"))
+    max_body_bytes: int = field(default_factory=lambda: int(_env("MAX_BODY_BYTES", "8000000")))
+    max_time_limit_s: float = field(default_factory=lambda: float(_env("MAX_TIME_LIMIT_S", "600")))
+    max_job_frames: int = field(default_factory=lambda: int(_env("MAX_JOB_FRAMES", "4000")))
+    max_evaluation_frames: int = field(
+        default_factory=lambda: int(_env("MAX_EVALUATION_FRAMES", "400"))
+    )
+    lease_s: float = field(default_factory=lambda: float(_env("LEASE_S", "15")))
+    max_attempts: int = field(default_factory=lambda: int(_env("MAX_ATTEMPTS", "3")))
+    events_poll_s: float = 0.5

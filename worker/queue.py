@@ -1,0 +1,224 @@
+"""Named queries on the jobs table: each one a single, short write transaction.
+
+Workers claim with one atomic UPDATE … RETURNING, renew their lease with a heartbeat
+that also carries progress and reads the cancel flag, and write a result only while
+their lease holds (``lease_owner`` matches and the job is still running).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import time
+import uuid
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from sqlalchemy import Engine, text
+
+log = logging.getLogger(__name__)
+
+JOB_COLUMNS = (
+    "id, status, catalog, task_json, options_json, task_name, attempts, max_attempts, "
+    "lease_owner, lease_expires_at, cancel_requested, created_at, version"
+)
+
+REAP_CANCELLED = text("""
+UPDATE jobs SET status = 'cancelled', finished_at = :now, updated_at = :now,
+       lease_owner = NULL, error = 'cancelled while its worker was lost',
+       version = version + 1
+WHERE status = 'running' AND lease_expires_at < :now AND cancel_requested
+""")
+
+REAP_EXHAUSTED = text("""
+UPDATE jobs SET status = 'failed', finished_at = :now, updated_at = :now,
+       lease_owner = NULL, version = version + 1,
+       error = 'its worker was lost ' || attempts || ' times (attempt limit ' ||
+               max_attempts || ')'
+WHERE status = 'running' AND lease_expires_at < :now AND attempts >= max_attempts
+""")
+
+CLAIM = text(f"""
+UPDATE jobs SET status = 'running', lease_owner = :worker,
+       lease_expires_at = :now + :lease, attempts = attempts + 1,
+       started_at = COALESCE(started_at, :now), updated_at = :now, version = version + 1
+WHERE id = (
+    SELECT id FROM jobs
+    WHERE status = 'queued'
+       OR (status = 'running' AND lease_expires_at < :now AND NOT cancel_requested
+           AND attempts < max_attempts)
+    ORDER BY created_at, id LIMIT 1
+)
+RETURNING {JOB_COLUMNS}
+""")
+
+HEARTBEAT = text("""
+UPDATE jobs SET lease_expires_at = :now + :lease, updated_at = :now,
+       progress_json = COALESCE(:progress, progress_json),
+       version = version + CASE WHEN :progress IS NULL THEN 0 ELSE 1 END
+WHERE id = :id AND lease_owner = :worker AND status = 'running'
+RETURNING cancel_requested
+""")
+
+FINISH = text("""
+UPDATE jobs SET status = :status, finished_at = :now, updated_at = :now,
+       lease_owner = NULL, progress_json = COALESCE(:progress, progress_json),
+       result_json = :result, design_json = :design, error = :error,
+       package_path = :package, version = version + 1
+WHERE id = :id AND lease_owner = :worker AND status = 'running'
+""")
+
+HAND_BACK = text("""
+UPDATE jobs SET status = 'queued', lease_owner = NULL, lease_expires_at = NULL,
+       attempts = attempts - 1, updated_at = :now, version = version + 1
+WHERE id = :id AND lease_owner = :worker AND status = 'running'
+""")
+
+LOG = text("""
+INSERT INTO job_events (job_id, action, worker, at) VALUES (:id, :action, :worker, :now)
+""")
+
+CANCEL_QUEUED = text("""
+UPDATE jobs SET status = 'cancelled', cancel_requested = 1, finished_at = :now,
+       updated_at = :now, version = version + 1
+WHERE id = :id AND status = 'queued'
+""")
+
+CANCEL_RUNNING = text("""
+UPDATE jobs SET cancel_requested = 1, updated_at = :now, version = version + 1
+WHERE id = :id AND status = 'running' AND NOT cancel_requested
+""")
+
+
+@dataclass(frozen=True, slots=True)
+class Claimed:
+    """A job a worker holds: its inputs and attempt number."""
+
+    id: str
+    catalog: str
+    task: dict[str, Any]
+    options: dict[str, Any]
+    attempt: int
+
+
+def new_job_id() -> str:
+    """A random job id (32 hex digits)."""
+    return uuid.uuid4().hex
+
+
+class Queue:
+    """The named queries, bound to an engine and a lease length (s)."""
+
+    def __init__(self, engine: Engine, lease_s: float = 15.0) -> None:
+        self.engine = engine
+        self.lease_s = lease_s
+
+    def claim(self, worker: str) -> Claimed | None:
+        """Take the oldest runnable job, or None; reaps lost jobs on the way."""
+        now = time.time()
+        with self.engine.begin() as conn:
+            conn.execute(REAP_CANCELLED, {"now": now})
+            conn.execute(REAP_EXHAUSTED, {"now": now})
+        with self.engine.begin() as conn:
+            row = conn.execute(CLAIM, {"worker": worker, "now": now, "lease": self.lease_s}).first()
+            if row is None:
+                return None
+            m = row._mapping
+            conn.execute(LOG, {"id": m["id"], "action": "claim", "worker": worker, "now": now})
+        log.info(
+            "claimed job %s",
+            m["id"],
+            extra={"action": "claim", "job": m["id"], "worker": worker, "attempt": m["attempts"]},
+        )
+        return Claimed(
+            m["id"],
+            m["catalog"],
+            json.loads(m["task_json"]),
+            json.loads(m["options_json"]),
+            int(m["attempts"]),
+        )
+
+    def heartbeat(
+        self, job_id: str, worker: str, progress: Mapping[str, Any] | None
+    ) -> bool | None:
+        """Renew the lease; the cancel flag, or None when the lease is lost."""
+        payload = None if progress is None else json.dumps(progress)
+        with self.engine.begin() as conn:
+            row = conn.execute(
+                HEARTBEAT,
+                {
+                    "id": job_id,
+                    "worker": worker,
+                    "now": time.time(),
+                    "lease": self.lease_s,
+                    "progress": payload,
+                },
+            ).first()
+        return None if row is None else bool(row[0])
+
+    def finish(
+        self,
+        job_id: str,
+        worker: str,
+        status: str,
+        *,
+        result: Mapping[str, Any] | None = None,
+        design: Mapping[str, Any] | None = None,
+        error: str | None = None,
+        package: str | None = None,
+        progress: Mapping[str, Any] | None = None,
+    ) -> bool:
+        """Record the end of a job; False when the lease was lost (nothing written)."""
+        params = {
+            "id": job_id,
+            "worker": worker,
+            "status": status,
+            "now": time.time(),
+            "result": None if result is None else json.dumps(result),
+            "design": None if design is None else json.dumps(design),
+            "error": error,
+            "package": package,
+            "progress": None if progress is None else json.dumps(progress),
+        }
+        with self.engine.begin() as conn:
+            done = conn.execute(FINISH, params).rowcount == 1
+            if done:
+                conn.execute(
+                    LOG, {"id": job_id, "action": status, "worker": worker, "now": params["now"]}
+                )
+        log.info(
+            "job %s %s",
+            job_id,
+            status if done else "lost",
+            extra={
+                "action": "finish" if done else "lease_lost",
+                "job": job_id,
+                "worker": worker,
+                "status": status,
+            },
+        )
+        return done
+
+    def hand_back(self, job_id: str, worker: str) -> bool:
+        """Give a running job back to the queue (warm stop); it keeps its attempts."""
+        now = time.time()
+        with self.engine.begin() as conn:
+            done = (
+                conn.execute(HAND_BACK, {"id": job_id, "worker": worker, "now": now}).rowcount == 1
+            )
+            if done:
+                conn.execute(
+                    LOG, {"id": job_id, "action": "hand_back", "worker": worker, "now": now}
+                )
+            return done
+
+    def cancel(self, job_id: str) -> str | None:
+        """Cancel a job: 'cancelled' (was queued), 'requested' (running), None otherwise."""
+        now = time.time()
+        with self.engine.begin() as conn:
+            if conn.execute(CANCEL_QUEUED, {"id": job_id, "now": now}).rowcount:
+                return "cancelled"
+            if conn.execute(CANCEL_RUNNING, {"id": job_id, "now": now}).rowcount:
+                return "requested"
+        return None

@@ -1,0 +1,161 @@
+"""Running one claimed job: search under a heartbeat, write the package, record the end."""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+import tempfile
+import threading
+from pathlib import Path
+from typing import Any
+
+from core.catalog import get_catalog
+from core.cli.design import summary
+from core.errors import ArmsynthError
+from core.package import design_document, package_name, write_package, zip_package
+from core.prepared import prepare
+from core.search import SearchOptions, SearchProgress, search
+from core.search.result import SearchStatus
+from core.task import parse_task
+from worker.queue import Claimed, Queue
+
+log = logging.getLogger(__name__)
+
+
+class Heartbeat(threading.Thread):
+    """Renews a job's lease every ``interval_s``, carrying the latest progress.
+
+    ``cancelled`` is set when the job's cancel flag is seen; ``lost`` when the lease
+    is gone (another worker took the job): the search must then stop and write nothing.
+    """
+
+    def __init__(self, queue: Queue, job_id: str, worker: str, interval_s: float) -> None:
+        super().__init__(name=f"heartbeat-{job_id[:8]}", daemon=True)
+        self.queue, self.job_id, self.worker, self.interval_s = queue, job_id, worker, interval_s
+        self.cancelled = threading.Event()
+        self.lost = threading.Event()
+        self.done = threading.Event()
+        self.progress: dict[str, Any] | None = None
+        self._sent: dict[str, Any] | None = None
+
+    def beat(self) -> None:
+        progress = self.progress if self.progress is not self._sent else None
+        try:
+            flag = self.queue.heartbeat(self.job_id, self.worker, progress)
+        except Exception:
+            log.warning("heartbeat failed", exc_info=True, extra={"action": "heartbeat_error"})
+            return
+        self._sent = self.progress if progress is not None else self._sent
+        if flag is None:
+            self.lost.set()
+        elif flag:
+            self.cancelled.set()
+
+    def run(self) -> None:
+        while not self.done.wait(self.interval_s):
+            self.beat()
+            if self.lost.is_set():
+                return
+
+
+def run_job(
+    claimed: Claimed,
+    queue: Queue,
+    data_dir: str | os.PathLike[str],
+    worker: str,
+    stop: threading.Event,
+    heartbeat_s: float = 1.0,
+) -> str:
+    """Run a claimed job to its end; returns what happened (a status, 'handed_back' or
+    'lost')."""
+    beat = Heartbeat(queue, claimed.id, worker, heartbeat_s)
+    beat.start()
+    try:
+        return _run(claimed, queue, Path(data_dir), worker, stop, beat)
+    except Exception as exc:
+        log.exception("job failed", extra={"action": "job_error", "job": claimed.id})
+        queue.finish(claimed.id, worker, "failed", error=f"internal error: {exc}")
+        return "failed"
+    finally:
+        beat.done.set()
+
+
+def _run(
+    claimed: Claimed,
+    queue: Queue,
+    data_dir: Path,
+    worker: str,
+    stop: threading.Event,
+    beat: Heartbeat,
+) -> str:
+    try:
+        catalog = get_catalog(claimed.catalog)
+        task = parse_task(claimed.task)
+        o = claimed.options
+        options = SearchOptions(
+            epsilon=float(o.get("epsilon", 0.0)),
+            time_limit_s=float(o.get("time_limit", 60.0)),
+            seed=int(o.get("seed", 0)),
+        )
+        prepared = prepare(task, catalog)
+    except (ArmsynthError, ValueError) as exc:
+        queue.finish(claimed.id, worker, "failed", error=str(exc))
+        return "failed"
+
+    def on_progress(progress: SearchProgress) -> bool:
+        beat.progress = progress.to_json()
+        return beat.cancelled.is_set() or beat.lost.is_set() or stop.is_set()
+
+    result = search(prepared, catalog, options, on_progress)
+    beat.progress = result.progress.to_json()
+    if beat.lost.is_set():
+        return "lost"
+    if result.status == SearchStatus.CANCELLED and not beat.cancelled.is_set():
+        queue.hand_back(claimed.id, worker)  # a warm stop of this worker
+        return "handed_back"
+    progress = result.progress.to_json()
+    if beat.cancelled.is_set():
+        queue.finish(claimed.id, worker, "cancelled", result=summary(result), progress=progress)
+        return "cancelled"
+    if result.design is None or result.evaluation is None:
+        queue.finish(
+            claimed.id,
+            worker,
+            "failed",
+            result=summary(result),
+            error=result.message,
+            progress=progress,
+        )
+        return "failed"
+    packages = data_dir / "packages"
+    packages.mkdir(parents=True, exist_ok=True)
+    target = packages / f"{claimed.id}-{claimed.attempt}.zip"
+    with tempfile.TemporaryDirectory(dir=packages) as tmp:
+        directory = write_package(
+            Path(tmp) / package_name(task),
+            result.design,
+            catalog,
+            task,
+            result.evaluation,
+            summary(result),
+        )
+        zip_package(directory, target)
+    doc = design_document(result.design, catalog, task)
+    outcome = summary(result) | {
+        "design": result.design.one_line(catalog),
+        "gap": None if not math.isfinite(result.progress.gap) else result.progress.gap,
+        "ok": result.evaluation.ok,
+    }
+    if queue.finish(
+        claimed.id,
+        worker,
+        "succeeded",
+        result=outcome,
+        design=doc,
+        package=str(target),
+        progress=progress,
+    ):
+        return "succeeded"
+    target.unlink(missing_ok=True)  # the lease was lost: another worker owns the job
+    return "lost"
