@@ -1,0 +1,268 @@
+"""The HTTP API in process (TestClient): every route and its errors."""
+
+from __future__ import annotations
+
+import io
+import json
+import threading
+import zipfile
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+from fastapi.testclient import TestClient
+
+from service.app import create_app
+from service.settings import Settings
+from tests.helpers import ROOT
+from worker.main import WorkerOptions, work
+
+ARC = json.loads((ROOT / "examples" / "arc-1dof.json").read_text())
+KIT_03 = json.loads((ROOT / "parts_catalog" / "hebi-x" / "kits" / "A-2085-03.json").read_text())
+
+
+@pytest.fixture
+def data_dir(tmp_path: Path) -> Path:
+    return tmp_path / "data"
+
+
+@pytest.fixture
+def client(data_dir: Path) -> Iterator[TestClient]:
+    settings = Settings(data_dir=str(data_dir), max_body_bytes=200_000, max_time_limit_s=120)
+    with TestClient(create_app(settings)) as c:
+        yield c
+
+
+def _submit(client: TestClient, task: dict[str, Any] | None = None, **options: Any) -> Any:
+    r = client.post(
+        "/v1/jobs", json={"task": task or ARC, "options": {"time_limit": 20, **options}}
+    )
+    assert r.status_code == 202, r.text
+    return r
+
+
+def _run_queue(data_dir: Path) -> int:
+    return work(str(data_dir), "test-worker", threading.Event(), WorkerOptions(burst=True))
+
+
+def _fields(r: Any) -> list[str]:
+    assert r.headers["content-type"] == "application/problem+json"
+    return [e["field"] for e in r.json().get("errors", [])]
+
+
+def test_submitting_a_job_answers_202_with_its_location(client: TestClient) -> None:
+    """POST /v1/jobs queues the job and points at it."""
+    r = _submit(client)
+    job = r.json()
+    assert job["status"] == "queued" and r.headers["location"] == f"/v1/jobs/{job['id']}"
+
+
+def test_an_idempotency_key_returns_the_same_job(client: TestClient) -> None:
+    """The same key and body give the same job, marked as replayed."""
+    body = {"task": ARC, "options": {"time_limit": 20}}
+    a = client.post("/v1/jobs", json=body, headers={"Idempotency-Key": "k1"})
+    b = client.post("/v1/jobs", json=body, headers={"Idempotency-Key": "k1"})
+    assert a.json()["id"] == b.json()["id"] and b.headers["idempotent-replayed"] == "true"
+    assert len(client.get("/v1/jobs").json()["items"]) == 1
+
+
+def test_an_idempotency_key_with_another_body_is_refused(client: TestClient) -> None:
+    """Reusing a key for a different body is a 422 naming the header."""
+    client.post("/v1/jobs", json={"task": ARC}, headers={"Idempotency-Key": "k2"})
+    r = client.post(
+        "/v1/jobs", json={"task": ARC, "options": {"seed": 3}}, headers={"Idempotency-Key": "k2"}
+    )
+    assert r.status_code == 422 and _fields(r) == ["Idempotency-Key"]
+
+
+def test_polling_with_the_etag_gives_304_until_the_job_changes(client: TestClient) -> None:
+    """If-None-Match with the current ETag: 304; after a cancel: 200 with a new ETag."""
+    url = _submit(client).headers["location"]
+    first = client.get(url)
+    assert client.get(url, headers={"If-None-Match": first.headers["etag"]}).status_code == 304
+    client.post(f"{url}/cancel")
+    changed = client.get(url, headers={"If-None-Match": first.headers["etag"]})
+    assert changed.status_code == 200 and changed.headers["etag"] != first.headers["etag"]
+
+
+def test_an_unknown_job_is_a_404_problem(client: TestClient) -> None:
+    """GET of a job that does not exist: 404 problem+json."""
+    r = client.get("/v1/jobs/nope")
+    assert r.status_code == 404 and r.headers["content-type"] == "application/problem+json"
+
+
+def test_jobs_are_listed_newest_first_across_pages(client: TestClient) -> None:
+    """Five jobs, pages of two: all five, newest first, no repeats."""
+    ids = [_submit(client, seed=i).json()["id"] for i in range(5)]
+    seen: list[str] = []
+    cursor = None
+    while True:
+        params: dict[str, Any] = {"limit": 2} | ({"cursor": cursor} if cursor else {})
+        page = client.get("/v1/jobs", params=params).json()
+        seen += [j["id"] for j in page["items"]]
+        cursor = page["next_cursor"]
+        if cursor is None:
+            break
+    assert seen == list(reversed(ids))
+
+
+def test_the_list_filters_by_status(client: TestClient) -> None:
+    """?status=cancelled lists only the cancelled job."""
+    keep = _submit(client).json()["id"]
+    gone = _submit(client, seed=1).json()["id"]
+    client.post(f"/v1/jobs/{gone}/cancel")
+    listed = client.get("/v1/jobs", params={"status": "cancelled"}).json()["items"]
+    assert [j["id"] for j in listed] == [gone] and keep != gone
+
+
+def test_a_bad_cursor_or_status_is_a_422(client: TestClient) -> None:
+    """A cursor not made by the API, or an unknown status, names the parameter."""
+    assert _fields(client.get("/v1/jobs", params={"cursor": "xx"})) == ["cursor"]
+    assert _fields(client.get("/v1/jobs", params={"status": "done"})) == ["status"]
+
+
+def test_cancelling_a_queued_job_ends_it_at_once(client: TestClient) -> None:
+    """A queued job cancelled is 'cancelled'; cancelling it again is a 409."""
+    url = _submit(client).headers["location"]
+    assert client.post(f"{url}/cancel").json()["status"] == "cancelled"
+    assert client.post(f"{url}/cancel").status_code == 409
+
+
+def test_design_and_package_are_409_until_the_job_is_done(client: TestClient) -> None:
+    """While queued, both downloads answer 409."""
+    url = _submit(client).headers["location"]
+    assert client.get(f"{url}/design").status_code == 409
+    assert client.get(f"{url}/package").status_code == 409
+
+
+def test_a_finished_job_serves_its_design_and_package(client: TestClient, data_dir: Path) -> None:
+    """After a worker runs it: the design JSON and a zip with the URDF."""
+    url = _submit(client).headers["location"]
+    assert _run_queue(data_dir) == 1
+    job = client.get(url).json()
+    assert job["status"] == "succeeded"
+    assert job["result"]["design"] == "base-plate > X5-1 > welding-torch"
+    design = client.get(f"{url}/design").json()
+    assert [p["part"] for p in design["parts"]] == ["base-plate", "X5-1", "welding-torch"]
+    package = client.get(f"{url}/package")
+    assert package.headers["content-type"] == "application/zip"
+    names = zipfile.ZipFile(io.BytesIO(package.content)).namelist()
+    assert "arc_1dof_arm/urdf/arc_1dof_arm.urdf" in names
+
+
+def test_events_stream_the_job_until_it_ends(client: TestClient) -> None:
+    """SSE of a cancelled job: one 'job' event then 'end'."""
+    url = _submit(client).headers["location"]
+    client.post(f"{url}/cancel")
+    with client.stream("GET", f"{url}/events") as r:
+        text = "".join(r.iter_text())
+    assert r.headers["content-type"].startswith("text/event-stream")
+    events = [line.split(": ", 1)[1] for line in text.splitlines() if line.startswith("event:")]
+    assert events == ["job", "end"]
+
+
+def test_a_non_unit_quaternion_is_a_422_naming_the_frame(client: TestClient) -> None:
+    """The field path runs from task down to the frame."""
+    task = {**ARC, "trajectories": [{"frames": [{"xyz": [0, 0, 0], "quat_xyzw": [2, 0, 0, 0]}]}]}
+    r = client.post("/v1/jobs", json={"task": task})
+    assert r.status_code == 422 and _fields(r) == ["task.trajectories.0.frames.0"]
+
+
+def test_nan_is_a_422_naming_the_coordinate(client: TestClient) -> None:
+    """NaN in a position (JSON extension) is refused at its index."""
+    task = {**ARC, "trajectories": [{"frames": [{"xyz": [0, float("nan"), 0]}]}]}
+    r = client.post(
+        "/v1/jobs", content=json.dumps({"task": task}), headers={"content-type": "application/json"}
+    )
+    assert r.status_code == 422 and _fields(r) == ["task.trajectories.0.frames.0.xyz.1"]
+
+
+def test_an_unknown_end_effector_or_catalog_is_named(client: TestClient) -> None:
+    """task.end_effector and catalog are named when they do not exist."""
+    r = client.post("/v1/jobs", json={"task": {**ARC, "end_effector": "laser"}})
+    assert _fields(r) == ["task.end_effector"]
+    r = client.post("/v1/jobs", json={"task": ARC, "catalog": "ikea"})
+    assert _fields(r) == ["catalog"]
+
+
+def test_limits_are_422s_that_name_the_field(client: TestClient) -> None:
+    """A time limit over the maximum and too many frames are refused before queueing."""
+    r = client.post("/v1/jobs", json={"task": ARC, "options": {"time_limit": 10_000}})
+    assert _fields(r) == ["options.time_limit"]
+    many = {
+        **ARC,
+        "trajectories": [
+            {"samples": 2000, "frames": ARC["trajectories"][0]["frames"]},
+            {"name": "b", "samples": 2000, "frames": ARC["trajectories"][0]["frames"]},
+            {"name": "c", "samples": 2000, "frames": ARC["trajectories"][0]["frames"]},
+        ],
+    }
+    assert _fields(client.post("/v1/jobs", json={"task": many})) == ["task.trajectories"]
+    assert client.get("/v1/jobs").json()["items"] == []
+
+
+def test_a_body_over_the_limit_is_a_413(client: TestClient) -> None:
+    """A 300 kB body against a 200 kB limit: 413 problem+json."""
+    r = client.post(
+        "/v1/jobs",
+        content=b"{" + b" " * 300_000 + b"}",
+        headers={"content-type": "application/json"},
+    )
+    assert r.status_code == 413 and r.headers["content-type"] == "application/problem+json"
+
+
+def test_malformed_json_is_a_422(client: TestClient) -> None:
+    """A body that is not JSON is a clear 422, not a 500."""
+    r = client.post("/v1/jobs", content=b"{nope", headers={"content-type": "application/json"})
+    assert r.status_code == 422 and r.headers["content-type"] == "application/problem+json"
+
+
+def test_an_evaluation_answers_with_the_verdict(client: TestClient) -> None:
+    """POST /v1/evaluations of kit A-2085-03 on the arc task: evaluated, not ok."""
+    r = client.post("/v1/evaluations", json={"design": KIT_03, "task": ARC})
+    assert r.status_code == 200 and r.json()["ok"] is False
+    assert r.json()["reasons"][0]["code"] == "wrong_end_effector"
+
+
+def test_a_bad_design_in_an_evaluation_names_its_part(client: TestClient) -> None:
+    """An actuator straight onto an actuator is refused at design.parts.2."""
+    r = client.post(
+        "/v1/evaluations", json={"design": {"parts": ["base-plate", "X5-4", "X5-9"]}, "task": ARC}
+    )
+    assert r.status_code == 422 and _fields(r) == ["design.parts.2"]
+
+
+def test_catalogs_and_parts_are_listed(client: TestClient) -> None:
+    """The catalogs, one catalog's parts, one part; unknown ones are 404s."""
+    assert [c["name"] for c in client.get("/v1/catalogs").json()] == ["hebi-x", "tiny"]
+    detail = client.get("/v1/catalogs/hebi-x").json()
+    assert detail["part_count"] == len(detail["parts"]) == 37
+    part = client.get("/v1/catalogs/hebi-x/parts/X8-16").json()
+    assert part["actuator"]["peak_torque_nm"] == 38.0
+    assert client.get("/v1/catalogs/nope").status_code == 404
+    assert client.get("/v1/catalogs/hebi-x/parts/nope").status_code == 404
+
+
+def test_the_task_schema_and_openapi_are_published(client: TestClient) -> None:
+    """GET /v1/schemas/task is the task JSON Schema; /openapi.json lists the routes."""
+    schema = client.get("/v1/schemas/task").json()
+    assert set(schema["required"]) == {"end_effector", "trajectories"}
+    paths = client.get("/openapi.json").json()["paths"]
+    assert {
+        "/v1/jobs",
+        "/v1/jobs/{job_id}",
+        "/v1/jobs/{job_id}/events",
+        "/v1/jobs/{job_id}/cancel",
+        "/v1/jobs/{job_id}/design",
+        "/v1/jobs/{job_id}/package",
+        "/v1/catalogs",
+        "/v1/evaluations",
+        "/v1/schemas/task",
+    } <= set(paths)
+
+
+def test_health_and_readiness(client: TestClient) -> None:
+    """/healthz and /readyz answer 200 with a working database."""
+    assert client.get("/healthz").json() == {"status": "ok"}
+    assert client.get("/readyz").json() == {"status": "ready"}
