@@ -241,40 +241,49 @@ class QuickScore:
         return self.frames_reached == self.frames_evaluated
 
 
-def quick_scores(
-    chains: Sequence[Sequence[tuple[Part, Connection]]],
-    base_in_world: Matrix,
-    trajectories: Sequence[Targets],
-    options: IkOptions,
-    tolerance: tuple[float, float, str | None],
-    seeds: int = 2,
-    seed: int = 0,
-    frame_stride: int = 4,
-) -> list[QuickScore]:
-    """Scores of chains that share their joint count, on every ``frame_stride``-th frame.
-
-    Per trajectory, the first frame is solved from ``seeds`` starts (q = 0, then uniform
-    in [-π, π] from ``seed``); the best start is followed frame to frame.
-    """
-    if not chains:
-        return []
+def chain_arrays(
+    chains: Sequence[Sequence[tuple[Part, Connection]]], base_in_world: Matrix
+) -> tuple[Array, Array, Array]:
+    """Stacked fixed transforms (B, n+1, 4, 4) and limits (B, n) of chains of one DoF."""
     built = [chain_transforms(c, base_in_world) for c in chains]
     n = len(built[0][1])
     if any(len(b[1]) != n for b in built):
-        raise ValueError("quick_scores takes chains of one joint count")
-    fixed = np.array([b[0] for b in built])
-    lower = np.array([b[1] for b in built]).reshape(len(chains), n)
-    upper = np.array([b[2] for b in built]).reshape(len(chains), n)
-    solver = BatchIk(fixed, lower, upper, options, *tolerance)
+        raise ValueError("chains must share their joint count")
+    return (
+        np.array([b[0] for b in built]),
+        np.array([b[1] for b in built]).reshape(len(chains), n),
+        np.array([b[2] for b in built]).reshape(len(chains), n),
+    )
+
+
+@dataclass(frozen=True, slots=True)
+class ScoreSettings:
+    """What scoring needs besides the chains: targets, IK settings, tolerances, starts."""
+
+    trajectories: tuple[Targets, ...]
+    options: IkOptions
+    tolerance: tuple[float, float, str | None]
+    seeds: int = 2
+    seed: int = 0
+    frame_stride: int = 4
+
+
+def score_arrays(
+    fixed: Array, lower: Array, upper: Array, settings: ScoreSettings
+) -> list[QuickScore]:
+    """Quick scores of stacked chains; each chain's score is independent of the others."""
+    options = settings.options
+    n = fixed.shape[1] - 1
+    solver = BatchIk(fixed, lower, upper, options, *settings.tolerance)
     w = options.orientation_weight_m_per_rad
-    count = len(chains)
+    count = len(fixed)
     error_sum = np.zeros(count)
     reached = np.zeros(count, dtype=np.int64)
     evaluated = 0
-    rng = np.random.default_rng(seed)
-    starts = [np.zeros(n)] + [rng.uniform(-math.pi, math.pi, n) for _ in range(seeds - 1)]
-    for targets in trajectories:
-        frames = list(range(0, len(targets), frame_stride))
+    rng = np.random.default_rng(settings.seed)
+    starts = [np.zeros(n)] + [rng.uniform(-math.pi, math.pi, n) for _ in range(settings.seeds - 1)]
+    for targets in settings.trajectories:
+        frames = list(range(0, len(targets), settings.frame_stride))
         if frames[-1] != len(targets) - 1:
             frames.append(len(targets) - 1)
         evaluated += len(frames)
@@ -302,3 +311,29 @@ def quick_scores(
         QuickScore(float(error_sum[i] / evaluated), int(reached[i]), evaluated)
         for i in range(count)
     ]
+
+
+def quick_scores(
+    chains: Sequence[Sequence[tuple[Part, Connection]]],
+    base_in_world: Matrix,
+    trajectories: Sequence[Targets],
+    options: IkOptions,
+    tolerance: tuple[float, float, str | None],
+    seeds: int = 2,
+    seed: int = 0,
+    frame_stride: int = 4,
+) -> list[QuickScore]:
+    """Scores of chains that share their joint count, on every ``frame_stride``-th frame.
+
+    Per trajectory, the first frame is solved from ``seeds`` starts (q = 0, then uniform
+    in [-π, π] from ``seed``); the best start is followed frame to frame.
+    """
+    if not chains:
+        return []
+    fixed, lower, upper = chain_arrays(chains, base_in_world)
+    return score_arrays(
+        fixed,
+        lower,
+        upper,
+        ScoreSettings(tuple(trajectories), options, tolerance, seeds, seed, frame_stride),
+    )

@@ -9,6 +9,7 @@ seeds come from ``options.seed``.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Sequence
@@ -28,7 +29,7 @@ from core.evaluation import (
     TrajectoryResult,
 )
 from core.ik import IkOptions, IkSolver
-from core.kinematics import ArmModel, build_arm, colliding_pairs
+from core.kinematics import ArmModel, build_arm, colliding_pairs, least_distances
 from core.parts import Part
 from core.prepared import PreparedTask
 from core.targets import Targets
@@ -96,13 +97,11 @@ class _Run:
         self.rng = np.random.default_rng(options.seed)
 
     # -- one frame ----------------------------------------------------------------------
-    def contacts(
-        self, q: NDArray[np.float64]
-    ) -> tuple[tuple[str, ...], tuple[tuple[str, float], ...]]:
+    def contacts(self, q: NDArray[np.float64]) -> tuple[str, ...]:
         arm = self.arm
         if not self.options.check_collisions or not arm.geometry.collisionPairs:
-            return (), ()
-        gm, gd = arm.geometry, arm.geometry_data
+            return ()
+        gm = arm.geometry
         hits: list[str] = []
         pairs = gm.collisionPairs
         n_arm = arm.arm_geometry_count
@@ -116,28 +115,28 @@ class _Run:
                 tag = f"self:{a}/{b}"
             if tag not in hits:
                 hits.append(tag)
-        clearances: list[tuple[str, float]] = []
-        if self.options.clearance:
-            pin.updateGeometryPlacements(arm.model, arm.data, gm, gd, q)
-            pin.computeDistances(gm, gd)
-            dist = gd.distanceResults
-            best = dict.fromkeys(arm.obstacle_names, math.inf)
-            for k in arm.obstacle_pairs:
-                name = arm.obstacle_names[pairs[k].second - n_arm]
-                best[name] = min(best[name], float(dist[k].min_distance))
-            if arm.self_pairs:
-                best["self"] = min(float(dist[k].min_distance) for k in arm.self_pairs)
-            clearances = list(best.items())
-        return tuple(hits), tuple(clearances)
+        return tuple(hits)
+
+    def clearances(self, q: tuple[float, ...]) -> tuple[tuple[str, float], ...]:
+        """Least distance (m) to each obstacle and to the arm itself at ``q``."""
+        arm = self.arm
+        if not self.options.clearance or not arm.geometry.collisionPairs:
+            return ()
+        pairs = arm.geometry.collisionPairs
+        n_arm = arm.arm_geometry_count
+        groups: dict[str, list[int]] = {name: [] for name in arm.obstacle_names}
+        for k in arm.obstacle_pairs:
+            groups[arm.obstacle_names[pairs[k].second - n_arm]].append(k)
+        if arm.self_pairs:
+            groups["self"] = list(arm.self_pairs)
+        return tuple(least_distances(arm, np.array(q), groups).items())
 
     def frame(self, q: NDArray[np.float64], p_err: float, o_err: float) -> FrameResult:
         reached = p_err <= self.tol_p and o_err <= self.tol_o
-        hits, clearances = self.contacts(q) if reached else ((), ())
+        hits = self.contacts(q) if reached else ()
         arm = self.arm
         within = bool(np.all((q >= arm.lower_rad - 1e-9) & (q <= arm.upper_rad + 1e-9)))
-        return FrameResult(
-            tuple(float(v) for v in q), p_err, o_err, reached, hits, clearances, within
-        )
+        return FrameResult(tuple(float(v) for v in q), p_err, o_err, reached, hits, (), within)
 
     # -- one trajectory -----------------------------------------------------------------
     def first_frame_starts(self) -> list[NDArray[np.float64]]:
@@ -264,6 +263,11 @@ def evaluate(
     error_sum, evaluated, reached_total = 0.0, 0, 0
     for targets in prepared.targets:
         branch = run.trajectory(targets)
+        if options.clearance:
+            branch.frames = [
+                dataclasses.replace(f, clearance_m=run.clearances(f.q_rad)) if f.reached else f
+                for f in branch.frames
+            ]
         chosen.append((targets, branch))
         error_sum += branch.error
         evaluated += len(branch.frames)

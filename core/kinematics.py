@@ -294,6 +294,44 @@ def build_arm(
     )
 
 
+def _sphere_gaps(arm: ArmModel, q: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Lower bounds (m) on every pair's distance at ``q``: bounding-sphere gaps."""
+    model, data = arm.model, arm.data
+    pin.forwardKinematics(model, data, q)
+    rotations = np.array([data.oMi[j].rotation for j in range(model.njoints)])
+    translations = np.array([data.oMi[j].translation for j in range(model.njoints)])
+    j = arm.sphere_joint
+    centers = np.einsum("gij,gj->gi", rotations[j], arm.sphere_center_m) + translations[j]
+    gap = np.linalg.norm(centers[arm.pair_first] - centers[arm.pair_second], axis=1)
+    gap -= arm.sphere_radius_m[arm.pair_first] + arm.sphere_radius_m[arm.pair_second]
+    return np.asarray(gap)
+
+
+def least_distances(
+    arm: ArmModel, q: NDArray[np.float64], groups: dict[str, list[int]]
+) -> dict[str, float]:
+    """The least distance (m) of each group of collision pairs at ``q`` (rad).
+
+    Exact (coal) distances are computed in order of the pairs' bounding-sphere gaps, and
+    only while a gap is below the least distance found so far.
+    """
+    if not len(arm.pair_first):
+        return dict.fromkeys(groups, float("inf"))
+    gap = _sphere_gaps(arm, q)
+    pin.updateGeometryPlacements(arm.model, arm.data, arm.geometry, arm.geometry_data)
+    out = {}
+    for name, pairs in groups.items():
+        best = float("inf")
+        for k in sorted(pairs, key=lambda k: gap[k]):
+            if gap[k] >= best:
+                break
+            best = min(
+                best, float(pin.computeDistance(arm.geometry, arm.geometry_data, k).min_distance)
+            )
+        out[name] = best
+    return out
+
+
 def colliding_pairs(arm: ArmModel, q: NDArray[np.float64]) -> list[int]:
     """Indices of the collision pairs in contact at ``q`` (rad).
 
@@ -302,13 +340,7 @@ def colliding_pairs(arm: ArmModel, q: NDArray[np.float64]) -> list[int]:
     model, data = arm.model, arm.data
     if not len(arm.pair_first):
         return []
-    pin.forwardKinematics(model, data, q)
-    rotations = np.array([data.oMi[j].rotation for j in range(model.njoints)])
-    translations = np.array([data.oMi[j].translation for j in range(model.njoints)])
-    j = arm.sphere_joint
-    centers = np.einsum("gij,gj->gi", rotations[j], arm.sphere_center_m) + translations[j]
-    gap = np.linalg.norm(centers[arm.pair_first] - centers[arm.pair_second], axis=1)
-    gap -= arm.sphere_radius_m[arm.pair_first] + arm.sphere_radius_m[arm.pair_second]
+    gap = _sphere_gaps(arm, q)
     candidates = np.flatnonzero(gap <= 0.0)
     if not len(candidates):
         return []

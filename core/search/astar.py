@@ -24,10 +24,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core.batch_ik import QuickScore, quick_scores
+from core.batch_ik import QuickScore, ScoreSettings, chain_arrays
 from core.catalog import Catalog, Connection
 from core.design import Design
 from core.evaluator import evaluate
+from core.parallel import ParallelScorer
 from core.parts import PartKind
 from core.prepared import PreparedTask, prepare
 from core.search.acceptance import accept_complete
@@ -63,6 +64,19 @@ class _Search:
         self.options = options
         self.report = progress
         self.quick_options = dataclasses.replace(options.quick, seed=options.seed)
+        tol = prepared.task.tolerance
+        q = self.quick_options
+        self.scorer = ParallelScorer(
+            ScoreSettings(
+                prepared.targets,
+                q.ik,
+                (tol.position, tol.orientation, tol.free_axis),
+                q.seeds,
+                q.seed,
+                q.frame_stride,
+            ),
+            options.processes,
+        )
         self.goal = dataclasses.replace(options.goal, seed=options.seed, check_speed=False)
         self.ee = prepared.end_effector
         self.objective = prepared.task.objective
@@ -87,8 +101,10 @@ class _Search:
         self.open_score: list[tuple[float, float, int, int]] = []
         self.pending: list[tuple[float, int, int]] = []
         self.focal: list[tuple[float, float, int, int]] = []
-        self.greedy = options.greedy_evaluations > 0
+        self.strategy = options.strategy
+        self.greedy = options.greedy_evaluations > 0 and self.strategy == "astar"
         self.turn = 0
+        self.open_key: list[tuple[float, int, int]] = []
         self.expanded = 0
         self.evaluations = 0
         self.best: tuple[Design, float] | None = None
@@ -196,23 +212,16 @@ class _Search:
         if not designs:
             return []
         self.evaluations += len(designs)
+        if not self.options.batched_scoring:
+            scored = [evaluate(d, self.prepared, self.quick_options) for d in designs]
+            return [QuickScore(e.ik_error, e.frames_reached, e.frames_evaluated) for e in scored]
         chains = []
         for d in designs:
             chain = list(zip(d.parts(self.catalog), d.chain, strict=True))
             chain.append((self.ee, Connection(self.ee.id)))
             chains.append(chain)
-        tol = self.prepared.task.tolerance
-        q = self.quick_options
-        return quick_scores(
-            chains,
-            self.prepared.context.base_in_world,
-            self.prepared.targets,
-            q.ik,
-            (tol.position, tol.orientation, tol.free_axis),
-            seeds=q.seeds,
-            seed=q.seed,
-            frame_stride=q.frame_stride,
-        )
+        fixed, lower, upper = chain_arrays(chains, self.prepared.context.base_in_world)
+        return self.scorer.score(fixed, lower, upper)
 
     def admit(
         self,
@@ -238,7 +247,11 @@ class _Search:
         h_struct = self.costs.finish[(last, extra)]
         parts_struct = self.costs.finish_parts[(last, extra)]
         h_reach, parts_reach = self.reach_bound(reach_m, base_point)
-        h = max(h_struct, self.costs.end_effector_cost + h_reach)
+        h = (
+            0.0
+            if self.strategy == "uniform"
+            else max(h_struct, self.costs.end_effector_cost + h_reach)
+        )
         node = _Node(design, g, g + h, score.ik_error, reach_m, dof, score.frames_reached)
         index = len(self.nodes)
         self.nodes.append(node)
@@ -256,6 +269,9 @@ class _Search:
         tie = next(self.counter)
         heapq.heappush(self.open_f, (node.f, tie, index))
         heapq.heappush(self.open_score, (node.score, node.f, tie, index))
+        if self.strategy == "weighted":
+            key = node.g + self.options.weight * node.score
+            heapq.heappush(self.open_key, (key, tie, index))
         if not self.greedy:
             heapq.heappush(self.pending, (node.f, tie, index))
 
@@ -398,6 +414,8 @@ class _Search:
             if self.best is not None and self.best[1] <= lower * (1 + opt.epsilon) + 1e-9:
                 status = SearchStatus.OPTIMAL
                 break
+            if self.best is not None and self.strategy in ("weighted", "greedy"):
+                break  # these baselines return their first design
             if self.elapsed() >= opt.time_limit_s or self.expanded >= opt.max_expansions:
                 break
             index = self.select()
@@ -503,4 +521,8 @@ def search(
     `SearchProgress`; returning True stops the search, which returns what it has.
     """
     prepared = task if isinstance(task, PreparedTask) else prepare(task, catalog)
-    return _Search(prepared, options or SearchOptions(), progress).run()
+    run = _Search(prepared, options or SearchOptions(), progress)
+    try:
+        return run.run()
+    finally:
+        run.scorer.close()

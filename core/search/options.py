@@ -36,6 +36,16 @@ class SearchOptions:
     In every case the result reports the lowest f still open, so the gap to the
     optimum is known whenever the budget runs out.
 
+    ``strategy``: ``astar`` (the above); the baselines ``uniform`` (h = 0, no dives),
+    ``weighted`` (the method's original order f = g + ``weight`` · IK error, m⁻¹) and
+    ``greedy`` (IK error alone); the last two stop at their first design. All of them
+    track the admissible f of every open node, so each reports a true lower bound.
+
+    ``batched_scoring``: score a node's children together in numpy (`core.batch_ik`);
+    False scores them one by one with the Pinocchio evaluator (the slower engine this
+    replaced, kept as the benchmark's baseline). ``processes``: cores that score a
+    batch (a pool of ``processes - 1`` helpers starts on the first large batch).
+
     ``time_limit_s`` and ``max_expansions`` bound the work. ``max_dof`` and
     ``max_parts`` (base and end effector included) bound the designs considered.
     ``greedy_evaluations``: a greedy dive on IK error first, for an early incumbent,
@@ -52,6 +62,10 @@ class SearchOptions:
     """
 
     epsilon: float = 0.0
+    strategy: str = "astar"
+    weight: float = 100.0
+    batched_scoring: bool = True
+    processes: int = 1
     time_limit_s: float = 60.0
     max_expansions: int = 100_000
     max_dof: int = 7
@@ -69,3 +83,5 @@ class SearchOptions:
             raise ValueError("epsilon must be >= 0")
         if not self.time_limit_s > 0:
             raise ValueError("time_limit_s must be > 0")
+        if self.strategy not in ("astar", "uniform", "weighted", "greedy"):
+            raise ValueError("strategy must be astar, uniform, weighted or greedy")

@@ -1,0 +1,1 @@
+"""Benchmarks of synthesis speed and design quality (``python -m bench``)."""

@@ -1,0 +1,266 @@
+"""``python -m bench [--quick] [--runs N] [--time-limit S]``: the benchmark table.
+
+Every solver runs on every task in the same run, side by side; each figure is the
+median of ``--runs`` runs, with the spread (min-max) of the times. Writes
+``bench/RESULTS.md`` (the table and the machine), ``bench/results.json`` (raw runs) and
+``bench/time_vs_dof.png`` (time to a kit-sized design against DoF, per solver).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import statistics
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from bench.evaluator import evaluator_benchmark
+from core.catalog import get_catalog
+from core.search import SearchOptions, SearchProgress, search
+from core.task import parse_task
+
+HERE = Path(__file__).resolve().parent
+SOLVERS = {
+    "armsynth ε=0": {"strategy": "astar", "epsilon": 0.0},
+    "armsynth ε=1": {"strategy": "astar", "epsilon": 1.0},
+    "method f=g+λ·IK (λ=100/m)": {"strategy": "weighted", "weight": 100.0},
+    "uniform cost": {"strategy": "uniform"},
+    "greedy IK": {"strategy": "greedy"},
+}
+QUICK_TASKS = ("arc-1dof", "kit-3dof", "kit-4dof", "weld-seam")
+# side-by-side baselines of the speed pass, on a few tasks
+EXTRA = {
+    "armsynth ε=0, scalar IK (before)": (
+        {"strategy": "astar", "batched_scoring": False},
+        ("arc-1dof", "kit-3dof", "kit-4dof", "weld-seam"),
+    ),
+    "armsynth ε=0, 2 processes": (
+        {"strategy": "astar", "processes": 2},
+        ("kit-4dof", "kit-5dof", "window-seal"),
+    ),
+}
+
+
+def run_one(
+    task: dict[str, Any], solver: dict[str, Any], time_limit_s: float, original_parts: int | None
+) -> dict[str, Any]:
+    """One search; times in s, costs in the task objective's unit."""
+    catalog = get_catalog("hebi-x")
+    reached_original: list[float] = []
+    started = time.perf_counter()
+
+    def watch(p: SearchProgress) -> bool:
+        if original_parts is not None and not reached_original and p.best_cost <= original_parts:
+            reached_original.append(time.perf_counter() - started)
+        return False
+
+    result = search(
+        parse_task(task),
+        catalog,
+        SearchOptions(time_limit_s=time_limit_s, progress_interval_s=0.05, **solver),
+        watch,
+    )
+    total = time.perf_counter() - started
+    if original_parts is not None and not reached_original and result.cost <= original_parts:
+        reached_original.append(total)
+    p = result.progress
+    return {
+        "found": result.design is not None,
+        "valid": bool(result.evaluation and result.evaluation.ok and result.design),
+        "cost": result.cost if result.design else None,
+        "lower_bound": p.lower_bound if math.isfinite(p.lower_bound) else None,
+        "gap": p.gap if result.design and math.isfinite(p.gap) else None,
+        "status": str(result.status),
+        "first_s": result.first_found_s,
+        "original_s": reached_original[0] if reached_original else None,
+        "total_s": total,
+        "expanded": p.expanded,
+        "evaluations": p.evaluations,
+        "evals_per_s": p.evaluations / total if total > 0 else 0.0,
+        "design": result.design.one_line(catalog) if result.design else None,
+    }
+
+
+def _median(values: list[float | None]) -> float | None:
+    known = [v for v in values if v is not None]
+    return statistics.median(known) if len(known) == len(values) and known else None
+
+
+def _spread(values: list[float | None]) -> str:
+    known = [v for v in values if v is not None]
+    if len(known) < 2:
+        return ""
+    return f" ({min(known):.2f}–{max(known):.2f})"
+
+
+def _fmt(v: float | None, digits: int = 2) -> str:
+    return "—" if v is None else f"{v:.{digits}f}"
+
+
+def summarise(runs: list[dict[str, Any]]) -> dict[str, Any]:
+    """Medians over runs (a time is known only when every run has it)."""
+    out: dict[str, Any] = {
+        "found": f"{sum(r['found'] for r in runs)}/{len(runs)}",
+        "valid": all(r["valid"] for r in runs if r["found"]),
+    }
+    for key in (
+        "cost",
+        "gap",
+        "first_s",
+        "original_s",
+        "total_s",
+        "expanded",
+        "evaluations",
+        "evals_per_s",
+    ):
+        out[key] = _median([r[key] for r in runs])
+    for key in ("first_s", "original_s", "total_s"):
+        out[key + "_spread"] = _spread([r[key] for r in runs])
+    out["design"] = runs[0]["design"]
+    return out
+
+
+def machine() -> str:
+    cpu = "unknown CPU"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return (
+        f"{os.cpu_count()} cores ({cpu}), {platform.system()} {platform.release()}, "
+        f"Python {platform.python_version()}, numpy {np.__version__}, "
+        f"pinocchio {pin.__version__}"
+    )
+
+
+def table(summary: dict[str, dict[str, dict[str, Any]]], index: dict[str, Any]) -> str:
+    lines = [
+        "| task | DoF | solver | found | cost | gap | first valid s | ≤ original parts s "
+        "| total s | expanded | evaluations | evals/s |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for task, solvers in summary.items():
+        dof = index[task]["dof"]
+        for name, s in solvers.items():
+            lines.append(
+                f"| {task} | {dof if dof is not None else '—'} | {name} | {s['found']} | "
+                f"{_fmt(s['cost'], 0)} | {_fmt(s['gap'], 0)} | "
+                f"{_fmt(s['first_s'])}{s['first_s_spread']} | "
+                f"{_fmt(s['original_s'])}{s['original_s_spread']} | "
+                f"{_fmt(s['total_s'])}{s['total_s_spread']} | {_fmt(s['expanded'], 0)} | "
+                f"{_fmt(s['evaluations'], 0)} | {_fmt(s['evals_per_s'], 0)} |"
+            )
+    return "\n".join(lines)
+
+
+def plot(summary: dict[str, dict[str, dict[str, Any]]], index: dict[str, Any], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    kit_tasks = sorted((t for t in summary if t.startswith("kit-")), key=lambda t: index[t]["dof"])
+    for solver in SOLVERS:
+        xs, ys = [], []
+        for t in kit_tasks:
+            s = summary[t].get(solver)
+            if s is not None:
+                xs.append(index[t]["dof"])
+                ys.append(s["original_s"] if s["original_s"] is not None else float("nan"))
+        ax.plot(xs, ys, marker="o", label=solver)
+    ax.set_yscale("log")
+    ax.set_xlabel("DoF of the kit the trajectory comes from")
+    ax.set_ylabel("time to a design with ≤ the kit's parts (s, median)")
+    ax.set_title("armsynth against baselines (missing point: not within the time limit)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m bench")
+    parser.add_argument("--quick", action="store_true", help="a subset, one run, under 2 min")
+    parser.add_argument("--runs", type=int, default=3)
+    parser.add_argument("--time-limit", type=float, default=20.0, help="s per search")
+    parser.add_argument("--out", default=str(HERE))
+    args = parser.parse_args(argv)
+    index = json.loads((HERE / "tasks" / "index.json").read_text())
+    names = list(QUICK_TASKS) if args.quick else list(index)
+    runs = 1 if args.quick else args.runs
+    limit = min(args.time_limit, 5.0) if args.quick else args.time_limit
+    raw: dict[str, dict[str, list[dict[str, Any]]]] = {}
+    summary: dict[str, dict[str, dict[str, Any]]] = {}
+    for task_name in names:
+        task = json.loads((HERE / "tasks" / f"{task_name}.json").read_text())
+        raw[task_name] = {}
+        summary[task_name] = {}
+        solvers = dict(SOLVERS)
+        for extra_name, (extra, extra_tasks) in EXTRA.items():
+            if task_name in extra_tasks:
+                solvers[extra_name] = extra
+        for solver_name, solver in solvers.items():
+            results = [
+                run_one(task, solver, limit, index[task_name]["original_parts"])
+                for _ in range(runs)
+            ]
+            raw[task_name][solver_name] = results
+            summary[task_name][solver_name] = summarise(results)
+            s = summary[task_name][solver_name]
+            print(
+                f"{task_name:17s} {solver_name:27s} found {s['found']} cost {_fmt(s['cost'], 0)} "
+                f"first {_fmt(s['first_s'])} s total {_fmt(s['total_s'])} s",
+                flush=True,
+            )
+    evaluator = evaluator_benchmark(runs=max(3, runs))
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    suffix = "-quick" if args.quick else ""
+    (out / f"results{suffix}.json").write_text(
+        json.dumps(
+            {
+                "machine": machine(),
+                "runs": runs,
+                "time_limit_s": limit,
+                "raw": raw,
+                "evaluator": evaluator,
+            },
+            indent=1,
+        )
+        + "\n"
+    )
+    plot(summary, index, out / f"time_vs_dof{suffix}.png")
+    text = f"""# Benchmark results{" (quick)" if args.quick else ""}
+
+Regenerated by `python -m bench{" --quick" if args.quick else ""}` on {time.strftime("%Y-%m-%d")}.
+Machine: {machine()}. Each figure is the median of {runs} run(s) (spread min–max in
+brackets), with a time limit of {limit:g} s per search. Costs count parts (objective
+`count`, base excluded); "gap" is cost minus the proven lower bound; "≤ original parts"
+is the time to a design with no more parts than the one the trajectory was made from.
+Single process (one core).
+
+{table(summary, index)}
+
+## The evaluator alone
+
+{evaluator["text"]}
+"""
+    (out / f"RESULTS{suffix}.md").write_text(text)
+    print(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,56 @@
+"""Scoring a batch of chains on several cores: a process pool fed stacked arrays.
+
+Each chain's score is independent of the rest of its batch, so splitting a batch gives
+exactly the scores one process would. The pool starts on first use and lives as long
+as its owner; the owning process scores one share itself.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+from multiprocessing.pool import Pool
+
+import numpy as np
+
+from core.batch_ik import Array, QuickScore, ScoreSettings, score_arrays
+
+_SETTINGS: ScoreSettings | None = None
+
+
+def _init(settings: ScoreSettings) -> None:
+    global _SETTINGS
+    _SETTINGS = settings
+
+
+def _score(args: tuple[Array, Array, Array]) -> list[QuickScore]:
+    assert _SETTINGS is not None
+    return score_arrays(*args, _SETTINGS)
+
+
+class ParallelScorer:
+    """Scores stacked chains with ``processes`` cores (the caller's included)."""
+
+    MIN_SPLIT = 16  # smaller batches are not worth the round trip
+
+    def __init__(self, settings: ScoreSettings, processes: int) -> None:
+        self.settings = settings
+        self.processes = processes
+        self._pool: Pool | None = None
+
+    def score(self, fixed: Array, lower: Array, upper: Array) -> list[QuickScore]:
+        if self.processes <= 1 or len(fixed) < self.MIN_SPLIT:
+            return score_arrays(fixed, lower, upper, self.settings)
+        if self._pool is None:
+            self._pool = mp.get_context("spawn").Pool(
+                self.processes - 1, initializer=_init, initargs=(self.settings,)
+            )
+        parts = np.array_split(np.arange(len(fixed)), self.processes)
+        pending = self._pool.map_async(_score, [(fixed[p], lower[p], upper[p]) for p in parts[1:]])
+        mine = score_arrays(fixed[parts[0]], lower[parts[0]], upper[parts[0]], self.settings)
+        return mine + [s for chunk in pending.get() for s in chunk]
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.terminate()
+            self._pool.join()
+            self._pool = None
