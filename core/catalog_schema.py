@@ -8,11 +8,10 @@ orientations (deg, so that they compare exactly).
 
 from __future__ import annotations
 
-import math
 import os
-from typing import Annotated, Literal
+from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import Field, field_validator, model_validator
 
 from core.parts import (
     ActuatorSpec,
@@ -26,85 +25,44 @@ from core.parts import (
     PartKind,
     Sphere,
 )
-from core.transforms import Pose, matrix_to_quat, rpy_to_matrix
-
-Finite = Annotated[float, Field(allow_inf_nan=False)]
-Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
-NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
-Vec3 = tuple[Finite, Finite, Finite]
-
-
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-
-class PoseSpec(_Strict):
-    """A pose: ``xyz`` (m) and at most one of ``rpy`` (rad) or ``quat_xyzw``."""
-
-    xyz: Vec3 = (0.0, 0.0, 0.0)
-    rpy: Vec3 | None = None
-    quat_xyzw: tuple[Finite, Finite, Finite, Finite] | None = None
-
-    @model_validator(mode="after")
-    def _one_rotation(self) -> PoseSpec:
-        if self.rpy is not None and self.quat_xyzw is not None:
-            raise ValueError("give at most one of rpy or quat_xyzw")
-        if self.quat_xyzw is not None:
-            norm = math.sqrt(sum(c * c for c in self.quat_xyzw))
-            if abs(norm - 1.0) > 1e-6:
-                raise ValueError(f"quat_xyzw must be a unit quaternion (its norm is {norm:.6g})")
-        return self
-
-    def to_pose(self) -> Pose:
-        xyz = (float(self.xyz[0]), float(self.xyz[1]), float(self.xyz[2]))
-        if self.quat_xyzw is not None:
-            norm = math.sqrt(sum(c * c for c in self.quat_xyzw))
-            x, y, z, w = (float(c) / norm for c in self.quat_xyzw)
-            return Pose(xyz, (x, y, z, w))
-        if self.rpy is not None:
-            return Pose(xyz, matrix_to_quat(rpy_to_matrix(*self.rpy)))
-        return Pose(xyz)
+from core.schema_types import (
+    BoxIn,
+    CylinderIn,
+    Finite,
+    NonNegative,
+    PoseIn,
+    Positive,
+    SphereIn,
+    Strict,
+    Vec3,
+    check_one_shape,
+)
 
 
-class BoxSpec(_Strict):
-    size: tuple[Positive, Positive, Positive]
-
-
-class CylinderSpec(_Strict):
-    radius: Positive
-    length: Positive
-
-
-class SphereSpec(_Strict):
-    radius: Positive
-
-
-class MeshSpec(_Strict):
+class MeshSpec(Strict):
     file: str = Field(description="STL file, relative to the catalog directory")
     scale: Positive = 1.0
 
 
-class GeometrySpec(_Strict):
+class GeometrySpec(Strict):
     """One shape: exactly one of box, cylinder, sphere, mesh, and its pose."""
 
-    box: BoxSpec | None = None
-    cylinder: CylinderSpec | None = None
-    sphere: SphereSpec | None = None
+    box: BoxIn | None = None
+    cylinder: CylinderIn | None = None
+    sphere: SphereIn | None = None
     mesh: MeshSpec | None = None
-    pose: PoseSpec = PoseSpec()
+    pose: PoseIn = PoseIn()
 
     @model_validator(mode="after")
     def _exactly_one(self) -> GeometrySpec:
-        given = [k for k in ("box", "cylinder", "sphere", "mesh") if getattr(self, k) is not None]
-        if len(given) != 1:
-            raise ValueError(f"give exactly one of box, cylinder, sphere, mesh (got {given})")
+        check_one_shape(self)
         return self
 
 
-class InterfaceSpec(_Strict):
+class InterfaceSpec(Strict):
     type: str = Field(min_length=1)
     polarity: str = Field(min_length=1)
-    pose: PoseSpec = PoseSpec()
+    pose: PoseIn = PoseIn()
     mount_orientations_deg: tuple[Finite, ...] = (0.0,)
 
     @field_validator("mount_orientations_deg")
@@ -117,7 +75,7 @@ class InterfaceSpec(_Strict):
         return value
 
 
-class InertiaSpec(_Strict):
+class InertiaSpec(Strict):
     ixx: NonNegative
     iyy: NonNegative
     izz: NonNegative
@@ -126,8 +84,8 @@ class InertiaSpec(_Strict):
     iyz: Finite = 0.0
 
 
-class ActuatorFields(_Strict):
-    joint_pose: PoseSpec
+class ActuatorFields(Strict):
+    joint_pose: PoseIn
     peak_torque_nm: Positive
     continuous_torque_nm: Positive
     max_speed_rad_s: Positive
@@ -143,7 +101,7 @@ class ActuatorFields(_Strict):
         return self
 
 
-class PartSpec(_Strict):
+class PartSpec(Strict):
     id: str = Field(min_length=1, pattern=r"^[A-Za-z0-9_.\-]+$")
     name: str = Field(min_length=1)
     kind: Literal["base", "actuator", "link", "bracket", "end_effector"]
@@ -156,7 +114,7 @@ class PartSpec(_Strict):
     input: InterfaceSpec | None = None
     output: InterfaceSpec | None = None
     actuator: ActuatorFields | None = None
-    tool_pose: PoseSpec | None = None
+    tool_pose: PoseIn | None = None
 
     @model_validator(mode="after")
     def _fields_of_kind(self) -> PartSpec:
@@ -173,13 +131,13 @@ class PartSpec(_Strict):
         return self
 
 
-class CatalogHeader(_Strict):
+class CatalogHeader(Strict):
     name: str = Field(min_length=1, pattern=r"^[A-Za-z0-9_.\-]+$")
     description: str = ""
     currency: str = "USD"
 
 
-class PartFile(_Strict):
+class PartFile(Strict):
     parts: tuple[PartSpec, ...]
 
 

@@ -8,62 +8,29 @@ from __future__ import annotations
 
 import base64
 import binascii
-import math
 from collections.abc import Mapping
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import Field, ValidationError, field_validator, model_validator
 
 from core.errors import FieldProblem, InvalidTask
+from core.schema_types import (
+    BoxIn,
+    CylinderIn,
+    Finite,
+    PoseIn,
+    Positive,
+    SphereIn,
+    Strict,
+    Vec3,
+    check_one_shape,
+)
 from core.stl import parse_stl
-from core.transforms import Pose, matrix_to_quat, rpy_to_matrix
 
 MAX_TRAJECTORIES = 16
 MAX_FRAMES = 2000
 MAX_OBSTACLES = 64
 MAX_MESH_BASE64_CHARS = 4_000_000
-QUAT_NORM_TOLERANCE = 1e-3
-
-Finite = Annotated[float, Field(allow_inf_nan=False)]
-Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
-Vec3 = tuple[Finite, Finite, Finite]
-
-
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-
-def _check_quat(q: tuple[float, float, float, float] | None) -> None:
-    if q is None:
-        return
-    norm = math.sqrt(sum(c * c for c in q))
-    if abs(norm - 1.0) > QUAT_NORM_TOLERANCE:
-        raise ValueError(f"quat_xyzw must be a unit quaternion (its norm is {norm:.6g})")
-
-
-class PoseIn(_Strict):
-    """A pose: ``xyz`` (m) and at most one of ``rpy`` (rad, URDF order) or ``quat_xyzw``."""
-
-    xyz: Vec3 = (0.0, 0.0, 0.0)
-    rpy: Vec3 | None = None
-    quat_xyzw: tuple[Finite, Finite, Finite, Finite] | None = None
-
-    @model_validator(mode="after")
-    def _rotation(self) -> PoseIn:
-        if self.rpy is not None and self.quat_xyzw is not None:
-            raise ValueError("give at most one of rpy or quat_xyzw")
-        _check_quat(self.quat_xyzw)
-        return self
-
-    def to_pose(self) -> Pose:
-        xyz = (float(self.xyz[0]), float(self.xyz[1]), float(self.xyz[2]))
-        if self.quat_xyzw is not None:
-            norm = math.sqrt(sum(c * c for c in self.quat_xyzw))
-            x, y, z, w = (float(c) / norm for c in self.quat_xyzw)
-            return Pose(xyz, (x, y, z, w))
-        if self.rpy is not None:
-            return Pose(xyz, matrix_to_quat(rpy_to_matrix(*self.rpy)))
-        return Pose(xyz)
 
 
 class FrameIn(PoseIn):
@@ -72,7 +39,7 @@ class FrameIn(PoseIn):
     t: Finite | None = None
 
 
-class TrajectoryIn(_Strict):
+class TrajectoryIn(Strict):
     name: str = Field(default="trajectory", min_length=1, max_length=100)
     samples: int | None = Field(default=None, ge=2, le=MAX_FRAMES)
     frames: tuple[FrameIn, ...] = Field(min_length=1, max_length=MAX_FRAMES)
@@ -94,7 +61,7 @@ class TrajectoryIn(_Strict):
         return self
 
 
-class ToleranceIn(_Strict):
+class ToleranceIn(Strict):
     position: Positive = Field(default=0.002, description="m")
     orientation: Positive = Field(default=0.035, description="rad")
     free_axis: Literal["x", "y", "z"] | None = Field(
@@ -102,20 +69,7 @@ class ToleranceIn(_Strict):
     )
 
 
-class BoxIn(_Strict):
-    size: tuple[Positive, Positive, Positive]
-
-
-class CylinderIn(_Strict):
-    radius: Positive
-    length: Positive
-
-
-class SphereIn(_Strict):
-    radius: Positive
-
-
-class MeshIn(_Strict):
+class MeshIn(Strict):
     stl_base64: str = Field(min_length=1, max_length=MAX_MESH_BASE64_CHARS)
     scale: Positive = 1.0
 
@@ -132,7 +86,7 @@ class MeshIn(_Strict):
         return parse_stl(base64.b64decode(self.stl_base64)) * self.scale
 
 
-class ObstacleIn(_Strict):
+class ObstacleIn(Strict):
     name: str = Field(min_length=1, max_length=100)
     box: BoxIn | None = None
     cylinder: CylinderIn | None = None
@@ -142,13 +96,11 @@ class ObstacleIn(_Strict):
 
     @model_validator(mode="after")
     def _one_shape(self) -> ObstacleIn:
-        given = [k for k in ("box", "cylinder", "sphere", "mesh") if getattr(self, k) is not None]
-        if len(given) != 1:
-            raise ValueError(f"give exactly one of box, cylinder, sphere, mesh (got {given})")
+        check_one_shape(self)
         return self
 
 
-class PayloadIn(_Strict):
+class PayloadIn(Strict):
     mass: Annotated[float, Field(ge=0, le=100, allow_inf_nan=False)] = 0.0
     com: Vec3 = Field(default=(0.0, 0.0, 0.0), description="m, in the tool frame")
 
@@ -156,7 +108,7 @@ class PayloadIn(_Strict):
 Objective = Literal["count", "price", "mass"] | dict[str, Annotated[float, Field(ge=0)]]
 
 
-class Task(_Strict):
+class Task(Strict):
     """A design task: where the arm stands, what its tool must follow, what is in the way."""
 
     name: str = Field(default="task", min_length=1, max_length=100)

@@ -4,18 +4,15 @@ from __future__ import annotations
 
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, Field
 
+from core.schema_types import Strict
 from core.task import Task
 
 JobStatus = Literal["queued", "running", "succeeded", "failed", "cancelled"]
 
 
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-
-class JobOptions(_Strict):
+class JobOptions(Strict):
     epsilon: float = Field(
         default=0.0,
         ge=0,
@@ -27,7 +24,7 @@ class JobOptions(_Strict):
     seed: int = Field(default=0, ge=0, le=2**31 - 1)
 
 
-class JobCreate(_Strict):
+class JobCreate(Strict):
     task: Task
     catalog: str = Field(default="hebi-x", min_length=1, max_length=200)
     options: JobOptions = JobOptions()
@@ -99,7 +96,7 @@ class CatalogDetail(CatalogOut):
     parts: list[PartOut]
 
 
-class EvaluationRequest(_Strict):
+class EvaluationRequest(Strict):
     design: dict[str, Any] = Field(description='{"parts": [{"part": id}, ...]}')
     task: Task
     catalog: str = Field(default="hebi-x", min_length=1, max_length=200)

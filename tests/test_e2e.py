@@ -251,3 +251,21 @@ def test_a_fuzz_run_of_the_openapi_schema_finds_no_server_error(service: Service
         check=False,
     )
     assert result.returncode == 0, result.stdout[-3000:]
+
+
+def test_the_first_sigterm_hands_the_job_back_the_second_stops_at_once(service: Service) -> None:
+    """SIGTERM to a busy worker: its job is queued again and it exits; twice: it exits now."""
+    warm = service.start_workers(1)
+    job_id = service.submit("pick-place", time_limit=60)
+    service.wait(job_id, lambda j: j["status"] == "running")
+    warm.send_signal(signal.SIGTERM)
+    assert warm.wait(timeout=15) == 0
+    assert service.job(job_id)["status"] == "queued"
+    assert [a for j, a, _ in service.events() if j == job_id] == ["claim", "hand_back"]
+    cold = service.start_workers(1)
+    service.wait(job_id, lambda j: j["status"] == "running")
+    cold.send_signal(signal.SIGTERM)
+    cold.send_signal(signal.SIGTERM)
+    started = time.time()
+    cold.wait(timeout=15)
+    assert time.time() - started < 5

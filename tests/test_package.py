@@ -132,3 +132,31 @@ def test_armsynth_design_exits_2_on_a_bad_epsilon(tmp_path: Path) -> None:
         check=False,
     )
     assert result.returncode == 2 and "epsilon" in result.stderr
+
+
+def test_armsynth_design_exits_1_when_no_design_is_found(tmp_path: Path) -> None:
+    """A frame 10 m away: exit 1, and the frame is named."""
+    task = json.loads((ROOT / "examples" / "arc-1dof.json").read_text())
+    task["trajectories"][0]["frames"][4] = {"xyz": [10.0, 0.0, 0.3]}
+    path = tmp_path / "far.json"
+    path.write_text(json.dumps(task))
+    result = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "service.cli",
+            "design",
+            str(path),
+            "--out",
+            str(tmp_path),
+            "--time-limit",
+            "20",
+        ],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=120,
+        check=False,
+    )
+    assert result.returncode == 1
+    assert "frames 4 of 'boss-weld' are beyond the reach" in result.stdout

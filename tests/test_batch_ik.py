@@ -1,0 +1,137 @@
+"""The batched IK: kinematics against Pinocchio, Jacobians by finite differences, and
+scores that do not depend on how a batch is split."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from core.batch_ik import ScoreSettings, chain_arrays, forward, score_arrays
+from core.catalog import Catalog, Connection
+from core.design import Design
+from core.evaluator import evaluate
+from core.kinematics import ArmContext, build_arm, tool_pose
+from core.parallel import ParallelScorer
+from core.parts import PartKind
+from core.prepared import PreparedTask, prepare
+from core.search.options import SearchOptions
+from core.task import parse_task
+from core.transforms import Pose
+from tests.helpers import fk_frames, kit, smooth_motion, task_json
+
+BASE = Pose.from_xyz_rpy((0.1, 0.0, 0.2), (0.0, 0.3, 0.5)).matrix()
+
+
+def _children(hebi: Catalog, prefix: Design) -> list[Design]:
+    """Every connector-then-actuator step below a design, as the search makes them."""
+    out = []
+    for conn in hebi.children(hebi.part(prefix.chain[-1].part_id)):
+        if hebi.part(conn.part_id).kind == PartKind.END_EFFECTOR:
+            continue
+        for actuator in ("X5-1", "X8-3"):
+            out.append(Design((*prefix.chain, conn, Connection(actuator))))
+    return out
+
+
+def _chains(designs: list[Design], hebi: Catalog, ee: str = "gripper") -> list[list]:  # type: ignore[type-arg]
+    return [
+        [*zip(d.parts(hebi), d.chain, strict=True), (hebi.part(ee), Connection(ee))]
+        for d in designs
+    ]
+
+
+def test_batched_forward_kinematics_equals_pinocchio(hebi: Catalog) -> None:
+    """Tool frames of 52 chains at random joint values equal Pinocchio's (1e-12)."""
+    designs = _children(hebi, Design(kit("A-2085-04", hebi).chain[:4]))
+    chains = _chains(designs, hebi)
+    fixed, _, _ = chain_arrays(chains, BASE)
+    q = np.random.default_rng(0).uniform(-np.pi, np.pi, (len(chains), fixed.shape[1] - 1))
+    tools, _, _ = forward(fixed, q)
+    for chain, qi, tool in zip(chains, q, tools, strict=True):
+        arm = build_arm(chain, ArmContext(base_in_world=BASE))
+        np.testing.assert_allclose(tool, tool_pose(arm, qi), atol=1e-12)
+
+
+def test_batched_jacobian_matches_finite_differences(hebi: Catalog) -> None:
+    """Each joint's column (z_k × (p - o_k), z_k) matches central differences (1e-6)."""
+    design = kit("A-2085-05", hebi)
+    fixed, _, _ = chain_arrays([list(zip(design.parts(hebi), design.chain, strict=True))], BASE)
+    q = np.random.default_rng(1).uniform(-1, 1, (1, fixed.shape[1] - 1))
+    tool, axes, origins = forward(fixed, q)
+    h = 1e-6
+    for k in range(q.shape[1]):
+        dq = np.zeros_like(q)
+        dq[0, k] = h
+        plus, _, _ = forward(fixed, q + dq)
+        minus, _, _ = forward(fixed, q - dq)
+        velocity = (plus[0, :3, 3] - minus[0, :3, 3]) / (2 * h)
+        np.testing.assert_allclose(
+            velocity, np.cross(axes[0, k], tool[0, :3, 3] - origins[0, k]), atol=1e-6
+        )
+        spin = (plus[0, :3, :3] - minus[0, :3, :3]) / (2 * h) @ tool[0, :3, :3].T
+        np.testing.assert_allclose([spin[2, 1], spin[0, 2], spin[1, 0]], axes[0, k], atol=1e-6)
+
+
+def _kit4_task(hebi: Catalog) -> PreparedTask:
+    design = kit("A-2085-04", hebi)
+    rng = np.random.default_rng(0)
+    qs = smooth_motion(rng.uniform(-1, 1, 4), rng.uniform(-0.6, 0.6, 4), 24)
+    return prepare(parse_task(task_json("gripper", fk_frames(design, hebi, qs))), hebi)
+
+
+def _settings(prepared: PreparedTask) -> ScoreSettings:
+    q = SearchOptions().quick
+    tol = prepared.task.tolerance
+    return ScoreSettings(
+        prepared.targets,
+        q.ik,
+        (tol.position, tol.orientation, tol.free_axis),
+        q.seeds,
+        q.seed,
+        q.frame_stride,
+    )
+
+
+def test_a_chain_scores_the_same_alone_in_a_batch_or_on_two_cores(hebi: Catalog) -> None:
+    """Scores of 52 children: batched, one by one, and split over 2 processes agree."""
+    prepared = _kit4_task(hebi)
+    designs = _children(hebi, Design(kit("A-2085-04", hebi).chain[:6]))
+    fixed, lower, upper = chain_arrays(_chains(designs, hebi), np.eye(4))
+    settings = _settings(prepared)
+    together = score_arrays(fixed, lower, upper, settings)
+    alone = [
+        score_arrays(fixed[i : i + 1], lower[i : i + 1], upper[i : i + 1], settings)[0]
+        for i in range(len(designs))
+    ]
+    scorer = ParallelScorer(settings, processes=2)
+    try:
+        split = scorer.score(fixed, lower, upper)
+    finally:
+        scorer.close()
+    assert together == split
+    assert [s.frames_reached for s in together] == [s.frames_reached for s in alone]
+    np.testing.assert_allclose(
+        [s.ik_error for s in together], [s.ik_error for s in alone], rtol=1e-9
+    )
+
+
+def test_batched_verdicts_agree_with_the_pinocchio_evaluator(hebi: Catalog) -> None:
+    """On the 52 last steps toward kit A-2085-04, both say the same designs reach all."""
+    prepared = _kit4_task(hebi)
+    designs = _children(hebi, Design(kit("A-2085-04", hebi).chain[:6]))
+    fixed, lower, upper = chain_arrays(_chains(designs, hebi), np.eye(4))
+    batched = [s.all_reached for s in score_arrays(fixed, lower, upper, _settings(prepared))]
+    scalar = [
+        (e.frames_reached == e.frames_evaluated)
+        for e in (evaluate(d, prepared, SearchOptions().quick) for d in designs)
+    ]
+    assert batched == scalar and sum(batched) > 0
+
+
+def test_bench_task_files_are_what_the_generator_writes() -> None:
+    """bench/tasks/*.json equal bench/make_tasks.py's output."""
+    from bench.make_tasks import TASKS, tasks
+
+    for name, (task, _) in tasks().items():
+        assert json.loads((TASKS / f"{name}.json").read_text()) == json.loads(json.dumps(task))

@@ -1,0 +1,105 @@
+"""The queue's rules on a real SQLite database: claims, leases, attempts, cancels."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import pytest
+from sqlmodel import Session
+
+from worker.db import Job, make_engine
+from worker.queue import Queue, new_job_id
+
+LEASE_S = 0.2
+
+
+@pytest.fixture
+def queue(tmp_path: Path) -> Queue:
+    return Queue(make_engine(tmp_path), lease_s=LEASE_S)
+
+
+def _add(queue: Queue, max_attempts: int = 3) -> str:
+    now = time.time()
+    job = Job(
+        id=new_job_id(),
+        catalog="tiny",
+        task_json=json.dumps({}),
+        options_json="{}",
+        created_at=now,
+        updated_at=now,
+        max_attempts=max_attempts,
+    )
+    with Session(queue.engine) as s:
+        s.add(job)
+        s.commit()
+        return job.id
+
+
+def _job(queue: Queue, job_id: str) -> Job:
+    with Session(queue.engine) as s:
+        job = s.get(Job, job_id)
+        assert job is not None
+        return job
+
+
+def test_jobs_are_claimed_oldest_first_and_once(queue: Queue) -> None:
+    """Two jobs, three claims: the older one first, then the other, then nothing."""
+    first, second = _add(queue), _add(queue)
+    a, b = queue.claim("w1"), queue.claim("w2")
+    assert a is not None and b is not None
+    assert (a.id, b.id) == (first, second) and queue.claim("w3") is None
+
+
+def test_a_lost_job_is_taken_up_then_failed_after_its_attempts(queue: Queue) -> None:
+    """A job whose workers keep dying runs 3 times, then fails saying why."""
+    job_id = _add(queue, max_attempts=3)
+    for attempt in (1, 2, 3):
+        claimed = queue.claim(f"w{attempt}")
+        assert claimed is not None and claimed.attempt == attempt
+        time.sleep(LEASE_S * 1.5)  # the worker dies: no heartbeat
+    assert queue.claim("w4") is None
+    job = _job(queue, job_id)
+    assert job.status == "failed" and job.error == ("its worker was lost 3 times (attempt limit 3)")
+
+
+def test_a_job_cancelled_while_its_worker_died_ends_cancelled(queue: Queue) -> None:
+    """Cancel asked, then the worker's lease runs out: cancelled, not run again."""
+    job_id = _add(queue)
+    assert queue.claim("w1") is not None
+    assert queue.cancel(job_id) == "requested"
+    time.sleep(LEASE_S * 1.5)
+    assert queue.claim("w2") is None and _job(queue, job_id).status == "cancelled"
+
+
+def test_a_worker_that_lost_its_lease_writes_nothing(queue: Queue) -> None:
+    """After another worker took the job, the first one's heartbeat and result fail."""
+    job_id = _add(queue)
+    assert queue.claim("w1") is not None
+    time.sleep(LEASE_S * 1.5)
+    assert queue.claim("w2") is not None
+    assert queue.heartbeat(job_id, "w1", None) is None
+    assert queue.finish(job_id, "w1", "succeeded") is False
+    assert queue.finish(job_id, "w2", "succeeded") is True
+    assert _job(queue, job_id).lease_owner is None
+
+
+def test_a_heartbeat_keeps_the_lease_and_reports_cancel(queue: Queue) -> None:
+    """Heartbeats past the lease keep the job; a cancel request shows in the answer."""
+    job_id = _add(queue)
+    assert queue.claim("w1") is not None
+    for _ in range(3):
+        time.sleep(LEASE_S * 0.5)
+        assert queue.heartbeat(job_id, "w1", {"expanded": 1}) is False
+    assert queue.claim("w2") is None
+    queue.cancel(job_id)
+    assert queue.heartbeat(job_id, "w1", None) is True
+
+
+def test_a_handed_back_job_is_queued_with_its_attempts(queue: Queue) -> None:
+    """A warm stop gives the job back without counting the attempt."""
+    job_id = _add(queue)
+    assert queue.claim("w1") is not None and queue.hand_back(job_id, "w1")
+    job = _job(queue, job_id)
+    assert (job.status, job.attempts, job.lease_owner) == ("queued", 0, None)
