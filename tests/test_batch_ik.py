@@ -15,6 +15,7 @@ from core.kinematics import ArmContext, build_arm, tool_pose
 from core.parallel import ParallelScorer
 from core.parts import PartKind
 from core.prepared import PreparedTask, prepare
+from core.search.acceptance import score_settings
 from core.search.options import SearchOptions
 from core.task import parse_task
 from core.transforms import Pose
@@ -81,16 +82,7 @@ def _kit4_task(hebi: Catalog) -> PreparedTask:
 
 
 def _settings(prepared: PreparedTask) -> ScoreSettings:
-    q = SearchOptions().quick
-    tol = prepared.task.tolerance
-    return ScoreSettings(
-        prepared.targets,
-        q.ik,
-        (tol.position, tol.orientation, tol.free_axis),
-        q.seeds,
-        q.seed,
-        q.frame_stride,
-    )
+    return score_settings(prepared, SearchOptions().quick)
 
 
 def test_a_chain_scores_the_same_alone_in_a_batch_or_on_two_cores(hebi: Catalog) -> None:

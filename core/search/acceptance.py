@@ -12,12 +12,25 @@ from collections.abc import Callable
 
 import numpy as np
 
-from core.batch_ik import QuickScore, quick_scores
+from core.batch_ik import QuickScore, ScoreSettings, chain_arrays, score_arrays
 from core.catalog import Connection
 from core.design import Design
 from core.evaluator import EvaluatorOptions, evaluate
 from core.prepared import PreparedTask
 from core.search.variants import VariantChoice, assign_variants
+
+
+def score_settings(prepared: PreparedTask, options: EvaluatorOptions) -> ScoreSettings:
+    """What the batched scorer needs of a task, with the quick evaluator's settings."""
+    tol = prepared.task.tolerance
+    return ScoreSettings(
+        prepared.targets,
+        options.ik,
+        (tol.position, tol.orientation, tol.free_axis),
+        options.seeds,
+        options.seed,
+        options.frame_stride,
+    )
 
 
 def quick_score(design: Design, prepared: PreparedTask, options: EvaluatorOptions) -> QuickScore:
@@ -26,17 +39,8 @@ def quick_score(design: Design, prepared: PreparedTask, options: EvaluatorOption
     chain = list(zip(design.parts(catalog), design.chain, strict=True))
     if not design.is_complete(catalog):
         chain.append((prepared.end_effector, Connection(prepared.end_effector.id)))
-    tol = prepared.task.tolerance
-    (score,) = quick_scores(
-        [chain],
-        prepared.context.base_in_world,
-        prepared.targets,
-        options.ik,
-        (tol.position, tol.orientation, tol.free_axis),
-        seeds=options.seeds,
-        seed=options.seed,
-        frame_stride=options.frame_stride,
-    )
+    fixed, lower, upper = chain_arrays([chain], prepared.context.base_in_world)
+    (score,) = score_arrays(fixed, lower, upper, score_settings(prepared, options))
     return score
 
 

@@ -24,14 +24,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core.batch_ik import QuickScore, ScoreSettings, chain_arrays
+from core.batch_ik import QuickScore, chain_arrays
 from core.catalog import Catalog, Connection
 from core.design import Design
 from core.evaluator import evaluate
 from core.parallel import ParallelScorer
 from core.parts import PartKind
 from core.prepared import PreparedTask, prepare
-from core.search.acceptance import accept_complete
+from core.search.acceptance import accept_complete, score_settings
 from core.search.costs import CostModel, build_cost_model, part_cost, part_length_m
 from core.search.options import SearchOptions
 from core.search.result import SearchProgress, SearchResult, SearchStatus
@@ -64,18 +64,8 @@ class _Search:
         self.options = options
         self.report = progress
         self.quick_options = dataclasses.replace(options.quick, seed=options.seed)
-        tol = prepared.task.tolerance
-        q = self.quick_options
         self.scorer = ParallelScorer(
-            ScoreSettings(
-                prepared.targets,
-                q.ik,
-                (tol.position, tol.orientation, tol.free_axis),
-                q.seeds,
-                q.seed,
-                q.frame_stride,
-            ),
-            options.processes,
+            score_settings(prepared, self.quick_options), options.processes
         )
         self.goal = dataclasses.replace(options.goal, seed=options.seed, check_speed=False)
         self.ee = prepared.end_effector
