@@ -51,6 +51,8 @@ def cmd_serve(args: argparse.Namespace) -> int:
     )
     try:
         server.run()
+    except KeyboardInterrupt:
+        pass  # uvicorn re-raises the Ctrl-C it handled: a clean stop, not an error
     finally:
         for p in workers:
             if p.pid is not None and p.is_alive():
