@@ -186,6 +186,19 @@ def test_an_unknown_end_effector_or_catalog_is_named(client: TestClient) -> None
     assert _fields(r) == ["catalog"]
 
 
+def test_a_catalog_path_is_refused(client: TestClient) -> None:
+    """The API takes shipped catalog names only, never a directory on the server."""
+    from parts_catalog import CATALOGS_DIR
+
+    r = client.post("/v1/jobs", json={"task": ARC, "catalog": str(CATALOGS_DIR / "hebi-x")})
+    assert _fields(r) == ["catalog"]
+    r = client.post(
+        "/v1/evaluations",
+        json={"design": KIT_03, "task": ARC, "catalog": str(CATALOGS_DIR / "tiny")},
+    )
+    assert _fields(r) == ["catalog"]
+
+
 def test_limits_are_422s_that_name_the_field(client: TestClient) -> None:
     """A time limit over the maximum and too many frames are refused before queueing."""
     r = client.post("/v1/jobs", json={"task": ARC, "options": {"time_limit": 10_000}})

@@ -11,7 +11,6 @@ from pathlib import Path
 from typing import Any
 
 from core.catalog import get_catalog
-from core.cli.design import summary
 from core.errors import ArmsynthError
 from core.package import design_document, package_name, write_package, zip_package
 from core.prepared import prepare
@@ -116,14 +115,14 @@ def _run(
         return "handed_back"
     progress = result.progress.to_json()
     if beat.cancelled.is_set():
-        queue.finish(claimed.id, worker, "cancelled", result=summary(result), progress=progress)
+        queue.finish(claimed.id, worker, "cancelled", result=result.summary(), progress=progress)
         return "cancelled"
     if result.design is None or result.evaluation is None:
         queue.finish(
             claimed.id,
             worker,
             "failed",
-            result=summary(result),
+            result=result.summary(),
             error=result.message,
             progress=progress,
         )
@@ -138,11 +137,11 @@ def _run(
             catalog,
             task,
             result.evaluation,
-            summary(result),
+            result.summary(),
         )
         zip_package(directory, target)
     doc = design_document(result.design, catalog, task)
-    outcome = summary(result) | {
+    outcome = result.summary() | {
         "design": result.design.one_line(catalog),
         "gap": None if not math.isfinite(result.progress.gap) else result.progress.gap,
         "ok": result.evaluation.ok,

@@ -12,7 +12,7 @@ from core.catalog import get_catalog
 from core.cli.common import EXIT_FAILED, EXIT_OK, BadInput, read_json
 from core.package import package_name, write_package
 from core.prepared import prepare
-from core.search import SearchOptions, SearchProgress, SearchResult, search
+from core.search import SearchOptions, SearchProgress, search
 from core.task import parse_task
 
 
@@ -49,19 +49,6 @@ class ProgressBar:
             print(file=sys.stderr)
 
 
-def summary(result: SearchResult) -> dict[str, object]:
-    """The search's figures for report.json and the API."""
-    return {
-        "status": str(result.status),
-        "message": result.message,
-        "cost": None if not math.isfinite(result.cost) else result.cost,
-        "lower_bound": None if not math.isfinite(result.lower_bound) else result.lower_bound,
-        "first_found_s": result.first_found_s,
-        "progress": result.progress.to_json(),
-        "history": [list(h) for h in result.history],
-    }
-
-
 def cmd_design(args: argparse.Namespace) -> int:
     """Search for a design; exit 0 when found, 1 when not."""
     catalog = get_catalog(args.catalog)
@@ -83,7 +70,7 @@ def cmd_design(args: argparse.Namespace) -> int:
         return EXIT_FAILED
     assert result.evaluation is not None
     out = Path(args.out) / package_name(task)
-    write_package(out, result.design, catalog, task, result.evaluation, summary(result))
+    write_package(out, result.design, catalog, task, result.evaluation, result.summary())
     print(f"design   {result.design.one_line(catalog)}")
     print(f"cost     {result.cost:g} ({_objective(task.objective)})")
     gap = (

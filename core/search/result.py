@@ -84,3 +84,15 @@ class SearchResult:
     @property
     def gap(self) -> float:
         return self.progress.gap
+
+    def summary(self) -> dict[str, Any]:
+        """The search's figures, JSON-ready (for report.json and the API)."""
+        return {
+            "status": str(self.status),
+            "message": self.message,
+            "cost": None if not math.isfinite(self.cost) else self.cost,
+            "lower_bound": None if not math.isfinite(self.lower_bound) else self.lower_bound,
+            "first_found_s": self.first_found_s,
+            "progress": self.progress.to_json(),
+            "history": [list(h) for h in self.history],
+        }

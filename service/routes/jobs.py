@@ -16,7 +16,7 @@ from fastapi import APIRouter, Header, Query, Request, Response
 from fastapi.responses import FileResponse, JSONResponse, StreamingResponse
 from sqlmodel import Session, col, select
 
-from core.catalog import get_catalog
+from core.catalog import Catalog, get_catalog, shipped_catalogs
 from core.errors import FieldProblem
 from core.prepared import prepare
 from service.deps import EngineDep, QueueDep, SettingsDep
@@ -27,6 +27,15 @@ from worker.db import TERMINAL, Job
 from worker.queue import new_job_id
 
 router = APIRouter(prefix="/v1/jobs", tags=["jobs"])
+
+
+def api_catalog(name: str) -> Catalog:
+    """A shipped catalog by name; the API never opens a path it is given."""
+    if name not in shipped_catalogs():
+        known = ", ".join(shipped_catalogs())
+        problem = FieldProblem("catalog", f"unknown catalog {name!r}; shipped catalogs: {known}")
+        raise Problem(422, "Invalid request", str(problem), [problem])
+    return get_catalog(name)
 
 
 def total_frames(body: JobCreate) -> int:
@@ -52,7 +61,7 @@ def _check_job(body: JobCreate, max_frames: int, max_time_limit_s: float) -> Non
         )
     if problems:
         raise Problem(422, "Invalid request", "; ".join(map(str, problems)), problems)
-    prepare(body.task, get_catalog(body.catalog))  # unknown catalog or end effector: 422
+    prepare(body.task, api_catalog(body.catalog))  # unknown end effector: 422
 
 
 def _load(engine: EngineDep, job_id: str) -> Job:

@@ -10,7 +10,6 @@ from fastapi import APIRouter
 from fastapi.responses import JSONResponse
 from sqlalchemy import text
 
-from core.catalog import get_catalog
 from core.design import Design
 from core.errors import FieldProblem
 from core.evaluator import evaluate
@@ -18,6 +17,7 @@ from core.prepared import prepare
 from core.task import task_json_schema
 from service.deps import EngineDep, SettingsDep
 from service.problems import Problem
+from service.routes.jobs import api_catalog
 from service.schemas import EvaluationRequest
 
 router = APIRouter()
@@ -38,7 +38,7 @@ def create_evaluation(body: EvaluationRequest, settings: SettingsDep) -> dict[st
             f"task.trajectories: {detail}",
             [FieldProblem("task.trajectories", detail)],
         )
-    catalog = get_catalog(body.catalog)
+    catalog = api_catalog(body.catalog)
     if len(body.design.get("parts", []) or []) > 40:
         raise Problem(
             422,
