@@ -165,27 +165,35 @@ def table(summary: dict[str, dict[str, dict[str, Any]]], index: dict[str, Any]) 
 
 
 def plot(summary: dict[str, dict[str, dict[str, Any]]], index: dict[str, Any], path: Path) -> None:
+    """Time against DoF per solver: to a first valid design, and to a kit-sized one."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(7, 4.5))
-    kit_tasks = sorted((t for t in summary if t.startswith("kit-")), key=lambda t: index[t]["dof"])
-    for solver in SOLVERS:
-        xs, ys = [], []
-        for t in kit_tasks:
-            s = summary[t].get(solver)
-            if s is not None:
-                xs.append(index[t]["dof"])
-                ys.append(s["original_s"] if s["original_s"] is not None else float("nan"))
-        ax.plot(xs, ys, marker="o", label=solver)
-    ax.set_yscale("log")
-    ax.set_xlabel("DoF of the kit the trajectory comes from")
-    ax.set_ylabel("time to a design with ≤ the kit's parts (s, median)")
-    ax.set_title("armsynth against baselines (missing point: not within the time limit)")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), sharey=True)
+    kits = sorted((t for t in summary if t.startswith("kit-")), key=lambda t: index[t]["dof"])
+    for ax, key, title in (
+        (axes[0], "first_s", "first valid design"),
+        (axes[1], "original_s", "a design with ≤ the kit's parts"),
+    ):
+        for solver in SOLVERS:
+            points = [
+                (index[t]["dof"], summary[t][solver][key]) for t in kits if solver in summary[t]
+            ]
+            ax.plot(
+                [d for d, _ in points],
+                [v if v is not None else float("nan") for _, v in points],
+                marker="o",
+                label=solver,
+            )
+        ax.set_yscale("log")
+        ax.set_xticks(sorted({index[t]["dof"] for t in kits}))
+        ax.set_xlabel("DoF of the kit the trajectory comes from")
+        ax.set_title(f"time to {title}")
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0].set_ylabel("s, median (no point: not within the time limit)")
+    axes[1].legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
 
@@ -290,6 +298,11 @@ def main(argv: list[str] | None = None) -> int:
             quick,
         )
         (Path(args.out) / f"RESULTS{'-quick' if quick else ''}.md").write_text(text)
+        index = json.loads((HERE / "tasks" / "index.json").read_text())
+        summary = {
+            t: {n: summarise(r) for n, r in solvers.items()} for t, solvers in data["raw"].items()
+        }
+        plot(summary, index, Path(args.out) / f"time_vs_dof{'-quick' if quick else ''}.png")
         print(text)
         return 0
     index = json.loads((HERE / "tasks" / "index.json").read_text())
