@@ -16,14 +16,12 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-import pinocchio as pin
 from numpy.typing import NDArray
 
 from core.design import Design
 from core.evaluation import (
     Evaluation,
     FrameResult,
-    JointLoad,
     Reason,
     ReasonCode,
     TrajectoryResult,
@@ -33,6 +31,7 @@ from core.kinematics import ArmModel, build_arm, colliding_pairs, least_distance
 from core.parts import Part
 from core.prepared import PreparedTask
 from core.targets import Targets
+from core.verdict import Branch, static_loads, trajectory_reasons, trajectory_result
 
 
 @dataclass(frozen=True, slots=True)
@@ -60,14 +59,6 @@ class EvaluatorOptions:
     frame_stride: int = 1
     stop_at_first_failure: bool = False
     distinct_solution_rad: float = 0.2
-
-
-@dataclass(slots=True)
-class _Branch:
-    frames: list[FrameResult]
-    indices: list[int]
-    failed: int  # frames unreached, colliding or discontinuous
-    error: float  # sum of weighted errors
 
 
 def _wrap(q: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -148,7 +139,7 @@ class _Run:
             starts.append(self.rng.uniform(lo, hi))
         return starts
 
-    def follow(self, targets: Targets, q0: NDArray[np.float64], p0: float, o0: float) -> _Branch:
+    def follow(self, targets: Targets, q0: NDArray[np.float64], p0: float, o0: float) -> Branch:
         opt = self.options
         n = len(targets)
         indices = list(range(0, n, opt.frame_stride))
@@ -171,7 +162,7 @@ class _Run:
             if not self._frame_ok(fr, frames[-2]):
                 failed += 1
             q = result.q_rad
-        return _Branch(frames, indices[: len(frames)], failed, error)
+        return Branch(frames, indices[: len(frames)], failed, error)
 
     def _frame_ok(self, fr: FrameResult, previous: FrameResult | None) -> bool:
         if not fr.reached or fr.collisions or not fr.within_limits:
@@ -181,11 +172,11 @@ class _Run:
         step = max(abs(a - b) for a, b in zip(fr.q_rad, previous.q_rad, strict=True))
         return step <= self.options.max_joint_step_rad
 
-    def trajectory(self, targets: Targets) -> _Branch:
+    def trajectory(self, targets: Targets) -> Branch:
         opt = self.options
         first = targets.tool_in_world[0]
         solutions: list[NDArray[np.float64]] = []
-        best: _Branch | None = None
+        best: Branch | None = None
         for start in self.first_frame_starts():
             if self.arm.nq == 0:
                 p, o = self.solver.errors(start, first)
@@ -214,12 +205,6 @@ class _Run:
                 break
         assert best is not None
         return best
-
-
-def _frames_where(
-    frames: Sequence[FrameResult], indices: Sequence[int], test: object
-) -> tuple[int, ...]:
-    return tuple(i for fr, i in zip(frames, indices, strict=True) if test(fr))  # type: ignore[operator]
 
 
 def evaluate(
@@ -259,7 +244,7 @@ def evaluate(
             )
         )
     trajectories: list[TrajectoryResult] = []
-    chosen: list[tuple[Targets, _Branch]] = []
+    chosen: list[tuple[Targets, Branch]] = []
     error_sum, evaluated, reached_total = 0.0, 0, 0
     for targets in prepared.targets:
         branch = run.trajectory(targets)
@@ -272,9 +257,19 @@ def evaluate(
         error_sum += branch.error
         evaluated += len(branch.frames)
         reached_total += sum(1 for f in branch.frames if f.reached)
-        trajectories.append(_trajectory_result(targets, branch, arm))
-        reasons.extend(_trajectory_reasons(targets, branch, run, all_parts, trajectories[-1]))
-    loads = _loads(run, chosen, all_parts) if options.check_torque and arm.nq else ()
+        trajectories.append(trajectory_result(targets, branch, arm))
+        reasons.extend(
+            trajectory_reasons(
+                targets,
+                branch,
+                arm,
+                all_parts,
+                trajectories[-1],
+                options.max_joint_step_rad,
+                options.check_speed,
+            )
+        )
+    loads = static_loads(arm, chosen, all_parts) if options.check_torque and arm.nq else ()
     for load in loads:
         if not load.ok:
             reasons.append(
@@ -305,166 +300,3 @@ def evaluate(
             "ik_iterations": float(run.iterations),
         },
     )
-
-
-def _trajectory_result(targets: Targets, branch: _Branch, arm: ArmModel) -> TrajectoryResult:
-    qs = np.array([f.q_rad for f in branch.frames]).reshape(len(branch.frames), arm.nq)
-    steps = np.abs(np.diff(qs, axis=0)) if len(qs) > 1 and arm.nq else np.zeros((0, arm.nq))
-    max_step = float(steps.max()) if steps.size else 0.0
-    times = None
-    speeds = None
-    if targets.times_s is not None:
-        times = tuple(float(targets.times_s[i]) for i in branch.indices)
-        if steps.size:
-            dt = np.diff(np.array(times))
-            speeds = tuple(float(v) for v in (steps / dt[:, None]).max(axis=0))
-        else:
-            speeds = tuple(0.0 for _ in range(arm.nq))
-    return TrajectoryResult(targets.name, tuple(branch.frames), times, max_step, speeds)
-
-
-def _trajectory_reasons(
-    targets: Targets, branch: _Branch, run: _Run, parts: Sequence[Part], result: TrajectoryResult
-) -> list[Reason]:
-    frames, idx, name = branch.frames, branch.indices, targets.name
-    reasons: list[Reason] = []
-    unreached = _frames_where(frames, idx, lambda f: not f.reached)
-    if unreached:
-        worst = max((f for f in frames if not f.reached), key=lambda f: f.position_error_m)
-        reasons.append(
-            Reason(
-                ReasonCode.UNREACHABLE,
-                f"{len(unreached)} of {len(targets)} frames of {name!r} are out of reach "
-                f"(frames {_ranges(unreached)}; worst position error "
-                f"{worst.position_error_m:.4f} m, orientation error "
-                f"{worst.orientation_error_rad:.3f} rad)",
-                trajectory=name,
-                frames=unreached,
-            )
-        )
-    hit_names: list[str] = []
-    for f in frames:
-        hit_names.extend(h for h in f.collisions if h not in hit_names)
-    for hit in hit_names:
-        where = _frames_where(frames, idx, lambda f, h=hit: h in f.collisions)
-        if hit.startswith("self:"):
-            reasons.append(
-                Reason(
-                    ReasonCode.SELF_COLLISION,
-                    f"parts {hit[5:]} collide in {name!r} (frames {_ranges(where)})",
-                    trajectory=name,
-                    frames=where,
-                )
-            )
-        else:
-            reasons.append(
-                Reason(
-                    ReasonCode.COLLISION,
-                    f"the arm hits obstacle {hit!r} in {name!r} (frames {_ranges(where)})",
-                    trajectory=name,
-                    frames=where,
-                    obstacle=hit,
-                )
-            )
-    out_of_limits = _frames_where(frames, idx, lambda f: not f.within_limits)
-    if out_of_limits:
-        reasons.append(
-            Reason(
-                ReasonCode.JOINT_LIMIT,
-                f"joint limits exceeded in {name!r}",
-                trajectory=name,
-                frames=out_of_limits,
-            )
-        )
-    arm = run.arm
-    if arm.nq and len(frames) > 1:
-        qs = np.array([f.q_rad for f in frames])
-        steps = np.abs(np.diff(qs, axis=0))
-        jumps = tuple(
-            idx[k + 1] for k in range(len(steps)) if steps[k].max() > run.options.max_joint_step_rad
-        )
-        if jumps:
-            joint = int(np.argmax(steps.max(axis=0))) + 1
-            reasons.append(
-                Reason(
-                    ReasonCode.DISCONTINUITY,
-                    f"joints jump by up to {steps.max():.2f} rad between frames of {name!r} "
-                    f"(into frames {_ranges(jumps)}; limit {run.options.max_joint_step_rad} rad)",
-                    trajectory=name,
-                    frames=jumps,
-                    joint=joint,
-                )
-            )
-        if (
-            run.options.check_speed
-            and result.max_joint_speed_rad_s is not None
-            and result.times_s is not None
-        ):
-            dt = np.diff(np.array(result.times_s))
-            speed = steps / dt[:, None]
-            for k in range(arm.nq):
-                actuator = parts[arm.joint_parts[k]].actuator
-                assert actuator is not None
-                fast = tuple(
-                    idx[j + 1] for j in range(len(speed)) if speed[j, k] > actuator.max_speed_rad_s
-                )
-                if fast:
-                    reasons.append(
-                        Reason(
-                            ReasonCode.OVER_SPEED,
-                            f"joint_{k + 1} ({parts[arm.joint_parts[k]].id}) must turn at up to "
-                            f"{speed[:, k].max():.2f} rad/s, above its "
-                            f"{actuator.max_speed_rad_s:g} rad/s "
-                            f"(frames {_ranges(fast)} of {name!r})",
-                            trajectory=name,
-                            frames=fast,
-                            joint=k + 1,
-                        )
-                    )
-    return reasons
-
-
-def _loads(
-    run: _Run, chosen: Sequence[tuple[Targets, _Branch]], parts: Sequence[Part]
-) -> tuple[JointLoad, ...]:
-    arm = run.arm
-    best = np.zeros(arm.nq)
-    where: list[tuple[str, int]] = [("", 0)] * arm.nq
-    for targets, branch in chosen:
-        for fr, i in zip(branch.frames, branch.indices, strict=True):
-            tau = np.abs(pin.computeGeneralizedGravity(arm.model, arm.data, np.array(fr.q_rad)))
-            for j in np.flatnonzero(tau > best).tolist():
-                best[j] = tau[j]
-                where[j] = (targets.name, i)
-    loads = []
-    for k in range(arm.nq):
-        part = parts[arm.joint_parts[k]]
-        assert part.actuator is not None
-        loads.append(
-            JointLoad(
-                k + 1,
-                part.id,
-                float(best[k]),
-                part.actuator.continuous_torque_nm,
-                where[k][0],
-                where[k][1],
-            )
-        )
-    return tuple(loads)
-
-
-def _ranges(indices: Sequence[int]) -> str:
-    """'0-3, 7, 9-10' for [0, 1, 2, 3, 7, 9, 10]."""
-    out: list[str] = []
-    start = prev = None
-    for i in indices:
-        if start is None:
-            start = prev = i
-        elif i == prev + 1:  # type: ignore[operator]
-            prev = i
-        else:
-            out.append(f"{start}" if start == prev else f"{start}-{prev}")
-            start = prev = i
-    if start is not None:
-        out.append(f"{start}" if start == prev else f"{start}-{prev}")
-    return ", ".join(out)
