@@ -14,8 +14,6 @@ completion is goal-checked at once; the design's f then bounds the rest of its s
 from __future__ import annotations
 
 import dataclasses
-import heapq
-import itertools
 import logging
 import math
 import time
@@ -33,6 +31,7 @@ from core.parts import PartKind
 from core.prepared import PreparedTask, prepare
 from core.search.acceptance import accept_complete, score_settings
 from core.search.costs import CostModel, build_cost_model, part_cost, part_length_m
+from core.search.frontier import Frontier
 from core.search.options import SearchOptions
 from core.search.result import SearchProgress, SearchResult, SearchStatus
 from core.task import Task
@@ -84,17 +83,12 @@ class _Search:
         self.members = members
         self.started = time.perf_counter()
         self.nodes: list[_Node] = []
-        self.closed: set[int] = set()
         self.seen: set[Design] = set()
-        self.counter = itertools.count()
-        self.open_f: list[tuple[float, int, int]] = []
-        self.open_score: list[tuple[float, float, int, int]] = []
-        self.pending: list[tuple[float, int, int]] = []
-        self.focal: list[tuple[float, float, int, int]] = []
+        self.frontier = Frontier()
         self.strategy = options.strategy
         self.greedy = options.greedy_evaluations > 0 and self.strategy == "astar"
+        self.frontier.focal_ready = not self.greedy
         self.turn = 0
-        self.open_key: list[tuple[float, int, int]] = []
         self.expanded = 0
         self.evaluations = 0
         self.best: tuple[Design, float] | None = None
@@ -113,9 +107,7 @@ class _Search:
         return time.perf_counter() - self.started
 
     def lowest_open_f(self) -> float:
-        while self.open_f and self.open_f[0][2] in self.closed:
-            heapq.heappop(self.open_f)
-        return self.open_f[0][0] if self.open_f else math.inf
+        return self.frontier.lowest_f()
 
     def lower_bound(self) -> float:
         best = self.best[1] if self.best else math.inf
@@ -251,23 +243,17 @@ class _Search:
         ):
             self.closest = index
         if len(design) + max(parts_struct, parts_reach + 1) > self.options.max_parts:
-            self.closed.add(index)
+            self.frontier.close(index)
             return
         if not math.isfinite(node.f) or (self.best and node.f >= self.best[1] - 1e-9):
-            self.closed.add(index)
+            self.frontier.close(index)
             return
-        tie = next(self.counter)
-        heapq.heappush(self.open_f, (node.f, tie, index))
-        heapq.heappush(self.open_score, (node.score, node.f, tie, index))
-        if self.strategy == "weighted":
-            key = node.g + self.options.weight * node.score
-            heapq.heappush(self.open_key, (key, tie, index))
-        if not self.greedy:
-            heapq.heappush(self.pending, (node.f, tie, index))
+        key = node.g + self.options.weight * node.score if self.strategy == "weighted" else None
+        self.frontier.push(index, node.f, node.score, key)
 
     def expand(self, index: int) -> None:
         node = self.nodes[index]
-        self.closed.add(index)
+        self.frontier.close(index)
         self.expanded += 1
         base_point = self.base_point(node.design)
         steps: list[tuple[Design, float, float, int]] = []
@@ -331,14 +317,6 @@ class _Search:
         return np.asarray(point[:3, 3])
 
     # -- selection --------------------------------------------------------------------------
-    def dive(self) -> int | None:
-        """The open node of least IK error."""
-        while self.open_score:
-            _, _, _, index = heapq.heappop(self.open_score)
-            if index not in self.closed:
-                return index
-        return None
-
     def select(self) -> int | None:
         """The next node to expand, or None when no open node remains.
 
@@ -347,41 +325,25 @@ class _Search:
         choice (which raises the lower bound). The result's guarantee rests only on the
         f order, so dives cost time, never optimality.
         """
-        if self.greedy:
-            return self.dive()
+        if self.greedy or self.strategy == "greedy":
+            return self.frontier.least_error()
+        if self.strategy == "weighted":
+            return self.frontier.least_key()
         self.turn += 1
-        share = self.options.dive_share
+        share = self.options.dive_share if self.strategy == "astar" else 0.0
         if (
             share > 0
             and self.best is None
             and int(self.turn * share) != int((self.turn - 1) * share)
         ):
-            index = self.dive()
+            index = self.frontier.least_error()
             if index is not None:
                 return index
-        f_min = self.lowest_open_f()
-        if not math.isfinite(f_min):
-            return None
-        bound = f_min * (1.0 + self.options.epsilon) + 1e-9
-        while self.pending and self.pending[0][0] <= bound:
-            f, tie, index = heapq.heappop(self.pending)
-            if index not in self.closed:
-                heapq.heappush(self.focal, (self.nodes[index].score, f, tie, index))
-        while self.focal:
-            _, f, tie, index = heapq.heappop(self.focal)
-            if index in self.closed:
-                continue
-            if f > bound:  # the bound fell since it was moved here
-                heapq.heappush(self.pending, (f, tie, index))
-                continue
-            return index
-        return None
+        return self.frontier.focal_choice(self.options.epsilon)
 
     def end_greedy(self) -> None:
         self.greedy = False
-        for f, tie, index in self.open_f:
-            if index not in self.closed:
-                heapq.heappush(self.pending, (f, tie, index))
+        self.frontier.start_focal()
 
     # -- the loop ----------------------------------------------------------------------------
     def run(self) -> SearchResult:
@@ -416,7 +378,7 @@ class _Search:
                 status = SearchStatus.OPTIMAL if self.best else SearchStatus.NOT_FOUND
                 break
             if self.best is not None and self.nodes[index].f >= self.best[1] - 1e-9:
-                self.closed.add(index)
+                self.frontier.close(index)
                 continue
             self.expand(index)
         return self.finish(status)
