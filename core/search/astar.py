@@ -33,7 +33,14 @@ from core.search.acceptance import accept_complete, score_settings
 from core.search.costs import CostModel, build_cost_model, part_cost, part_length_m
 from core.search.frontier import Frontier
 from core.search.options import SearchOptions
-from core.search.result import SearchProgress, SearchResult, SearchStatus
+from core.search.result import (
+    SearchProgress,
+    SearchResult,
+    SearchStatus,
+    found_message,
+    not_found_message,
+)
+from core.search.tree import DesignTree, TreeLimits, reach_bound
 from core.task import Task
 
 log = logging.getLogger(__name__)
@@ -69,18 +76,14 @@ class _Search:
         self.goal = dataclasses.replace(options.goal, seed=options.seed, check_speed=False)
         self.ee = prepared.end_effector
         self.objective = prepared.task.objective
-        catalog = self.catalog
-        members: dict[str, tuple[str, ...]] = {}
-        self.representative: dict[str, str] = {}
-        for part in catalog:
-            if part.kind == PartKind.END_EFFECTOR:
-                continue
-            group = catalog.variant_groups.get(part.id, (part.id,))
-            rep = group[0]
-            self.representative[part.id] = rep
-            members[rep] = group
-        self.costs: CostModel = build_cost_model(catalog, self.objective, self.ee, members)
-        self.members = members
+        self.tree = DesignTree(
+            self.catalog,
+            self.ee,
+            TreeLimits(options.max_dof, options.max_parts, options.max_connectors_in_row),
+        )
+        self.costs: CostModel = build_cost_model(
+            self.catalog, self.objective, self.ee, self.tree.members
+        )
         self.started = time.perf_counter()
         self.nodes: list[_Node] = []
         self.seen: set[Design] = set()
@@ -96,7 +99,6 @@ class _Search:
         self.history: list[tuple[float, float]] = []
         self.closest: int | None = None
         self.last_report = -math.inf
-        self.children_cache: dict[str, tuple[Connection, ...]] = {}
         base_targets = []
         for targets in prepared.targets:
             base_targets.append(targets.tool_in_world[:, :3, 3])
@@ -138,32 +140,6 @@ class _Search:
         return bool(self.report(self.progress()))
 
     # -- the tree -----------------------------------------------------------------------------
-    def children(self, design: Design) -> tuple[Connection, ...]:
-        last = design.chain[-1].part_id
-        if last not in self.children_cache:
-            out: list[Connection] = []
-            for c in self.catalog.children(self.catalog.part(last)):
-                part = self.catalog.part(c.part_id)
-                if part.kind in (PartKind.END_EFFECTOR, PartKind.BASE):
-                    continue
-                conn = Connection(self.representative[c.part_id], c.orientation_deg)
-                if conn not in out:
-                    out.append(conn)
-            self.children_cache[last] = tuple(out)
-        return self.children_cache[last]
-
-    def takes_end_effector(self, part_id: str) -> bool:
-        part = self.catalog.part(part_id)
-        return self.catalog.connection_problem(part, self.ee, 0.0) is None
-
-    def reach_bound(self, reach_m: float, base_point: np.ndarray) -> tuple[float, int]:
-        """(cost, parts) at least needed to lengthen the arm to the farthest target."""
-        farthest = float(np.linalg.norm(self.target_points - base_point, axis=1).max())
-        missing = farthest - reach_m - self.costs.tool_length_m
-        if missing <= 1e-9:
-            return 0.0, 0
-        return missing * self.costs.cost_per_m, math.ceil(missing * self.costs.parts_per_m - 1e-9)
-
     # -- evaluations ----------------------------------------------------------------------
     def goal_check(self, complete: Design) -> None:
         self.evaluations += 1
@@ -216,7 +192,7 @@ class _Search:
     ) -> None:
         """Goal-check a design's direct completion, bound its subtree, and open it."""
         last = design.chain[-1].part_id
-        direct = self.takes_end_effector(last)
+        direct = self.tree.takes_end_effector(last)
         if direct and score.all_reached and len(design) + 1 <= self.options.max_parts:
             self.goal_check(design.append(Connection(self.ee.id)))
         if (
@@ -228,7 +204,10 @@ class _Search:
         extra = 1 if direct else 0
         h_struct = self.costs.finish[(last, extra)]
         parts_struct = self.costs.finish_parts[(last, extra)]
-        h_reach, parts_reach = self.reach_bound(reach_m, base_point)
+        c = self.costs
+        h_reach, parts_reach = reach_bound(
+            self.target_points, base_point, reach_m, c.tool_length_m, c.cost_per_m, c.parts_per_m
+        )
         h = (
             0.0
             if self.strategy == "uniform"
@@ -255,9 +234,11 @@ class _Search:
         node = self.nodes[index]
         self.frontier.close(index)
         self.expanded += 1
-        base_point = self.base_point(node.design)
+        base_point = self.tree.base_point(node.design, self.prepared.context.base_in_world)
         steps: list[tuple[Design, float, float, int]] = []
-        self.collect(node.design, node.g, node.reach_m, node.dof, 0, steps)
+        self.tree.collect(
+            node.design, node.g, node.reach_m, node.dof, 0, steps, self.seen, self.costs.cost
+        )
         by_dof: dict[int, list[tuple[Design, float, float, int]]] = {}
         for step in steps:
             by_dof.setdefault(step[0].dof(self.catalog), []).append(step)
@@ -265,56 +246,6 @@ class _Search:
             scores = self.quick([d for d, _, _, _ in group])
             for (design, g, reach, dof), score in zip(group, scores, strict=True):
                 self.admit(design, score, g, reach, dof, base_point)
-
-    def collect(
-        self,
-        design: Design,
-        g: float,
-        reach_m: float,
-        dof: int,
-        connectors: int,
-        out: list[tuple[Design, float, float, int]],
-    ) -> None:
-        """Macro steps below ``design`` (connectors, then an actuator) and, among the
-        connector-ending prefixes, those that can take the end effector."""
-        for conn in self.children(design):
-            part = self.catalog.part(conn.part_id)
-            child = design.append(conn)
-            if len(child) + 1 > self.options.max_parts or child in self.seen:
-                continue
-            cost = g + self.costs.cost(conn.part_id)
-            reach = reach_m + part_length_m(part)
-            if part.actuator is not None:
-                if dof + 1 <= self.options.max_dof:
-                    self.seen.add(child)
-                    out.append((child, cost, reach, dof + 1))
-            elif connectors < self.options.max_connectors_in_row:
-                self.seen.add(child)
-                if self.takes_end_effector(conn.part_id):
-                    out.append((child, cost, reach, dof))
-                self.collect(child, cost, reach, dof, connectors + 1, out)
-
-    def beyond_reach(self) -> tuple[tuple[str, tuple[int, ...]], ...]:
-        """Frames no design within ``max_parts`` can reach, by the reach bound."""
-        longest = max((part_length_m(self.catalog.part(p)) for p in self.members), default=0.0)
-        out = []
-        for base in self.catalog.of_kind(PartKind.BASE):
-            point = self.base_point(Design((Connection(base.id),)))
-            reach = (
-                part_length_m(base)
-                + self.costs.tool_length_m
-                + longest * (self.options.max_parts - 2)
-            )
-            for targets in self.prepared.targets:
-                far = np.linalg.norm(targets.tool_in_world[:, :3, 3] - point, axis=1) > reach
-                if far.any():
-                    out.append((targets.name, tuple(int(i) for i in np.flatnonzero(far))))
-        return tuple(out)
-
-    def base_point(self, design: Design) -> np.ndarray:
-        base = self.catalog.part(design.chain[0].part_id)
-        point = self.prepared.context.base_in_world @ base.output_in_part().matrix()
-        return np.asarray(point[:3, 3])
 
     # -- selection --------------------------------------------------------------------------
     def select(self) -> int | None:
@@ -352,7 +283,14 @@ class _Search:
             design = Design((Connection(base.id),))
             self.seen.add(design)
             (score,) = self.quick([design])
-            self.admit(design, score, 0.0, part_length_m(base), 0, self.base_point(design))
+            self.admit(
+                design,
+                score,
+                0.0,
+                part_length_m(base),
+                0,
+                self.tree.base_point(design, self.prepared.context.base_in_world),
+            )
         status: SearchStatus | None = None
         while True:
             if self.greedy and (
@@ -399,15 +337,13 @@ class _Search:
             evaluation = evaluate(design, self.prepared, final)
             if status is None:
                 status = SearchStatus.FOUND
-            gap = progress.gap
-            how = (
-                "proven optimal"
-                if gap <= 1e-9
-                else f"within {1 + self.options.epsilon:g}× of the optimum"
-                if status == SearchStatus.OPTIMAL
-                else f"gap {gap:.4g} to the lower bound"
+            message = found_message(
+                design.one_line(self.catalog),
+                cost,
+                progress.gap,
+                status == SearchStatus.OPTIMAL,
+                self.options.epsilon,
             )
-            message = f"found {design.one_line(self.catalog)} at cost {cost:.4g}, {how}"
             return SearchResult(
                 status,
                 design,
@@ -426,26 +362,14 @@ class _Search:
         )
         if status is None:
             status = SearchStatus.NOT_FOUND
-        beyond = self.beyond_reach()
-        why = (
-            "; ".join(r.message for r in closest_evaluation.reasons if r.code != "incomplete")
-            if closest_evaluation
-            else ""
+        beyond = self.tree.beyond_reach(self.prepared)
+        message = not_found_message(
+            progress.lower_bound == math.inf,
+            beyond,
+            self.options.max_parts,
+            closest.one_line(self.catalog) if closest is not None else None,
+            closest_evaluation,
         )
-        budget = (
-            "the search space is exhausted"
-            if progress.lower_bound == math.inf
-            else "the budget ran out"
-        )
-        message = f"no design found ({budget})"
-        for name, frames in beyond:
-            shown = ", ".join(str(i) for i in frames[:10]) + (" …" if len(frames) > 10 else "")
-            message += (
-                f"; frames {shown} of {name!r} are beyond the reach of any design of "
-                f"at most {self.options.max_parts} parts"
-            )
-        if closest is not None:
-            message += f"; closest: {closest.one_line(self.catalog)}: {why}"
         return SearchResult(
             status,
             None,

@@ -96,3 +96,46 @@ class SearchResult:
             "progress": self.progress.to_json(),
             "history": [list(h) for h in self.history],
         }
+
+
+def found_message(
+    design: str, cost: float, gap: float, within_epsilon: bool, epsilon: float
+) -> str:
+    """One sentence on a found design: its cost and what is proven of it."""
+    if gap <= 1e-9:
+        how = "proven optimal"
+    elif within_epsilon:
+        how = f"within {1 + epsilon:g}× of the optimum"
+    else:
+        how = f"gap {gap:.4g} to the lower bound"
+    return f"found {design} at cost {cost:.4g}, {how}"
+
+
+def not_found_message(
+    exhausted: bool,
+    beyond: tuple[tuple[str, tuple[int, ...]], ...],
+    max_parts: int,
+    closest: str | None,
+    closest_evaluation: Evaluation | None,
+) -> str:
+    """Why no design was found: the budget or the space, frames beyond any reach, and
+    what the closest partial design fails."""
+    message = (
+        "no design found ("
+        + ("the search space is exhausted" if exhausted else "the budget ran out")
+        + ")"
+    )
+    for name, frames in beyond:
+        shown = ", ".join(str(i) for i in frames[:10]) + (" …" if len(frames) > 10 else "")
+        message += (
+            f"; frames {shown} of {name!r} are beyond the reach of any design of "
+            f"at most {max_parts} parts"
+        )
+    if closest is not None:
+        why = (
+            "; ".join(r.message for r in closest_evaluation.reasons if r.code != "incomplete")
+            if closest_evaluation
+            else ""
+        )
+        message += f"; closest: {closest}: {why}"
+    return message

@@ -1,0 +1,139 @@
+"""The tree of designs: children by the connection rules, macro steps, reach.
+
+Each edge of the tree is a *macro step*: up to ``max_connectors_in_row`` passive parts
+(brackets, links), then one actuator. Actuators stand for their variant group (its
+first member); end effectors and bases never appear inside a design.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from core.catalog import Catalog, Connection
+from core.design import Design
+from core.parts import Part, PartKind
+from core.prepared import PreparedTask
+from core.search.costs import part_length_m
+
+Step = tuple[Design, float, float, int]  # design, g, reach (m), DoF
+
+
+@dataclass(frozen=True, slots=True)
+class TreeLimits:
+    """Bounds on the designs considered: joints, parts (base and end effector
+    included), passive parts in a row between two actuators."""
+
+    max_dof: int
+    max_parts: int
+    max_connectors_in_row: int
+
+
+class DesignTree:
+    """Children and reach of designs, for one catalog and one end effector."""
+
+    def __init__(self, catalog: Catalog, end_effector: Part, limits: TreeLimits) -> None:
+        self.catalog = catalog
+        self.end_effector = end_effector
+        self.limits = limits
+        self.representative: dict[str, str] = {}
+        self.members: dict[str, tuple[str, ...]] = {}
+        for part in catalog:
+            if part.kind == PartKind.END_EFFECTOR:
+                continue
+            group = catalog.variant_groups.get(part.id, (part.id,))
+            self.representative[part.id] = group[0]
+            self.members[group[0]] = group
+        self._children: dict[str, tuple[Connection, ...]] = {}
+
+    def children(self, design: Design) -> tuple[Connection, ...]:
+        """Parts that may follow the design's last part (representatives, no end effector)."""
+        last = design.chain[-1].part_id
+        if last not in self._children:
+            out: list[Connection] = []
+            for c in self.catalog.children(self.catalog.part(last)):
+                part = self.catalog.part(c.part_id)
+                if part.kind in (PartKind.END_EFFECTOR, PartKind.BASE):
+                    continue
+                conn = Connection(self.representative[c.part_id], c.orientation_deg)
+                if conn not in out:
+                    out.append(conn)
+            self._children[last] = tuple(out)
+        return self._children[last]
+
+    def takes_end_effector(self, part_id: str) -> bool:
+        """True when the end effector may follow this part directly."""
+        part = self.catalog.part(part_id)
+        return self.catalog.connection_problem(part, self.end_effector, 0.0) is None
+
+    def collect(
+        self,
+        design: Design,
+        g: float,
+        reach_m: float,
+        dof: int,
+        connectors: int,
+        out: list[Step],
+        seen: set[Design],
+        cost_of: Callable[[str], float],
+    ) -> None:
+        """Macro steps below ``design`` (connectors, then an actuator) and, among the
+        connector-ending prefixes, those that can take the end effector; skips and marks
+        designs in ``seen``."""
+        limits = self.limits
+        for conn in self.children(design):
+            part = self.catalog.part(conn.part_id)
+            child = design.append(conn)
+            if len(child) + 1 > limits.max_parts or child in seen:
+                continue
+            cost = g + cost_of(conn.part_id)
+            reach = reach_m + part_length_m(part)
+            if part.actuator is not None:
+                if dof + 1 <= limits.max_dof:
+                    seen.add(child)
+                    out.append((child, cost, reach, dof + 1))
+            elif connectors < limits.max_connectors_in_row:
+                seen.add(child)
+                if self.takes_end_effector(conn.part_id):
+                    out.append((child, cost, reach, dof))
+                self.collect(child, cost, reach, dof, connectors + 1, out, seen, cost_of)
+
+    def base_point(self, design: Design, base_in_world: np.ndarray) -> np.ndarray:
+        """The world position (m) of the design's base output."""
+        base = self.catalog.part(design.chain[0].part_id)
+        point = base_in_world @ base.output_in_part().matrix()
+        return np.asarray(point[:3, 3])
+
+    def beyond_reach(self, prepared: PreparedTask) -> tuple[tuple[str, tuple[int, ...]], ...]:
+        """Frames no design within ``max_parts`` can reach (tool included)."""
+        longest = max((part_length_m(self.catalog.part(p)) for p in self.members), default=0.0)
+        tool = part_length_m(self.end_effector)
+        out = []
+        for base in self.catalog.of_kind(PartKind.BASE):
+            point = self.base_point(Design((Connection(base.id),)), prepared.context.base_in_world)
+            reach = part_length_m(base) + tool + longest * (self.limits.max_parts - 2)
+            for targets in prepared.targets:
+                far = np.linalg.norm(targets.tool_in_world[:, :3, 3] - point, axis=1) > reach
+                if far.any():
+                    out.append((targets.name, tuple(int(i) for i in np.flatnonzero(far))))
+        return tuple(out)
+
+
+def reach_bound(
+    target_points: np.ndarray,
+    base_point: np.ndarray,
+    reach_m: float,
+    tool_length_m: float,
+    cost_per_m: float,
+    parts_per_m: float,
+) -> tuple[float, int]:
+    """(cost, parts) at least needed to lengthen an arm of reach ``reach_m`` (m) so that
+    its tool gets to the farthest target."""
+    farthest = float(np.linalg.norm(target_points - base_point, axis=1).max())
+    missing = farthest - reach_m - tool_length_m
+    if missing <= 1e-9:
+        return 0.0, 0
+    return missing * cost_per_m, math.ceil(missing * parts_per_m - 1e-9)
