@@ -14,11 +14,12 @@ import numpy as np
 import pinocchio as pin
 
 from bench.make_tasks import kit_design
-from core.batch_ik import quick_scores
+from core.batch_ik import chain_arrays, score_arrays
 from core.catalog import get_catalog
 from core.evaluator import EvaluatorOptions, evaluate
 from core.kinematics import ArmContext, build_arm, tool_pose
 from core.prepared import prepare
+from core.search.acceptance import score_settings
 from core.task import parse_task
 from core.transforms import Pose
 
@@ -61,19 +62,10 @@ def evaluator_benchmark(runs: int = 3) -> dict[str, Any]:
 
     chain = [*zip(design.parts(catalog), design.chain, strict=True)]
     batch = [chain] * 52
-    tol = prepared.task.tolerance
-    options = EvaluatorOptions()
+    settings = score_settings(prepared, EvaluatorOptions(seeds=1, frame_stride=1))
 
     def batched() -> None:
-        quick_scores(
-            batch,
-            prepared.context.base_in_world,
-            prepared.targets,
-            options.ik,
-            (tol.position, tol.orientation, tol.free_axis),
-            seeds=1,
-            frame_stride=1,
-        )
+        score_arrays(*chain_arrays(batch, prepared.context.base_in_world), settings)
 
     rows: dict[str, list[float]] = {"full": [], "ik": [], "batched": [], "floor": []}
     for _ in range(runs):

@@ -311,29 +311,3 @@ def score_arrays(
         QuickScore(float(error_sum[i] / evaluated), int(reached[i]), evaluated)
         for i in range(count)
     ]
-
-
-def quick_scores(
-    chains: Sequence[Sequence[tuple[Part, Connection]]],
-    base_in_world: Matrix,
-    trajectories: Sequence[Targets],
-    options: IkOptions,
-    tolerance: tuple[float, float, str | None],
-    seeds: int = 2,
-    seed: int = 0,
-    frame_stride: int = 4,
-) -> list[QuickScore]:
-    """Scores of chains that share their joint count, on every ``frame_stride``-th frame.
-
-    Per trajectory, the first frame is solved from ``seeds`` starts (q = 0, then uniform
-    in [-π, π] from ``seed``); the best start is followed frame to frame.
-    """
-    if not chains:
-        return []
-    fixed, lower, upper = chain_arrays(chains, base_in_world)
-    return score_arrays(
-        fixed,
-        lower,
-        upper,
-        ScoreSettings(tuple(trajectories), options, tolerance, seeds, seed, frame_stride),
-    )

@@ -88,12 +88,6 @@ def homogeneous(rotation: Matrix, translation_m: Matrix | tuple[float, ...]) -> 
     return out
 
 
-def rotation_angle(rotation: Matrix) -> float:
-    """Angle (rad, in [0, π]) of a 3x3 rotation."""
-    cos = (float(np.trace(rotation)) - 1.0) / 2.0
-    return math.acos(max(-1.0, min(1.0, cos)))
-
-
 @dataclass(frozen=True, slots=True)
 class Pose:
     """Placement of a child frame in a parent frame.
@@ -120,10 +114,6 @@ class Pose:
     def matrix(self) -> Matrix:
         """This pose as a 4x4 homogeneous matrix."""
         return homogeneous(quat_to_matrix(self.quat_xyzw), self.xyz_m)
-
-    def rpy(self) -> tuple[float, float, float]:
-        """URDF roll-pitch-yaw angles (rad) of the rotation."""
-        return matrix_to_rpy(quat_to_matrix(self.quat_xyzw))
 
 
 IDENTITY = Pose()

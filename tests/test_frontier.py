@@ -20,8 +20,12 @@ def _frontier() -> Frontier:
     f = Frontier()
     f.focal_ready = True
     # index, f, IK error, key
-    for index, bound, score, key in [(0, 4.0, 0.3, 9.0), (1, 6.0, 0.1, 7.0), (2, 4.0, 0.2, 8.0),
-                                     (3, 8.0, 0.05, 3.0)]:
+    for index, bound, score, key in [
+        (0, 4.0, 0.3, 9.0),
+        (1, 6.0, 0.1, 7.0),
+        (2, 4.0, 0.2, 8.0),
+        (3, 8.0, 0.05, 3.0),
+    ]:
         f.push(index, bound, score, key)
     return f
 
@@ -60,15 +64,17 @@ def test_nodes_wait_for_the_focal_queue_during_the_greedy_phase() -> None:
     assert f.focal_choice(0.0) == 0
 
 
-@pytest.mark.parametrize(("strategy", "used", "unused"), [
-    ("astar", {"focal_choice", "least_error"}, {"least_key"}),
-    ("uniform", {"focal_choice"}, {"least_error", "least_key"}),
-    ("weighted", {"least_key"}, {"focal_choice", "least_error"}),
-    ("greedy", {"least_error"}, {"focal_choice", "least_key"}),
-])
+@pytest.mark.parametrize(
+    ("strategy", "used", "unused"),
+    [
+        ("astar", {"focal_choice", "least_error"}, {"least_key"}),
+        ("uniform", {"focal_choice"}, {"least_error", "least_key"}),
+        ("weighted", {"least_key"}, {"focal_choice", "least_error"}),
+        ("greedy", {"least_error"}, {"focal_choice", "least_key"}),
+    ],
+)
 def test_each_strategy_selects_from_its_own_order(
-    strategy: str, used: set[str], unused: set[str], tiny: Catalog,
-    monkeypatch: pytest.MonkeyPatch
+    strategy: str, used: set[str], unused: set[str], tiny: Catalog, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """The dispatch of selection: astar dives and focal, uniform focal only, the
     method's weighted order its key, greedy the IK error."""
@@ -84,6 +90,11 @@ def test_each_strategy_selects_from_its_own_order(
     design = Design.of(["tbase", "J1", "elbow", "J1", "rod-200", "J1", "tip"])
     qs = smooth_motion(np.array([0.3, 0.8, -0.6]), np.array([0.4, 0.3, 0.5]), 12)
     prepared = prepare(parse_task(task_json("tip", fk_frames(design, tiny, qs))), tiny)
-    search(prepared, tiny, SearchOptions(strategy=strategy, max_dof=3, max_parts=9,
-                                         greedy_evaluations=5, max_expansions=40))
+    search(
+        prepared,
+        tiny,
+        SearchOptions(
+            strategy=strategy, max_dof=3, max_parts=9, greedy_evaluations=5, max_expansions=40
+        ),
+    )
     assert used <= calls and not (unused & calls)

@@ -107,13 +107,13 @@ def _run(
         return beat.cancelled.is_set() or beat.lost.is_set() or stop.is_set()
 
     result = search(prepared, catalog, options, on_progress)
-    beat.progress = result.progress.to_json()
+    progress = result.progress.to_json()
+    beat.progress = progress
     if beat.lost.is_set():
         return "lost"
     if result.status == SearchStatus.CANCELLED and not beat.cancelled.is_set():
         queue.hand_back(claimed.id, worker)  # a warm stop of this worker
         return "handed_back"
-    progress = result.progress.to_json()
     if beat.cancelled.is_set():
         queue.finish(claimed.id, worker, "cancelled", result=result.summary(), progress=progress)
         return "cancelled"

@@ -129,12 +129,10 @@ class _Search:
             best_design=self.best[0].one_line(self.catalog) if self.best else "",
         )
 
-    def maybe_report(self, force: bool = False) -> bool:
+    def maybe_report(self) -> bool:
         """Report progress at a bounded rate; True when the callback asks to stop."""
         now = self.elapsed()
-        if self.report is None or (
-            not force and now - self.last_report < self.options.progress_interval_s
-        ):
+        if self.report is None or (now - self.last_report < self.options.progress_interval_s):
             return False
         self.last_report = now
         return bool(self.report(self.progress()))
@@ -195,11 +193,7 @@ class _Search:
         direct = self.tree.takes_end_effector(last)
         if direct and score.all_reached and len(design) + 1 <= self.options.max_parts:
             self.goal_check(design.append(Connection(self.ee.id)))
-        if (
-            self.catalog.part(last).actuator is None
-            and design.dof(self.catalog) == dof
-            and len(design) > 1
-        ):
+        if self.catalog.part(last).actuator is None and len(design) > 1:
             return  # a connector-ending prefix: checked for completion only
         extra = 1 if direct else 0
         h_struct = self.costs.finish[(last, extra)]
@@ -241,7 +235,7 @@ class _Search:
         )
         by_dof: dict[int, list[tuple[Design, float, float, int]]] = {}
         for step in steps:
-            by_dof.setdefault(step[0].dof(self.catalog), []).append(step)
+            by_dof.setdefault(step[3], []).append(step)
         for group in by_dof.values():
             scores = self.quick([d for d, _, _, _ in group])
             for (design, g, reach, dof), score in zip(group, scores, strict=True):

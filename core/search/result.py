@@ -77,14 +77,6 @@ class SearchResult:
     history: tuple[tuple[float, float], ...] = field(default=())  # (elapsed s, best cost)
     beyond_reach: tuple[tuple[str, tuple[int, ...]], ...] = ()  # (trajectory, frames)
 
-    @property
-    def found(self) -> bool:
-        return self.design is not None
-
-    @property
-    def gap(self) -> float:
-        return self.progress.gap
-
     def summary(self) -> dict[str, Any]:
         """The search's figures, JSON-ready (for report.json and the API)."""
         return {
