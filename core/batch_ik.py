@@ -29,6 +29,59 @@ Array = NDArray[np.float64]
 AXES = {"x": 0, "y": 1, "z": 2}
 
 
+@dataclass(frozen=True, slots=True)
+class ChainPrefix:
+    """A chain built part by part: the fixed transforms A_0..A_{k-1} of its k joints so
+    far, their limits (rad), and ``here``, the last part's output frame (in the last
+    joint's frame, or in the world before the first joint)."""
+
+    fixed: tuple[Matrix, ...]
+    lower: tuple[float, ...]
+    upper: tuple[float, ...]
+    here: Matrix
+    empty: bool = True
+
+    @staticmethod
+    def start(base_in_world: Matrix) -> ChainPrefix:
+        """The empty chain at the base pose (world)."""
+        return ChainPrefix((), (), (), np.array(base_in_world, dtype=np.float64))
+
+    def then(self, part: Part, connection: Connection) -> ChainPrefix:
+        """This chain with ``part`` mounted on its output (not an end effector)."""
+        here = self.here
+        if not self.empty and connection.orientation_deg != 0.0:
+            here = here.copy()
+            here[:3, :3] = here[:3, :3] @ rot_z(math.radians(connection.orientation_deg))
+        if part.actuator is not None:
+            limits = part.actuator.position_limits_rad or (-math.inf, math.inf)
+            assert part.output is not None
+            return ChainPrefix(
+                (*self.fixed, here @ pose_matrix(part.actuator.joint_pose)),
+                (*self.lower, limits[0]),
+                (*self.upper, limits[1]),
+                pose_matrix(part.output.pose),
+                False,
+            )
+        assert part.output is not None, f"{part.id} has no output"
+        return ChainPrefix(
+            self.fixed, self.lower, self.upper, here @ pose_matrix(part.output.pose), False
+        )
+
+    def tool(self, tool: Part, orientation_deg: float = 0.0) -> tuple[Array, Array, Array]:
+        """Fixed transforms A_0..A_n (n+1, 4, 4) and limits with ``tool`` (a part with a
+        tool point: an end effector, real or virtual) mounted at the end."""
+        assert tool.tool_pose is not None
+        here = self.here
+        if orientation_deg != 0.0:
+            here = here.copy()
+            here[:3, :3] = here[:3, :3] @ rot_z(math.radians(orientation_deg))
+        return (
+            np.array((*self.fixed, here @ pose_matrix(tool.tool_pose))),
+            np.array(self.lower),
+            np.array(self.upper),
+        )
+
+
 def chain_transforms(
     parts: Sequence[tuple[Part, Connection]], base_in_world: Matrix
 ) -> tuple[Array, Array, Array]:
@@ -36,29 +89,22 @@ def chain_transforms(
 
     The last part must carry a tool point (an end effector, real or virtual).
     """
-    fixed: list[Array] = []
-    lower: list[float] = []
-    upper: list[float] = []
-    here = np.array(base_in_world, dtype=np.float64)
-    for index, (part, connection) in enumerate(parts):
-        if index > 0 and connection.orientation_deg != 0.0:
-            here = here.copy()
-            here[:3, :3] = here[:3, :3] @ rot_z(math.radians(connection.orientation_deg))
-        if part.actuator is not None:
-            fixed.append(here @ pose_matrix(part.actuator.joint_pose))
-            limits = part.actuator.position_limits_rad or (-math.inf, math.inf)
-            lower.append(limits[0])
-            upper.append(limits[1])
-            assert part.output is not None
-            here = pose_matrix(part.output.pose)
-        elif part.tool_pose is not None:
-            here = here @ pose_matrix(part.tool_pose)
-            break
-        else:
-            assert part.output is not None
-            here = here @ pose_matrix(part.output.pose)
-    fixed.append(here)
-    return np.array(fixed), np.array(lower), np.array(upper)
+    prefix = ChainPrefix.start(base_in_world)
+    for part, connection in parts[:-1]:
+        prefix = prefix.then(part, connection)
+    return prefix.tool(parts[-1][0], parts[-1][1].orientation_deg)
+
+
+def stack_chains(chains: Sequence[tuple[Array, Array, Array]]) -> tuple[Array, Array, Array]:
+    """Stacked fixed transforms (B, n+1, 4, 4) and limits (B, n) of chains of one DoF."""
+    n = len(chains[0][1])
+    if any(len(c[1]) != n for c in chains):
+        raise ValueError("chains must share their joint count")
+    return (
+        np.array([c[0] for c in chains]),
+        np.array([c[1] for c in chains]).reshape(len(chains), n),
+        np.array([c[2] for c in chains]).reshape(len(chains), n),
+    )
 
 
 def forward(fixed: Array, q: Array) -> tuple[Array, Array, Array]:
@@ -245,15 +291,7 @@ def chain_arrays(
     chains: Sequence[Sequence[tuple[Part, Connection]]], base_in_world: Matrix
 ) -> tuple[Array, Array, Array]:
     """Stacked fixed transforms (B, n+1, 4, 4) and limits (B, n) of chains of one DoF."""
-    built = [chain_transforms(c, base_in_world) for c in chains]
-    n = len(built[0][1])
-    if any(len(b[1]) != n for b in built):
-        raise ValueError("chains must share their joint count")
-    return (
-        np.array([b[0] for b in built]),
-        np.array([b[1] for b in built]).reshape(len(chains), n),
-        np.array([b[2] for b in built]).reshape(len(chains), n),
-    )
+    return stack_chains([chain_transforms(c, base_in_world) for c in chains])
 
 
 @dataclass(frozen=True, slots=True)

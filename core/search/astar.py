@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core.batch_ik import QuickScore, chain_arrays
+from core.batch_ik import ChainPrefix, QuickScore, stack_chains
 from core.catalog import Catalog, Connection
 from core.design import Design
 from core.evaluator import evaluate
@@ -30,7 +30,7 @@ from core.parallel import ParallelScorer
 from core.parts import PartKind
 from core.prepared import PreparedTask, prepare
 from core.search.acceptance import accept_complete, score_settings
-from core.search.costs import CostModel, build_cost_model, part_cost, part_length_m
+from core.search.costs import CostModel, build_cost_model, part_cost
 from core.search.frontier import Frontier
 from core.search.options import SearchOptions
 from core.search.result import (
@@ -99,10 +99,20 @@ class _Search:
         self.history: list[tuple[float, float]] = []
         self.closest: int | None = None
         self.last_report = -math.inf
-        base_targets = []
-        for targets in prepared.targets:
-            base_targets.append(targets.tool_in_world[:, :3, 3])
-        self.target_points = np.concatenate(base_targets)
+        self.chains: dict[int, ChainPrefix] = {}  # kinematics of open nodes
+        points = np.concatenate([t.tool_in_world[:, :3, 3] for t in prepared.targets])
+        self.farthest_m = {  # from each base's output to the farthest target
+            base.id: float(
+                np.linalg.norm(
+                    points
+                    - self.tree.base_point(
+                        Design((Connection(base.id),)), prepared.context.base_in_world
+                    ),
+                    axis=1,
+                ).max()
+            )
+            for base in self.catalog.of_kind(PartKind.BASE)
+        }
 
     # -- bookkeeping ----------------------------------------------------------------------
     def elapsed(self) -> float:
@@ -163,7 +173,7 @@ class _Search:
                 extra={"action": "incumbent", "cost": choice.cost},
             )
 
-    def quick(self, designs: list[Design]) -> list[QuickScore]:
+    def quick(self, designs: list[Design], chains: list[ChainPrefix]) -> list[QuickScore]:
         """Quick scores of designs of one joint count, in one batch (virtual end effector)."""
         if not designs:
             return []
@@ -171,12 +181,7 @@ class _Search:
         if not self.options.batched_scoring:
             scored = [evaluate(d, self.prepared, self.quick_options) for d in designs]
             return [QuickScore(e.ik_error, e.frames_reached, e.frames_evaluated) for e in scored]
-        chains = []
-        for d in designs:
-            chain = list(zip(d.parts(self.catalog), d.chain, strict=True))
-            chain.append((self.ee, Connection(self.ee.id)))
-            chains.append(chain)
-        fixed, lower, upper = chain_arrays(chains, self.prepared.context.base_in_world)
+        fixed, lower, upper = stack_chains([c.tool(self.ee) for c in chains])
         return self.scorer.score(fixed, lower, upper)
 
     def admit(
@@ -186,12 +191,17 @@ class _Search:
         g: float,
         reach_m: float,
         dof: int,
-        base_point: np.ndarray,
+        chain: ChainPrefix,
     ) -> None:
         """Goal-check a design's direct completion, bound its subtree, and open it."""
         last = design.chain[-1].part_id
         direct = self.tree.takes_end_effector(last)
-        if direct and score.all_reached and len(design) + 1 <= self.options.max_parts:
+        if (
+            direct
+            and score.all_reached
+            and len(design) + 1 <= self.options.max_parts
+            and (self.best is None or g + self.costs.end_effector_cost < self.best[1] - 1e-9)
+        ):  # a completion no cheaper than the incumbent cannot improve on it
             self.goal_check(design.append(Connection(self.ee.id)))
         if self.catalog.part(last).actuator is None and len(design) > 1:
             return  # a connector-ending prefix: checked for completion only
@@ -200,7 +210,11 @@ class _Search:
         parts_struct = self.costs.finish_parts[(last, extra)]
         c = self.costs
         h_reach, parts_reach = reach_bound(
-            self.target_points, base_point, reach_m, c.tool_length_m, c.cost_per_m, c.parts_per_m
+            self.farthest_m[design.chain[0].part_id],
+            reach_m,
+            c.tool_length_m,
+            c.cost_per_m,
+            c.parts_per_m,
         )
         h = (
             0.0
@@ -223,23 +237,40 @@ class _Search:
             return
         key = node.g + self.options.weight * node.score if self.strategy == "weighted" else None
         self.frontier.push(index, node.f, node.score, key)
+        self.chains[index] = chain
 
-    def expand(self, index: int) -> None:
-        node = self.nodes[index]
-        self.frontier.close(index)
-        self.expanded += 1
-        base_point = self.tree.base_point(node.design, self.prepared.context.base_in_world)
+    def expand(self, indices: list[int]) -> None:
+        """Expand nodes together: their children are scored in batches by joint count.
+
+        A batch's cost is mostly per-call numpy overhead, so scoring the children of
+        several nodes at once costs little more than scoring one node's.
+        """
         steps: list[tuple[Design, float, float, int]] = []
-        self.tree.collect(
-            node.design, node.g, node.reach_m, node.dof, 0, steps, self.seen, self.costs.cost
-        )
-        by_dof: dict[int, list[tuple[Design, float, float, int]]] = {}
-        for step in steps:
-            by_dof.setdefault(step[3], []).append(step)
+        chains: list[ChainPrefix] = []
+        for index in indices:
+            node = self.nodes[index]
+            self.frontier.close(index)
+            self.expanded += 1
+            parent = self.chains.pop(index)
+            start = len(steps)
+            self.tree.collect(
+                node.design, node.g, node.reach_m, node.dof, 0, steps, self.seen, self.costs.cost
+            )
+            for design, _, _, _ in steps[start:]:
+                chain = parent
+                for conn in design.chain[len(node.design) :]:
+                    chain = chain.then(self.catalog.part(conn.part_id), conn)
+                chains.append(chain)
+        by_dof: dict[int, list[int]] = {}
+        for position, step in enumerate(steps):
+            by_dof.setdefault(step[3], []).append(position)
+        scores: dict[int, QuickScore] = {}
         for group in by_dof.values():
-            scores = self.quick([d for d, _, _, _ in group])
-            for (design, g, reach, dof), score in zip(group, scores, strict=True):
-                self.admit(design, score, g, reach, dof, base_point)
+            batch = self.quick([steps[i][0] for i in group], [chains[i] for i in group])
+            for position, score in zip(group, batch, strict=True):
+                scores[position] = score
+        for position, (design, g, reach, dof) in enumerate(steps):
+            self.admit(design, scores[position], g, reach, dof, chains[position])
 
     # -- selection --------------------------------------------------------------------------
     def select(self) -> int | None:
@@ -266,6 +297,21 @@ class _Search:
                 return index
         return self.frontier.focal_choice(self.options.epsilon)
 
+    def select_batch(self) -> list[int]:
+        """Up to ``expansion_batch`` nodes in selection order, none costlier than the
+        incumbent; each is closed as it is chosen, so the next choice sees the rest."""
+        picked: list[int] = []
+        while len(picked) < self.options.expansion_batch:
+            index = self.select()
+            if index is None:
+                break
+            self.frontier.close(index)
+            if self.best is not None and self.nodes[index].f >= self.best[1] - 1e-9:
+                del self.chains[index]
+                continue
+            picked.append(index)
+        return picked
+
     def end_greedy(self) -> None:
         self.greedy = False
         self.frontier.start_focal()
@@ -276,15 +322,11 @@ class _Search:
         for base in self.catalog.of_kind(PartKind.BASE):
             design = Design((Connection(base.id),))
             self.seen.add(design)
-            (score,) = self.quick([design])
-            self.admit(
-                design,
-                score,
-                0.0,
-                part_length_m(base),
-                0,
-                self.tree.base_point(design, self.prepared.context.base_in_world),
+            chain = ChainPrefix.start(self.prepared.context.base_in_world).then(
+                base, design.chain[0]
             )
+            (score,) = self.quick([design], [chain])
+            self.admit(design, score, 0.0, self.tree.length_m(base.id), 0, chain)
         status: SearchStatus | None = None
         while True:
             if self.greedy and (
@@ -302,17 +344,14 @@ class _Search:
                 break  # these baselines return their first design
             if self.elapsed() >= opt.time_limit_s or self.expanded >= opt.max_expansions:
                 break
-            index = self.select()
-            if index is None:
+            batch = self.select_batch()
+            if not batch:
                 if self.greedy:
                     self.end_greedy()
                     continue
                 status = SearchStatus.OPTIMAL if self.best else SearchStatus.NOT_FOUND
                 break
-            if self.best is not None and self.nodes[index].f >= self.best[1] - 1e-9:
-                self.frontier.close(index)
-                continue
-            self.expand(index)
+            self.expand(batch)
         return self.finish(status)
 
     def finish(self, status: SearchStatus | None) -> SearchResult:

@@ -68,6 +68,7 @@ class SearchOptions:
     processes: int = 1
     time_limit_s: float = 60.0
     max_expansions: int = 100_000
+    expansion_batch: int = 8
     max_dof: int = 7
     max_parts: int = 16
     greedy_evaluations: int = 1500
@@ -83,5 +84,7 @@ class SearchOptions:
             raise ValueError("epsilon must be >= 0")
         if not self.time_limit_s > 0:
             raise ValueError("time_limit_s must be > 0")
+        if self.expansion_batch < 1:
+            raise ValueError("expansion_batch must be >= 1")
         if self.strategy not in ("astar", "uniform", "weighted", "greedy"):
             raise ValueError("strategy must be astar, uniform, weighted or greedy")

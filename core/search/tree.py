@@ -48,6 +48,10 @@ class DesignTree:
             self.representative[part.id] = group[0]
             self.members[group[0]] = group
         self._children: dict[str, tuple[Connection, ...]] = {}
+        self._length_m = {part.id: part_length_m(part) for part in catalog}
+        self._takes_end_effector = {
+            part.id: catalog.connection_problem(part, end_effector, 0.0) is None for part in catalog
+        }
 
     def children(self, design: Design) -> tuple[Connection, ...]:
         """Parts that may follow the design's last part (representatives, no end effector)."""
@@ -66,8 +70,11 @@ class DesignTree:
 
     def takes_end_effector(self, part_id: str) -> bool:
         """True when the end effector may follow this part directly."""
-        part = self.catalog.part(part_id)
-        return self.catalog.connection_problem(part, self.end_effector, 0.0) is None
+        return self._takes_end_effector[part_id]
+
+    def length_m(self, part_id: str) -> float:
+        """The part's length (m): input to output, or to its tool point."""
+        return self._length_m[part_id]
 
     def collect(
         self,
@@ -90,7 +97,7 @@ class DesignTree:
             if len(child) + 1 > limits.max_parts or child in seen:
                 continue
             cost = g + cost_of(conn.part_id)
-            reach = reach_m + part_length_m(part)
+            reach = reach_m + self._length_m[conn.part_id]
             if part.actuator is not None:
                 if dof + 1 <= limits.max_dof:
                     seen.add(child)
@@ -123,17 +130,15 @@ class DesignTree:
 
 
 def reach_bound(
-    target_points: np.ndarray,
-    base_point: np.ndarray,
+    farthest_m: float,
     reach_m: float,
     tool_length_m: float,
     cost_per_m: float,
     parts_per_m: float,
 ) -> tuple[float, int]:
     """(cost, parts) at least needed to lengthen an arm of reach ``reach_m`` (m) so that
-    its tool gets to the farthest target."""
-    farthest = float(np.linalg.norm(target_points - base_point, axis=1).max())
-    missing = farthest - reach_m - tool_length_m
+    its tool gets to the farthest target, ``farthest_m`` from the base's output."""
+    missing = farthest_m - reach_m - tool_length_m
     if missing <= 1e-9:
         return 0.0, 0
     return missing * cost_per_m, math.ceil(missing * parts_per_m - 1e-9)
