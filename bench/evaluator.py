@@ -64,21 +64,35 @@ def evaluator_benchmark(runs: int = 3) -> dict[str, Any]:
     batch = [chain] * 52
     settings = score_settings(prepared, EvaluatorOptions(seeds=1, frame_stride=1))
 
+    stacked = chain_arrays(batch, prepared.context.base_in_world)
+    eight = tuple(np.concatenate([a] * 8) for a in stacked)
+
     def batched() -> None:
         score_arrays(*chain_arrays(batch, prepared.context.base_in_world), settings)
 
-    rows: dict[str, list[float]] = {"full": [], "ik": [], "batched": [], "floor": []}
+    def batched_eight() -> None:
+        score_arrays(*eight, settings)
+
+    rows: dict[str, list[float]] = {
+        "full": [],
+        "ik": [],
+        "batched": [],
+        "batched8": [],
+        "floor": [],
+    }
     for _ in range(runs):
         rows["full"].append(_rate(lambda: evaluate(design, prepared, full)))
         rows["ik"].append(_rate(lambda: evaluate(design, prepared, ik_only)))
         rows["batched"].append(52 * _rate(batched))
+        rows["batched8"].append(416 * _rate(batched_eight))
         rows["floor"].append(_rate(floor))
     med = {k: statistics.median(v) for k, v in rows.items()}
     spread = {k: f"{min(v):.0f}–{max(v):.0f}" for k, v in rows.items()}
     rows_text = [
         ("full (IK, collisions with clearance, torques)", "full"),
         ("IK only (scalar, Pinocchio per iteration)", "ik"),
-        ("IK only, batched numpy (52 designs at once, as the search scores children)", "batched"),
+        ("IK only, batched numpy (52 designs at once: one node's children)", "batched"),
+        ("IK only, batched numpy (416 at once: 8 nodes' children, as the search does)", "batched8"),
         (f"floor: Pinocchio FK + frame Jacobian × {iterations} calls from Python", "floor"),
     ]
     lines = [

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
@@ -110,19 +110,21 @@ def stack_chains(chains: Sequence[tuple[Array, Array, Array]]) -> tuple[Array, A
 def forward(fixed: Array, q: Array) -> tuple[Array, Array, Array]:
     """Tool frames (B, 4, 4), joint axes (B, n, 3) and joint origins (B, n, 3), world."""
     n = q.shape[1]
+    if n == 0:
+        return fixed[:, 0].copy(), np.empty((len(q), 0, 3)), np.empty((len(q), 0, 3))
+    # Rz(q_k) · A_{k+1} for every joint at once: Rz mixes the first two rows of A_{k+1}
+    c = np.cos(q)[:, :, None]
+    s = np.sin(q)[:, :, None]
+    after = fixed[:, 1:]
+    turned = after.copy()
+    turned[:, :, 0] = c * after[:, :, 0] - s * after[:, :, 1]
+    turned[:, :, 1] = s * after[:, :, 0] + c * after[:, :, 1]
+    frames = np.empty((len(q), n, 4, 4))
     frame = fixed[:, 0]
-    axes = np.empty((len(q), n, 3))
-    origins = np.empty((len(q), n, 3))
     for k in range(n):
-        axes[:, k] = frame[:, :3, 2]
-        origins[:, k] = frame[:, :3, 3]
-        c = np.cos(q[:, k])[:, None]
-        s = np.sin(q[:, k])[:, None]
-        turned = frame.copy()
-        turned[:, :3, 0] = c * frame[:, :3, 0] + s * frame[:, :3, 1]
-        turned[:, :3, 1] = c * frame[:, :3, 1] - s * frame[:, :3, 0]
-        frame = turned @ fixed[:, k + 1]
-    return frame, axes, origins
+        frames[:, k] = frame
+        frame = frame @ turned[:, k]
+    return frame, frames[:, :, :3, 2], frames[:, :, :3, 3]
 
 
 def _cross(a: Array, b: Array) -> Array:
@@ -281,6 +283,7 @@ class QuickScore:
     ik_error: float
     frames_reached: int
     frames_evaluated: int
+    first_q_rad: tuple[Array, ...] = field(default=(), compare=False)  # rad, per trajectory
 
     @property
     def all_reached(self) -> bool:
@@ -307,9 +310,17 @@ class ScoreSettings:
 
 
 def score_arrays(
-    fixed: Array, lower: Array, upper: Array, settings: ScoreSettings
+    fixed: Array,
+    lower: Array,
+    upper: Array,
+    settings: ScoreSettings,
+    warm_q: Array | None = None,
 ) -> list[QuickScore]:
-    """Quick scores of stacked chains; each chain's score is independent of the others."""
+    """Quick scores of stacked chains; each chain's score is independent of the others.
+
+    ``warm_q`` (trajectories, B, n), rad: one more start for each chain's first frames,
+    such as its parent's solution with the new joints at zero.
+    """
     options = settings.options
     n = fixed.shape[1] - 1
     solver = BatchIk(fixed, lower, upper, options, *settings.tolerance)
@@ -320,22 +331,27 @@ def score_arrays(
     evaluated = 0
     rng = np.random.default_rng(settings.seed)
     starts = [np.zeros(n)] + [rng.uniform(-math.pi, math.pi, n) for _ in range(settings.seeds - 1)]
-    for targets in settings.trajectories:
+    first_q: list[Array] = []
+    for t, targets in enumerate(settings.trajectories):
         frames = list(range(0, len(targets), settings.frame_stride))
         if frames[-1] != len(targets) - 1:
             frames.append(len(targets) - 1)
         evaluated += len(frames)
         first = targets.tool_in_world[frames[0]]
-        rows = np.tile(np.arange(count), len(starts))
-        q0 = np.repeat(np.array(starts), count, axis=0)
+        tries = len(starts) + (warm_q is not None)
+        rows = np.tile(np.arange(count), tries)
+        q0 = np.repeat(np.array(starts).reshape(len(starts), n), count, axis=0)
+        if warm_q is not None:
+            q0 = np.concatenate([warm_q[t], q0])
         q0 = np.clip(q0, lower[rows], upper[rows])
         sol = solver.solve(
             rows, np.broadcast_to(first, (len(rows), 4, 4)), q0, options.first_frame_iterations
         )
         ok = (sol.position_error_m <= solver.tol_p) & (sol.orientation_error_rad <= solver.tol_o)
         rank = sol.position_error_m + w * sol.orientation_error_rad - ok * 1e6
-        pick = np.argmin(rank.reshape(len(starts), count), axis=0) * count + np.arange(count)
+        pick = np.argmin(rank.reshape(tries, count), axis=0) * count + np.arange(count)
         q = sol.q_rad[pick]
+        first_q.append(q)
         p_err, o_err = sol.position_error_m[pick], sol.orientation_error_rad[pick]
         rows = np.arange(count)
         for position in range(len(frames)):
@@ -346,6 +362,11 @@ def score_arrays(
             error_sum += p_err + w * o_err
             reached += (p_err <= solver.tol_p) & (o_err <= solver.tol_o)
     return [
-        QuickScore(float(error_sum[i] / evaluated), int(reached[i]), evaluated)
+        QuickScore(
+            float(error_sum[i] / evaluated),
+            int(reached[i]),
+            evaluated,
+            tuple(q[i] for q in first_q),
+        )
         for i in range(count)
     ]

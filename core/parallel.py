@@ -22,9 +22,10 @@ def _init(settings: ScoreSettings) -> None:
     _SETTINGS = settings
 
 
-def _score(args: tuple[Array, Array, Array]) -> list[QuickScore]:
+def _score(args: tuple[Array, Array, Array, Array | None]) -> list[QuickScore]:
     assert _SETTINGS is not None
-    return score_arrays(*args, _SETTINGS)
+    fixed, lower, upper, warm = args
+    return score_arrays(fixed, lower, upper, _SETTINGS, warm)
 
 
 class ParallelScorer:
@@ -37,16 +38,22 @@ class ParallelScorer:
         self.processes = processes
         self._pool: Pool | None = None
 
-    def score(self, fixed: Array, lower: Array, upper: Array) -> list[QuickScore]:
+    def score(
+        self, fixed: Array, lower: Array, upper: Array, warm_q: Array | None = None
+    ) -> list[QuickScore]:
         if self.processes <= 1 or len(fixed) < self.MIN_SPLIT:
-            return score_arrays(fixed, lower, upper, self.settings)
+            return score_arrays(fixed, lower, upper, self.settings, warm_q)
         if self._pool is None:
             self._pool = mp.get_context("spawn").Pool(
                 self.processes - 1, initializer=_init, initargs=(self.settings,)
             )
         parts = np.array_split(np.arange(len(fixed)), self.processes)
-        pending = self._pool.map_async(_score, [(fixed[p], lower[p], upper[p]) for p in parts[1:]])
-        mine = score_arrays(fixed[parts[0]], lower[parts[0]], upper[parts[0]], self.settings)
+        warm = [None if warm_q is None else warm_q[:, p] for p in parts]
+        jobs = [(fixed[p], lower[p], upper[p], w) for p, w in zip(parts, warm, strict=True)]
+        pending = self._pool.map_async(_score, jobs[1:])
+        mine = score_arrays(
+            fixed[parts[0]], lower[parts[0]], upper[parts[0]], self.settings, warm[0]
+        )
         return mine + [s for chunk in pending.get() for s in chunk]
 
     def close(self) -> None:

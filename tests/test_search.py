@@ -17,7 +17,7 @@ from core.kinematics import build_arm
 from core.parts import PartKind
 from core.prepared import PreparedTask, prepare
 from core.search import SearchOptions, SearchStatus, search
-from core.search.acceptance import accept_complete, quick_score
+from core.search.acceptance import accept_complete, quick_score, tree_parent
 from core.search.astar import _Search
 from core.search.costs import part_cost
 from core.task import parse_task
@@ -257,3 +257,47 @@ def test_the_search_is_deterministic_for_a_seed(tiny: Catalog) -> None:
     a = search(prepared, tiny, SMALL)
     b = search(prepared, tiny, SMALL)
     assert a.design == b.design and a.progress.evaluations == b.progress.evaluations
+
+
+def test_expanding_nodes_in_batches_keeps_the_optimum(tiny: Catalog) -> None:
+    """One node per step or eight: the same optimal cost, proven both ways."""
+    prepared = _tiny_task(tiny, TINY_3R, [0.3, 0.8, -0.6], [0.4, 0.3, 0.5], objective="price")
+    one = search(prepared, tiny, dataclasses.replace(SMALL, expansion_batch=1))
+    eight = search(prepared, tiny, dataclasses.replace(SMALL, expansion_batch=8))
+    assert one.status == eight.status == SearchStatus.OPTIMAL
+    assert one.cost == pytest.approx(eight.cost)
+
+
+def test_the_tree_parent_drops_the_last_macro_step(hebi: Catalog) -> None:
+    """base > X5-4 > bracket > X5-9: parent base > X5-4; a connector end: the last
+    actuator; the first actuator: the base; the base: none."""
+    base, a, bracket, b = "base-plate", "X5-4", "X5HeavyRightOutside", "X5-9"
+    assert tree_parent(Design.of([base, a, bracket, b]), hebi) == Design.of([base, a])
+    assert tree_parent(Design.of([base, a, bracket]), hebi) == Design.of([base, a])
+    assert tree_parent(Design.of([base, a]), hebi) == Design.of([base])
+    assert tree_parent(Design.of([base]), hebi) is None
+
+
+def test_the_search_scores_a_design_as_quick_score_does(hebi: Catalog) -> None:
+    """Warm-started from its parents, a node's score in the search equals quick_score's."""
+    design = kit("A-2085-03", hebi)
+    rng = np.random.default_rng(3)
+    qs = smooth_motion(rng.uniform(-1, 1, 3), rng.uniform(-0.5, 0.5, 3), 16)
+    prepared = prepare(parse_task(task_json("gripper", fk_frames(design, hebi, qs))), hebi)
+    scored = {}
+    run = _Search(prepared, dataclasses.replace(SearchOptions(), max_expansions=40), None)
+    original = run.quick
+
+    def record(designs, chains, parents_q=None):  # type: ignore[no-untyped-def]
+        out = original(designs, chains, parents_q)
+        scored.update(zip(designs, out, strict=True))
+        return out
+
+    run.quick = record  # type: ignore[method-assign]
+    run.run()
+    sample = [d for d in scored if d.dof(hebi) >= 2][:5]
+    assert len(sample) == 5
+    for d in sample:
+        alone = quick_score(d, prepared, SearchOptions().quick)
+        assert alone.frames_reached == scored[d].frames_reached
+        assert alone.ik_error == pytest.approx(scored[d].ik_error, rel=1e-9)

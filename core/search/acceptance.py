@@ -1,9 +1,10 @@
 """The search's acceptance test for a complete design, usable on its own.
 
-A complete design is accepted when (1) its quick score (every 4th frame, batched IK)
-reaches every sampled frame, (2) the evaluator with the goal options passes on every
-frame (collisions included), and (3) some assignment of actuator variants meets its
-static torques and joint speeds. The search returns the cheapest accepted design.
+A complete design is accepted when (1) its quick score (every 4th frame, batched IK,
+first frames also from its tree parent's solution) reaches every sampled frame, (2)
+the evaluator with the goal options passes on every frame (collisions included), and
+(3) some assignment of actuator variants meets its static torques and joint speeds.
+The search returns the cheapest accepted design.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from collections.abc import Callable
 import numpy as np
 
 from core.batch_ik import QuickScore, ScoreSettings, chain_arrays, score_arrays
-from core.catalog import Connection
+from core.catalog import Catalog, Connection
 from core.design import Design
 from core.evaluator import EvaluatorOptions, evaluate
 from core.prepared import PreparedTask
@@ -33,14 +34,37 @@ def score_settings(prepared: PreparedTask, options: EvaluatorOptions) -> ScoreSe
     )
 
 
-def quick_score(design: Design, prepared: PreparedTask, options: EvaluatorOptions) -> QuickScore:
-    """The quick score of a design (partial ones with the task's end effector appended)."""
+def tree_parent(design: Design, catalog: Catalog) -> Design | None:
+    """The design's parent in the search tree: without its last macro step (connectors
+    then an actuator), or without its trailing connectors; None for a bare base."""
+    chain = design.chain
+    i = len(chain) - 1
+    if i > 0 and catalog.part(chain[i].part_id).actuator is not None:
+        i -= 1
+    while i > 0 and catalog.part(chain[i].part_id).actuator is None:
+        i -= 1
+    return Design(chain[: i + 1]) if len(chain) > 1 else None
+
+
+def quick_score(
+    design: Design, prepared: PreparedTask, options: EvaluatorOptions, warm_start: bool = True
+) -> QuickScore:
+    """The quick score of a design (partial ones with the task's end effector appended),
+    as the search computes it: with ``warm_start``, each first frame is also solved from
+    the tree parent's solution (scored the same way), the new joints at zero."""
     catalog = prepared.catalog
     chain = list(zip(design.parts(catalog), design.chain, strict=True))
     if not design.is_complete(catalog):
         chain.append((prepared.end_effector, Connection(prepared.end_effector.id)))
     fixed, lower, upper = chain_arrays([chain], prepared.context.base_in_world)
-    (score,) = score_arrays(fixed, lower, upper, score_settings(prepared, options))
+    parent = tree_parent(Design(design.chain[: len(chain) - 1]), catalog) if warm_start else None
+    warm = None
+    if parent is not None:
+        first = quick_score(parent, prepared, options).first_q_rad
+        warm = np.zeros((len(first), 1, lower.shape[1]))
+        for t, q in enumerate(first):
+            warm[t, 0, : len(q)] = q
+    (score,) = score_arrays(fixed, lower, upper, score_settings(prepared, options), warm)
     return score
 
 

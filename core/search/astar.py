@@ -99,7 +99,9 @@ class _Search:
         self.history: list[tuple[float, float]] = []
         self.closest: int | None = None
         self.last_report = -math.inf
-        self.chains: dict[int, ChainPrefix] = {}  # kinematics of open nodes
+        # open nodes' kinematics, and their solutions at each trajectory's first frame
+        self.chains: dict[int, ChainPrefix] = {}
+        self.first_q: dict[int, tuple[np.ndarray, ...]] = {}
         points = np.concatenate([t.tool_in_world[:, :3, 3] for t in prepared.targets])
         self.farthest_m = {  # from each base's output to the farthest target
             base.id: float(
@@ -173,8 +175,16 @@ class _Search:
                 extra={"action": "incumbent", "cost": choice.cost},
             )
 
-    def quick(self, designs: list[Design], chains: list[ChainPrefix]) -> list[QuickScore]:
-        """Quick scores of designs of one joint count, in one batch (virtual end effector)."""
+    def quick(
+        self,
+        designs: list[Design],
+        chains: list[ChainPrefix],
+        parents_q: list[tuple[np.ndarray, ...]] | None = None,
+    ) -> list[QuickScore]:
+        """Quick scores of designs of one joint count, in one batch (virtual end effector).
+
+        ``parents_q``: each design's parent solutions at the first frames, a warm start.
+        """
         if not designs:
             return []
         self.evaluations += len(designs)
@@ -182,7 +192,14 @@ class _Search:
             scored = [evaluate(d, self.prepared, self.quick_options) for d in designs]
             return [QuickScore(e.ik_error, e.frames_reached, e.frames_evaluated) for e in scored]
         fixed, lower, upper = stack_chains([c.tool(self.ee) for c in chains])
-        return self.scorer.score(fixed, lower, upper)
+        warm = None
+        if parents_q is not None and self.options.warm_start:
+            n = lower.shape[1]
+            warm = np.zeros((len(self.prepared.targets), len(designs), n))
+            for i, first in enumerate(parents_q):
+                for t, q in enumerate(first):
+                    warm[t, i, : len(q)] = q
+        return self.scorer.score(fixed, lower, upper, warm)
 
     def admit(
         self,
@@ -238,6 +255,7 @@ class _Search:
         key = node.g + self.options.weight * node.score if self.strategy == "weighted" else None
         self.frontier.push(index, node.f, node.score, key)
         self.chains[index] = chain
+        self.first_q[index] = score.first_q_rad
 
     def expand(self, indices: list[int]) -> None:
         """Expand nodes together: their children are scored in batches by joint count.
@@ -247,11 +265,13 @@ class _Search:
         """
         steps: list[tuple[Design, float, float, int]] = []
         chains: list[ChainPrefix] = []
+        parents_q: list[tuple[np.ndarray, ...]] = []
         for index in indices:
             node = self.nodes[index]
             self.frontier.close(index)
             self.expanded += 1
             parent = self.chains.pop(index)
+            parent_q = self.first_q.pop(index)
             start = len(steps)
             self.tree.collect(
                 node.design, node.g, node.reach_m, node.dof, 0, steps, self.seen, self.costs.cost
@@ -261,12 +281,17 @@ class _Search:
                 for conn in design.chain[len(node.design) :]:
                     chain = chain.then(self.catalog.part(conn.part_id), conn)
                 chains.append(chain)
+                parents_q.append(parent_q)
         by_dof: dict[int, list[int]] = {}
         for position, step in enumerate(steps):
             by_dof.setdefault(step[3], []).append(position)
         scores: dict[int, QuickScore] = {}
         for group in by_dof.values():
-            batch = self.quick([steps[i][0] for i in group], [chains[i] for i in group])
+            batch = self.quick(
+                [steps[i][0] for i in group],
+                [chains[i] for i in group],
+                [parents_q[i] for i in group],
+            )
             for position, score in zip(group, batch, strict=True):
                 scores[position] = score
         for position, (design, g, reach, dof) in enumerate(steps):
@@ -307,7 +332,7 @@ class _Search:
                 break
             self.frontier.close(index)
             if self.best is not None and self.nodes[index].f >= self.best[1] - 1e-9:
-                del self.chains[index]
+                del self.chains[index], self.first_q[index]
                 continue
             picked.append(index)
         return picked

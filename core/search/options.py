@@ -9,8 +9,9 @@ from core.ik import IkOptions
 
 
 def _quick_evaluator() -> EvaluatorOptions:
+    # partial designs rarely reach a frame: stop their IK once it improves < 5% a step
     return EvaluatorOptions(
-        ik=IkOptions(),
+        ik=IkOptions(min_improvement=0.05),
         seeds=2,
         branches=1,
         check_collisions=False,
@@ -43,8 +44,13 @@ class SearchOptions:
 
     ``batched_scoring``: score a node's children together in numpy (`core.batch_ik`);
     False scores them one by one with the Pinocchio evaluator (the slower engine this
-    replaced, kept as the benchmark's baseline). ``processes``: cores that score a
-    batch (a pool of ``processes - 1`` helpers starts on the first large batch).
+    replaced, kept as the benchmark's baseline). ``warm_start``: each child's first
+    frames are also solved from its parent's solution (the new joints at zero).
+    ``expansion_batch``: nodes expanded together, in selection order, so that their
+    children are scored in one batch (a batch's cost is mostly per-call overhead: 8
+    nodes' children cost about 2.5 times one node's); the bounds and the result's
+    guarantee do not depend on it. ``processes``: cores that score a batch (a pool of
+    ``processes - 1`` helpers starts on the first large batch).
 
     ``time_limit_s`` and ``max_expansions`` bound the work. ``max_dof`` and
     ``max_parts`` (base and end effector included) bound the designs considered.
@@ -65,6 +71,7 @@ class SearchOptions:
     strategy: str = "astar"
     weight: float = 100.0
     batched_scoring: bool = True
+    warm_start: bool = True
     processes: int = 1
     time_limit_s: float = 60.0
     max_expansions: int = 100_000
