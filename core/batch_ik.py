@@ -319,7 +319,11 @@ def score_arrays(
     """Quick scores of stacked chains; each chain's score is independent of the others.
 
     ``warm_q`` (trajectories, B, n), rad: one more start for each chain's first frames,
-    such as its parent's solution with the new joints at zero.
+    such as its parent's solution with the new joints at zero. A chain is tracked along
+    a trajectory only when it reaches the first frame; otherwise that trajectory scores
+    its first-frame error on each sampled frame (it cannot reach them all, so it is
+    never goal-checked; most partial designs are such chains, and tracking them was
+    half the work).
     """
     options = settings.options
     n = fixed.shape[1] - 1
@@ -353,14 +357,25 @@ def score_arrays(
         q = sol.q_rad[pick]
         first_q.append(q)
         p_err, o_err = sol.position_error_m[pick], sol.orientation_error_rad[pick]
-        rows = np.arange(count)
-        for position in range(len(frames)):
-            if position:
-                target = np.broadcast_to(targets.tool_in_world[frames[position]], (count, 4, 4))
-                sol = solver.solve(rows, target, q, options.max_iterations)
-                q, p_err, o_err = sol.q_rad, sol.position_error_m, sol.orientation_error_rad
-            error_sum += p_err + w * o_err
-            reached += (p_err <= solver.tol_p) & (o_err <= solver.tol_o)
+        error_sum += p_err + w * o_err
+        hit = (p_err <= solver.tol_p) & (o_err <= solver.tol_o)
+        reached += hit
+        # a chain that misses the first frame cannot reach them all: it is not tracked,
+        # and scores its first-frame error on every frame
+        rows = np.flatnonzero(hit)
+        missed = ~hit
+        error_sum[missed] += (len(frames) - 1) * (p_err[missed] + w * o_err[missed])
+        q = q[rows]
+        for position in range(1, len(frames)):
+            if not len(rows):
+                break
+            target = np.broadcast_to(targets.tool_in_world[frames[position]], (len(rows), 4, 4))
+            sol = solver.solve(rows, target, q, options.max_iterations)
+            q = sol.q_rad
+            error_sum[rows] += sol.position_error_m + w * sol.orientation_error_rad
+            reached[rows] += (sol.position_error_m <= solver.tol_p) & (
+                sol.orientation_error_rad <= solver.tol_o
+            )
     return [
         QuickScore(
             float(error_sum[i] / evaluated),
