@@ -12,7 +12,7 @@ def _quick_evaluator() -> EvaluatorOptions:
     # partial designs rarely reach a frame: stop their IK once it improves < 5% a step
     return EvaluatorOptions(
         ik=IkOptions(min_improvement=0.05),
-        seeds=2,
+        seeds=1,  # q = 0; with warm_start, the parent's solution is a second start
         branches=1,
         check_collisions=False,
         clearance=False,
@@ -59,8 +59,8 @@ class SearchOptions:
     known, that share of expansions keeps diving on IK error.
     ``max_connectors_in_row``: passive parts (brackets, links) allowed between two
     actuators in one step of the tree.
-    ``quick`` scores partial designs (every 4th frame, two first-frame starts, in
-    batches: `core.batch_ik`);
+    ``quick`` scores partial designs (every 4th frame, first frames from q = 0 and
+    from the parent's solution, in batches: `core.batch_ik`);
     ``goal`` checks complete ones on every frame, collisions included, stopping at the
     first failing frame. A complete design is accepted when both pass and some
     assignment of actuator variants meets its torques and speeds.
