@@ -298,10 +298,11 @@ Evaluations per second of the A* with each batch split over two processes, again
             + "\n".join(cores)
             + """
 
-A ratio near or below 1 means two cores do not pay at this grain: a batch's cost is
-mostly per-call numpy overhead, which splitting the batch does not halve, plus the round
-trip to the helper process. The service uses both cores by running two jobs at once
-(two workers), which does pay.
+A ratio near or below 1 means two cores do not pay at this grain: a batch (the children
+of 8 nodes) takes a few milliseconds, mostly per-call numpy overhead, which splitting it
+does not halve, plus the round trip to the helper process and, once per search, starting
+it (about 0.4 s, which is why the first design comes later with two). The service uses
+both cores by running two jobs at once (two workers), which does pay.
 """
         )
     text += f"""

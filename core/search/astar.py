@@ -9,6 +9,10 @@ Actuators are represented by one member of their variant group (see
 `core.search.variants`). When a design can take the task's end effector directly, that
 completion is goal-checked at once; the design's f then bounds the rest of its subtree
 (at least one more part).
+
+Nodes are expanded ``expansion_batch`` at a time, in selection order, and all their
+children are scored in one numpy batch, each warm-started from its parent's solution
+at the first frames: the order of expansions, not the bounds, is what batching changes.
 """
 
 from __future__ import annotations
@@ -99,8 +103,8 @@ class _Search:
         self.history: list[tuple[float, float]] = []
         self.closest: int | None = None
         self.last_report = -math.inf
-        # open nodes' kinematics, and their solutions at each trajectory's first frame
-        self.chains: dict[int, ChainPrefix] = {}
+        # open nodes' solutions (rad) at each trajectory's first frame, to warm-start
+        # their children
         self.first_q: dict[int, tuple[np.ndarray, ...]] = {}
         points = np.concatenate([t.tool_in_world[:, :3, 3] for t in prepared.targets])
         self.farthest_m = {  # from each base's output to the farthest target
@@ -175,6 +179,13 @@ class _Search:
                 extra={"action": "incumbent", "cost": choice.cost},
             )
 
+    def prefix(self, design: Design) -> ChainPrefix:
+        """The design's kinematics, part by part (cheap: only expanded nodes need it)."""
+        chain = ChainPrefix.start(self.prepared.context.base_in_world)
+        for conn in design.chain:
+            chain = chain.then(self.catalog.part(conn.part_id), conn)
+        return chain
+
     def quick(
         self,
         designs: list[Design],
@@ -208,7 +219,6 @@ class _Search:
         g: float,
         reach_m: float,
         dof: int,
-        chain: ChainPrefix,
     ) -> None:
         """Goal-check a design's direct completion, bound its subtree, and open it."""
         last = design.chain[-1].part_id
@@ -254,7 +264,6 @@ class _Search:
             return
         key = node.g + self.options.weight * node.score if self.strategy == "weighted" else None
         self.frontier.push(index, node.f, node.score, key)
-        self.chains[index] = chain
         self.first_q[index] = score.first_q_rad
 
     def expand(self, indices: list[int]) -> None:
@@ -270,7 +279,7 @@ class _Search:
             node = self.nodes[index]
             self.frontier.close(index)
             self.expanded += 1
-            parent = self.chains.pop(index)
+            parent = self.prefix(node.design)
             parent_q = self.first_q.pop(index)
             start = len(steps)
             self.tree.collect(
@@ -295,7 +304,7 @@ class _Search:
             for position, score in zip(group, batch, strict=True):
                 scores[position] = score
         for position, (design, g, reach, dof) in enumerate(steps):
-            self.admit(design, scores[position], g, reach, dof, chains[position])
+            self.admit(design, scores[position], g, reach, dof)
 
     # -- selection --------------------------------------------------------------------------
     def select(self) -> int | None:
@@ -332,7 +341,7 @@ class _Search:
                 break
             self.frontier.close(index)
             if self.best is not None and self.nodes[index].f >= self.best[1] - 1e-9:
-                del self.chains[index], self.first_q[index]
+                del self.first_q[index]
                 continue
             picked.append(index)
         return picked
@@ -347,11 +356,8 @@ class _Search:
         for base in self.catalog.of_kind(PartKind.BASE):
             design = Design((Connection(base.id),))
             self.seen.add(design)
-            chain = ChainPrefix.start(self.prepared.context.base_in_world).then(
-                base, design.chain[0]
-            )
-            (score,) = self.quick([design], [chain])
-            self.admit(design, score, 0.0, self.tree.length_m(base.id), 0, chain)
+            (score,) = self.quick([design], [self.prefix(design)])
+            self.admit(design, score, 0.0, self.tree.length_m(base.id), 0)
         status: SearchStatus | None = None
         while True:
             if self.greedy and (
