@@ -48,7 +48,7 @@ EXTRA = {
             "strategy": "astar",
             "batched_scoring": False,
             "expansion_batch": 1,
-            "quick": dataclasses.replace(SearchOptions().quick, ik=IkOptions()),
+            "quick": dataclasses.replace(SearchOptions().quick, ik=IkOptions(), seeds=2),
         },
         ("arc-1dof", "kit-3dof", "kit-4dof", "weld-seam"),
     ),
@@ -255,11 +255,13 @@ more parts than the one the trajectory was made from. One process unless said.
         text += """
 ## The speed pass, side by side
 
-The search before the speed pass (a node's children scored one by one by the Pinocchio
-evaluator, one node expanded a step, the scoring IK run to 1% improvement) against
-now (children of up to 8 nodes scored in one numpy batch, warm-started from their
-parent's solution, the scoring IK stopped below 5% improvement), same run (s, median;
-"before" stops at the time limit):
+The search as before the speed pass (a node's children scored one by one by the
+Pinocchio evaluator from q = 0 and one random start, every chain tracked along the
+trajectory, the scoring IK run to 1% improvement, one node expanded a step) against now
+(the children of 8 nodes scored in one numpy batch, from q = 0 and their parent's
+solution, a chain tracked only once it reaches the first frame, the scoring IK stopped
+below 5% improvement), in the same run (s, median). Both run today's code otherwise
+(goal checks that cannot beat the incumbent are skipped in both):
 """
         for key, title in (
             ("first_s", "first valid design"),
