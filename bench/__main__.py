@@ -239,7 +239,9 @@ def report(
         key: _ratio_lines(summary, BEFORE, "armsynth ε=0", key)
         for key in ("first_s", "original_s", "total_s")
     }
-    batching = _ratio_lines(summary, ONE_NODE, "armsynth ε=0", "total_s")
+    batching = {
+        key: _ratio_lines(summary, ONE_NODE, "armsynth ε=0", key) for key in ("first_s", "total_s")
+    }
     cores = _ratio_lines(summary, TWO_CORES, "armsynth ε=0", "evals_per_s")
     text = f"""# Benchmark results{" (quick)" if quick else ""}
 
@@ -273,20 +275,20 @@ below 5% improvement), in the same run (s, median). Both run today's code otherw
                     f"\nTime to {title}:\n\n| task | before s | after s | speed-up |\n"
                     "|---|---|---|---|\n" + "\n".join(speed[key]) + "\n"
                 )
-    if batching:
-        text += (
-            """
+    if any(batching.values()):
+        text += """
 ## Expanding several nodes a step
 
-Total search time (s, median) with one node expanded a step, against 8 (their children
-scored in one batch; same bounds, same guarantee):
-
-| task | one node s | 8 nodes s | speed-up |
-|---|---|---|---|
+One node expanded a step, against 8 (their children scored in one batch; same bounds,
+same guarantee), s, median; a total near the time limit says only that neither proved
+the optimum:
 """
-            + "\n".join(batching)
-            + "\n"
-        )
+        for key, title in (("first_s", "first valid design"), ("total_s", "the whole search")):
+            if batching[key]:
+                text += (
+                    f"\nTime to {title}:\n\n| task | one node s | 8 nodes s | speed-up |\n"
+                    "|---|---|---|---|\n" + "\n".join(batching[key]) + "\n"
+                )
     if cores:
         text += (
             """
