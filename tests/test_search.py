@@ -20,6 +20,7 @@ from core.search import SearchOptions, SearchStatus, search
 from core.search.acceptance import accept_complete, quick_score, tree_parent
 from core.search.astar import _Search
 from core.search.costs import part_cost
+from core.search.tree import DesignTree, TreeLimits
 from core.task import parse_task
 from tests.helpers import fk_frames, kit, smooth_motion, task_json
 
@@ -301,3 +302,35 @@ def test_the_search_scores_a_design_as_quick_score_does(hebi: Catalog) -> None:
         alone = quick_score(d, prepared, SearchOptions().quick)
         assert alone.frames_reached == scored[d].frames_reached
         assert alone.ik_error == pytest.approx(scored[d].ik_error, rel=1e-9)
+
+
+def test_the_tree_generates_each_design_once(hebi: Catalog) -> None:
+    """Every design below the base plate, to 3 joints, comes from exactly one parent."""
+    limits = TreeLimits(max_dof=3, max_parts=16, max_connectors_in_row=2)
+    tree = DesignTree(hebi, hebi.part("gripper"), limits)
+    frontier = [(Design.of(["base-plate"]), 0)]
+    generated: list[Design] = []
+    while frontier:
+        design, dof = frontier.pop()
+        steps: list[tuple[Design, float, float, int]] = []
+        tree.collect(design, 0.0, 0.0, dof, 0, steps, lambda _: 1.0)
+        generated.extend(d for d, _, _, _ in steps)
+        frontier.extend(
+            (d, n) for d, _, _, n in steps if hebi.part(d.chain[-1].part_id).actuator is not None
+        )
+    assert len(generated) > 1000
+    assert len(set(generated)) == len(generated)
+
+
+def test_the_node_budget_stops_the_search_with_its_gap(hebi: Catalog) -> None:
+    """max_nodes = 50: the search stops early, not proven, with a finite lower bound."""
+    design = kit("A-2085-04", hebi)
+    rng = np.random.default_rng(0)
+    qs = smooth_motion(rng.uniform(-1, 1, 4), rng.uniform(-0.6, 0.6, 4), 24)
+    prepared = prepare(parse_task(task_json("gripper", fk_frames(design, hebi, qs))), hebi)
+    full = search(prepared, hebi, SearchOptions(time_limit_s=60))
+    capped = search(prepared, hebi, SearchOptions(time_limit_s=60, max_nodes=50))
+    assert full.status == SearchStatus.OPTIMAL
+    assert capped.status != SearchStatus.OPTIMAL
+    assert 50 <= capped.progress.generated < full.progress.generated
+    assert math.isfinite(capped.lower_bound) and capped.lower_bound <= full.cost

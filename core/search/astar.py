@@ -90,7 +90,6 @@ class _Search:
         )
         self.started = time.perf_counter()
         self.nodes: list[_Node] = []
-        self.seen: set[Design] = set()
         self.frontier = Frontier()
         self.strategy = options.strategy
         self.greedy = options.greedy_evaluations > 0 and self.strategy == "astar"
@@ -283,7 +282,7 @@ class _Search:
             parent_q = self.first_q.pop(index)
             start = len(steps)
             self.tree.collect(
-                node.design, node.g, node.reach_m, node.dof, 0, steps, self.seen, self.costs.cost
+                node.design, node.g, node.reach_m, node.dof, 0, steps, self.costs.cost
             )
             for design, _, _, _ in steps[start:]:
                 chain = parent
@@ -355,7 +354,6 @@ class _Search:
         opt = self.options
         for base in self.catalog.of_kind(PartKind.BASE):
             design = Design((Connection(base.id),))
-            self.seen.add(design)
             (score,) = self.quick([design], [self.prefix(design)])
             self.admit(design, score, 0.0, self.tree.length_m(base.id), 0)
         status: SearchStatus | None = None
@@ -373,7 +371,11 @@ class _Search:
                 break
             if self.best is not None and self.strategy in ("weighted", "greedy"):
                 break  # these baselines return their first design
-            if self.elapsed() >= opt.time_limit_s or self.expanded >= opt.max_expansions:
+            if (
+                self.elapsed() >= opt.time_limit_s
+                or self.expanded >= opt.max_expansions
+                or len(self.nodes) >= opt.max_nodes
+            ):
                 break
             batch = self.select_batch()
             if not batch:

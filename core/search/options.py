@@ -52,7 +52,8 @@ class SearchOptions:
     guarantee do not depend on it. ``processes``: cores that score a batch (a pool of
     ``processes - 1`` helpers starts on the first large batch).
 
-    ``time_limit_s`` and ``max_expansions`` bound the work. ``max_dof`` and
+    ``time_limit_s``, ``max_expansions`` and ``max_nodes`` (nodes kept, about 1 kB each)
+    bound the work and the memory. ``max_dof`` and
     ``max_parts`` (base and end effector included) bound the designs considered.
     ``greedy_evaluations``: a greedy dive on IK error first, for an early incumbent,
     for at most this many evaluations; ``dive_share``: after it, while no design is
@@ -75,6 +76,7 @@ class SearchOptions:
     processes: int = 1
     time_limit_s: float = 60.0
     max_expansions: int = 100_000
+    max_nodes: int = 2_000_000
     expansion_batch: int = 8
     max_dof: int = 7
     max_parts: int = 16
@@ -91,6 +93,8 @@ class SearchOptions:
             raise ValueError("epsilon must be >= 0")
         if not self.time_limit_s > 0:
             raise ValueError("time_limit_s must be > 0")
+        if self.max_nodes < 1:
+            raise ValueError("max_nodes must be >= 1")
         if self.expansion_batch < 1:
             raise ValueError("expansion_batch must be >= 1")
         if self.strategy not in ("astar", "uniform", "weighted", "greedy"):

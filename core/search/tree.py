@@ -84,29 +84,30 @@ class DesignTree:
         dof: int,
         connectors: int,
         out: list[Step],
-        seen: set[Design],
         cost_of: Callable[[str], float],
     ) -> None:
         """Macro steps below ``design`` (connectors, then an actuator) and, among the
-        connector-ending prefixes, those that can take the end effector; skips and marks
-        designs in ``seen``."""
+        connector-ending prefixes, those that can take the end effector.
+
+        Each design has one parent (itself without its last macro step, or without its
+        trailing connectors), so no design is ever generated twice: the search keeps no
+        set of the designs it has seen.
+        """
         limits = self.limits
         for conn in self.children(design):
             part = self.catalog.part(conn.part_id)
             child = design.append(conn)
-            if len(child) + 1 > limits.max_parts or child in seen:
+            if len(child) + 1 > limits.max_parts:
                 continue
             cost = g + cost_of(conn.part_id)
             reach = reach_m + self._length_m[conn.part_id]
             if part.actuator is not None:
                 if dof + 1 <= limits.max_dof:
-                    seen.add(child)
                     out.append((child, cost, reach, dof + 1))
             elif connectors < limits.max_connectors_in_row:
-                seen.add(child)
                 if self.takes_end_effector(conn.part_id):
                     out.append((child, cost, reach, dof))
-                self.collect(child, cost, reach, dof, connectors + 1, out, seen, cost_of)
+                self.collect(child, cost, reach, dof, connectors + 1, out, cost_of)
 
     def base_point(self, design: Design, base_in_world: np.ndarray) -> np.ndarray:
         """The world position (m) of the design's base output."""
