@@ -2,7 +2,9 @@
 
 For each trajectory: solve the first frame from seeded starts, follow the trajectory
 warm-starting frame to frame from each distinct first-frame solution (a *branch*) until
-one branch passes, then check collisions, joint steps and speeds on it. Static torques
+one branch passes, then check collisions, joint steps and speeds on it. A solution in
+contact at the first frame cannot pass: its branch is followed only when no other
+passes, to report the best failure. Static torques
 are checked over every chosen frame, with the payload at the tool. Deterministic: the
 seeds come from ``options.seed``.
 """
@@ -177,6 +179,9 @@ class _Run:
         first = targets.tool_in_world[0]
         solutions: list[NDArray[np.float64]] = []
         best: Branch | None = None
+        # solutions in contact at the first frame: their branches cannot pass, so they
+        # are followed only when no other branch passes (to report the best failure)
+        in_contact: list[tuple[NDArray[np.float64], float, float]] = []
         for start in self.first_frame_starts():
             if self.arm.nq == 0:
                 p, o = self.solver.errors(start, first)
@@ -194,6 +199,13 @@ class _Run:
                 ):
                     continue
                 solutions.append(wrapped)
+                if self.contacts(result.q_rad):
+                    in_contact.append(
+                        (result.q_rad, result.position_error_m, result.orientation_error_rad)
+                    )
+                    if len(solutions) >= opt.branches:
+                        break
+                    continue
             elif solutions or (best is not None and best.frames[0].reached):
                 continue
             branch = self.follow(
@@ -203,6 +215,11 @@ class _Run:
                 best = branch
             if best.failed == 0 or len(solutions) >= opt.branches:
                 break
+        if best is None or best.failed:
+            for q, p, o in in_contact:
+                branch = self.follow(targets, q, p, o)
+                if best is None or (branch.failed, branch.error) < (best.failed, best.error):
+                    best = branch
         assert best is not None
         return best
 
