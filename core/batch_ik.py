@@ -29,6 +29,15 @@ Array = NDArray[np.float64]
 AXES = {"x": 0, "y": 1, "z": 2}
 
 
+def _mounted(here: Matrix, orientation_deg: float) -> Matrix:
+    """The frame ``here`` turned about its z by a mounting orientation (deg)."""
+    if orientation_deg == 0.0:
+        return here
+    turned = here.copy()
+    turned[:3, :3] = here[:3, :3] @ rot_z(math.radians(orientation_deg))
+    return turned
+
+
 @dataclass(frozen=True, slots=True)
 class ChainPrefix:
     """A chain built part by part: the fixed transforms A_0..A_{k-1} of its k joints so
@@ -48,10 +57,7 @@ class ChainPrefix:
 
     def then(self, part: Part, connection: Connection) -> ChainPrefix:
         """This chain with ``part`` mounted on its output (not an end effector)."""
-        here = self.here
-        if not self.empty and connection.orientation_deg != 0.0:
-            here = here.copy()
-            here[:3, :3] = here[:3, :3] @ rot_z(math.radians(connection.orientation_deg))
+        here = self.here if self.empty else _mounted(self.here, connection.orientation_deg)
         if part.actuator is not None:
             limits = part.actuator.position_limits_rad or (-math.inf, math.inf)
             assert part.output is not None
@@ -71,10 +77,7 @@ class ChainPrefix:
         """Fixed transforms A_0..A_n (n+1, 4, 4) and limits with ``tool`` (a part with a
         tool point: an end effector, real or virtual) mounted at the end."""
         assert tool.tool_pose is not None
-        here = self.here
-        if orientation_deg != 0.0:
-            here = here.copy()
-            here[:3, :3] = here[:3, :3] @ rot_z(math.radians(orientation_deg))
+        here = _mounted(self.here, orientation_deg)
         return (
             np.array((*self.fixed, here @ pose_matrix(tool.tool_pose))),
             np.array(self.lower),
@@ -297,6 +300,17 @@ def chain_arrays(
     return stack_chains([chain_transforms(c, base_in_world) for c in chains])
 
 
+def warm_starts(parents_q: Sequence[tuple[Array, ...]], n: int) -> Array:
+    """``warm_q`` for `score_arrays` (trajectories, B, n): each chain's parent solutions at
+    the first frames (one array per trajectory), the chain's new joints at zero."""
+    trajectories = len(parents_q[0]) if parents_q else 0
+    warm = np.zeros((trajectories, len(parents_q), n))
+    for i, first in enumerate(parents_q):
+        for t, q in enumerate(first):
+            warm[t, i, : len(q)] = q
+    return warm
+
+
 @dataclass(frozen=True, slots=True)
 class ScoreSettings:
     """What scoring needs besides the chains: targets, IK settings, tolerances, starts."""
@@ -381,7 +395,7 @@ def score_arrays(
             float(error_sum[i] / evaluated),
             int(reached[i]),
             evaluated,
-            tuple(q[i] for q in first_q),
+            tuple(solutions[i] for solutions in first_q),
         )
         for i in range(count)
     ]

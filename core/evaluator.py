@@ -141,15 +141,16 @@ class _Run:
             starts.append(self.rng.uniform(lo, hi))
         return starts
 
-    def follow(self, targets: Targets, q0: NDArray[np.float64], p0: float, o0: float) -> Branch:
+    def follow(self, targets: Targets, q0: NDArray[np.float64], first_frame: FrameResult) -> Branch:
+        """The branch from ``q0``, the first frame's solution, checked as ``first_frame``."""
         opt = self.options
         n = len(targets)
         indices = list(range(0, n, opt.frame_stride))
         if indices[-1] != n - 1:
             indices.append(n - 1)
-        frames = [self.frame(q0, p0, o0)]
-        failed = 0 if self._frame_ok(frames[0], None) else 1
-        error = p0 + self.w * o0
+        frames = [first_frame]
+        failed = 0 if self._frame_ok(first_frame, None) else 1
+        error = first_frame.position_error_m + self.w * first_frame.orientation_error_rad
         q = q0
         for pos in range(1, len(indices)):
             if failed and opt.stop_at_first_failure:
@@ -181,17 +182,15 @@ class _Run:
         best: Branch | None = None
         # solutions in contact at the first frame: their branches cannot pass, so they
         # are followed only when no other branch passes (to report the best failure)
-        in_contact: list[tuple[NDArray[np.float64], float, float]] = []
+        in_contact: list[tuple[NDArray[np.float64], FrameResult]] = []
         for start in self.first_frame_starts():
             if self.arm.nq == 0:
                 p, o = self.solver.errors(start, first)
-                return self.follow(targets, start, p, o)
+                return self.follow(targets, start, self.frame(start, p, o))
             result = self.solver.solve(first, start, opt.ik.first_frame_iterations)
             self.iterations += result.iterations
-            reached = (
-                result.position_error_m <= self.tol_p and result.orientation_error_rad <= self.tol_o
-            )
-            if reached:
+            p, o = result.position_error_m, result.orientation_error_rad
+            if p <= self.tol_p and o <= self.tol_o:
                 wrapped = _wrap(result.q_rad)
                 if any(
                     float(np.abs(_wrap(wrapped - s)).max()) < opt.distinct_solution_rad
@@ -199,25 +198,22 @@ class _Run:
                 ):
                     continue
                 solutions.append(wrapped)
-                if self.contacts(result.q_rad):
-                    in_contact.append(
-                        (result.q_rad, result.position_error_m, result.orientation_error_rad)
-                    )
-                    if len(solutions) >= opt.branches:
-                        break
-                    continue
             elif solutions or (best is not None and best.frames[0].reached):
                 continue
-            branch = self.follow(
-                targets, result.q_rad, result.position_error_m, result.orientation_error_rad
-            )
+            first_frame = self.frame(result.q_rad, p, o)
+            if first_frame.collisions:
+                in_contact.append((result.q_rad, first_frame))
+                if len(solutions) >= opt.branches:
+                    break
+                continue
+            branch = self.follow(targets, result.q_rad, first_frame)
             if best is None or (branch.failed, branch.error) < (best.failed, best.error):
                 best = branch
             if best.failed == 0 or len(solutions) >= opt.branches:
                 break
         if best is None or best.failed:
-            for q, p, o in in_contact:
-                branch = self.follow(targets, q, p, o)
+            for q, first_frame in in_contact:
+                branch = self.follow(targets, q, first_frame)
                 if best is None or (branch.failed, branch.error) < (best.failed, best.error):
                     best = branch
         assert best is not None

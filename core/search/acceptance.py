@@ -13,7 +13,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from core.batch_ik import QuickScore, ScoreSettings, chain_arrays, score_arrays
+from core.batch_ik import QuickScore, ScoreSettings, chain_arrays, score_arrays, warm_starts
 from core.catalog import Catalog, Connection
 from core.design import Design
 from core.evaluator import EvaluatorOptions, evaluate
@@ -46,24 +46,20 @@ def tree_parent(design: Design, catalog: Catalog) -> Design | None:
     return Design(chain[: i + 1]) if len(chain) > 1 else None
 
 
-def quick_score(
-    design: Design, prepared: PreparedTask, options: EvaluatorOptions, warm_start: bool = True
-) -> QuickScore:
+def quick_score(design: Design, prepared: PreparedTask, options: EvaluatorOptions) -> QuickScore:
     """The quick score of a design (partial ones with the task's end effector appended),
-    as the search computes it: with ``warm_start``, each first frame is also solved from
-    the tree parent's solution (scored the same way), the new joints at zero."""
+    as the search computes it: each first frame is also solved from the tree parent's
+    solution (scored the same way), the new joints at zero."""
     catalog = prepared.catalog
     chain = list(zip(design.parts(catalog), design.chain, strict=True))
-    if not design.is_complete(catalog):
+    complete = design.is_complete(catalog)
+    if not complete:
         chain.append((prepared.end_effector, Connection(prepared.end_effector.id)))
     fixed, lower, upper = chain_arrays([chain], prepared.context.base_in_world)
-    parent = tree_parent(Design(design.chain[: len(chain) - 1]), catalog) if warm_start else None
+    parent = tree_parent(Design(design.chain[:-1]) if complete else design, catalog)
     warm = None
     if parent is not None:
-        first = quick_score(parent, prepared, options).first_q_rad
-        warm = np.zeros((len(first), 1, lower.shape[1]))
-        for t, q in enumerate(first):
-            warm[t, 0, : len(q)] = q
+        warm = warm_starts([quick_score(parent, prepared, options).first_q_rad], lower.shape[1])
     (score,) = score_arrays(fixed, lower, upper, score_settings(prepared, options), warm)
     return score
 

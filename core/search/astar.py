@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core.batch_ik import ChainPrefix, QuickScore, stack_chains
+from core.batch_ik import ChainPrefix, QuickScore, stack_chains, warm_starts
 from core.catalog import Catalog, Connection
 from core.design import Design
 from core.evaluator import evaluate
@@ -204,11 +204,7 @@ class _Search:
         fixed, lower, upper = stack_chains([c.tool(self.ee) for c in chains])
         warm = None
         if parents_q is not None and self.options.warm_start:
-            n = lower.shape[1]
-            warm = np.zeros((len(self.prepared.targets), len(designs), n))
-            for i, first in enumerate(parents_q):
-                for t, q in enumerate(first):
-                    warm[t, i, : len(q)] = q
+            warm = warm_starts(parents_q, lower.shape[1])
         return self.scorer.score(fixed, lower, upper, warm)
 
     def admit(
@@ -266,7 +262,8 @@ class _Search:
         self.first_q[index] = score.first_q_rad
 
     def expand(self, indices: list[int]) -> None:
-        """Expand nodes together: their children are scored in batches by joint count.
+        """Expand nodes (closed by `select_batch`) together: their children are scored in
+        batches by joint count.
 
         A batch's cost is mostly per-call numpy overhead, so scoring the children of
         several nodes at once costs little more than scoring one node's.
@@ -276,7 +273,6 @@ class _Search:
         parents_q: list[tuple[np.ndarray, ...]] = []
         for index in indices:
             node = self.nodes[index]
-            self.frontier.close(index)
             self.expanded += 1
             parent = self.prefix(node.design)
             parent_q = self.first_q.pop(index)
