@@ -17,7 +17,7 @@ from bench.make_tasks import kit_design
 from core.batch_ik import chain_arrays, score_arrays
 from core.catalog import get_catalog
 from core.evaluator import EvaluatorOptions, evaluate
-from core.kinematics import ArmContext, build_arm, tool_pose
+from core.kinematics import ArmContext, build_arm, tcp_pose
 from core.prepared import prepare
 from core.search.acceptance import score_settings
 from core.task import parse_task
@@ -31,7 +31,7 @@ def _task(design: Any) -> Any:
     q0, amp = rng.uniform(-1, 1, 6), rng.uniform(-0.4, 0.4, 6)
     frames = []
     for k in range(20):
-        pose = Pose.from_matrix(tool_pose(arm, q0 + amp * np.sin(np.pi * k / 19)))
+        pose = Pose.from_matrix(tcp_pose(arm, q0 + amp * np.sin(np.pi * k / 19)))
         frames.append({"xyz": list(pose.xyz_m), "quat_xyzw": list(pose.quat_xyzw)})
     task = {"end_effector": "gripper", "trajectories": [{"frames": frames}]}
     return prepare(parse_task(task), catalog)
@@ -53,7 +53,7 @@ def evaluator_benchmark(runs: int = 3) -> dict[str, Any]:
     ik_only = EvaluatorOptions(check_collisions=False, clearance=False, check_torque=False)
     iterations = int(evaluate(design, prepared, ik_only).stats["ik_iterations"])
     arm = build_arm(list(zip(design.parts(catalog), design.chain, strict=True)), ArmContext())
-    tool = arm.tool_frame
+    tool = arm.tcp_frame
     q = np.zeros(arm.nq)
 
     def floor() -> None:

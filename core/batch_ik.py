@@ -20,22 +20,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from core.catalog import Connection
+from core.chain import mounted, place
 from core.ik import IkOptions
 from core.parts import Part
 from core.targets import Targets
-from core.transforms import Matrix, pose_matrix, rot_z
+from core.transforms import Matrix, pose_matrix
 
 Array = NDArray[np.float64]
 AXES = {"x": 0, "y": 1, "z": 2}
-
-
-def _mounted(here: Matrix, orientation_deg: float) -> Matrix:
-    """The frame ``here`` turned about its z by a mounting orientation (deg)."""
-    if orientation_deg == 0.0:
-        return here
-    turned = here.copy()
-    turned[:3, :3] = here[:3, :3] @ rot_z(math.radians(orientation_deg))
-    return turned
 
 
 @dataclass(frozen=True, slots=True)
@@ -57,27 +49,24 @@ class ChainPrefix:
 
     def then(self, part: Part, connection: Connection) -> ChainPrefix:
         """This chain with ``part`` mounted on its output (not an end effector)."""
-        here = self.here if self.empty else _mounted(self.here, connection.orientation_deg)
-        if part.actuator is not None:
+        step = place(self.here, part, 0.0 if self.empty else connection.orientation_deg)
+        assert step.next_output is not None, f"{part.id} has no output"
+        if part.actuator is not None and step.joint_in_body is not None:
             limits = part.actuator.position_limits_rad or (-math.inf, math.inf)
-            assert part.output is not None
             return ChainPrefix(
-                (*self.fixed, here @ pose_matrix(part.actuator.joint_pose)),
+                (*self.fixed, step.joint_in_body),
                 (*self.lower, limits[0]),
                 (*self.upper, limits[1]),
-                pose_matrix(part.output.pose),
+                step.next_output,
                 False,
             )
-        assert part.output is not None, f"{part.id} has no output"
-        return ChainPrefix(
-            self.fixed, self.lower, self.upper, here @ pose_matrix(part.output.pose), False
-        )
+        return ChainPrefix(self.fixed, self.lower, self.upper, step.next_output, False)
 
     def tool(self, tool: Part, orientation_deg: float = 0.0) -> tuple[Array, Array, Array]:
         """Fixed transforms A_0..A_n (n+1, 4, 4) and limits with ``tool`` (a part with a
         tool point: an end effector, real or virtual) mounted at the end."""
         assert tool.tool_pose is not None
-        here = _mounted(self.here, orientation_deg)
+        here = mounted(self.here, orientation_deg)
         return (
             np.array((*self.fixed, here @ pose_matrix(tool.tool_pose))),
             np.array(self.lower),

@@ -72,7 +72,7 @@ class IkSolver:
         """Position (m) and orientation (rad) error of the tool at ``q`` against target."""
         arm = self.arm
         pin.framesForwardKinematics(arm.model, arm.data, q)
-        pose = arm.data.oMf[arm.tool_frame]
+        pose = arm.data.oMf[arm.tcp_frame]
         e_p = target[:3, 3] - pose.translation
         return float(math.sqrt(e_p @ e_p)), self._orientation_error(pose.rotation, target)[1]
 
@@ -101,7 +101,7 @@ class IkSolver:
     ) -> IkResult:
         """Solve for the tool frame at ``target`` (4x4, world), starting at ``q_start``."""
         arm, opt = self.arm, self.options
-        model, data, fid = arm.model, arm.data, arm.tool_frame
+        model, data, fid = arm.model, arm.data, arm.tcp_frame
         w = opt.orientation_weight_m_per_rad
         done_p = self.tol_p * opt.converged_fraction
         done_o = self.tol_o * opt.converged_fraction

@@ -2,8 +2,9 @@
 
 Bodies: everything rigidly joined between two actuators is one Pinocchio body. An
 actuator's housing belongs to the body it is mounted on; its joint starts the next one.
-Frames ``flange`` (the end effector's mounting face) and ``tool0`` (its tool point) are
-added when the chain ends in an end effector (or a virtual one).
+Frames ``tool0`` (the end effector's mounting face, z out of the arm: REP-199's tool0)
+and ``tcp`` (the tool point, which the task's frames are matched by) are added when the
+chain ends in an end effector (or a virtual one).
 """
 
 from __future__ import annotations
@@ -17,9 +18,10 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from core.catalog import Connection
+from core.chain import walk
 from core.parts import Box, Cylinder, Geometry, Mesh, Part, Sphere
 from core.stl import parse_stl
-from core.transforms import Matrix, pose_matrix, rot_z
+from core.transforms import Matrix, pose_matrix
 
 CONTINUOUS_LIMIT_RAD = 1e9  # stands for "no limit" in Pinocchio's bounds
 
@@ -94,8 +96,8 @@ class ArmModel:
     data: pin.Data
     geometry: pin.GeometryModel
     geometry_data: pin.GeometryData
-    tool_frame: int
-    flange_frame: int
+    tcp_frame: int
+    tool0_frame: int
     joint_parts: tuple[int, ...]
     geometry_parts: tuple[int, ...]
     obstacle_names: tuple[str, ...]
@@ -165,21 +167,17 @@ def build_arm(
     items = list(chain)
     if virtual_end_effector is not None:
         items.append((virtual_end_effector, Connection(virtual_end_effector.id)))
-    joint = 0
-    here = context.base_in_world.copy()  # current part frame in the current joint frame
+    joint = 0  # Pinocchio joint of the current body (0: the universe); equals the body index
     joint_parts: list[int] = []
     geometry_parts: list[int] = []
     geometry_joint: list[int] = []
     lower: list[float] = []
     upper: list[float] = []
-    tool_frame = flange_frame = -1
+    tcp_frame = tool0_frame = -1
     joint_frame = 0  # frame index of the current joint (0: the universe frame)
     point_frames: list[int] = [-1] * len(points)
-    for index, (part, connection) in enumerate(items):
-        if index > 0 and connection.orientation_deg != 0.0:
-            here = here.copy()
-            here[:3, :3] = here[:3, :3] @ rot_z(np.radians(connection.orientation_deg))
-        part_in_joint = here
+    for placed in walk(items, context.base_in_world):
+        index, part, part_in_joint = placed.index, placed.part, placed.step.part_in_body
         for k, (point_index, xyz) in enumerate(points):
             if point_index == index:
                 placement = part_in_joint.copy()
@@ -197,13 +195,13 @@ def build_arm(
                 _add_geometry(geometry, f"{index}:{part.id}:{g_index}", joint, part_in_joint, geom)
                 geometry_parts.append(index)
                 geometry_joint.append(joint)
-        if part.actuator is not None:
+        if part.actuator is not None and placed.step.joint_in_body is not None:
             a = part.actuator
             limits = a.position_limits_rad or (-CONTINUOUS_LIMIT_RAD, CONTINUOUS_LIMIT_RAD)
             joint = model.addJoint(
                 joint,
                 pin.JointModelRZ(),
-                _se3(part_in_joint @ pose_matrix(a.joint_pose)),
+                _se3(placed.step.joint_in_body),
                 f"joint_{len(joint_parts) + 1}",
                 np.array([a.peak_torque_nm]),
                 np.array([a.max_speed_rad_s]),
@@ -214,27 +212,19 @@ def build_arm(
             joint_parts.append(index)
             lower.append(limits[0])
             upper.append(limits[1])
-            assert part.output is not None
-            here = pose_matrix(part.output.pose)
         elif part.tool_pose is not None:
-            frame_parent = joint_frame
-            flange_frame = model.addFrame(
-                pin.Frame(
-                    "flange", joint, frame_parent, _se3(part_in_joint), pin.FrameType.OP_FRAME
-                )
+            tool0_frame = model.addFrame(
+                pin.Frame("tool0", joint, joint_frame, _se3(part_in_joint), pin.FrameType.OP_FRAME)
             )
-            tool_in_joint = part_in_joint @ pose_matrix(part.tool_pose)
-            tool_frame = model.addFrame(
-                pin.Frame("tool0", joint, frame_parent, _se3(tool_in_joint), pin.FrameType.OP_FRAME)
+            tcp_in_joint = part_in_joint @ pose_matrix(part.tool_pose)
+            tcp_frame = model.addFrame(
+                pin.Frame("tcp", joint, joint_frame, _se3(tcp_in_joint), pin.FrameType.OP_FRAME)
             )
             if context.payload_mass_kg > 0:
                 inertia = pin.Inertia(
                     context.payload_mass_kg, np.array(context.payload_com_m), np.zeros((3, 3))
                 )
-                model.appendBodyToJoint(joint, inertia, _se3(tool_in_joint))
-        else:
-            assert part.output is not None
-            here = part_in_joint @ pose_matrix(part.output.pose)
+                model.appendBodyToJoint(joint, inertia, _se3(tcp_in_joint))
     n_arm = len(geometry_parts)
     for obstacle in context.obstacles if with_geometry else ():
         obj = pin.GeometryObject(
@@ -275,8 +265,8 @@ def build_arm(
         data=data,
         geometry=geometry,
         geometry_data=geometry_data,
-        tool_frame=tool_frame,
-        flange_frame=flange_frame,
+        tcp_frame=tcp_frame,
+        tool0_frame=tool0_frame,
         joint_parts=tuple(joint_parts),
         geometry_parts=tuple(geometry_parts) + (-1,) * len(obstacles),
         obstacle_names=tuple(o.name for o in obstacles),
@@ -357,7 +347,7 @@ def _add_geometry(
     geometry.addGeometryObject(obj)
 
 
-def tool_pose(arm: ArmModel, q: NDArray[np.float64]) -> Matrix:
-    """The tool frame in the world at joint values ``q`` (rad), 4x4."""
+def tcp_pose(arm: ArmModel, q: NDArray[np.float64]) -> Matrix:
+    """The tcp frame (tool point) in the world at joint values ``q`` (rad), 4x4."""
     pin.framesForwardKinematics(arm.model, arm.data, q)
-    return np.asarray(arm.data.oMf[arm.tool_frame].homogeneous)
+    return np.asarray(arm.data.oMf[arm.tcp_frame].homogeneous)

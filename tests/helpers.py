@@ -11,7 +11,7 @@ from numpy.typing import NDArray
 
 from core.catalog import Catalog
 from core.design import Design
-from core.kinematics import ArmContext, build_arm, tool_pose
+from core.kinematics import ArmContext, build_arm, tcp_pose
 from core.transforms import IDENTITY, Pose
 from parts_catalog import CATALOGS_DIR
 
@@ -49,7 +49,7 @@ def fk_frames(
     )
     frames = []
     for k, q in enumerate(qs):
-        pose = Pose.from_matrix(tool_pose(arm, q))
+        pose = Pose.from_matrix(tcp_pose(arm, q))
         frame: dict[str, Any] = {"xyz": list(pose.xyz_m), "quat_xyzw": list(pose.quat_xyzw)}
         if times is not None:
             frame["t"] = times[k]

@@ -11,7 +11,7 @@ from core.batch_ik import ScoreSettings, chain_arrays, forward, score_arrays
 from core.catalog import Catalog, Connection
 from core.design import Design
 from core.evaluator import evaluate
-from core.kinematics import ArmContext, build_arm, tool_pose
+from core.kinematics import ArmContext, build_arm, tcp_pose
 from core.parallel import ParallelScorer
 from core.parts import PartKind
 from core.prepared import PreparedTask, prepare
@@ -51,7 +51,7 @@ def test_batched_forward_kinematics_equals_pinocchio(hebi: Catalog) -> None:
     tools, _, _ = forward(fixed, q)
     for chain, qi, tool in zip(chains, q, tools, strict=True):
         arm = build_arm(chain, ArmContext(base_in_world=BASE))
-        np.testing.assert_allclose(tool, tool_pose(arm, qi), atol=1e-12)
+        np.testing.assert_allclose(tool, tcp_pose(arm, qi), atol=1e-12)
 
 
 def test_batched_jacobian_matches_finite_differences(hebi: Catalog) -> None:
