@@ -17,7 +17,7 @@ import numpy as np
 
 from core.catalog import get_catalog
 from core.design import Design
-from core.kinematics import ArmContext, build_arm, tool_pose
+from core.kinematics import ArmContext, build_arm, tcp_pose
 from core.transforms import Pose
 from parts_catalog import CATALOGS_DIR
 
@@ -38,7 +38,7 @@ def _frames(design: Design, qs: list[np.ndarray]) -> list[dict[str, Any]]:
     arm = build_arm(list(zip(design.parts(catalog), design.chain, strict=True)), ArmContext())
     out = []
     for q in qs:
-        pose = Pose.from_matrix(tool_pose(arm, q))
+        pose = Pose.from_matrix(tcp_pose(arm, q))
         out.append(
             {
                 "xyz": [round(v, 9) for v in pose.xyz_m],

@@ -18,6 +18,7 @@ from core.parts import (
     Box,
     Cylinder,
     Geometry,
+    HrdfElement,
     Inertial,
     Interface,
     Mesh,
@@ -101,6 +102,22 @@ class ActuatorFields(Strict):
         return self
 
 
+class HrdfSpec(Strict):
+    """The HEBI element a part is, for HRDF export (see `core.parts.HrdfElement`)."""
+
+    element: Literal["actuator", "bracket", "link", "end-effector"]
+    type: str = Field(min_length=1)
+    extension_m: Positive | None = None
+    twist_rad: Finite | None = None
+
+    @model_validator(mode="after")
+    def _link_fields(self) -> HrdfSpec:
+        is_link = self.element == "link"
+        if is_link != (self.extension_m is not None and self.twist_rad is not None):
+            raise ValueError("extension_m and twist_rad go with element 'link', and only with it")
+        return self
+
+
 class PartSpec(Strict):
     id: str = Field(min_length=1, pattern=r"^[A-Za-z0-9_.\-]+$")
     name: str = Field(min_length=1)
@@ -115,6 +132,7 @@ class PartSpec(Strict):
     output: InterfaceSpec | None = None
     actuator: ActuatorFields | None = None
     tool_pose: PoseIn | None = None
+    hrdf: HrdfSpec | None = None
 
     @model_validator(mode="after")
     def _fields_of_kind(self) -> PartSpec:
@@ -128,6 +146,8 @@ class PartSpec(Strict):
             raise ValueError("actuator fields go with kind 'actuator', and only with it")
         if (self.kind == "end_effector") != (self.tool_pose is not None):
             raise ValueError("tool_pose goes with kind 'end_effector', and only with it")
+        if self.hrdf is not None and self.hrdf.element != self.kind.replace("_", "-"):
+            raise ValueError(f"hrdf.element {self.hrdf.element!r} does not fit kind {self.kind!r}")
         return self
 
 
@@ -181,4 +201,9 @@ def to_part(spec: PartSpec, directory: str) -> Part:
         output=_interface(spec.output) if spec.output else None,
         actuator=actuator,
         tool_pose=spec.tool_pose.to_pose() if spec.tool_pose else None,
+        hrdf=(
+            HrdfElement(h.element, h.type, h.extension_m, h.twist_rad)
+            if (h := spec.hrdf) is not None
+            else None
+        ),
     )

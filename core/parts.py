@@ -108,12 +108,28 @@ class ActuatorSpec:
 
 
 @dataclass(frozen=True, slots=True)
+class HrdfElement:
+    """How a part is written in HEBI's robot description format (HRDF).
+
+    ``element``: the HRDF element (``actuator``, ``bracket``, ``link``,
+    ``end-effector``); ``type``: its ``type`` attribute (``X5-4``, ``X5HeavyRightOutside``,
+    ``X5``, ``X5Parallel``). Links also carry ``extension_m`` (m) and ``twist_rad`` (rad).
+    """
+
+    element: str
+    type: str
+    extension_m: float | None = None
+    twist_rad: float | None = None
+
+
+@dataclass(frozen=True, slots=True)
 class Part:
     """One modular part of a catalog.
 
     ``price``: a user-editable cost in the catalog's currency. ``tool_pose`` (end
     effectors only): the tool point in the part frame. ``label``: short text for the
-    one-line form of a design.
+    one-line form of a design. ``hrdf``: the HEBI element this part is (``None``: not a
+    HEBI part; end effectors without one are written as HRDF custom end effectors).
     """
 
     id: str
@@ -127,6 +143,7 @@ class Part:
     output: Interface | None
     actuator: ActuatorSpec | None = None
     tool_pose: Pose | None = None
+    hrdf: HrdfElement | None = None
 
     @property
     def is_actuator(self) -> bool:

@@ -24,14 +24,15 @@ X_TYPE = "hebi-x"
 ACTUATOR_POLARITY = "A"
 PASSIVE_POLARITY = "B"
 
-# model: (mass kg, peak N·m, continuous N·m, max speed rad/s, placeholder price)
+# model: (mass kg, peak N·m, continuous N·m, max speed RPM, placeholder price). Peak
+# torque, speed and mass as HEBI's SDK (hebi-py 2.16) has them; continuous from the name.
 X_ACTUATORS: dict[str, tuple[float, float, float, float, float]] = {
-    "X5-1": (0.315, 2.5, 1.0, 9.425, 3300.0),
-    "X5-4": (0.335, 7.0, 4.0, 3.351, 3700.0),
-    "X5-9": (0.360, 13.0, 9.0, 1.466, 4100.0),
-    "X8-3": (0.460, 7.0, 3.0, 8.796, 4300.0),
-    "X8-9": (0.480, 20.0, 9.0, 3.142, 4700.0),
-    "X8-16": (0.500, 38.0, 16.0, 1.571, 5100.0),
+    "X5-1": (0.315, 2.5, 1.0, 90.0, 3300.0),
+    "X5-4": (0.335, 7.0, 4.0, 32.0, 3700.0),
+    "X5-9": (0.360, 13.0, 9.0, 14.0, 4100.0),
+    "X8-3": (0.460, 8.0, 3.0, 110.0, 4300.0),
+    "X8-9": (0.480, 23.0, 9.0, 39.0, 4700.0),
+    "X8-16": (0.500, 44.0, 16.0, 20.0, 5100.0),
 }
 X_OUTPUT_OFFSET_M = {"X5": 0.03105, "X8": 0.0451}
 X_COM_M = {"X5": (-0.0142, -0.0031, 0.0165), "X8": (-0.0145, -0.0031, 0.0242)}
@@ -56,18 +57,21 @@ X_INERTIA = {
 X_ENVELOPE_M = (0.1096, 0.073)  # length along x, width along y; height = output offset
 X_BODY_BEHIND_AXIS_M = 0.0731
 
-# bracket: (mass kg, com, output xyz, output roll rad, placeholder price)
+# bracket: (mass kg, com, output xyz, output roll rad, placeholder price), as HEBI's SDK
+# has them (its robot model puts every heavy bracket's com 0.02 m to the side)
 X_BRACKETS: dict[
     str, tuple[float, tuple[float, float, float], tuple[float, float, float], float, float]
 ] = {
     "X5LightLeft": (0.100, (0, 0.0215, 0.02), (0, 0.043, 0.04), -math.pi / 2, 110.0),
     "X5LightRight": (0.100, (0, -0.0215, 0.02), (0, -0.043, 0.04), math.pi / 2, 110.0),
-    "X5HeavyLeftInside": (0.215, (0, -0.01125, 0.0275), (0, -0.0225, 0.055), -math.pi / 2, 180.0),
-    "X5HeavyLeftOutside": (0.215, (0, 0.01875, 0.0275), (0, 0.0375, 0.055), -math.pi / 2, 180.0),
-    "X5HeavyRightInside": (0.215, (0, 0.01125, 0.0275), (0, 0.0225, 0.055), math.pi / 2, 180.0),
-    "X5HeavyRightOutside": (0.215, (0, -0.01875, 0.0275), (0, -0.0375, 0.055), math.pi / 2, 180.0),
+    "X5HeavyLeftInside": (0.215, (0, -0.02, 0.0275), (0, -0.0225, 0.055), -math.pi / 2, 180.0),
+    "X5HeavyLeftOutside": (0.215, (0, 0.02, 0.0275), (0, 0.0375, 0.055), -math.pi / 2, 180.0),
+    "X5HeavyRightInside": (0.215, (0, 0.02, 0.0275), (0, 0.0225, 0.055), math.pi / 2, 180.0),
+    "X5HeavyRightOutside": (0.215, (0, -0.02, 0.0275), (0, -0.0375, 0.055), math.pi / 2, 180.0),
 }
-LINK_EDGE_M = 0.0175  # e, C++ API value
+LINK_EDGE_M = 0.02  # e, as in HEBI's SDK (hebi-py 2.16) and xacros
+LINK_MASS_PER_M = 0.4  # kg/m; a link weighs 0.4·extension + 0.199 kg (hebi-py 2.16)
+LINK_MASS_FIXED_KG = 0.199
 LINK_TUBE_RADIUS_M = 0.016
 LINK_EXTENSIONS_M = (0.15, 0.25, 0.325, 0.4, 0.5)
 LINK_TWISTS = (
@@ -105,7 +109,7 @@ def _sphere_inertia(mass: float, radius: float = 0.06) -> Json:
 
 def hebi_actuators() -> list[Json]:
     parts = []
-    for model, (mass, peak, cont, speed, price) in X_ACTUATORS.items():
+    for model, (mass, peak, cont, rpm, price) in X_ACTUATORS.items():
         size = model[:2]
         h = X_OUTPUT_OFFSET_M[size]
         length, width = X_ENVELOPE_M
@@ -126,8 +130,9 @@ def hebi_actuators() -> list[Json]:
                     "joint_pose": _pose((0.0, 0.0, h)),
                     "peak_torque_nm": peak,
                     "continuous_torque_nm": cont,
-                    "max_speed_rad_s": speed,
+                    "max_speed_rad_s": round(rpm * 2 * math.pi / 60, 12),
                 },
+                "hrdf": {"element": "actuator", "type": model},
             }
         )
     return parts
@@ -159,6 +164,7 @@ def hebi_brackets() -> list[Json]:
                     "polarity": PASSIVE_POLARITY,
                     "pose": _pose(out_xyz, (roll, 0.0, 0.0)),
                 },
+                "hrdf": {"element": "bracket", "type": model},
             }
         )
     return parts
@@ -169,7 +175,7 @@ def hebi_links() -> list[Json]:
     e = LINK_EDGE_M
     for ext in LINK_EXTENSIONS_M:
         for tag, twist, shown in LINK_TWISTS:
-            mass = 0.4 * (ext - 0.03) + 0.26
+            mass = LINK_MASS_PER_M * ext + LINK_MASS_FIXED_KG
             tube = ext - 0.0254
             parts.append(
                 {
@@ -198,6 +204,12 @@ def hebi_links() -> list[Json]:
                             (ext, -e * math.sin(twist), e * (1 + math.cos(twist))),
                             (twist, 0.0, 0.0),
                         ),
+                    },
+                    "hrdf": {
+                        "element": "link",
+                        "type": "X5",
+                        "extension_m": ext,
+                        "twist_rad": twist,
                     },
                 }
             )
@@ -229,8 +241,9 @@ def _ee(
     inertia: Json,
     geometry: list[Json],
     tool: Json,
+    hrdf_type: str | None = None,
 ) -> Json:
-    return {
+    part: Json = {
         "id": pid,
         "name": name,
         "kind": "end_effector",
@@ -242,7 +255,15 @@ def _ee(
         "input": {"type": X_TYPE, "polarity": PASSIVE_POLARITY},
         "tool_pose": tool,
     }
+    if hrdf_type is not None:
+        part["hrdf"] = {"element": "end-effector", "type": hrdf_type}
+    return part
 
+
+# HEBI's X5 parallel gripper as its SDK models it (HRDF end effector "X5Parallel")
+X5_PARALLEL_MASS_KG = 0.2464
+X5_PARALLEL_COM_Z_M = 0.045
+X5_PARALLEL_TOOL_Z_M = 0.095
 
 TORCH_TILT_RAD = math.radians(22.5)
 TORCH_NECK_M = 0.15
@@ -255,18 +276,19 @@ def hebi_end_effectors() -> list[Json]:
     return [
         _ee(
             "gripper",
-            "HEBI parallel gripper",
+            "HEBI X5 parallel gripper",
             1500.0,
-            0.116,
-            (0.0, 0.0, 0.03),
-            {"ixx": 1.2e-4, "iyy": 1.2e-4, "izz": 6e-5},
+            X5_PARALLEL_MASS_KG,
+            (0.0, 0.0, X5_PARALLEL_COM_Z_M),
+            {"ixx": 2.6e-4, "iyy": 2.6e-4, "izz": 1.1e-4},
             [
                 _cylinder(0.0225, 0.0075, (0, 0, 0.00375)),
                 _box((0.1, 0.03, 0.04), (0.0, 0.0, 0.0275)),
                 _box((0.012, 0.02, 0.05), (0.03, 0.0, 0.0725)),
                 _box((0.012, 0.02, 0.05), (-0.03, 0.0, 0.0725)),
             ],
-            _pose((0.0, 0.0, 0.09)),
+            _pose((0.0, 0.0, X5_PARALLEL_TOOL_Z_M)),
+            "X5Parallel",
         ),
         _ee(
             "welding-torch",

@@ -252,7 +252,7 @@ def test_catalogs_and_parts_are_listed(client: TestClient) -> None:
     detail = client.get("/v1/catalogs/hebi-x").json()
     assert detail["part_count"] == len(detail["parts"]) == 37
     part = client.get("/v1/catalogs/hebi-x/parts/X8-16").json()
-    assert part["actuator"]["peak_torque_nm"] == 38.0
+    assert part["actuator"]["peak_torque_nm"] == 44.0
     assert client.get("/v1/catalogs/nope").status_code == 404
     assert client.get("/v1/catalogs/hebi-x/parts/nope").status_code == 404
 

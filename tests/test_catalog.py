@@ -60,11 +60,11 @@ def test_actuators_of_one_size_are_variants_of_each_other() -> None:
 
 
 def test_actuator_ratings_match_the_reference() -> None:
-    """X8-9: 20 N·m peak, 9 N·m continuous, 30 RPM, 0.48 kg."""
+    """X8-9: 23 N·m peak and 39 RPM (HEBI's SDK), 9 N·m continuous (its name), 0.48 kg."""
     a = get_catalog("hebi-x").part("X8-9")
     assert a.actuator is not None
-    assert (a.actuator.peak_torque_nm, a.actuator.continuous_torque_nm) == (20.0, 9.0)
-    assert a.actuator.max_speed_rad_s == pytest.approx(30 * 2 * math.pi / 60, abs=1e-3)
+    assert (a.actuator.peak_torque_nm, a.actuator.continuous_torque_nm) == (23.0, 9.0)
+    assert a.actuator.max_speed_rad_s == pytest.approx(39 * 2 * math.pi / 60, abs=1e-9)
     assert a.inertial.mass_kg == 0.48
 
 

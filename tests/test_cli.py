@@ -66,4 +66,4 @@ def test_catalog_show_lists_the_parts() -> None:
     """catalog show hebi-x lists every actuator with its ratings."""
     result = _run("catalog", "show", "hebi-x")
     assert result.returncode == 0
-    assert "X8-16" in result.stdout and "peak 38 N·m" in result.stdout
+    assert "X8-16" in result.stdout and "peak 44 N·m" in result.stdout

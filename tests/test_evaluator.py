@@ -32,13 +32,16 @@ def _swing_frames(hebi: Catalog, frames: int = 20) -> list[dict[str, Any]]:
 
 @pytest.mark.parametrize("kit_name", KITS)
 def test_a_kit_can_follow_its_own_motion(kit_name: str, hebi: Catalog) -> None:
-    """A trajectory made by FK of a smooth motion of a kit is judged doable by that kit."""
+    """A trajectory made by FK of a smooth motion of a kit is followed at every frame by
+    that kit; the only complaint allowed is A-2085-06's X5-1 wrist (joint_4) carrying
+    HEBI's 0.246 kg gripper above its 1 N·m continuous rating."""
     design = kit(kit_name, hebi)
     rng = np.random.default_rng(3)
     n = design.dof(hebi)
     qs = smooth_motion(rng.uniform(-1, 1, n), rng.uniform(-0.5, 0.5, n), 20)
     ev = _evaluate(design, hebi, task_json("gripper", fk_frames(design, hebi, qs)))
-    assert ev.ok, [r.message for r in ev.reasons]
+    expected = [(ReasonCode.OVER_TORQUE, 4)] if kit_name == "A-2085-06" else []
+    assert [(r.code, r.joint) for r in ev.reasons] == expected
     assert ev.frames_reached == ev.frames_total == 20
 
 

@@ -19,7 +19,7 @@ BRACKETS = {
     "X5HeavyRightOutside": ((0, -0.0375, 0.055), math.pi / 2),
     "X5LightRight": ((0, -0.043, 0.04), math.pi / 2),
 }
-LINK_EDGE_M = 0.0175
+LINK_EDGE_M = 0.02  # the SDK's figure, which the reference says wins
 CHAINS = {
     "A-2085-03": ["X5-4", "HRO", "X5-9", "L", "X5-4"],
     "A-2085-04": ["X5-4", "HRO", "X5-9", "L", "X5-4", "L", "X5-1"],
@@ -75,7 +75,7 @@ def test_kit_forward_kinematics_equals_the_reference_chain(kit_name: str, hebi: 
     for _ in range(10):
         q = rng.uniform(-math.pi, math.pi, arm.nq)
         pin.framesForwardKinematics(arm.model, arm.data, q)
-        flange = np.asarray(arm.data.oMf[arm.flange_frame].homogeneous)
+        flange = np.asarray(arm.data.oMf[arm.tool0_frame].homogeneous)
         got = np.linalg.inv(base_output) @ flange
         np.testing.assert_allclose(got, reference_chain(kit_name, q), atol=1e-12)
 
