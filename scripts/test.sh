@@ -1,9 +1,17 @@
 #!/usr/bin/env bash
-# Set up a virtual environment with the pinned versions, then lint, type-check and test.
+# Set up the virtual environments with the pinned versions and the tools the tests use as
+# oracles, then lint, type-check and test.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# urdfdom's check_urdf (Debian liburdfdom-tools) reads every package's URDF
+if ! command -v check_urdf >/dev/null 2>&1; then
+    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq liburdfdom-tools
+fi
 python3 -m venv .venv
 .venv/bin/python -m pip install -q -c constraints.txt -e '.[dev]'
+# HEBI's SDK pins numpy<2: it gets an environment of its own, driven through files
+python3 -m venv .venv-hebi
+.venv-hebi/bin/python -m pip install -q -c tests/oracles/hebi-constraints.txt hebi-py
 .venv/bin/ruff check .
 .venv/bin/mypy
 .venv/bin/python -m pytest "$@"

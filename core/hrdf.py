@@ -1,0 +1,160 @@
+"""Writing a design in HEBI's robot description format (HRDF), for HEBI's SDK and Arm API.
+
+A design has an HRDF when every part after the base is a HEBI element (its catalog
+entry carries ``hrdf``), except the end effector: one without a HEBI type is written as
+a ``Custom`` end effector with its mass, centre of mass, inertia and tool point. The
+base is not an HRDF element: the robot's base frame (``rot``/``trans`` of ``<robot>``)
+is the base's output face in the task's world, where the first actuator mounts. A
+mounting orientation other than zero becomes a massless ``<rigid-body>`` that turns the
+next element about z, exactly as `core.chain.mounted` does.
+
+Frames in HEBI's model: the ``output`` frame of the last actuator is the arm's
+``tool0`` (the URDF's mounting face), the end-effector frame is its ``tcp``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from xml.sax.saxutils import quoteattr
+
+import numpy as np
+
+from core.catalog import Catalog
+from core.design import Design
+from core.errors import ArmsynthError
+from core.parts import Part, PartKind
+from core.transforms import Matrix, pose_matrix
+
+HRDF_VERSION = "1.4.0"
+
+
+class NotHebi(ArmsynthError):
+    """A design has a part that is no HEBI element, so it has no HRDF."""
+
+    def __init__(self, part_id: str, index: int) -> None:
+        self.part_id = part_id
+        self.index = index
+        super().__init__(
+            f"part {index} ({part_id!r}) is not a HEBI part (its catalog entry has no 'hrdf')"
+        )
+
+
+def hrdf_problem(design: Design, catalog: Catalog) -> NotHebi | None:
+    """Why ``design`` has no HRDF (the first non-HEBI part), or None when it has one."""
+    for index, part in enumerate(design.parts(catalog)):
+        if index == 0 or part.kind == PartKind.END_EFFECTOR:
+            continue
+        if part.hrdf is None:
+            return NotHebi(part.id, index)
+    return None
+
+
+def _number(value: float) -> str:
+    """A float as HRDF text: multiples of π/4 as formulas, others as the shortest
+    decimal that reads back as the same float."""
+    quarters = value / (math.pi / 4)
+    if value != 0 and abs(quarters - round(quarters)) < 1e-12:
+        k = round(quarters)
+        sign = "-" if k < 0 else ""
+        k = abs(k)
+        if k % 4 == 0:
+            return f"{sign}{k // 4}*pi" if k != 4 else f"{sign}pi"
+        if k % 2 == 0:
+            return f"{sign}pi/2" if k == 2 else f"{sign}{k // 2}*pi/2"
+        return f"{sign}pi/4" if k == 1 else f"{sign}{k}*pi/4"
+    return "0" if value == 0 else repr(float(value))
+
+
+def _ascii(text: str) -> str:
+    """HRDF text in ASCII: hebi-py 2.16 fails to parse a string with non-ASCII letters."""
+    text = text.replace("π", "pi").replace("--", "- -")
+    return text.encode("ascii", "backslashreplace").decode("ascii")
+
+
+def _vector(values: Sequence[float] | Matrix) -> str:
+    return " ".join(_number(float(v)) for v in values)
+
+
+def _rotation(matrix: Matrix) -> str:
+    """A 3x3 rotation as HRDF's nine row-major entries."""
+    return " ".join(_number(float(v)) for v in np.asarray(matrix)[:3, :3].ravel())
+
+
+def _attributes(**values: str) -> str:
+    return "".join(f" {key}={quoteattr(value)}" for key, value in values.items())
+
+
+def _inertia_attributes(part: Part) -> dict[str, str]:
+    ixx, iyy, izz, ixy, ixz, iyz = part.inertial.inertia_kgm2
+    return {
+        "mass": _number(part.inertial.mass_kg),
+        "com_trans": _vector(part.inertial.com_m),
+        "ixx": _number(ixx),
+        "iyy": _number(iyy),
+        "izz": _number(izz),
+        "ixy": _number(ixy),
+        "ixz": _number(ixz),
+        "iyz": _number(iyz),
+    }
+
+
+def hrdf_element(part: Part, joint: int = 0) -> str:
+    """One part as an HRDF element line (``joint``: the tag number of an actuator)."""
+    h = part.hrdf
+    if part.kind == PartKind.END_EFFECTOR:
+        assert part.tool_pose is not None
+        if h is not None:
+            return f"  <end-effector{_attributes(type=h.type, tag='tcp')}/>"
+        tool = pose_matrix(part.tool_pose)
+        attributes = {
+            "type": "Custom",
+            **_inertia_attributes(part),
+            "output_rot": _rotation(tool),
+            "output_trans": _vector(tool[:3, 3]),
+            "tag": "tcp",
+        }
+        return f"  <end-effector{_attributes(**attributes)}/>"
+    assert h is not None
+    if h.element == "actuator":
+        return f"  <actuator{_attributes(type=h.type, tag=f'joint_{joint}')}/>"
+    if h.element == "link":
+        assert h.extension_m is not None and h.twist_rad is not None
+        return (
+            f"  <link{_attributes(type=h.type, extension=_number(h.extension_m))}"
+            f"{_attributes(twist=_number(h.twist_rad))}/>"
+        )
+    return f"  <{h.element}{_attributes(type=h.type)}/>"
+
+
+def design_to_hrdf(design: Design, catalog: Catalog, base_in_world: Matrix | None = None) -> str:
+    """The HRDF text of a design whose parts are HEBI elements (see the module).
+
+    ``base_in_world``: the base part's frame in the world (4x4; identity by default).
+    Raises `NotHebi` naming the first part that is not a HEBI element.
+    """
+    problem = hrdf_problem(design, catalog)
+    if problem is not None:
+        raise problem
+    parts = design.parts(catalog)
+    base = parts[0]
+    assert base.output is not None
+    world_base = np.eye(4) if base_in_world is None else np.asarray(base_in_world)
+    robot_base = world_base @ pose_matrix(base.output.pose)
+    lines = [
+        '<?xml version="1.0" encoding="UTF-8"?>',
+        f"<!-- {_ascii(design.one_line(catalog))} (written by armsynth) -->",
+        f"<robot{_attributes(version=HRDF_VERSION)}"
+        f"{_attributes(rot=_rotation(robot_base), trans=_vector(robot_base[:3, 3]))}>",
+    ]
+    joint = 0
+    for index in range(1, len(parts)):
+        orientation = design.chain[index].orientation_deg
+        if orientation != 0.0:
+            turn = f"Rz({_number(math.radians(orientation))})"
+            lines.append(f'  <rigid-body mass="0" output_rot="{turn}"/>')
+        if parts[index].is_actuator:
+            joint += 1
+        lines.append(hrdf_element(parts[index], joint))
+    lines.append("</robot>")
+    return "\n".join(lines) + "\n"

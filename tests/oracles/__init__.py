@@ -1,0 +1,1 @@
+"""Oracles: tools our users use (HEBI's SDK, MuJoCo, urdfdom), driven by the tests."""
