@@ -1,9 +1,12 @@
-"""The package handed to the user: a ROS package directory (or zip) for a found design.
+"""The package handed to the user: a ROS 2 package directory (or zip) for a found design.
 
-Contents: ``package.xml``, ``urdf/<name>.urdf``, ``meshes/``, ``design.json`` (parts in
-order, connections, bill of materials, cost), ``trajectory.csv`` (``trajectory, frame,
-t, joint_1..joint_n``: the joint values that do the task), ``report.json`` (the
-evaluation and the search's figures) and a short ``README.md``.
+Contents: ``package.xml`` and ``CMakeLists.txt`` (ament_cmake), ``urdf/<name>.urdf``,
+``meshes/`` (when a part has a mesh), ``launch/display.launch.py`` and
+``rviz/display.rviz``, ``mjcf/<name>.xml`` (MuJoCo), ``hrdf/<name>.hrdf`` (HEBI's SDK,
+when every part is a HEBI part), ``design.json`` (parts in order, connections, bill of
+materials, cost), ``trajectory.csv`` (``trajectory, frame, t, joint_1..joint_n``: the
+joint values that put ``tcp`` on the task's frames), ``report.json`` (the evaluation
+and the search's figures) and a ``README.md`` listing exactly these files.
 """
 
 from __future__ import annotations
@@ -23,24 +26,21 @@ import numpy as np
 from core.catalog import Catalog
 from core.design import Design
 from core.evaluation import Evaluation
+from core.hrdf import design_to_hrdf, hrdf_problem
+from core.mjcf import design_to_mjcf
+from core.package_readme import readme
+from core.prepared import prepare
+from core.ros import (
+    INSTALLED_FOLDERS,
+    cmake_lists,
+    launch_file,
+    package_xml,
+    ros_package_name,
+    rviz_config,
+)
 from core.search.costs import part_cost
 from core.task import Task
-from core.urdf import safe_name, write_urdf
-
-PACKAGE_XML = """<?xml version="1.0"?>
-<package format="3">
-  <name>{name}</name>
-  <version>0.1.0</version>
-  <description>{description}</description>
-  <maintainer email="armsynth@example.com">armsynth</maintainer>
-  <license>Apache-2.0</license>
-  <buildtool_depend>ament_cmake</buildtool_depend>
-  <exec_depend>urdf</exec_depend>
-  <export>
-    <build_type>ament_cmake</build_type>
-  </export>
-</package>
-"""
+from core.urdf import write_urdf
 
 
 def bill_of_materials(design: Design, catalog: Catalog) -> list[dict[str, Any]]:
@@ -117,72 +117,50 @@ def write_package(
     evaluation: Evaluation,
     search_summary: dict[str, Any] | None = None,
 ) -> Path:
-    """Write the package into ``directory`` (created; its name is the package name)."""
+    """Write the package into ``directory`` (created, or an existing empty directory).
+
+    The ROS package is named after the task (`package_name`), whatever the directory's
+    name; mesh URIs are ``package://<that name>/meshes/...``.
+    """
     root = Path(directory)
     root.mkdir(parents=True, exist_ok=True)
-    name = root.name
+    name = package_name(task)
     base = task.base.to_pose().matrix()
     payload = (task.payload.mass, task.payload.com) if task.payload.mass > 0 else None
-    urdf_path = write_urdf(design, catalog, root, name, base, payload)
+    urdf_path = write_urdf(design, catalog, root, name, base, payload, package=name)
     doc = design_document(design, catalog, task)
     (root / "design.json").write_text(json.dumps(doc, indent=1, ensure_ascii=False) + "\n")
     report = {"evaluation": evaluation.to_json(), "search": search_summary or {}}
     (root / "report.json").write_text(json.dumps(report, indent=1, ensure_ascii=False) + "\n")
     nq = design.dof(catalog)
     with open(root / "trajectory.csv", "w", newline="", encoding="utf-8") as f:
-        writer = csv.writer(f)
+        writer = csv.writer(f, lineterminator="\n")
         writer.writerow(["trajectory", "frame", "t", *[f"joint_{k + 1}" for k in range(nq)]])
         writer.writerows(joint_table(evaluation))
+    (root / "mjcf").mkdir(exist_ok=True)
+    mjcf = design_to_mjcf(design, catalog, prepare(task, catalog), name)
+    (root / "mjcf" / f"{name}.xml").write_text(mjcf, encoding="utf-8")
+    no_hrdf = hrdf_problem(design, catalog)
+    if no_hrdf is None:
+        (root / "hrdf").mkdir(exist_ok=True)
+        hrdf = design_to_hrdf(design, catalog, base)
+        (root / "hrdf" / f"{name}.hrdf").write_text(hrdf, encoding="ascii")
+    (root / "launch").mkdir(exist_ok=True)
+    (root / "launch" / "display.launch.py").write_text(launch_file(name, urdf_path.name))
+    (root / "rviz").mkdir(exist_ok=True)
+    (root / "rviz" / "display.rviz").write_text(rviz_config())
+    folders = tuple(d for d in INSTALLED_FOLDERS if (root / d).is_dir())
+    (root / "CMakeLists.txt").write_text(cmake_lists(name, folders))
     description = f"Arm designed by armsynth for task {task.name}: {doc['one_line']}"
-    (root / "package.xml").write_text(PACKAGE_XML.format(name=name, description=description))
-    (root / "README.md").write_text(_readme(name, urdf_path.name, doc, evaluation))
+    (root / "package.xml").write_text(package_xml(name, description))
+    why_no_hrdf = None if no_hrdf is None else str(no_hrdf)
+    files = sorted([*_files(root), "README.md"])
+    (root / "README.md").write_text(readme(name, doc, evaluation, files, why_no_hrdf))
     return root
 
 
-def _readme(name: str, urdf: str, doc: dict[str, Any], evaluation: Evaluation) -> str:
-    bom = "\n".join(
-        f"| {r['part']} | {r['count']} | {r['unit_price']:g} | {r['price']:g} |"
-        for r in doc["bill_of_materials"]
-    )
-    verdict = "does the task" if evaluation.ok else "does NOT do the task: see report.json"
-    return f"""# {name}
-
-An arm designed by armsynth for task `{doc["name"]}`: {doc["dof"]} joints, {verdict}.
-
-    {doc["one_line"]}
-
-## Files
-
-- `urdf/{urdf}`: the arm (ROS-Industrial names: `base_link`, `joint_1`..`joint_{doc["dof"]}`,
-  `flange`, `tool0`); the root link `world` is the task's frame, the arm's base stands
-  at the task's base pose.
-- `trajectory.csv`: joint values (rad) that put `tool0` on the task's frames, one row a
-  frame, per trajectory.
-- `design.json`: parts in order, connections, bill of materials; `report.json`: the
-  evaluation (errors, clearances, torques).
-
-## Loading
-
-Pinocchio (the package's parent directory resolves `package://{name}/...` meshes):
-
-    import pinocchio as pin
-    model = pin.buildModelFromUrdf("{name}/urdf/{urdf}")
-    geometry = pin.buildGeomFromUrdf(model, "{name}/urdf/{urdf}", pin.COLLISION,
-                                     package_dirs=["."])
-
-yourdfpy:
-
-    import yourdfpy
-    robot = yourdfpy.URDF.load("{name}/urdf/{urdf}")
-
-## Bill of materials ({doc["currency"]}, placeholder prices)
-
-| part | count | unit price | price |
-|---|---|---|---|
-{bom}
-
-Total: {doc["total_price"]:g} {doc["currency"]}.
-"""
+def _files(root: Path) -> list[str]:
+    return [p.relative_to(root).as_posix() for p in root.rglob("*") if p.is_file()]
 
 
 def zip_package(directory: str | Path, zip_path: str | Path) -> Path:
@@ -205,5 +183,5 @@ def zip_package(directory: str | Path, zip_path: str | Path) -> Path:
 
 
 def package_name(task: Task) -> str:
-    """The ROS package name for a task's arm."""
-    return f"{safe_name(task.name).lower() or 'task'}_arm"
+    """The ROS package name for a task's arm (REP-144: ``weld-seam`` → ``weld_seam_arm``)."""
+    return ros_package_name(f"{task.name} arm")

@@ -4,12 +4,17 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+from numpy.typing import NDArray
+
 from core.catalog import Catalog
 from core.errors import FieldProblem, InvalidTask
 from core.kinematics import ArmContext, Obstacle, coal_shape, mesh_obstacle
-from core.parts import Box, Cylinder, Part, PartKind, Sphere
+from core.parts import Box, Cylinder, Part, PartKind, Shape, Sphere
 from core.targets import Targets, resolve_task
-from core.task import Task
+from core.task import ObstacleIn, Task
+
+Triangles = NDArray[np.float64]  # (n, 3, 3) triangle corners, m
 
 
 @dataclass(frozen=True)
@@ -31,21 +36,28 @@ class PreparedTask:
         return sum(len(t) for t in self.targets)
 
 
+def obstacle_shape(obstacle: ObstacleIn) -> Shape | Triangles:
+    """A task obstacle's shape: a primitive, or its mesh's triangles (m)."""
+    if obstacle.box is not None:
+        size = obstacle.box.size
+        return Box((float(size[0]), float(size[1]), float(size[2])))
+    if obstacle.cylinder is not None:
+        return Cylinder(obstacle.cylinder.radius, obstacle.cylinder.length)
+    if obstacle.sphere is not None:
+        return Sphere(obstacle.sphere.radius)
+    assert obstacle.mesh is not None
+    return np.asarray(obstacle.mesh.triangles(), dtype=np.float64)
+
+
 def _obstacles(task: Task) -> tuple[Obstacle, ...]:
     out = []
     for o in task.obstacles:
         pose = o.pose.to_pose().matrix()
-        if o.box is not None:
-            shape = coal_shape(Box(tuple(float(v) for v in o.box.size)))  # type: ignore[arg-type]
-        elif o.cylinder is not None:
-            shape = coal_shape(Cylinder(o.cylinder.radius, o.cylinder.length))
-        elif o.sphere is not None:
-            shape = coal_shape(Sphere(o.sphere.radius))
+        shape = obstacle_shape(o)
+        if isinstance(shape, np.ndarray):
+            out.append(mesh_obstacle(o.name, shape, pose))
         else:
-            assert o.mesh is not None
-            out.append(mesh_obstacle(o.name, o.mesh.triangles(), pose))
-            continue
-        out.append(Obstacle(o.name, shape, pose))
+            out.append(Obstacle(o.name, coal_shape(shape), pose))
     return tuple(out)
 
 

@@ -41,7 +41,16 @@ class FrameIn(PoseIn):
 
 class TrajectoryIn(Strict):
     name: str = Field(default="trajectory", min_length=1, max_length=100)
-    samples: int | None = Field(default=None, ge=2, le=MAX_FRAMES)
+    samples: int | None = Field(
+        default=None,
+        ge=2,
+        le=MAX_FRAMES,
+        description=(
+            "resample the trajectory to this many frames, linear in position and slerp in "
+            "rotation: evenly in time when the frames have t, else evenly along the path, "
+            "measured as metres travelled plus 0.1 m per radian turned"
+        ),
+    )
     frames: tuple[FrameIn, ...] = Field(min_length=1, max_length=MAX_FRAMES)
 
     @model_validator(mode="after")

@@ -1,12 +1,15 @@
-"""Writing a design as a URDF (with yourdfpy), following ROS-Industrial names.
+"""Writing a design as a URDF (with yourdfpy), with REP-199 / ROS-Industrial frames.
 
-Links: ``world`` (the task's frame), ``base_link`` (the base part), one link per further
-part, ``flange`` (the end effector's mounting face, carrying its body), ``tool0`` (the
-tool point) and, with a payload, ``payload``. Joints: ``joint_1`` … ``joint_n`` (revolute,
-effort = peak torque, velocity = max speed), fixed joints elsewhere. Meshes are copied
-into ``meshes/`` and referenced as ``package://<package>/meshes/…``: the package
-directory is named after the package, so Pinocchio finds them with the package's
-parent directory in ``package_dirs`` and yourdfpy finds them next to the URDF's folder.
+Links: ``world`` (the task's frame), ``base_link`` (the base part), ``base`` (REP-199's
+base frame: the base's mounting face for the first actuator, which is also HEBI's base
+frame), one link per further part, ``flange`` (the mounting face of the last actuator,
+x out of the arm), ``tool0`` (same origin, z out: where a tool attaches),
+``end_effector`` (the end effector's body), ``tcp`` (the tool point the task's frames
+are matched by) and, with a payload, ``payload``. Joints: ``joint_1`` … ``joint_n``
+(revolute, effort = peak torque, velocity = max speed), fixed joints elsewhere. Meshes
+are copied into ``meshes/`` and referenced as ``package://<package>/meshes/…``: the
+package directory is named after the package, so Pinocchio finds them with the
+package's parent directory in ``package_dirs`` and yourdfpy next to the URDF's folder.
 """
 
 from __future__ import annotations
@@ -20,9 +23,10 @@ import numpy as np
 import yourdfpy
 
 from core.catalog import Catalog
+from core.chain import mounted
 from core.design import Design
 from core.parts import Box, Cylinder, Geometry, Mesh, Part, PartKind, Sphere
-from core.transforms import Matrix, rot_z
+from core.transforms import Matrix, rot_x, rot_z
 
 # Continuously rotating actuators are written as revolute joints with these limits (rad),
 # so that every loader gives one coordinate per joint (Pinocchio would give a continuous
@@ -36,6 +40,11 @@ COLORS = {
     PartKind.LINK: (0.75, 0.75, 0.78, 1.0),
     PartKind.END_EFFECTOR: (0.2, 0.3, 0.8, 1.0),
 }
+
+
+# REP-199: tool0 = flange · TOOL0_IN_FLANGE turns flange's x (out of the arm) into z
+TOOL0_IN_FLANGE = np.eye(4)
+TOOL0_IN_FLANGE[:3, :3] = rot_z(np.pi / 2) @ rot_x(np.pi / 2)
 
 
 def safe_name(text: str) -> str:
@@ -128,20 +137,23 @@ def design_to_urdf(
     links.append(_link("base_link", parts[0], np.eye(4), mesh_names, package))
     assert parts[0].output is not None
     next_in_parent = parts[0].output.pose.matrix()
+    links.append(yourdfpy.Link(name="base"))
+    joints.append(_fixed("base_link_to_base", "base_link", "base", next_in_parent))
     n_joint = 0
     for index in range(1, len(parts)):
         part, connection = parts[index], design.chain[index]
-        part_in_parent = next_in_parent.copy()
-        if connection.orientation_deg:
-            part_in_parent[:3, :3] = part_in_parent[:3, :3] @ rot_z(
-                np.radians(connection.orientation_deg)
-            )
+        part_in_parent = mounted(next_in_parent, connection.orientation_deg)
         if part.kind == PartKind.END_EFFECTOR:
             assert part.tool_pose is not None
-            links.append(_link("flange", part, np.eye(4), mesh_names, package))
-            joints.append(_fixed(f"{parent}_to_flange", parent, "flange", part_in_parent))
+            flange_in_parent = part_in_parent @ np.linalg.inv(TOOL0_IN_FLANGE)
+            links.append(yourdfpy.Link(name="flange"))
+            joints.append(_fixed(f"{parent}_to_flange", parent, "flange", flange_in_parent))
             links.append(yourdfpy.Link(name="tool0"))
-            joints.append(_fixed("flange_to_tool0", "flange", "tool0", part.tool_pose.matrix()))
+            joints.append(_fixed("flange_to_tool0", "flange", "tool0", TOOL0_IN_FLANGE))
+            links.append(_link("end_effector", part, np.eye(4), mesh_names, package))
+            joints.append(_fixed("tool0_to_end_effector", "tool0", "end_effector", np.eye(4)))
+            links.append(yourdfpy.Link(name="tcp"))
+            joints.append(_fixed("tool0_to_tcp", "tool0", "tcp", part.tool_pose.matrix()))
             if payload is not None and payload[0] > 0:
                 mass, com = payload
                 links.append(
@@ -154,7 +166,7 @@ def design_to_urdf(
                 )
                 com_pose = np.eye(4)
                 com_pose[:3, 3] = com
-                joints.append(_fixed("tool0_to_payload", "tool0", "payload", com_pose))
+                joints.append(_fixed("tcp_to_payload", "tcp", "payload", com_pose))
             break
         link_name = f"part_{index:02d}_{safe_name(part.id)}"
         links.append(_link(link_name, part, np.eye(4), mesh_names, package))
@@ -208,13 +220,16 @@ def write_urdf(
     name: str,
     base_in_world: Matrix | None = None,
     payload: tuple[float, Sequence[float]] | None = None,
+    package: str | None = None,
 ) -> Path:
     """Write ``urdf/<name>.urdf`` and ``meshes/`` under ``directory``; return the URDF path.
 
-    ``directory`` is the package directory; its name is the package name in mesh URIs.
+    ``package``: the package name in mesh URIs (default: the directory's name).
     """
     root = Path(directory)
-    urdf, meshes = design_to_urdf(design, catalog, name, base_in_world, payload, root.name)
+    urdf, meshes = design_to_urdf(
+        design, catalog, name, base_in_world, payload, package or root.name
+    )
     (root / "urdf").mkdir(parents=True, exist_ok=True)
     if meshes:
         (root / "meshes").mkdir(parents=True, exist_ok=True)

@@ -177,7 +177,7 @@ def test_a_job_runs_to_a_package_that_does_the_task(service: Service, tmp_path: 
     assert len(lines) == len(targets)
     for line, target in zip(lines, targets, strict=True):
         robot.update_cfg(np.array([float(v) for v in line.split(",")[3:]]))
-        tool = robot.get_transform("tool0", "world")
+        tool = robot.get_transform("tcp", "world")
         assert np.linalg.norm(tool[:3, 3] - target[:3, 3]) <= task.tolerance.position
         assert np.arccos(np.clip(tool[:3, 2] @ target[:3, 2], -1, 1)) <= task.tolerance.orientation
 

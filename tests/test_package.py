@@ -1,103 +1,332 @@
-"""The package of a found design, checked by loading its files."""
+"""The package of a found design, opened by the tools users open it with: Pinocchio,
+yourdfpy, urdfdom's check_urdf, MuJoCo, HEBI's SDK and ROS's catkin_pkg."""
 
 from __future__ import annotations
 
 import csv
 import json
+import py_compile
+import re
 import subprocess
 import sys
 import zipfile
 from pathlib import Path
 
+import mujoco
 import numpy as np
 import pinocchio as pin
 import pytest
 import yourdfpy
+from catkin_pkg.package import parse_package
 
-from core.catalog import Catalog
-from core.package import write_package, zip_package
+from core.catalog import Catalog, get_catalog
+from core.design import Design
+from core.evaluator import evaluate
+from core.kinematics import build_arm, colliding_pairs
+from core.mjcf import convex_pieces
+from core.package import package_name, write_package, zip_package
+from core.prepared import prepare
+from core.ros import ROS_NAME, ros_package_name
 from core.search import SearchOptions, search
+from core.stl import box_triangles, parse_stl
 from core.targets import resolve_task
-from core.task import parse_task
-from tests.helpers import ROOT
+from core.task import Task, parse_task
+from tests.helpers import ROOT, fk_frames, smooth_motion, task_json
+from tests.oracles.hebi_runner import run_hebi
 
+EXAMPLES = ("arc-1dof", "weld-seam", "window-seal", "pick-place")
 WELD = ROOT / "examples" / "weld-seam.json"
 
 
-@pytest.fixture(scope="module")
-def package(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    from core.catalog import get_catalog
+def _task(example: str) -> Task:
+    return parse_task(json.loads((ROOT / "examples" / f"{example}.json").read_text()))
 
+
+@pytest.fixture(scope="module")
+def packages(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """Every example's package, for the best design an 8 s search finds."""
     hebi = get_catalog("hebi-x")
-    task = parse_task(json.loads(WELD.read_text()))
-    result = search(task, hebi, SearchOptions(time_limit_s=60))
-    assert result.design is not None and result.evaluation is not None
-    return write_package(
-        tmp_path_factory.mktemp("pkg") / "weld_arm",
-        result.design,
-        hebi,
-        task,
-        result.evaluation,
-        {"status": str(result.status)},
-    )
+    out = {}
+    for example in EXAMPLES:
+        task = _task(example)
+        result = search(task, hebi, SearchOptions(time_limit_s=8))
+        assert result.design is not None and result.evaluation is not None, example
+        out[example] = write_package(
+            tmp_path_factory.mktemp(example) / package_name(task),
+            result.design,
+            hebi,
+            task,
+            result.evaluation,
+            result.summary(),
+        )
+    return out
+
+
+@pytest.fixture(scope="module")
+def package(packages: dict[str, Path]) -> Path:
+    return packages["weld-seam"]
+
+
+def _rows(package: Path) -> list[dict[str, str]]:
+    with (package / "trajectory.csv").open(newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def _q(row: dict[str, str], n: int) -> np.ndarray:
+    return np.array([float(row[f"joint_{k + 1}"]) for k in range(n)])
+
+
+def _urdf_model(package: Path) -> tuple[pin.Model, pin.Data]:
+    model = pin.buildModelFromUrdf(str(package / "urdf" / f"{package.name}.urdf"))
+    return model, model.createData()
 
 
 def test_the_package_has_every_file(package: Path) -> None:
-    """package.xml, the URDF, design.json, trajectory.csv, report.json, README.md."""
-    names = {str(p.relative_to(package)) for p in package.rglob("*") if p.is_file()}
-    assert {
+    """A HEBI design's package: manifest, CMake, URDF, mesh, MJCF, HRDF, launch, RViz,
+    design, trajectory, report and README, and nothing else."""
+    names = {p.relative_to(package).as_posix() for p in package.rglob("*") if p.is_file()}
+    assert names == {
         "package.xml",
-        "urdf/weld_arm.urdf",
+        "CMakeLists.txt",
+        "urdf/weld_seam_arm.urdf",
+        "meshes/welding_torch_0.stl",
+        "mjcf/weld_seam_arm.xml",
+        "hrdf/weld_seam_arm.hrdf",
+        "launch/display.launch.py",
+        "rviz/display.rviz",
         "design.json",
         "trajectory.csv",
         "report.json",
         "README.md",
-        "meshes/welding_torch_0.stl",
-    } <= names
+    }
 
 
-def test_following_the_csv_puts_tool0_on_the_task_frames(package: Path) -> None:
-    """Pinocchio and yourdfpy, fed trajectory.csv, put tool0 within the task's tolerance."""
+@pytest.mark.parametrize("example", EXAMPLES)
+def test_the_readme_lists_exactly_the_files_present(
+    packages: dict[str, Path], example: str
+) -> None:
+    """The package README's file list is the package's files, one line each."""
+    package = packages[example]
+    listed = re.findall(r"^- `([^`]+)`:", (package / "README.md").read_text(), re.MULTILINE)
+    present = sorted(p.relative_to(package).as_posix() for p in package.rglob("*") if p.is_file())
+    assert sorted(listed) == present
+
+
+def test_text_files_end_lines_with_lf_only(package: Path) -> None:
+    """No file of the package has a carriage return (trajectory.csv was CRLF)."""
+    texts = [p for p in package.rglob("*") if p.is_file() and p.suffix != ".stl"]
+    assert [p.name for p in texts if b"\r" in p.read_bytes()] == []
+
+
+def test_following_the_csv_puts_tcp_on_the_task_frames(package: Path) -> None:
+    """Pinocchio and yourdfpy, fed trajectory.csv, put tcp within the task's tolerance."""
     task = parse_task(json.loads(WELD.read_text()))
     targets = resolve_task(task)[0]
-    urdf = package / "urdf" / "weld_arm.urdf"
-    model = pin.buildModelFromUrdf(str(urdf))
-    data = model.createData()
-    robot = yourdfpy.URDF.load(str(urdf))
-    with (package / "trajectory.csv").open() as f:
-        rows = list(csv.DictReader(f))
+    model, data = _urdf_model(package)
+    robot = yourdfpy.URDF.load(str(package / "urdf" / "weld_seam_arm.urdf"))
+    rows = _rows(package)
     assert len(rows) == len(targets)
-    tool = model.getFrameId("tool0")
+    tcp = model.getFrameId("tcp")
     for row, target in zip(rows, targets.tool_in_world, strict=True):
-        q = np.array([float(row[f"joint_{k + 1}"]) for k in range(model.nq)])
+        q = _q(row, model.nq)
         assert np.all(q >= model.lowerPositionLimit) and np.all(q <= model.upperPositionLimit)
         pin.framesForwardKinematics(model, data, q)
-        placed = data.oMf[tool].homogeneous
+        placed = data.oMf[tcp].homogeneous
         robot.update_cfg(q)
-        np.testing.assert_allclose(robot.get_transform("tool0", "world"), placed, atol=1e-9)
+        np.testing.assert_allclose(robot.get_transform("tcp", "world"), placed, atol=1e-9)
         assert np.linalg.norm(placed[:3, 3] - target[:3, 3]) <= task.tolerance.position
         z_angle = np.arccos(np.clip(placed[:3, 2] @ target[:3, 2], -1, 1))  # free axis z
         assert z_angle <= task.tolerance.orientation
 
 
-def test_design_json_has_a_bill_of_materials(package: Path, hebi: Catalog) -> None:
-    """The bill of materials counts every part of the design and prices it."""
-    doc = json.loads((package / "design.json").read_text())
-    assert sum(r["count"] for r in doc["bill_of_materials"]) == len(doc["parts"])
-    assert doc["total_price"] == pytest.approx(
-        sum(hebi.part(p["part"]).price for p in doc["parts"])
+def test_flange_and_tool0_follow_rep_199(package: Path) -> None:
+    """flange and tool0 share their origin; tool0's z is flange's x; tcp hangs off tool0."""
+    model, data = _urdf_model(package)
+    q = _q(_rows(package)[3], model.nq)
+    pin.framesForwardKinematics(model, data, q)
+    flange = data.oMf[model.getFrameId("flange")]
+    tool0 = data.oMf[model.getFrameId("tool0")]
+    np.testing.assert_allclose(flange.translation, tool0.translation, atol=1e-12)
+    np.testing.assert_allclose(tool0.rotation[:, 2], flange.rotation[:, 0], atol=1e-12)
+    tcp = data.oMf[model.getFrameId("tcp")]
+    assert np.linalg.norm(tcp.translation - tool0.translation) == pytest.approx(
+        np.hypot(0.06 * np.sin(np.radians(22.5)), 0.15 + 0.06 * np.cos(np.radians(22.5)))
     )
+
+
+@pytest.mark.parametrize("example", EXAMPLES)
+def test_check_urdf_accepts_the_urdf(packages: dict[str, Path], example: str) -> None:
+    """urdfdom's check_urdf parses every example's URDF and finds its 6 named frames."""
+    package = packages[example]
+    done = subprocess.run(
+        ["check_urdf", str(package / "urdf" / f"{package.name}.urdf")],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=False,
+    )
+    assert done.returncode == 0, done.stdout + done.stderr
+    for link in ("base_link", "base", "flange", "tool0", "end_effector", "tcp"):
+        assert re.search(rf"child\(\d+\):\s+{link}\b", done.stdout), link
+
+
+@pytest.mark.parametrize("example", EXAMPLES)
+def test_mujoco_opens_the_mjcf_and_agrees_with_the_urdf(
+    packages: dict[str, Path], example: str
+) -> None:
+    """MuJoCo loads mjcf/ unmodified; its tcp site at every trajectory.csv row equals the
+    URDF's tcp (1e-6 m); no contact at those rows; one motor per joint at peak torque."""
+    package = packages[example]
+    mj = mujoco.MjModel.from_xml_path(str(package / "mjcf" / f"{package.name}.xml"))
+    md = mujoco.MjData(mj)
+    model, data = _urdf_model(package)
+    assert mj.nu == mj.njnt == model.nq
+    np.testing.assert_allclose(mj.actuator_ctrlrange[:, 1], model.effortLimit, rtol=1e-12)
+    site = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_SITE, "tcp")
+    tcp = model.getFrameId("tcp")
+    for row in _rows(package):
+        q = _q(row, model.nq)
+        md.qpos[:] = q
+        mujoco.mj_forward(mj, md)
+        pin.framesForwardKinematics(model, data, q)
+        np.testing.assert_allclose(md.site_xpos[site], data.oMf[tcp].translation, atol=1e-6)
+        assert [c.dist for c in md.contact[: md.ncon] if c.dist < 0] == []
+
+
+def test_mujoco_finds_the_contacts_the_evaluator_finds(
+    packages: dict[str, Path], hebi: Catalog
+) -> None:
+    """At 100 random joint values of the window-seal arm, MuJoCo reports a contact
+    exactly when coal does (arm against itself, the table and the frame mesh)."""
+    package = packages["window-seal"]
+    design = Design.from_json(json.loads((package / "design.json").read_text())["design"], hebi)
+    arm = build_arm(
+        list(zip(design.parts(hebi), design.chain, strict=True)),
+        prepare(_task("window-seal"), hebi).context,
+    )
+    mj = mujoco.MjModel.from_xml_path(str(package / "mjcf" / f"{package.name}.xml"))
+    md = mujoco.MjData(mj)
+    rng = np.random.default_rng(5)
+    coal_says, mujoco_says = [], []
+    for _ in range(100):
+        q = rng.uniform(-np.pi, np.pi, arm.nq)
+        md.qpos[:] = q
+        mujoco.mj_forward(mj, md)
+        coal_says.append(bool(colliding_pairs(arm, q)))
+        mujoco_says.append(any(c.dist < 0 for c in md.contact[: md.ncon]))
+    assert mujoco_says == coal_says
+    assert 10 < sum(coal_says) < 90  # both kinds of configuration were tried
+
+
+def test_a_non_convex_mesh_becomes_a_prism_per_triangle() -> None:
+    """A box mesh stays one convex piece; the window frame (4 boxes, 48 triangles) does not."""
+    assert len(convex_pieces(box_triangles((0.1, 0.2, 0.3)))) == 1
+    frame = json.loads((ROOT / "examples" / "window-seal.json").read_text())["obstacles"][0]
+    import base64
+
+    triangles = parse_stl(base64.b64decode(frame["mesh"]["stl_base64"]))
+    pieces = convex_pieces(triangles)
+    assert len(pieces) == 48 and all(p.shape == (6, 3) for p in pieces)
+
+
+@pytest.mark.parametrize("example", EXAMPLES)
+def test_hebis_sdk_opens_the_hrdf_and_agrees_with_the_urdf(
+    packages: dict[str, Path], example: str
+) -> None:
+    """hebi-py loads hrdf/ unmodified; at every trajectory.csv row its end-effector frame
+    is the URDF's tcp and its last actuator's output the URDF's tool0 (1e-6 m)."""
+    package = packages[example]
+    model, data = _urdf_model(package)
+    rows = [_q(row, model.nq).tolist() for row in _rows(package)]
+    hrdf = (package / "hrdf" / f"{package.name}.hrdf").read_text()
+    result = run_hebi([{"hrdf": hrdf, "q": rows}])["models"][0]
+    assert result["error"] is None and result["dof"] == model.nq
+    tcp, tool0 = model.getFrameId("tcp"), model.getFrameId("tool0")
+    for q, frames in zip(rows, result["frames"], strict=True):
+        pin.framesForwardKinematics(model, data, np.array(q))
+        np.testing.assert_allclose(frames["EndEffector"][0], data.oMf[tcp].homogeneous, atol=1e-6)
+        np.testing.assert_allclose(
+            np.asarray(frames["output"][-2])[:3, 3], data.oMf[tool0].translation, atol=1e-6
+        )
+
+
+def test_a_design_with_a_non_hebi_part_has_no_hrdf_and_says_why(
+    tiny: Catalog, tmp_path: Path
+) -> None:
+    """A tiny-catalog arm's package has no hrdf/ and its README names the part."""
+    design = Design.of(["tbase", "J1", "rod-200", "J1", "tip"])
+    qs = smooth_motion(np.array([0.2, 0.4]), np.array([0.3, 0.2]), 6)
+    task = parse_task(task_json("tip", fk_frames(design, tiny, qs), name="tiny-arm"))
+    evaluation = evaluate(design, prepare(task, tiny))
+    package = write_package(tmp_path / "pkg", design, tiny, task, evaluation)
+    assert not (package / "hrdf").exists()
+    assert (
+        "There is no HRDF: part 1 ('J1') is not a HEBI part" in (package / "README.md").read_text()
+    )
+
+
+@pytest.mark.parametrize("example", EXAMPLES)
+def test_the_ros_package_is_valid(packages: dict[str, Path], example: str) -> None:
+    """catkin_pkg parses and validates package.xml (format 3, ament_cmake); CMakeLists
+    installs exactly the package's folders; the launch file compiles."""
+    package = packages[example]
+    manifest = parse_package(str(package))
+    manifest.validate()
+    assert (manifest.package_format, manifest.get_build_type()) == (3, "ament_cmake")
+    assert ROS_NAME.match(manifest.name) and manifest.name == package.name
+    cmake = (package / "CMakeLists.txt").read_text()
+    installed = re.search(r"install\(DIRECTORY ([^\n]+)", cmake)
+    assert installed is not None
+    folders = sorted(p.name for p in package.iterdir() if p.is_dir())
+    assert sorted(installed.group(1).split()) == folders
+    py_compile.compile(str(package / "launch" / "display.launch.py"), doraise=True)
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [("1-Arm Test", "arm_1_arm_test"), ("Weld--Seam", "weld_seam"), ("---", "arm")],
+)
+def test_package_names_are_valid_for_ros(text: str, expected: str) -> None:
+    """A task name becomes a REP-144 package name: lower case, a letter first, single _."""
+    assert ros_package_name(text) == expected and ROS_NAME.match(expected)
 
 
 def test_the_zip_holds_the_package_folder(package: Path, tmp_path: Path) -> None:
     """zip_package puts the package folder at the top of the archive."""
     archive = zip_package(package, tmp_path / "arm.zip")
     names = zipfile.ZipFile(archive).namelist()
-    assert "weld_arm/urdf/weld_arm.urdf" in names and "weld_arm/trajectory.csv" in names
+    assert "weld_seam_arm/urdf/weld_seam_arm.urdf" in names
+    assert "weld_seam_arm/trajectory.csv" in names
 
 
-def test_armsynth_design_writes_the_package_and_exits_0(tmp_path: Path) -> None:
-    """armsynth design on the arc example: exit 0, one-line design, package on disk."""
+def test_armsynth_design_refuses_a_non_empty_out_without_force(tmp_path: Path) -> None:
+    """--out naming a non-empty directory: exit 2 and nothing touched; --force replaces it."""
+    (tmp_path / "keep.txt").write_text("mine")
+    command = [
+        sys.executable,
+        "-m",
+        "service.cli",
+        "design",
+        str(ROOT / "examples" / "arc-1dof.json"),
+        "--out",
+        str(tmp_path),
+        "--time-limit",
+        "30",
+    ]
+    refused = subprocess.run(
+        command, capture_output=True, text=True, cwd=ROOT, timeout=120, check=False
+    )
+    assert refused.returncode == 2 and "--out" in refused.stderr
+    assert [p.name for p in tmp_path.iterdir()] == ["keep.txt"]
+    forced = subprocess.run(
+        [*command, "--force"], capture_output=True, text=True, cwd=ROOT, timeout=120, check=False
+    )
+    assert forced.returncode == 0, forced.stderr
+    assert not (tmp_path / "keep.txt").exists() and (tmp_path / "package.xml").is_file()
+
+
+def test_armsynth_design_writes_the_package_at_out_and_exits_0(tmp_path: Path) -> None:
+    """armsynth design on the arc example: exit 0, one-line design, package at --out."""
     result = subprocess.run(
         [
             sys.executable,
@@ -118,7 +347,7 @@ def test_armsynth_design_writes_the_package_and_exits_0(tmp_path: Path) -> None:
     )
     assert result.returncode == 0, result.stderr
     assert "base-plate > X5-1 > welding-torch" in result.stdout
-    assert (tmp_path / "arc_1dof_arm" / "urdf" / "arc_1dof_arm.urdf").is_file()
+    assert (tmp_path / "urdf" / "arc_1dof_arm.urdf").is_file()
 
 
 def test_armsynth_design_exits_2_on_a_bad_epsilon(tmp_path: Path) -> None:
@@ -148,7 +377,7 @@ def test_armsynth_design_exits_1_when_no_design_is_found(tmp_path: Path) -> None
             "design",
             str(path),
             "--out",
-            str(tmp_path),
+            str(tmp_path / "far"),
             "--time-limit",
             "20",
         ],

@@ -11,7 +11,7 @@ import yourdfpy
 
 from core.catalog import Catalog
 from core.design import Design
-from core.kinematics import ArmContext, build_arm, tool_pose
+from core.kinematics import ArmContext, build_arm, tcp_pose
 from core.transforms import Pose
 from core.urdf import write_urdf
 from tests.helpers import KITS, kit
@@ -40,7 +40,7 @@ def _designs(hebi: Catalog) -> list[Design]:
 def test_pinocchio_and_yourdfpy_put_tool0_where_the_internal_model_does(
     index: int, hebi: Catalog, tmp_path: Path
 ) -> None:
-    """At random joint values, tool0 of both loaded URDFs equals the internal model (1e-9)."""
+    """At random joint values, tcp of both loaded URDFs equals the internal model (1e-9)."""
     design = _designs(hebi)[index]
     path = write_urdf(design, hebi, tmp_path / "arm_pkg", "arm", BASE.matrix())
     internal = build_arm(
@@ -55,24 +55,26 @@ def test_pinocchio_and_yourdfpy_put_tool0_where_the_internal_model_does(
     for _ in range(10):
         q = rng.uniform(-np.pi, np.pi, internal.nq)
         pin.framesForwardKinematics(model, data, q)
-        expected = tool_pose(internal, q)
+        expected = tcp_pose(internal, q)
         np.testing.assert_allclose(
-            data.oMf[model.getFrameId("tool0")].homogeneous, expected, atol=1e-9
+            data.oMf[model.getFrameId("tcp")].homogeneous, expected, atol=1e-9
         )
         loaded.update_cfg(q)
-        np.testing.assert_allclose(loaded.get_transform("tool0", "world"), expected, atol=1e-9)
+        np.testing.assert_allclose(loaded.get_transform("tcp", "world"), expected, atol=1e-9)
 
 
 def test_urdf_uses_ros_industrial_names_and_ratings(hebi: Catalog, tmp_path: Path) -> None:
-    """Links base_link/flange/tool0, joints joint_1..n with effort = peak torque."""
+    """Links base_link, base, flange, tool0, end_effector, tcp; joints joint_1..n, effort =
+    peak torque."""
     path = write_urdf(kit("A-2085-03", hebi), hebi, tmp_path / "kit", "kit")
     loaded = yourdfpy.URDF.load(str(path))
-    assert {"base_link", "flange", "tool0"} <= set(loaded.link_map)
+    frames = {"base_link", "base", "flange", "tool0", "end_effector", "tcp"}
+    assert frames <= set(loaded.link_map)
     assert loaded.actuated_joint_names == ["joint_1", "joint_2", "joint_3"]
     efforts = [loaded.joint_map[j].limit.effort for j in loaded.actuated_joint_names]
     speeds = [loaded.joint_map[j].limit.velocity for j in loaded.actuated_joint_names]
     assert efforts == [7.0, 13.0, 7.0]
-    assert speeds == [3.351, 1.466, 3.351]
+    assert speeds == pytest.approx([32 * np.pi / 30, 14 * np.pi / 30, 32 * np.pi / 30], abs=1e-12)
 
 
 def test_urdf_inertia_equals_the_internal_model(hebi: Catalog, tmp_path: Path) -> None:
@@ -101,4 +103,4 @@ def test_mesh_geometry_loads_in_both(hebi: Catalog, tmp_path: Path) -> None:
     loaded = yourdfpy.URDF.load(
         str(path), build_collision_scene_graph=True, load_collision_meshes=True
     )
-    assert "flange_visual_1" in loaded.scene.geometry
+    assert "end_effector_visual_1" in loaded.scene.geometry

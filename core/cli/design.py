@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import shutil
 import sys
 from pathlib import Path
 
@@ -57,6 +58,10 @@ def cmd_design(args: argparse.Namespace) -> int:
         options = SearchOptions(epsilon=args.epsilon, time_limit_s=args.time_limit, seed=args.seed)
     except ValueError as exc:
         raise BadInput(str(exc)) from None
+    out = Path(args.out) if args.out else Path(package_name(task))
+    in_use = out.exists() and (not out.is_dir() or any(out.iterdir()))
+    if in_use and not args.force:
+        raise BadInput(f"--out: {out} exists and is not empty (--force writes over it)")
     prepared = prepare(task, catalog)
     bar = ProgressBar(args.time_limit)
     try:
@@ -69,7 +74,10 @@ def cmd_design(args: argparse.Namespace) -> int:
         print(result.message)
         return EXIT_FAILED
     assert result.evaluation is not None
-    out = Path(args.out) / package_name(task)
+    if out.is_dir():
+        shutil.rmtree(out)
+    elif out.exists():
+        out.unlink()
     write_package(out, result.design, catalog, task, result.evaluation, result.summary())
     print(f"design   {result.design.one_line(catalog)}")
     print(f"cost     {result.cost:g} ({_objective(task.objective)})")
@@ -93,7 +101,14 @@ def add_design_command(commands: argparse._SubParsersAction[argparse.ArgumentPar
     d = commands.add_parser("design", help="search for the cheapest arm that does a task")
     d.add_argument("task", help="task JSON file")
     d.add_argument("--catalog", default="hebi-x", help="catalog name or directory")
-    d.add_argument("--out", default="out", help="directory for the package (default: out)")
+    d.add_argument(
+        "--out",
+        default=None,
+        help="the package directory, written exactly there (default: ./<task>_arm)",
+    )
+    d.add_argument(
+        "--force", action="store_true", help="replace --out when it exists and is not empty"
+    )
     d.add_argument(
         "--epsilon",
         type=float,

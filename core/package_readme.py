@@ -1,0 +1,92 @@
+"""The ``README.md`` of a package: what the arm is, every file it holds, how to load it."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from core.evaluation import Evaluation
+
+
+def _describe(path: str, name: str, dof: int) -> str:
+    """What one file of the package is."""
+    fixed = {
+        "package.xml": "the ROS 2 package manifest (format 3, ament_cmake)",
+        "CMakeLists.txt": "installs the package's folders into its share directory",
+        "README.md": "this file",
+        "design.json": "parts in order, connections, bill of materials, cost",
+        "report.json": "the evaluation (per-frame errors, clearances, torques) and the "
+        "search's figures",
+        "trajectory.csv": "joint values (rad) that put `tcp` on the task's frames: columns "
+        f"`trajectory, frame, t, joint_1..joint_{dof}`, one row a frame",
+        f"urdf/{name}.urdf": "the arm: links `world` (the task's frame), `base_link`, "
+        f"`base`, joints `joint_1`..`joint_{dof}`, `flange` (x out), `tool0` (z out), "
+        "`end_effector`, `tcp` (the tool point)",
+        f"mjcf/{name}.xml": "the arm, its obstacles and the task frames for MuJoCo "
+        "(`mujoco.MjModel.from_xml_path`): motor actuators limited at the peak torque, "
+        "sites `tool0`, `tcp` and `target_<trajectory>_<k>`",
+        f"hrdf/{name}.hrdf": "the arm for HEBI's SDK and Arm API "
+        "(`hebi.robot_model.import_from_hrdf`); its end-effector frame is `tcp`",
+        "launch/display.launch.py": f"`ros2 launch {name} display.launch.py`: the arm in RViz "
+        "with joint sliders",
+        "rviz/display.rviz": "the RViz configuration the launch file opens",
+    }
+    if path in fixed:
+        return fixed[path]
+    if path.startswith("meshes/"):
+        return "a mesh the URDF uses (`package://" + name + "/" + path + "`)"
+    return "a file of the package"
+
+
+def readme(
+    name: str,
+    doc: dict[str, Any],
+    evaluation: Evaluation,
+    files: list[str],
+    why_no_hrdf: str | None,
+) -> str:
+    """The README text; ``files`` are the package's files (relative, POSIX)."""
+    dof = doc["dof"]
+    urdf = f"urdf/{name}.urdf"
+    verdict = "does the task" if evaluation.ok else "does NOT do the task: see report.json"
+    listed = "\n".join(f"- `{f}`: {_describe(f, name, dof)}" for f in files)
+    bom = "\n".join(
+        f"| {r['part']} | {r['count']} | {r['unit_price']:g} | {r['price']:g} |"
+        for r in doc["bill_of_materials"]
+    )
+    hrdf_note = (
+        f"\nThere is no HRDF: {why_no_hrdf}. HEBI's SDK describes HEBI parts only.\n"
+        if why_no_hrdf
+        else ""
+    )
+    return f"""# {name}
+
+An arm designed by armsynth for task `{doc["name"]}`: {dof} joints, {verdict}.
+
+    {doc["one_line"]}
+
+## Files
+
+{listed}
+{hrdf_note}
+## Loading
+
+Pinocchio (the folder that holds this package's folder, named `{name}`, resolves
+`package://{name}/...`; or set ROS_PACKAGE_PATH):
+
+    import pinocchio as pin
+    model = pin.buildModelFromUrdf("{name}/{urdf}")
+    geometry = pin.buildGeomFromUrdf(model, "{name}/{urdf}", pin.COLLISION,
+                                     package_dirs=["."])
+
+yourdfpy: `yourdfpy.URDF.load("{name}/{urdf}")`. MuJoCo:
+`mujoco.MjModel.from_xml_path("{name}/mjcf/{name}.xml")`. ROS 2: put the package in a
+workspace's `src/`, `colcon build`, then `ros2 launch {name} display.launch.py`.
+
+## Bill of materials ({doc["currency"]}, placeholder prices)
+
+| part | count | unit price | price |
+|---|---|---|---|
+{bom}
+
+Total: {doc["total_price"]:g} {doc["currency"]}.
+"""
