@@ -52,7 +52,8 @@ class Reason:
 
 @dataclass(frozen=True, slots=True)
 class FrameResult:
-    """One target frame: joint values (rad), errors (m, rad), contacts and clearances (m).
+    """One target frame: joint values (rad), the errors (m, rad) of the arm's ``tcp`` (its
+    tool point) against the frame, contacts and clearances (m).
 
     ``collisions``: obstacle names hit, and ``self:<part>/<part>`` for self-contacts.
     ``clearance_m``: least distance to each obstacle and to the arm itself (key
@@ -135,7 +136,8 @@ class Evaluation:
     """The verdict on one design for one task, and everything behind it.
 
     ``ik_error``: mean over evaluated frames of position error (m) plus weighted
-    orientation error (0.1 m/rad by default): the search's measure of progress.
+    orientation error (0.1 m/rad by default): the search's measure of progress. Errors
+    are those of the ``tcp`` frame (the tool point) against the task's frames.
     """
 
     ok: bool
@@ -153,6 +155,7 @@ class Evaluation:
         return {
             "ok": self.ok,
             "design": self.design,
+            "matched_frame": "tcp",
             "reasons": [r.to_json() for r in self.reasons],
             "ik_error": _num(self.ik_error),
             "frames_reached": self.frames_reached,

@@ -118,16 +118,25 @@ def test_text_files_end_lines_with_lf_only(package: Path) -> None:
     assert [p.name for p in texts if b"\r" in p.read_bytes()] == []
 
 
-def test_following_the_csv_puts_tcp_on_the_task_frames(package: Path) -> None:
-    """Pinocchio and yourdfpy, fed trajectory.csv, put tcp within the task's tolerance."""
-    task = parse_task(json.loads(WELD.read_text()))
-    targets = resolve_task(task)[0]
+@pytest.mark.parametrize("example", EXAMPLES)
+def test_following_the_csv_puts_tcp_on_the_task_frames(
+    packages: dict[str, Path], example: str
+) -> None:
+    """Pinocchio (with its meshes) and yourdfpy open every example's URDF unmodified and,
+    fed trajectory.csv, put tcp on the task's frames within its tolerance."""
+    package = packages[example]
+    task = _task(example)
+    targets = [f for t in resolve_task(task) for f in t.tool_in_world]
+    urdf = str(package / "urdf" / f"{package.name}.urdf")
     model, data = _urdf_model(package)
-    robot = yourdfpy.URDF.load(str(package / "urdf" / "weld_seam_arm.urdf"))
+    geometry = pin.buildGeomFromUrdf(model, urdf, pin.COLLISION, package_dirs=[str(package.parent)])
+    assert geometry.ngeoms > 0
+    robot = yourdfpy.URDF.load(urdf)
     rows = _rows(package)
     assert len(rows) == len(targets)
     tcp = model.getFrameId("tcp")
-    for row, target in zip(rows, targets.tool_in_world, strict=True):
+    axis = {"x": 0, "y": 1, "z": 2}.get(task.tolerance.free_axis or "")
+    for row, target in zip(rows, targets, strict=True):
         q = _q(row, model.nq)
         assert np.all(q >= model.lowerPositionLimit) and np.all(q <= model.upperPositionLimit)
         pin.framesForwardKinematics(model, data, q)
@@ -135,8 +144,11 @@ def test_following_the_csv_puts_tcp_on_the_task_frames(package: Path) -> None:
         robot.update_cfg(q)
         np.testing.assert_allclose(robot.get_transform("tcp", "world"), placed, atol=1e-9)
         assert np.linalg.norm(placed[:3, 3] - target[:3, 3]) <= task.tolerance.position
-        z_angle = np.arccos(np.clip(placed[:3, 2] @ target[:3, 2], -1, 1))  # free axis z
-        assert z_angle <= task.tolerance.orientation
+        if axis is None:
+            angle = np.linalg.norm(pin.log3(target[:3, :3].T @ placed[:3, :3]))
+        else:
+            angle = np.arccos(np.clip(placed[:3, axis] @ target[:3, axis], -1, 1))
+        assert angle <= task.tolerance.orientation
 
 
 def test_flange_and_tool0_follow_rep_199(package: Path) -> None:
@@ -299,67 +311,49 @@ def test_the_zip_holds_the_package_folder(package: Path, tmp_path: Path) -> None
     assert "weld_seam_arm/trajectory.csv" in names
 
 
-def test_armsynth_design_refuses_a_non_empty_out_without_force(tmp_path: Path) -> None:
-    """--out naming a non-empty directory: exit 2 and nothing touched; --force replaces it."""
-    (tmp_path / "keep.txt").write_text("mine")
-    command = [
-        sys.executable,
-        "-m",
-        "service.cli",
-        "design",
-        str(ROOT / "examples" / "arc-1dof.json"),
-        "--out",
-        str(tmp_path),
-        "--time-limit",
-        "30",
-    ]
-    refused = subprocess.run(
-        command, capture_output=True, text=True, cwd=ROOT, timeout=120, check=False
-    )
-    assert refused.returncode == 2 and "--out" in refused.stderr
-    assert [p.name for p in tmp_path.iterdir()] == ["keep.txt"]
-    forced = subprocess.run(
-        [*command, "--force"], capture_output=True, text=True, cwd=ROOT, timeout=120, check=False
-    )
-    assert forced.returncode == 0, forced.stderr
-    assert not (tmp_path / "keep.txt").exists() and (tmp_path / "package.xml").is_file()
-
-
-def test_armsynth_design_writes_the_package_at_out_and_exits_0(tmp_path: Path) -> None:
-    """armsynth design on the arc example: exit 0, one-line design, package at --out."""
-    result = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "service.cli",
-            "design",
-            str(ROOT / "examples" / "arc-1dof.json"),
-            "--out",
-            str(tmp_path),
-            "--time-limit",
-            "30",
-        ],
+def _armsynth(*args: str) -> subprocess.CompletedProcess[str]:
+    """Run the armsynth command line from the checkout."""
+    return subprocess.run(
+        [sys.executable, "-m", "service.cli", *args],
         capture_output=True,
         text=True,
         cwd=ROOT,
         timeout=120,
         check=False,
     )
+
+
+ARC = str(ROOT / "examples" / "arc-1dof.json")
+
+
+def test_the_report_says_the_tcp_is_matched(package: Path) -> None:
+    """report.json says which frame the errors are of: tcp."""
+    report = json.loads((package / "report.json").read_text())
+    assert report["evaluation"]["matched_frame"] == "tcp"
+
+
+def test_armsynth_design_refuses_a_non_empty_out_without_force(tmp_path: Path) -> None:
+    """--out naming a non-empty directory: exit 2 and nothing touched; --force replaces it."""
+    (tmp_path / "keep.txt").write_text("mine")
+    refused = _armsynth("design", ARC, "--out", str(tmp_path), "--time-limit", "30")
+    assert refused.returncode == 2 and "--out" in refused.stderr
+    assert [p.name for p in tmp_path.iterdir()] == ["keep.txt"]
+    forced = _armsynth("design", ARC, "--out", str(tmp_path), "--time-limit", "30", "--force")
+    assert forced.returncode == 0, forced.stderr
+    assert not (tmp_path / "keep.txt").exists() and (tmp_path / "package.xml").is_file()
+
+
+def test_armsynth_design_writes_the_package_at_out_and_exits_0(tmp_path: Path) -> None:
+    """armsynth design on the arc example: exit 0, one-line design, package at --out."""
+    result = _armsynth("design", ARC, "--out", str(tmp_path), "--time-limit", "30")
     assert result.returncode == 0, result.stderr
     assert "base-plate > X5-1 > welding-torch" in result.stdout
     assert (tmp_path / "urdf" / "arc_1dof_arm.urdf").is_file()
 
 
-def test_armsynth_design_exits_2_on_a_bad_epsilon(tmp_path: Path) -> None:
+def test_armsynth_design_exits_2_on_a_bad_epsilon() -> None:
     """A negative epsilon is a bad input, said plainly."""
-    result = subprocess.run(
-        [sys.executable, "-m", "service.cli", "design", str(WELD), "--epsilon", "-1"],
-        capture_output=True,
-        text=True,
-        cwd=ROOT,
-        timeout=60,
-        check=False,
-    )
+    result = _armsynth("design", str(WELD), "--epsilon", "-1")
     assert result.returncode == 2 and "epsilon" in result.stderr
 
 
@@ -369,23 +363,6 @@ def test_armsynth_design_exits_1_when_no_design_is_found(tmp_path: Path) -> None
     task["trajectories"][0]["frames"][4] = {"xyz": [10.0, 0.0, 0.3]}
     path = tmp_path / "far.json"
     path.write_text(json.dumps(task))
-    result = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "service.cli",
-            "design",
-            str(path),
-            "--out",
-            str(tmp_path / "far"),
-            "--time-limit",
-            "20",
-        ],
-        capture_output=True,
-        text=True,
-        cwd=ROOT,
-        timeout=120,
-        check=False,
-    )
+    result = _armsynth("design", str(path), "--out", str(tmp_path / "far"), "--time-limit", "20")
     assert result.returncode == 1
     assert "frames 4 of 'boss-weld' are beyond the reach" in result.stdout

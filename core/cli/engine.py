@@ -49,7 +49,7 @@ def cmd_catalog_show(args: argparse.Namespace) -> int:
             )
         elif p.tool_pose is not None:
             x, y, z = p.tool_pose.xyz_m
-            notes = f"tool point at ({x:.3f}, {y:.3f}, {z:.3f}) m"
+            notes = f"tcp (tool point) at ({x:.3f}, {y:.3f}, {z:.3f}) m"
         elif p.label != p.id:
             notes = p.label
         print(f"{p.id:24s} {p.kind:13s} {p.inertial.mass_kg:8.3f} {p.price:9.2f}  {notes}")
