@@ -226,5 +226,7 @@ def design_to_mjcf(design: Design, catalog: Catalog, prepared: PreparedTask, nam
             "motor",
             {"name": f"joint_{j}", "joint": f"joint_{j}", "ctrlrange": peak, "forcerange": peak},
         )
+    if not len(writer.asset):
+        root.remove(writer.asset)
     ET.indent(root)
     return ET.tostring(root, encoding="unicode") + "\n"

@@ -45,6 +45,7 @@ COLORS = {
 # REP-199: tool0 = flange · TOOL0_IN_FLANGE turns flange's x (out of the arm) into z
 TOOL0_IN_FLANGE = np.eye(4)
 TOOL0_IN_FLANGE[:3, :3] = rot_z(np.pi / 2) @ rot_x(np.pi / 2)
+TOOL0_IN_FLANGE.flags.writeable = False
 
 
 def safe_name(text: str) -> str:
