@@ -8,6 +8,7 @@ orientations (deg, so that they compare exactly).
 
 from __future__ import annotations
 
+import itertools
 import os
 from typing import Literal
 
@@ -91,11 +92,19 @@ class ActuatorFields(Strict):
     continuous_torque_nm: Positive
     max_speed_rad_s: Positive
     position_limits_rad: tuple[Finite, Finite] | None = None
+    torque_speed_nm: tuple[tuple[NonNegative, NonNegative], ...] = Field(
+        default=(),
+        description="a published torque-speed curve: (speed rad/s, torque N·m) points, "
+        "speeds increasing; without one, peak torque falls linearly to 0 at max speed",
+    )
 
     @model_validator(mode="after")
     def _ordered(self) -> ActuatorFields:
         if self.continuous_torque_nm > self.peak_torque_nm:
             raise ValueError("continuous_torque_nm exceeds peak_torque_nm")
+        speeds = [p[0] for p in self.torque_speed_nm]
+        if any(b <= a for a, b in itertools.pairwise(speeds)):
+            raise ValueError("torque_speed_nm speeds must increase")
         lim = self.position_limits_rad
         if lim is not None and not lim[0] < lim[1]:
             raise ValueError("position_limits_rad must be [lower, upper] with lower < upper")
@@ -188,6 +197,7 @@ def to_part(spec: PartSpec, directory: str) -> Part:
             a.continuous_torque_nm,
             a.max_speed_rad_s,
             a.position_limits_rad,
+            tuple((float(w), float(t)) for w, t in a.torque_speed_nm),
         )
     return Part(
         id=spec.id,

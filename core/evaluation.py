@@ -20,6 +20,10 @@ class ReasonCode(StrEnum):
     DISCONTINUITY = "discontinuity"
     OVER_SPEED = "over_speed"
     OVER_TORQUE = "over_torque"
+    OVER_ENVELOPE = "over_envelope"
+    OVER_RMS = "over_rms"
+    TOO_SLOW = "too_slow"
+    TRACKING = "tracking"
 
 
 @dataclass(frozen=True, slots=True)
@@ -150,6 +154,7 @@ class Evaluation:
     design: str = ""
     frames_evaluated: int = 0
     stats: dict[str, float] = field(default_factory=dict)
+    motion: Any = None  # core.dynamics.MotionResult, when the dynamic checks ran
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -163,6 +168,7 @@ class Evaluation:
             "frames_evaluated": self.frames_evaluated,
             "loads": [ld.to_json() for ld in self.loads],
             "trajectories": [t.to_json() for t in self.trajectories],
+            "motion": None if self.motion is None else self.motion.to_json(),
         }
 
 

@@ -21,6 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from core.design import Design
+from core.dynamics import DynamicsOptions, check_motion
 from core.evaluation import (
     Evaluation,
     FrameResult,
@@ -61,6 +62,7 @@ class EvaluatorOptions:
     frame_stride: int = 1
     stop_at_first_failure: bool = False
     distinct_solution_rad: float = 0.2
+    dynamics: DynamicsOptions | None = field(default_factory=DynamicsOptions)
 
 
 def _wrap(q: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -296,6 +298,11 @@ def evaluate(
                     joint=load.joint,
                 )
             )
+    motion = None
+    if options.dynamics is not None and complete and not reasons:
+        paths = [np.array([f.q_rad for f in t.frames]).reshape(-1, arm.nq) for t in trajectories]
+        motion = check_motion(design, prepared, paths, options.dynamics)
+        reasons.extend(motion.reasons)
     finished = time.perf_counter()
     return Evaluation(
         ok=not reasons,
@@ -312,4 +319,5 @@ def evaluate(
             "solve_s": finished - built,
             "ik_iterations": float(run.iterations),
         },
+        motion=motion,
     )

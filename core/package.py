@@ -28,6 +28,7 @@ from core.design import Design
 from core.evaluation import Evaluation
 from core.hrdf import design_to_hrdf, hrdf_problem
 from core.mjcf import design_to_mjcf
+from core.motion_files import write_motion_csv, write_plots
 from core.package_readme import readme
 from core.prepared import prepare
 from core.ros import (
@@ -94,17 +95,35 @@ def design_document(design: Design, catalog: Catalog, task: Task) -> dict[str, A
     }
 
 
-def joint_table(evaluation: Evaluation) -> list[list[Any]]:
-    """Rows of ``trajectory.csv``; each trajectory's joints are shifted by whole turns so
-    that they start within (-π, π] (the URDF's limits are ±2π)."""
-    rows: list[list[Any]] = []
+def turn_shifts(evaluation: Evaluation) -> list[np.ndarray]:
+    """Per trajectory, the whole turns (rad) subtracted from its joints so that they start
+    within (-π, π] (the URDF's limits are ±2π)."""
+    shifts = []
     for trajectory in evaluation.trajectories:
         qs = np.array([f.q_rad for f in trajectory.frames])
+        first = qs[0] if qs.size else np.zeros(0)
+        shifts.append(np.round(first / (2 * math.pi)) * 2 * math.pi)
+    return shifts
+
+
+def joint_table(evaluation: Evaluation) -> list[list[Any]]:
+    """Rows of ``trajectory.csv``, joints shifted by `turn_shifts`; ``t`` is the user's
+    time, else the frame's time in the timed motion, else empty."""
+    rows: list[list[Any]] = []
+    motion = evaluation.motion
+    for index, (trajectory, shift) in enumerate(
+        zip(evaluation.trajectories, turn_shifts(evaluation), strict=True)
+    ):
+        qs = np.array([f.q_rad for f in trajectory.frames])
         if qs.size:
-            turns = np.round(qs[0] / (2 * math.pi))
-            qs = qs - turns * 2 * math.pi
+            qs = qs - shift
         for k, frame in enumerate(qs):
-            t = trajectory.times_s[k] if trajectory.times_s is not None else ""
+            if trajectory.times_s is not None:
+                t: Any = trajectory.times_s[k]
+            elif motion is not None:
+                t = f"{float(motion.trajectories[index].frame_times_s[k]):.6f}"
+            else:
+                t = ""
             rows.append([trajectory.name, k, t, *[f"{v:.9f}" for v in frame]])
     return rows
 
@@ -137,6 +156,10 @@ def write_package(
         writer = csv.writer(f, lineterminator="\n")
         writer.writerow(["trajectory", "frame", "t", *[f"joint_{k + 1}" for k in range(nq)]])
         writer.writerows(joint_table(evaluation))
+    if evaluation.motion is not None and evaluation.motion.trajectories:
+        write_motion_csv(root / "motion.csv", evaluation.motion, turn_shifts(evaluation))
+        actuators = [p.actuator for p in design.parts(catalog) if p.actuator is not None]
+        write_plots(root / "plots", evaluation.motion, actuators, task.tolerance.position)
     (root / "mjcf").mkdir(exist_ok=True)
     mjcf = design_to_mjcf(design, catalog, prepare(task, catalog), name)
     (root / "mjcf" / f"{name}.xml").write_text(mjcf, encoding="utf-8")

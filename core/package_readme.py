@@ -17,7 +17,8 @@ def _describe(path: str, name: str, dof: int) -> str:
         "report.json": "the evaluation (per-frame errors, clearances, torques) and the "
         "search's figures",
         "trajectory.csv": "joint values (rad) that put `tcp` on the task's frames: columns "
-        f"`trajectory, frame, t, joint_1..joint_{dof}`, one row a frame",
+        f"`trajectory, frame, t, joint_1..joint_{dof}`, one row a frame; `t` is each frame's "
+        "time in the timed motion",
         f"urdf/{name}.urdf": "the arm: links `world` (the task's frame), `base_link`, "
         f"`base`, joints `joint_1`..`joint_{dof}`, `flange` (x out), `tool0` (z out), "
         "`end_effector`, `tcp` (the tool point)",
@@ -29,6 +30,10 @@ def _describe(path: str, name: str, dof: int) -> str:
         "launch/display.launch.py": f"`ros2 launch {name} display.launch.py`: the arm in RViz "
         "with joint sliders",
         "rviz/display.rviz": "the RViz configuration the launch file opens",
+        "motion.csv": "the timed motion on an even grid: `trajectory, t, joint_1..n` (rad), "
+        "`velocity_1..n` (rad/s), `acceleration_1..n` (rad/s²), `effort_1..n` (N·m)",
+        "plots/torque.png": "each joint's torque over time against its torque-speed envelope",
+        "plots/tcp_error.png": "the simulated run's tcp error at each frame against the tolerance",
     }
     if path in fixed:
         return fixed[path]
@@ -48,6 +53,15 @@ def readme(
     dof = doc["dof"]
     urdf = f"urdf/{name}.urdf"
     verdict = "does the task" if evaluation.ok else "does NOT do the task: see report.json"
+    motion = evaluation.motion
+    if motion is not None and motion.trajectories:
+        limiting = f", limited by joint_{motion.limiting_joint}" if motion.limiting_joint else ""
+        verdict += f" in a cycle of {motion.cycle_time_s:.2f} s{limiting}"
+        if motion.simulation is not None:
+            verdict += (
+                f"; in simulation the tcp stays within "
+                f"{motion.simulation.max_position_error_m * 1000:.2f} mm of the frames"
+            )
     listed = "\n".join(f"- `{f}`: {_describe(f, name, dof)}" for f in files)
     bom = "\n".join(
         f"| {r['part']} | {r['count']} | {r['unit_price']:g} | {r['price']:g} |"

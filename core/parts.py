@@ -11,6 +11,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from enum import StrEnum
 
+import numpy as np
+from numpy.typing import NDArray
+
 from core.transforms import IDENTITY, Pose
 
 
@@ -98,6 +101,10 @@ class ActuatorSpec:
 
     ``joint_pose``: joint frame in the part frame; the joint turns about its +z.
     Torques in N·m, speed in rad/s, limits in rad (``None``: continuous rotation).
+    ``max_speed_rad_s`` is the no-load speed. The torque-speed envelope: the torque the
+    actuator can give at a speed, from ``torque_speed_nm`` ((speed rad/s, torque N·m)
+    points, interpolated) when the catalog has a published curve, else the straight line
+    from the peak torque at stall to zero at the no-load speed.
     """
 
     joint_pose: Pose
@@ -105,6 +112,15 @@ class ActuatorSpec:
     continuous_torque_nm: float
     max_speed_rad_s: float
     position_limits_rad: tuple[float, float] | None = None
+    torque_speed_nm: tuple[tuple[float, float], ...] = ()
+
+    def available_torque_nm(self, speed_rad_s: float | NDArray[np.float64]) -> NDArray[np.float64]:
+        """The envelope: the torque (N·m) available at a joint speed (rad/s, either sign)."""
+        speed = np.abs(np.asarray(speed_rad_s, dtype=np.float64))
+        if self.torque_speed_nm:
+            points = np.array(self.torque_speed_nm)
+            return np.asarray(np.interp(speed, points[:, 0], points[:, 1], right=0.0))
+        return np.asarray(self.peak_torque_nm * np.clip(1.0 - speed / self.max_speed_rad_s, 0, 1))
 
 
 @dataclass(frozen=True, slots=True)

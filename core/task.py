@@ -31,6 +31,7 @@ MAX_TRAJECTORIES = 16
 MAX_FRAMES = 2000
 MAX_OBSTACLES = 64
 MAX_MESH_BASE64_CHARS = 4_000_000
+MAX_DURATION_S = 3600.0
 
 
 class FrameIn(PoseIn):
@@ -52,12 +53,30 @@ class TrajectoryIn(Strict):
         ),
     )
     frames: tuple[FrameIn, ...] = Field(min_length=1, max_length=MAX_FRAMES)
+    duration_s: Annotated[float, Field(gt=0, le=MAX_DURATION_S, allow_inf_nan=False)] | None = (
+        Field(default=None, description="the most time the trajectory may take (s)")
+    )
+    max_tcp_speed_m_s: Annotated[float, Field(gt=0, le=10, allow_inf_nan=False)] | None = Field(
+        default=None, description="the tool point's top speed along the path (m/s)"
+    )
+    max_tcp_acceleration_m_s2: Annotated[float, Field(gt=0, le=100, allow_inf_nan=False)] | None = (
+        Field(default=None, description="the tool point's top acceleration (m/s²)")
+    )
 
     @model_validator(mode="after")
     def _times(self) -> TrajectoryIn:
         timed = [f.t is not None for f in self.frames]
         if any(timed) and not all(timed):
             raise ValueError("give t on every frame or on none")
+        given = [self.duration_s is not None, self.max_tcp_speed_m_s is not None]
+        if all(timed) and any(given):
+            raise ValueError(
+                "frames with t are timed already: drop duration_s and max_tcp_speed_m_s"
+            )
+        if all(given):
+            raise ValueError("give duration_s or max_tcp_speed_m_s, not both")
+        if self.max_tcp_acceleration_m_s2 is not None and self.max_tcp_speed_m_s is None:
+            raise ValueError("max_tcp_acceleration_m_s2 goes with max_tcp_speed_m_s")
         if all(timed):
             times = [f.t for f in self.frames]
             for i in range(1, len(times)):
@@ -128,6 +147,9 @@ class Task(Strict):
     obstacles: tuple[ObstacleIn, ...] = Field(default=(), max_length=MAX_OBSTACLES)
     payload: PayloadIn = PayloadIn()
     objective: Objective = "count"
+    cycle_time_s: Annotated[float, Field(gt=0, le=MAX_DURATION_S, allow_inf_nan=False)] | None = (
+        Field(default=None, description="the most time all trajectories together may take (s)")
+    )
 
     @model_validator(mode="after")
     def _unique_names(self) -> Task:

@@ -96,6 +96,9 @@ def test_the_package_has_every_file(package: Path) -> None:
         "rviz/display.rviz",
         "design.json",
         "trajectory.csv",
+        "motion.csv",
+        "plots/torque.png",
+        "plots/tcp_error.png",
         "report.json",
         "README.md",
     }
@@ -114,7 +117,7 @@ def test_the_readme_lists_exactly_the_files_present(
 
 def test_text_files_end_lines_with_lf_only(package: Path) -> None:
     """No file of the package has a carriage return (trajectory.csv was CRLF)."""
-    texts = [p for p in package.rglob("*") if p.is_file() and p.suffix != ".stl"]
+    texts = [p for p in package.rglob("*") if p.is_file() and p.suffix not in (".stl", ".png")]
     assert [p.name for p in texts if b"\r" in p.read_bytes()] == []
 
 
@@ -324,6 +327,25 @@ def _armsynth(*args: str) -> subprocess.CompletedProcess[str]:
 
 
 ARC = str(ROOT / "examples" / "arc-1dof.json")
+
+
+def test_motion_csv_is_the_timed_motion_and_trajectory_csv_has_its_times(package: Path) -> None:
+    """motion.csv has q, velocity, acceleration and effort per joint on an even grid from
+    t = 0; trajectory.csv's t are the frames' times in that motion."""
+    with (package / "motion.csv").open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    n = sum(1 for k in rows[0] if k.startswith("joint_"))
+    assert list(rows[0]) == ["trajectory", "t"] + [
+        f"{w}_{k + 1}" for w in ("joint", "velocity", "acceleration", "effort") for k in range(n)
+    ]
+    t = np.array([float(r["t"]) for r in rows])
+    assert t[0] == 0.0 and np.allclose(np.diff(t)[:-1], np.diff(t)[0], atol=1e-6)
+    report = json.loads((package / "report.json").read_text())
+    frame_times = report["evaluation"]["motion"]["trajectories"][0]["frame_times_s"]
+    task = parse_task(json.loads(WELD.read_text()))
+    given = [f.t for f in task.trajectories[0].frames]
+    assert [float(r["t"]) for r in _rows(package)] == pytest.approx(frame_times)
+    assert frame_times[0] == 0.0 and frame_times[-1] == pytest.approx(given[-1])
 
 
 def test_the_report_says_the_tcp_is_matched(package: Path) -> None:

@@ -128,6 +128,7 @@ def test_the_json_schema_describes_every_top_level_field() -> None:
         "obstacles",
         "payload",
         "objective",
+        "cycle_time_s",
     }
     assert set(schema["required"]) == {"end_effector", "trajectories"}
 

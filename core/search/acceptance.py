@@ -3,12 +3,16 @@
 A complete design is accepted when (1) its quick score (every 4th frame, batched IK,
 first frames also from its tree parent's solution) reaches every sampled frame, (2)
 the evaluator with the goal options passes on every frame (collisions included), and
-(3) some assignment of actuator variants meets its static torques and joint speeds.
-The search returns the cheapest accepted design.
+(3) some assignment of actuator variants meets its static torques and joint speeds,
+and (4) the cheapest such assignment (of the `MAX_RANKED` cheapest) whose timed motion
+keeps every joint within its torque-speed envelope and rating, meets the task's
+durations and cycle time, and tracks the frames within tolerance in simulation
+(`core.dynamics`). The search returns the cheapest accepted design.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 
 import numpy as np
@@ -16,6 +20,7 @@ import numpy as np
 from core.batch_ik import QuickScore, ScoreSettings, chain_arrays, score_arrays, warm_starts
 from core.catalog import Catalog, Connection
 from core.design import Design
+from core.dynamics import check_motion
 from core.evaluator import EvaluatorOptions, evaluate
 from core.prepared import PreparedTask
 from core.search.variants import VariantChoice, assign_variants
@@ -71,10 +76,28 @@ def accept_complete(
 
     Returns the concrete design and its cost, or ``design=None`` with the reason.
     """
-    ev = evaluate(design, prepared, goal)
+    ev = evaluate(design, prepared, dataclasses.replace(goal, dynamics=None))
     if not ev.ok:
         return VariantChoice(None, np.inf, reason="; ".join(r.message for r in ev.reasons))
     paths = [np.array([f.q_rad for f in t.frames]) for t in ev.trajectories]
     timed = [t.max_joint_speed_rad_s for t in ev.trajectories if t.max_joint_speed_rad_s]
     speeds = np.max(np.array(timed), axis=0) if timed else None
-    return assign_variants(design, prepared.catalog, prepared.context, paths, speeds, cost_of)
+    choice = assign_variants(design, prepared.catalog, prepared.context, paths, speeds, cost_of)
+    if choice.design is None or goal.dynamics is None:
+        return choice
+    failures = []
+    for candidate, cost in choice.ranked:
+        motion = check_motion(candidate, prepared, paths, goal.dynamics)
+        if motion.ok:
+            return VariantChoice(candidate, cost, choice.max_torque_nm)
+        failures.append((motion.cycle_time_s, candidate, motion.reasons[0]))
+    cycle, fastest, _ = min(failures, key=lambda f: f[0])
+    first = failures[0][2]
+    return VariantChoice(
+        None,
+        np.inf,
+        reason=first.message,
+        joint=first.joint,
+        rejected=fastest,
+        rejected_cycle_s=cycle,
+    )

@@ -97,6 +97,7 @@ class _Search:
         self.turn = 0
         self.expanded = 0
         self.evaluations = 0
+        self.fastest_rejected: tuple[Design, float] | None = None  # (design, cycle time s)
         self.best: tuple[Design, float] | None = None
         self.first_found_s: float | None = None
         self.history: list[tuple[float, float]] = []
@@ -164,6 +165,10 @@ class _Search:
         )
         if choice.design is None:
             log.debug("variants", extra={"action": "variants_infeasible", "why": choice.reason})
+            if choice.rejected is not None and (
+                self.fastest_rejected is None or choice.rejected_cycle_s < self.fastest_rejected[1]
+            ):
+                self.fastest_rejected = (choice.rejected, choice.rejected_cycle_s)
             return
         if self.best is None or choice.cost < self.best[1] - 1e-9:
             self.best = (choice.design, choice.cost)
@@ -419,6 +424,8 @@ class _Search:
                 tuple(self.history),
             )
         closest = self.nodes[self.closest].design if self.closest is not None else None
+        if self.fastest_rejected is not None:  # complete, failed only its dynamic checks
+            closest = self.fastest_rejected[0]
         closest_evaluation = (
             evaluate(closest, self.prepared, final) if closest is not None else None
         )

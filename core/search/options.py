@@ -18,6 +18,7 @@ def _quick_evaluator() -> EvaluatorOptions:
         clearance=False,
         check_torque=False,
         frame_stride=4,
+        dynamics=None,
     )
 
 

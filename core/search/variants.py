@@ -28,6 +28,7 @@ from core.kinematics import ArmContext, build_arm
 
 GRAVITY_UP_M_S2 = np.array([0.0, 0.0, 9.81])
 MAX_ASSIGNMENTS = 60_000
+MAX_RANKED = 8  # feasible assignments handed on, cheapest first, for the dynamic checks
 
 
 @dataclass(frozen=True, slots=True)
@@ -42,6 +43,9 @@ class VariantChoice:
     max_torque_nm: tuple[float, ...] = ()
     reason: str = ""
     joint: int | None = None
+    ranked: tuple[tuple[Design, float], ...] = ()  # feasible assignments, cheapest first
+    rejected: Design | None = None  # a complete design turned away by the dynamic checks
+    rejected_cycle_s: float = float("inf")  # its cycle time (s)
 
 
 def assign_variants(
@@ -67,7 +71,8 @@ def assign_variants(
     n = arm.nq
     frames = np.concatenate([np.asarray(p).reshape(-1, n) for p in joint_paths]) if n else None
     if n == 0 or frames is None:
-        return VariantChoice(design, sum(cost_of(c.part_id) for c in design.chain[1:]))
+        cost = sum(cost_of(c.part_id) for c in design.chain[1:])
+        return VariantChoice(design, cost, ranked=((design, cost),))
     # contributions[f, j, v, :]: torque at every joint from variant v of actuator j
     widest = max(len(v) for v in options)
     contributions = np.zeros((len(frames), n, widest, n))
@@ -135,10 +140,13 @@ def assign_variants(
             joint=worst + 1,
         )
     order = np.lexsort((np.arange(len(combos)), np.where(feasible, total, np.inf)))
+    ranked = []
+    for pick in order[: min(MAX_RANKED, int(feasible.sum()))]:
+        chain = list(design.chain)
+        for j, i in enumerate(actuator_index):
+            chain[i] = Connection(options[j][int(combos[pick, j])], chain[i].orientation_deg)
+        ranked.append((Design(tuple(chain)), float(total[pick] + fixed)))
     best = int(order[0])
-    chain = list(design.chain)
-    for j, i in enumerate(actuator_index):
-        chain[i] = Connection(options[j][int(combos[best, j])], chain[i].orientation_deg)
     return VariantChoice(
-        Design(tuple(chain)), float(total[best] + fixed), tuple(float(v) for v in peak[best])
+        ranked[0][0], ranked[0][1], tuple(float(v) for v in peak[best]), ranked=tuple(ranked)
     )

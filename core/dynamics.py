@@ -1,0 +1,343 @@
+"""Dynamics of a design doing its task: a timed motion, torques along it, a simulated run.
+
+`check_motion` times each trajectory's joint path (`core.timing`), runs inverse dynamics
+(Pinocchio RNEA, payload included) along it and judges every joint: the torque at each
+sample against the torque-speed envelope at that sample's speed, and the RMS torque over
+the whole cycle against the continuous rating. Then the trajectories' durations against
+their ``duration_s`` and the task's ``cycle_time_s``. When all of that holds, the motion
+is simulated in MuJoCo (`core.simulate`) and the tool point must stay within the task's
+tolerance. Reasons name the joint, the time and the figures.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from core.design import Design
+from core.evaluation import Reason, ReasonCode
+from core.kinematics import build_arm
+from core.mjcf import design_to_mjcf
+from core.parts import ActuatorSpec
+from core.prepared import PreparedTask
+from core.simulate import SimulationOptions, SimulationResult, simulate
+from core.timing import TimedTrajectory, TimingOptions, TimingRequest, slowed, time_trajectory
+
+Array = NDArray[np.float64]
+TORQUE_SLACK = 1e-6  # relative; the timing's limits hold at its grid, samples lie between
+MAX_SLOWDOWN = 50.0  # the most a freely timed motion is slowed to keep RMS torques rated
+SLOWDOWN_STEPS = 12  # bisection steps: the factor to within 0.1 %
+
+
+@dataclass(frozen=True, slots=True)
+class DynamicsOptions:
+    """Settings of the dynamic checks; ``simulation`` None skips the simulated run."""
+
+    timing: TimingOptions = field(default_factory=TimingOptions)
+    simulation: SimulationOptions | None = field(default_factory=SimulationOptions)
+
+
+@dataclass(frozen=True, slots=True)
+class JointDynamics:
+    """One joint along the timed motion.
+
+    ``peak_torque_nm`` at ``peak_time_s`` of ``peak_trajectory``, where the joint turns
+    at ``speed_at_peak_rad_s`` and the envelope gives ``envelope_at_peak_nm``: the
+    sample that uses the envelope most. ``rms_torque_nm`` over the whole cycle against
+    ``continuous_torque_nm``; ``max_speed_rad_s`` against the no-load speed.
+    """
+
+    joint: int
+    part_id: str
+    peak_torque_nm: float
+    peak_time_s: float
+    peak_trajectory: str
+    speed_at_peak_rad_s: float
+    envelope_at_peak_nm: float
+    rms_torque_nm: float
+    continuous_torque_nm: float
+    max_speed_rad_s: float
+    no_load_speed_rad_s: float
+    utilisation: float
+
+    @property
+    def within_envelope(self) -> bool:
+        return self.peak_torque_nm <= self.envelope_at_peak_nm * (1 + TORQUE_SLACK) + 1e-9
+
+    @property
+    def within_rating(self) -> bool:
+        return self.rms_torque_nm <= self.continuous_torque_nm
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "joint": self.joint,
+            "part": self.part_id,
+            "peak_torque_nm": round(self.peak_torque_nm, 6),
+            "peak_time_s": round(self.peak_time_s, 6),
+            "peak_trajectory": self.peak_trajectory,
+            "speed_at_peak_rad_s": round(self.speed_at_peak_rad_s, 6),
+            "envelope_at_peak_nm": round(self.envelope_at_peak_nm, 6),
+            "rms_torque_nm": round(self.rms_torque_nm, 6),
+            "continuous_torque_nm": self.continuous_torque_nm,
+            "max_speed_rad_s": round(self.max_speed_rad_s, 6),
+            "no_load_speed_rad_s": self.no_load_speed_rad_s,
+            "within_envelope": self.within_envelope,
+            "within_rating": self.within_rating,
+        }
+
+
+@dataclass(frozen=True)
+class MotionResult:
+    """The timed motion of a design, its joints' figures, its simulated run, and the
+    reasons it fails (none: it carries the task at this speed). ``limiting_joint``
+    (1-based) is the joint whose limits the motion uses most."""
+
+    trajectories: tuple[TimedTrajectory, ...]
+    joints: tuple[JointDynamics, ...]
+    limiting_joint: int | None
+    simulation: SimulationResult | None
+    reasons: tuple[Reason, ...]
+
+    @property
+    def ok(self) -> bool:
+        return not self.reasons
+
+    @property
+    def cycle_time_s(self) -> float:
+        return sum(t.duration_s for t in self.trajectories)
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "cycle_time_s": round(self.cycle_time_s, 6),
+            "limiting_joint": self.limiting_joint,
+            "trajectories": [
+                {
+                    "name": t.name,
+                    "duration_s": round(t.duration_s, 6),
+                    "frame_times_s": [round(float(v), 6) for v in t.frame_times_s],
+                }
+                for t in self.trajectories
+            ],
+            "joints": [j.to_json() for j in self.joints],
+            "simulation": None if self.simulation is None else self.simulation.to_json(),
+            "reasons": [r.to_json() for r in self.reasons],
+        }
+
+
+def _requests(prepared: PreparedTask) -> list[TimingRequest]:
+    out = []
+    for spec, targets in zip(prepared.task.trajectories, prepared.targets, strict=True):
+        out.append(
+            TimingRequest(
+                spec.name,
+                targets.times_s,
+                spec.duration_s,
+                spec.max_tcp_speed_m_s,
+                spec.max_tcp_acceleration_m_s2,
+            )
+        )
+    return out
+
+
+def joint_figures(
+    motions: Sequence[TimedTrajectory], actuators: Sequence[ActuatorSpec], part_ids: Sequence[str]
+) -> tuple[JointDynamics, ...]:
+    """Each joint's peak against the envelope and RMS against the rating, over the cycle."""
+    out = []
+    for k, (actuator, part_id) in enumerate(zip(actuators, part_ids, strict=True)):
+        worst = (-1.0, 0.0, "", 0.0, 0.0, 0.0)  # ratio, torque, trajectory, t, speed, envelope
+        square_sum, span, top_speed, busy = 0.0, 0.0, 0.0, 0.0
+        for m in motions:
+            tau, speed = np.abs(m.tau_nm[:, k]), np.abs(m.qd_rad_s[:, k])
+            available = actuator.available_torque_nm(speed)
+            ratio = tau / np.maximum(available, 1e-12)
+            i = int(np.argmax(ratio))
+            if ratio[i] > worst[0]:
+                worst = (
+                    float(ratio[i]),
+                    float(tau[i]),
+                    m.name,
+                    float(m.t_s[i]),
+                    float(speed[i]),
+                    float(available[i]),
+                )
+            if len(m.t_s) > 1:
+                dt = np.diff(m.t_s)
+                square_sum += float(np.sum(dt * (tau[:-1] ** 2 + tau[1:] ** 2) / 2))
+                span += float(m.t_s[-1] - m.t_s[0])
+                use = np.maximum(ratio, speed / actuator.max_speed_rad_s)
+                busy += float(np.sum(dt * (use[:-1] + use[1:]) / 2))
+            else:
+                square_sum += float(tau[0] ** 2)
+                span += 0.0
+            top_speed = max(top_speed, float(speed.max()))
+        rms = (square_sum / span) ** 0.5 if span > 0 else float(np.sqrt(square_sum))
+        out.append(
+            JointDynamics(
+                k + 1,
+                part_id,
+                worst[1],
+                worst[3],
+                worst[2],
+                worst[4],
+                worst[5],
+                rms,
+                actuator.continuous_torque_nm,
+                top_speed,
+                actuator.max_speed_rad_s,
+                busy / span if span > 0 else worst[0],
+            )
+        )
+    return tuple(out)
+
+
+def _reasons(
+    prepared: PreparedTask,
+    motions: Sequence[TimedTrajectory],
+    joints: Sequence[JointDynamics],
+    limiting: int | None,
+) -> list[Reason]:
+    reasons = []
+    for j in joints:
+        if not j.within_envelope:
+            reasons.append(
+                Reason(
+                    ReasonCode.OVER_ENVELOPE,
+                    f"joint_{j.joint} {j.part_id} needs {j.peak_torque_nm:.2f} N·m at "
+                    f"t = {j.peak_time_s:.2f} s of {j.peak_trajectory!r}, envelope "
+                    f"{j.envelope_at_peak_nm:.2f} at {j.speed_at_peak_rad_s:.2f} rad/s",
+                    trajectory=j.peak_trajectory,
+                    joint=j.joint,
+                )
+            )
+        if not j.within_rating:
+            reasons.append(
+                Reason(
+                    ReasonCode.OVER_RMS,
+                    f"joint_{j.joint} {j.part_id} carries {j.rms_torque_nm:.2f} N·m RMS over "
+                    f"the cycle, above its continuous rating {j.continuous_torque_nm:g} N·m",
+                    joint=j.joint,
+                )
+            )
+    limiter = (
+        f"joint_{limiting} {joints[limiting - 1].part_id}" if limiting is not None else "no joint"
+    )
+    for spec, m in zip(prepared.task.trajectories, motions, strict=True):
+        if spec.duration_s is not None and m.duration_s > spec.duration_s * (1 + 1e-9):
+            reasons.append(
+                Reason(
+                    ReasonCode.TOO_SLOW,
+                    f"{spec.name!r} takes at least {m.duration_s:.2f} s, the task allows "
+                    f"{spec.duration_s:g} s ({limiter} limits it)",
+                    trajectory=spec.name,
+                    joint=limiting,
+                )
+            )
+    cycle = sum(m.duration_s for m in motions)
+    allowed = prepared.task.cycle_time_s
+    if allowed is not None and cycle > allowed * (1 + 1e-9):
+        reasons.append(
+            Reason(
+                ReasonCode.TOO_SLOW,
+                f"the cycle takes at least {cycle:.2f} s, the task allows {allowed:g} s "
+                f"({limiter} limits it)",
+                joint=limiting,
+            )
+        )
+    return reasons
+
+
+def _sustainable(
+    model: Any,
+    motions: tuple[TimedTrajectory, ...],
+    free: Sequence[bool],
+    actuators: Sequence[ActuatorSpec],
+    part_ids: Sequence[str],
+    options: DynamicsOptions,
+) -> tuple[TimedTrajectory, ...]:
+    """The freely timed trajectories slowed uniformly, as little as needed, so that every
+    joint's RMS torque over the cycle is within its continuous rating (the fastest
+    motion the actuators can sustain); unchanged when it already is, or when no
+    slow-down up to `MAX_SLOWDOWN` achieves it (the check then says so)."""
+
+    def at(factor: float) -> tuple[TimedTrajectory, ...]:
+        return tuple(
+            slowed(model, m, factor, options.timing) if f else m
+            for m, f in zip(motions, free, strict=True)
+        )
+
+    def sustained(candidate: tuple[TimedTrajectory, ...]) -> bool:
+        return all(j.within_rating for j in joint_figures(candidate, actuators, part_ids))
+
+    if not any(free) or sustained(motions):
+        return motions
+    slowest = at(MAX_SLOWDOWN)
+    if not sustained(slowest):
+        return motions
+    low, high = 1.0, MAX_SLOWDOWN
+    for _ in range(SLOWDOWN_STEPS):
+        middle = (low * high) ** 0.5
+        if sustained(at(middle)):
+            high = middle
+        else:
+            low = middle
+    return at(high)
+
+
+def check_motion(
+    design: Design,
+    prepared: PreparedTask,
+    joint_paths: Sequence[Array],
+    options: DynamicsOptions | None = None,
+) -> MotionResult:
+    """Time, load and simulate a complete design along its joint paths (one (frames, nq)
+    array per trajectory, the IK solutions the evaluator found)."""
+    options = options or DynamicsOptions()
+    catalog = prepared.catalog
+    parts = design.parts(catalog)
+    arm = build_arm(
+        list(zip(parts, design.chain, strict=True)), prepared.context, with_geometry=False
+    )
+    actuators = [parts[i].actuator for i in arm.joint_parts]
+    assert all(a is not None for a in actuators)
+    specs: list[ActuatorSpec] = [a for a in actuators if a is not None]
+    part_ids = [parts[i].id for i in arm.joint_parts]
+    requests = _requests(prepared)
+    motions = tuple(
+        time_trajectory(arm.model, arm.tcp_frame, specs, path, request, options.timing)
+        for path, request in zip(joint_paths, requests, strict=True)
+    )
+    free = [r.times_s is None and r.duration_s is None for r in requests]
+    motions = _sustainable(arm.model, motions, free, specs, part_ids, options)
+    joints = joint_figures(motions, specs, part_ids)
+    limiting = max(joints, key=lambda j: j.utilisation).joint if joints else None
+    reasons = _reasons(prepared, motions, joints, limiting)
+    simulation = None
+    if not reasons and options.simulation is not None and arm.nq:
+        tol = prepared.task.tolerance
+        simulation = simulate(
+            design_to_mjcf(design, catalog, prepared, "arm"),
+            motions,
+            prepared.targets,
+            specs,
+            (tol.position, tol.orientation, tol.free_axis),
+            options.simulation,
+        )
+        if not simulation.within_tolerance:
+            reasons.append(
+                Reason(
+                    ReasonCode.TRACKING,
+                    f"in simulation the tcp misses frame {simulation.worst_frame} of "
+                    f"{simulation.worst_trajectory!r} by "
+                    f"{simulation.max_position_error_m * 1000:.2f} mm "
+                    f"({simulation.max_orientation_error_rad:.3f} rad); tolerance "
+                    f"{tol.position * 1000:g} mm, {tol.orientation:g} rad",
+                    trajectory=simulation.worst_trajectory,
+                    frames=(simulation.worst_frame,),
+                )
+            )
+    return MotionResult(motions, joints, limiting, simulation, tuple(reasons))

@@ -1,0 +1,184 @@
+"""A simulated run of a timed motion in MuJoCo, with a controller like HEBI's.
+
+The package's MJCF (`core.mjcf`) is simulated with gravity and the payload on, one
+trajectory at a time from rest at its first sample. Each joint's command is HEBI's
+scheme: the feed-forward torque of the timed motion (inverse dynamics) plus position
+and velocity feedback, limited by the actuator's torque-speed envelope at the joint's
+current speed. Feedback gains come from each joint's inertia at the start
+(``kp = m·ω²``, ``kd = 2ζ·m·ω``, ``m = 1 / (M⁻¹)ⱼⱼ``: the inertia a joint moves with the
+others free, which keeps the explicit feedback stable), so light wrists and heavy
+shoulders respond alike. At every task frame's time the ``tcp`` site is compared
+with the frame: the largest and RMS position and orientation errors, and whether they
+stay within the task's tolerance.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+from scipy.interpolate import CubicHermiteSpline
+
+from core.parts import ActuatorSpec
+from core.targets import Targets
+from core.timing import TimedTrajectory
+
+Array = NDArray[np.float64]
+AXES = {"x": 0, "y": 1, "z": 2}
+
+
+@dataclass(frozen=True, slots=True)
+class SimulationOptions:
+    """``timestep_s``: MuJoCo's step (s); ``bandwidth_hz`` and ``damping_ratio``: the
+    feedback's natural frequency and damping (see the module)."""
+
+    timestep_s: float = 0.002
+    bandwidth_hz: float = 8.0
+    damping_ratio: float = 1.0
+
+
+@dataclass(frozen=True, slots=True)
+class SimulationResult:
+    """How closely the simulated arm's ``tcp`` followed the task frames (m, rad)."""
+
+    max_position_error_m: float
+    rms_position_error_m: float
+    max_orientation_error_rad: float
+    rms_orientation_error_rad: float
+    worst_trajectory: str
+    worst_frame: int
+    within_tolerance: bool
+    simulated_s: float
+    frame_errors_m: tuple[tuple[str, float, float], ...] = ()  # (trajectory, t s, error m)
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "max_position_error_m": round(self.max_position_error_m, 9),
+            "rms_position_error_m": round(self.rms_position_error_m, 9),
+            "max_orientation_error_rad": round(self.max_orientation_error_rad, 9),
+            "rms_orientation_error_rad": round(self.rms_orientation_error_rad, 9),
+            "worst_trajectory": self.worst_trajectory,
+            "worst_frame": self.worst_frame,
+            "within_tolerance": self.within_tolerance,
+            "simulated_s": round(self.simulated_s, 6),
+        }
+
+
+def _orientation_error(rotation: Array, target: Array, axis: int | None) -> float:
+    if axis is None:
+        cos = (np.trace(target[:3, :3].T @ rotation) - 1.0) / 2.0
+        return math.acos(max(-1.0, min(1.0, float(cos))))
+    cos = float(rotation[:, axis] @ target[:3, axis])
+    return math.acos(max(-1.0, min(1.0, cos)))
+
+
+def envelope_of(actuators: Sequence[ActuatorSpec]) -> Callable[[Array], Array]:
+    """A function of joint speeds (rad/s, one per joint) giving each joint's available
+    torque (N·m): vectorised for the straight-line envelopes."""
+    if any(a.torque_speed_nm for a in actuators):
+        return lambda speeds: np.array(
+            [float(a.available_torque_nm(v)) for a, v in zip(actuators, speeds, strict=True)]
+        )
+    peak = np.array([a.peak_torque_nm for a in actuators])
+    no_load = np.array([a.max_speed_rad_s for a in actuators])
+    return lambda speeds: peak * np.clip(1.0 - np.abs(speeds) / no_load, 0.0, 1.0)
+
+
+def simulate(
+    mjcf_xml: str,
+    motions: Sequence[TimedTrajectory],
+    targets: Sequence[Targets],
+    actuators: Sequence[ActuatorSpec],
+    tolerance: tuple[float, float, str | None],
+    options: SimulationOptions | None = None,
+) -> SimulationResult:
+    """Simulate every trajectory's timed motion and measure the tcp against its frames.
+
+    ``tolerance``: (position m, orientation rad, free axis or None) of the task.
+    """
+    options = options or SimulationOptions()
+    model = mujoco.MjModel.from_xml_string(mjcf_xml)
+    model.opt.timestep = options.timestep_s
+    data = mujoco.MjData(model)
+    site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "tcp")
+    axis = AXES.get(tolerance[2] or "")
+    omega = 2 * math.pi * options.bandwidth_hz
+    envelope = envelope_of(actuators)
+    position_errors: list[float] = []
+    orientation_errors: list[float] = []
+    worst = ("", 0, -1.0)
+    simulated = 0.0
+    per_frame: list[tuple[str, float, float]] = []
+    for motion, target in zip(motions, targets, strict=True):
+        mujoco.mj_resetData(model, data)
+        data.qpos[:] = motion.q_rad[0]
+        mujoco.mj_forward(model, data)
+        inertia = np.zeros((model.nv, model.nv))
+        mujoco.mj_fullM(model, data, inertia)
+        m = 1.0 / np.diag(np.linalg.inv(inertia))  # each joint's inertia, the others free
+        kp, kd = m * omega**2, 2 * options.damping_ratio * m * omega
+        duration = float(motion.frame_times_s[-1]) if len(motion.frame_times_s) else 0.0
+        steps = math.ceil(duration / options.timestep_s - 1e-9)
+        t_sim = np.arange(steps + 1) * options.timestep_s
+        if len(motion.t_s) > 1:
+            reference = CubicHermiteSpline(motion.t_s, motion.q_rad, motion.qd_rad_s, axis=0)
+            q_ref, qd_ref = reference(t_sim), reference(t_sim, 1)
+        else:
+            q_ref = motion.q_rad[:1].repeat(len(t_sim), 0)
+            qd_ref = np.zeros((len(t_sim), model.nv))
+        ff = np.stack(
+            [np.interp(t_sim, motion.t_s, motion.tau_nm[:, j]) for j in range(model.nv)], axis=1
+        )
+        # the tcp at each frame's exact time, interpolated between the steps around it
+        before_p, before_r = data.site_xpos[site].copy(), data.site_xmat[site].reshape(3, 3).copy()
+        pending = 0
+        for step in range(steps + 1):
+            now = step * options.timestep_s
+            after_p = data.site_xpos[site].copy()
+            after_r = data.site_xmat[site].reshape(3, 3).copy()
+            while (
+                pending < len(motion.frame_times_s) and motion.frame_times_s[pending] <= now + 1e-12
+            ):
+                u = (
+                    1.0 - (now - motion.frame_times_s[pending]) / options.timestep_s
+                    if step
+                    else 1.0
+                )
+                position = before_p + min(max(u, 0.0), 1.0) * (after_p - before_p)
+                rotation = after_r if u >= 0.5 else before_r
+                frame = target.tool_in_world[pending]
+                p_err = float(np.linalg.norm(position - frame[:3, 3]))
+                o_err = _orientation_error(rotation, frame, axis)
+                position_errors.append(p_err)
+                orientation_errors.append(o_err)
+                per_frame.append((motion.name, float(motion.frame_times_s[pending]), p_err))
+                if p_err / tolerance[0] > worst[2]:
+                    worst = (motion.name, pending, p_err / tolerance[0])
+                pending += 1
+            if step == steps:
+                break
+            before_p, before_r = after_p, after_r
+            command = ff[step] + kp * (q_ref[step] - data.qpos) + kd * (qd_ref[step] - data.qvel)
+            limit = envelope(data.qvel)
+            data.ctrl[:] = np.clip(command, -limit, limit)
+            mujoco.mj_step(model, data)
+            mujoco.mj_kinematics(model, data)  # the sites at the new state, not the old one
+        simulated += steps * options.timestep_s
+    p = np.array(position_errors) if position_errors else np.zeros(1)
+    o = np.array(orientation_errors) if orientation_errors else np.zeros(1)
+    return SimulationResult(
+        max_position_error_m=float(p.max()),
+        rms_position_error_m=float(np.sqrt(np.mean(p**2))),
+        max_orientation_error_rad=float(o.max()),
+        rms_orientation_error_rad=float(np.sqrt(np.mean(o**2))),
+        worst_trajectory=worst[0],
+        worst_frame=worst[1],
+        within_tolerance=bool(p.max() <= tolerance[0] and o.max() <= tolerance[1]),
+        simulated_s=simulated,
+        frame_errors_m=tuple(per_frame),
+    )

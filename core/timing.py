@@ -1,0 +1,346 @@
+"""Timing a joint path: time-optimal under speed and torque-speed limits (TOPP-RA).
+
+The joint path is a C2 cubic spline through the IK solutions of a trajectory's
+frames, parametrised by joint-space chord length; the motion starts and ends at rest.
+`toppra` finds the fastest parametrisation under two kinds of limits per joint,
+chosen so that any solution lies inside the actuator's torque-speed envelope:
+speed ≤ α·(no-load speed) and |torque| ≤ envelope(α·no-load speed), for the α (of
+`TimingOptions.speed_shares`) that gives the shortest motion, with a joint
+acceleration limit (`TimingOptions`). Every sample then keeps those limits (the
+motion is slowed uniformly if one between TOPP-RA's grid points would not). A top
+tool speed (``max_tcp_speed_m_s``) is an exact speed limit along the path; a top tool
+acceleration is met by slowing the whole motion uniformly; a ``duration_s`` longer
+than the fastest motion stretches it uniformly. Frames with ``t`` are timed by the
+user: the spline then runs through them at their times. The result is sampled on an
+even grid, with Pinocchio's inverse dynamics (RNEA, payload included) at every sample.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+import toppra
+import toppra.algorithm
+import toppra.constraint
+from numpy.typing import NDArray
+from scipy.interpolate import CubicHermiteSpline, CubicSpline
+
+from core.parts import ActuatorSpec
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True, slots=True)
+class TimingOptions:
+    """Settings of the timing.
+
+    ``grid_per_segment``: TOPP-RA grid points between two frames (at least
+    ``min_grid`` and at most ``max_grid`` in all); ``sample_dt_s``: the output grid's
+    step (s), shortened so a trajectory has at least ``min_samples``; ``speed_shares``:
+    the shares α of the no-load speed tried (see the module).
+    ``max_joint_acceleration_rad_s2``: a limit on every joint's acceleration (None: the
+    torques alone limit it). HEBI's Arm API leaves it unlimited by default, but its
+    actuators' rotor inertia (which the catalog does not carry) bounds a light joint's
+    acceleration in reality; without it a wrist with a light tool would be timed at
+    thousands of rad/s², so armsynth limits it by default.
+    """
+
+    grid_per_segment: int = 4
+    min_grid: int = 100
+    max_grid: int = 600
+    sample_dt_s: float = 0.01
+    min_samples: int = 200
+    speed_shares: tuple[float, ...] = (0.3, 0.45, 0.6, 0.75)
+    max_joint_acceleration_rad_s2: float | None = 20.0
+    torque_share: float = 0.9
+
+
+@dataclass(frozen=True)
+class TimedTrajectory:
+    """One trajectory's timed motion, sampled every ``dt`` from t = 0.
+
+    ``t_s`` (m,), ``q_rad``, ``qd_rad_s``, ``qdd_rad_s2``, ``tau_nm`` (m, nq);
+    ``frame_times_s``: the time at each of the trajectory's frames.
+    """
+
+    name: str
+    t_s: Array
+    q_rad: Array
+    qd_rad_s: Array
+    qdd_rad_s2: Array
+    tau_nm: Array
+    frame_times_s: Array
+
+    @property
+    def duration_s(self) -> float:
+        return float(self.t_s[-1]) if len(self.t_s) else 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class TimingRequest:
+    """What one trajectory asks of its timing (see `core.task.TrajectoryIn`)."""
+
+    name: str
+    times_s: Array | None = None
+    duration_s: float | None = None
+    max_tcp_speed_m_s: float | None = None
+    max_tcp_acceleration_m_s2: float | None = None
+
+
+class _Path:
+    """The C2 joint path through the frames' joint values, by joint-space arc length."""
+
+    def __init__(self, waypoints: Array) -> None:
+        steps = np.linalg.norm(np.diff(waypoints, axis=0), axis=1)
+        self.ss = np.concatenate([[0.0], np.cumsum(np.maximum(steps, 1e-9))])
+        self.spline = CubicSpline(self.ss, waypoints, bc_type="not-a-knot", axis=0)
+
+    def grid(self, per_segment: int, least: int, most: int) -> tuple[Array, Array]:
+        """TOPP-RA grid points containing every frame, and the frames' grid indices."""
+        segments = max(1, len(self.ss) - 1)
+        per = max(per_segment, math.ceil(least / segments))
+        per = max(1, min(per, (most - 1) // segments))
+        grid = [self.ss[0]]
+        frames = [0]
+        for a, b in zip(self.ss[:-1], self.ss[1:], strict=True):
+            grid.extend(a + (b - a) * k / per for k in range(1, per + 1))
+            frames.append(len(grid) - 1)
+        return np.array(grid), np.array(frames)
+
+
+def _inverse_dynamics(model: pin.Model, data: pin.Data) -> Callable[[Array, Array, Array], Array]:
+    def rnea(q: Array, qd: Array, qdd: Array) -> Array:
+        return np.array(pin.rnea(model, data, q, qd, qdd))
+
+    return rnea
+
+
+def _tcp_speed_limits(
+    model: pin.Model, data: pin.Data, tcp_frame: int, path: _Path, speed_m_s: float, cap: Array
+) -> Callable[[float], Array]:
+    """Joint speed limits at s that hold the tool point's speed to ``speed_m_s``."""
+
+    def limits(s: float) -> Array:
+        q = path.spline(s)
+        dq = path.spline(s, 1)
+        jac = pin.computeFrameJacobian(model, data, q, tcp_frame, pin.LOCAL_WORLD_ALIGNED)[:3]
+        tool_rate = float(np.linalg.norm(jac @ dq))  # m per unit of s
+        top = cap.copy()
+        if tool_rate > 1e-12:
+            moving = np.abs(dq) > 1e-9
+            top[moving] = np.minimum(cap[moving], np.abs(dq[moving]) * speed_m_s / tool_rate)
+        return np.stack([-top, top], axis=1)
+
+    return limits
+
+
+def _parametrise(
+    path: _Path, grid: Array, frames: Array, sd: Array, options: TimingOptions
+) -> tuple[Array, Array, Array, Array, Array]:
+    """Sample TOPP-RA's parametrisation (ṡ at the grid points, constant s̈ between them)
+    evenly in time: t, q, qd, qdd, and the frames' times."""
+    ds = np.diff(grid)
+    seg_dt = 2 * ds / np.maximum(sd[:-1] + sd[1:], 1e-12)
+    t_grid = np.concatenate([[0.0], np.cumsum(seg_dt)])
+    accel = (sd[1:] ** 2 - sd[:-1] ** 2) / (2 * ds)
+    duration = float(t_grid[-1])
+    t = np.arange(0.0, duration, _step(duration, options))
+    t = np.append(t, duration) if len(t) == 0 or t[-1] < duration - 1e-12 else t
+    seg = np.clip(np.searchsorted(t_grid, t, side="right") - 1, 0, len(ds) - 1)
+    tau = t - t_grid[seg]
+    s = np.clip(grid[seg] + sd[seg] * tau + 0.5 * accel[seg] * tau**2, grid[0], grid[-1])
+    s_dot = np.maximum(sd[seg] + accel[seg] * tau, 0.0)
+    s_ddot = accel[seg]
+    q = path.spline(s)
+    dq = path.spline(s, 1)
+    ddq = path.spline(s, 2)
+    qd = dq * s_dot[:, None]
+    qdd = ddq * (s_dot**2)[:, None] + dq * s_ddot[:, None]
+    return t, q, qd, qdd, t_grid[frames]
+
+
+def _overshoot(
+    model: pin.Model,
+    data: pin.Data,
+    actuators: Sequence[ActuatorSpec],
+    q: Array,
+    qd: Array,
+    qdd: Array,
+    options: TimingOptions,
+) -> float:
+    """How much slower the sampled motion must run so that every sample, not only
+    TOPP-RA's grid points, keeps its speed, acceleration and envelope limits (≥ 1)."""
+    ratio = 1.0
+    if options.max_joint_acceleration_rad_s2 is not None:
+        ratio = max(ratio, float(np.abs(qdd).max()) / options.max_joint_acceleration_rad_s2)
+    tau = _torques(model, data, q, qd, qdd)
+    gravity = _torques(model, data, q, np.zeros_like(qd), np.zeros_like(qdd))
+    for k, actuator in enumerate(actuators):
+        available = actuator.available_torque_nm(qd[:, k])
+        spare = available - np.abs(gravity[:, k])  # what the motion's own torque may use
+        moving = np.abs(tau[:, k] - gravity[:, k])
+        over = moving > np.maximum(spare, 0.0) + 1e-12
+        if over.any() and np.all(spare[over] > 0):
+            ratio = max(ratio, float(np.max(moving[over] / spare[over])))
+    return math.sqrt(ratio) * (1 + 1e-6) if ratio > 1.0 else 1.0
+
+
+def _step(duration_s: float, options: TimingOptions) -> float:
+    """The output grid's step for a motion of ``duration_s``."""
+    return min(options.sample_dt_s, max(duration_s, 1e-6) / options.min_samples)
+
+
+def _stretch(
+    t: Array, qd: Array, qdd: Array, frame_times: Array, factor: float
+) -> tuple[Array, Array, Array, Array]:
+    """The same motion ``factor`` (≥ 1) times slower."""
+    return t * factor, qd / factor, qdd / factor**2, frame_times * factor
+
+
+def _tcp_acceleration(
+    model: pin.Model, data: pin.Data, tcp_frame: int, t: Array, q: Array
+) -> float:
+    """The largest tool-point acceleration (m/s²) of a sampled motion (second differences)."""
+    if len(t) < 3:
+        return 0.0
+    points = []
+    for qi in q:
+        pin.framesForwardKinematics(model, data, qi)
+        points.append(np.array(data.oMf[tcp_frame].translation))
+    p = np.array(points)
+    dt = np.diff(t)
+    v = np.diff(p, axis=0) / dt[:, None]
+    a = np.diff(v, axis=0) / ((dt[1:] + dt[:-1]) / 2)[:, None]
+    return float(np.linalg.norm(a, axis=1).max())
+
+
+def time_trajectory(
+    model: pin.Model,
+    tcp_frame: int,
+    actuators: Sequence[ActuatorSpec],
+    waypoints_rad: Array,
+    request: TimingRequest,
+    options: TimingOptions | None = None,
+) -> TimedTrajectory:
+    """Time one trajectory's joint path (see the module). ``model`` carries the payload;
+    ``actuators[k]`` rates joint k. Always returns a motion: whether it fits the
+    envelope, the duration or the cycle is for `core.dynamics` to judge."""
+    options = options or TimingOptions()
+    data = model.createData()
+    waypoints = np.asarray(waypoints_rad, dtype=np.float64).reshape(len(waypoints_rad), -1)
+    nq = waypoints.shape[1]
+    if len(waypoints) < 2 or nq == 0:
+        return _hold(model, data, request.name, waypoints)
+    if request.times_s is not None:
+        return _user_timed(model, data, request.name, waypoints, request.times_s, options)
+    path = _Path(waypoints)
+    grid, frames = path.grid(options.grid_per_segment, options.min_grid, options.max_grid)
+    toppra_path = toppra.SplineInterpolator(path.ss, waypoints, bc_type="not-a-knot")
+    no_load = np.array([a.max_speed_rad_s for a in actuators])
+    rnea = _inverse_dynamics(model, data)
+    best: tuple[float, Array] | None = None
+    for share in options.speed_shares:
+        cap = share * no_load
+        torque = np.array(
+            [float(a.available_torque_nm(share * a.max_speed_rad_s)) for a in actuators]
+        )
+        if request.max_tcp_speed_m_s is not None:
+            speed = toppra.constraint.JointVelocityConstraintVarying(
+                _tcp_speed_limits(model, data, tcp_frame, path, request.max_tcp_speed_m_s, cap)
+            )
+        else:
+            speed = toppra.constraint.JointVelocityConstraint(np.stack([-cap, cap], axis=1))
+        effort = toppra.constraint.JointTorqueConstraint(
+            rnea, np.stack([-torque, torque], axis=1), np.zeros(nq)
+        )
+        constraints = [speed, effort]
+        if options.max_joint_acceleration_rad_s2 is not None:
+            top = np.full(nq, options.max_joint_acceleration_rad_s2)
+            constraints.append(
+                toppra.constraint.JointAccelerationConstraint(np.stack([-top, top], axis=1))
+            )
+        for constraint in constraints:  # hold the limits at both ends of each segment
+            constraint.set_discretization_type(toppra.constraint.DiscretizationType.Interpolation)
+        instance = toppra.algorithm.TOPPRA(constraints, toppra_path, gridpoints=grid)
+        _, sd, _, _ = instance.compute_parameterization(0.0, 0.0, return_data=True)
+        if sd is None or np.isnan(sd).any():
+            continue
+        sd = np.maximum(np.asarray(sd, dtype=np.float64), 0.0)
+        duration = float(np.sum(2 * np.diff(grid) / np.maximum(sd[:-1] + sd[1:], 1e-12)))
+        if best is None or duration < best[0]:
+            best = (duration, sd)
+    if best is None:  # no share keeps the path within the envelope: crawl, and say so later
+        sd = np.full(len(grid), 1e-3)
+        sd[0] = sd[-1] = 0.0
+    else:
+        sd = best[1]
+    t, q, qd, qdd, frame_times = _parametrise(path, grid, frames, sd, options)
+    factor: float = _overshoot(model, data, actuators, q, qd, qdd, options)
+    if request.max_tcp_acceleration_m_s2 is not None:
+        fastest = _tcp_acceleration(model, data, tcp_frame, t, q)
+        factor = max(factor, math.sqrt(fastest / request.max_tcp_acceleration_m_s2))
+    if request.duration_s is not None and t[-1] < request.duration_s:
+        factor = max(factor, request.duration_s / float(t[-1]))
+    if factor > 1.0:
+        t, qd, qdd, frame_times = _stretch(t, qd, qdd, frame_times, factor)
+        t, q, qd, qdd = _resample(t, q, qd, qdd, _step(float(t[-1]), options))
+    tau = _torques(model, data, q, qd, qdd)
+    return TimedTrajectory(request.name, t, q, qd, qdd, tau, frame_times)
+
+
+def slowed(
+    model: pin.Model, motion: TimedTrajectory, factor: float, options: TimingOptions
+) -> TimedTrajectory:
+    """The same path ``factor`` (≥ 1) times slower, torques recomputed (RNEA)."""
+    if factor <= 1.0 or len(motion.t_s) < 2:
+        return motion
+    t, qd, qdd, frame_times = _stretch(
+        motion.t_s, motion.qd_rad_s, motion.qdd_rad_s2, motion.frame_times_s, factor
+    )
+    t, q, qd, qdd = _resample(t, motion.q_rad, qd, qdd, _step(float(t[-1]), options))
+    tau = _torques(model, model.createData(), q, qd, qdd)
+    return TimedTrajectory(motion.name, t, q, qd, qdd, tau, frame_times)
+
+
+def _resample(
+    t: Array, q: Array, qd: Array, qdd: Array, dt_s: float
+) -> tuple[Array, Array, Array, Array]:
+    """A stretched motion back on an even grid of ``dt_s`` (cubic Hermite in q)."""
+    even = np.arange(0.0, t[-1], dt_s)
+    even = np.append(even, t[-1]) if even[-1] < t[-1] - 1e-12 else even
+    spline = CubicHermiteSpline(t, q, qd, axis=0)
+    accel = np.stack([np.interp(even, t, qdd[:, k]) for k in range(q.shape[1])], axis=1)
+    return even, spline(even), spline(even, 1), accel
+
+
+def _torques(model: pin.Model, data: pin.Data, q: Array, qd: Array, qdd: Array) -> Array:
+    return np.array([pin.rnea(model, data, q[i], qd[i], qdd[i]) for i in range(len(q))])
+
+
+def _hold(model: pin.Model, data: pin.Data, name: str, waypoints: Array) -> TimedTrajectory:
+    """A one-frame trajectory: the arm holds still there (t = 0 only)."""
+    q = waypoints[:1]
+    zero = np.zeros_like(q)
+    tau = _torques(model, data, q, zero, zero) if q.shape[1] else zero
+    return TimedTrajectory(name, np.zeros(1), q, zero, zero, tau, np.zeros(len(waypoints)))
+
+
+def _user_timed(
+    model: pin.Model,
+    data: pin.Data,
+    name: str,
+    waypoints: Array,
+    times_s: Array,
+    options: TimingOptions,
+) -> TimedTrajectory:
+    """The spline through the frames at the user's times (t from 0), at rest at both ends."""
+    times = np.asarray(times_s, dtype=np.float64) - float(times_s[0])
+    spline = CubicSpline(times, waypoints, bc_type="clamped", axis=0)
+    t = np.arange(0.0, times[-1], _step(float(times[-1]), options))
+    t = np.append(t, times[-1]) if t[-1] < times[-1] - 1e-12 else t
+    q, qd, qdd = spline(t), spline(t, 1), spline(t, 2)
+    return TimedTrajectory(name, t, q, qd, qdd, _torques(model, data, q, qd, qdd), times)
