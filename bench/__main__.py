@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from bench.dynamics import dynamics_benchmark
 from bench.evaluator import evaluator_benchmark
 from core.catalog import get_catalog
 from core.ik import IkOptions
@@ -38,6 +39,16 @@ SOLVERS = {
     "greedy IK": {"strategy": "greedy"},
 }
 QUICK_TASKS = ("arc-1dof", "kit-3dof", "kit-4dof", "weld-seam")
+DYNAMICS_TASKS = (
+    "arc-1dof",
+    "kit-3dof",
+    "kit-4dof",
+    "kit-5dof",
+    "weld-seam",
+    "window-seal",
+    "pick-place",
+)
+DYNAMICS_QUICK = ("arc-1dof", "kit-3dof", "weld-seam")
 BEFORE = "armsynth ε=0, before the speed pass"
 ONE_NODE = "armsynth ε=0, one node a step"
 TWO_CORES = "armsynth ε=0, 2 processes"
@@ -231,6 +242,7 @@ def report(
     runs: int,
     limit: float,
     quick: bool,
+    dynamics: dict[str, Any] | None = None,
 ) -> str:
     """RESULTS.md from the raw runs."""
     index = json.loads((HERE / "tasks" / "index.json").read_text())
@@ -313,6 +325,13 @@ both cores by running two jobs at once (two workers), which does pay.
 ## The evaluator alone
 
 {evaluator["text"]}"""
+    if dynamics is not None:
+        text += f"""
+
+## The dynamic checks
+
+{dynamics["text"]}
+"""
     return text
 
 
@@ -338,6 +357,7 @@ def main(argv: list[str] | None = None) -> int:
             data["runs"],
             data["time_limit_s"],
             quick,
+            data.get("dynamics"),
         )
         (Path(args.out) / f"RESULTS{'-quick' if quick else ''}.md").write_text(text)
         index = json.loads((HERE / "tasks" / "index.json").read_text())
@@ -375,6 +395,9 @@ def main(argv: list[str] | None = None) -> int:
                 flush=True,
             )
     evaluator = evaluator_benchmark(runs=max(3, runs))
+    dynamics = dynamics_benchmark(
+        list(DYNAMICS_QUICK if args.quick else DYNAMICS_TASKS), runs, limit
+    )
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     suffix = "-quick" if args.quick else ""
@@ -386,13 +409,14 @@ def main(argv: list[str] | None = None) -> int:
                 "time_limit_s": limit,
                 "raw": raw,
                 "evaluator": evaluator,
+                "dynamics": dynamics,
             },
             indent=1,
         )
         + "\n"
     )
     plot(summary, index, out / f"time_vs_dof{suffix}.png")
-    text = report(raw, evaluator, machine(), runs, limit, args.quick)
+    text = report(raw, evaluator, machine(), runs, limit, args.quick, dynamics)
     (out / f"RESULTS{suffix}.md").write_text(text)
     print(text)
     return 0

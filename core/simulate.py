@@ -34,10 +34,13 @@ AXES = {"x": 0, "y": 1, "z": 2}
 
 @dataclass(frozen=True, slots=True)
 class SimulationOptions:
-    """``timestep_s``: MuJoCo's step (s); ``bandwidth_hz`` and ``damping_ratio``: the
+    """``timestep_s``: MuJoCo's step (s), lengthened up to ``max_timestep_s`` so that a
+    long motion takes at most ``max_steps``; ``bandwidth_hz`` and ``damping_ratio``: the
     feedback's natural frequency and damping (see the module)."""
 
     timestep_s: float = 0.002
+    max_timestep_s: float = 0.005
+    max_steps: int = 2000
     bandwidth_hz: float = 8.0
     damping_ratio: float = 1.0
 
@@ -102,8 +105,10 @@ def simulate(
     ``tolerance``: (position m, orientation rad, free axis or None) of the task.
     """
     options = options or SimulationOptions()
+    longest = max((float(m.frame_times_s[-1]) for m in motions if len(m.frame_times_s)), default=0)
+    step_s = min(options.max_timestep_s, max(options.timestep_s, longest / options.max_steps))
     model = mujoco.MjModel.from_xml_string(mjcf_xml)
-    model.opt.timestep = options.timestep_s
+    model.opt.timestep = step_s
     data = mujoco.MjData(model)
     site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "tcp")
     axis = AXES.get(tolerance[2] or "")
@@ -123,8 +128,8 @@ def simulate(
         m = 1.0 / np.diag(np.linalg.inv(inertia))  # each joint's inertia, the others free
         kp, kd = m * omega**2, 2 * options.damping_ratio * m * omega
         duration = float(motion.frame_times_s[-1]) if len(motion.frame_times_s) else 0.0
-        steps = math.ceil(duration / options.timestep_s - 1e-9)
-        t_sim = np.arange(steps + 1) * options.timestep_s
+        steps = math.ceil(duration / step_s - 1e-9)
+        t_sim = np.arange(steps + 1) * step_s
         if len(motion.t_s) > 1:
             reference = CubicHermiteSpline(motion.t_s, motion.q_rad, motion.qd_rad_s, axis=0)
             q_ref, qd_ref = reference(t_sim), reference(t_sim, 1)
@@ -138,14 +143,14 @@ def simulate(
         before_p, before_r = data.site_xpos[site].copy(), data.site_xmat[site].reshape(3, 3).copy()
         pending = 0
         for step in range(steps + 1):
-            now = step * options.timestep_s
+            now = step * step_s
             after_p = data.site_xpos[site].copy()
             after_r = data.site_xmat[site].reshape(3, 3).copy()
             while (
                 pending < len(motion.frame_times_s) and motion.frame_times_s[pending] <= now + 1e-12
             ):
                 u = (
-                    1.0 - (now - motion.frame_times_s[pending]) / options.timestep_s
+                    1.0 - (now - motion.frame_times_s[pending]) / step_s
                     if step
                     else 1.0
                 )
@@ -168,7 +173,7 @@ def simulate(
             data.ctrl[:] = np.clip(command, -limit, limit)
             mujoco.mj_step(model, data)
             mujoco.mj_kinematics(model, data)  # the sites at the new state, not the old one
-        simulated += steps * options.timestep_s
+        simulated += steps * step_s
     p = np.array(position_errors) if position_errors else np.zeros(1)
     o = np.array(orientation_errors) if orientation_errors else np.zeros(1)
     return SimulationResult(

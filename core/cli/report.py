@@ -45,4 +45,23 @@ def evaluation_text(ev: Evaluation, task_name: str) -> str:
             f"{ld.continuous_torque_nm:g}{'' if ld.ok else '  OVER'}"
             for ld in ev.loads
         )
+    motion = ev.motion
+    if motion is not None and motion.trajectories:
+        limiting = f", limited by joint_{motion.limiting_joint}" if motion.limiting_joint else ""
+        lines.append(f"cycle    {motion.cycle_time_s:.2f} s{limiting}")
+        lines.append("dynamics (N·m, rad/s): peak / envelope there, RMS / continuous, top speed")
+        lines.extend(
+            f"  joint_{j.joint} {j.part_id}: {j.peak_torque_nm:.2f} / {j.envelope_at_peak_nm:.2f} "
+            f"at t = {j.peak_time_s:.2f} s, {j.rms_torque_nm:.2f} / {j.continuous_torque_nm:g}, "
+            f"{j.max_speed_rad_s:.2f} / {j.no_load_speed_rad_s:.2f}"
+            for j in motion.joints
+        )
+        if motion.simulation is not None:
+            sim = motion.simulation
+            lines.append(
+                f"simulated tcp error: largest {sim.max_position_error_m * 1000:.2f} mm, RMS "
+                f"{sim.rms_position_error_m * 1000:.2f} mm, largest "
+                f"{sim.max_orientation_error_rad:.3f} rad"
+                f"{'' if sim.within_tolerance else '  OVER TOLERANCE'}"
+            )
     return "\n".join(lines)
