@@ -6,7 +6,7 @@ import json
 from datetime import UTC, datetime
 from typing import Any
 
-from service.schemas import JobOptions, JobOut, Progress, ResultSummary
+from service.schemas import JobOptions, JobOut, MotionOut, Progress, ResultSummary
 from worker.db import Job
 
 
@@ -27,6 +27,7 @@ def job_out(job: Job) -> JobOut:
                 status=r.get("status", ""),
                 message=r.get("message", ""),
                 first_found_s=r.get("first_found_s"),
+                motion=MotionOut.model_validate(r["motion"]) if r.get("motion") else None,
             )
     base = f"/v1/jobs/{job.id}"
     links = {"self": base, "events": f"{base}/events", "cancel": f"{base}/cancel"}

@@ -41,6 +41,41 @@ class Progress(BaseModel):
     best_design: str = ""
 
 
+class JointDynamicsOut(BaseModel):
+    """One joint along the timed motion (N·m, s, rad/s)."""
+
+    joint: int
+    part: str
+    peak_torque_nm: float
+    peak_time_s: float
+    envelope_at_peak_nm: float
+    rms_torque_nm: float
+    continuous_torque_nm: float
+    max_speed_rad_s: float
+    no_load_speed_rad_s: float
+    within_envelope: bool
+    within_rating: bool
+
+
+class SimulationOut(BaseModel):
+    """The simulated run's tcp errors against the task frames (m, rad)."""
+
+    max_position_error_m: float
+    rms_position_error_m: float
+    max_orientation_error_rad: float
+    within_tolerance: bool
+
+
+class MotionOut(BaseModel):
+    """The design's timed motion: cycle time (s), the joint that limits it, each joint's
+    figures and the simulated run."""
+
+    cycle_time_s: float
+    limiting_joint: int | None
+    joints: list[JointDynamicsOut]
+    simulation: SimulationOut | None
+
+
 class ResultSummary(BaseModel):
     design: str
     cost: float | None
@@ -48,6 +83,7 @@ class ResultSummary(BaseModel):
     status: str
     message: str
     first_found_s: float | None = None
+    motion: MotionOut | None = None
 
 
 class JobOut(BaseModel):

@@ -238,6 +238,19 @@ def test_an_evaluation_answers_with_the_verdict(client: TestClient) -> None:
     assert r.json()["reasons"][0]["code"] == "wrong_end_effector"
 
 
+def test_an_evaluation_that_passes_carries_the_timed_motion(client: TestClient) -> None:
+    """POST /v1/evaluations of one X5-1 with the torch on the arc: ok, with the motion's
+    cycle time, joint_1's figures within its ratings and the simulated run."""
+    design = {"parts": ["base-plate", "X5-1", "welding-torch"]}
+    r = client.post("/v1/evaluations", json={"design": design, "task": ARC})
+    assert r.status_code == 200 and r.json()["ok"] is True
+    motion = r.json()["motion"]
+    assert motion["cycle_time_s"] > 0 and motion["limiting_joint"] == 1
+    (joint,) = motion["joints"]
+    assert (joint["part"], joint["within_envelope"], joint["within_rating"]) == ("X5-1", True, True)
+    assert motion["simulation"]["within_tolerance"] is True
+
+
 def test_a_bad_design_in_an_evaluation_names_its_part(client: TestClient) -> None:
     """An actuator straight onto an actuator is refused at design.parts.2."""
     r = client.post(

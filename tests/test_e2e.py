@@ -156,11 +156,15 @@ def _ended(job: Any) -> bool:
 
 
 def test_a_job_runs_to_a_package_that_does_the_task(service: Service, tmp_path: Path) -> None:
-    """Submit the weld seam, poll to succeeded, unzip: the URDF follows the task's frames."""
+    """Submit the weld seam, poll to succeeded, unzip: the URDF follows the task's frames;
+    the job's result carries the timed motion (the 12 s seam, every joint in its limits)."""
     service.start_workers(1)
     job_id = service.submit("weld-seam", time_limit=60)
     job = service.wait(job_id, _ended)
     assert job["status"] == "succeeded", job
+    motion = job["result"]["motion"]
+    assert motion["cycle_time_s"] == 12.0 and motion["simulation"]["within_tolerance"]
+    assert all(j["within_envelope"] and j["within_rating"] for j in motion["joints"])
     status, raw = _call(f"{service.url}/v1/jobs/{job_id}/package")
     assert status == 200
     zipfile.ZipFile(io.BytesIO(raw)).extractall(tmp_path / "unzipped")

@@ -117,12 +117,14 @@ def _run(
     if beat.cancelled.is_set():
         queue.finish(claimed.id, worker, "cancelled", result=result.summary(), progress=progress)
         return "cancelled"
+    motion = result.evaluation.motion if result.evaluation is not None else None
+    dynamics = {"motion": motion.to_json() if motion is not None else None}
     if result.design is None or result.evaluation is None:
         queue.finish(
             claimed.id,
             worker,
             "failed",
-            result=result.summary(),
+            result=result.summary() | dynamics,
             error=result.message,
             progress=progress,
         )
@@ -141,11 +143,15 @@ def _run(
         )
         zip_package(directory, target)
     doc = design_document(result.design, catalog, task)
-    outcome = result.summary() | {
-        "design": result.design.one_line(catalog),
-        "gap": None if not math.isfinite(result.progress.gap) else result.progress.gap,
-        "ok": result.evaluation.ok,
-    }
+    outcome = (
+        result.summary()
+        | dynamics
+        | {
+            "design": result.design.one_line(catalog),
+            "gap": None if not math.isfinite(result.progress.gap) else result.progress.gap,
+            "ok": result.evaluation.ok,
+        }
+    )
     if queue.finish(
         claimed.id,
         worker,
