@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+import pinocchio as pin
 from numpy.typing import NDArray
 
 from core.design import Design
@@ -252,7 +253,7 @@ def _reasons(
 
 
 def _sustainable(
-    model: Any,
+    model: pin.Model,
     motions: tuple[TimedTrajectory, ...],
     free: Sequence[bool],
     actuators: Sequence[ActuatorSpec],

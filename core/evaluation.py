@@ -5,7 +5,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from enum import StrEnum
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from core.dynamics import MotionResult
 
 
 class ReasonCode(StrEnum):
@@ -154,7 +157,7 @@ class Evaluation:
     design: str = ""
     frames_evaluated: int = 0
     stats: dict[str, float] = field(default_factory=dict)
-    motion: Any = None  # core.dynamics.MotionResult, when the dynamic checks ran
+    motion: MotionResult | None = None  # when the dynamic checks ran
 
     def to_json(self) -> dict[str, Any]:
         return {
