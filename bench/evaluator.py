@@ -49,8 +49,11 @@ def evaluator_benchmark(runs: int = 3) -> dict[str, Any]:
     catalog = get_catalog("hebi-x")
     design = kit_design("A-2085-06")
     prepared = _task(design)
-    full = EvaluatorOptions()
-    ik_only = EvaluatorOptions(check_collisions=False, clearance=False, check_torque=False)
+    full = EvaluatorOptions(dynamics=None)
+    with_dynamics = EvaluatorOptions()
+    ik_only = EvaluatorOptions(
+        check_collisions=False, clearance=False, check_torque=False, dynamics=None
+    )
     iterations = int(evaluate(design, prepared, ik_only).stats["ik_iterations"])
     arm = build_arm(list(zip(design.parts(catalog), design.chain, strict=True)), ArmContext())
     tool = arm.tcp_frame
@@ -73,7 +76,9 @@ def evaluator_benchmark(runs: int = 3) -> dict[str, Any]:
     def batched_eight() -> None:
         score_arrays(*eight, settings)
 
+    dynamic_ran = evaluate(design, prepared, with_dynamics).motion is not None
     rows: dict[str, list[float]] = {
+        "dynamics": [],
         "full": [],
         "ik": [],
         "batched": [],
@@ -81,6 +86,7 @@ def evaluator_benchmark(runs: int = 3) -> dict[str, Any]:
         "floor": [],
     }
     for _ in range(runs):
+        rows["dynamics"].append(_rate(lambda: evaluate(design, prepared, with_dynamics)))
         rows["full"].append(_rate(lambda: evaluate(design, prepared, full)))
         rows["ik"].append(_rate(lambda: evaluate(design, prepared, ik_only)))
         rows["batched"].append(52 * _rate(batched))
@@ -88,8 +94,14 @@ def evaluator_benchmark(runs: int = 3) -> dict[str, Any]:
         rows["floor"].append(_rate(floor))
     med = {k: statistics.median(v) for k, v in rows.items()}
     spread = {k: f"{min(v):.0f}–{max(v):.0f}" for k, v in rows.items()}
+    dynamics_label = (
+        "full, then the dynamic checks (timing, torques along the motion, simulated run)"
+        if dynamic_ran
+        else "full, dynamic checks asked for (not run: a static check fails first)"
+    )
     rows_text = [
-        ("full (IK, collisions with clearance, torques)", "full"),
+        (dynamics_label, "dynamics"),
+        ("full (IK, collisions with clearance, static torques)", "full"),
         ("IK only (scalar, Pinocchio per iteration)", "ik"),
         ("IK only, batched numpy (52 designs at once: one node's children)", "batched"),
         ("IK only, batched numpy (416 at once: 8 nodes' children, as the search does)", "batched8"),
