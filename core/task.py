@@ -53,15 +53,15 @@ class TrajectoryIn(Strict):
         ),
     )
     frames: tuple[FrameIn, ...] = Field(min_length=1, max_length=MAX_FRAMES)
-    duration_s: Annotated[float, Field(gt=0, le=MAX_DURATION_S, allow_inf_nan=False)] | None = (
-        Field(default=None, description="the most time the trajectory may take (s)")
-    )
-    max_tcp_speed_m_s: Annotated[float, Field(gt=0, le=10, allow_inf_nan=False)] | None = Field(
-        default=None, description="the tool point's top speed along the path (m/s)"
-    )
-    max_tcp_acceleration_m_s2: Annotated[float, Field(gt=0, le=100, allow_inf_nan=False)] | None = (
-        Field(default=None, description="the tool point's top acceleration (m/s²)")
-    )
+    duration_s: (
+        Annotated[float, Field(gt=0, le=MAX_DURATION_S, allow_inf_nan=False, strict=True)] | None
+    ) = Field(default=None, description="the most time the trajectory may take (s)")
+    max_tcp_speed_m_s: (
+        Annotated[float, Field(gt=0, le=10, allow_inf_nan=False, strict=True)] | None
+    ) = Field(default=None, description="the tool point's top speed along the path (m/s)")
+    max_tcp_acceleration_m_s2: (
+        Annotated[float, Field(gt=0, le=100, allow_inf_nan=False, strict=True)] | None
+    ) = Field(default=None, description="the tool point's top acceleration (m/s²)")
 
     @model_validator(mode="after")
     def _times(self) -> TrajectoryIn:
@@ -147,9 +147,9 @@ class Task(Strict):
     obstacles: tuple[ObstacleIn, ...] = Field(default=(), max_length=MAX_OBSTACLES)
     payload: PayloadIn = PayloadIn()
     objective: Objective = "count"
-    cycle_time_s: Annotated[float, Field(gt=0, le=MAX_DURATION_S, allow_inf_nan=False)] | None = (
-        Field(default=None, description="the most time all trajectories together may take (s)")
-    )
+    cycle_time_s: (
+        Annotated[float, Field(gt=0, le=MAX_DURATION_S, allow_inf_nan=False, strict=True)] | None
+    ) = Field(default=None, description="the most time all trajectories together may take (s)")
 
     @model_validator(mode="after")
     def _unique_names(self) -> Task:

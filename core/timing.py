@@ -32,6 +32,7 @@ from scipy.interpolate import CubicHermiteSpline, CubicSpline
 from core.parts import ActuatorSpec
 
 Array = NDArray[np.float64]
+MAX_SLOWDOWNS = 4  # rounds of uniform slow-down after TOPP-RA (each resamples the motion)
 
 
 @dataclass(frozen=True, slots=True)
@@ -201,6 +202,15 @@ def _stretch(
     return t * factor, qd / factor, qdd / factor**2, frame_times * factor
 
 
+def _tcp_speed(model: pin.Model, data: pin.Data, tcp_frame: int, q: Array, qd: Array) -> float:
+    """The largest tool-point speed (m/s) of a sampled motion."""
+    top = 0.0
+    for qi, qdi in zip(q, qd, strict=True):
+        jac = pin.computeFrameJacobian(model, data, qi, tcp_frame, pin.LOCAL_WORLD_ALIGNED)
+        top = max(top, float(np.linalg.norm(jac[:3] @ qdi)))
+    return top
+
+
 def _tcp_acceleration(
     model: pin.Model, data: pin.Data, tcp_frame: int, t: Array, q: Array
 ) -> float:
@@ -279,13 +289,18 @@ def time_trajectory(
     else:
         sd = best[1]
     t, q, qd, qdd, frame_times = _parametrise(path, grid, frames, sd, options)
-    factor: float = _overshoot(model, data, actuators, q, qd, qdd, options)
-    if request.max_tcp_acceleration_m_s2 is not None:
-        fastest = _tcp_acceleration(model, data, tcp_frame, t, q)
-        factor = max(factor, math.sqrt(fastest / request.max_tcp_acceleration_m_s2))
-    if request.duration_s is not None and t[-1] < request.duration_s:
-        factor = max(factor, request.duration_s / float(t[-1]))
-    if factor > 1.0:
+    for _ in range(MAX_SLOWDOWNS):  # each slow-down resamples: check the new samples too
+        factor: float = _overshoot(model, data, actuators, q, qd, qdd, options)
+        if request.max_tcp_speed_m_s is not None:  # exact at the grid points only
+            top_speed = _tcp_speed(model, data, tcp_frame, q, qd)
+            factor = max(factor, top_speed / request.max_tcp_speed_m_s * (1 + 1e-6))
+        if request.max_tcp_acceleration_m_s2 is not None:
+            fastest = _tcp_acceleration(model, data, tcp_frame, t, q)
+            factor = max(factor, math.sqrt(fastest / request.max_tcp_acceleration_m_s2))
+        if request.duration_s is not None and t[-1] < request.duration_s:
+            factor = max(factor, request.duration_s / float(t[-1]))
+        if factor <= 1.0:
+            break
         t, qd, qdd, frame_times = _stretch(t, qd, qdd, frame_times, factor)
         t, q, qd, qdd = _resample(t, q, qd, qdd, _step(float(t[-1]), options))
     tau = _torques(model, data, q, qd, qdd)

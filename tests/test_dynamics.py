@@ -187,3 +187,61 @@ def test_every_example_runs_within_tolerance_in_simulation(hebi: Catalog, exampl
     assert all(j.within_envelope and j.within_rating for j in motion.joints)
     assert motion.simulation.within_tolerance
     assert motion.simulation.max_position_error_m <= task.tolerance.position
+
+
+def test_a_top_tcp_speed_holds_along_the_whole_motion(hebi: Catalog) -> None:
+    """max_tcp_speed_m_s of 5 cm/s: the tool point never moves faster (finite differences
+    of the timed motion's forward kinematics), and the motion is that slow on average."""
+    design, prepared = _kit_task(hebi, trajectory={"max_tcp_speed_m_s": 0.05})
+    ev = evaluate(design, prepared)
+    assert ev.ok
+    motion = ev.motion.trajectories[0]
+    parts = design.parts(hebi)
+    arm = build_arm(list(zip(parts, design.chain, strict=True)), ArmContext(), with_geometry=False)
+    points = []
+    for q in motion.q_rad:
+        pin.framesForwardKinematics(arm.model, arm.data, q)
+        points.append(np.array(arm.data.oMf[arm.tcp_frame].translation))
+    steps = np.linalg.norm(np.diff(np.array(points), axis=0), axis=1)
+    speed = steps / np.diff(motion.t_s)
+    assert speed.max() <= 0.05 * 1.01
+    assert steps.sum() / motion.duration_s > 0.05 * 0.5
+
+
+def test_user_times_too_fast_exceed_the_envelope_naming_joint_time_and_figures(
+    hebi: Catalog,
+) -> None:
+    """The kit's motion given t over 1 s (slow enough for every joint's no-load speed):
+    over_envelope, with the joint, the time, the torque needed and the envelope there."""
+    design = kit("A-2085-03", hebi)
+    rng = np.random.default_rng(3)
+    qs = smooth_motion(rng.uniform(-1, 1, 3), rng.uniform(-0.5, 0.5, 3), 12)
+    frames = fk_frames(design, hebi, qs)
+    for k, frame in enumerate(frames):
+        frame["t"] = 1.0 * k / (len(frames) - 1)
+    ev = evaluate(design, prepare(parse_task(task_json("gripper", frames)), hebi))
+    over = [r for r in ev.reasons if r.code == ReasonCode.OVER_ENVELOPE]
+    assert over and over[0].joint is not None
+    joint = ev.motion.joints[over[0].joint - 1]
+    assert over[0].message == (
+        f"joint_{joint.joint} {joint.part_id} needs {joint.peak_torque_nm:.2f} N·m at "
+        f"t = {joint.peak_time_s:.2f} s of 'path', envelope {joint.envelope_at_peak_nm:.2f} "
+        f"at {joint.speed_at_peak_rad_s:.2f} rad/s"
+    )
+    assert joint.peak_torque_nm > joint.envelope_at_peak_nm
+
+
+def test_a_controller_that_cannot_follow_fails_in_simulation(hebi: Catalog) -> None:
+    """Feedback at 400 Hz is too stiff for the simulation's step and shakes the arm off its
+    motion: the verdict is tracking, naming the frame the tcp misses most and by how much."""
+    from core.dynamics import DynamicsOptions
+    from core.evaluator import EvaluatorOptions
+    from core.simulate import SimulationOptions
+
+    design, prepared = _kit_task(hebi, trajectory={"duration_s": 4.0})
+    stiff = DynamicsOptions(simulation=SimulationOptions(bandwidth_hz=400.0))
+    ev = evaluate(design, prepared, EvaluatorOptions(dynamics=stiff))
+    assert [r.code for r in ev.reasons] == [ReasonCode.TRACKING]
+    sim = ev.motion.simulation
+    assert sim is not None and not sim.within_tolerance
+    assert f"by {sim.max_position_error_m * 1000:.2f} mm" in ev.reasons[0].message

@@ -171,3 +171,46 @@ def test_a_design_round_trips_through_json(hebi: Catalog) -> None:
     )
     again = Design.from_json(design.to_json(), hebi)
     assert again == design and hash(again) == hash(design)
+
+
+@pytest.mark.parametrize(
+    ("trajectory", "problem"),
+    [
+        (
+            {"frames": [{**FRAME, "t": 0.0}, {**FRAME, "t": 1.0}], "duration_s": 2.0},
+            "frames with t are timed already",
+        ),
+        ({"frames": [FRAME, FRAME], "duration_s": 2.0, "max_tcp_speed_m_s": 0.1}, "not both"),
+        (
+            {"frames": [FRAME, FRAME], "max_tcp_acceleration_m_s2": 1.0},
+            "max_tcp_acceleration_m_s2 goes with max_tcp_speed_m_s",
+        ),
+    ],
+)
+def test_conflicting_timings_are_refused(trajectory: dict[str, Any], problem: str) -> None:
+    """Two ways of timing one trajectory, or an acceleration without a speed: refused at
+    the trajectory, saying which."""
+    with pytest.raises(InvalidTask) as info:
+        parse_task(_task(trajectories=[trajectory]))
+    assert [p.field for p in info.value.problems] == ["trajectories.0"]
+    assert problem in info.value.problems[0].problem
+
+
+@pytest.mark.parametrize(
+    ("changes", "field"),
+    [
+        ({"cycle_time_s": 0}, "cycle_time_s"),
+        ({"cycle_time_s": "5"}, "cycle_time_s"),
+        (
+            {"trajectories": [{"frames": [FRAME, FRAME], "duration_s": -1}]},
+            "trajectories.0.duration_s",
+        ),
+        (
+            {"trajectories": [{"frames": [FRAME, FRAME], "max_tcp_speed_m_s": math.inf}]},
+            "trajectories.0.max_tcp_speed_m_s",
+        ),
+    ],
+)
+def test_bad_timing_numbers_name_their_field(changes: dict[str, Any], field: str) -> None:
+    """A zero, negative, infinite or string time or speed is refused at its field."""
+    assert _fields(_task(**changes)) == [field]
