@@ -59,6 +59,25 @@ class InvalidCatalog(InvalidInput):
         super().__init__("catalog", problems)
 
 
+class InvalidOptions(InvalidInput):
+    """Search or evaluation options out of their range; fields are ``options.<name>``."""
+
+    def __init__(self, problems: Sequence[FieldProblem]) -> None:
+        super().__init__("options", problems)
+
+
+class MeshUnreadable(ArmsynthError):
+    """Bytes that should be an STL mesh are not a readable one."""
+
+
+class NoOutput(ArmsynthError):
+    """A part was asked for the output interface it does not have (an end effector)."""
+
+    def __init__(self, part_id: str) -> None:
+        self.part_id = part_id
+        super().__init__(f"part {part_id!r} has no output interface")
+
+
 class UnknownCatalog(ArmsynthError):
     """No catalog of that name is shipped, and no directory of that path exists."""
 

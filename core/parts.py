@@ -14,6 +14,7 @@ from enum import StrEnum
 import numpy as np
 from numpy.typing import NDArray
 
+from core.errors import NoOutput
 from core.transforms import IDENTITY, Pose
 
 
@@ -169,7 +170,7 @@ class Part:
     def output_in_part(self) -> Pose:
         """The output interface frame in the part frame, joint at zero (actuators)."""
         if self.output is None:
-            raise ValueError(f"part {self.id!r} has no output interface")
+            raise NoOutput(self.id)
         if self.actuator is None:
             return self.output.pose
         return Pose.from_matrix(self.actuator.joint_pose.matrix() @ self.output.pose.matrix())

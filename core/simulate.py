@@ -149,11 +149,7 @@ def simulate(
             while (
                 pending < len(motion.frame_times_s) and motion.frame_times_s[pending] <= now + 1e-12
             ):
-                u = (
-                    1.0 - (now - motion.frame_times_s[pending]) / step_s
-                    if step
-                    else 1.0
-                )
+                u = 1.0 - (now - motion.frame_times_s[pending]) / step_s if step else 1.0
                 position = before_p + min(max(u, 0.0), 1.0) * (after_p - before_p)
                 rotation = after_r if u >= 0.5 else before_r
                 frame = target.tool_in_world[pending]

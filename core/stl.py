@@ -8,8 +8,10 @@ import struct
 import numpy as np
 from numpy.typing import NDArray
 
+from core.errors import MeshUnreadable
 
-class StlError(ValueError):
+
+class StlError(MeshUnreadable):
     """The bytes are not a readable STL mesh."""
 
 

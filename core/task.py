@@ -25,7 +25,7 @@ from core.schema_types import (
     Vec3,
     check_one_shape,
 )
-from core.stl import parse_stl
+from core.stl import StlError, parse_stl
 
 MAX_TRAJECTORIES = 16
 MAX_FRAMES = 2000
@@ -106,7 +106,7 @@ class MeshIn(Strict):
     def _readable(cls, value: str) -> str:
         try:
             parse_stl(base64.b64decode(value, validate=True))
-        except (binascii.Error, ValueError) as exc:
+        except (binascii.Error, StlError) as exc:
             raise ValueError(f"not a base64-encoded STL mesh: {exc}") from None
         return value
 

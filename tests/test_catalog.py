@@ -117,3 +117,13 @@ def test_an_unknown_catalog_name_lists_the_shipped_ones() -> None:
     with pytest.raises(UnknownCatalog) as info:
         get_catalog("no-such-catalog")
     assert info.value.known == ("hebi-x", "tiny")
+
+
+def test_stl_errors_are_armsynth_errors() -> None:
+    """An unreadable mesh raises under the one exception root, by its own name."""
+    from core.errors import ArmsynthError, MeshUnreadable
+    from core.stl import parse_stl
+
+    with pytest.raises(MeshUnreadable) as info:
+        parse_stl(b"not a mesh")
+    assert isinstance(info.value, ArmsynthError) and not isinstance(info.value, ValueError)

@@ -67,3 +67,17 @@ def test_catalog_show_lists_the_parts() -> None:
     result = _run("catalog", "show", "hebi-x")
     assert result.returncode == 0
     assert "X8-16" in result.stdout and "peak 44 N·m" in result.stdout
+
+
+def test_a_bad_option_names_its_field_on_the_command_line(tmp_path: Path) -> None:
+    """armsynth design with a zero time limit: exit 2, options.time_limit_s named."""
+    result = _run(
+        "design",
+        str(ROOT / "examples" / "arc-1dof.json"),
+        "--time-limit",
+        "0",
+        "--out",
+        str(tmp_path / "out"),
+    )
+    assert result.returncode == 2
+    assert "options.time_limit_s: must be > 0" in result.stderr

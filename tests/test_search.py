@@ -12,7 +12,8 @@ import pinocchio as pin
 import pytest
 
 from core.catalog import Catalog, Connection
-from core.design import Design
+from core.design import Design, check_design
+from core.errors import InvalidDesign
 from core.kinematics import build_arm
 from core.parts import PartKind
 from core.prepared import PreparedTask, prepare
@@ -56,10 +57,8 @@ def _enumerate(catalog: Catalog, max_dof: int, max_connectors: int) -> list[Desi
             for step in steps:
                 candidate = Design((*d.chain, *step))
                 try:
-                    from core.design import check_design
-
                     check_design(candidate, catalog)
-                except Exception:
+                except InvalidDesign:
                     continue
                 nxt.append(candidate)
         frontier = nxt

@@ -12,6 +12,8 @@ import time
 from dataclasses import dataclass
 from types import FrameType
 
+from sqlalchemy.exc import SQLAlchemyError
+
 from worker.db import make_engine
 from worker.queue import Queue
 from worker.runner import run_job
@@ -41,7 +43,7 @@ def work(data_dir: str, name: str, stop: threading.Event, options: WorkerOptions
     while not stop.is_set():
         try:
             claimed = queue.claim(name)
-        except Exception:
+        except SQLAlchemyError:
             log.warning("claim failed", exc_info=True, extra={"action": "claim_error"})
             stop.wait(options.poll_s)
             continue

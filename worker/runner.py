@@ -10,6 +10,8 @@ import threading
 from pathlib import Path
 from typing import Any
 
+from sqlalchemy.exc import SQLAlchemyError
+
 from core.catalog import get_catalog
 from core.errors import ArmsynthError
 from core.package import design_document, package_name, write_package, zip_package
@@ -42,7 +44,7 @@ class Heartbeat(threading.Thread):
         progress = self.progress if self.progress is not self._sent else None
         try:
             flag = self.queue.heartbeat(self.job_id, self.worker, progress)
-        except Exception:
+        except SQLAlchemyError:
             log.warning("heartbeat failed", exc_info=True, extra={"action": "heartbeat_error"})
             return
         self._sent = self.progress if progress is not None else self._sent
@@ -72,7 +74,7 @@ def run_job(
     beat.start()
     try:
         return _run(claimed, queue, Path(data_dir), worker, stop, beat)
-    except Exception as exc:
+    except Exception as exc:  # the one last resort: a bug must end the job, not the worker
         log.exception("job failed", extra={"action": "job_error", "job": claimed.id})
         queue.finish(claimed.id, worker, "failed", error=f"internal error: {exc}")
         return "failed"
@@ -98,7 +100,7 @@ def _run(
             seed=int(o.get("seed", 0)),
         )
         prepared = prepare(task, catalog)
-    except (ArmsynthError, ValueError) as exc:
+    except ArmsynthError as exc:
         queue.finish(claimed.id, worker, "failed", error=str(exc))
         return "failed"
 

@@ -54,10 +54,7 @@ def cmd_design(args: argparse.Namespace) -> int:
     """Search for a design; exit 0 when found, 1 when not."""
     catalog = get_catalog(args.catalog)
     task = parse_task(read_json(args.task, "task"))
-    try:
-        options = SearchOptions(epsilon=args.epsilon, time_limit_s=args.time_limit, seed=args.seed)
-    except ValueError as exc:
-        raise BadInput(str(exc)) from None
+    options = SearchOptions(epsilon=args.epsilon, time_limit_s=args.time_limit, seed=args.seed)
     out = Path(args.out) if args.out else Path(package_name(task))
     in_use = out.exists() and (not out.is_dir() or any(out.iterdir()))
     if in_use and not args.force:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from core.errors import FieldProblem, InvalidOptions
 from core.evaluator import EvaluatorOptions
 from core.ik import IkOptions
 
@@ -90,13 +91,18 @@ class SearchOptions:
     progress_interval_s: float = 0.25
 
     def __post_init__(self) -> None:
+        problems = []
         if not self.epsilon >= 0:
-            raise ValueError("epsilon must be >= 0")
+            problems.append(FieldProblem("options.epsilon", "must be >= 0"))
         if not self.time_limit_s > 0:
-            raise ValueError("time_limit_s must be > 0")
+            problems.append(FieldProblem("options.time_limit_s", "must be > 0"))
         if self.max_nodes < 1:
-            raise ValueError("max_nodes must be >= 1")
+            problems.append(FieldProblem("options.max_nodes", "must be >= 1"))
         if self.expansion_batch < 1:
-            raise ValueError("expansion_batch must be >= 1")
+            problems.append(FieldProblem("options.expansion_batch", "must be >= 1"))
         if self.strategy not in ("astar", "uniform", "weighted", "greedy"):
-            raise ValueError("strategy must be astar, uniform, weighted or greedy")
+            problems.append(
+                FieldProblem("options.strategy", "must be astar, uniform, weighted or greedy")
+            )
+        if problems:
+            raise InvalidOptions(problems)

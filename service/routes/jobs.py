@@ -14,6 +14,7 @@ from typing import Annotated
 
 from fastapi import APIRouter, Header, Query, Request, Response
 from fastapi.responses import FileResponse, JSONResponse, StreamingResponse
+from sqlalchemy.exc import IntegrityError
 from sqlmodel import Session, col, select
 
 from core.catalog import Catalog, get_catalog, shipped_catalogs
@@ -122,7 +123,7 @@ def create_job(
         session.add(job)
         try:
             session.commit()
-        except Exception:
+        except IntegrityError:
             session.rollback()
             if idempotency_key is None:
                 raise

@@ -9,6 +9,7 @@ from typing import Any
 from fastapi import APIRouter
 from fastapi.responses import JSONResponse
 from sqlalchemy import text
+from sqlalchemy.exc import SQLAlchemyError
 
 from core.design import Design
 from core.errors import FieldProblem
@@ -68,7 +69,7 @@ def readyz(engine: EngineDep, settings: SettingsDep) -> dict[str, str]:
     try:
         with engine.connect() as conn:
             conn.execute(text("SELECT 1 FROM jobs LIMIT 1"))
-    except Exception as exc:
+    except SQLAlchemyError as exc:
         raise Problem(503, "Not ready", f"database: {exc}") from None
     if not os.access(Path(settings.data_dir), os.W_OK):
         raise Problem(503, "Not ready", "the data directory is not writable")
