@@ -370,6 +370,7 @@ def test_armsynth_design_writes_the_package_at_out_and_exits_0(tmp_path: Path) -
     result = _armsynth("design", ARC, "--out", str(tmp_path), "--time-limit", "30")
     assert result.returncode == 0, result.stderr
     assert "base-plate > X5-1 > welding-torch" in result.stdout
+    assert re.search(r"search ended after \d+\.\d s: proven optimal at cost 2\n$", result.stderr)
     assert (tmp_path / "urdf" / "arc_1dof_arm.urdf").is_file()
 
 
@@ -388,3 +389,4 @@ def test_armsynth_design_exits_1_when_no_design_is_found(tmp_path: Path) -> None
     result = _armsynth("design", str(path), "--out", str(tmp_path / "far"), "--time-limit", "20")
     assert result.returncode == 1
     assert "frames 4 of 'boss-weld' are beyond the reach" in result.stdout
+    assert re.search(r"search ended after \d+\.\d s: no design found\n$", result.stderr)

@@ -14,6 +14,7 @@ from core.cli.common import EXIT_FAILED, EXIT_OK, BadInput, read_json
 from core.package import package_name, write_package
 from core.prepared import prepare
 from core.search import SearchOptions, SearchProgress, search
+from core.search.costs import COST_TOLERANCE
 from core.task import parse_task
 
 
@@ -23,20 +24,30 @@ def _cost(v: float) -> str:
 
 class ProgressBar:
     """One line on standard error, rewritten at each report (a terminal), or a line per
-    report at most every few seconds (a log)."""
+    report at most every few seconds (a log). The bar shows the gap closing: how much of
+    the best design's cost the proven lower bound has reached (full: proven optimal)."""
 
     def __init__(self, time_limit_s: float) -> None:
         self.time_limit_s = time_limit_s
         self.tty = sys.stderr.isatty()
         self.last_line = -math.inf
+        self.last: SearchProgress | None = None
+
+    @staticmethod
+    def closed(p: SearchProgress) -> float:
+        """The share of the best cost the lower bound has reached (0 with no design)."""
+        if not math.isfinite(p.best_cost) or p.best_cost <= 0:
+            return 0.0
+        return max(0.0, min(1.0, p.lower_bound / p.best_cost))
 
     def __call__(self, p: SearchProgress) -> bool:
+        self.last = p
         width = 20
-        filled = min(width, int(width * p.elapsed_s / self.time_limit_s))
+        filled = int(width * self.closed(p))
         line = (
-            f"[{'#' * filled}{'.' * (width - filled)}] {p.elapsed_s:6.1f}s  "
-            f"expanded {p.expanded}  evaluations {p.evaluations}  best {_cost(p.best_cost)}  "
-            f"lower bound {_cost(p.lower_bound)}"
+            f"[{'#' * filled}{'.' * (width - filled)}] best {_cost(p.best_cost)}  "
+            f"lower bound {_cost(p.lower_bound)}  {p.elapsed_s:.1f}/{self.time_limit_s:g} s  "
+            f"expanded {p.expanded}  evaluations {p.evaluations}"
         )
         if self.tty:
             print("\r" + line, end="", file=sys.stderr, flush=True)
@@ -46,8 +57,22 @@ class ProgressBar:
         return False
 
     def close(self) -> None:
+        """End the bar with a line that says whether the optimum is proven."""
         if self.tty:
             print(file=sys.stderr)
+        p = self.last
+        if p is None:
+            return
+        if not math.isfinite(p.best_cost):
+            verdict = "no design found"
+        elif p.gap <= COST_TOLERANCE:
+            verdict = f"proven optimal at cost {_cost(p.best_cost)}"
+        else:
+            verdict = (
+                f"not proven: best {_cost(p.best_cost)}, lower bound {_cost(p.lower_bound)} "
+                f"(gap {_cost(p.gap)})"
+            )
+        print(f"search ended after {p.elapsed_s:.1f} s: {verdict}", file=sys.stderr, flush=True)
 
 
 def cmd_design(args: argparse.Namespace) -> int:

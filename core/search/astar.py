@@ -34,7 +34,7 @@ from core.parallel import ParallelScorer
 from core.parts import PartKind
 from core.prepared import PreparedTask, prepare
 from core.search.acceptance import accept_complete, score_settings
-from core.search.costs import CostModel, build_cost_model, part_cost
+from core.search.costs import COST_TOLERANCE, CostModel, build_cost_model, part_cost
 from core.search.frontier import Frontier
 from core.search.options import SearchOptions
 from core.search.result import (
@@ -170,7 +170,7 @@ class _Search:
             ):
                 self.fastest_rejected = (choice.rejected, choice.rejected_cycle_s)
             return
-        if self.best is None or choice.cost < self.best[1] - 1e-9:
+        if self.best is None or choice.cost < self.best[1] - COST_TOLERANCE:
             self.best = (choice.design, choice.cost)
             now = self.elapsed()
             self.history.append((now, choice.cost))
@@ -227,7 +227,10 @@ class _Search:
             direct
             and score.all_reached
             and len(design) + 1 <= self.options.max_parts
-            and (self.best is None or g + self.costs.end_effector_cost < self.best[1] - 1e-9)
+            and (
+                self.best is None
+                or g + self.costs.end_effector_cost < self.best[1] - COST_TOLERANCE
+            )
         ):  # a completion no cheaper than the incumbent cannot improve on it
             self.goal_check(design.append(Connection(self.ee.id)))
         if self.catalog.part(last).actuator is None and len(design) > 1:
@@ -259,7 +262,7 @@ class _Search:
         if len(design) + max(parts_struct, parts_reach + 1) > self.options.max_parts:
             self.frontier.close(index)
             return
-        if not math.isfinite(node.f) or (self.best and node.f >= self.best[1] - 1e-9):
+        if not math.isfinite(node.f) or (self.best and node.f >= self.best[1] - COST_TOLERANCE):
             self.frontier.close(index)
             return
         key = node.g + self.options.weight * node.score if self.strategy == "weighted" else None
@@ -340,7 +343,7 @@ class _Search:
             if index is None:
                 break
             self.frontier.close(index)
-            if self.best is not None and self.nodes[index].f >= self.best[1] - 1e-9:
+            if self.best is not None and self.nodes[index].f >= self.best[1] - COST_TOLERANCE:
                 del self.first_q[index]
                 continue
             picked.append(index)
@@ -367,7 +370,7 @@ class _Search:
                 status = SearchStatus.CANCELLED
                 break
             lower = self.lowest_open_f()
-            if self.best is not None and self.best[1] <= lower * (1 + opt.epsilon) + 1e-9:
+            if self.best is not None and self.best[1] <= lower * (1 + opt.epsilon) + COST_TOLERANCE:
                 status = SearchStatus.OPTIMAL
                 break
             if self.best is not None and self.strategy in ("weighted", "greedy"):

@@ -26,6 +26,8 @@ from core.catalog import Catalog
 from core.parts import Part, PartKind
 from core.task import Objective
 
+COST_TOLERANCE = 1e-9  # two costs closer than this are equal (objective units)
+
 
 def part_cost(part: Part, objective: Objective) -> float:
     """The cost of one part under an objective (the base is free)."""

@@ -12,6 +12,8 @@ import heapq
 import itertools
 import math
 
+from core.search.costs import COST_TOLERANCE
+
 
 class Frontier:
     """Open nodes; ``focal_ready`` False keeps new nodes out of the focal queue (during the
@@ -76,7 +78,7 @@ class Frontier:
         f_min = self.lowest_f()
         if not math.isfinite(f_min):
             return None
-        bound = f_min * (1.0 + epsilon) + 1e-9
+        bound = f_min * (1.0 + epsilon) + COST_TOLERANCE
         while self._pending and self._pending[0][0] <= bound:
             f, tie, index = heapq.heappop(self._pending)
             if index not in self._closed:

@@ -9,6 +9,7 @@ from typing import Any
 
 from core.design import Design
 from core.evaluation import Evaluation
+from core.search.costs import COST_TOLERANCE
 
 
 class SearchStatus(StrEnum):
@@ -94,7 +95,7 @@ def found_message(
     design: str, cost: float, gap: float, within_epsilon: bool, epsilon: float
 ) -> str:
     """One sentence on a found design: its cost and what is proven of it."""
-    if gap <= 1e-9:
+    if gap <= COST_TOLERANCE:
         how = "proven optimal"
     elif within_epsilon:
         how = f"within {1 + epsilon:g}× of the optimum"
