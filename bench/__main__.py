@@ -31,7 +31,7 @@ from core.search import SearchOptions, SearchProgress, search
 from core.task import parse_task
 
 HERE = Path(__file__).resolve().parent
-SOLVERS = {
+SOLVERS: dict[str, dict[str, Any]] = {
     "armsynth ε=0": {"strategy": "astar", "epsilon": 0.0},
     "armsynth ε=1": {"strategy": "astar", "epsilon": 1.0},
     "method f=g+λ·IK (λ=100/m)": {"strategy": "weighted", "weight": 100.0},
@@ -53,7 +53,7 @@ BEFORE = "armsynth ε=0, before the speed pass"
 ONE_NODE = "armsynth ε=0, one node a step"
 TWO_CORES = "armsynth ε=0, 2 processes"
 # side-by-side baselines of the speed pass, on a few tasks
-EXTRA = {
+EXTRA: dict[str, tuple[dict[str, Any], tuple[str, ...]]] = {
     BEFORE: (  # children scored one by one by the Pinocchio evaluator, as before
         {
             "strategy": "astar",
@@ -361,10 +361,10 @@ def main(argv: list[str] | None = None) -> int:
         )
         (Path(args.out) / f"RESULTS{'-quick' if quick else ''}.md").write_text(text)
         index = json.loads((HERE / "tasks" / "index.json").read_text())
-        summary = {
+        rebuilt = {
             t: {n: summarise(r) for n, r in solvers.items()} for t, solvers in data["raw"].items()
         }
-        plot(summary, index, Path(args.out) / f"time_vs_dof{'-quick' if quick else ''}.png")
+        plot(rebuilt, index, Path(args.out) / f"time_vs_dof{'-quick' if quick else ''}.png")
         print(text)
         return 0
     index = json.loads((HERE / "tasks" / "index.json").read_text())

@@ -68,13 +68,13 @@ def evaluator_benchmark(runs: int = 3) -> dict[str, Any]:
     settings = score_settings(prepared, EvaluatorOptions(seeds=1, frame_stride=1))
 
     stacked = chain_arrays(batch, prepared.context.base_in_world)
-    eight = tuple(np.concatenate([a] * 8) for a in stacked)
+    fixed8, lower8, upper8 = (np.concatenate([a] * 8) for a in stacked)
 
     def batched() -> None:
         score_arrays(*chain_arrays(batch, prepared.context.base_in_world), settings)
 
     def batched_eight() -> None:
-        score_arrays(*eight, settings)
+        score_arrays(fixed8, lower8, upper8, settings)
 
     dynamic_ran = evaluate(design, prepared, with_dynamics).motion is not None
     rows: dict[str, list[float]] = {

@@ -1,4 +1,4 @@
-"""Writes the example tasks (``python examples/generate.py``); a test checks they match.
+"""Writes the example tasks (``python -m examples.generate``); a test checks they match.
 
 - ``arc-1dof``: weld around a 46 mm boss; one turning actuator with the torch does it.
 - ``weld-seam``: a straight fillet seam along the top edge of a box fixture on a table.
@@ -11,16 +11,14 @@ from __future__ import annotations
 import base64
 import json
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
 
-HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parent))
+from core.stl import box_triangles, write_stl
+from core.transforms import matrix_to_quat, rot_x, rot_y, rot_z
 
-from core.stl import box_triangles, write_stl  # noqa: E402
-from core.transforms import matrix_to_quat, rot_x, rot_y, rot_z  # noqa: E402
+HERE = Path(__file__).resolve().parent
 
 TORCH_TIP_OFFSET_M = 0.06 * math.sin(math.radians(22.5))  # torch tip off the flange axis
 TORCH_TILT_RAD = math.radians(22.5)

@@ -108,12 +108,14 @@ def test_jobs_are_listed_newest_first_across_pages(client: TestClient) -> None:
 
 
 def test_the_list_filters_by_status(client: TestClient) -> None:
-    """?status=cancelled lists only the cancelled job."""
+    """?status=cancelled lists only the cancelled job, ?status=queued only the other."""
     keep = _submit(client).json()["id"]
     gone = _submit(client, seed=1).json()["id"]
     client.post(f"/v1/jobs/{gone}/cancel")
-    listed = client.get("/v1/jobs", params={"status": "cancelled"}).json()["items"]
-    assert [j["id"] for j in listed] == [gone] and keep != gone
+    cancelled = client.get("/v1/jobs", params={"status": "cancelled"}).json()["items"]
+    queued = client.get("/v1/jobs", params={"status": "queued"}).json()["items"]
+    assert [j["id"] for j in cancelled] == [gone]
+    assert [j["id"] for j in queued] == [keep]
 
 
 def test_a_bad_cursor_or_status_is_a_422(client: TestClient) -> None:

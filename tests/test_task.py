@@ -214,3 +214,11 @@ def test_conflicting_timings_are_refused(trajectory: dict[str, Any], problem: st
 def test_bad_timing_numbers_name_their_field(changes: dict[str, Any], field: str) -> None:
     """A zero, negative, infinite or string time or speed is refused at its field."""
     assert _fields(_task(**changes)) == [field]
+
+
+def test_committed_examples_are_what_the_generator_writes() -> None:
+    """examples/*.json equal examples/generate.py's output."""
+    from examples.generate import render
+
+    for path, text in render().items():
+        assert path.read_text(encoding="utf-8") == text, path.name

@@ -1,0 +1,1 @@
+"""The example tasks and the script that writes them (``python -m examples.generate``)."""
