@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import time
 from pathlib import Path
 
 import pytest
@@ -12,16 +11,35 @@ from sqlmodel import Session
 from worker.db import Job, make_engine
 from worker.queue import Queue, new_job_id
 
-LEASE_S = 0.2
+LEASE_S = 15.0
+
+
+class Clock:
+    """A clock the test moves by hand (s)."""
+
+    def __init__(self) -> None:
+        self.now = 1_800_000_000.0
+
+    def __call__(self) -> float:
+        return self.now
+
+    def advance(self, seconds: float) -> None:
+        self.now += seconds
 
 
 @pytest.fixture
-def queue(tmp_path: Path) -> Queue:
-    return Queue(make_engine(tmp_path), lease_s=LEASE_S)
+def clock() -> Clock:
+    return Clock()
 
 
-def _add(queue: Queue, max_attempts: int = 3) -> str:
-    now = time.time()
+@pytest.fixture
+def queue(tmp_path: Path, clock: Clock) -> Queue:
+    return Queue(make_engine(tmp_path), lease_s=LEASE_S, clock=clock)
+
+
+def _add(queue: Queue, clock: Clock, max_attempts: int = 3) -> str:
+    clock.advance(0.001)  # jobs are made one after another
+    now = clock()
     job = Job(
         id=new_job_id(),
         catalog="tiny",
@@ -44,40 +62,40 @@ def _job(queue: Queue, job_id: str) -> Job:
         return job
 
 
-def test_jobs_are_claimed_oldest_first_and_once(queue: Queue) -> None:
+def test_jobs_are_claimed_oldest_first_and_once(queue: Queue, clock: Clock) -> None:
     """Two jobs, three claims: the older one first, then the other, then nothing."""
-    first, second = _add(queue), _add(queue)
+    first, second = _add(queue, clock), _add(queue, clock)
     a, b = queue.claim("w1"), queue.claim("w2")
     assert a is not None and b is not None
     assert (a.id, b.id) == (first, second) and queue.claim("w3") is None
 
 
-def test_a_lost_job_is_taken_up_then_failed_after_its_attempts(queue: Queue) -> None:
+def test_a_lost_job_is_taken_up_then_failed_after_its_attempts(queue: Queue, clock: Clock) -> None:
     """A job whose workers keep dying runs 3 times, then fails saying why."""
-    job_id = _add(queue, max_attempts=3)
+    job_id = _add(queue, clock, max_attempts=3)
     for attempt in (1, 2, 3):
         claimed = queue.claim(f"w{attempt}")
         assert claimed is not None and claimed.attempt == attempt
-        time.sleep(LEASE_S * 1.5)  # the worker dies: no heartbeat
+        clock.advance(LEASE_S * 1.5)  # the worker dies: no heartbeat
     assert queue.claim("w4") is None
     job = _job(queue, job_id)
     assert job.status == "failed" and job.error == ("its worker was lost 3 times (attempt limit 3)")
 
 
-def test_a_job_cancelled_while_its_worker_died_ends_cancelled(queue: Queue) -> None:
+def test_a_job_cancelled_while_its_worker_died_ends_cancelled(queue: Queue, clock: Clock) -> None:
     """Cancel asked, then the worker's lease runs out: cancelled, not run again."""
-    job_id = _add(queue)
+    job_id = _add(queue, clock)
     assert queue.claim("w1") is not None
     assert queue.cancel(job_id) == "requested"
-    time.sleep(LEASE_S * 1.5)
+    clock.advance(LEASE_S * 1.5)
     assert queue.claim("w2") is None and _job(queue, job_id).status == "cancelled"
 
 
-def test_a_worker_that_lost_its_lease_writes_nothing(queue: Queue) -> None:
+def test_a_worker_that_lost_its_lease_writes_nothing(queue: Queue, clock: Clock) -> None:
     """After another worker took the job, the first one's heartbeat and result fail."""
-    job_id = _add(queue)
+    job_id = _add(queue, clock)
     assert queue.claim("w1") is not None
-    time.sleep(LEASE_S * 1.5)
+    clock.advance(LEASE_S * 1.5)
     assert queue.claim("w2") is not None
     assert queue.heartbeat(job_id, "w1", None) is None
     assert queue.finish(job_id, "w1", "succeeded") is False
@@ -85,21 +103,21 @@ def test_a_worker_that_lost_its_lease_writes_nothing(queue: Queue) -> None:
     assert _job(queue, job_id).lease_owner is None
 
 
-def test_a_heartbeat_keeps_the_lease_and_reports_cancel(queue: Queue) -> None:
+def test_a_heartbeat_keeps_the_lease_and_reports_cancel(queue: Queue, clock: Clock) -> None:
     """Heartbeats past the lease keep the job; a cancel request shows in the answer."""
-    job_id = _add(queue)
+    job_id = _add(queue, clock)
     assert queue.claim("w1") is not None
     for _ in range(3):
-        time.sleep(LEASE_S * 0.5)
+        clock.advance(LEASE_S * 0.5)
         assert queue.heartbeat(job_id, "w1", {"expanded": 1}) is False
     assert queue.claim("w2") is None
     queue.cancel(job_id)
     assert queue.heartbeat(job_id, "w1", None) is True
 
 
-def test_a_handed_back_job_is_queued_with_its_attempts(queue: Queue) -> None:
+def test_a_handed_back_job_is_queued_with_its_attempts(queue: Queue, clock: Clock) -> None:
     """A warm stop gives the job back without counting the attempt."""
-    job_id = _add(queue)
+    job_id = _add(queue, clock)
     assert queue.claim("w1") is not None and queue.hand_back(job_id, "w1")
     job = _job(queue, job_id)
     assert (job.status, job.attempts, job.lease_owner) == ("queued", 0, None)

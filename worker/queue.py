@@ -11,7 +11,7 @@ import json
 import logging
 import time
 import uuid
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -108,15 +108,19 @@ def new_job_id() -> str:
 
 
 class Queue:
-    """The named queries, bound to an engine and a lease length (s)."""
+    """The named queries, bound to an engine, a lease length (s) and a clock (a function
+    giving the time in s since the epoch; tests pass one they advance by hand)."""
 
-    def __init__(self, engine: Engine, lease_s: float = 15.0) -> None:
+    def __init__(
+        self, engine: Engine, lease_s: float = 15.0, clock: Callable[[], float] = time.time
+    ) -> None:
         self.engine = engine
         self.lease_s = lease_s
+        self.clock = clock
 
     def claim(self, worker: str) -> Claimed | None:
         """Take the oldest runnable job, or None; reaps lost jobs on the way."""
-        now = time.time()
+        now = self.clock()
         with self.engine.begin() as conn:
             conn.execute(REAP_CANCELLED, {"now": now})
             conn.execute(REAP_EXHAUSTED, {"now": now})
@@ -150,7 +154,7 @@ class Queue:
                 {
                     "id": job_id,
                     "worker": worker,
-                    "now": time.time(),
+                    "now": self.clock(),
                     "lease": self.lease_s,
                     "progress": payload,
                 },
@@ -174,7 +178,7 @@ class Queue:
             "id": job_id,
             "worker": worker,
             "status": status,
-            "now": time.time(),
+            "now": self.clock(),
             "result": None if result is None else json.dumps(result),
             "design": None if design is None else json.dumps(design),
             "error": error,
@@ -202,7 +206,7 @@ class Queue:
 
     def hand_back(self, job_id: str, worker: str) -> bool:
         """Give a running job back to the queue (warm stop); it keeps its attempts."""
-        now = time.time()
+        now = self.clock()
         with self.engine.begin() as conn:
             done = (
                 conn.execute(HAND_BACK, {"id": job_id, "worker": worker, "now": now}).rowcount == 1
@@ -215,7 +219,7 @@ class Queue:
 
     def cancel(self, job_id: str) -> str | None:
         """Cancel a job: 'cancelled' (was queued), 'requested' (running), None otherwise."""
-        now = time.time()
+        now = self.clock()
         with self.engine.begin() as conn:
             if conn.execute(CANCEL_QUEUED, {"id": job_id, "now": now}).rowcount:
                 return "cancelled"
