@@ -11,6 +11,7 @@ from core.cli.common import report_error
 from core.cli.engine import add_engine_commands
 from core.errors import ArmsynthError
 from service.serve import add_service_commands
+from worker.logs import setup_logging
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -25,7 +26,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run one command; return its exit code (0 ok, 1 task not met, 2 bad input)."""
-    logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s %(message)s")
+    setup_logging(logging.WARNING)
     parser = build_parser()
     args = parser.parse_args(argv)
     try:

@@ -121,3 +121,17 @@ def test_a_handed_back_job_is_queued_with_its_attempts(queue: Queue, clock: Cloc
     assert queue.claim("w1") is not None and queue.hand_back(job_id, "w1")
     job = _job(queue, job_id)
     assert (job.status, job.attempts, job.lease_owner) == ("queued", 0, None)
+
+
+def test_the_log_line_carries_the_structured_fields() -> None:
+    """A record with action, job and attempt prints them as key=value after the message."""
+    import logging
+
+    from worker.logs import FieldsFormatter
+
+    record = logging.LogRecord(
+        "worker", logging.INFO, __file__, 1, "job %s: %s", ("j1", "ok"), None
+    )
+    record.action, record.job, record.attempt = "job_end", "j1", 2
+    line = FieldsFormatter().format(record)
+    assert line.endswith("INFO worker: job j1: ok [action=job_end job=j1 attempt=2]")

@@ -15,6 +15,7 @@ from types import FrameType
 from sqlalchemy.exc import SQLAlchemyError
 
 from worker.db import make_engine
+from worker.logs import setup_logging
 from worker.queue import Queue
 from worker.runner import run_job
 
@@ -53,11 +54,17 @@ def work(data_dir: str, name: str, stop: threading.Event, options: WorkerOptions
             stop.wait(options.poll_s)
             continue
         outcome = run_job(claimed, queue, data_dir, name, stop, options.heartbeat_s)
-        log.info(
+        log.info(  # the one end-of-job line, whatever the outcome
             "job %s: %s",
             claimed.id,
             outcome,
-            extra={"action": "job_end", "job": claimed.id, "outcome": outcome},
+            extra={
+                "action": "job_end",
+                "job": claimed.id,
+                "worker": name,
+                "attempt": claimed.attempt,
+                "outcome": outcome,
+            },
         )
         done += 1
     log.info("worker %s stopped", name, extra={"action": "worker_stop", "worker": name})
@@ -78,7 +85,7 @@ def _install_stops(stop: threading.Event) -> None:
 
 def worker_process(data_dir: str, index: int, options: WorkerOptions) -> None:
     """The body of one worker process."""
-    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(message)s")
+    setup_logging(logging.INFO)
     stop = threading.Event()
     _install_stops(stop)
     work(data_dir, f"{socket.gethostname()}:{os.getpid()}:{index}", stop, options)

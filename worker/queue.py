@@ -191,17 +191,12 @@ class Queue:
                 conn.execute(
                     LOG, {"id": job_id, "action": status, "worker": worker, "now": params["now"]}
                 )
-        log.info(
-            "job %s %s",
-            job_id,
-            status if done else "lost",
-            extra={
-                "action": "finish" if done else "lease_lost",
-                "job": job_id,
-                "worker": worker,
-                "status": status,
-            },
-        )
+        if not done:
+            log.warning(
+                "job %s: lease lost before finishing",
+                job_id,
+                extra={"action": "lease_lost", "job": job_id, "worker": worker, "status": status},
+            )
         return done
 
     def hand_back(self, job_id: str, worker: str) -> bool:
