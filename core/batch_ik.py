@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -28,6 +29,15 @@ from core.transforms import Matrix, pose_matrix
 
 Array = NDArray[np.float64]
 AXES = {"x": 0, "y": 1, "z": 2}
+
+
+class ChainArrays(NamedTuple):
+    """A chain (or a stack of B chains) as arrays: the fixed transforms A_0..A_n
+    ((n+1, 4, 4) or (B, n+1, 4, 4)) and the joint limits (rad, (n,) or (B, n))."""
+
+    fixed: Array
+    lower_rad: Array
+    upper_rad: Array
 
 
 @dataclass(frozen=True, slots=True)
@@ -62,12 +72,12 @@ class ChainPrefix:
             )
         return ChainPrefix(self.fixed, self.lower, self.upper, step.next_output, False)
 
-    def tool(self, tool: Part, orientation_deg: float = 0.0) -> tuple[Array, Array, Array]:
+    def tool(self, tool: Part, orientation_deg: float = 0.0) -> ChainArrays:
         """Fixed transforms A_0..A_n (n+1, 4, 4) and limits with ``tool`` (a part with a
         tool point: an end effector, real or virtual) mounted at the end."""
         assert tool.tool_pose is not None
         here = mounted(self.here, orientation_deg)
-        return (
+        return ChainArrays(
             np.array((*self.fixed, here @ pose_matrix(tool.tool_pose))),
             np.array(self.lower),
             np.array(self.upper),
@@ -76,7 +86,7 @@ class ChainPrefix:
 
 def chain_transforms(
     parts: Sequence[tuple[Part, Connection]], base_in_world: Matrix
-) -> tuple[Array, Array, Array]:
+) -> ChainArrays:
     """Fixed transforms A_0..A_n (n+1, 4, 4) of a chain ending in a tool, and its limits.
 
     The last part must carry a tool point (an end effector, real or virtual).
@@ -87,15 +97,15 @@ def chain_transforms(
     return prefix.tool(parts[-1][0], parts[-1][1].orientation_deg)
 
 
-def stack_chains(chains: Sequence[tuple[Array, Array, Array]]) -> tuple[Array, Array, Array]:
+def stack_chains(chains: Sequence[ChainArrays]) -> ChainArrays:
     """Stacked fixed transforms (B, n+1, 4, 4) and limits (B, n) of chains of one DoF."""
-    n = len(chains[0][1])
-    if any(len(c[1]) != n for c in chains):
+    n = len(chains[0].lower_rad)
+    if any(len(c.lower_rad) != n for c in chains):
         raise ValueError("chains must share their joint count")
-    return (
-        np.array([c[0] for c in chains]),
-        np.array([c[1] for c in chains]).reshape(len(chains), n),
-        np.array([c[2] for c in chains]).reshape(len(chains), n),
+    return ChainArrays(
+        np.array([c.fixed for c in chains]),
+        np.array([c.lower_rad for c in chains]).reshape(len(chains), n),
+        np.array([c.upper_rad for c in chains]).reshape(len(chains), n),
     )
 
 
@@ -284,7 +294,7 @@ class QuickScore:
 
 def chain_arrays(
     chains: Sequence[Sequence[tuple[Part, Connection]]], base_in_world: Matrix
-) -> tuple[Array, Array, Array]:
+) -> ChainArrays:
     """Stacked fixed transforms (B, n+1, 4, 4) and limits (B, n) of chains of one DoF."""
     return stack_chains([chain_transforms(c, base_in_world) for c in chains])
 

@@ -21,7 +21,7 @@ from core.search import SearchOptions, SearchStatus, search
 from core.search.acceptance import accept_complete, quick_score, tree_parent
 from core.search.astar import _Search
 from core.search.costs import part_cost
-from core.search.tree import DesignTree, TreeLimits
+from core.search.tree import DesignTree, MacroStep, TreeLimits
 from core.task import parse_task
 from tests.helpers import fk_frames, kit, smooth_motion, task_json
 
@@ -311,11 +311,13 @@ def test_the_tree_generates_each_design_once(hebi: Catalog) -> None:
     generated: list[Design] = []
     while frontier:
         design, dof = frontier.pop()
-        steps: list[tuple[Design, float, float, int]] = []
+        steps: list[MacroStep] = []
         tree.collect(design, 0.0, 0.0, dof, 0, steps, lambda _: 1.0)
-        generated.extend(d for d, _, _, _ in steps)
+        generated.extend(s.design for s in steps)
         frontier.extend(
-            (d, n) for d, _, _, n in steps if hebi.part(d.chain[-1].part_id).actuator is not None
+            (s.design, s.dof)
+            for s in steps
+            if hebi.part(s.design.chain[-1].part_id).actuator is not None
         )
     assert len(generated) > 1000
     assert len(set(generated)) == len(generated)

@@ -36,7 +36,7 @@ from core.prepared import PreparedTask, prepare
 from core.search.acceptance import accept_complete, score_settings
 from core.search.costs import COST_TOLERANCE, CostModel, build_cost_model, part_cost
 from core.search.frontier import Frontier
-from core.search.options import SearchOptions
+from core.search.options import SearchOptions, Strategy
 from core.search.result import (
     SearchProgress,
     SearchResult,
@@ -44,7 +44,7 @@ from core.search.result import (
     found_message,
     not_found_message,
 )
-from core.search.tree import DesignTree, TreeLimits, reach_bound
+from core.search.tree import DesignTree, MacroStep, TreeLimits, reach_bound
 from core.task import Task
 
 log = logging.getLogger(__name__)
@@ -63,6 +63,14 @@ class _Node:
     reach_m: float
     dof: int
     frames_reached: int
+
+
+@dataclass(frozen=True, slots=True)
+class Incumbent:
+    """The best design accepted so far, and its cost (objective units)."""
+
+    design: Design
+    cost: float
 
 
 class _Search:
@@ -92,13 +100,13 @@ class _Search:
         self.nodes: list[_Node] = []
         self.frontier = Frontier()
         self.strategy = options.strategy
-        self.greedy = options.greedy_evaluations > 0 and self.strategy == "astar"
+        self.greedy = options.greedy_evaluations > 0 and self.strategy == Strategy.ASTAR
         self.frontier.focal_ready = not self.greedy
         self.turn = 0
         self.expanded = 0
         self.evaluations = 0
         self.fastest_rejected: tuple[Design, float] | None = None  # (design, cycle time s)
-        self.best: tuple[Design, float] | None = None
+        self.best: Incumbent | None = None
         self.first_found_s: float | None = None
         self.history: list[tuple[float, float]] = []
         self.closest: int | None = None
@@ -128,11 +136,11 @@ class _Search:
         return self.frontier.lowest_f()
 
     def lower_bound(self) -> float:
-        best = self.best[1] if self.best else math.inf
+        best = self.best.cost if self.best else math.inf
         return min(best, self.lowest_open_f())
 
     def progress(self) -> SearchProgress:
-        best = self.best[1] if self.best else math.inf
+        best = self.best.cost if self.best else math.inf
         lower = self.lower_bound()
         return SearchProgress(
             expanded=self.expanded,
@@ -142,7 +150,7 @@ class _Search:
             best_cost=best,
             gap=best - lower if self.best else math.inf,
             elapsed_s=self.elapsed(),
-            best_design=self.best[0].one_line(self.catalog) if self.best else "",
+            best_design=self.best.design.one_line(self.catalog) if self.best else "",
         )
 
     def maybe_report(self) -> bool:
@@ -170,8 +178,8 @@ class _Search:
             ):
                 self.fastest_rejected = (choice.rejected, choice.rejected_cycle_s)
             return
-        if self.best is None or choice.cost < self.best[1] - COST_TOLERANCE:
-            self.best = (choice.design, choice.cost)
+        if self.best is None or choice.cost < self.best.cost - COST_TOLERANCE:
+            self.best = Incumbent(choice.design, choice.cost)
             now = self.elapsed()
             self.history.append((now, choice.cost))
             if self.first_found_s is None:
@@ -229,7 +237,7 @@ class _Search:
             and len(design) + 1 <= self.options.max_parts
             and (
                 self.best is None
-                or g + self.costs.end_effector_cost < self.best[1] - COST_TOLERANCE
+                or g + self.costs.end_effector_cost < self.best.cost - COST_TOLERANCE
             )
         ):  # a completion no cheaper than the incumbent cannot improve on it
             self.goal_check(design.append(Connection(self.ee.id)))
@@ -248,7 +256,7 @@ class _Search:
         )
         h = (
             0.0
-            if self.strategy == "uniform"
+            if self.strategy == Strategy.UNIFORM
             else max(h_struct, self.costs.end_effector_cost + h_reach)
         )
         node = _Node(design, g, g + h, score.ik_error, reach_m, dof, score.frames_reached)
@@ -262,10 +270,14 @@ class _Search:
         if len(design) + max(parts_struct, parts_reach + 1) > self.options.max_parts:
             self.frontier.close(index)
             return
-        if not math.isfinite(node.f) or (self.best and node.f >= self.best[1] - COST_TOLERANCE):
+        if not math.isfinite(node.f) or (self.best and node.f >= self.best.cost - COST_TOLERANCE):
             self.frontier.close(index)
             return
-        key = node.g + self.options.weight * node.score if self.strategy == "weighted" else None
+        key = (
+            node.g + self.options.weight * node.score
+            if self.strategy == Strategy.WEIGHTED
+            else None
+        )
         self.frontier.push(index, node.f, node.score, key)
         self.first_q[index] = score.first_q_rad
 
@@ -276,7 +288,7 @@ class _Search:
         A batch's cost is mostly per-call numpy overhead, so scoring the children of
         several nodes at once costs little more than scoring one node's.
         """
-        steps: list[tuple[Design, float, float, int]] = []
+        steps: list[MacroStep] = []
         chains: list[ChainPrefix] = []
         parents_q: list[tuple[np.ndarray, ...]] = []
         for index in indices:
@@ -288,26 +300,26 @@ class _Search:
             self.tree.collect(
                 node.design, node.g, node.reach_m, node.dof, 0, steps, self.costs.cost
             )
-            for design, _, _, _ in steps[start:]:
+            for step in steps[start:]:
                 chain = parent
-                for conn in design.chain[len(node.design) :]:
+                for conn in step.design.chain[len(node.design) :]:
                     chain = chain.then(self.catalog.part(conn.part_id), conn)
                 chains.append(chain)
                 parents_q.append(parent_q)
         by_dof: dict[int, list[int]] = {}
         for position, step in enumerate(steps):
-            by_dof.setdefault(step[3], []).append(position)
+            by_dof.setdefault(step.dof, []).append(position)
         scores: dict[int, QuickScore] = {}
         for group in by_dof.values():
             batch = self.quick(
-                [steps[i][0] for i in group],
+                [steps[i].design for i in group],
                 [chains[i] for i in group],
                 [parents_q[i] for i in group],
             )
             for position, score in zip(group, batch, strict=True):
                 scores[position] = score
-        for position, (design, g, reach, dof) in enumerate(steps):
-            self.admit(design, scores[position], g, reach, dof)
+        for position, step in enumerate(steps):
+            self.admit(step.design, scores[position], step.g, step.reach_m, step.dof)
 
     # -- selection --------------------------------------------------------------------------
     def select(self) -> int | None:
@@ -318,12 +330,12 @@ class _Search:
         choice (which raises the lower bound). The result's guarantee rests only on the
         f order, so dives cost time, never optimality.
         """
-        if self.greedy or self.strategy == "greedy":
+        if self.greedy or self.strategy == Strategy.GREEDY:
             return self.frontier.least_error()
-        if self.strategy == "weighted":
+        if self.strategy == Strategy.WEIGHTED:
             return self.frontier.least_key()
         self.turn += 1
-        share = self.options.dive_share if self.strategy == "astar" else 0.0
+        share = self.options.dive_share if self.strategy == Strategy.ASTAR else 0.0
         if (
             share > 0
             and self.best is None
@@ -343,7 +355,7 @@ class _Search:
             if index is None:
                 break
             self.frontier.close(index)
-            if self.best is not None and self.nodes[index].f >= self.best[1] - COST_TOLERANCE:
+            if self.best is not None and self.nodes[index].f >= self.best.cost - COST_TOLERANCE:
                 del self.first_q[index]
                 continue
             picked.append(index)
@@ -370,10 +382,13 @@ class _Search:
                 status = SearchStatus.CANCELLED
                 break
             lower = self.lowest_open_f()
-            if self.best is not None and self.best[1] <= lower * (1 + opt.epsilon) + COST_TOLERANCE:
+            if (
+                self.best is not None
+                and self.best.cost <= lower * (1 + opt.epsilon) + COST_TOLERANCE
+            ):
                 status = SearchStatus.OPTIMAL
                 break
-            if self.best is not None and self.strategy in ("weighted", "greedy"):
+            if self.best is not None and self.strategy in (Strategy.WEIGHTED, Strategy.GREEDY):
                 break  # these baselines return their first design
             if (
                 self.elapsed() >= opt.time_limit_s
@@ -403,7 +418,7 @@ class _Search:
             check_speed=True,
         )
         if self.best is not None:
-            design, cost = self.best
+            design, cost = self.best.design, self.best.cost
             evaluation = evaluate(design, self.prepared, final)
             if status is None:
                 status = SearchStatus.FOUND
@@ -415,16 +430,16 @@ class _Search:
                 self.options.epsilon,
             )
             return SearchResult(
-                status,
-                design,
-                cost,
-                progress.lower_bound,
-                evaluation,
-                None,
-                message,
-                progress,
-                self.first_found_s,
-                tuple(self.history),
+                status=status,
+                design=design,
+                cost=cost,
+                lower_bound=progress.lower_bound,
+                evaluation=evaluation,
+                closest=None,
+                message=message,
+                progress=progress,
+                first_found_s=self.first_found_s,
+                history=tuple(self.history),
             )
         closest = self.nodes[self.closest].design if self.closest is not None else None
         if self.fastest_rejected is not None:  # complete, failed only its dynamic checks
@@ -443,17 +458,17 @@ class _Search:
             closest_evaluation,
         )
         return SearchResult(
-            status,
-            None,
-            math.inf,
-            progress.lower_bound,
-            closest_evaluation,
-            closest,
-            message,
-            progress,
-            None,
-            tuple(self.history),
-            beyond,
+            status=status,
+            design=None,
+            cost=math.inf,
+            lower_bound=progress.lower_bound,
+            evaluation=closest_evaluation,
+            closest=closest,
+            message=message,
+            progress=progress,
+            first_found_s=None,
+            history=tuple(self.history),
+            beyond_reach=beyond,
         )
 
 

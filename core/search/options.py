@@ -3,10 +3,20 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from enum import StrEnum
 
 from core.errors import FieldProblem, InvalidOptions
 from core.evaluator import EvaluatorOptions
 from core.ik import IkOptions
+
+
+class Strategy(StrEnum):
+    """The search's order: A* (with focal search for ε > 0), or a baseline."""
+
+    ASTAR = "astar"
+    UNIFORM = "uniform"
+    WEIGHTED = "weighted"
+    GREEDY = "greedy"
 
 
 def _quick_evaluator() -> EvaluatorOptions:
@@ -71,7 +81,7 @@ class SearchOptions:
     """
 
     epsilon: float = 0.0
-    strategy: str = "astar"
+    strategy: Strategy = Strategy.ASTAR
     weight: float = 100.0
     batched_scoring: bool = True
     warm_start: bool = True
@@ -100,9 +110,10 @@ class SearchOptions:
             problems.append(FieldProblem("options.max_nodes", "must be >= 1"))
         if self.expansion_batch < 1:
             problems.append(FieldProblem("options.expansion_batch", "must be >= 1"))
-        if self.strategy not in ("astar", "uniform", "weighted", "greedy"):
-            problems.append(
-                FieldProblem("options.strategy", "must be astar, uniform, weighted or greedy")
-            )
+        if self.strategy in tuple(Strategy):  # a plain "astar" becomes Strategy.ASTAR
+            object.__setattr__(self, "strategy", Strategy(self.strategy))
+        else:
+            names = ", ".join(str(s) for s in Strategy)
+            problems.append(FieldProblem("options.strategy", f"must be one of {names}"))
         if problems:
             raise InvalidOptions(problems)

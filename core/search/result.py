@@ -54,7 +54,7 @@ class SearchProgress:
         }
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class SearchResult:
     """The end of a search.
 

@@ -19,7 +19,16 @@ from core.parts import Part, PartKind
 from core.prepared import PreparedTask
 from core.search.costs import part_length_m
 
-Step = tuple[Design, float, float, int]  # design, g, reach (m), DoF
+
+@dataclass(frozen=True, slots=True)
+class MacroStep:
+    """A design one macro step below another: its cost so far ``g`` (objective units),
+    its reach ``reach_m`` (m, from the base to its last part's output) and its joints."""
+
+    design: Design
+    g: float
+    reach_m: float
+    dof: int
 
 
 @dataclass(frozen=True, slots=True)
@@ -83,7 +92,7 @@ class DesignTree:
         reach_m: float,
         dof: int,
         connectors: int,
-        out: list[Step],
+        out: list[MacroStep],
         cost_of: Callable[[str], float],
     ) -> None:
         """Macro steps below ``design`` (connectors, then an actuator) and, among the
@@ -103,10 +112,10 @@ class DesignTree:
             reach = reach_m + self._length_m[conn.part_id]
             if part.actuator is not None:
                 if dof + 1 <= limits.max_dof:
-                    out.append((child, cost, reach, dof + 1))
+                    out.append(MacroStep(child, cost, reach, dof + 1))
             elif connectors < limits.max_connectors_in_row:
                 if self.takes_end_effector(conn.part_id):
-                    out.append((child, cost, reach, dof))
+                    out.append(MacroStep(child, cost, reach, dof))
                 self.collect(child, cost, reach, dof, connectors + 1, out, cost_of)
 
     def base_point(self, design: Design, base_in_world: np.ndarray) -> np.ndarray:
