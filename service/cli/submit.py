@@ -1,12 +1,10 @@
-"""``armsynth serve``, ``armsynth worker`` and ``armsynth submit``."""
+"""``armsynth submit``: a task to a running service over HTTP; with --wait, its progress
+and its package."""
 
 from __future__ import annotations
 
 import argparse
 import json
-import multiprocessing as mp
-import os
-import signal
 import sys
 import time
 import urllib.error
@@ -14,63 +12,7 @@ import urllib.request
 from pathlib import Path
 from typing import Any
 
-from core.cli.common import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, read_json
-from worker.main import WorkerOptions, run_workers, worker_process
-
-
-def _data_dir(args: argparse.Namespace) -> str:
-    return str(Path(args.data_dir or os.environ.get("ARMSYNTH_DATA_DIR", "data")).resolve())
-
-
-def cmd_serve(args: argparse.Namespace) -> int:
-    """The API and local workers on the embedded default (SQLite in the data directory)."""
-    import uvicorn
-
-    from service.app import create_app
-    from service.settings import Settings
-
-    data_dir = _data_dir(args)
-    os.environ["ARMSYNTH_DATA_DIR"] = data_dir
-    settings = Settings(data_dir=data_dir)
-    app = create_app(settings)
-    context = mp.get_context("spawn")
-    options = WorkerOptions(lease_s=settings.lease_s)
-    workers = [
-        context.Process(target=worker_process, args=(data_dir, i, options), daemon=False)
-        for i in range(args.workers)
-    ]
-    for p in workers:
-        p.start()
-    print(
-        f"armsynth serving on http://{args.host}:{args.port} "
-        f"({args.workers} workers, data in {data_dir}); Ctrl-C stops",
-        flush=True,
-    )
-    server = uvicorn.Server(
-        uvicorn.Config(app, host=args.host, port=args.port, log_level="warning")
-    )
-    try:
-        server.run()
-    except KeyboardInterrupt:
-        pass  # uvicorn re-raises the Ctrl-C it handled: a clean stop, not an error
-    finally:
-        for p in workers:
-            if p.pid is not None and p.is_alive():
-                os.kill(p.pid, signal.SIGTERM)
-        for p in workers:
-            p.join(timeout=10)
-            if p.is_alive():
-                p.kill()
-        print("armsynth stopped", flush=True)
-    return EXIT_OK
-
-
-def cmd_worker(args: argparse.Namespace) -> int:
-    """Worker processes that claim jobs from the data directory's queue."""
-    run_workers(
-        _data_dir(args), args.concurrency, WorkerOptions(lease_s=args.lease, burst=args.burst)
-    )
-    return EXIT_OK
+from service.cli.common import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, read_json
 
 
 def _request(
@@ -144,21 +86,7 @@ def cmd_submit(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def add_service_commands(commands: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    serve = commands.add_parser("serve", help="run the API and local workers")
-    serve.add_argument("--host", default="127.0.0.1")
-    serve.add_argument("--port", type=int, default=8000)
-    serve.add_argument("--workers", type=int, default=2, help="local worker processes")
-    serve.add_argument(
-        "--data-dir", help="database and packages (default $ARMSYNTH_DATA_DIR or ./data)"
-    )
-    serve.set_defaults(func=cmd_serve)
-    worker = commands.add_parser("worker", help="run worker processes")
-    worker.add_argument("--concurrency", type=int, default=1)
-    worker.add_argument("--data-dir")
-    worker.add_argument("--lease", type=float, default=15.0, help="lease length (s)")
-    worker.add_argument("--burst", action="store_true", help="stop when the queue is empty")
-    worker.set_defaults(func=cmd_worker)
+def add_submit_command(commands: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     submit = commands.add_parser("submit", help="submit a task to a running service")
     submit.add_argument("task")
     submit.add_argument("--url", default="http://127.0.0.1:8000")

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import argparse
 import json
+import os
 import sys
 from pathlib import Path
 from typing import Any
@@ -28,6 +30,11 @@ def read_json(path: str, what: str) -> Any:
         return json.loads(text)
     except json.JSONDecodeError as exc:
         raise BadInput(f"{what} file {path} is not JSON: {exc}") from None
+
+
+def data_dir_of(args: argparse.Namespace) -> str:
+    """The data directory: --data-dir, else $ARMSYNTH_DATA_DIR, else ./data."""
+    return str(Path(args.data_dir or os.environ.get("ARMSYNTH_DATA_DIR", "data")).resolve())
 
 
 def report_error(exc: ArmsynthError) -> int:

@@ -1,4 +1,5 @@
-"""The ``armsynth`` command: engine commands, plus serve, worker and submit."""
+"""The ``armsynth`` command line: one module per command group (design, evaluate,
+catalog, serve, worker, submit), with the terminal formatting and exit codes beside them."""
 
 from __future__ import annotations
 
@@ -7,10 +8,14 @@ import logging
 import sys
 from collections.abc import Sequence
 
-from core.cli.common import report_error
-from core.cli.engine import add_engine_commands
 from core.errors import ArmsynthError
-from service.serve import add_service_commands
+from service.cli.catalog import add_catalog_command
+from service.cli.common import report_error
+from service.cli.design import add_design_command
+from service.cli.evaluate import add_evaluate_command
+from service.cli.serve import add_serve_command
+from service.cli.submit import add_submit_command
+from service.cli.worker import add_worker_command
 from worker.logs import setup_logging
 
 
@@ -19,8 +24,15 @@ def build_parser() -> argparse.ArgumentParser:
         prog="armsynth", description="Design task-specific robot arms from modular parts."
     )
     commands = parser.add_subparsers(dest="command", required=True)
-    add_engine_commands(commands)
-    add_service_commands(commands)
+    for add in (
+        add_design_command,
+        add_evaluate_command,
+        add_catalog_command,
+        add_serve_command,
+        add_worker_command,
+        add_submit_command,
+    ):
+        add(commands)
     return parser
 
 
@@ -37,7 +49,3 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("interrupted", file=sys.stderr)
         return 130
     return code
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -10,12 +10,12 @@ import sys
 from pathlib import Path
 
 from core.catalog import get_catalog
-from core.cli.common import EXIT_FAILED, EXIT_OK, BadInput, read_json
 from core.package import package_name, write_package
 from core.prepared import prepare
 from core.search import SearchOptions, SearchProgress, search
 from core.search.costs import COST_TOLERANCE
 from core.task import parse_task
+from service.cli.common import EXIT_FAILED, EXIT_OK, BadInput, read_json
 
 
 def _cost(v: float) -> str:

@@ -1,1 +1,0 @@
-"""Engine commands of the ``armsynth`` command line (evaluate, design, catalog)."""

@@ -1,0 +1,25 @@
+"""``armsynth worker``: worker processes that claim jobs from the queue."""
+
+from __future__ import annotations
+
+import argparse
+
+from service.cli.common import EXIT_OK, data_dir_of
+from worker.main import WorkerOptions, run_workers
+
+
+def cmd_worker(args: argparse.Namespace) -> int:
+    """Worker processes that claim jobs from the data directory's queue."""
+    run_workers(
+        data_dir_of(args), args.concurrency, WorkerOptions(lease_s=args.lease, burst=args.burst)
+    )
+    return EXIT_OK
+
+
+def add_worker_command(commands: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    worker = commands.add_parser("worker", help="run worker processes")
+    worker.add_argument("--concurrency", type=int, default=1)
+    worker.add_argument("--data-dir")
+    worker.add_argument("--lease", type=float, default=15.0, help="lease length (s)")
+    worker.add_argument("--burst", action="store_true", help="stop when the queue is empty")
+    worker.set_defaults(func=cmd_worker)
