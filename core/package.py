@@ -29,6 +29,7 @@ from core.evaluation import Evaluation
 from core.hrdf import design_to_hrdf, hrdf_problem
 from core.mjcf import design_to_mjcf
 from core.motion_files import write_motion_csv, write_plots
+from core.objective import design_cost
 from core.package_readme import readme
 from core.prepared import prepare
 from core.ros import (
@@ -39,7 +40,6 @@ from core.ros import (
     ros_package_name,
     rviz_config,
 )
-from core.search.costs import part_cost
 from core.task import Task
 from core.urdf import write_urdf
 
@@ -91,7 +91,7 @@ def design_document(design: Design, catalog: Catalog, task: Task) -> dict[str, A
         "total_price": round(sum(r["price"] for r in bom), 2),
         "currency": catalog.currency,
         "objective": objective,
-        "cost": sum(part_cost(catalog.part(c.part_id), objective) for c in design.chain),
+        "cost": design_cost(design.parts(catalog), objective),
     }
 
 

@@ -15,12 +15,12 @@ from core.catalog import Catalog, Connection
 from core.design import Design, check_design
 from core.errors import InvalidDesign
 from core.kinematics import build_arm
+from core.objective import part_cost
 from core.parts import PartKind
 from core.prepared import PreparedTask, prepare
 from core.search import SearchOptions, SearchStatus, search
 from core.search.acceptance import accept_complete, quick_score, tree_parent
 from core.search.astar import _Search
-from core.search.costs import part_cost
 from core.search.tree import DesignTree, MacroStep, TreeLimits
 from core.task import parse_task
 from tests.helpers import fk_frames, kit, smooth_motion, task_json

@@ -30,11 +30,12 @@ from core.batch_ik import ChainPrefix, QuickScore, stack_chains, warm_starts
 from core.catalog import Catalog, Connection
 from core.design import Design
 from core.evaluator import evaluate
+from core.objective import part_cost
 from core.parallel import ParallelScorer
 from core.parts import PartKind
 from core.prepared import PreparedTask, prepare
 from core.search.acceptance import accept_complete, score_settings
-from core.search.costs import COST_TOLERANCE, CostModel, build_cost_model, part_cost
+from core.search.costs import COST_TOLERANCE, CostModel, build_cost_model
 from core.search.frontier import Frontier
 from core.search.options import SearchOptions, Strategy
 from core.search.result import (

@@ -23,24 +23,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from core.catalog import Catalog
+from core.objective import part_cost
 from core.parts import Part, PartKind
 from core.task import Objective
 
 COST_TOLERANCE = 1e-9  # two costs closer than this are equal (objective units)
-
-
-def part_cost(part: Part, objective: Objective) -> float:
-    """The cost of one part under an objective (the base is free)."""
-    if part.kind == PartKind.BASE:
-        return 0.0
-    if objective == "count":
-        return 1.0
-    if objective == "price":
-        return part.price
-    if objective == "mass":
-        return part.inertial.mass_kg
-    assert isinstance(objective, Mapping)
-    return float(objective.get(part.id, 1.0))
 
 
 def part_length_m(part: Part) -> float:

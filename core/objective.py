@@ -1,0 +1,28 @@
+"""What a design costs under the task's objective: the rule the search minimises and the
+package's bill reports (part counts, prices, masses or user weights; the base is free)."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+
+from core.parts import Part, PartKind
+from core.task import Objective
+
+
+def part_cost(part: Part, objective: Objective) -> float:
+    """The cost of one part under an objective (the base is free)."""
+    if part.kind == PartKind.BASE:
+        return 0.0
+    if objective == "count":
+        return 1.0
+    if objective == "price":
+        return part.price
+    if objective == "mass":
+        return part.inertial.mass_kg
+    assert isinstance(objective, Mapping)
+    return float(objective.get(part.id, 1.0))
+
+
+def design_cost(parts: Iterable[Part], objective: Objective) -> float:
+    """The cost of a design's parts under an objective."""
+    return sum(part_cost(p, objective) for p in parts)
