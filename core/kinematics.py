@@ -225,35 +225,11 @@ def build_arm(
                     context.payload_mass_kg, np.array(context.payload_com_m), np.zeros((3, 3))
                 )
                 model.appendBodyToJoint(joint, inertia, _se3(tcp_in_joint))
-    n_arm = len(geometry_parts)
-    for obstacle in context.obstacles if with_geometry else ():
-        obj = pin.GeometryObject(
-            f"obstacle:{obstacle.name}", 0, _se3(obstacle.pose_in_world), obstacle.shape
-        )
-        geometry.addGeometryObject(obj)
-    obstacle_pairs: list[int] = []
-    self_pairs: list[int] = []
-    for a_ in range(n_arm):
-        for b_ in range(a_ + 1, n_arm):
-            pa, pb = geometry_parts[a_], geometry_parts[b_]
-            if abs(pa - pb) <= 1 or geometry_joint[a_] == geometry_joint[b_]:
-                continue
-            self_pairs.append(len(geometry.collisionPairs))
-            geometry.addCollisionPair(pin.CollisionPair(a_, b_))
     obstacles = context.obstacles if with_geometry else ()
-    for o in range(len(obstacles)):
-        for a_ in range(n_arm):
-            if geometry_parts[a_] == 0:  # the base is mounted on the environment
-                continue
-            obstacle_pairs.append(len(geometry.collisionPairs))
-            geometry.addCollisionPair(pin.CollisionPair(a_, n_arm + o))
-    centers, radii, joints = [], [], []
-    for obj in geometry.geometryObjects:
-        shape = obj.geometry
-        shape.computeLocalAABB()
-        centers.append(obj.placement.act(np.asarray(shape.aabb_center)))
-        radii.append(float(shape.aabb_radius))
-        joints.append(obj.parentJoint)
+    self_pairs, obstacle_pairs = _collision_pairs(
+        geometry, geometry_parts, geometry_joint, obstacles
+    )
+    centers, radii, joints = _bounding_spheres(geometry)
     firsts = [p.first for p in geometry.collisionPairs]
     seconds = [p.second for p in geometry.collisionPairs]
     data = model.createData()
@@ -282,6 +258,57 @@ def build_arm(
         pair_second=np.array(seconds, dtype=np.int64),
         point_frames=tuple(point_frames),
     )
+
+
+def _collision_pairs(
+    geometry: pin.GeometryModel,
+    geometry_parts: Sequence[int],
+    geometry_joint: Sequence[int],
+    obstacles: Sequence[Obstacle],
+) -> tuple[list[int], list[int]]:
+    """Add the obstacles and the pairs the evaluator checks; their indices, (self, obstacle).
+
+    Self pairs: arm geometries of parts more than one apart in the chain and on different
+    bodies. Obstacle pairs: every arm geometry but the base's (it stands on the
+    environment) against each obstacle.
+    """
+    n_arm = len(geometry_parts)
+    for obstacle in obstacles:
+        obj = pin.GeometryObject(
+            f"obstacle:{obstacle.name}", 0, _se3(obstacle.pose_in_world), obstacle.shape
+        )
+        geometry.addGeometryObject(obj)
+    self_pairs: list[int] = []
+    for a in range(n_arm):
+        for b in range(a + 1, n_arm):
+            if abs(geometry_parts[a] - geometry_parts[b]) <= 1:
+                continue
+            if geometry_joint[a] == geometry_joint[b]:
+                continue
+            self_pairs.append(len(geometry.collisionPairs))
+            geometry.addCollisionPair(pin.CollisionPair(a, b))
+    obstacle_pairs: list[int] = []
+    for o in range(len(obstacles)):
+        for a in range(n_arm):
+            if geometry_parts[a] == 0:
+                continue
+            obstacle_pairs.append(len(geometry.collisionPairs))
+            geometry.addCollisionPair(pin.CollisionPair(a, n_arm + o))
+    return self_pairs, obstacle_pairs
+
+
+def _bounding_spheres(
+    geometry: pin.GeometryModel,
+) -> tuple[list[NDArray[np.float64]], list[float], list[int]]:
+    """Each geometry's bounding sphere: centre (m, in its joint's frame), radius (m), joint."""
+    centers, radii, joints = [], [], []
+    for obj in geometry.geometryObjects:
+        shape = obj.geometry
+        shape.computeLocalAABB()
+        centers.append(obj.placement.act(np.asarray(shape.aabb_center)))
+        radii.append(float(shape.aabb_radius))
+        joints.append(obj.parentJoint)
+    return centers, radii, joints
 
 
 def _sphere_gaps(arm: ArmModel, q: NDArray[np.float64]) -> NDArray[np.float64]:
