@@ -1,7 +1,8 @@
 """Batched damped least-squares IK over many chains at once (structure of arrays).
 
-The search scores all children of a node together: they share their joint count, so
-their kinematics stack into arrays. A chain of n revolute joints about z is
+Chains of one joint count stack into arrays (the search scores the children of several
+nodes at once: `core.search.scoring` is its policy). A chain of n revolute joints about z
+is
 
     tool_in_world(q) = A_0 · Rz(q_1) · A_1 · … · Rz(q_n) · A_n
 
@@ -14,7 +15,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
@@ -24,7 +25,6 @@ from core.catalog import Connection
 from core.chain import mounted, place
 from core.ik import IkOptions
 from core.parts import Part
-from core.targets import Targets
 from core.transforms import Matrix, pose_matrix
 
 Array = NDArray[np.float64]
@@ -277,124 +277,8 @@ class BatchIk:
         return BatchSolve(best_q, best_p, best_o, iterations)
 
 
-@dataclass(frozen=True, slots=True)
-class QuickScore:
-    """A chain's score on the sampled frames: mean weighted error (m, with rad weighed
-    by the orientation weight), and how many sampled frames are within tolerance."""
-
-    ik_error: float
-    frames_reached: int
-    frames_evaluated: int
-    first_q_rad: tuple[Array, ...] = field(default=(), compare=False)  # rad, per trajectory
-
-    @property
-    def all_reached(self) -> bool:
-        return self.frames_reached == self.frames_evaluated
-
-
 def chain_arrays(
     chains: Sequence[Sequence[tuple[Part, Connection]]], base_in_world: Matrix
 ) -> ChainArrays:
     """Stacked fixed transforms (B, n+1, 4, 4) and limits (B, n) of chains of one DoF."""
     return stack_chains([chain_transforms(c, base_in_world) for c in chains])
-
-
-def warm_starts(parents_q: Sequence[tuple[Array, ...]], n: int) -> Array:
-    """``warm_q`` for `score_arrays` (trajectories, B, n): each chain's parent solutions at
-    the first frames (one array per trajectory), the chain's new joints at zero."""
-    trajectories = len(parents_q[0]) if parents_q else 0
-    warm = np.zeros((trajectories, len(parents_q), n))
-    for i, first in enumerate(parents_q):
-        for t, q in enumerate(first):
-            warm[t, i, : len(q)] = q
-    return warm
-
-
-@dataclass(frozen=True, slots=True)
-class ScoreSettings:
-    """What scoring needs besides the chains: targets, IK settings, tolerances, starts."""
-
-    trajectories: tuple[Targets, ...]
-    options: IkOptions
-    tolerance: tuple[float, float, str | None]
-    seeds: int = 2
-    seed: int = 0
-    frame_stride: int = 4
-
-
-def score_arrays(
-    fixed: Array,
-    lower: Array,
-    upper: Array,
-    settings: ScoreSettings,
-    warm_q: Array | None = None,
-) -> list[QuickScore]:
-    """Quick scores of stacked chains; each chain's score is independent of the others.
-
-    ``warm_q`` (trajectories, B, n), rad: one more start for each chain's first frames,
-    such as its parent's solution with the new joints at zero. A chain is tracked along
-    a trajectory only when it reaches the first frame; otherwise that trajectory scores
-    its first-frame error on each sampled frame (it cannot reach them all, so it is
-    never goal-checked; most partial designs are such chains, and tracking them was
-    half the work).
-    """
-    options = settings.options
-    n = fixed.shape[1] - 1
-    solver = BatchIk(fixed, lower, upper, options, *settings.tolerance)
-    w = options.orientation_weight_m_per_rad
-    count = len(fixed)
-    error_sum = np.zeros(count)
-    reached = np.zeros(count, dtype=np.int64)
-    evaluated = 0
-    rng = np.random.default_rng(settings.seed)
-    starts = [np.zeros(n)] + [rng.uniform(-math.pi, math.pi, n) for _ in range(settings.seeds - 1)]
-    first_q: list[Array] = []
-    for t, targets in enumerate(settings.trajectories):
-        frames = list(range(0, len(targets), settings.frame_stride))
-        if frames[-1] != len(targets) - 1:
-            frames.append(len(targets) - 1)
-        evaluated += len(frames)
-        first = targets.tool_in_world[frames[0]]
-        tries = len(starts) + (warm_q is not None)
-        rows = np.tile(np.arange(count), tries)
-        q0 = np.repeat(np.array(starts).reshape(len(starts), n), count, axis=0)
-        if warm_q is not None:
-            q0 = np.concatenate([warm_q[t], q0])
-        q0 = np.clip(q0, lower[rows], upper[rows])
-        sol = solver.solve(
-            rows, np.broadcast_to(first, (len(rows), 4, 4)), q0, options.first_frame_iterations
-        )
-        ok = (sol.position_error_m <= solver.tol_p) & (sol.orientation_error_rad <= solver.tol_o)
-        rank = sol.position_error_m + w * sol.orientation_error_rad - ok * 1e6
-        pick = np.argmin(rank.reshape(tries, count), axis=0) * count + np.arange(count)
-        q = sol.q_rad[pick]
-        first_q.append(q)
-        p_err, o_err = sol.position_error_m[pick], sol.orientation_error_rad[pick]
-        error_sum += p_err + w * o_err
-        hit = (p_err <= solver.tol_p) & (o_err <= solver.tol_o)
-        reached += hit
-        # a chain that misses the first frame cannot reach them all: it is not tracked,
-        # and scores its first-frame error on every frame
-        rows = np.flatnonzero(hit)
-        missed = ~hit
-        error_sum[missed] += (len(frames) - 1) * (p_err[missed] + w * o_err[missed])
-        q = q[rows]
-        for position in range(1, len(frames)):
-            if not len(rows):
-                break
-            target = np.broadcast_to(targets.tool_in_world[frames[position]], (len(rows), 4, 4))
-            sol = solver.solve(rows, target, q, options.max_iterations)
-            q = sol.q_rad
-            error_sum[rows] += sol.position_error_m + w * sol.orientation_error_rad
-            reached[rows] += (sol.position_error_m <= solver.tol_p) & (
-                sol.orientation_error_rad <= solver.tol_o
-            )
-    return [
-        QuickScore(
-            float(error_sum[i] / evaluated),
-            int(reached[i]),
-            evaluated,
-            tuple(solutions[i] for solutions in first_q),
-        )
-        for i in range(count)
-    ]

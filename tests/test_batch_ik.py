@@ -7,16 +7,17 @@ import json
 
 import numpy as np
 
-from core.batch_ik import ScoreSettings, chain_arrays, forward, score_arrays
+from core.batch_ik import chain_arrays, forward
 from core.catalog import Catalog, Connection
 from core.design import Design
 from core.evaluator import evaluate
 from core.kinematics import ArmContext, build_arm, tcp_pose
-from core.parallel import ParallelScorer
 from core.parts import PartKind
 from core.prepared import PreparedTask, prepare
 from core.search.acceptance import score_settings
 from core.search.options import SearchOptions
+from core.search.parallel import ParallelScorer
+from core.search.scoring import ScoreSettings, score_arrays
 from core.task import parse_task
 from core.transforms import Pose
 from tests.helpers import fk_frames, kit, smooth_motion, task_json

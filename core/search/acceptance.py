@@ -17,12 +17,13 @@ from collections.abc import Callable
 
 import numpy as np
 
-from core.batch_ik import QuickScore, ScoreSettings, chain_arrays, score_arrays, warm_starts
+from core.batch_ik import chain_arrays
 from core.catalog import Catalog, Connection
 from core.design import Design
 from core.dynamics import check_motion
 from core.evaluator import EvaluatorOptions, evaluate
 from core.prepared import PreparedTask
+from core.search.scoring import QuickScore, ScoreSettings, score_arrays, warm_starts
 from core.search.variants import VariantChoice, assign_variants
 
 

@@ -26,18 +26,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core.batch_ik import ChainPrefix, QuickScore, stack_chains, warm_starts
+from core.batch_ik import ChainPrefix, stack_chains
 from core.catalog import Catalog, Connection
 from core.design import Design
 from core.evaluator import evaluate
 from core.objective import part_cost
-from core.parallel import ParallelScorer
 from core.parts import PartKind
 from core.prepared import PreparedTask, prepare
 from core.search.acceptance import accept_complete, score_settings
 from core.search.costs import COST_TOLERANCE, CostModel, build_cost_model
 from core.search.frontier import Frontier
 from core.search.options import SearchOptions, Strategy
+from core.search.parallel import ParallelScorer
 from core.search.result import (
     SearchProgress,
     SearchResult,
@@ -45,6 +45,7 @@ from core.search.result import (
     found_message,
     not_found_message,
 )
+from core.search.scoring import QuickScore, warm_starts
 from core.search.tree import DesignTree, MacroStep, TreeLimits, reach_bound
 from core.task import Task
 

@@ -12,7 +12,8 @@ from multiprocessing.pool import Pool
 
 import numpy as np
 
-from core.batch_ik import Array, QuickScore, ScoreSettings, score_arrays
+from core.batch_ik import Array
+from core.search.scoring import QuickScore, ScoreSettings, score_arrays
 
 _SETTINGS: ScoreSettings | None = None
 
