@@ -24,7 +24,8 @@ from numpy.typing import NDArray
 
 from core.catalog import Catalog, Connection
 from core.design import Design
-from core.kinematics import ArmContext, build_arm
+from core.kinematics import ArmContext, ArmModel, build_arm
+from core.parts import Part
 
 GRAVITY_UP_M_S2 = np.array([0.0, 0.0, 9.81])
 MAX_ASSIGNMENTS = 60_000
@@ -46,6 +47,40 @@ class VariantChoice:
     ranked: tuple[tuple[Design, float], ...] = ()  # feasible assignments, cheapest first
     rejected: Design | None = None  # a complete design turned away by the dynamic checks
     rejected_cycle_s: float = float("inf")  # its cycle time (s)
+
+
+def static_torque_model(
+    arm: ArmModel,
+    catalog: Catalog,
+    options: Sequence[tuple[str, ...]],
+    frames: NDArray[np.float64],
+    parts: Sequence[Part],
+    actuator_index: Sequence[int],
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The static torques (N·m) at every frame as a linear model of the variants:
+    ``base[f]`` without any actuator housing's mass, ``contributions[f, j, v]`` what
+    variant v of actuator j adds at every joint (see the module)."""
+    n = arm.nq
+    widest = max(len(v) for v in options)
+    contributions = np.zeros((len(frames), n, widest, n))
+    base_torque = np.zeros((len(frames), n))
+    for f, q in enumerate(frames):
+        base_torque[f] = pin.computeGeneralizedGravity(arm.model, arm.data, q)
+        k = 0
+        for j, variants in enumerate(options):
+            for v, variant in enumerate(variants):
+                fid = arm.point_frames[k]
+                jac = pin.computeFrameJacobian(
+                    arm.model, arm.data, q, fid, pin.LOCAL_WORLD_ALIGNED
+                ).reshape(6, n)
+                contributions[f, j, v] = catalog.part(variant).inertial.mass_kg * (
+                    jac[:3].T @ GRAVITY_UP_M_S2
+                )
+                k += 1
+            # the built model carries the representative's mass: take it out
+            rep = options[j].index(parts[actuator_index[j]].id)
+            base_torque[f] -= contributions[f, j, rep]
+    return base_torque, contributions
 
 
 def assign_variants(
@@ -73,26 +108,9 @@ def assign_variants(
     if n == 0 or frames is None:
         cost = sum(cost_of(c.part_id) for c in design.chain[1:])
         return VariantChoice(design, cost, ranked=((design, cost),))
-    # contributions[f, j, v, :]: torque at every joint from variant v of actuator j
-    widest = max(len(v) for v in options)
-    contributions = np.zeros((len(frames), n, widest, n))
-    base_torque = np.zeros((len(frames), n))
-    for f, q in enumerate(frames):
-        base_torque[f] = pin.computeGeneralizedGravity(arm.model, arm.data, q)
-        k = 0
-        for j, variants in enumerate(options):
-            for v, variant in enumerate(variants):
-                fid = arm.point_frames[k]
-                jac = pin.computeFrameJacobian(
-                    arm.model, arm.data, q, fid, pin.LOCAL_WORLD_ALIGNED
-                ).reshape(6, n)
-                contributions[f, j, v] = catalog.part(variant).inertial.mass_kg * (
-                    jac[:3].T @ GRAVITY_UP_M_S2
-                )
-                k += 1
-            # the built model carries the representative's mass: take it out
-            rep = options[j].index(parts[actuator_index[j]].id)
-            base_torque[f] -= contributions[f, j, rep]
+    base_torque, contributions = static_torque_model(
+        arm, catalog, options, frames, parts, actuator_index
+    )
     ratings = [[catalog.part(v).actuator for v in variants] for variants in options]
     cont = [np.array([a.continuous_torque_nm for a in r if a]) for r in ratings]
     speed = [np.array([a.max_speed_rad_s for a in r if a]) for r in ratings]
