@@ -93,12 +93,13 @@ class TimingRequest:
 
 
 class _Path:
-    """The C2 joint path through the frames' joint values, by joint-space arc length."""
+    """The C2 joint path through the frames' joint values, by joint-space chord length:
+    one spline, which TOPP-RA times and the samples are taken from."""
 
     def __init__(self, waypoints: Array) -> None:
         steps = np.linalg.norm(np.diff(waypoints, axis=0), axis=1)
         self.ss = np.concatenate([[0.0], np.cumsum(np.maximum(steps, 1e-9))])
-        self.spline = CubicSpline(self.ss, waypoints, bc_type="not-a-knot", axis=0)
+        self.spline = toppra.SplineInterpolator(self.ss, waypoints, bc_type="not-a-knot")
 
     def grid(self, per_segment: int, least: int, most: int) -> tuple[Array, Array]:
         """TOPP-RA grid points containing every frame, and the frames' grid indices."""
@@ -249,7 +250,6 @@ def time_trajectory(
         return _user_timed(model, data, request.name, waypoints, request.times_s, options)
     path = _Path(waypoints)
     grid, frames = path.grid(options.grid_per_segment, options.min_grid, options.max_grid)
-    toppra_path = toppra.SplineInterpolator(path.ss, waypoints, bc_type="not-a-knot")
     no_load = np.array([a.max_speed_rad_s for a in actuators])
     rnea = _inverse_dynamics(model, data)
     best: tuple[float, Array] | None = None
@@ -275,7 +275,7 @@ def time_trajectory(
             )
         for constraint in constraints:  # hold the limits at both ends of each segment
             constraint.set_discretization_type(toppra.constraint.DiscretizationType.Interpolation)
-        instance = toppra.algorithm.TOPPRA(constraints, toppra_path, gridpoints=grid)
+        instance = toppra.algorithm.TOPPRA(constraints, path.spline, gridpoints=grid)
         _, sd, _, _ = instance.compute_parameterization(0.0, 0.0, return_data=True)
         if sd is None or np.isnan(sd).any():
             continue
