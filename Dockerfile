@@ -4,7 +4,8 @@ FROM python:3.11-slim
 ENV PYTHONDONTWRITEBYTECODE=1 \
     PYTHONUNBUFFERED=1 \
     PIP_DISABLE_PIP_VERSION_CHECK=1 \
-    ARMSYNTH_DATA_DIR=/data
+    ARMSYNTH_DATA_DIR=/data \
+    NUMBA_CACHE_DIR=/home/armsynth/.cache/numba
 
 RUN useradd --create-home --uid 10001 armsynth \
     && mkdir -p /data \
@@ -19,6 +20,8 @@ COPY parts_catalog ./parts_catalog
 RUN pip install --no-cache-dir -c constraints.txt .
 
 USER armsynth
+# the IK kernels compiled once, into numba's cache, not by each worker's first job
+RUN cd /tmp && python -m core.lm_kernel  # (from /tmp: the installed package, not /app)
 VOLUME ["/data"]
 EXPOSE 8000
 HEALTHCHECK --interval=15s --timeout=3s --start-period=20s --retries=3 \

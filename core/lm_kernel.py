@@ -1,0 +1,298 @@
+"""The batched Levenberg-Marquardt step loop, compiled (numba), one row at a time.
+
+`core.batch_ik.BatchIk` holds the rules (error measure, damping, stopping, step bound)
+and calls `solve_rows`; this module is their machine form: the same arithmetic per row
+as the whole-batch numpy form it replaced, without numpy's per-call overhead (a row's
+iteration costs about a tenth). Rows are independent: each stops on its own.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+Array = NDArray[np.float64]
+
+
+@njit(cache=True)
+def _log3(r: Array, out: Array) -> None:
+    """The rotation vector of rotation ``r`` (3x3) into ``out``; robust near 0 and π."""
+    cos = (r[0, 0] + r[1, 1] + r[2, 2] - 1.0) / 2.0
+    cos = min(1.0, max(-1.0, cos))
+    angle = math.acos(cos)
+    vx = r[2, 1] - r[1, 2]
+    vy = r[0, 2] - r[2, 0]
+    vz = r[1, 0] - r[0, 1]
+    if angle > math.pi - 1e-3:
+        best, k = -1.0, 0
+        for i in range(3):
+            d = math.sqrt(max((r[i, i] + 1.0) / 2.0, 0.0))
+            if d > best:
+                best, k = d, i
+        ax = r[0, k] + (1.0 if k == 0 else 0.0)
+        ay = r[1, k] + (1.0 if k == 1 else 0.0)
+        az = r[2, k] + (1.0 if k == 2 else 0.0)
+        norm = math.sqrt(ax * ax + ay * ay + az * az)
+        out[0] = ax / norm * angle
+        out[1] = ay / norm * angle
+        out[2] = az / norm * angle
+        return
+    sin = math.sin(angle)
+    factor = 0.5 if angle < 1e-6 else angle / (2.0 * sin if sin > 1e-9 else 1.0)
+    out[0] = vx * factor
+    out[1] = vy * factor
+    out[2] = vz * factor
+
+
+@njit(cache=True)
+def _forward(fixed: Array, q: Array, tool: Array, axes: Array, origins: Array, work: Array) -> None:
+    """Tool frame (4x4), joint axes and origins (n, 3), world, of one chain at ``q``;
+    ``work`` (3, 4, 4) is scratch space."""
+    n = q.shape[0]
+    frame, turned, nxt = work[0], work[1], work[2]  # (numba: loops, not slice copies)
+    for i in range(4):
+        for j in range(4):
+            frame[i, j] = fixed[0, i, j]
+    for k in range(n):
+        for i in range(3):
+            axes[k, i] = frame[i, 2]
+            origins[k, i] = frame[i, 3]
+        c, s = math.cos(q[k]), math.sin(q[k])
+        after = fixed[k + 1]
+        for j in range(4):
+            turned[0, j] = c * after[0, j] - s * after[1, j]
+            turned[1, j] = s * after[0, j] + c * after[1, j]
+            turned[2, j] = after[2, j]
+            turned[3, j] = after[3, j]
+        for i in range(3):  # the last row stays (0, 0, 0, 1)
+            for j in range(4):
+                acc = 0.0
+                for m in range(4):
+                    acc += frame[i, m] * turned[m, j]
+                nxt[i, j] = acc
+        for i in range(3):
+            for j in range(4):
+                frame[i, j] = nxt[i, j]
+    for i in range(4):
+        for j in range(4):
+            tool[i, j] = frame[i, j]
+
+
+@njit(cache=True)
+def _errors(
+    tool: Array, target: Array, axis: int, e: Array, rel: Array, v: Array
+) -> tuple[float, float]:
+    """Error 6-vector (unweighted) into ``e``; position (m) and orientation (rad) error.
+    ``rel`` (3, 3) and ``v`` (3,) are scratch space."""
+    for i in range(3):
+        e[i] = target[i, 3] - tool[i, 3]
+    p_err = math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
+    if axis < 0:
+        for i in range(3):
+            for j in range(3):
+                acc = 0.0
+                for m in range(3):
+                    acc += target[i, m] * tool[j, m]
+                rel[i, j] = acc
+        _log3(rel, v)
+        e[3], e[4], e[5] = v[0], v[1], v[2]
+        return p_err, math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+    ax, ay, az = tool[0, axis], tool[1, axis], tool[2, axis]
+    bx, by, bz = target[0, axis], target[1, axis], target[2, axis]
+    cx, cy, cz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+    s = math.sqrt(cx * cx + cy * cy + cz * cz)
+    o_err = math.atan2(s, ax * bx + ay * by + az * bz)
+    scale = o_err / s if s > 1e-12 else 0.0
+    e[3], e[4], e[5] = cx * scale, cy * scale, cz * scale
+    if s <= 1e-12 and o_err > 1.0:  # antiparallel: turn about any normal to the tool axis
+        if abs(ax) < 0.9:
+            hx, hy, hz = 1.0, 0.0, 0.0
+        else:
+            hx, hy, hz = 0.0, 1.0, 0.0
+        nx, ny, nz = ay * hz - az * hy, az * hx - ax * hz, ax * hy - ay * hx
+        norm = math.sqrt(nx * nx + ny * ny + nz * nz)
+        e[3], e[4], e[5] = nx / norm * o_err, ny / norm * o_err, nz / norm * o_err
+    return p_err, o_err
+
+
+@njit(cache=True)
+def _solve_spd(h: Array, g: Array, out: Array, low: Array, y: Array) -> None:
+    """``out`` = h⁻¹ g for a symmetric positive definite ``h`` (Cholesky); ``low``
+    (n, n) and ``y`` (n,) are scratch space."""
+    n = h.shape[0]
+    for i in range(n):
+        for j in range(i + 1):
+            acc = h[i, j]
+            for m in range(j):
+                acc -= low[i, m] * low[j, m]
+            if i == j:
+                low[i, i] = math.sqrt(max(acc, 1e-300))
+            else:
+                low[i, j] = acc / low[j, j]
+    for i in range(n):
+        acc = g[i]
+        for m in range(i):
+            acc -= low[i, m] * y[m]
+        y[i] = acc / low[i, i]
+    for i in range(n - 1, -1, -1):
+        acc = y[i]
+        for m in range(i + 1, n):
+            acc -= low[m, i] * out[m]
+        out[i] = acc / low[i, i]
+
+
+@njit(cache=True)
+def solve_rows(
+    fixed: Array,
+    lower: Array,
+    upper: Array,
+    limited: bool,
+    target: Array,
+    q_start: Array,
+    max_iterations: int,
+    weight: float,
+    damping: float,
+    done_p: float,
+    done_o: float,
+    min_improvement: float,
+    max_step: float,
+    axis: int,
+) -> tuple[Array, Array, Array, int]:
+    """LM for each row: chains ``fixed`` (B, n+1, 4, 4) with limits (B, n) to targets
+    (B, 4, 4) from ``q_start`` (B, n). Returns the best joint values, their position and
+    orientation errors, and the most iterations a row took. ``axis``: the free tool axis
+    (0, 1, 2) or -1."""
+    count, n = q_start.shape
+    best_q = q_start.copy()
+    best_p = np.full(count, np.inf)
+    best_o = np.full(count, np.inf)
+    tool = np.empty((4, 4))
+    axes = np.empty((n, 3))
+    origins = np.empty((n, 3))
+    e = np.empty(6)
+    jac = np.empty((6, n))
+    hessian = np.empty((n, n))
+    gradient = np.empty(n)
+    step = np.empty(n)
+    work = np.empty((3, 4, 4))
+    rel = np.empty((3, 3))
+    v = np.empty(3)
+    low = np.empty((n, n))
+    y = np.empty(n)
+    q = np.empty(n)
+    most = 0
+    for b in range(count):
+        for i in range(n):
+            q[i] = q_start[b, i]
+        best_w = np.inf
+        previous = np.inf
+        iterations = 0
+        for iterations in range(1, max_iterations + 1):
+            _forward(fixed[b], q, tool, axes, origins, work)
+            p_err, o_err = _errors(tool, target[b], axis, e, rel, v)
+            weighted = p_err + weight * o_err
+            if weighted < best_w:
+                best_w = weighted
+                for i in range(n):
+                    best_q[b, i] = q[i]
+                best_p[b] = p_err
+                best_o[b] = o_err
+            stop = p_err <= done_p and o_err <= done_o
+            if iterations > 2 and weighted > previous * (1.0 - min_improvement):
+                stop = True
+            previous = weighted
+            if stop or n == 0:
+                break
+            for k in range(n):
+                dx = tool[0, 3] - origins[k, 0]
+                dy = tool[1, 3] - origins[k, 1]
+                dz = tool[2, 3] - origins[k, 2]
+                zx, zy, zz = axes[k, 0], axes[k, 1], axes[k, 2]
+                jac[0, k] = zy * dz - zz * dy
+                jac[1, k] = zz * dx - zx * dz
+                jac[2, k] = zx * dy - zy * dx
+                jac[3, k] = zx * weight
+                jac[4, k] = zy * weight
+                jac[5, k] = zz * weight
+            if axis >= 0:
+                ax, ay, az = tool[0, axis], tool[1, axis], tool[2, axis]
+                for k in range(n):
+                    along = ax * jac[3, k] + ay * jac[4, k] + az * jac[5, k]
+                    jac[3, k] -= ax * along
+                    jac[4, k] -= ay * along
+                    jac[5, k] -= az * along
+            for i in range(3, 6):
+                e[i] *= weight
+            ee = 0.0
+            for i in range(6):
+                ee += e[i] * e[i]
+            lam = 0.5 * ee + damping
+            for i in range(n):
+                acc = 0.0
+                for m in range(6):
+                    acc += jac[m, i] * e[m]
+                gradient[i] = acc
+                for j in range(i + 1):
+                    acc = 0.0
+                    for m in range(6):
+                        acc += jac[m, i] * jac[m, j]
+                    hessian[i, j] = acc
+                    hessian[j, i] = acc
+                hessian[i, i] += lam
+            _solve_spd(hessian, gradient, step, low, y)
+            biggest = 0.0
+            for i in range(n):
+                biggest = max(biggest, abs(step[i]))
+            scale = max_step / max(biggest, 1e-300) if biggest > max_step else 1.0
+            for i in range(n):
+                q[i] += step[i] * scale
+                if limited:
+                    q[i] = min(max(q[i], lower[b, i]), upper[b, i])
+        most = max(most, iterations)
+    return best_q, best_p, best_o, most
+
+
+@njit(cache=True)
+def forward_rows(fixed: Array, q: Array) -> tuple[Array, Array, Array]:
+    """`_forward` for each row: tool frames (B, 4, 4), joint axes and origins (B, n, 3)."""
+    count, n = q.shape
+    tools = np.empty((count, 4, 4))
+    axes = np.empty((count, n, 3))
+    origins = np.empty((count, n, 3))
+    work = np.empty((3, 4, 4))
+    for b in range(count):
+        _forward(fixed[b], q[b], tools[b], axes[b], origins[b], work)
+    return tools, axes, origins
+
+
+def compile_kernels() -> None:
+    """Compile (or load from numba's cache) every kernel for the argument types the
+    solver passes, so that the first search does not wait for it."""
+    fixed = np.tile(np.eye(4), (1, 2, 1, 1))
+    q = np.zeros((1, 1))
+    limits = np.full((1, 1), np.inf)
+    forward_rows(fixed, q)
+    for axis in (-1, 2):
+        solve_rows(
+            fixed,
+            -limits,
+            limits,
+            False,
+            np.eye(4)[None],
+            q,
+            1,
+            0.1,
+            1e-6,
+            1e-3,
+            1e-3,
+            0.01,
+            0.6,
+            axis,
+        )
+
+
+if __name__ == "__main__":
+    compile_kernels()
