@@ -18,6 +18,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+import pinocchio as pin
 from numpy.typing import NDArray
 
 from core.design import Design
@@ -29,7 +30,7 @@ from core.evaluation import (
     ReasonCode,
     TrajectoryResult,
 )
-from core.ik import IkOptions, IkSolver
+from core.ik import IkOptions, IkResult, IkSolver
 from core.kinematics import ArmModel, build_arm, colliding_pairs, least_distances
 from core.parts import Part
 from core.prepared import PreparedTask
@@ -48,6 +49,10 @@ class EvaluatorOptions:
     compute distances (m) to obstacles, not only contact. ``frame_stride``: solve every
     n-th frame only (a cheap score for search). ``stop_at_first_failure``: give up a
     branch at its first failing frame (only for a goal check: it ruins the score).
+    ``recovery_substeps``: when a frame fails from the previous frame's solution, it is
+    solved again through that many poses interpolated between the two targets, each
+    warm-started from the last (the arm's own continuous branch, where the direct step
+    was too long for the solver); 1 turns recovery off.
     """
 
     ik: IkOptions = field(default_factory=IkOptions)
@@ -62,6 +67,7 @@ class EvaluatorOptions:
     frame_stride: int = 1
     stop_at_first_failure: bool = False
     distinct_solution_rad: float = 0.2
+    recovery_substeps: int = 4
     dynamics: DynamicsOptions | None = field(default_factory=DynamicsOptions)
 
 
@@ -78,13 +84,19 @@ class _Run:
         prepared: PreparedTask,
         parts: Sequence[Part],
         options: EvaluatorOptions,
+        starts: Sequence[Sequence[NDArray[np.float64]]] = (),
     ) -> None:
         tol = prepared.task.tolerance
+        self.starts = starts
         self.arm = arm
         self.parts = parts
         self.options = options
         self.prepared = prepared
         self.solver = IkSolver(arm, options.ik, tol.position, tol.orientation, tol.free_axis)
+        # a solution in contact is refined to these (tighter) settings before it fails:
+        # within the tolerances, a solution may drift into a contact the path avoids
+        fine = dataclasses.replace(options.ik, converged_fraction=0.02, min_improvement=1e-3)
+        self.fine = IkSolver(arm, fine, tol.position, tol.orientation, tol.free_axis)
         self.tol_p = tol.position
         self.tol_o = tol.orientation
         self.w = options.ik.orientation_weight_m_per_rad
@@ -134,9 +146,10 @@ class _Run:
         return FrameResult(tuple(float(v) for v in q), p_err, o_err, reached, hits, (), within)
 
     # -- one trajectory -----------------------------------------------------------------
-    def first_frame_starts(self) -> list[NDArray[np.float64]]:
+    def first_frame_starts(self, trajectory: int) -> list[NDArray[np.float64]]:
         n = self.arm.nq
-        starts = [np.zeros(n)]
+        given = self.starts[trajectory] if trajectory < len(self.starts) else ()
+        starts = [np.asarray(q, dtype=np.float64).reshape(n) for q in given] + [np.zeros(n)]
         for _ in range(self.options.seeds - 1):
             lo = np.where(self.arm.limited, self.arm.lower_rad, -math.pi)
             hi = np.where(self.arm.limited, self.arm.upper_rad, math.pi)
@@ -162,12 +175,41 @@ class _Run:
             )
             self.iterations += result.iterations
             fr = self.frame(result.q_rad, result.position_error_m, result.orientation_error_rad)
+            if not self._frame_ok(fr, frames[-1]) and opt.recovery_substeps > 1:
+                again = self.recover(targets, indices[pos - 1], indices[pos], q)
+                recovered = self.frame(
+                    again.q_rad, again.position_error_m, again.orientation_error_rad
+                )
+                if self._frame_ok(recovered, frames[-1]):  # else the direct step's failure
+                    result, fr = again, recovered
+            if fr.collisions:
+                target = targets.tool_in_world[indices[pos]]
+                result = self.fine.solve(target, result.q_rad, opt.ik.max_iterations)
+                self.iterations += result.iterations
+                fr = self.frame(result.q_rad, result.position_error_m, result.orientation_error_rad)
             frames.append(fr)
             error += result.position_error_m + self.w * result.orientation_error_rad
             if not self._frame_ok(fr, frames[-2]):
                 failed += 1
             q = result.q_rad
         return Branch(frames, indices[: len(frames)], failed, error)
+
+    def recover(
+        self, targets: Targets, before: int, index: int, q: NDArray[np.float64]
+    ) -> IkResult:
+        """Frame ``index`` solved through poses interpolated from the target of frame
+        ``before`` (solved at ``q``), each from the last solution."""
+        steps = self.options.recovery_substeps
+        start = pin.SE3(targets.tool_in_world[before])
+        motion = pin.log6(start.actInv(pin.SE3(targets.tool_in_world[index])))
+        result = None
+        for k in range(1, steps + 1):
+            target = (start * pin.exp6(motion * (k / steps))).homogeneous
+            result = self.solver.solve(target, q, self.options.ik.max_iterations)
+            self.iterations += result.iterations
+            q = result.q_rad
+        assert result is not None
+        return result
 
     def _frame_ok(self, fr: FrameResult, previous: FrameResult | None) -> bool:
         if not fr.reached or fr.collisions or not fr.within_limits:
@@ -177,7 +219,7 @@ class _Run:
         step = max(abs(a - b) for a, b in zip(fr.q_rad, previous.q_rad, strict=True))
         return step <= self.options.max_joint_step_rad
 
-    def trajectory(self, targets: Targets) -> Branch:
+    def trajectory(self, targets: Targets, trajectory: int) -> Branch:
         opt = self.options
         first = targets.tool_in_world[0]
         solutions: list[NDArray[np.float64]] = []
@@ -185,7 +227,10 @@ class _Run:
         # solutions in contact at the first frame: their branches cannot pass, so they
         # are followed only when no other branch passes (to report the best failure)
         in_contact: list[tuple[NDArray[np.float64], FrameResult]] = []
-        for start in self.first_frame_starts():
+        # every given start's branch is followed, then up to ``branches`` of the seeds'
+        given = self.starts[trajectory] if trajectory < len(self.starts) else ()
+        branches = opt.branches + len(given)
+        for start in self.first_frame_starts(trajectory):
             if self.arm.nq == 0:
                 p, o = self.solver.errors(start, first)
                 return self.follow(targets, start, self.frame(start, p, o))
@@ -205,13 +250,13 @@ class _Run:
             first_frame = self.frame(result.q_rad, p, o)
             if first_frame.collisions:
                 in_contact.append((result.q_rad, first_frame))
-                if len(solutions) >= opt.branches:
+                if len(solutions) >= branches:
                     break
                 continue
             branch = self.follow(targets, result.q_rad, first_frame)
             if best is None or (branch.failed, branch.error) < (best.failed, best.error):
                 best = branch
-            if best.failed == 0 or len(solutions) >= opt.branches:
+            if best.failed == 0 or len(solutions) >= branches:
                 break
         if best is None or best.failed:
             for q, first_frame in in_contact:
@@ -223,10 +268,17 @@ class _Run:
 
 
 def evaluate(
-    design: Design, prepared: PreparedTask, options: EvaluatorOptions | None = None
+    design: Design,
+    prepared: PreparedTask,
+    options: EvaluatorOptions | None = None,
+    starts: Sequence[Sequence[NDArray[np.float64]]] = (),
 ) -> Evaluation:
     """Evaluate ``design`` on the prepared task. Never raises for a design that fails:
-    the verdict says why. Raises `InvalidDesign` for parts unknown to the catalog."""
+    the verdict says why. Raises `InvalidDesign` for parts unknown to the catalog.
+
+    ``starts``: per trajectory, first-frame joint values (rad) tried before the seeded
+    starts (such as the branches the search's thorough score found).
+    """
     options = options or EvaluatorOptions()
     started = time.perf_counter()
     catalog = prepared.catalog
@@ -240,7 +292,7 @@ def evaluate(
         with_geometry=options.check_collisions,
     )
     all_parts: list[Part] = list(parts) + ([virtual] if virtual else [])
-    run = _Run(arm, prepared, all_parts, options)
+    run = _Run(arm, prepared, all_parts, options, starts)
     built = time.perf_counter()
     reasons: list[Reason] = []
     if not complete:
@@ -261,8 +313,8 @@ def evaluate(
     trajectories: list[TrajectoryResult] = []
     chosen: list[tuple[Targets, Branch]] = []
     error_sum, evaluated, reached_total = 0.0, 0, 0
-    for targets in prepared.targets:
-        branch = run.trajectory(targets)
+    for number, targets in enumerate(prepared.targets):
+        branch = run.trajectory(targets, number)
         if options.clearance:
             branch.frames = [
                 dataclasses.replace(f, clearance_m=run.clearances(f.q_rad)) if f.reached else f
