@@ -6,7 +6,7 @@ import json
 from datetime import UTC, datetime
 from typing import Any
 
-from service.schemas import JobOptions, JobOut, MotionOut, Progress, ResultSummary
+from service.schemas import AcceptanceOut, JobOptions, JobOut, MotionOut, Progress, ResultSummary
 from worker.db import Job
 
 
@@ -28,6 +28,9 @@ def job_out(job: Job) -> JobOut:
                 message=r.get("message", ""),
                 first_found_s=r.get("first_found_s"),
                 motion=MotionOut.model_validate(r["motion"]) if r.get("motion") else None,
+                acceptance=AcceptanceOut.model_validate(r["acceptance"])
+                if r.get("acceptance")
+                else None,
             )
     base = f"/v1/jobs/{job.id}"
     links = {"self": base, "events": f"{base}/events", "cancel": f"{base}/cancel"}

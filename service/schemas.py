@@ -76,6 +76,38 @@ class MotionOut(BaseModel):
     simulation: SimulationOut | None
 
 
+class QuickScoreOut(BaseModel):
+    frame_stride: int
+    starts: int
+
+
+class ThoroughScoreOut(BaseModel):
+    starts: int
+    screen_starts: int
+    branches: int
+    max_joint_step_rad: float
+    recovery_substeps: int
+
+
+class GoalEvaluationOut(BaseModel):
+    frame_stride: int
+    starts: int
+    branches: int
+    recovery_substeps: int
+    collisions: bool
+    max_joint_step_rad: float
+
+
+class AcceptanceOut(BaseModel):
+    """The acceptance test a result's design passed, and "optimal" is proven under."""
+
+    quick_score: QuickScoreOut
+    thorough_score: ThoroughScoreOut | None
+    goal_evaluation: GoalEvaluationOut
+    variants_ranked: int
+    dynamics: bool
+
+
 class ResultSummary(BaseModel):
     design: str
     cost: float | None
@@ -84,6 +116,7 @@ class ResultSummary(BaseModel):
     message: str
     first_found_s: float | None = None
     motion: MotionOut | None = None
+    acceptance: AcceptanceOut | None = None
 
 
 class JobOut(BaseModel):

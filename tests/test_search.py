@@ -19,7 +19,7 @@ from core.objective import part_cost
 from core.parts import PartKind
 from core.prepared import PreparedTask, prepare
 from core.search import SearchOptions, SearchStatus, search
-from core.search.acceptance import accept_complete, quick_score, tree_parent
+from core.search.acceptance import acceptance_test, quick_score, tree_parent
 from core.search.astar import _Search
 from core.search.tree import DesignTree, MacroStep, TreeLimits
 from core.task import parse_task
@@ -66,23 +66,25 @@ def _enumerate(catalog: Catalog, max_dof: int, max_connectors: int) -> list[Desi
 
 
 def _brute_force(prepared: PreparedTask, options: SearchOptions) -> float:
-    catalog = prepared.catalog
-    objective = prepared.task.objective
     best = math.inf
-    for complete in _enumerate(catalog, options.max_dof, options.max_connectors_in_row):
+    for complete in _enumerate(prepared.catalog, options.max_dof, options.max_connectors_in_row):
         if len(complete) > options.max_parts:
             continue
-        partial = Design(complete.chain[:-1])
-        if not quick_score(partial, prepared, options.quick).all_reached:
-            continue
-        choice = accept_complete(
-            complete,
-            prepared,
-            dataclasses.replace(options.goal, check_speed=False),
-            lambda p: part_cost(catalog.part(p), objective),
-        )
-        best = min(best, choice.cost)
+        best = min(best, _accepted_cost(complete, prepared, options))
     return best
+
+
+def _accepted_cost(complete: Design, prepared: PreparedTask, options: SearchOptions) -> float:
+    """The design's cost if the search's acceptance test admits it, else inf."""
+    objective = prepared.task.objective
+    return acceptance_test(
+        complete,
+        prepared,
+        options.quick,
+        dataclasses.replace(options.goal, check_speed=False),
+        options.rescue,
+        lambda p: part_cost(prepared.catalog.part(p), objective),
+    ).choice.cost
 
 
 SMALL = SearchOptions(max_dof=3, max_parts=9, time_limit_s=120)
@@ -122,22 +124,12 @@ def test_f_never_exceeds_the_cheapest_accepted_completion(tiny: Catalog) -> None
     prepared = _tiny_task(tiny, TINY_3R, [0.3, 0.8, -0.6], [0.4, 0.3, 0.5])
     run = _Search(prepared, SMALL, None)
     run.run()
-    objective = prepared.task.objective
     accepted: dict[Design, float] = {}
     for complete in _enumerate(tiny, SMALL.max_dof, SMALL.max_connectors_in_row):
-        partial = Design(complete.chain[:-1])
-        if (
-            len(complete) <= SMALL.max_parts
-            and quick_score(partial, prepared, SMALL.quick).all_reached
-        ):
-            choice = accept_complete(
-                complete,
-                prepared,
-                dataclasses.replace(SMALL.goal, check_speed=False),
-                lambda p: part_cost(tiny.part(p), objective),
-            )
-            if choice.design is not None:
-                accepted[complete] = choice.cost
+        if len(complete) <= SMALL.max_parts:
+            cost = _accepted_cost(complete, prepared, SMALL)
+            if math.isfinite(cost):
+                accepted[complete] = cost
     checked = 0
     for node in run.nodes:
         below = [
@@ -288,8 +280,8 @@ def test_the_search_scores_a_design_as_quick_score_does(hebi: Catalog) -> None:
     run = _Search(prepared, dataclasses.replace(SearchOptions(), max_expansions=40), None)
     original = run.quick
 
-    def record(designs, chains, parents_q=None):  # type: ignore[no-untyped-def]
-        out = original(designs, chains, parents_q)
+    def record(designs, tools, parents_q=None):  # type: ignore[no-untyped-def]
+        out = original(designs, tools, parents_q)
         scored.update(zip(designs, out, strict=True))
         return out
 

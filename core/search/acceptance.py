@@ -1,7 +1,10 @@
 """The search's acceptance test for a complete design, usable on its own.
 
 A complete design is accepted when (1) its quick score (every 4th frame, batched IK,
-first frames also from its tree parent's solution) reaches every sampled frame, (2)
+first frames also from its tree parent's solution) reaches every sampled frame, or,
+where it misses one, its thorough score does (`core.search.scoring.RescueSettings`:
+many first-frame starts, every distinct branch followed, recovery where tracking
+breaks; the branches that pass start the goal evaluation), (2)
 the evaluator with the goal options passes on every frame (collisions included), and
 (3) some assignment of actuator variants meets its static torques and joint speeds,
 and (4) the cheapest such assignment (of the `MAX_RANKED` cheapest) whose timed motion
@@ -13,7 +16,10 @@ durations and cycle time, and tracks the frames within tolerance in simulation
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from enum import StrEnum
+from typing import Any
 
 import numpy as np
 
@@ -21,10 +27,57 @@ from core.batch_ik import chain_arrays
 from core.catalog import Catalog, Connection
 from core.design import Design
 from core.dynamics import check_motion
+from core.evaluation import ReasonCode
 from core.evaluator import EvaluatorOptions, evaluate
 from core.prepared import PreparedTask
-from core.search.scoring import QuickScore, ScoreSettings, score_arrays, warm_starts
-from core.search.variants import VariantChoice, assign_variants
+from core.search.scoring import (
+    QuickScore,
+    Rescue,
+    RescueSettings,
+    ScoreSettings,
+    rescue_arrays,
+    score_arrays,
+    warm_starts,
+)
+from core.search.variants import MAX_RANKED, VariantChoice, assign_variants
+
+Array = np.ndarray
+RETRIED_BRANCHES = 4  # branches tried one by one when the kept one fails past the evaluation
+
+
+class Stage(StrEnum):
+    """Where the acceptance test admitted a design, or turned it away."""
+
+    ADMITTED = "admitted"
+    SCORE = "score"  # neither the quick nor the thorough score reached every frame
+    EVALUATION = "evaluation"  # the goal evaluation failed (a frame, a contact, a limit)
+    VARIANTS = "variants"  # no variant assignment carries the static loads or speeds
+    DYNAMICS = "dynamics"  # no timed motion of the cheapest assignments passes
+
+
+@dataclass(frozen=True, slots=True)
+class Acceptance:
+    """The test's answer for a complete design: the stage it ended at, and the variant
+    choice (the concrete design and its cost, or why not)."""
+
+    stage: Stage
+    choice: VariantChoice
+    starts: tuple[tuple[Array, ...], ...] = ()  # the first-frame starts it passed from
+    code: ReasonCode | None = None  # the first reason's, when turned away
+
+    @property
+    def admitted(self) -> bool:
+        return self.stage == Stage.ADMITTED
+
+    @property
+    def rescuable(self) -> bool:
+        """Whether a thorough score's branches might pass where this failed: the goal
+        evaluation, the variant assignment or the simulated tracking failed on the
+        branch the evaluation kept (the timing limits, which another branch rarely
+        changes, are not retried)."""
+        return self.stage in (Stage.EVALUATION, Stage.VARIANTS) or (
+            self.stage == Stage.DYNAMICS and self.code == ReasonCode.TRACKING
+        )
 
 
 def score_settings(prepared: PreparedTask, options: EvaluatorOptions) -> ScoreSettings:
@@ -70,31 +123,110 @@ def quick_score(design: Design, prepared: PreparedTask, options: EvaluatorOption
     return score
 
 
+def rescue_score(
+    design: Design, prepared: PreparedTask, options: EvaluatorOptions, rescue: RescueSettings
+) -> Rescue:
+    """The thorough score of a design (a partial one with the task's end effector
+    appended), as the search computes it: warm-started like `quick_score`."""
+    catalog = prepared.catalog
+    chain = list(zip(design.parts(catalog), design.chain, strict=True))
+    complete = design.is_complete(catalog)
+    if not complete:
+        chain.append((prepared.end_effector, Connection(prepared.end_effector.id)))
+    fixed, lower, upper = chain_arrays([chain], prepared.context.base_in_world)
+    quick = quick_score(Design(design.chain[:-1]) if complete else design, prepared, options)
+    warm = warm_starts([quick.first_q_rad], lower.shape[1])
+    (result,) = rescue_arrays(fixed, lower, upper, score_settings(prepared, options), rescue, warm)
+    return result
+
+
+def acceptance_test(
+    design: Design,
+    prepared: PreparedTask,
+    quick: EvaluatorOptions,
+    goal: EvaluatorOptions,
+    rescue: RescueSettings | None,
+    cost_of: Callable[[str], float],
+) -> Acceptance:
+    """The whole test for a complete design, stage by stage, as the search runs it (the
+    search batches the scores and defers the thorough ones; the answers are the same).
+
+    A design whose quick score misses a frame, or whose goal evaluation or variant
+    assignment fails after a quick score that passed, is scored thoroughly; when that
+    reaches every frame, `accept_rescued` decides.
+    """
+    first: Acceptance | None = None
+    if quick_score(Design(design.chain[:-1]), prepared, quick).all_reached:
+        first = accept_complete(design, prepared, goal, cost_of)
+        if rescue is None or not first.rescuable:
+            return first
+    elif rescue is None:
+        return Acceptance(Stage.SCORE, VariantChoice(None, np.inf, reason="quick score"))
+    thorough = rescue_score(design, prepared, quick, rescue)
+    if not thorough.all_reached:
+        reason = VariantChoice(None, np.inf, reason="thorough score")
+        return first if first is not None else Acceptance(Stage.SCORE, reason)
+    return accept_rescued(design, prepared, goal, cost_of, thorough.first_q_rad)
+
+
+def accept_rescued(
+    design: Design,
+    prepared: PreparedTask,
+    goal: EvaluatorOptions,
+    cost_of: Callable[[str], float],
+    branches: Sequence[Sequence[Array]],
+) -> Acceptance:
+    """Stages (2) to (4) from the first-frame solutions of the branches a thorough score
+    passed (per trajectory): all of them first; when the branch the evaluation keeps
+    fails the variant assignment (another branch loads the joints otherwise) or the
+    simulated tracking, each of the next `RETRIED_BRANCHES` branches on its own."""
+    result = accept_complete(design, prepared, goal, cost_of, branches)
+    if result.stage not in (Stage.VARIANTS, Stage.DYNAMICS) or not result.rescuable:
+        return result
+    for k in range(1, min(RETRIED_BRANCHES + 1, max(len(b) for b in branches))):
+        alone = tuple((b[min(k, len(b) - 1)],) for b in branches)
+        other = accept_complete(design, prepared, goal, cost_of, alone)
+        if other.admitted:
+            return other
+    return result
+
+
 def accept_complete(
-    design: Design, prepared: PreparedTask, goal: EvaluatorOptions, cost_of: Callable[[str], float]
-) -> VariantChoice:
-    """Stages (2) and (3) of the test: the goal evaluation and the variant assignment.
+    design: Design,
+    prepared: PreparedTask,
+    goal: EvaluatorOptions,
+    cost_of: Callable[[str], float],
+    starts: Sequence[Sequence[Array]] = (),
+) -> Acceptance:
+    """Stages (2) to (4) of the test: the goal evaluation (first frames also from
+    ``starts``, per trajectory), the variant assignment and the dynamic checks.
 
     Returns the concrete design and its cost, or ``design=None`` with the reason.
     """
-    ev = evaluate(design, prepared, dataclasses.replace(goal, dynamics=None))
+    ev = evaluate(design, prepared, dataclasses.replace(goal, dynamics=None), starts)
     if not ev.ok:
-        return VariantChoice(None, np.inf, reason="; ".join(r.message for r in ev.reasons))
+        reason = "; ".join(r.message for r in ev.reasons)
+        failed = VariantChoice(None, np.inf, reason=reason)
+        return Acceptance(Stage.EVALUATION, failed, code=ev.reasons[0].code)
     paths = [np.array([f.q_rad for f in t.frames]) for t in ev.trajectories]
     timed = [t.max_joint_speed_rad_s for t in ev.trajectories if t.max_joint_speed_rad_s]
     speeds = np.max(np.array(timed), axis=0) if timed else None
     choice = assign_variants(design, prepared.catalog, prepared.context, paths, speeds, cost_of)
-    if choice.design is None or goal.dynamics is None:
-        return choice
+    if choice.design is None:
+        return Acceptance(Stage.VARIANTS, choice)
+    given = tuple(tuple(b) for b in starts)
+    if goal.dynamics is None:
+        return Acceptance(Stage.ADMITTED, choice, given)
     failures = []
     for candidate, cost in choice.ranked:
         motion = check_motion(candidate, prepared, paths, goal.dynamics)
         if motion.ok:
-            return VariantChoice(candidate, cost, choice.max_torque_nm)
+            admitted = VariantChoice(candidate, cost, choice.max_torque_nm)
+            return Acceptance(Stage.ADMITTED, admitted, given)
         failures.append((motion.cycle_time_s, candidate, motion.reasons[0]))
     cycle, fastest, _ = min(failures, key=lambda f: f[0])
     first = failures[0][2]
-    return VariantChoice(
+    rejected = VariantChoice(
         None,
         np.inf,
         reason=first.message,
@@ -102,3 +234,58 @@ def accept_complete(
         rejected=fastest,
         rejected_cycle_s=cycle,
     )
+    return Acceptance(Stage.DYNAMICS, rejected, code=first.code)
+
+
+def acceptance_settings(
+    quick: EvaluatorOptions, goal: EvaluatorOptions, rescue: RescueSettings | None
+) -> dict[str, Any]:
+    """The settings of the acceptance test, JSON-ready: what "optimal" is proven among."""
+    thorough = None
+    if rescue is not None:
+        thorough = {
+            "starts": rescue.starts,
+            "screen_starts": rescue.screen_starts,
+            "branches": rescue.branches,
+            "max_joint_step_rad": rescue.max_joint_step_rad,
+            "recovery_substeps": rescue.substeps,
+        }
+    return {
+        "quick_score": {
+            "frame_stride": quick.frame_stride,
+            "starts": quick.seeds + 1,  # and the tree parent's solution
+        },
+        "thorough_score": thorough,
+        "goal_evaluation": {
+            "frame_stride": goal.frame_stride,
+            "starts": goal.seeds,
+            "branches": goal.branches,
+            "recovery_substeps": goal.recovery_substeps,
+            "collisions": goal.check_collisions,
+            "max_joint_step_rad": goal.max_joint_step_rad,
+        },
+        "variants_ranked": MAX_RANKED,
+        "dynamics": goal.dynamics is not None,
+    }
+
+
+def describe_acceptance(settings: dict[str, Any]) -> str:
+    """`acceptance_settings` in a line."""
+    quick = settings["quick_score"]
+    goal = settings["goal_evaluation"]
+    parts = [f"quick score (frame stride {quick['frame_stride']}, {quick['starts']} starts)"]
+    thorough = settings["thorough_score"]
+    if thorough:
+        parts.append(
+            f"or thorough score ({thorough['starts']} starts, {thorough['branches']} branches, "
+            "recovery)"
+        )
+    parts.append(
+        f"goal evaluation (every frame, {goal['starts']} starts"
+        + (", collisions" if goal["collisions"] else "")
+        + ")"
+    )
+    parts.append("variants")
+    if settings["dynamics"]:
+        parts.append("dynamics")
+    return ", ".join(parts)

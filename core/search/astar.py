@@ -18,6 +18,8 @@ at the first frames: the order of expansions, not the bounds, is what batching c
 from __future__ import annotations
 
 import dataclasses
+import heapq
+import itertools
 import logging
 import math
 import time
@@ -26,14 +28,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core.batch_ik import ChainPrefix, stack_chains
+from core.batch_ik import Array, ChainArrays, ChainPrefix, stack_chains
 from core.catalog import Catalog, Connection
 from core.design import Design
 from core.evaluator import evaluate
 from core.objective import part_cost
 from core.parts import PartKind
 from core.prepared import PreparedTask, prepare
-from core.search.acceptance import accept_complete, score_settings
+from core.search.acceptance import (
+    accept_complete,
+    accept_rescued,
+    acceptance_settings,
+    score_settings,
+)
 from core.search.costs import COST_TOLERANCE, CostModel, build_cost_model
 from core.search.frontier import Frontier
 from core.search.options import SearchOptions, Strategy
@@ -45,7 +52,7 @@ from core.search.result import (
     found_message,
     not_found_message,
 )
-from core.search.scoring import QuickScore, warm_starts
+from core.search.scoring import QuickScore, rescue_arrays, warm_starts
 from core.search.tree import DesignTree, MacroStep, TreeLimits, reach_bound
 from core.task import Task
 
@@ -69,10 +76,24 @@ class _Node:
 
 @dataclass(frozen=True, slots=True)
 class Incumbent:
-    """The best design accepted so far, and its cost (objective units)."""
+    """The best design accepted so far, its cost (objective units), and the first-frame
+    starts (rad, per trajectory) its evaluation passed from, when a thorough score
+    found them."""
 
     design: Design
     cost: float
+    starts: tuple[tuple[Array, ...], ...] = ()
+
+
+@dataclass(frozen=True, slots=True)
+class _Due:
+    """A completion to score thoroughly when its cost is the lowest open bound: the
+    design without its end effector, and its quick score's first-frame solutions."""
+
+    design: Design
+    cost: float  # of the completion, objective units
+    first_q_rad: tuple[Array, ...]
+    tool: ChainArrays  # the chain with the end effector, as the batched IK takes it
 
 
 class _Search:
@@ -84,10 +105,10 @@ class _Search:
         self.options = options
         self.report = progress
         self.quick_options = dataclasses.replace(options.quick, seed=options.seed)
-        self.scorer = ParallelScorer(
-            score_settings(prepared, self.quick_options), options.processes
-        )
+        self.settings = score_settings(prepared, self.quick_options)
+        self.scorer = ParallelScorer(self.settings, options.processes)
         self.goal = dataclasses.replace(options.goal, seed=options.seed, check_speed=False)
+        self.acceptance = acceptance_settings(self.quick_options, self.goal, options.rescue)
         self.ee = prepared.end_effector
         self.objective = prepared.task.objective
         self.tree = DesignTree(
@@ -113,6 +134,10 @@ class _Search:
         self.history: list[tuple[float, float]] = []
         self.closest: int | None = None
         self.last_report = -math.inf
+        # completions whose quick score missed a frame, by cost: (cost, tie, _Due)
+        self.due: list[tuple[float, int, _Due]] = []
+        self.due_ties = itertools.count()
+        self.rescued = 0
         # open nodes' solutions (rad) at each trajectory's first frame, to warm-start
         # their children
         self.first_q: dict[int, tuple[np.ndarray, ...]] = {}
@@ -135,7 +160,8 @@ class _Search:
         return time.perf_counter() - self.started
 
     def lowest_open_f(self) -> float:
-        return self.frontier.lowest_f()
+        """The least bound still open: of the open nodes and the completions due."""
+        return min(self.frontier.lowest_f(), self.due[0][0] if self.due else math.inf)
 
     def lower_bound(self) -> float:
         best = self.best.cost if self.best else math.inf
@@ -165,14 +191,30 @@ class _Search:
 
     # -- the tree -----------------------------------------------------------------------------
     # -- evaluations ----------------------------------------------------------------------
-    def goal_check(self, complete: Design) -> None:
+    def goal_check(
+        self,
+        complete: Design,
+        cost: float,
+        first_q_rad: tuple[Array, ...],
+        rescued: tuple[tuple[Array, ...], ...] = (),
+    ) -> None:
+        """Accept or reject a completion of cost ``cost``; one that fails its evaluation or
+        variants on the branch the evaluator kept is due for a thorough score (its quick
+        score's first-frame solutions ``first_q_rad`` warm-start it). ``rescued``: the
+        branches a thorough score passed, tried instead."""
         self.evaluations += 1
-        choice = accept_complete(
-            complete,
-            self.prepared,
-            self.goal,
-            lambda pid: part_cost(self.catalog.part(pid), self.objective),
-        )
+
+        def cost_of(part_id: str) -> float:
+            return part_cost(self.catalog.part(part_id), self.objective)
+
+        if rescued:
+            acceptance = accept_rescued(complete, self.prepared, self.goal, cost_of, rescued)
+        else:
+            acceptance = accept_complete(complete, self.prepared, self.goal, cost_of)
+            if acceptance.rescuable and self.options.rescue is not None:
+                design = Design(complete.chain[:-1])
+                self.make_due(design, cost, first_q_rad, self.prefix(design).tool(self.ee))
+        choice = acceptance.choice
         if choice.design is None:
             log.debug("variants", extra={"action": "variants_infeasible", "why": choice.reason})
             if choice.rejected is not None and (
@@ -181,7 +223,7 @@ class _Search:
                 self.fastest_rejected = (choice.rejected, choice.rejected_cycle_s)
             return
         if self.best is None or choice.cost < self.best.cost - COST_TOLERANCE:
-            self.best = Incumbent(choice.design, choice.cost)
+            self.best = Incumbent(choice.design, choice.cost, acceptance.starts)
             now = self.elapsed()
             self.history.append((now, choice.cost))
             if self.first_found_s is None:
@@ -193,6 +235,13 @@ class _Search:
                 extra={"action": "incumbent", "cost": choice.cost},
             )
 
+    def make_due(
+        self, design: Design, cost: float, first_q_rad: tuple[Array, ...], tool: ChainArrays
+    ) -> None:
+        """Queue ``design``'s completion (of cost ``cost``) for a thorough score."""
+        due = _Due(design, cost, first_q_rad, tool)
+        heapq.heappush(self.due, (cost, next(self.due_ties), due))
+
     def prefix(self, design: Design) -> ChainPrefix:
         """The design's kinematics, part by part (cheap: only expanded nodes need it)."""
         chain = ChainPrefix.start(self.prepared.context.base_in_world)
@@ -203,10 +252,11 @@ class _Search:
     def quick(
         self,
         designs: list[Design],
-        chains: list[ChainPrefix],
+        tools: list[ChainArrays],
         parents_q: list[tuple[np.ndarray, ...]] | None = None,
     ) -> list[QuickScore]:
-        """Quick scores of designs of one joint count, in one batch (virtual end effector).
+        """Quick scores of designs of one joint count, in one batch: ``tools``, their
+        chains with the (virtual) end effector.
 
         ``parents_q``: each design's parent solutions at the first frames, a warm start.
         """
@@ -216,7 +266,7 @@ class _Search:
         if not self.options.batched_scoring:
             scored = [evaluate(d, self.prepared, self.quick_options) for d in designs]
             return [QuickScore(e.ik_error, e.frames_reached, e.frames_evaluated) for e in scored]
-        fixed, lower, upper = stack_chains([c.tool(self.ee) for c in chains])
+        fixed, lower, upper = stack_chains(tools)
         warm = None
         if parents_q is not None and self.options.warm_start:
             warm = warm_starts(parents_q, lower.shape[1])
@@ -225,6 +275,7 @@ class _Search:
     def admit(
         self,
         design: Design,
+        tool: ChainArrays,
         score: QuickScore,
         g: float,
         reach_m: float,
@@ -233,21 +284,6 @@ class _Search:
         """Goal-check a design's direct completion, bound its subtree, and open it."""
         last = design.chain[-1].part_id
         direct = self.tree.takes_end_effector(last)
-        if (
-            direct
-            and score.all_reached
-            and len(design) + 1 <= self.options.max_parts
-            and (
-                self.best is None
-                or g + self.costs.end_effector_cost < self.best.cost - COST_TOLERANCE
-            )
-        ):  # a completion no cheaper than the incumbent cannot improve on it
-            self.goal_check(design.append(Connection(self.ee.id)))
-        if self.catalog.part(last).actuator is None and len(design) > 1:
-            return  # a connector-ending prefix: checked for completion only
-        extra = 1 if direct else 0
-        h_struct = self.costs.finish[(last, extra)]
-        parts_struct = self.costs.finish_parts[(last, extra)]
         c = self.costs
         h_reach, parts_reach = reach_bound(
             self.farthest_m[design.chain[0].part_id],
@@ -256,6 +292,23 @@ class _Search:
             c.cost_per_m,
             c.parts_per_m,
         )
+        completion = g + c.end_effector_cost
+        if (
+            direct
+            and len(design) + 1 <= self.options.max_parts
+            and (self.best is None or completion < self.best.cost - COST_TOLERANCE)
+        ):  # a completion no cheaper than the incumbent cannot improve on it
+            if score.all_reached:
+                self.goal_check(
+                    design.append(Connection(self.ee.id)), completion, score.first_q_rad
+                )
+            elif self.options.rescue is not None and h_reach == 0.0:
+                self.make_due(design, completion, score.first_q_rad, tool)
+        if self.catalog.part(last).actuator is None and len(design) > 1:
+            return  # a connector-ending prefix: checked for completion only
+        extra = 1 if direct else 0
+        h_struct = self.costs.finish[(last, extra)]
+        parts_struct = self.costs.finish_parts[(last, extra)]
         h = (
             0.0
             if self.strategy == Strategy.UNIFORM
@@ -291,7 +344,7 @@ class _Search:
         several nodes at once costs little more than scoring one node's.
         """
         steps: list[MacroStep] = []
-        chains: list[ChainPrefix] = []
+        tools: list[ChainArrays] = []
         parents_q: list[tuple[np.ndarray, ...]] = []
         for index in indices:
             node = self.nodes[index]
@@ -306,7 +359,7 @@ class _Search:
                 chain = parent
                 for conn in step.design.chain[len(node.design) :]:
                     chain = chain.then(self.catalog.part(conn.part_id), conn)
-                chains.append(chain)
+                tools.append(chain.tool(self.ee))
                 parents_q.append(parent_q)
         by_dof: dict[int, list[int]] = {}
         for position, step in enumerate(steps):
@@ -315,13 +368,53 @@ class _Search:
         for group in by_dof.values():
             batch = self.quick(
                 [steps[i].design for i in group],
-                [chains[i] for i in group],
+                [tools[i] for i in group],
                 [parents_q[i] for i in group],
             )
             for position, score in zip(group, batch, strict=True):
                 scores[position] = score
         for position, step in enumerate(steps):
-            self.admit(step.design, scores[position], step.g, step.reach_m, step.dof)
+            self.admit(
+                step.design, tools[position], scores[position], step.g, step.reach_m, step.dof
+            )
+
+    def rescue_due(self) -> bool:
+        """Score thoroughly the completions due (cost at most the least open node's f, up
+        to a batch, cheapest first) and goal-check those that reach every frame; False
+        when none is due."""
+        rescue = self.options.rescue
+        if rescue is None or not self.due or self.greedy:
+            return False  # (the greedy dive looks for a first design; this is proof work)
+        best = self.best.cost if self.best else math.inf
+        if self.due[0][0] >= best - COST_TOLERANCE:
+            self.due.clear()  # none of them can improve on the incumbent
+        bound = self.frontier.lowest_f() * (1.0 + self.options.epsilon) + COST_TOLERANCE
+        if not self.due or self.due[0][0] > bound:
+            return False
+        batch: list[_Due] = []
+        while self.due and self.due[0][0] <= bound and len(batch) < rescue.batch:
+            cost, _, due = heapq.heappop(self.due)
+            if cost < best - COST_TOLERANCE:
+                batch.append(due)
+        by_dof: dict[int, list[_Due]] = {}
+        for due in batch:
+            by_dof.setdefault(len(due.tool.lower_rad), []).append(due)
+        self.evaluations += len(batch)
+        self.rescued += len(batch)
+        passed: list[tuple[_Due, tuple[tuple[Array, ...], ...]]] = []
+        for group in by_dof.values():
+            fixed, lower, upper = stack_chains([d.tool for d in group])
+            warm = warm_starts([d.first_q_rad for d in group], lower.shape[1])
+            for due, result in zip(
+                group, rescue_arrays(fixed, lower, upper, self.settings, rescue, warm), strict=True
+            ):
+                if result.all_reached:
+                    passed.append((due, result.first_q_rad))
+        for due, starts in sorted(passed, key=lambda p: p[0].cost):
+            if self.best is None or due.cost < self.best.cost - COST_TOLERANCE:
+                complete = due.design.append(Connection(self.ee.id))
+                self.goal_check(complete, due.cost, due.first_q_rad, starts)
+        return True
 
     # -- selection --------------------------------------------------------------------------
     def select(self) -> int | None:
@@ -372,8 +465,9 @@ class _Search:
         opt = self.options
         for base in self.catalog.of_kind(PartKind.BASE):
             design = Design((Connection(base.id),))
-            (score,) = self.quick([design], [self.prefix(design)])
-            self.admit(design, score, 0.0, self.tree.length_m(base.id), 0)
+            tool = self.prefix(design).tool(self.ee)
+            (score,) = self.quick([design], [tool])
+            self.admit(design, tool, score, 0.0, self.tree.length_m(base.id), 0)
         status: SearchStatus | None = None
         while True:
             if self.greedy and (
@@ -383,6 +477,8 @@ class _Search:
             if self.maybe_report():
                 status = SearchStatus.CANCELLED
                 break
+            if self.rescue_due():
+                continue
             lower = self.lowest_open_f()
             if (
                 self.best is not None
@@ -403,6 +499,8 @@ class _Search:
                 if self.greedy:
                     self.end_greedy()
                     continue
+                if self.due and self.rescue_due():
+                    continue
                 status = SearchStatus.OPTIMAL if self.best else SearchStatus.NOT_FOUND
                 break
             self.expand(batch)
@@ -421,7 +519,7 @@ class _Search:
         )
         if self.best is not None:
             design, cost = self.best.design, self.best.cost
-            evaluation = evaluate(design, self.prepared, final)
+            evaluation = evaluate(design, self.prepared, final, self.best.starts)
             if status is None:
                 status = SearchStatus.FOUND
             message = found_message(
@@ -442,6 +540,7 @@ class _Search:
                 progress=progress,
                 first_found_s=self.first_found_s,
                 history=tuple(self.history),
+                acceptance=self.acceptance,
             )
         closest = self.nodes[self.closest].design if self.closest is not None else None
         if self.fastest_rejected is not None:  # complete, failed only its dynamic checks
@@ -471,6 +570,7 @@ class _Search:
             first_found_s=None,
             history=tuple(self.history),
             beyond_reach=beyond,
+            acceptance=self.acceptance,
         )
 
 

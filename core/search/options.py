@@ -8,6 +8,7 @@ from enum import StrEnum
 from core.errors import FieldProblem, InvalidOptions
 from core.evaluator import EvaluatorOptions
 from core.ik import IkOptions
+from core.search.scoring import RescueSettings
 
 
 class Strategy(StrEnum):
@@ -75,8 +76,13 @@ class SearchOptions:
     ``quick`` scores partial designs (every 4th frame, first frames from q = 0 and
     from the parent's solution, in batches: `core.batch_ik`);
     ``goal`` checks complete ones on every frame, collisions included, stopping at the
-    first failing frame. A complete design is accepted when both pass and some
-    assignment of actuator variants meets its torques and speeds.
+    first failing frame. ``rescue``: a completion the quick score misses a frame of is
+    scored again thoroughly (`RescueSettings`: many starts, every branch, recovery)
+    when its cost is the lowest open bound, so that no cheaper design is turned away
+    for a branch the quick score did not try; None turns this off (then "optimal" is
+    among what the quick score admits). A complete design is accepted when a score and
+    the goal evaluation pass and some assignment of actuator variants meets its
+    torques, speeds and timed motion (`core.search.acceptance`).
     ``progress_interval_s``: least time between two progress reports.
     """
 
@@ -98,6 +104,7 @@ class SearchOptions:
     seed: int = 0
     quick: EvaluatorOptions = field(default_factory=_quick_evaluator)
     goal: EvaluatorOptions = field(default_factory=_goal_evaluator)
+    rescue: RescueSettings | None = field(default_factory=RescueSettings)
     progress_interval_s: float = 0.25
 
     def __post_init__(self) -> None:

@@ -63,7 +63,8 @@ class SearchResult:
     ``closest`` (the partial design that came nearest) and its ``evaluation``, whose
     reasons say which frames fail and why; ``beyond_reach`` lists frames farther from
     the base than any design of at most ``max_parts`` parts can reach. ``message``
-    says it in a sentence.
+    says it in a sentence. ``acceptance``: the acceptance test's settings
+    (`core.search.acceptance.acceptance_settings`), which "optimal" is proven under.
     """
 
     status: SearchStatus
@@ -77,6 +78,7 @@ class SearchResult:
     first_found_s: float | None = None
     history: tuple[tuple[float, float], ...] = field(default=())  # (elapsed s, best cost)
     beyond_reach: tuple[tuple[str, tuple[int, ...]], ...] = ()  # (trajectory, frames)
+    acceptance: dict[str, Any] = field(default_factory=dict)  # what the design passed
 
     def summary(self) -> dict[str, Any]:
         """The search's figures, JSON-ready (for report.json and the API)."""
@@ -88,6 +90,7 @@ class SearchResult:
             "first_found_s": self.first_found_s,
             "progress": self.progress.to_json(),
             "history": [list(h) for h in self.history],
+            "acceptance": self.acceptance,
         }
 
 

@@ -14,8 +14,12 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+from scipy.stats import qmc
 
 from core.batch_ik import Array, BatchIk
+from core.errors import FieldProblem, InvalidOptions
 from core.ik import IkOptions
 from core.targets import Targets
 
@@ -134,3 +138,216 @@ def score_arrays(
         )
         for i in range(count)
     ]
+
+
+@dataclass(frozen=True, slots=True)
+class RescueSettings:
+    """The thorough score of a design close to a goal whose quick score missed a frame.
+
+    Each trajectory's first frame is solved from ``starts`` starts (spread evenly within
+    the joint limits, seeded from the scorer's seed, and q = 0; a chain the first
+    ``screen_starts`` of them do not bring there gets no more); up to ``branches`` distinct
+    solutions (``distinct_rad`` apart, angles wrapped) are each followed along the sampled
+    frames. Where a branch misses a sampled frame, or steps more than
+    ``max_joint_step_rad`` a frame to reach it, the stretch from the last sampled frame
+    is tracked again frame by frame, each frame through ``substeps`` interpolated poses
+    (recovery); a branch still missing a frame, or stepping more than
+    ``max_joint_step_rad`` between two of them, is dropped. The search scores up to
+    ``batch`` such designs together, cheapest first, when the cheapest is due (its cost
+    is the lowest bound still open).
+    """
+
+    starts: int = 64
+    screen_starts: int = 12
+    branches: int = 32
+    distinct_rad: float = 0.2
+    max_joint_step_rad: float = 0.5
+    substeps: int = 2
+    batch: int = 512
+
+    def __post_init__(self) -> None:
+        least = {"screen_starts": 1, "branches": 1, "substeps": 1, "batch": 1}
+        problems = [
+            FieldProblem(f"options.rescue.{name}", f"must be >= {low}")
+            for name, low in least.items()
+            if getattr(self, name) < low
+        ]
+        if self.starts < self.screen_starts:
+            problems.append(FieldProblem("options.rescue.starts", "must be >= screen_starts"))
+        if problems:
+            raise InvalidOptions(problems)
+
+
+@dataclass(frozen=True, slots=True)
+class Rescue:
+    """A chain's thorough score: whether, on every trajectory, some branch reaches every
+    sampled frame, and the first-frame solutions (rad) of those branches, per trajectory
+    (starts for the goal evaluation)."""
+
+    all_reached: bool
+    first_q_rad: tuple[tuple[Array, ...], ...]
+
+
+def _wrap(q: Array) -> Array:
+    return np.asarray((q + math.pi) % (2 * math.pi) - math.pi)
+
+
+def _sampled(targets: Targets, stride: int) -> list[int]:
+    frames = list(range(0, len(targets), stride))
+    if frames[-1] != len(targets) - 1:
+        frames.append(len(targets) - 1)
+    return frames
+
+
+def _between(a: Array, b: Array, fraction: float) -> Array:
+    """The pose ``fraction`` of the way from ``a`` to ``b`` (4x4, along the SE(3) geodesic)."""
+    start = pin.SE3(a)
+    return np.asarray((start * pin.exp6(pin.log6(start.actInv(pin.SE3(b))) * fraction)).homogeneous)
+
+
+def _distinct_branches(
+    rows: NDArray[np.intp], q: Array, ok: NDArray[np.bool_], count: int, rescue: RescueSettings
+) -> tuple[NDArray[np.intp], Array]:
+    """The chains and first-frame solutions of the distinct reached solutions, in the
+    order of the starts, at most ``rescue.branches`` per chain."""
+    kept: list[list[Array]] = [[] for _ in range(count)]
+    out_rows: list[int] = []
+    out_q: list[Array] = []
+    for k in np.flatnonzero(ok):
+        chain = int(rows[k])
+        mine = kept[chain]
+        if len(mine) >= rescue.branches:
+            continue
+        wrapped = _wrap(q[k])
+        if any(float(np.abs(_wrap(wrapped - other)).max()) < rescue.distinct_rad for other in mine):
+            continue
+        mine.append(wrapped)
+        out_rows.append(chain)
+        out_q.append(q[k])
+    return np.array(out_rows, dtype=np.intp), np.array(out_q).reshape(len(out_q), q.shape[1])
+
+
+def rescue_arrays(
+    fixed: Array,
+    lower: Array,
+    upper: Array,
+    settings: ScoreSettings,
+    rescue: RescueSettings,
+    warm_q: Array | None = None,
+) -> list[Rescue]:
+    """Thorough scores of stacked chains (see `RescueSettings`); ``warm_q`` as in
+    `score_arrays`, tried after the screen. Each chain's result is independent of the
+    others (the starts are the same for every chain, scaled to its limits)."""
+    options = settings.options
+    n = fixed.shape[1] - 1
+    count = len(fixed)
+    solver = BatchIk(fixed, lower, upper, options, *settings.tolerance)
+    # the same starts for every chain (scaled to its limits), so that a chain's result
+    # does not depend on the batch it is scored in
+    unit = _spread_starts(n, rescue.starts - 1, settings.seed)
+    low = np.where(np.isfinite(lower), lower, -math.pi)
+    high = np.where(np.isfinite(upper), upper, math.pi)
+    passing: list[list[list[Array]]] = [[[] for _ in settings.trajectories] for _ in range(count)]
+    limit = rescue.max_joint_step_rad
+    spread = [np.clip(low + u * (high - low), lower, upper) for u in unit]
+    chains = np.arange(count)  # those that passed every trajectory so far
+    for t, targets in enumerate(settings.trajectories):
+        frames = _sampled(targets, settings.frame_stride)
+        # the screen: the first ``screen_starts`` spread starts (q = 0 and the warm start
+        # were the quick score's); a chain none of them brings to the first frame gets
+        # no more (most designs due are too short or too stiff for the task)
+        first = targets.tool_in_world[frames[0]]
+        screen = spread[: rescue.screen_starts]
+        rows, q_first, ok = _solve_first(solver, first, screen, chains, options)
+        more = np.unique(rows[ok])
+        rest = [np.zeros((count, n)), *spread[rescue.screen_starts :]]
+        if warm_q is not None:
+            rest.insert(0, np.clip(warm_q[t], lower, upper))
+        if len(more):
+            rows2, q2, ok2 = _solve_first(solver, first, rest, more, options)
+            rows = np.concatenate([rows, rows2])
+            q_first = np.concatenate([q_first, q2])
+            ok = np.concatenate([ok, ok2])
+        branch_rows, q = _distinct_branches(rows, q_first, ok, count, rescue)
+        first_q = q.copy()
+        alive = np.ones(len(branch_rows), dtype=bool)
+        for position in range(1, len(frames)):
+            idx = np.flatnonzero(alive)
+            if not len(idx):
+                break
+            before, index = frames[position - 1], frames[position]
+            target = np.broadcast_to(targets.tool_in_world[index], (len(idx), 4, 4))
+            sol = solver.solve(branch_rows[idx], target, q[idx], options.max_iterations)
+            good = (sol.position_error_m <= solver.tol_p) & (
+                sol.orientation_error_rad <= solver.tol_o
+            )
+            if n:
+                good &= np.abs(sol.q_rad - q[idx]).max(axis=1) <= limit * (index - before)
+            q[idx[good]] = sol.q_rad[good]
+            lost = idx[~good]
+            if len(lost):
+                recovered, q_lost = _track(
+                    solver,
+                    branch_rows[lost],
+                    q[lost],
+                    targets,
+                    before,
+                    index,
+                    rescue,
+                    options.max_iterations,
+                )
+                q[lost] = q_lost
+                alive[lost[~recovered]] = False
+        for b in np.flatnonzero(alive):
+            passing[int(branch_rows[b])][t].append(first_q[b])
+        chains = np.array([i for i in chains if passing[i][t]], dtype=np.intp)
+    return [Rescue(all(len(p) for p in mine), tuple(tuple(p) for p in mine)) for mine in passing]
+
+
+def _spread_starts(n: int, count: int, seed: int) -> Array:
+    """``count`` points of the unit cube [0, 1)^n, spread evenly (a scrambled Halton
+    sequence: any first k of them cover the joint space better than k uniform draws)."""
+    if n == 0:
+        return np.zeros((count, 0))
+    return np.asarray(qmc.Halton(d=n, seed=np.random.default_rng([seed, 1, n])).random(count))
+
+
+def _solve_first(
+    solver: BatchIk, pose: Array, starts: list[Array], chains: NDArray[np.intp], options: IkOptions
+) -> tuple[NDArray[np.intp], Array, NDArray[np.bool_]]:
+    """The first frame (``pose``) solved for ``chains`` from each of ``starts`` (each
+    (count, n)): rows (chain indices), solutions, reached; in the order of the starts."""
+    rows = np.tile(chains, len(starts))
+    q0 = np.concatenate([start[chains] for start in starts])
+    sol = solver.solve(
+        rows, np.broadcast_to(pose, (len(rows), 4, 4)), q0, options.first_frame_iterations
+    )
+    ok = (sol.position_error_m <= solver.tol_p) & (sol.orientation_error_rad <= solver.tol_o)
+    return rows, sol.q_rad, ok
+
+
+def _track(
+    solver: BatchIk,
+    rows: NDArray[np.intp],
+    q: Array,
+    targets: Targets,
+    before: int,
+    index: int,
+    rescue: RescueSettings,
+    iterations: int,
+) -> tuple[NDArray[np.bool_], Array]:
+    """Recovery: branches at ``q`` (frame ``before``) tracked frame by frame to frame
+    ``index``, each frame through interpolated poses; which kept every frame and step."""
+    ok = np.ones(len(rows), dtype=bool)
+    for frame in range(before + 1, index + 1):
+        at_frame = q.copy()
+        for k in range(1, rescue.substeps + 1):
+            pose = _between(
+                targets.tool_in_world[frame - 1], targets.tool_in_world[frame], k / rescue.substeps
+            )
+            sol = solver.solve(rows, np.broadcast_to(pose, (len(rows), 4, 4)), q, iterations)
+            q = sol.q_rad
+        ok &= (sol.position_error_m <= solver.tol_p) & (sol.orientation_error_rad <= solver.tol_o)
+        if q.shape[1]:
+            ok &= np.abs(q - at_frame).max(axis=1) <= rescue.max_joint_step_rad
+    return ok, q

@@ -13,6 +13,7 @@ from core.catalog import get_catalog
 from core.package import package_name, write_package
 from core.prepared import prepare
 from core.search import SearchOptions, SearchProgress, search
+from core.search.acceptance import describe_acceptance
 from core.search.costs import COST_TOLERANCE
 from core.task import parse_task
 from service.cli.common import EXIT_FAILED, EXIT_OK, BadInput, read_json
@@ -107,6 +108,7 @@ def cmd_design(args: argparse.Namespace) -> int:
         "0 (proven optimal)" if p.gap <= 1e-9 else f"{p.gap:.4g} (lower bound {p.lower_bound:.4g})"
     )
     print(f"gap      {gap}")
+    print(f"accepted {describe_acceptance(result.acceptance)}")
     print(
         f"time     {p.elapsed_s:.1f} s, first design after {result.first_found_s:.2f} s, "
         f"{p.evaluations} evaluations"
