@@ -146,55 +146,60 @@ def _make_inertia(part: Part) -> pin.Inertia:
     return pin.Inertia(part.inertial.mass_kg, np.array(part.inertial.com_m), tensor)
 
 
-def build_arm(
-    chain: Sequence[tuple[Part, Connection]],
-    context: ArmContext,
-    virtual_end_effector: Part | None = None,
-    points: Sequence[tuple[int, tuple[float, float, float]]] = (),
-    with_geometry: bool = True,
-) -> ArmModel:
-    """Build the chain (base first) into Pinocchio and coal.
+@dataclass(frozen=True, slots=True)
+class _Placement:
+    """A part of the chain where the kinematic tree put it: its chain index, the
+    Pinocchio joint it rides on, and its frame in that joint's frame."""
 
-    ``virtual_end_effector``: appended after the last part whatever its interfaces, to
-    score a partial design with the task's tool point and geometry. ``points``: (chain
-    index, point in that part's frame, m) pairs that get frames ``point_<k>``, in
-    ``ArmModel.point_frames``. ``with_geometry``: build the collision model (skip it
-    when no collision will be checked).
-    """
+    index: int
+    part: Part
+    joint: int
+    part_in_joint: Matrix
+
+
+@dataclass(slots=True)
+class _Tree:
+    """The kinematic tree of a chain: the Pinocchio model with its joints, inertias, tool
+    frames and point frames, and where each part was placed."""
+
+    model: pin.Model
+    placements: list[_Placement]
+    joint_parts: list[int]
+    lower: list[float]
+    upper: list[float]
+    tcp_frame: int
+    tool0_frame: int
+    point_frames: list[int]
+
+
+def _kinematic_tree(
+    items: Sequence[tuple[Part, Connection]],
+    context: ArmContext,
+    points: Sequence[tuple[int, tuple[float, float, float]]],
+) -> _Tree:
+    """Walk the chain once into a Pinocchio model: a revolute joint per actuator, each
+    part's inertia on the body it rides, the payload at the tcp, frames ``tool0``,
+    ``tcp`` and ``point_<k>``."""
     model = pin.Model()
     model.name = "arm"
-    geometry = pin.GeometryModel()
-    items = list(chain)
-    if virtual_end_effector is not None:
-        items.append((virtual_end_effector, Connection(virtual_end_effector.id)))
+    tree = _Tree(model, [], [], [], [], -1, -1, [-1] * len(points))
     joint = 0  # Pinocchio joint of the current body (0: the universe); equals the body index
-    joint_parts: list[int] = []
-    geometry_parts: list[int] = []
-    geometry_joint: list[int] = []
-    lower: list[float] = []
-    upper: list[float] = []
-    tcp_frame = tool0_frame = -1
     joint_frame = 0  # frame index of the current joint (0: the universe frame)
-    point_frames: list[int] = [-1] * len(points)
     for placed in walk(items, context.base_in_world):
         index, part, part_in_joint = placed.index, placed.part, placed.step.part_in_body
+        tree.placements.append(_Placement(index, part, joint, part_in_joint))
         for k, (point_index, xyz) in enumerate(points):
             if point_index == index:
                 placement = part_in_joint.copy()
                 placement[:3, 3] = part_in_joint[:3, :3] @ np.array(xyz) + part_in_joint[:3, 3]
                 placement[:3, :3] = np.eye(3)
-                point_frames[k] = model.addFrame(
+                tree.point_frames[k] = model.addFrame(
                     pin.Frame(
                         f"point_{k}", joint, joint_frame, _se3(placement), pin.FrameType.OP_FRAME
                     )
                 )
         if part.inertial.mass_kg > 0:
             model.appendBodyToJoint(joint, _inertia(part), _se3(part_in_joint))
-        if with_geometry:
-            for g_index, geom in enumerate(part.geometry):
-                _add_geometry(geometry, f"{index}:{part.id}:{g_index}", joint, part_in_joint, geom)
-                geometry_parts.append(index)
-                geometry_joint.append(joint)
         if part.actuator is not None and placed.step.joint_in_body is not None:
             a = part.actuator
             limits = a.position_limits_rad or (-CONTINUOUS_LIMIT_RAD, CONTINUOUS_LIMIT_RAD)
@@ -202,22 +207,22 @@ def build_arm(
                 joint,
                 pin.JointModelRZ(),
                 _se3(placed.step.joint_in_body),
-                f"joint_{len(joint_parts) + 1}",
+                f"joint_{len(tree.joint_parts) + 1}",
                 np.array([a.peak_torque_nm]),
                 np.array([a.max_speed_rad_s]),
                 np.array([limits[0]]),
                 np.array([limits[1]]),
             )
             joint_frame = model.addJointFrame(joint)
-            joint_parts.append(index)
-            lower.append(limits[0])
-            upper.append(limits[1])
+            tree.joint_parts.append(index)
+            tree.lower.append(limits[0])
+            tree.upper.append(limits[1])
         elif part.tool_pose is not None:
-            tool0_frame = model.addFrame(
+            tree.tool0_frame = model.addFrame(
                 pin.Frame("tool0", joint, joint_frame, _se3(part_in_joint), pin.FrameType.OP_FRAME)
             )
             tcp_in_joint = part_in_joint @ pose_matrix(part.tool_pose)
-            tcp_frame = model.addFrame(
+            tree.tcp_frame = model.addFrame(
                 pin.Frame("tcp", joint, joint_frame, _se3(tcp_in_joint), pin.FrameType.OP_FRAME)
             )
             if context.payload_mass_kg > 0:
@@ -225,25 +230,65 @@ def build_arm(
                     context.payload_mass_kg, np.array(context.payload_com_m), np.zeros((3, 3))
                 )
                 model.appendBodyToJoint(joint, inertia, _se3(tcp_in_joint))
-    obstacles = context.obstacles if with_geometry else ()
+    return tree
+
+
+def _collision_model(
+    placements: Sequence[_Placement], obstacles: Sequence[Obstacle]
+) -> tuple[pin.GeometryModel, list[int], list[int], list[int]]:
+    """Every part's collision geometry on the joint it rides, then the obstacles and the
+    pairs the evaluator checks: the model, each arm geometry's chain index, and the
+    indices of the self and obstacle pairs."""
+    geometry = pin.GeometryModel()
+    geometry_parts: list[int] = []
+    geometry_joint: list[int] = []
+    for placed in placements:
+        for g_index, geom in enumerate(placed.part.geometry):
+            name = f"{placed.index}:{placed.part.id}:{g_index}"
+            _add_geometry(geometry, name, placed.joint, placed.part_in_joint, geom)
+            geometry_parts.append(placed.index)
+            geometry_joint.append(placed.joint)
     self_pairs, obstacle_pairs = _collision_pairs(
         geometry, geometry_parts, geometry_joint, obstacles
     )
+    return geometry, geometry_parts, self_pairs, obstacle_pairs
+
+
+def build_arm(
+    chain: Sequence[tuple[Part, Connection]],
+    context: ArmContext,
+    virtual_end_effector: Part | None = None,
+    points: Sequence[tuple[int, tuple[float, float, float]]] = (),
+    with_geometry: bool = True,
+) -> ArmModel:
+    """Build the chain (base first) into Pinocchio and coal: its kinematic tree, then
+    (``with_geometry``) its collision model with the task's obstacles.
+
+    ``virtual_end_effector``: appended after the last part whatever its interfaces, to
+    score a partial design with the task's tool point and geometry. ``points``: (chain
+    index, point in that part's frame, m) pairs that get frames ``point_<k>``, in
+    ``ArmModel.point_frames``. ``with_geometry``: build the collision model (skip it
+    when no collision will be checked).
+    """
+    items = list(chain)
+    if virtual_end_effector is not None:
+        items.append((virtual_end_effector, Connection(virtual_end_effector.id)))
+    tree = _kinematic_tree(items, context, points)
+    obstacles = context.obstacles if with_geometry else ()
+    geometry, geometry_parts, self_pairs, obstacle_pairs = _collision_model(
+        tree.placements if with_geometry else (), obstacles
+    )
     centers, radii, joints = _bounding_spheres(geometry)
-    firsts = [p.first for p in geometry.collisionPairs]
-    seconds = [p.second for p in geometry.collisionPairs]
-    data = model.createData()
-    geometry_data = pin.GeometryData(geometry)
-    lower_a = np.array(lower, dtype=np.float64)
-    upper_a = np.array(upper, dtype=np.float64)
+    lower_a = np.array(tree.lower, dtype=np.float64)
+    upper_a = np.array(tree.upper, dtype=np.float64)
     return ArmModel(
-        model=model,
-        data=data,
+        model=tree.model,
+        data=tree.model.createData(),
         geometry=geometry,
-        geometry_data=geometry_data,
-        tcp_frame=tcp_frame,
-        tool0_frame=tool0_frame,
-        joint_parts=tuple(joint_parts),
+        geometry_data=pin.GeometryData(geometry),
+        tcp_frame=tree.tcp_frame,
+        tool0_frame=tree.tool0_frame,
+        joint_parts=tuple(tree.joint_parts),
         geometry_parts=tuple(geometry_parts) + (-1,) * len(obstacles),
         obstacle_names=tuple(o.name for o in obstacles),
         obstacle_pairs=tuple(obstacle_pairs),
@@ -254,9 +299,9 @@ def build_arm(
         sphere_joint=np.array(joints, dtype=np.int64),
         sphere_center_m=np.array(centers, dtype=np.float64).reshape(-1, 3),
         sphere_radius_m=np.array(radii, dtype=np.float64),
-        pair_first=np.array(firsts, dtype=np.int64),
-        pair_second=np.array(seconds, dtype=np.int64),
-        point_frames=tuple(point_frames),
+        pair_first=np.array([p.first for p in geometry.collisionPairs], dtype=np.int64),
+        pair_second=np.array([p.second for p in geometry.collisionPairs], dtype=np.int64),
+        point_frames=tuple(tree.point_frames),
     )
 
 
