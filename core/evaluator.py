@@ -101,6 +101,7 @@ class _Run:
         self.tol_o = tol.orientation
         self.w = options.ik.orientation_weight_m_per_rad
         self.iterations = 0
+        self.branches = 0  # branches followed, over all trajectories
         self.rng = np.random.default_rng(options.seed)
 
     # -- one frame ----------------------------------------------------------------------
@@ -158,6 +159,7 @@ class _Run:
 
     def follow(self, targets: Targets, q0: NDArray[np.float64], first_frame: FrameResult) -> Branch:
         """The branch from ``q0``, the first frame's solution, checked as ``first_frame``."""
+        self.branches += 1
         opt = self.options
         n = len(targets)
         indices = list(range(0, n, opt.frame_stride))
@@ -370,6 +372,7 @@ def evaluate(
             "build_s": built - started,
             "solve_s": finished - built,
             "ik_iterations": float(run.iterations),
+            "branches_followed": float(run.branches),
         },
         motion=motion,
     )

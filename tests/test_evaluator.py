@@ -182,25 +182,12 @@ def test_a_design_with_another_end_effector_fails_the_task(hebi: Catalog) -> Non
     assert ReasonCode.WRONG_END_EFFECTOR in [r.code for r in ev.reasons]
 
 
-def test_branches_in_contact_at_the_first_frame_are_not_followed_when_one_passes(
-    monkeypatch: pytest.MonkeyPatch,
-) -> None:
+def test_branches_in_contact_at_the_first_frame_are_not_followed_when_one_passes() -> None:
     """Kit A-2085-06 on the bench's 20-frame motion: of its three first-frame solutions
     the first two self-collide; only the clean one is followed, and it passes."""
-    import core.evaluator as evaluator_module
     from bench.evaluator import _task
     from bench.make_tasks import kit_design
 
     design = kit_design("A-2085-06")
-    prepared = _task(design)
-    followed: list[int] = []
-    real_follow = evaluator_module._Run.follow
-
-    def counting(self: Any, *args: Any) -> Any:
-        branch = real_follow(self, *args)
-        followed.append(branch.failed)
-        return branch
-
-    monkeypatch.setattr(evaluator_module._Run, "follow", counting)
-    ev = evaluate(design, prepared, EvaluatorOptions())
-    assert ev.ok and followed == [0]
+    ev = evaluate(design, _task(design), EvaluatorOptions())
+    assert ev.ok and ev.stats["branches_followed"] == 1

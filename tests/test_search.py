@@ -18,9 +18,8 @@ from core.kinematics import build_arm
 from core.objective import part_cost
 from core.parts import PartKind
 from core.prepared import PreparedTask, prepare
-from core.search import SearchOptions, SearchStatus, search
+from core.search import SearchNode, SearchOptions, SearchStatus, search
 from core.search.acceptance import acceptance_test, quick_score, tree_parent
-from core.search.astar import _Search
 from core.search.tree import DesignTree, MacroStep, TreeLimits
 from core.task import parse_task
 from tests.helpers import fk_frames, kit, smooth_motion, task_json
@@ -122,8 +121,8 @@ def test_no_design_is_reported_when_brute_force_finds_none(tiny: Catalog) -> Non
 def test_f_never_exceeds_the_cheapest_accepted_completion(tiny: Catalog) -> None:
     """For every node of a small search, f <= the cost of its cheapest accepted leaf."""
     prepared = _tiny_task(tiny, TINY_3R, [0.3, 0.8, -0.6], [0.4, 0.3, 0.5])
-    run = _Search(prepared, SMALL, None)
-    run.run()
+    nodes: list[SearchNode] = []
+    search(prepared, tiny, SMALL, observer=nodes.append)
     accepted: dict[Design, float] = {}
     for complete in _enumerate(tiny, SMALL.max_dof, SMALL.max_connectors_in_row):
         if len(complete) <= SMALL.max_parts:
@@ -131,7 +130,7 @@ def test_f_never_exceeds_the_cheapest_accepted_completion(tiny: Catalog) -> None
             if math.isfinite(cost):
                 accepted[complete] = cost
     checked = 0
-    for node in run.nodes:
+    for node in nodes:
         below = [
             cost
             for d, cost in accepted.items()
@@ -276,17 +275,13 @@ def test_the_search_scores_a_design_as_quick_score_does(hebi: Catalog) -> None:
     rng = np.random.default_rng(3)
     qs = smooth_motion(rng.uniform(-1, 1, 3), rng.uniform(-0.5, 0.5, 3), 16)
     prepared = prepare(parse_task(task_json("gripper", fk_frames(design, hebi, qs))), hebi)
-    scored = {}
-    run = _Search(prepared, dataclasses.replace(SearchOptions(), max_expansions=40), None)
-    original = run.quick
-
-    def record(designs, tools, parents_q=None):  # type: ignore[no-untyped-def]
-        out = original(designs, tools, parents_q)
-        scored.update(zip(designs, out, strict=True))
-        return out
-
-    run.quick = record  # type: ignore[method-assign]
-    run.run()
+    scored: dict[Design, SearchNode] = {}
+    search(
+        prepared,
+        hebi,
+        dataclasses.replace(SearchOptions(), max_expansions=40),
+        observer=lambda node: scored.setdefault(node.design, node),
+    )
     sample = [d for d in scored if d.dof(hebi) >= 2][:5]
     assert len(sample) == 5
     for d in sample:

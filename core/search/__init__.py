@@ -2,6 +2,13 @@
 
 from core.search.astar import search
 from core.search.options import SearchOptions
-from core.search.result import SearchProgress, SearchResult, SearchStatus
+from core.search.result import SearchNode, SearchProgress, SearchResult, SearchStatus
 
-__all__ = ["SearchOptions", "SearchProgress", "SearchResult", "SearchStatus", "search"]
+__all__ = [
+    "SearchNode",
+    "SearchOptions",
+    "SearchProgress",
+    "SearchResult",
+    "SearchStatus",
+    "search",
+]

@@ -46,6 +46,7 @@ from core.search.frontier import Frontier
 from core.search.options import SearchOptions, Strategy
 from core.search.parallel import ParallelScorer
 from core.search.result import (
+    SearchNode,
     SearchProgress,
     SearchResult,
     SearchStatus,
@@ -59,6 +60,7 @@ from core.task import Task
 log = logging.getLogger(__name__)
 
 ProgressCallback = Callable[[SearchProgress], bool | None]
+NodeObserver = Callable[[SearchNode], None]
 
 
 @dataclass(frozen=True, slots=True)
@@ -98,9 +100,14 @@ class _Due:
 
 class _Search:
     def __init__(
-        self, prepared: PreparedTask, options: SearchOptions, progress: ProgressCallback | None
+        self,
+        prepared: PreparedTask,
+        options: SearchOptions,
+        progress: ProgressCallback | None,
+        observer: NodeObserver | None = None,
     ) -> None:
         self.prepared = prepared
+        self.observer = observer
         self.catalog: Catalog = prepared.catalog
         self.options = options
         self.report = progress
@@ -317,6 +324,12 @@ class _Search:
         node = _Node(design, g, g + h, score.ik_error, reach_m, dof, score.frames_reached)
         index = len(self.nodes)
         self.nodes.append(node)
+        if self.observer is not None:
+            self.observer(
+                SearchNode(
+                    design, g, node.f, score.ik_error, score.frames_reached, score.frames_evaluated
+                )
+            )
         if self.closest is None or (node.frames_reached, -node.score) > (
             self.nodes[self.closest].frames_reached,
             -self.nodes[self.closest].score,
@@ -579,14 +592,17 @@ def search(
     catalog: Catalog,
     options: SearchOptions | None = None,
     progress: ProgressCallback | None = None,
+    observer: NodeObserver | None = None,
 ) -> SearchResult:
     """Find the cheapest design (under the task's objective) that does the task.
 
     ``progress`` is called at most every ``options.progress_interval_s`` with a
     `SearchProgress`; returning True stops the search, which returns what it has.
+    ``observer`` is called with every node the search generates (a `SearchNode`: its
+    design, g, f and quick score), for tests and tools that look inside a search.
     """
     prepared = task if isinstance(task, PreparedTask) else prepare(task, catalog)
-    run = _Search(prepared, options or SearchOptions(), progress)
+    run = _Search(prepared, options or SearchOptions(), progress, observer)
     try:
         return run.run()
     finally:

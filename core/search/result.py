@@ -54,6 +54,20 @@ class SearchProgress:
         }
 
 
+@dataclass(frozen=True, slots=True)
+class SearchNode:
+    """A node the search generated, as an observer sees it: the partial design, its cost
+    so far ``g`` and bound ``f`` (objective units), and its quick score (IK error, m,
+    and frames reached of those sampled)."""
+
+    design: Design
+    g: float
+    f: float
+    ik_error: float
+    frames_reached: int
+    frames_evaluated: int
+
+
 @dataclass(frozen=True, kw_only=True)
 class SearchResult:
     """The end of a search.
