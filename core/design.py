@@ -105,9 +105,17 @@ class Design:
                     [FieldProblem(f"{where}.{k}", "unknown field") for k in unknown]
                 )
             orientation = entry.get("orientation_deg", 0.0)
-            if isinstance(orientation, bool) or not isinstance(orientation, int | float):
+            if (
+                isinstance(orientation, bool)
+                or not isinstance(orientation, int | float)
+                or not abs(orientation) <= 360.0
+            ):
                 raise InvalidDesign(
-                    [FieldProblem(f"{where}.orientation_deg", "must be a number (deg)")]
+                    [
+                        FieldProblem(
+                            f"{where}.orientation_deg", "must be a number of degrees within ±360"
+                        )
+                    ]
                 )
             chain.append(Connection(entry["part"], float(orientation)))
         design = Design(tuple(chain))

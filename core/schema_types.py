@@ -9,10 +9,22 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from core.transforms import Pose, matrix_to_quat, rpy_to_matrix
 
-Finite = Annotated[float, Field(allow_inf_nan=False)]
-Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
-NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
-Vec3 = tuple[Finite, Finite, Finite]
+# Every number is a JSON number (strict: no strings, no booleans), finite, and within a
+# physical bound: a robot cell is well inside ±100 m, an angle within ±100 rad.
+MAX_COORDINATE_M = 100.0
+MAX_SIZE_M = 100.0
+MAX_ANGLE_RAD = 100.0
+Finite = Annotated[float, Field(allow_inf_nan=False, strict=True)]
+Positive = Annotated[float, Field(gt=0, allow_inf_nan=False, strict=True)]
+NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False, strict=True)]
+Coordinate = Annotated[
+    float, Field(ge=-MAX_COORDINATE_M, le=MAX_COORDINATE_M, allow_inf_nan=False, strict=True)
+]
+Size = Annotated[float, Field(gt=0, le=MAX_SIZE_M, allow_inf_nan=False, strict=True)]
+Angle = Annotated[
+    float, Field(ge=-MAX_ANGLE_RAD, le=MAX_ANGLE_RAD, allow_inf_nan=False, strict=True)
+]
+Vec3 = tuple[Coordinate, Coordinate, Coordinate]
 QUAT_NORM_TOLERANCE = 1e-3
 SHAPES = ("box", "cylinder", "sphere", "mesh")
 
@@ -27,9 +39,9 @@ class PoseIn(Strict):
     """A pose: ``xyz`` (m) and at most one of ``rpy`` (rad, URDF order) or ``quat_xyzw``
     (a unit quaternion, normalised on use)."""
 
-    xyz: Vec3 = (0.0, 0.0, 0.0)
-    rpy: Vec3 | None = None
-    quat_xyzw: tuple[Finite, Finite, Finite, Finite] | None = None
+    xyz: Vec3 = Field(default=(0.0, 0.0, 0.0), description="m, each within ±100")
+    rpy: tuple[Angle, Angle, Angle] | None = None
+    quat_xyzw: tuple[Finite, Finite, Finite, Finite] | None = None  # unit: bounded
 
     @model_validator(mode="after")
     def _rotation(self) -> PoseIn:
@@ -53,16 +65,16 @@ class PoseIn(Strict):
 
 
 class BoxIn(Strict):
-    size: tuple[Positive, Positive, Positive] = Field(description="edge lengths, m")
+    size: tuple[Size, Size, Size] = Field(description="edge lengths, m (at most 100)")
 
 
 class CylinderIn(Strict):
-    radius: Positive = Field(description="m")
-    length: Positive = Field(description="m, along the pose's z axis")
+    radius: Size = Field(description="m")
+    length: Size = Field(description="m, along the pose's z axis")
 
 
 class SphereIn(Strict):
-    radius: Positive = Field(description="m")
+    radius: Size = Field(description="m")
 
 
 def check_one_shape(model: BaseModel) -> None:

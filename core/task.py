@@ -17,9 +17,7 @@ from core.errors import FieldProblem, InvalidTask
 from core.schema_types import (
     BoxIn,
     CylinderIn,
-    Finite,
     PoseIn,
-    Positive,
     SphereIn,
     Strict,
     Vec3,
@@ -32,17 +30,21 @@ MAX_FRAMES = 2000
 MAX_OBSTACLES = 64
 MAX_MESH_BASE64_CHARS = 4_000_000
 MAX_DURATION_S = 3600.0
+MAX_TIME_S = 86_400.0
+MAX_OBJECTIVE_WEIGHT = 1e6
 
 
 class FrameIn(PoseIn):
     """A target tool frame in the world, with an optional time ``t`` (s)."""
 
-    t: Finite | None = None
+    t: Annotated[float, Field(ge=0, le=MAX_TIME_S, allow_inf_nan=False, strict=True)] | None = (
+        Field(default=None, description="s from the trajectory's start")
+    )
 
 
 class TrajectoryIn(Strict):
     name: str = Field(default="trajectory", min_length=1, max_length=100)
-    samples: int | None = Field(
+    samples: Annotated[int, Field(strict=True)] | None = Field(
         default=None,
         ge=2,
         le=MAX_FRAMES,
@@ -90,8 +92,12 @@ class TrajectoryIn(Strict):
 
 
 class ToleranceIn(Strict):
-    position: Positive = Field(default=0.002, description="m")
-    orientation: Positive = Field(default=0.035, description="rad")
+    position: Annotated[float, Field(gt=0, le=1, allow_inf_nan=False, strict=True)] = Field(
+        default=0.002, description="m"
+    )
+    orientation: Annotated[float, Field(gt=0, le=3.1416, allow_inf_nan=False, strict=True)] = Field(
+        default=0.035, description="rad"
+    )
     free_axis: Literal["x", "y", "z"] | None = Field(
         default=None, description="tool axis that must match; rotation about it is free"
     )
@@ -99,7 +105,7 @@ class ToleranceIn(Strict):
 
 class MeshIn(Strict):
     stl_base64: str = Field(min_length=1, max_length=MAX_MESH_BASE64_CHARS)
-    scale: Positive = 1.0
+    scale: Annotated[float, Field(gt=0, le=1000, allow_inf_nan=False, strict=True)] = 1.0
 
     @field_validator("stl_base64")
     @classmethod
@@ -129,11 +135,17 @@ class ObstacleIn(Strict):
 
 
 class PayloadIn(Strict):
-    mass: Annotated[float, Field(ge=0, le=100, allow_inf_nan=False)] = 0.0
+    mass: Annotated[float, Field(ge=0, le=100, allow_inf_nan=False, strict=True)] = 0.0
     com: Vec3 = Field(default=(0.0, 0.0, 0.0), description="m, in the tool frame")
 
 
-Objective = Literal["count", "price", "mass"] | dict[str, Annotated[float, Field(ge=0)]]
+Objective = (
+    Literal["count", "price", "mass"]
+    | dict[
+        str,
+        Annotated[float, Field(ge=0, le=MAX_OBJECTIVE_WEIGHT, allow_inf_nan=False, strict=True)],
+    ]
+)
 
 
 class Task(Strict):

@@ -18,10 +18,13 @@ class JobOptions(Strict):
         ge=0,
         le=10,
         allow_inf_nan=False,
+        strict=True,
         description="accept up to (1 + ε) × the optimal cost",
     )
-    time_limit: float = Field(default=60.0, gt=0, allow_inf_nan=False, description="s")
-    seed: int = Field(default=0, ge=0, le=2**31 - 1)
+    time_limit: float = Field(
+        default=60.0, gt=0, le=86_400, allow_inf_nan=False, strict=True, description="s"
+    )
+    seed: int = Field(default=0, ge=0, le=2**31 - 1, strict=True)
 
 
 class JobCreate(Strict):

@@ -40,7 +40,8 @@ def create_evaluation(body: EvaluationRequest, settings: SettingsDep) -> dict[st
             [FieldProblem("task.trajectories", detail)],
         )
     catalog = api_catalog(body.catalog)
-    if len(body.design.get("parts", []) or []) > 40:
+    parts = body.design.get("parts")
+    if isinstance(parts, list) and len(parts) > 40:
         raise Problem(
             422,
             "Invalid request",
