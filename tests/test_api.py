@@ -153,6 +153,22 @@ def test_a_finished_job_serves_its_design_and_package(client: TestClient, data_d
     assert "arc_1dof_arm/urdf/arc_1dof_arm.urdf" in names
 
 
+def test_the_download_name_carries_no_path_or_quote(client: TestClient, data_dir: Path) -> None:
+    """A task named like a path downloads as a plain file name (RFC 6266)."""
+    url = _submit(client, {**ARC, "name": '../../etc/cron.d/x"; y'}).headers["location"]
+    assert _run_queue(data_dir) == 1
+    disposition = client.get(f"{url}/package").headers["content-disposition"]
+    job_id = url.rsplit("/", 1)[1]
+    assert disposition == f'attachment; filename="etc_cron.d_x_y-{job_id[:8]}.zip"'
+
+
+def test_a_405_says_which_methods_are_allowed(client: TestClient) -> None:
+    """DELETE on the jobs collection is a 405 problem with an Allow header."""
+    r = client.delete("/v1/jobs")
+    assert (r.status_code, r.headers["allow"]) == (405, "GET, POST")
+    assert r.headers["content-type"] == "application/problem+json"
+
+
 def test_events_stream_the_job_until_it_ends(client: TestClient) -> None:
     """SSE of a cancelled job: one 'job' event then 'end'."""
     url = _submit(client).headers["location"]

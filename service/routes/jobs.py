@@ -7,6 +7,7 @@ import base64
 import binascii
 import hashlib
 import json
+import re
 import time
 from collections.abc import AsyncIterator
 from pathlib import Path
@@ -230,9 +231,14 @@ def job_package(job_id: str, engine: EngineDep) -> FileResponse:
     path = Path(job.package_path or "")
     if not path.is_file():
         raise Problem(404, "Package missing", f"the package of job {job_id} is not on disk")
-    return FileResponse(
-        path, media_type="application/zip", filename=f"{job.task_name or 'arm'}-{job_id[:8]}.zip"
-    )
+    return FileResponse(path, media_type="application/zip", filename=download_name(job))
+
+
+def download_name(job: Job) -> str:
+    """The package's file name for Content-Disposition (RFC 6266): the task name reduced
+    to letters, digits, dot, dash and underscore (no path, no quote), then the job's id."""
+    stem = re.sub(r"[^A-Za-z0-9._-]+", "_", job.task_name or "").strip("._-")[:60] or "arm"
+    return f"{stem}-{job.id[:8]}.zip"
 
 
 @router.get(
