@@ -392,20 +392,22 @@ class _Search:
             )
 
     def rescue_due(self) -> bool:
-        """Score thoroughly the completions due (cost at most the least open node's f, up
-        to a batch, cheapest first) and goal-check those that reach every frame; False
-        when none is due."""
+        """Score thoroughly the completions due (cost below every open node's f, up to a
+        batch, cheapest first) and goal-check those that reach every frame; False when
+        none is due."""
         rescue = self.options.rescue
         if rescue is None or not self.due or self.greedy:
             return False  # (the greedy dive looks for a first design; this is proof work)
         best = self.best.cost if self.best else math.inf
         if self.due[0][0] >= best - COST_TOLERANCE:
             self.due.clear()  # none of them can improve on the incumbent
-        bound = self.frontier.lowest_f() * (1.0 + self.options.epsilon) + COST_TOLERANCE
-        if not self.due or self.due[0][0] > bound:
+        # due once every open node's bound is above its cost (ties go to the nodes: they
+        # may find designs; the completions due only close the proof)
+        bound = self.frontier.lowest_f() - COST_TOLERANCE
+        if not self.due or self.due[0][0] >= bound:
             return False
         batch: list[_Due] = []
-        while self.due and self.due[0][0] <= bound and len(batch) < rescue.batch:
+        while self.due and self.due[0][0] < bound and len(batch) < rescue.batch:
             cost, _, due = heapq.heappop(self.due)
             if cost < best - COST_TOLERANCE:
                 batch.append(due)
@@ -490,8 +492,9 @@ class _Search:
             if self.maybe_report():
                 status = SearchStatus.CANCELLED
                 break
-            if self.rescue_due():
-                continue
+            # a batch of thorough scores, when due, then a batch of expansions: the nodes
+            # past the bound go on meanwhile (finding designs), the proof waits for both
+            self.rescue_due()
             lower = self.lowest_open_f()
             if (
                 self.best is not None
