@@ -6,9 +6,9 @@ import json
 from pathlib import Path
 
 import pytest
-from sqlmodel import Session
+from sqlmodel import Session, select
 
-from worker.db import Job, make_engine
+from worker.db import Job, JobEvent, make_engine
 from worker.queue import Queue, new_job_id
 
 LEASE_S = 15.0
@@ -121,6 +121,47 @@ def test_a_handed_back_job_is_queued_with_its_attempts(queue: Queue, clock: Cloc
     assert queue.claim("w1") is not None and queue.hand_back(job_id, "w1")
     job = _job(queue, job_id)
     assert (job.status, job.attempts, job.lease_owner) == ("queued", 0, None)
+
+
+def _events(queue: Queue, job_id: str) -> list[tuple[str, str | None]]:
+    with Session(queue.engine) as s:
+        rows = s.exec(select(JobEvent).where(JobEvent.job_id == job_id).order_by(JobEvent.id))
+        return [(e.action, e.worker) for e in rows]
+
+
+def test_a_cancel_accepted_while_running_ends_cancelled_whatever_the_worker_found(
+    queue: Queue, clock: Clock
+) -> None:
+    """Cancel answered 'requested', then the worker writes 'succeeded': the job is
+    cancelled, and its one end event says so."""
+    job_id = _add(queue, clock)
+    assert queue.claim("w1") is not None and queue.cancel(job_id) == "requested"
+    assert queue.finish(job_id, "w1", "succeeded") is True
+    assert _job(queue, job_id).status == "cancelled"
+    assert _events(queue, job_id) == [("claim", "w1"), ("cancelled", "w1")]
+
+
+def test_a_cancelled_job_is_never_handed_back_to_the_queue(queue: Queue, clock: Clock) -> None:
+    """A warm stop after an accepted cancel does not queue the job again."""
+    job_id = _add(queue, clock)
+    assert queue.claim("w1") is not None and queue.cancel(job_id) == "requested"
+    assert queue.hand_back(job_id, "w1") is False
+    assert queue.finish(job_id, "w1", "cancelled") is True
+    assert (_job(queue, job_id).status, queue.claim("w2")) == ("cancelled", None)
+
+
+def test_every_end_writes_one_event(queue: Queue, clock: Clock) -> None:
+    """Cancelled while queued, cancelled while its worker was lost, failed after its
+    attempts: each end has exactly one event, the reaper's where it ended the job."""
+    queued, lost_cancelled, exhausted = (_add(queue, clock, max_attempts=1) for _ in range(3))
+    assert queue.cancel(queued) == "cancelled"
+    assert queue.claim("w1") is not None and queue.claim("w2") is not None
+    assert queue.cancel(lost_cancelled) == "requested"
+    clock.advance(LEASE_S * 1.5)
+    assert queue.claim("w3") is None
+    assert _events(queue, queued) == [("cancelled", None)]
+    assert _events(queue, lost_cancelled) == [("claim", "w1"), ("cancelled", "reaper")]
+    assert _events(queue, exhausted) == [("claim", "w2"), ("failed", "reaper")]
 
 
 def test_the_log_line_carries_the_structured_fields() -> None:

@@ -29,6 +29,7 @@ UPDATE jobs SET status = 'cancelled', finished_at = :now, updated_at = :now,
        lease_owner = NULL, error = 'cancelled while its worker was lost',
        version = version + 1
 WHERE status = 'running' AND lease_expires_at < :now AND cancel_requested
+RETURNING id
 """)
 
 REAP_EXHAUSTED = text("""
@@ -37,6 +38,7 @@ UPDATE jobs SET status = 'failed', finished_at = :now, updated_at = :now,
        error = 'its worker was lost ' || attempts || ' times (attempt limit ' ||
                max_attempts || ')'
 WHERE status = 'running' AND lease_expires_at < :now AND attempts >= max_attempts
+RETURNING id
 """)
 
 CLAIM = text(f"""
@@ -61,18 +63,21 @@ WHERE id = :id AND lease_owner = :worker AND status = 'running'
 RETURNING cancel_requested
 """)
 
+# a job whose cancel was accepted ends cancelled, whatever its worker found
 FINISH = text("""
-UPDATE jobs SET status = :status, finished_at = :now, updated_at = :now,
+UPDATE jobs SET status = CASE WHEN cancel_requested THEN 'cancelled' ELSE :status END,
+       finished_at = :now, updated_at = :now,
        lease_owner = NULL, progress_json = COALESCE(:progress, progress_json),
        result_json = :result, design_json = :design, error = :error,
        package_path = :package, version = version + 1
 WHERE id = :id AND lease_owner = :worker AND status = 'running'
+RETURNING status
 """)
 
 HAND_BACK = text("""
 UPDATE jobs SET status = 'queued', lease_owner = NULL, lease_expires_at = NULL,
        attempts = attempts - 1, updated_at = :now, version = version + 1
-WHERE id = :id AND lease_owner = :worker AND status = 'running'
+WHERE id = :id AND lease_owner = :worker AND status = 'running' AND NOT cancel_requested
 """)
 
 LOG = text("""
@@ -119,11 +124,15 @@ class Queue:
         self.clock = clock
 
     def claim(self, worker: str) -> Claimed | None:
-        """Take the oldest runnable job, or None; reaps lost jobs on the way."""
+        """Take the oldest runnable job, or None; reaps lost jobs on the way (each end
+        logged, by the ``reaper``)."""
         now = self.clock()
         with self.engine.begin() as conn:
-            conn.execute(REAP_CANCELLED, {"now": now})
-            conn.execute(REAP_EXHAUSTED, {"now": now})
+            for query, action in ((REAP_CANCELLED, "cancelled"), (REAP_EXHAUSTED, "failed")):
+                for (job_id,) in conn.execute(query, {"now": now}).all():
+                    conn.execute(
+                        LOG, {"id": job_id, "action": action, "worker": "reaper", "now": now}
+                    )
         with self.engine.begin() as conn:
             row = conn.execute(CLAIM, {"worker": worker, "now": now, "lease": self.lease_s}).first()
             if row is None:
@@ -173,7 +182,8 @@ class Queue:
         package: str | None = None,
         progress: Mapping[str, Any] | None = None,
     ) -> bool:
-        """Record the end of a job; False when the lease was lost (nothing written)."""
+        """Record the end of a job (``cancelled`` instead, when its cancel was accepted);
+        False when the lease was lost (nothing written)."""
         params = {
             "id": job_id,
             "worker": worker,
@@ -186,10 +196,11 @@ class Queue:
             "progress": None if progress is None else json.dumps(progress),
         }
         with self.engine.begin() as conn:
-            done = conn.execute(FINISH, params).rowcount == 1
-            if done:
+            row = conn.execute(FINISH, params).first()
+            done = row is not None
+            if row is not None:
                 conn.execute(
-                    LOG, {"id": job_id, "action": status, "worker": worker, "now": params["now"]}
+                    LOG, {"id": job_id, "action": row[0], "worker": worker, "now": params["now"]}
                 )
         if not done:
             log.warning(
@@ -200,7 +211,8 @@ class Queue:
         return done
 
     def hand_back(self, job_id: str, worker: str) -> bool:
-        """Give a running job back to the queue (warm stop); it keeps its attempts."""
+        """Give a running job back to the queue (warm stop); it keeps its attempts. False
+        when the lease is lost or the job's cancel was accepted (it must end cancelled)."""
         now = self.clock()
         with self.engine.begin() as conn:
             done = (
@@ -217,6 +229,7 @@ class Queue:
         now = self.clock()
         with self.engine.begin() as conn:
             if conn.execute(CANCEL_QUEUED, {"id": job_id, "now": now}).rowcount:
+                conn.execute(LOG, {"id": job_id, "action": "cancelled", "worker": None, "now": now})
                 return "cancelled"
             if conn.execute(CANCEL_RUNNING, {"id": job_id, "now": now}).rowcount:
                 return "requested"

@@ -113,8 +113,11 @@ def _run(
     beat.progress = progress
     if beat.lost.is_set():
         return "lost"
-    if result.status == SearchStatus.CANCELLED and not beat.cancelled.is_set():
-        queue.hand_back(claimed.id, worker)  # a warm stop of this worker
+    if (
+        result.status == SearchStatus.CANCELLED
+        and not beat.cancelled.is_set()
+        and queue.hand_back(claimed.id, worker)  # a warm stop of this worker
+    ):
         return "handed_back"
     if beat.cancelled.is_set():
         queue.finish(claimed.id, worker, "cancelled", result=result.summary(), progress=progress)

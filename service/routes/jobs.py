@@ -96,16 +96,7 @@ def create_job(
                 select(Job).where(Job.idempotency_key == idempotency_key)
             ).first()
         if existing is not None:
-            if existing.request_hash != digest:
-                raise Problem(
-                    422,
-                    "Idempotency key reused",
-                    "this Idempotency-Key was used with a different request body",
-                    [FieldProblem("Idempotency-Key", "used before with another body")],
-                )
-            response.headers["Location"] = f"/v1/jobs/{existing.id}"
-            response.headers["Idempotent-Replayed"] = "true"
-            return job_out(existing)
+            return _replayed(existing, digest, response)
     _check_job(body, settings.max_job_frames, settings.max_time_limit_s)
     now = time.time()
     job = Job(
@@ -128,13 +119,28 @@ def create_job(
             session.rollback()
             if idempotency_key is None:
                 raise
-            # a concurrent submission with the same key won the race: answer with its job
+            # a concurrent submission with the same key won the race: answer as for a
+            # replay (its job, or a 422 when its body was another)
             existing = session.exec(select(Job).where(Job.idempotency_key == idempotency_key)).one()
-            response.headers["Location"] = f"/v1/jobs/{existing.id}"
-            return job_out(existing)
+            return _replayed(existing, digest, response)
         session.refresh(job)
     response.headers["Location"] = f"/v1/jobs/{job.id}"
     return job_out(job)
+
+
+def _replayed(existing: Job, digest: str, response: Response) -> JobOut:
+    """The answer to a request whose Idempotency-Key a job already holds: that job when
+    the bodies agree, else a 422."""
+    if existing.request_hash != digest:
+        raise Problem(
+            422,
+            "Idempotency key reused",
+            "this Idempotency-Key was used with a different request body",
+            [FieldProblem("Idempotency-Key", "used before with another body")],
+        )
+    response.headers["Location"] = f"/v1/jobs/{existing.id}"
+    response.headers["Idempotent-Replayed"] = "true"
+    return job_out(existing)
 
 
 @router.get("", response_model=JobPage)
