@@ -84,47 +84,126 @@ def _install_stops(stop: threading.Event) -> None:
 
 
 def worker_process(data_dir: str, index: int, options: WorkerOptions) -> None:
-    """The body of one worker process."""
+    """The body of one worker process of a pool: SIGTERM stops it (warm, then cold);
+    SIGINT is ignored, because a terminal's Ctrl-C reaches the whole process group and
+    the pool forwards it once."""
     setup_logging(logging.INFO)
     stop = threading.Event()
     _install_stops(stop)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     work(data_dir, f"{socket.gethostname()}:{os.getpid()}:{index}", stop, options)
+
+
+class WorkerPool:
+    """``size`` worker processes kept alive: one that dies is replaced (the job it held
+    goes back to the queue when its lease runs out). A crash loop (``max_deaths`` deaths
+    within ``window_s``) makes the pool give up, with `failed` set."""
+
+    def __init__(
+        self,
+        data_dir: str,
+        size: int,
+        options: WorkerOptions,
+        max_deaths: int = 5,
+        window_s: float = 60.0,
+    ) -> None:
+        self.data_dir, self.size, self.options = data_dir, size, options
+        self.max_deaths, self.window_s = max_deaths, window_s
+        self.context = mp.get_context("spawn")
+        self.processes: list[mp.process.BaseProcess | None] = [None] * size
+        self.deaths: list[float] = []
+        self.stopping = False
+        self.failed = False
+        self.respawned = 0
+
+    def _start(self, index: int) -> None:
+        p = self.context.Process(
+            target=worker_process,
+            args=(self.data_dir, index, self.options),
+            name=f"armsynth-worker-{index}",
+        )
+        p.start()
+        self.processes[index] = p
+
+    def start(self) -> None:
+        for index in range(self.size):
+            self._start(index)
+
+    def alive(self) -> list[mp.process.BaseProcess]:
+        return [p for p in self.processes if p is not None and p.is_alive()]
+
+    def check(self) -> None:
+        """Replace the processes that died (unless stopping or given up); one that ended
+        by itself (exit 0: a burst run's empty queue) is not replaced."""
+        for index, p in enumerate(self.processes):
+            if p is None or p.is_alive() or p.exitcode == 0 or self.stopping or self.failed:
+                continue
+            now = time.monotonic()
+            self.deaths = [t for t in self.deaths if now - t < self.window_s] + [now]
+            log.warning(
+                "worker process %s died (exit %s)",
+                p.pid,
+                p.exitcode,
+                extra={"action": "worker_died", "exit": p.exitcode},
+            )
+            if len(self.deaths) >= self.max_deaths:
+                self.failed = True
+                log.error(
+                    "workers keep dying: %d deaths in %.0f s, giving up",
+                    len(self.deaths),
+                    self.window_s,
+                    extra={"action": "pool_failed"},
+                )
+                self.stop(cold=True)
+                return
+            self._start(index)
+            self.respawned += 1
+
+    def stop(self, cold: bool = False) -> None:
+        """SIGTERM every worker (a warm stop: jobs handed back), or SIGKILL (cold)."""
+        self.stopping = True
+        for p in self.alive():
+            if p.pid is not None:
+                os.kill(p.pid, signal.SIGKILL if cold else signal.SIGTERM)
+
+    def join(self, timeout_s: float = 30.0) -> None:
+        deadline = time.monotonic() + timeout_s
+        for p in self.processes:
+            if p is not None:
+                p.join(timeout=max(0.0, deadline - time.monotonic()))
+                if p.is_alive():
+                    p.kill()
+                    p.join(timeout=5)
 
 
 def run_workers(
     data_dir: str, concurrency: int, options: WorkerOptions, stop: threading.Event | None = None
-) -> None:
-    """Run ``concurrency`` worker processes until stopped; forwards stops to them."""
-    context = mp.get_context("spawn")
-    processes = [
-        context.Process(
-            target=worker_process, args=(data_dir, i, options), name=f"armsynth-worker-{i}"
-        )
-        for i in range(concurrency)
-    ]
-    for p in processes:
-        p.start()
+) -> bool:
+    """Run a pool of ``concurrency`` worker processes until stopped (the first SIGTERM or
+    SIGINT: a warm stop; the second: cold). True when stopped as asked, False when the
+    pool gave up (its processes kept dying)."""
+    pool = WorkerPool(data_dir, concurrency, options)
+    pool.start()
     stop = stop or threading.Event()
     signals = 0
 
     def handler(signum: int, _frame: FrameType | None) -> None:
         nonlocal signals
         signals += 1
-        for p in processes:
-            if p.pid is not None and p.is_alive():
-                os.kill(p.pid, signal.SIGTERM if signals == 1 else signal.SIGKILL)
+        pool.stop(cold=signals > 1)
         stop.set()
 
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGTERM, handler)
         signal.signal(signal.SIGINT, handler)
     try:
-        while any(p.is_alive() for p in processes):
-            if stop.is_set() and signals == 0:
-                handler(signal.SIGTERM, None)
+        while True:
+            if stop.is_set() and not pool.stopping:
+                pool.stop()
+            pool.check()
+            if pool.failed or not pool.alive():
+                break
             time.sleep(0.2)
     finally:
-        for p in processes:
-            p.join(timeout=5)
-            if p.is_alive():
-                p.kill()
+        pool.join()
+    return not pool.failed

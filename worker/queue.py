@@ -13,11 +13,13 @@ import time
 import uuid
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, TypeVar
 
 from sqlalchemy import Engine, text
+from sqlalchemy.exc import OperationalError
 
 log = logging.getLogger(__name__)
+T = TypeVar("T")
 
 JOB_COLUMNS = (
     "id, status, catalog, task_json, options_json, task_name, attempts, max_attempts, "
@@ -117,11 +119,37 @@ class Queue:
     giving the time in s since the epoch; tests pass one they advance by hand)."""
 
     def __init__(
-        self, engine: Engine, lease_s: float = 15.0, clock: Callable[[], float] = time.time
+        self,
+        engine: Engine,
+        lease_s: float = 15.0,
+        clock: Callable[[], float] = time.time,
+        retry_s: float = 300.0,
     ) -> None:
         self.engine = engine
         self.lease_s = lease_s
         self.clock = clock
+        self.retry_s = retry_s
+
+    def _retrying(self, what: str, attempt: Callable[[], T]) -> T:
+        """``attempt`` (one transaction), again with backoff while the database answers
+        an operational error (locked, busy, I/O), for up to ``retry_s``: a job's end must
+        not be lost to a lock another process holds for a while."""
+        delay = 0.2
+        deadline = time.monotonic() + self.retry_s
+        while True:
+            try:
+                return attempt()
+            except OperationalError:
+                if time.monotonic() + delay > deadline:
+                    raise
+                log.warning(
+                    "%s: database busy, retrying in %.1f s",
+                    what,
+                    delay,
+                    extra={"action": "db_retry", "what": what},
+                )
+                time.sleep(delay)
+                delay = min(delay * 2, 5.0)
 
     def claim(self, worker: str) -> Claimed | None:
         """Take the oldest runnable job, or None; reaps lost jobs on the way (each end
@@ -195,13 +223,18 @@ class Queue:
             "package": package,
             "progress": None if progress is None else json.dumps(progress),
         }
-        with self.engine.begin() as conn:
-            row = conn.execute(FINISH, params).first()
-            done = row is not None
-            if row is not None:
-                conn.execute(
-                    LOG, {"id": job_id, "action": row[0], "worker": worker, "now": params["now"]}
-                )
+
+        def attempt() -> bool:
+            with self.engine.begin() as conn:
+                row = conn.execute(FINISH, params).first()
+                if row is not None:
+                    conn.execute(
+                        LOG,
+                        {"id": job_id, "action": row[0], "worker": worker, "now": params["now"]},
+                    )
+                return row is not None
+
+        done = self._retrying("finish", attempt)
         if not done:
             log.warning(
                 "job %s: lease lost before finishing",
@@ -214,15 +247,16 @@ class Queue:
         """Give a running job back to the queue (warm stop); it keeps its attempts. False
         when the lease is lost or the job's cancel was accepted (it must end cancelled)."""
         now = self.clock()
-        with self.engine.begin() as conn:
-            done = (
-                conn.execute(HAND_BACK, {"id": job_id, "worker": worker, "now": now}).rowcount == 1
-            )
-            if done:
-                conn.execute(
-                    LOG, {"id": job_id, "action": "hand_back", "worker": worker, "now": now}
-                )
-            return done
+
+        def attempt() -> bool:
+            with self.engine.begin() as conn:
+                params = {"id": job_id, "worker": worker, "now": now}
+                done = conn.execute(HAND_BACK, params).rowcount == 1
+                if done:
+                    conn.execute(LOG, {**params, "action": "hand_back"})
+                return done
+
+        return self._retrying("hand_back", attempt)
 
     def cancel(self, job_id: str) -> str | None:
         """Cancel a job: 'cancelled' (was queued), 'requested' (running), None otherwise."""

@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import argparse
-import multiprocessing as mp
 import os
 import signal
+import threading
+from types import FrameType
 
 from service.cli.common import EXIT_OK, data_dir_of
-from worker.main import WorkerOptions, worker_process
+from worker.main import WorkerOptions, WorkerPool
 
 
 def cmd_serve(args: argparse.Namespace) -> int:
@@ -22,14 +23,16 @@ def cmd_serve(args: argparse.Namespace) -> int:
     os.environ["ARMSYNTH_DATA_DIR"] = data_dir
     settings = Settings(data_dir=data_dir)
     app = create_app(settings)
-    context = mp.get_context("spawn")
-    options = WorkerOptions(lease_s=settings.lease_s)
-    workers = [
-        context.Process(target=worker_process, args=(data_dir, i, options), daemon=False)
-        for i in range(args.workers)
-    ]
-    for p in workers:
-        p.start()
+    pool = WorkerPool(data_dir, args.workers, WorkerOptions(lease_s=settings.lease_s))
+    pool.start()
+    watching = threading.Event()
+
+    def supervise() -> None:  # replace worker processes that die
+        while not watching.wait(1.0):
+            pool.check()
+
+    supervisor = threading.Thread(target=supervise, name="worker-supervisor", daemon=True)
+    supervisor.start()
     print(
         f"armsynth serving on http://{args.host}:{args.port} "
         f"({args.workers} workers, data in {data_dir}); Ctrl-C stops",
@@ -38,18 +41,22 @@ def cmd_serve(args: argparse.Namespace) -> int:
     server = uvicorn.Server(
         uvicorn.Config(app, host=args.host, port=args.port, log_level="warning")
     )
+
+    def terminated(_signum: int, _frame: FrameType | None) -> None:
+        # uvicorn stops on SIGTERM, then raises it again with the handler it found: this
+        # one, so the workers are stopped below instead of the process dying at once
+        raise SystemExit(0)
+
+    signal.signal(signal.SIGTERM, terminated)
     try:
         server.run()
     except KeyboardInterrupt:
         pass  # uvicorn re-raises the Ctrl-C it handled: a clean stop, not an error
     finally:
-        for p in workers:
-            if p.pid is not None and p.is_alive():
-                os.kill(p.pid, signal.SIGTERM)
-        for p in workers:
-            p.join(timeout=10)
-            if p.is_alive():
-                p.kill()
+        watching.set()
+        supervisor.join(timeout=5)
+        pool.stop()
+        pool.join(timeout_s=20)
         print("armsynth stopped", flush=True)
     return EXIT_OK
 

@@ -4,16 +4,16 @@ from __future__ import annotations
 
 import argparse
 
-from service.cli.common import EXIT_OK, data_dir_of
+from service.cli.common import EXIT_FAILED, EXIT_OK, data_dir_of
 from worker.main import WorkerOptions, run_workers
 
 
 def cmd_worker(args: argparse.Namespace) -> int:
     """Worker processes that claim jobs from the data directory's queue."""
-    run_workers(
+    stopped = run_workers(
         data_dir_of(args), args.concurrency, WorkerOptions(lease_s=args.lease, burst=args.burst)
     )
-    return EXIT_OK
+    return EXIT_OK if stopped else EXIT_FAILED
 
 
 def add_worker_command(commands: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
