@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import errno
 import logging
 import re
 from collections.abc import Sequence
@@ -10,6 +11,7 @@ from typing import Any
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
+from sqlalchemy.exc import OperationalError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from core.errors import ArmsynthError, FieldProblem, InvalidInput, UnknownCatalog
@@ -122,6 +124,32 @@ def install(app: FastAPI) -> None:
             headers = {**(headers or {}), "Allow": _allowed(request)}
         return problem_response(
             exc.status_code, title, str(exc.detail), request.url.path, headers=headers
+        )
+
+    @app.exception_handler(OperationalError)
+    async def _busy(request: Request, exc: OperationalError) -> JSONResponse:
+        log.warning("database busy", extra={"action": "db_busy"})
+        return problem_response(
+            503,
+            "Service busy",
+            "the database is locked or unavailable; try again shortly",
+            request.url.path,
+            headers={"Retry-After": "5"},
+        )
+
+    @app.exception_handler(OSError)
+    async def _disk(request: Request, exc: OSError) -> JSONResponse:
+        if exc.errno in (errno.ENOSPC, errno.EDQUOT):
+            return problem_response(
+                503,
+                "Disk full",
+                "the server's disk is full",
+                request.url.path,
+                headers={"Retry-After": "60"},
+            )
+        log.exception("internal error", extra={"action": "internal_error"})
+        return problem_response(
+            500, "Internal error", "the server failed; it is logged", request.url.path
         )
 
     @app.exception_handler(Exception)

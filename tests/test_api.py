@@ -310,3 +310,59 @@ def test_health_and_readiness(client: TestClient) -> None:
     """/healthz and /readyz answer 200 with a working database."""
     assert client.get("/healthz").json() == {"status": "ok"}
     assert client.get("/readyz").json() == {"status": "ready"}
+
+
+def test_readiness_fails_without_the_database_file(client: TestClient, data_dir: Path) -> None:
+    """The database file deleted under a running server: /readyz is a 503 saying so."""
+    (data_dir / "armsynth.db").unlink()
+    r = client.get("/readyz")
+    assert (r.status_code, "database" in r.json()["detail"]) == (503, True)
+
+
+def test_readiness_fails_when_packages_cannot_be_stored(
+    client: TestClient, data_dir: Path
+) -> None:
+    """A package storage that takes no file (here a file where the directory goes)."""
+    (data_dir / "packages").write_text("")
+    r = client.get("/readyz")
+    assert (r.status_code, "package storage" in r.json()["detail"]) == (503, True)
+
+
+def test_readiness_fails_below_the_free_disk_floor(tmp_path: Path) -> None:
+    """With a floor above the disk's free space, /readyz is a 503 with Retry-After."""
+    settings = Settings(data_dir=str(tmp_path / "data"), min_free_disk_bytes=2**62)
+    with TestClient(create_app(settings)) as c:
+        r = c.get("/readyz")
+    assert (r.status_code, r.headers["retry-after"]) == (503, "5")
+
+
+def test_a_locked_database_is_a_503_with_retry_after(client: TestClient, data_dir: Path) -> None:
+    """Another process holding the write lock: /readyz answers 503 at once, not 500."""
+    import sqlite3
+
+    other = sqlite3.connect(data_dir / "armsynth.db", isolation_level=None)
+    other.execute("BEGIN EXCLUSIVE")
+    try:
+        r = client.get("/readyz")
+    finally:
+        other.execute("ROLLBACK")
+        other.close()
+    assert (r.status_code, r.headers["retry-after"]) == (503, "5")
+
+
+def test_a_submission_that_meets_a_locked_database_is_a_503(
+    client: TestClient, data_dir: Path
+) -> None:
+    """POST /v1/jobs while another process holds the write lock past the busy timeout:
+    503 with Retry-After (was a 500), and the job can be submitted once the lock goes."""
+    import sqlite3
+
+    other = sqlite3.connect(data_dir / "armsynth.db", isolation_level=None)
+    other.execute("BEGIN EXCLUSIVE")
+    try:
+        r = client.post("/v1/jobs", json={"task": ARC})
+    finally:
+        other.execute("ROLLBACK")
+        other.close()
+    assert (r.status_code, r.headers["retry-after"]) == (503, "5")
+    assert _submit(client).status_code == 202

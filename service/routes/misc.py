@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import os
+import shutil
+import tempfile
 from pathlib import Path
 from typing import Any
 
 from fastapi import APIRouter
 from fastapi.responses import JSONResponse
-from sqlalchemy import text
 from sqlalchemy.exc import SQLAlchemyError
 
 from core.design import Design
@@ -64,14 +64,44 @@ def healthz() -> dict[str, str]:
     return {"status": "ok"}
 
 
-@router.get("/readyz", tags=["health"])
+@router.get(
+    "/readyz",
+    tags=["health"],
+    responses={503: {"description": "not ready: the problem says what, Retry-After when"}},
+)
 def readyz(engine: EngineDep, settings: SettingsDep) -> dict[str, str]:
-    """The database answers and the data directory is writable."""
+    """Ready to take jobs: the database file is there and takes a write (within half a
+    second), the package storage takes a file, and the free disk is above the floor."""
+    retry = {"Retry-After": "5"}
+    database = Path(settings.data_dir) / "armsynth.db"
+    if not database.is_file():
+        raise Problem(503, "Not ready", f"the database {database} is missing")
     try:
         with engine.connect() as conn:
-            conn.execute(text("SELECT 1 FROM jobs LIMIT 1"))
+            conn.exec_driver_sql("PRAGMA busy_timeout=500")
+            try:
+                conn.exec_driver_sql("BEGIN IMMEDIATE")  # takes the write lock, writes nothing
+                conn.exec_driver_sql("ROLLBACK")
+            finally:
+                conn.exec_driver_sql("PRAGMA busy_timeout=10000")
     except SQLAlchemyError as exc:
-        raise Problem(503, "Not ready", f"database: {exc}") from None
-    if not os.access(Path(settings.data_dir), os.W_OK):
-        raise Problem(503, "Not ready", "the data directory is not writable")
+        raise Problem(
+            503, "Not ready", f"the database takes no write: {exc}", headers=retry
+        ) from None
+    packages = Path(settings.data_dir) / "packages"
+    try:
+        packages.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=packages, prefix=".ready-"):
+            pass
+    except OSError as exc:
+        raise Problem(503, "Not ready", f"the package storage takes no file: {exc}") from None
+    free = shutil.disk_usage(settings.data_dir).free
+    if free < settings.min_free_disk_bytes:
+        raise Problem(
+            503,
+            "Not ready",
+            f"{free} bytes free on the data disk, below the floor of "
+            f"{settings.min_free_disk_bytes}",
+            headers=retry,
+        )
     return {"status": "ready"}
