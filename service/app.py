@@ -9,7 +9,7 @@ from fastapi import FastAPI
 
 from service import problems
 from service.routes import catalogs, jobs, misc
-from service.settings import Settings
+from service.settings import Settings, load_settings
 from worker.db import make_engine
 from worker.queue import Queue
 
@@ -87,7 +87,7 @@ class BodyLimit:
 
 def create_app(settings: Settings | None = None) -> FastAPI:
     """The API, bound to the database in ``settings.data_dir``."""
-    settings = settings or Settings()
+    settings = settings or load_settings()
     app = FastAPI(
         title="armsynth",
         version="1.0.0",

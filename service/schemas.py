@@ -7,6 +7,7 @@ from typing import Any, Literal
 from pydantic import BaseModel, Field
 
 from core.schema_types import Strict
+from core.search.options import DEFAULT_TIME_LIMIT_S
 from core.task import Task
 
 JobStatus = Literal["queued", "running", "succeeded", "failed", "cancelled"]
@@ -22,7 +23,12 @@ class JobOptions(Strict):
         description="accept up to (1 + ε) × the optimal cost",
     )
     time_limit: float = Field(
-        default=60.0, gt=0, le=86_400, allow_inf_nan=False, strict=True, description="s"
+        default=DEFAULT_TIME_LIMIT_S,
+        gt=0,
+        le=86_400,
+        allow_inf_nan=False,
+        strict=True,
+        description="s",
     )
     seed: int = Field(default=0, ge=0, le=2**31 - 1, strict=True)
 

@@ -1,36 +1,64 @@
-"""One `Settings` object, read from the environment (``ARMSYNTH_*``)."""
+"""The service's settings: one `Settings`, read from ``ARMSYNTH_*`` environment variables
+(pydantic-settings), each validated, and an error that names the variable.
+
+The defaults that the API, the workers and the command line share live where their rule
+does: the lease and the attempts with the queue (`worker.queue`), the search's time
+limit with the search (`core.search.options`).
+"""
 
 from __future__ import annotations
 
-import os
-from dataclasses import dataclass, field
+from typing import Any
+
+from pydantic import Field, ValidationError
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+from core.errors import FieldProblem, InvalidInput
+from worker.queue import DEFAULT_LEASE_S, DEFAULT_MAX_ATTEMPTS
+
+PREFIX = "ARMSYNTH_"
 
 
-def _env(name: str, default: str) -> str:
-    return os.environ.get(f"ARMSYNTH_{name}", default)
+class InvalidSettings(InvalidInput):
+    """An ``ARMSYNTH_*`` variable (or a setting given in code) out of its range."""
+
+    def __init__(self, problems: list[FieldProblem]) -> None:
+        super().__init__("settings", problems)
 
 
-@dataclass(frozen=True, slots=True)
-class Settings:
-    """Service limits and locations.
+class Settings(BaseSettings):
+    """Service limits and locations, each from ``ARMSYNTH_<NAME>`` when set.
 
     ``data_dir``: SQLite database and packages. Bounds: ``max_body_bytes`` per request,
     ``max_time_limit_s`` per job, ``max_job_frames`` frames per job (after resampling),
-    ``max_evaluation_frames`` for synchronous evaluations, ``max_mesh_bytes`` per mesh.
-    ``lease_s``: a worker's claim without heartbeat (s). ``min_free_disk_bytes``: below
-    this much free space on the data disk, /readyz answers 503.
+    ``max_evaluation_frames`` for synchronous evaluations. ``lease_s``: a worker's claim
+    without heartbeat (s); ``max_attempts``: claims of a job before it fails.
+    ``min_free_disk_bytes``: below this much free space on the data disk, /readyz
+    answers 503. ``events_poll_s``: how often an event stream looks at its job.
     """
 
-    data_dir: str = field(default_factory=lambda: _env("DATA_DIR", "data"))
-    max_body_bytes: int = field(default_factory=lambda: int(_env("MAX_BODY_BYTES", "8000000")))
-    max_time_limit_s: float = field(default_factory=lambda: float(_env("MAX_TIME_LIMIT_S", "600")))
-    max_job_frames: int = field(default_factory=lambda: int(_env("MAX_JOB_FRAMES", "4000")))
-    max_evaluation_frames: int = field(
-        default_factory=lambda: int(_env("MAX_EVALUATION_FRAMES", "400"))
-    )
-    lease_s: float = field(default_factory=lambda: float(_env("LEASE_S", "15")))
-    max_attempts: int = field(default_factory=lambda: int(_env("MAX_ATTEMPTS", "3")))
-    min_free_disk_bytes: int = field(
-        default_factory=lambda: int(_env("MIN_FREE_DISK_BYTES", "200000000"))
-    )
-    events_poll_s: float = 0.5
+    model_config = SettingsConfigDict(env_prefix=PREFIX, frozen=True, extra="forbid")
+
+    data_dir: str = Field(default="data", min_length=1)
+    max_body_bytes: int = Field(default=8_000_000, ge=1024, le=2**31)
+    max_time_limit_s: float = Field(default=600.0, gt=0, le=86_400)
+    max_job_frames: int = Field(default=4000, ge=1, le=1_000_000)
+    max_evaluation_frames: int = Field(default=400, ge=1, le=100_000)
+    lease_s: float = Field(default=DEFAULT_LEASE_S, ge=1, le=3600)
+    max_attempts: int = Field(default=DEFAULT_MAX_ATTEMPTS, ge=1, le=100)
+    min_free_disk_bytes: int = Field(default=200_000_000, ge=0)
+    events_poll_s: float = Field(default=0.5, gt=0, le=60)
+
+
+def load_settings(**given: Any) -> Settings:
+    """The settings from the environment, ``given`` overriding it; raises
+    `InvalidSettings` naming each variable at fault (``ARMSYNTH_LEASE_S``)."""
+    try:
+        return Settings(**given)
+    except ValidationError as exc:
+        problems = []
+        for error in exc.errors():
+            name = str(error["loc"][0]) if error["loc"] else ""
+            where = name if name in given else f"{PREFIX}{name.upper()}"
+            problems.append(FieldProblem(where, error["msg"]))
+        raise InvalidSettings(problems) from None

@@ -81,3 +81,22 @@ def test_a_bad_option_names_its_field_on_the_command_line(tmp_path: Path) -> Non
     )
     assert result.returncode == 2
     assert "options.time_limit_s: must be > 0" in result.stderr
+
+
+def test_a_bad_setting_is_named_by_its_variable(tmp_path: Path) -> None:
+    """ARMSYNTH_LEASE_S=abc and =-5: serve refuses to start (exit 2) naming the variable
+    and the problem, not a bare ValueError."""
+    import os
+
+    for value, problem in (("abc", "valid number"), ("-5", "greater than or equal to 1")):
+        env = {**os.environ, "ARMSYNTH_LEASE_S": value}
+        r = subprocess.run(
+            [sys.executable, "-m", "service.cli", "serve", "--data-dir", str(tmp_path)],
+            cwd=ROOT,
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
+        assert r.returncode == 2 and "ARMSYNTH_LEASE_S" in r.stderr and problem in r.stderr
+        assert "Traceback" not in r.stderr

@@ -16,7 +16,7 @@ from sqlalchemy.exc import SQLAlchemyError
 
 from worker.db import make_engine
 from worker.logs import setup_logging
-from worker.queue import Queue
+from worker.queue import DEFAULT_LEASE_S, Queue
 from worker.runner import run_job
 
 log = logging.getLogger(__name__)
@@ -28,7 +28,7 @@ class WorkerOptions:
     often it is renewed; ``poll_s``: wait between claims when the queue is empty;
     ``burst``: stop when the queue is empty (for tests and batch runs)."""
 
-    lease_s: float = 15.0
+    lease_s: float = DEFAULT_LEASE_S
     heartbeat_s: float = 1.0
     poll_s: float = 0.5
     burst: bool = False

@@ -20,6 +20,8 @@ from sqlalchemy.exc import OperationalError
 
 log = logging.getLogger(__name__)
 T = TypeVar("T")
+DEFAULT_LEASE_S = 15.0  # how long a claim holds without a heartbeat (s)
+DEFAULT_MAX_ATTEMPTS = 3  # claims of a job before it fails
 
 JOB_COLUMNS = (
     "id, status, catalog, task_json, options_json, task_name, attempts, max_attempts, "
@@ -121,7 +123,7 @@ class Queue:
     def __init__(
         self,
         engine: Engine,
-        lease_s: float = 15.0,
+        lease_s: float = DEFAULT_LEASE_S,
         clock: Callable[[], float] = time.time,
         retry_s: float = 300.0,
     ) -> None:

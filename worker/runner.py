@@ -17,6 +17,7 @@ from core.errors import ArmsynthError
 from core.package import design_document, package_name, write_package, zip_package
 from core.prepared import prepare
 from core.search import SearchOptions, SearchProgress, search
+from core.search.options import DEFAULT_TIME_LIMIT_S
 from core.search.result import SearchStatus
 from core.task import parse_task
 from worker.queue import Claimed, Queue
@@ -96,7 +97,7 @@ def _run(
         o = claimed.options
         options = SearchOptions(
             epsilon=float(o.get("epsilon", 0.0)),
-            time_limit_s=float(o.get("time_limit", 60.0)),
+            time_limit_s=float(o.get("time_limit", DEFAULT_TIME_LIMIT_S)),
             seed=int(o.get("seed", 0)),
         )
         prepared = prepare(task, catalog)

@@ -10,6 +10,8 @@ from core.evaluator import EvaluatorOptions
 from core.ik import IkOptions
 from core.search.scoring import RescueSettings
 
+DEFAULT_TIME_LIMIT_S = 60.0  # a search's time limit unless told (s)
+
 
 class Strategy(StrEnum):
     """The search's order: A* (with focal search for ε > 0), or a baseline."""
@@ -92,7 +94,7 @@ class SearchOptions:
     batched_scoring: bool = True
     warm_start: bool = True
     processes: int = 1
-    time_limit_s: float = 60.0
+    time_limit_s: float = DEFAULT_TIME_LIMIT_S
     max_expansions: int = 100_000
     max_nodes: int = 2_000_000
     expansion_batch: int = 8

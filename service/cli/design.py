@@ -15,6 +15,7 @@ from core.prepared import prepare
 from core.search import SearchOptions, SearchProgress, search
 from core.search.acceptance import describe_acceptance
 from core.search.costs import COST_TOLERANCE
+from core.search.options import DEFAULT_TIME_LIMIT_S
 from core.task import parse_task
 from service.cli.common import EXIT_FAILED, EXIT_OK, BadInput, read_json
 
@@ -139,6 +140,11 @@ def add_design_command(commands: argparse._SubParsersAction[argparse.ArgumentPar
         default=0.0,
         help="accept designs up to (1 + ε) × the optimum (default 0: optimal)",
     )
-    d.add_argument("--time-limit", type=float, default=60.0, help="seconds (default 60)")
+    d.add_argument(
+        "--time-limit",
+        type=float,
+        default=DEFAULT_TIME_LIMIT_S,
+        help=f"seconds (default {DEFAULT_TIME_LIMIT_S:g})",
+    )
     d.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     d.set_defaults(func=cmd_design)

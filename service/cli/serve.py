@@ -17,11 +17,11 @@ def cmd_serve(args: argparse.Namespace) -> int:
     import uvicorn
 
     from service.app import create_app
-    from service.settings import Settings
+    from service.settings import load_settings
 
     data_dir = data_dir_of(args)
     os.environ["ARMSYNTH_DATA_DIR"] = data_dir
-    settings = Settings(data_dir=data_dir)
+    settings = load_settings(data_dir=data_dir)
     app = create_app(settings)
     pool = WorkerPool(data_dir, args.workers, WorkerOptions(lease_s=settings.lease_s))
     pool.start()

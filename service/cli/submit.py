@@ -12,6 +12,7 @@ import urllib.request
 from pathlib import Path
 from typing import Any
 
+from core.search.options import DEFAULT_TIME_LIMIT_S
 from service.cli.common import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, read_json
 
 
@@ -92,7 +93,7 @@ def add_submit_command(commands: argparse._SubParsersAction[argparse.ArgumentPar
     submit.add_argument("--url", default="http://127.0.0.1:8000")
     submit.add_argument("--catalog", default="hebi-x")
     submit.add_argument("--epsilon", type=float, default=0.0)
-    submit.add_argument("--time-limit", type=float, default=60.0)
+    submit.add_argument("--time-limit", type=float, default=DEFAULT_TIME_LIMIT_S)
     submit.add_argument("--seed", type=int, default=0)
     submit.add_argument("--wait", action="store_true", help="follow the job to its end")
     submit.add_argument("--out", default="out", help="where --wait puts the package")

@@ -6,6 +6,7 @@ import argparse
 
 from service.cli.common import EXIT_FAILED, EXIT_OK, data_dir_of
 from worker.main import WorkerOptions, run_workers
+from worker.queue import DEFAULT_LEASE_S
 
 
 def cmd_worker(args: argparse.Namespace) -> int:
@@ -20,6 +21,11 @@ def add_worker_command(commands: argparse._SubParsersAction[argparse.ArgumentPar
     worker = commands.add_parser("worker", help="run worker processes")
     worker.add_argument("--concurrency", type=int, default=1)
     worker.add_argument("--data-dir")
-    worker.add_argument("--lease", type=float, default=15.0, help="lease length (s)")
+    worker.add_argument(
+        "--lease",
+        type=float,
+        default=DEFAULT_LEASE_S,
+        help=f"lease length (s, {DEFAULT_LEASE_S:g})",
+    )
     worker.add_argument("--burst", action="store_true", help="stop when the queue is empty")
     worker.set_defaults(func=cmd_worker)
