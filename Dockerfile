@@ -15,6 +15,7 @@ WORKDIR /app
 COPY pyproject.toml constraints.txt README.md ./
 COPY core ./core
 COPY service ./service
+COPY jobs ./jobs
 COPY worker ./worker
 COPY parts_catalog ./parts_catalog
 RUN pip install --no-cache-dir -c constraints.txt .

@@ -7,11 +7,11 @@ from typing import Any
 
 from fastapi import FastAPI
 
+from jobs.db import make_engine
+from jobs.queue import Queue
 from service import problems
 from service.routes import catalogs, jobs, misc
 from service.settings import Settings, load_settings
-from worker.db import make_engine
-from worker.queue import Queue
 
 Scope = MutableMapping[str, Any]
 Message = MutableMapping[str, Any]

@@ -7,8 +7,8 @@ from typing import Annotated
 from fastapi import Depends, Request
 from sqlalchemy import Engine
 
+from jobs.queue import Queue
 from service.settings import Settings
-from worker.queue import Queue
 
 
 def get_settings(request: Request) -> Settings:

@@ -6,8 +6,8 @@ import json
 from datetime import UTC, datetime
 from typing import Any
 
+from jobs.db import Job
 from service.schemas import AcceptanceOut, JobOptions, JobOut, MotionOut, Progress, ResultSummary
-from worker.db import Job
 
 
 def iso(t: float | None) -> str | None:

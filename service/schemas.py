@@ -2,15 +2,14 @@
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Any
 
 from pydantic import BaseModel, Field
 
 from core.schema_types import Strict
 from core.search.options import DEFAULT_TIME_LIMIT_S
 from core.task import Task
-
-JobStatus = Literal["queued", "running", "succeeded", "failed", "cancelled"]
+from jobs.db import JobStatus
 
 
 class JobOptions(Strict):

@@ -2,7 +2,7 @@
 (pydantic-settings), each validated, and an error that names the variable.
 
 The defaults that the API, the workers and the command line share live where their rule
-does: the lease and the attempts with the queue (`worker.queue`), the search's time
+does: the lease and the attempts with the queue (`jobs.queue`), the search's time
 limit with the search (`core.search.options`).
 """
 
@@ -14,7 +14,7 @@ from pydantic import Field, ValidationError
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 from core.errors import FieldProblem, InvalidInput
-from worker.queue import DEFAULT_LEASE_S, DEFAULT_MAX_ATTEMPTS
+from jobs.queue import DEFAULT_LEASE_S, DEFAULT_MAX_ATTEMPTS
 
 PREFIX = "ARMSYNTH_"
 

@@ -8,8 +8,8 @@ from pathlib import Path
 import pytest
 from sqlmodel import Session, select
 
-from worker.db import Job, JobEvent, make_engine
-from worker.queue import Queue, new_job_id
+from jobs.db import Job, JobEvent, make_engine
+from jobs.queue import Queue, new_job_id
 
 LEASE_S = 15.0
 

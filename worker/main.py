@@ -14,9 +14,9 @@ from types import FrameType
 
 from sqlalchemy.exc import SQLAlchemyError
 
-from worker.db import make_engine
+from jobs.db import make_engine
+from jobs.queue import DEFAULT_LEASE_S, Queue
 from worker.logs import setup_logging
-from worker.queue import DEFAULT_LEASE_S, Queue
 from worker.runner import run_job
 
 log = logging.getLogger(__name__)

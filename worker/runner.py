@@ -20,7 +20,7 @@ from core.search import SearchOptions, SearchProgress, search
 from core.search.options import DEFAULT_TIME_LIMIT_S
 from core.search.result import SearchStatus
 from core.task import parse_task
-from worker.queue import Claimed, Queue
+from jobs.queue import Claimed, Queue
 
 log = logging.getLogger(__name__)
 

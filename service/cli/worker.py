@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import argparse
 
+from jobs.queue import DEFAULT_LEASE_S
 from service.cli.common import EXIT_FAILED, EXIT_OK, data_dir_of
 from worker.main import WorkerOptions, run_workers
-from worker.queue import DEFAULT_LEASE_S
 
 
 def cmd_worker(args: argparse.Namespace) -> int:

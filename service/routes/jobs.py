@@ -8,25 +8,22 @@ import binascii
 import hashlib
 import json
 import re
-import time
 from collections.abc import AsyncIterator
 from pathlib import Path
 from typing import Annotated
 
 from fastapi import APIRouter, Header, Query, Request, Response
 from fastapi.responses import FileResponse, JSONResponse, StreamingResponse
-from sqlalchemy.exc import IntegrityError
-from sqlmodel import Session, col, select
 
 from core.catalog import Catalog, get_catalog, shipped_catalogs
 from core.errors import FieldProblem
 from core.prepared import prepare
-from service.deps import EngineDep, QueueDep, SettingsDep
+from jobs.db import TERMINAL, Job, JobStatus
+from jobs.queue import IdempotencyConflict, NewJob
+from service.deps import QueueDep, SettingsDep
 from service.jobs_view import etag, job_out
 from service.problems import Problem
-from service.schemas import JobCreate, JobOut, JobPage, JobStatus
-from worker.db import TERMINAL, Job
-from worker.queue import new_job_id
+from service.schemas import JobCreate, JobOut, JobPage
 
 router = APIRouter(prefix="/v1/jobs", tags=["jobs"])
 
@@ -66,9 +63,8 @@ def _check_job(body: JobCreate, max_frames: int, max_time_limit_s: float) -> Non
     prepare(body.task, api_catalog(body.catalog))  # unknown end effector: 422
 
 
-def _load(engine: EngineDep, job_id: str) -> Job:
-    with Session(engine) as session:
-        job = session.get(Job, job_id)
+def _load(queue: QueueDep, job_id: str) -> Job:
+    job = queue.get(job_id)
     if job is None:
         raise Problem(404, "Not found", f"no job {job_id}")
     return job
@@ -82,7 +78,7 @@ def _load(engine: EngineDep, job_id: str) -> Job:
 )
 def create_job(
     body: JobCreate,
-    engine: EngineDep,
+    queue: QueueDep,
     settings: SettingsDep,
     response: Response,
     idempotency_key: Annotated[str | None, Header(max_length=200)] = None,
@@ -90,74 +86,45 @@ def create_job(
     """Submit a design job; it is queued and a worker takes it up."""
     canonical = json.dumps(body.model_dump(mode="json"), sort_keys=True)
     digest = hashlib.sha256(canonical.encode()).hexdigest()
-    if idempotency_key is not None:
-        with Session(engine) as session:
-            existing = session.exec(
-                select(Job).where(Job.idempotency_key == idempotency_key)
-            ).first()
-        if existing is not None:
-            return _replayed(existing, digest, response)
-    _check_job(body, settings.max_job_frames, settings.max_time_limit_s)
-    now = time.time()
-    job = Job(
-        id=new_job_id(),
+    if idempotency_key is None or queue.get_by_key(idempotency_key) is None:
+        _check_job(body, settings.max_job_frames, settings.max_time_limit_s)
+    new = NewJob(
         catalog=body.catalog,
         task_json=json.dumps(body.task.model_dump(mode="json", exclude_none=True)),
         options_json=json.dumps(body.options.model_dump(mode="json")),
         task_name=body.task.name,
         idempotency_key=idempotency_key,
         request_hash=digest,
-        created_at=now,
-        updated_at=now,
         max_attempts=settings.max_attempts,
     )
-    with Session(engine) as session:
-        session.add(job)
-        try:
-            session.commit()
-        except IntegrityError:
-            session.rollback()
-            if idempotency_key is None:
-                raise
-            # a concurrent submission with the same key won the race: answer as for a
-            # replay (its job, or a 422 when its body was another)
-            existing = session.exec(select(Job).where(Job.idempotency_key == idempotency_key)).one()
-            return _replayed(existing, digest, response)
-        session.refresh(job)
-    response.headers["Location"] = f"/v1/jobs/{job.id}"
-    return job_out(job)
-
-
-def _replayed(existing: Job, digest: str, response: Response) -> JobOut:
-    """The answer to a request whose Idempotency-Key a job already holds: that job when
-    the bodies agree, else a 422."""
-    if existing.request_hash != digest:
+    try:
+        job, replayed = queue.enqueue(new)
+    except IdempotencyConflict:
         raise Problem(
             422,
             "Idempotency key reused",
             "this Idempotency-Key was used with a different request body",
             [FieldProblem("Idempotency-Key", "used before with another body")],
-        )
-    response.headers["Location"] = f"/v1/jobs/{existing.id}"
-    response.headers["Idempotent-Replayed"] = "true"
-    return job_out(existing)
+        ) from None
+    response.headers["Location"] = f"/v1/jobs/{job.id}"
+    if replayed:
+        response.headers["Idempotent-Replayed"] = "true"
+    return job_out(job)
 
 
 @router.get("", response_model=JobPage)
 def list_jobs(
-    engine: EngineDep,
+    queue: QueueDep,
     status: Annotated[JobStatus | None, Query()] = None,
     limit: Annotated[int, Query(ge=1, le=100)] = 20,
     cursor: Annotated[str | None, Query(max_length=200)] = None,
 ) -> JobPage:
     """Jobs, newest first; ``next_cursor`` fetches the following page."""
-    query = select(Job)
-    if status is not None:
-        query = query.where(Job.status == status)
+    after = None
     if cursor is not None:
         try:
             created_s, job_id = base64.urlsafe_b64decode(cursor.encode()).decode().split("|")
-            created = float(created_s)
+            after = (float(created_s), job_id)
         except (ValueError, binascii.Error, UnicodeDecodeError):
             raise Problem(
                 422,
@@ -165,18 +132,10 @@ def list_jobs(
                 "cursor: not a cursor from this API",
                 [FieldProblem("cursor", "not a cursor from this API")],
             ) from None
-        query = query.where(
-            (col(Job.created_at) < created)
-            | ((col(Job.created_at) == created) & (col(Job.id) < job_id))
-        )
-    query = query.order_by(col(Job.created_at).desc(), col(Job.id).desc()).limit(limit + 1)
-    with Session(engine) as session:
-        rows = list(session.exec(query))
+    rows, position = queue.page(status, limit, after)
     next_cursor = None
-    if len(rows) > limit:
-        last = rows[limit - 1]
-        next_cursor = base64.urlsafe_b64encode(f"{last.created_at!r}|{last.id}".encode()).decode()
-        rows = rows[:limit]
+    if position is not None:
+        next_cursor = base64.urlsafe_b64encode(f"{position[0]!r}|{position[1]}".encode()).decode()
     return JobPage(items=[job_out(j) for j in rows], next_cursor=next_cursor)
 
 
@@ -186,10 +145,10 @@ def list_jobs(
     responses={304: {"description": "not modified"}, 404: {"description": "no job"}},
 )
 def get_job(
-    job_id: str, engine: EngineDep, if_none_match: Annotated[str | None, Header()] = None
+    job_id: str, queue: QueueDep, if_none_match: Annotated[str | None, Header()] = None
 ) -> Response:
     """A job's status, progress and result; ``If-None-Match`` gives 304 when unchanged."""
-    job = _load(engine, job_id)
+    job = _load(queue, job_id)
     tag = etag(job)
     if if_none_match is not None and tag in [t.strip() for t in if_none_match.split(",")]:
         return Response(status_code=304, headers={"ETag": tag})
@@ -202,16 +161,16 @@ def get_job(
     response_model=JobOut,
     responses={409: {"description": "the job has ended"}},
 )
-def cancel_job(job_id: str, engine: EngineDep, queue: QueueDep) -> JobOut:
+def cancel_job(job_id: str, queue: QueueDep) -> JobOut:
     """Cancel: a queued job at once, a running one within a second or two."""
-    job = _load(engine, job_id)
+    job = _load(queue, job_id)
     if queue.cancel(job_id) is None and job.status in TERMINAL:
         raise Problem(409, "Job has ended", f"job {job_id} is {job.status}")
-    return job_out(_load(engine, job_id))
+    return job_out(_load(queue, job_id))
 
 
-def _finished(engine: EngineDep, job_id: str) -> Job:
-    job = _load(engine, job_id)
+def _finished(queue: QueueDep, job_id: str) -> Job:
+    job = _load(queue, job_id)
     if job.status not in TERMINAL:
         raise Problem(409, "Job not finished", f"job {job_id} is {job.status}")
     if job.status != "succeeded":
@@ -220,9 +179,9 @@ def _finished(engine: EngineDep, job_id: str) -> Job:
 
 
 @router.get("/{job_id}/design", responses={409: {"description": "not finished"}})
-def job_design(job_id: str, engine: EngineDep) -> JSONResponse:
+def job_design(job_id: str, queue: QueueDep) -> JSONResponse:
     """The design document (parts, connections, bill of materials, cost)."""
-    job = _finished(engine, job_id)
+    job = _finished(queue, job_id)
     return JSONResponse(json.loads(job.design_json or "{}"))
 
 
@@ -231,9 +190,9 @@ def job_design(job_id: str, engine: EngineDep) -> JSONResponse:
     response_class=FileResponse,
     responses={200: {"content": {"application/zip": {}}}, 409: {"description": "not finished"}},
 )
-def job_package(job_id: str, engine: EngineDep) -> FileResponse:
+def job_package(job_id: str, queue: QueueDep) -> FileResponse:
     """The URDF package, zipped."""
-    job = _finished(engine, job_id)
+    job = _finished(queue, job_id)
     path = Path(job.package_path or "")
     if not path.is_file():
         raise Problem(404, "Package missing", f"the package of job {job_id} is not on disk")
@@ -253,16 +212,16 @@ def download_name(job: Job) -> str:
     responses={200: {"content": {"text/event-stream": {}}}},
 )
 async def job_events(
-    job_id: str, request: Request, engine: EngineDep, settings: SettingsDep
+    job_id: str, request: Request, queue: QueueDep, settings: SettingsDep
 ) -> StreamingResponse:
     """Server-Sent Events: the job at each change, then ``end`` when it has ended."""
-    _load(engine, job_id)
+    _load(queue, job_id)
 
     async def stream() -> AsyncIterator[str]:
         seen = -1
         quiet = 0.0
         while True:
-            job = await asyncio.to_thread(_load, engine, job_id)
+            job = await asyncio.to_thread(_load, queue, job_id)
             if job.version != seen:
                 seen = job.version
                 data = json.dumps(job_out(job).model_dump(mode="json"))

@@ -13,14 +13,30 @@ Every change bumps ``version``, which the API serves as the job's ETag.
 from __future__ import annotations
 
 import os
+from enum import StrEnum
 from pathlib import Path
 from typing import Any
 
 from sqlalchemy import Engine, Index, event
 from sqlmodel import Field, SQLModel, create_engine
 
-STATUSES = ("queued", "running", "succeeded", "failed", "cancelled")
-TERMINAL = ("succeeded", "failed", "cancelled")
+
+class JobStatus(StrEnum):
+    """Where a job is in its life (see the module's status machine)."""
+
+    QUEUED = "queued"
+    RUNNING = "running"
+    SUCCEEDED = "succeeded"
+    FAILED = "failed"
+    CANCELLED = "cancelled"
+
+    @property
+    def terminal(self) -> bool:
+        """Whether the job has ended (nothing changes it any more)."""
+        return self in TERMINAL
+
+
+TERMINAL = frozenset({JobStatus.SUCCEEDED, JobStatus.FAILED, JobStatus.CANCELLED})
 
 
 class Job(SQLModel, table=True):
@@ -33,7 +49,7 @@ class Job(SQLModel, table=True):
     )
 
     id: str = Field(primary_key=True)
-    status: str = Field(default="queued")
+    status: str = Field(default=JobStatus.QUEUED)  # a JobStatus value
     catalog: str
     task_json: str
     options_json: str

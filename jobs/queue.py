@@ -1,4 +1,4 @@
-"""Named queries on the jobs table: each one a single, short write transaction.
+"""Named queries on the jobs table: each one a single, short transaction.
 
 Workers claim with one atomic UPDATE … RETURNING, renew their lease with a heartbeat
 that also carries progress and reads the cancel flag, and write a result only while
@@ -16,7 +16,10 @@ from dataclasses import dataclass
 from typing import Any, TypeVar
 
 from sqlalchemy import Engine, text
-from sqlalchemy.exc import OperationalError
+from sqlalchemy.exc import IntegrityError, OperationalError
+from sqlmodel import Session, col, select
+
+from jobs.db import Job, JobStatus
 
 log = logging.getLogger(__name__)
 T = TypeVar("T")
@@ -100,6 +103,28 @@ WHERE id = :id AND status = 'running' AND NOT cancel_requested
 """)
 
 
+class IdempotencyConflict(Exception):
+    """An Idempotency-Key a job already holds, sent with another request body."""
+
+    def __init__(self, job: Job) -> None:
+        super().__init__(f"Idempotency-Key used before with another body (job {job.id})")
+        self.job = job
+
+
+@dataclass(frozen=True, slots=True)
+class NewJob:
+    """What a submission stores: the catalog, the task and options (JSON text), the
+    task's name, the Idempotency-Key and the request's hash (for replays)."""
+
+    catalog: str
+    task_json: str
+    options_json: str
+    task_name: str
+    idempotency_key: str | None
+    request_hash: str
+    max_attempts: int = 3
+
+
 @dataclass(frozen=True, slots=True)
 class Claimed:
     """A job a worker holds: its inputs and attempt number."""
@@ -152,6 +177,86 @@ class Queue:
                 )
                 time.sleep(delay)
                 delay = min(delay * 2, 5.0)
+
+    def enqueue(self, new: NewJob) -> tuple[Job, bool]:
+        """Queue a job; (the job, whether it was there already). A key a job holds gives
+        that job back when the request's hash matches, and raises `IdempotencyConflict`
+        when it does not, also when two submissions race on one key."""
+        if new.idempotency_key is not None:
+            existing = self._by_key(new.idempotency_key)
+            if existing is not None:
+                return self._replay(existing, new), True
+        now = self.clock()
+        job = Job(
+            id=new_job_id(),
+            catalog=new.catalog,
+            task_json=new.task_json,
+            options_json=new.options_json,
+            task_name=new.task_name,
+            idempotency_key=new.idempotency_key,
+            request_hash=new.request_hash,
+            created_at=now,
+            updated_at=now,
+            max_attempts=new.max_attempts,
+        )
+        with Session(self.engine) as session:
+            session.add(job)
+            try:
+                session.commit()
+            except IntegrityError:
+                session.rollback()
+                if new.idempotency_key is None:
+                    raise
+                existing = self._by_key(new.idempotency_key)  # the race's winner
+                assert existing is not None
+                return self._replay(existing, new), True
+            session.refresh(job)
+        return job, False
+
+    def get_by_key(self, key: str) -> Job | None:
+        """The job that holds an Idempotency-Key, or None."""
+        return self._by_key(key)
+
+    def _by_key(self, key: str) -> Job | None:
+        with Session(self.engine) as session:
+            return session.exec(select(Job).where(Job.idempotency_key == key)).first()
+
+    @staticmethod
+    def _replay(existing: Job, new: NewJob) -> Job:
+        if existing.request_hash != new.request_hash:
+            raise IdempotencyConflict(existing)
+        return existing
+
+    def get(self, job_id: str) -> Job | None:
+        """A job by id, or None."""
+        with Session(self.engine) as session:
+            return session.get(Job, job_id)
+
+    def page(
+        self,
+        status: JobStatus | None,
+        limit: int,
+        after: tuple[float, str] | None = None,
+    ) -> tuple[list[Job], tuple[float, str] | None]:
+        """Jobs newest first (by creation, then id), ``limit`` of them after the
+        position ``after`` (created_at, id); and the position after the last, when more
+        follow."""
+        query = select(Job)
+        if status is not None:
+            query = query.where(Job.status == status)
+        if after is not None:
+            created, job_id = after
+            query = query.where(
+                (col(Job.created_at) < created)
+                | ((col(Job.created_at) == created) & (col(Job.id) < job_id))
+            )
+        query = query.order_by(col(Job.created_at).desc(), col(Job.id).desc()).limit(limit + 1)
+        with Session(self.engine) as session:
+            rows = list(session.exec(query))
+        if len(rows) <= limit:
+            return rows, None
+        last = rows[limit - 1]
+        return rows[:limit], (last.created_at, last.id)
 
     def claim(self, worker: str) -> Claimed | None:
         """Take the oldest runnable job, or None; reaps lost jobs on the way (each end
