@@ -15,7 +15,7 @@ import numpy as np
 
 from core.catalog import get_catalog
 from core.dynamics import DynamicsOptions, check_motion
-from core.evaluator import EvaluatorOptions, evaluate
+from core.evaluation.solve import EvaluatorOptions, evaluate
 from core.prepared import prepare
 from core.search import SearchOptions, search
 from core.task import parse_task

@@ -16,7 +16,7 @@ import pinocchio as pin
 from bench.make_tasks import kit_design
 from core.batch_ik import chain_arrays
 from core.catalog import get_catalog
-from core.evaluator import EvaluatorOptions, evaluate
+from core.evaluation.solve import EvaluatorOptions, evaluate
 from core.kinematics import ArmContext, build_arm, tcp_pose
 from core.prepared import prepare
 from core.search.acceptance import score_settings

@@ -30,7 +30,7 @@ from numpy.typing import NDArray
 from core.catalog import Catalog, Connection, get_catalog
 from core.design import Design
 from core.dynamics import DynamicsOptions, check_motion
-from core.evaluator import EvaluatorOptions, evaluate
+from core.evaluation.solve import EvaluatorOptions, evaluate
 from core.kinematics import (
     ArmContext,
     ArmModel,

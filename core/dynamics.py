@@ -20,7 +20,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from core.design import Design
-from core.evaluation import Reason, ReasonCode
+from core.evaluation.result import Reason, ReasonCode
 from core.kinematics import build_arm
 from core.mjcf import design_to_mjcf
 from core.parts import ActuatorSpec

@@ -25,7 +25,7 @@ import numpy as np
 
 from core.catalog import Catalog
 from core.design import Design
-from core.evaluation import Evaluation
+from core.evaluation.result import Evaluation
 from core.hrdf import design_to_hrdf, hrdf_problem
 from core.mjcf import design_to_mjcf
 from core.motion_files import write_motion_csv, write_plots

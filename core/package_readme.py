@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from core.evaluation import Evaluation
+from core.evaluation.result import Evaluation
 
 
 def _describe(path: str, name: str, dof: int) -> str:

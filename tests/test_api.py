@@ -319,9 +319,7 @@ def test_readiness_fails_without_the_database_file(client: TestClient, data_dir:
     assert (r.status_code, "database" in r.json()["detail"]) == (503, True)
 
 
-def test_readiness_fails_when_packages_cannot_be_stored(
-    client: TestClient, data_dir: Path
-) -> None:
+def test_readiness_fails_when_packages_cannot_be_stored(client: TestClient, data_dir: Path) -> None:
     """A package storage that takes no file (here a file where the directory goes)."""
     (data_dir / "packages").write_text("")
     r = client.get("/readyz")

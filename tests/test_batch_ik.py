@@ -10,7 +10,7 @@ import numpy as np
 from core.batch_ik import chain_arrays, forward
 from core.catalog import Catalog, Connection
 from core.design import Design
-from core.evaluator import evaluate
+from core.evaluation.solve import evaluate
 from core.kinematics import ArmContext, build_arm, tcp_pose
 from core.parts import PartKind
 from core.prepared import PreparedTask, prepare

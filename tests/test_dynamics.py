@@ -13,8 +13,8 @@ import pytest
 
 from core.catalog import Catalog
 from core.design import Design
-from core.evaluation import ReasonCode
-from core.evaluator import evaluate
+from core.evaluation.result import ReasonCode
+from core.evaluation.solve import evaluate
 from core.kinematics import ArmContext, build_arm
 from core.prepared import prepare
 from core.search import SearchOptions, search
@@ -235,7 +235,7 @@ def test_a_controller_that_cannot_follow_fails_in_simulation(hebi: Catalog) -> N
     """Feedback at 400 Hz is too stiff for the simulation's step and shakes the arm off its
     motion: the verdict is tracking, naming the frame the tcp misses most and by how much."""
     from core.dynamics import DynamicsOptions
-    from core.evaluator import EvaluatorOptions
+    from core.evaluation.solve import EvaluatorOptions
     from core.simulate import SimulationOptions
 
     design, prepared = _kit_task(hebi, trajectory={"duration_s": 4.0})

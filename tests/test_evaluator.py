@@ -10,8 +10,8 @@ import pytest
 
 from core.catalog import Catalog
 from core.design import Design
-from core.evaluation import ReasonCode
-from core.evaluator import EvaluatorOptions, evaluate
+from core.evaluation.result import ReasonCode
+from core.evaluation.solve import EvaluatorOptions, evaluate
 from core.prepared import prepare
 from core.task import parse_task
 from core.transforms import Pose, quat_to_matrix, rot_x

@@ -21,7 +21,7 @@ from catkin_pkg.package import parse_package
 
 from core.catalog import Catalog, get_catalog
 from core.design import Design
-from core.evaluator import evaluate
+from core.evaluation.solve import evaluate
 from core.kinematics import build_arm, colliding_pairs
 from core.mjcf import convex_pieces
 from core.package import package_name, write_package, zip_package

@@ -11,7 +11,7 @@ import pytest
 from bench.recall import feasible_cases, independent_check, judge
 from core.catalog import Catalog
 from core.errors import InvalidOptions
-from core.evaluator import evaluate
+from core.evaluation.solve import evaluate
 from core.prepared import prepare
 from core.search import SearchOptions, SearchStatus, search
 from core.search.acceptance import Stage

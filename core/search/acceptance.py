@@ -27,8 +27,8 @@ from core.batch_ik import chain_arrays
 from core.catalog import Catalog, Connection
 from core.design import Design
 from core.dynamics import check_motion
-from core.evaluation import ReasonCode
-from core.evaluator import EvaluatorOptions, evaluate
+from core.evaluation.result import ReasonCode
+from core.evaluation.solve import EvaluatorOptions, evaluate
 from core.prepared import PreparedTask
 from core.search.scoring import (
     QuickScore,

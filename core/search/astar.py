@@ -31,7 +31,7 @@ import numpy as np
 from core.batch_ik import Array, ChainArrays, ChainPrefix, stack_chains
 from core.catalog import Catalog, Connection
 from core.design import Design
-from core.evaluator import evaluate
+from core.evaluation.solve import evaluate
 from core.objective import part_cost
 from core.parts import PartKind
 from core.prepared import PreparedTask, prepare

@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 from enum import StrEnum
 
 from core.errors import FieldProblem, InvalidOptions
-from core.evaluator import EvaluatorOptions
+from core.evaluation.solve import EvaluatorOptions
 from core.ik import IkOptions
 from core.search.scoring import RescueSettings
 

@@ -8,7 +8,7 @@ from enum import StrEnum
 from typing import Any
 
 from core.design import Design
-from core.evaluation import Evaluation
+from core.evaluation.result import Evaluation
 from core.search.costs import COST_TOLERANCE
 
 

@@ -7,7 +7,7 @@ import json
 
 from core.catalog import get_catalog
 from core.design import Design
-from core.evaluator import evaluate
+from core.evaluation.solve import evaluate
 from core.prepared import prepare
 from core.task import parse_task
 from service.cli.common import EXIT_FAILED, EXIT_OK, read_json

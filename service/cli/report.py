@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from core.evaluation import Evaluation
+from core.evaluation.result import Evaluation
 
 
 def _fmt(value: float, scale: float = 1.0, digits: int = 1) -> str:

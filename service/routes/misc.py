@@ -13,7 +13,7 @@ from sqlalchemy.exc import SQLAlchemyError
 
 from core.design import Design
 from core.errors import FieldProblem
-from core.evaluator import evaluate
+from core.evaluation.solve import evaluate
 from core.prepared import prepare
 from core.task import task_json_schema
 from service.deps import EngineDep, SettingsDep

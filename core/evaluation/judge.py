@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from core.evaluation import FrameResult, JointLoad, Reason, ReasonCode, TrajectoryResult
+from core.evaluation.result import FrameResult, JointLoad, Reason, ReasonCode, TrajectoryResult
 from core.kinematics import ArmModel
 from core.parts import Part
 from core.targets import Targets

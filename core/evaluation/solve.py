@@ -23,7 +23,8 @@ from numpy.typing import NDArray
 
 from core.design import Design
 from core.dynamics import DynamicsOptions, check_motion
-from core.evaluation import (
+from core.evaluation.judge import Branch, static_loads, trajectory_reasons, trajectory_result
+from core.evaluation.result import (
     Evaluation,
     FrameResult,
     Reason,
@@ -35,7 +36,6 @@ from core.kinematics import ArmModel, build_arm, colliding_pairs, least_distance
 from core.parts import Part
 from core.prepared import PreparedTask
 from core.targets import Targets
-from core.verdict import Branch, static_loads, trajectory_reasons, trajectory_result
 
 
 @dataclass(frozen=True, slots=True)
