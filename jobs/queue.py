@@ -227,6 +227,14 @@ class Queue:
             raise IdempotencyConflict(existing)
         return existing
 
+    def version(self, job_id: str) -> tuple[int, JobStatus] | None:
+        """A job's version and status (a light read for watchers), or None."""
+        with self.engine.connect() as conn:
+            row = conn.execute(
+                text("SELECT version, status FROM jobs WHERE id = :id"), {"id": job_id}
+            ).first()
+        return None if row is None else (int(row[0]), JobStatus(row[1]))
+
     def get(self, job_id: str) -> Job | None:
         """A job by id, or None."""
         with Session(self.engine) as session:

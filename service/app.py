@@ -11,6 +11,8 @@ from jobs.db import make_engine
 from jobs.queue import Queue
 from service import problems
 from service.routes import catalogs, jobs, misc
+from service.routes.jobs import StreamCount
+from service.routes.misc import EvaluationPool
 from service.settings import Settings, load_settings
 
 Scope = MutableMapping[str, Any]
@@ -96,6 +98,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.settings = settings
     app.state.engine = make_engine(settings.data_dir)
     app.state.queue = Queue(app.state.engine, settings.lease_s)
+    app.state.streams = StreamCount()
+    app.state.evaluations = EvaluationPool(settings.max_evaluations)
     problems.install(app)
     app.include_router(jobs.router)
     app.include_router(catalogs.router)

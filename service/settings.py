@@ -34,7 +34,9 @@ class Settings(BaseSettings):
     ``max_evaluation_frames`` for synchronous evaluations. ``lease_s``: a worker's claim
     without heartbeat (s); ``max_attempts``: claims of a job before it fails.
     ``min_free_disk_bytes``: below this much free space on the data disk, /readyz
-    answers 503. ``events_poll_s``: how often an event stream looks at its job.
+    answers 503. ``events_poll_s``: how often an event stream looks at its job;
+    ``max_streams``: event streams open at once; ``max_evaluations``: synchronous
+    evaluations at once (each takes a core; more answer 503 with Retry-After).
     """
 
     model_config = SettingsConfigDict(env_prefix=PREFIX, frozen=True, extra="forbid")
@@ -48,6 +50,8 @@ class Settings(BaseSettings):
     max_attempts: int = Field(default=DEFAULT_MAX_ATTEMPTS, ge=1, le=100)
     min_free_disk_bytes: int = Field(default=200_000_000, ge=0)
     events_poll_s: float = Field(default=0.5, gt=0, le=60)
+    max_streams: int = Field(default=200, ge=1, le=100_000)
+    max_evaluations: int = Field(default=2, ge=1, le=256)
 
 
 def load_settings(**given: Any) -> Settings:

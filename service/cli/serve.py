@@ -39,7 +39,14 @@ def cmd_serve(args: argparse.Namespace) -> int:
         flush=True,
     )
     server = uvicorn.Server(
-        uvicorn.Config(app, host=args.host, port=args.port, log_level="warning")
+        # open event streams would hold a shutdown forever: 5 s, then they are closed
+        uvicorn.Config(
+            app,
+            host=args.host,
+            port=args.port,
+            log_level="warning",
+            timeout_graceful_shutdown=5,
+        )
     )
 
     def terminated(_signum: int, _frame: FrameType | None) -> None:
@@ -57,6 +64,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
         supervisor.join(timeout=5)
         pool.stop()
         pool.join(timeout_s=20)
+        app.state.evaluations.close()
         print("armsynth stopped", flush=True)
     return EXIT_OK
 

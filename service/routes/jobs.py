@@ -214,30 +214,56 @@ def download_name(job: Job) -> str:
 async def job_events(
     job_id: str, request: Request, queue: QueueDep, settings: SettingsDep
 ) -> StreamingResponse:
-    """Server-Sent Events: the job at each change, then ``end`` when it has ended."""
+    """Server-Sent Events: the job at each change, then ``end`` when it has ended. A
+    stream watches the job's version (a light read) and loads the job only when it
+    changed; at most ``max_streams`` are open at once (then 503 with Retry-After)."""
     _load(queue, job_id)
+    streams: StreamCount = request.app.state.streams
+    if streams.open >= settings.max_streams:
+        raise Problem(
+            503,
+            "Too many event streams",
+            f"{streams.open} event streams are open, the most this server keeps",
+            headers={"Retry-After": "5"},
+        )
+    streams.open += 1
 
     async def stream() -> AsyncIterator[str]:
         seen = -1
         quiet = 0.0
-        while True:
-            job = await asyncio.to_thread(_load, queue, job_id)
-            if job.version != seen:
-                seen = job.version
-                data = json.dumps(job_out(job).model_dump(mode="json"))
-                yield f"id: {job.version}\nevent: job\ndata: {data}\n\n"
-                quiet = 0.0
-            if job.status in TERMINAL:
-                yield f"event: end\ndata: {json.dumps({'status': job.status})}\n\n"
-                return
-            if await request.is_disconnected():
-                return
-            await asyncio.sleep(settings.events_poll_s)
-            quiet += settings.events_poll_s
-            if quiet >= 15:
-                yield ": keep-alive\n\n"
-                quiet = 0.0
+        try:
+            while True:
+                now = await asyncio.to_thread(queue.version, job_id)
+                if now is None:
+                    return
+                version, status = now
+                if version != seen:
+                    job = await asyncio.to_thread(_load, queue, job_id)
+                    seen = job.version
+                    data = json.dumps(job_out(job).model_dump(mode="json"))
+                    yield f"id: {job.version}\nevent: job\ndata: {data}\n\n"
+                    quiet = 0.0
+                    status = JobStatus(job.status)
+                if status.terminal:
+                    yield f"event: end\ndata: {json.dumps({'status': str(status)})}\n\n"
+                    return
+                if await request.is_disconnected():
+                    return
+                await asyncio.sleep(settings.events_poll_s)
+                quiet += settings.events_poll_s
+                if quiet >= 15:
+                    yield ": keep-alive\n\n"
+                    quiet = 0.0
+        finally:
+            streams.open -= 1
 
     return StreamingResponse(
         stream(), media_type="text/event-stream", headers={"Cache-Control": "no-cache"}
     )
+
+
+class StreamCount:
+    """How many event streams are open (the app's, touched only on its event loop)."""
+
+    def __init__(self) -> None:
+        self.open = 0

@@ -2,20 +2,24 @@
 
 from __future__ import annotations
 
+import multiprocessing as mp
 import shutil
 import tempfile
+import threading
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
-from fastapi import APIRouter
+from fastapi import APIRouter, Request
 from fastapi.responses import JSONResponse
 from sqlalchemy.exc import SQLAlchemyError
 
+from core.catalog import get_catalog
 from core.design import Design
 from core.errors import FieldProblem
 from core.evaluation.solve import evaluate
 from core.prepared import prepare
-from core.task import task_json_schema
+from core.task import parse_task, task_json_schema
 from service.deps import EngineDep, SettingsDep
 from service.problems import Problem
 from service.routes.jobs import api_catalog
@@ -25,8 +29,11 @@ router = APIRouter()
 
 
 @router.post("/v1/evaluations", tags=["evaluations"])
-def create_evaluation(body: EvaluationRequest, settings: SettingsDep) -> dict[str, Any]:
-    """Evaluate a design made by hand on a task, synchronously (bounded in frames)."""
+def create_evaluation(
+    body: EvaluationRequest, settings: SettingsDep, request: Request
+) -> dict[str, Any]:
+    """Evaluate a design made by hand on a task, synchronously (bounded in frames, and
+    in how many run at once: past ``max_evaluations``, 503 with Retry-After)."""
     frames = sum(t.samples or len(t.frames) for t in body.task.trajectories)
     if frames > settings.max_evaluation_frames:
         detail = (
@@ -48,8 +55,57 @@ def create_evaluation(body: EvaluationRequest, settings: SettingsDep) -> dict[st
             "design.parts: at most 40 parts",
             [FieldProblem("design.parts", "at most 40 parts")],
         )
-    design = Design.from_json(body.design, catalog)
-    return evaluate(design, prepare(body.task, catalog)).to_json()
+    Design.from_json(body.design, catalog)  # a bad design: a 422 here, not in the pool
+    prepare(body.task, catalog)
+    pool: EvaluationPool = request.app.state.evaluations
+    task = body.task.model_dump(mode="json", exclude_none=True)
+    result = pool.run(task, dict(body.design), body.catalog)
+    if result is None:
+        raise Problem(
+            503,
+            "Evaluations busy",
+            f"{settings.max_evaluations} evaluations are running, the most at once; "
+            "retry shortly or submit a job",
+            headers={"Retry-After": "2"},
+        )
+    return result
+
+
+def _evaluate(task: dict[str, Any], design: dict[str, Any], catalog: str) -> dict[str, Any]:
+    """One evaluation, in a pool process: JSON in, JSON out."""
+    chosen = get_catalog(catalog)
+    prepared = prepare(parse_task(task), chosen)
+    return evaluate(Design.from_json(design, chosen), prepared).to_json()
+
+
+class EvaluationPool:
+    """At most ``size`` evaluations at once, each in a process of its own pool (so the
+    event loop never waits on them for the interpreter lock); started on first use."""
+
+    def __init__(self, size: int) -> None:
+        self.size = size
+        self.slots = threading.BoundedSemaphore(size)
+        self.lock = threading.Lock()
+        self.pool: ProcessPoolExecutor | None = None
+
+    def run(
+        self, task: dict[str, Any], design: dict[str, Any], catalog: str
+    ) -> dict[str, Any] | None:
+        """The evaluation's JSON, or None when ``size`` are running already."""
+        if not self.slots.acquire(blocking=False):
+            return None
+        try:
+            with self.lock:
+                if self.pool is None:
+                    self.pool = ProcessPoolExecutor(self.size, mp.get_context("spawn"))
+            result: dict[str, Any] = self.pool.submit(_evaluate, task, design, catalog).result()
+            return result
+        finally:
+            self.slots.release()
+
+    def close(self) -> None:
+        if self.pool is not None:
+            self.pool.shutdown(cancel_futures=True)
 
 
 @router.get("/v1/schemas/task", tags=["schemas"])

@@ -1,0 +1,99 @@
+"""Bounded resources under load, against a real server: synchronous evaluations take a
+bounded pool (liveness answers meanwhile), event streams are bounded and cheap."""
+
+from __future__ import annotations
+
+import json
+import socket
+import statistics
+import time
+import urllib.request
+from collections.abc import Iterator
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import pytest
+
+from tests.helpers import ROOT
+from tests.test_e2e import Service, _call
+
+pytestmark = pytest.mark.slow
+
+KIT = json.loads((ROOT / "parts_catalog" / "hebi-x" / "kits" / "A-2085-04.json").read_text())
+WINDOW = json.loads((ROOT / "examples" / "window-seal.json").read_text())
+
+
+@pytest.fixture
+def server(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[Service]:
+    monkeypatch.setenv("ARMSYNTH_MAX_STREAMS", "100")
+    monkeypatch.setenv("ARMSYNTH_MAX_EVALUATIONS", "2")
+    s = Service(tmp_path / "data")
+    try:
+        yield s
+    finally:
+        s.stop()
+
+
+def _rss_kb(pid: int) -> int:
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1])
+    raise AssertionError("no VmRSS")
+
+
+def _evaluate(url: str) -> int:
+    body = {"design": {"parts": KIT["parts"]}, "task": {**WINDOW, "obstacles": []}}
+    status, _ = _call(f"{url}/v1/evaluations", "POST", body)
+    return status
+
+
+def test_fifty_concurrent_evaluations_leave_liveness_answering(server: Service) -> None:
+    """50 evaluations at once: two run, the rest get 503 with Retry-After at once, none
+    a 500; /healthz, probed all along, answers every time within a second (p99)."""
+    probes: list[float] = []
+    with ThreadPoolExecutor(max_workers=51) as pool:
+        answers = [pool.submit(_evaluate, server.url) for _ in range(50)]
+        while not all(a.done() for a in answers):
+            started = time.perf_counter()
+            with urllib.request.urlopen(f"{server.url}/healthz", timeout=10) as r:
+                assert r.status == 200
+            probes.append(time.perf_counter() - started)
+            time.sleep(0.02)
+        statuses = [a.result() for a in answers]
+    assert set(statuses) <= {200, 503} and 200 in statuses and 503 in statuses
+    assert statistics.quantiles(probes, n=100)[98] < 1.0
+
+
+def _open_stream(url: str, job_id: str) -> tuple[socket.socket, int]:
+    host, port = url.removeprefix("http://").split(":")
+    sock = socket.create_connection((host, int(port)), timeout=10)
+    sock.sendall(f"GET /v1/jobs/{job_id}/events HTTP/1.1\r\nHost: {host}\r\n\r\n".encode())
+    head = b""
+    while b"\r\n" not in head:
+        head += sock.recv(1024)
+    return sock, int(head.split()[1])
+
+
+def test_event_streams_past_the_bound_are_refused_and_memory_stays_flat(
+    server: Service,
+) -> None:
+    """300 streams on one queued job: the first 100 open, the rest get 503; the server's
+    memory grows by less than 40 MB with 100 open streams polling for 3 s."""
+    status, job = _call(f"{server.url}/v1/jobs", "POST", {"task": WINDOW})
+    assert status == 202
+    before = _rss_kb(server.server.pid)
+    opened: list[tuple[socket.socket, int]] = []
+    try:
+        opened = [_open_stream(server.url, job["id"]) for _ in range(300)]
+        statuses = [s for _, s in opened]
+        assert (statuses.count(200), statuses.count(503)) == (100, 200)
+        time.sleep(3)
+        grown_mb = (_rss_kb(server.server.pid) - before) / 1024
+        assert grown_mb < 40, grown_mb
+    finally:
+        for sock, _ in opened:
+            sock.close()
+    time.sleep(1.5)  # closed streams are counted out: new ones open again
+    sock, status = _open_stream(server.url, job["id"])
+    sock.close()
+    assert status == 200
