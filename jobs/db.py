@@ -94,7 +94,8 @@ def _pragmas(dbapi_connection: Any, _record: Any) -> None:
 
 
 def make_engine(data_dir: str | os.PathLike[str]) -> Engine:
-    """The engine of ``<data_dir>/armsynth.db``, tables created."""
+    """The engine of ``<data_dir>/armsynth.db``, its schema brought to the newest
+    revision (`jobs.migrate`: a no-op when it is there already)."""
     path = Path(data_dir)
     path.mkdir(parents=True, exist_ok=True)
     engine = create_engine(
@@ -102,5 +103,7 @@ def make_engine(data_dir: str | os.PathLike[str]) -> Engine:
         connect_args={"timeout": 10, "check_same_thread": False},
     )
     event.listen(engine, "connect", _pragmas)
-    SQLModel.metadata.create_all(engine)
+    from jobs.migrate import upgrade  # (Alembic is imported only here)
+
+    upgrade(engine)
     return engine

@@ -11,6 +11,7 @@ from collections.abc import Sequence
 from core.errors import ArmsynthError
 from service.cli.catalog import add_catalog_command
 from service.cli.common import report_error
+from service.cli.db import add_db_command
 from service.cli.design import add_design_command
 from service.cli.evaluate import add_evaluate_command
 from service.cli.serve import add_serve_command
@@ -31,6 +32,7 @@ def build_parser() -> argparse.ArgumentParser:
         add_serve_command,
         add_worker_command,
         add_submit_command,
+        add_db_command,
     ):
         add(commands)
     return parser
