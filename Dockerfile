@@ -28,5 +28,6 @@ EXPOSE 8000
 HEALTHCHECK --interval=15s --timeout=3s --start-period=20s --retries=3 \
     CMD ["python", "-c", "import sys, urllib.request; sys.exit(urllib.request.urlopen('http://127.0.0.1:8000/readyz', timeout=2).status != 200)"]
 
-# The API alone; workers run as their own service (see docker-compose.yml).
+# The API alone; workers run as their own service (see docker-compose.yml). Bound to
+# every interface it needs API keys (armsynth keys create) or --insecure.
 CMD ["armsynth", "serve", "--host", "0.0.0.0", "--port", "8000", "--workers", "0"]

@@ -4,9 +4,13 @@ services:
   api:
     build: .
     image: armsynth:latest
-    command: ["armsynth", "serve", "--host", "0.0.0.0", "--port", "8000", "--workers", "0"]
+    # open (no API keys) inside the compose network, published on the host's loopback
+    # only; to serve beyond this host, create keys (docker compose run --rm api armsynth
+    # keys create --tenant NAME), drop --insecure and publish the port as you need
+    command: ["armsynth", "serve", "--host", "0.0.0.0", "--port", "8000", "--workers", "0",
+              "--insecure"]
     ports:
-      - "8000:8000"
+      - "127.0.0.1:8000:8000"
     environment:
       ARMSYNTH_DATA_DIR: /data
     volumes:

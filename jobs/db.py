@@ -20,6 +20,8 @@ from typing import Any
 from sqlalchemy import Engine, Index, event
 from sqlmodel import Field, SQLModel, create_engine
 
+OPEN_TENANT = "default"  # the tenant of an open server (no keys) and of older jobs
+
 
 class JobStatus(StrEnum):
     """Where a job is in its life (see the module's status machine)."""
@@ -46,9 +48,11 @@ class Job(SQLModel, table=True):
     __table_args__ = (
         Index("ix_jobs_status_created", "status", "created_at"),
         Index("ix_jobs_created", "created_at", "id"),
+        Index("ix_jobs_tenant_created", "tenant", "created_at"),
     )
 
     id: str = Field(primary_key=True)
+    tenant: str = Field(default=OPEN_TENANT, sa_column_kwargs={"server_default": OPEN_TENANT})
     status: str = Field(default=JobStatus.QUEUED)  # a JobStatus value
     catalog: str
     task_json: str
@@ -71,6 +75,19 @@ class Job(SQLModel, table=True):
     error: str | None = None
     package_path: str | None = None
     version: int = 1
+
+
+class ApiKey(SQLModel, table=True):
+    """An API key: its SHA-256 hash (the key itself is shown once, never stored), the
+    tenant it acts for, and whether it sees every tenant's jobs."""
+
+    __tablename__ = "api_keys"
+
+    id: str = Field(primary_key=True)
+    key_hash: str = Field(unique=True)
+    tenant: str
+    admin: bool = False
+    created_at: float
 
 
 class JobEvent(SQLModel, table=True):

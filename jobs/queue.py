@@ -7,8 +7,10 @@ their lease holds (``lease_owner`` matches and the job is still running).
 
 from __future__ import annotations
 
+import hashlib
 import json
 import logging
+import secrets
 import time
 import uuid
 from collections.abc import Callable, Mapping
@@ -19,7 +21,7 @@ from sqlalchemy import Engine, text
 from sqlalchemy.exc import IntegrityError, OperationalError
 from sqlmodel import Session, col, select
 
-from jobs.db import Job, JobStatus
+from jobs.db import OPEN_TENANT, ApiKey, Job, JobStatus
 
 log = logging.getLogger(__name__)
 T = TypeVar("T")
@@ -122,7 +124,8 @@ class NewJob:
     task_name: str
     idempotency_key: str | None
     request_hash: str
-    max_attempts: int = 3
+    max_attempts: int = DEFAULT_MAX_ATTEMPTS
+    tenant: str = OPEN_TENANT
 
 
 @dataclass(frozen=True, slots=True)
@@ -134,6 +137,11 @@ class Claimed:
     task: dict[str, Any]
     options: dict[str, Any]
     attempt: int
+
+
+def key_hash(key: str) -> str:
+    """The stored form of an API key (SHA-256: keys are random, 256 bits)."""
+    return hashlib.sha256(key.encode()).hexdigest()
 
 
 def new_job_id() -> str:
@@ -183,7 +191,7 @@ class Queue:
         that job back when the request's hash matches, and raises `IdempotencyConflict`
         when it does not, also when two submissions race on one key."""
         if new.idempotency_key is not None:
-            existing = self._by_key(new.idempotency_key)
+            existing = self._by_key(new.idempotency_key, new.tenant)
             if existing is not None:
                 return self._replay(existing, new), True
         now = self.clock()
@@ -198,6 +206,7 @@ class Queue:
             created_at=now,
             updated_at=now,
             max_attempts=new.max_attempts,
+            tenant=new.tenant,
         )
         with Session(self.engine) as session:
             session.add(job)
@@ -207,23 +216,24 @@ class Queue:
                 session.rollback()
                 if new.idempotency_key is None:
                     raise
-                existing = self._by_key(new.idempotency_key)  # the race's winner
+                existing = self._by_key(new.idempotency_key, None)  # the race's winner
                 assert existing is not None
                 return self._replay(existing, new), True
             session.refresh(job)
         return job, False
 
-    def get_by_key(self, key: str) -> Job | None:
-        """The job that holds an Idempotency-Key, or None."""
-        return self._by_key(key)
+    def get_by_key(self, key: str, tenant: str | None) -> Job | None:
+        """The job that holds an Idempotency-Key (in ``tenant``; None: any), or None."""
+        return self._by_key(key, tenant)
 
-    def _by_key(self, key: str) -> Job | None:
+    def _by_key(self, key: str, tenant: str | None) -> Job | None:
         with Session(self.engine) as session:
-            return session.exec(select(Job).where(Job.idempotency_key == key)).first()
+            job = session.exec(select(Job).where(Job.idempotency_key == key)).first()
+        return job if job is not None and tenant in (None, job.tenant) else None
 
     @staticmethod
     def _replay(existing: Job, new: NewJob) -> Job:
-        if existing.request_hash != new.request_hash:
+        if existing.request_hash != new.request_hash or existing.tenant != new.tenant:
             raise IdempotencyConflict(existing)
         return existing
 
@@ -235,21 +245,53 @@ class Queue:
             ).first()
         return None if row is None else (int(row[0]), JobStatus(row[1]))
 
-    def get(self, job_id: str) -> Job | None:
-        """A job by id, or None."""
+    def get(self, job_id: str, tenant: str | None = None) -> Job | None:
+        """A job by id (of ``tenant``; None: of any), or None."""
         with Session(self.engine) as session:
-            return session.get(Job, job_id)
+            job = session.get(Job, job_id)
+        return job if job is not None and tenant in (None, job.tenant) else None
+
+    # -- API keys ---------------------------------------------------------------------------
+    def create_key(self, tenant: str, admin: bool = False) -> str:
+        """A new API key for ``tenant`` (returned once; only its hash is kept)."""
+        key = "ak_" + secrets.token_urlsafe(32)
+        with Session(self.engine) as session:
+            session.add(
+                ApiKey(
+                    id=new_job_id(),
+                    key_hash=key_hash(key),
+                    tenant=tenant,
+                    admin=admin,
+                    created_at=self.clock(),
+                )
+            )
+            session.commit()
+        return key
+
+    def principal(self, key: str) -> tuple[str, bool] | None:
+        """The tenant a key acts for and whether it is an admin's, or None."""
+        with Session(self.engine) as session:
+            row = session.exec(select(ApiKey).where(ApiKey.key_hash == key_hash(key))).first()
+        return None if row is None else (row.tenant, row.admin)
+
+    def has_keys(self) -> bool:
+        """Whether any API key exists (without one, a loopback server runs open)."""
+        with Session(self.engine) as session:
+            return session.exec(select(ApiKey.id).limit(1)).first() is not None
 
     def page(
         self,
         status: JobStatus | None,
         limit: int,
         after: tuple[float, str] | None = None,
+        tenant: str | None = None,
     ) -> tuple[list[Job], tuple[float, str] | None]:
-        """Jobs newest first (by creation, then id), ``limit`` of them after the
-        position ``after`` (created_at, id); and the position after the last, when more
-        follow."""
+        """Jobs (of ``tenant``; None: of all) newest first (by creation, then id),
+        ``limit`` of them after the position ``after`` (created_at, id); and the position
+        after the last, when more follow."""
         query = select(Job)
+        if tenant is not None:
+            query = query.where(Job.tenant == tenant)
         if status is not None:
             query = query.where(Job.status == status)
         if after is not None:

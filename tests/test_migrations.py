@@ -40,10 +40,10 @@ def _schema(url: str) -> dict[str, tuple[list[tuple[str, str, bool]], list[str]]
     inspector = inspect(create_engine(url))
     return {
         table: (
-            [
+            sorted(
                 (c["name"], str(c["type"]), bool(c["nullable"]))
                 for c in inspector.get_columns(table)
-            ],
+            ),
             sorted(i["name"] for i in inspector.get_indexes(table)),
         )
         for table in inspector.get_table_names()

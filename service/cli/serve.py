@@ -8,7 +8,7 @@ import signal
 import threading
 from types import FrameType
 
-from service.cli.common import EXIT_OK, data_dir_of
+from service.cli.common import EXIT_OK, BadInput, data_dir_of
 from worker.main import WorkerOptions, WorkerPool
 
 
@@ -23,6 +23,12 @@ def cmd_serve(args: argparse.Namespace) -> int:
     os.environ["ARMSYNTH_DATA_DIR"] = data_dir
     settings = load_settings(data_dir=data_dir)
     app = create_app(settings)
+    loopback = args.host in ("127.0.0.1", "::1", "localhost")
+    if not loopback and not args.insecure and not app.state.queue.has_keys():
+        raise BadInput(
+            f"--host {args.host}: serving beyond this machine needs API keys "
+            "(armsynth keys create --tenant NAME) or --insecure"
+        )
     pool = WorkerPool(data_dir, args.workers, WorkerOptions(lease_s=settings.lease_s))
     pool.start()
     watching = threading.Event()
@@ -74,6 +80,9 @@ def add_serve_command(commands: argparse._SubParsersAction[argparse.ArgumentPars
     serve.add_argument("--host", default="127.0.0.1")
     serve.add_argument("--port", type=int, default=8000)
     serve.add_argument("--workers", type=int, default=2, help="local worker processes")
+    serve.add_argument(
+        "--insecure", action="store_true", help="serve beyond loopback without API keys"
+    )
     serve.add_argument(
         "--data-dir", help="database and packages (default $ARMSYNTH_DATA_DIR or ./data)"
     )

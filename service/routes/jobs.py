@@ -20,6 +20,7 @@ from core.errors import FieldProblem
 from core.prepared import prepare
 from jobs.db import TERMINAL, Job, JobStatus
 from jobs.queue import IdempotencyConflict, NewJob
+from service.auth import Principal, PrincipalDep
 from service.deps import QueueDep, SettingsDep
 from service.jobs_view import etag, job_out
 from service.problems import Problem
@@ -63,8 +64,8 @@ def _check_job(body: JobCreate, max_frames: int, max_time_limit_s: float) -> Non
     prepare(body.task, api_catalog(body.catalog))  # unknown end effector: 422
 
 
-def _load(queue: QueueDep, job_id: str) -> Job:
-    job = queue.get(job_id)
+def _load(queue: QueueDep, job_id: str, who: Principal) -> Job:
+    job = queue.get(job_id, who.scope)
     if job is None:
         raise Problem(404, "Not found", f"no job {job_id}")
     return job
@@ -79,6 +80,7 @@ def _load(queue: QueueDep, job_id: str) -> Job:
 def create_job(
     body: JobCreate,
     queue: QueueDep,
+    who: PrincipalDep,
     settings: SettingsDep,
     response: Response,
     idempotency_key: Annotated[str | None, Header(max_length=200)] = None,
@@ -86,7 +88,7 @@ def create_job(
     """Submit a design job; it is queued and a worker takes it up."""
     canonical = json.dumps(body.model_dump(mode="json"), sort_keys=True)
     digest = hashlib.sha256(canonical.encode()).hexdigest()
-    if idempotency_key is None or queue.get_by_key(idempotency_key) is None:
+    if idempotency_key is None or queue.get_by_key(idempotency_key, who.tenant) is None:
         _check_job(body, settings.max_job_frames, settings.max_time_limit_s)
     new = NewJob(
         catalog=body.catalog,
@@ -96,6 +98,7 @@ def create_job(
         idempotency_key=idempotency_key,
         request_hash=digest,
         max_attempts=settings.max_attempts,
+        tenant=who.tenant,
     )
     try:
         job, replayed = queue.enqueue(new)
@@ -115,6 +118,7 @@ def create_job(
 @router.get("", response_model=JobPage)
 def list_jobs(
     queue: QueueDep,
+    who: PrincipalDep,
     status: Annotated[JobStatus | None, Query()] = None,
     limit: Annotated[int, Query(ge=1, le=100)] = 20,
     cursor: Annotated[str | None, Query(max_length=200)] = None,
@@ -132,7 +136,7 @@ def list_jobs(
                 "cursor: not a cursor from this API",
                 [FieldProblem("cursor", "not a cursor from this API")],
             ) from None
-    rows, position = queue.page(status, limit, after)
+    rows, position = queue.page(status, limit, after, who.scope)
     next_cursor = None
     if position is not None:
         next_cursor = base64.urlsafe_b64encode(f"{position[0]!r}|{position[1]}".encode()).decode()
@@ -145,10 +149,13 @@ def list_jobs(
     responses={304: {"description": "not modified"}, 404: {"description": "no job"}},
 )
 def get_job(
-    job_id: str, queue: QueueDep, if_none_match: Annotated[str | None, Header()] = None
+    job_id: str,
+    queue: QueueDep,
+    who: PrincipalDep,
+    if_none_match: Annotated[str | None, Header()] = None,
 ) -> Response:
     """A job's status, progress and result; ``If-None-Match`` gives 304 when unchanged."""
-    job = _load(queue, job_id)
+    job = _load(queue, job_id, who)
     tag = etag(job)
     if if_none_match is not None and tag in [t.strip() for t in if_none_match.split(",")]:
         return Response(status_code=304, headers={"ETag": tag})
@@ -161,16 +168,16 @@ def get_job(
     response_model=JobOut,
     responses={409: {"description": "the job has ended"}},
 )
-def cancel_job(job_id: str, queue: QueueDep) -> JobOut:
+def cancel_job(job_id: str, queue: QueueDep, who: PrincipalDep) -> JobOut:
     """Cancel: a queued job at once, a running one within a second or two."""
-    job = _load(queue, job_id)
+    job = _load(queue, job_id, who)
     if queue.cancel(job_id) is None and job.status in TERMINAL:
         raise Problem(409, "Job has ended", f"job {job_id} is {job.status}")
-    return job_out(_load(queue, job_id))
+    return job_out(_load(queue, job_id, who))
 
 
-def _finished(queue: QueueDep, job_id: str) -> Job:
-    job = _load(queue, job_id)
+def _finished(queue: QueueDep, job_id: str, who: Principal) -> Job:
+    job = _load(queue, job_id, who)
     if job.status not in TERMINAL:
         raise Problem(409, "Job not finished", f"job {job_id} is {job.status}")
     if job.status != "succeeded":
@@ -179,9 +186,9 @@ def _finished(queue: QueueDep, job_id: str) -> Job:
 
 
 @router.get("/{job_id}/design", responses={409: {"description": "not finished"}})
-def job_design(job_id: str, queue: QueueDep) -> JSONResponse:
+def job_design(job_id: str, queue: QueueDep, who: PrincipalDep) -> JSONResponse:
     """The design document (parts, connections, bill of materials, cost)."""
-    job = _finished(queue, job_id)
+    job = _finished(queue, job_id, who)
     return JSONResponse(json.loads(job.design_json or "{}"))
 
 
@@ -190,9 +197,9 @@ def job_design(job_id: str, queue: QueueDep) -> JSONResponse:
     response_class=FileResponse,
     responses={200: {"content": {"application/zip": {}}}, 409: {"description": "not finished"}},
 )
-def job_package(job_id: str, queue: QueueDep) -> FileResponse:
+def job_package(job_id: str, queue: QueueDep, who: PrincipalDep) -> FileResponse:
     """The URDF package, zipped."""
-    job = _finished(queue, job_id)
+    job = _finished(queue, job_id, who)
     path = Path(job.package_path or "")
     if not path.is_file():
         raise Problem(404, "Package missing", f"the package of job {job_id} is not on disk")
@@ -212,12 +219,12 @@ def download_name(job: Job) -> str:
     responses={200: {"content": {"text/event-stream": {}}}},
 )
 async def job_events(
-    job_id: str, request: Request, queue: QueueDep, settings: SettingsDep
+    job_id: str, request: Request, queue: QueueDep, settings: SettingsDep, who: PrincipalDep
 ) -> StreamingResponse:
     """Server-Sent Events: the job at each change, then ``end`` when it has ended. A
     stream watches the job's version (a light read) and loads the job only when it
     changed; at most ``max_streams`` are open at once (then 503 with Retry-After)."""
-    _load(queue, job_id)
+    _load(queue, job_id, who)
     streams: StreamCount = request.app.state.streams
     if streams.open >= settings.max_streams:
         raise Problem(
@@ -238,7 +245,7 @@ async def job_events(
                     return
                 version, status = now
                 if version != seen:
-                    job = await asyncio.to_thread(_load, queue, job_id)
+                    job = await asyncio.to_thread(_load, queue, job_id, who)
                     seen = job.version
                     data = json.dumps(job_out(job).model_dump(mode="json"))
                     yield f"id: {job.version}\nevent: job\ndata: {data}\n\n"

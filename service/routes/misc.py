@@ -20,6 +20,7 @@ from core.errors import FieldProblem
 from core.evaluation.solve import evaluate
 from core.prepared import prepare
 from core.task import parse_task, task_json_schema
+from service.auth import PrincipalDep
 from service.deps import EngineDep, SettingsDep
 from service.problems import Problem
 from service.routes.jobs import api_catalog
@@ -30,7 +31,7 @@ router = APIRouter()
 
 @router.post("/v1/evaluations", tags=["evaluations"])
 def create_evaluation(
-    body: EvaluationRequest, settings: SettingsDep, request: Request
+    body: EvaluationRequest, settings: SettingsDep, request: Request, _who: PrincipalDep
 ) -> dict[str, Any]:
     """Evaluate a design made by hand on a task, synchronously (bounded in frames, and
     in how many run at once: past ``max_evaluations``, 503 with Retry-After)."""

@@ -1,0 +1,157 @@
+"""API keys and tenants: the authorization matrix of every job and evaluation route."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import threading
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+from fastapi.testclient import TestClient
+
+from jobs.db import make_engine
+from jobs.queue import Queue
+from service.app import create_app
+from service.settings import Settings
+from tests.helpers import ROOT
+from worker.main import WorkerOptions, work
+
+ARC = json.loads((ROOT / "examples" / "arc-1dof.json").read_text())
+KIT = json.loads((ROOT / "parts_catalog" / "hebi-x" / "kits" / "A-2085-03.json").read_text())
+
+
+@pytest.fixture
+def data_dir(tmp_path: Path) -> Path:
+    return tmp_path / "data"
+
+
+@pytest.fixture
+def client(data_dir: Path) -> Iterator[TestClient]:
+    with TestClient(create_app(Settings(data_dir=str(data_dir)))) as c:
+        yield c
+
+
+def _keys(data_dir: Path) -> dict[str, str]:
+    queue = Queue(make_engine(data_dir))
+    return {
+        "alice": queue.create_key("alice"),
+        "bob": queue.create_key("bob"),
+        "admin": queue.create_key("ops", admin=True),
+    }
+
+
+def _as(key: str | None) -> dict[str, str]:
+    return {} if key is None else {"Authorization": f"Bearer {key}"}
+
+
+def test_without_keys_the_server_is_open(client: TestClient) -> None:
+    """No key in the database: a job is submitted and read with no Authorization."""
+    r = client.post("/v1/jobs", json={"task": ARC})
+    assert r.status_code == 202 and client.get(r.headers["location"]).status_code == 200
+
+
+def test_the_authorization_matrix(client: TestClient, data_dir: Path) -> None:
+    """Each job route × no key, a wrong key, another tenant, the owner, an admin."""
+    keys = _keys(data_dir)
+    job = client.post("/v1/jobs", json={"task": ARC}, headers=_as(keys["alice"])).json()
+    assert work(str(data_dir), "w", threading.Event(), WorkerOptions(burst=True)) == 1
+    url = f"/v1/jobs/{job['id']}"
+    routes: list[tuple[str, str, Any]] = [
+        ("GET", url, None),
+        ("GET", f"{url}/design", None),
+        ("GET", f"{url}/package", None),
+        ("GET", f"{url}/events", None),
+        ("POST", f"{url}/cancel", None),
+    ]
+    expected = {  # (no key, bad key, bob, alice, admin)
+        "GET": (401, 401, 404, 200, 200),
+        "POST": (401, 401, 404, 409, 409),  # the job has ended: a cancel is a 409
+    }
+    for method, path, body in routes:
+        got = tuple(
+            client.request(method, path, json=body, headers=_as(key)).status_code
+            for key in (None, "ak_wrong", keys["bob"], keys["alice"], keys["admin"])
+        )
+        assert got == expected[method], (method, path, got)
+    listed = {
+        who: [j["id"] for j in client.get("/v1/jobs", headers=_as(keys[who])).json()["items"]]
+        for who in ("alice", "bob", "admin")
+    }
+    assert listed == {"alice": [job["id"]], "bob": [], "admin": [job["id"]]}
+    assert client.get("/v1/jobs").status_code == 401
+    evaluation = {"design": {"parts": KIT["parts"]}, "task": ARC}
+    assert client.post("/v1/evaluations", json=evaluation).status_code == 401
+    assert (
+        client.post("/v1/evaluations", json=evaluation, headers=_as(keys["bob"])).status_code == 200
+    )
+
+
+def test_a_401_is_a_problem_with_a_bearer_challenge(client: TestClient, data_dir: Path) -> None:
+    """Without a key once keys exist: 401 problem+json with WWW-Authenticate: Bearer."""
+    _keys(data_dir)
+    r = client.get("/v1/jobs")
+    assert r.status_code == 401
+    assert r.headers["content-type"] == "application/problem+json"
+    assert r.headers["www-authenticate"].startswith("Bearer")
+
+
+def test_an_idempotency_key_is_per_tenant(client: TestClient, data_dir: Path) -> None:
+    """Bob reusing Alice's Idempotency-Key does not get her job."""
+    keys = _keys(data_dir)
+    alice = client.post(
+        "/v1/jobs", json={"task": ARC}, headers={**_as(keys["alice"]), "Idempotency-Key": "k"}
+    )
+    bob = client.post(
+        "/v1/jobs", json={"task": ARC}, headers={**_as(keys["bob"]), "Idempotency-Key": "k"}
+    )
+    assert alice.status_code == 202 and bob.status_code == 422
+
+
+def test_keys_are_printed_once_and_stored_as_hashes(data_dir: Path) -> None:
+    """armsynth keys create prints a key that works; the database holds only its hash."""
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "service.cli",
+            "keys",
+            "create",
+            "--tenant",
+            "t1",
+            "--data-dir",
+            str(data_dir),
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    key = r.stdout.strip()
+    assert r.returncode == 0 and key.startswith("ak_")
+    assert Queue(make_engine(data_dir)).principal(key) == ("t1", False)
+    assert key.encode() not in (data_dir / "armsynth.db").read_bytes()
+
+
+def test_serve_beyond_loopback_without_keys_refuses_to_start(data_dir: Path) -> None:
+    """--host 0.0.0.0 with no keys: exit 2 naming the way out (keys or --insecure)."""
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "service.cli",
+            "serve",
+            "--host",
+            "0.0.0.0",
+            "--data-dir",
+            str(data_dir),
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert r.returncode == 2 and "--insecure" in r.stderr and "keys create" in r.stderr
