@@ -55,11 +55,16 @@ UPDATE jobs SET status = 'running', lease_owner = :worker,
        lease_expires_at = :now + :lease, attempts = attempts + 1,
        started_at = COALESCE(started_at, :now), updated_at = :now, version = version + 1
 WHERE id = (
-    SELECT id FROM jobs
+    SELECT id FROM jobs AS j
     WHERE status = 'queued'
        OR (status = 'running' AND lease_expires_at < :now AND NOT cancel_requested
            AND attempts < max_attempts)
-    ORDER BY created_at, id LIMIT 1
+    -- tenants in turn: the one with the fewest running jobs first, oldest job first
+    ORDER BY (SELECT count(*) FROM jobs AS r
+              WHERE r.tenant = j.tenant AND r.status = 'running'
+                AND r.lease_expires_at >= :now),
+             created_at, id
+    LIMIT 1
 )
 RETURNING {JOB_COLUMNS}
 """)
@@ -274,6 +279,15 @@ class Queue:
             row = session.exec(select(ApiKey).where(ApiKey.key_hash == key_hash(key))).first()
         return None if row is None else (row.tenant, row.admin)
 
+    def queued_count(self, tenant: str) -> int:
+        """How many of a tenant's jobs wait in the queue."""
+        with self.engine.connect() as conn:
+            row = conn.execute(
+                text("SELECT count(*) FROM jobs WHERE tenant = :t AND status = 'queued'"),
+                {"t": tenant},
+            ).first()
+        return int(row[0]) if row is not None else 0
+
     def has_keys(self) -> bool:
         """Whether any API key exists (without one, a loopback server runs open)."""
         with Session(self.engine) as session:
@@ -309,8 +323,9 @@ class Queue:
         return rows[:limit], (last.created_at, last.id)
 
     def claim(self, worker: str) -> Claimed | None:
-        """Take the oldest runnable job, or None; reaps lost jobs on the way (each end
-        logged, by the ``reaper``)."""
+        """Take a runnable job, or None: of the tenant with the fewest running jobs, its
+        oldest (so one tenant's many jobs do not hold back another's first); reaps lost
+        jobs on the way (each end logged, by the ``reaper``)."""
         now = self.clock()
         with self.engine.begin() as conn:
             for query, action in ((REAP_CANCELLED, "cancelled"), (REAP_EXHAUSTED, "failed")):

@@ -155,3 +155,18 @@ def test_serve_beyond_loopback_without_keys_refuses_to_start(data_dir: Path) -> 
         timeout=60,
     )
     assert r.returncode == 2 and "--insecure" in r.stderr and "keys create" in r.stderr
+
+
+def test_a_tenant_past_its_queued_quota_gets_429_and_others_do_not(tmp_path: Path) -> None:
+    """With 3 queued jobs allowed per tenant: Alice's 4th is a 429 with Retry-After; Bob
+    still submits."""
+    data_dir = tmp_path / "data"
+    settings = Settings(data_dir=str(data_dir), max_queued_per_tenant=3)
+    with TestClient(create_app(settings)) as c:
+        keys = _keys(data_dir)
+        answers = [
+            c.post("/v1/jobs", json={"task": ARC}, headers=_as(keys["alice"])) for _ in range(4)
+        ]
+        bob = c.post("/v1/jobs", json={"task": ARC}, headers=_as(keys["bob"]))
+    assert [r.status_code for r in answers] == [202, 202, 202, 429]
+    assert answers[3].headers["retry-after"] == "30" and bob.status_code == 202

@@ -37,7 +37,7 @@ def queue(tmp_path: Path, clock: Clock) -> Queue:
     return Queue(make_engine(tmp_path), lease_s=LEASE_S, clock=clock)
 
 
-def _add(queue: Queue, clock: Clock, max_attempts: int = 3) -> str:
+def _add(queue: Queue, clock: Clock, max_attempts: int = 3, tenant: str = "default") -> str:
     clock.advance(0.001)  # jobs are made one after another
     now = clock()
     job = Job(
@@ -48,6 +48,7 @@ def _add(queue: Queue, clock: Clock, max_attempts: int = 3) -> str:
         created_at=now,
         updated_at=now,
         max_attempts=max_attempts,
+        tenant=tenant,
     )
     with Session(queue.engine) as s:
         s.add(job)
@@ -176,3 +177,13 @@ def test_the_log_line_carries_the_structured_fields() -> None:
     record.action, record.job, record.attempt = "job_end", "j1", 2
     line = FieldsFormatter().format(record)
     assert line.endswith("INFO worker: job j1: ok [action=job_end job=j1 attempt=2]")
+
+
+def test_claims_take_tenants_in_turn(queue: Queue, clock: Clock) -> None:
+    """Tenant a has 200 jobs queued before tenant b's one: a's oldest runs first, then
+    b's, though 199 of a's are older."""
+    a_jobs = [_add(queue, clock, tenant="a") for _ in range(200)]
+    b_job = _add(queue, clock, tenant="b")
+    first, second = queue.claim("w1"), queue.claim("w2")
+    assert first is not None and second is not None
+    assert (first.id, second.id) == (a_jobs[0], b_job)

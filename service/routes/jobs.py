@@ -90,6 +90,15 @@ def create_job(
     digest = hashlib.sha256(canonical.encode()).hexdigest()
     if idempotency_key is None or queue.get_by_key(idempotency_key, who.tenant) is None:
         _check_job(body, settings.max_job_frames, settings.max_time_limit_s)
+        waiting = queue.queued_count(who.tenant)
+        if waiting >= settings.max_queued_per_tenant:
+            raise Problem(
+                429,
+                "Too many queued jobs",
+                f"{waiting} of your jobs are queued, the most at once; retry when some "
+                "have started",
+                headers={"Retry-After": "30"},
+            )
     new = NewJob(
         catalog=body.catalog,
         task_json=json.dumps(body.task.model_dump(mode="json", exclude_none=True)),
