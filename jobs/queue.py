@@ -279,6 +279,20 @@ class Queue:
             row = session.exec(select(ApiKey).where(ApiKey.key_hash == key_hash(key))).first()
         return None if row is None else (row.tenant, row.admin)
 
+    def purge(self, finished_before: float) -> tuple[int, list[str]]:
+        """Delete the jobs that ended before ``finished_before`` (s since the epoch) and
+        their events; how many went, and their packages' paths (to delete after)."""
+        ended = "status IN ('succeeded', 'failed', 'cancelled') AND finished_at < :t"
+        cut = {"t": finished_before}
+        with self.engine.begin() as conn:
+            rows = conn.execute(text(f"SELECT package_path FROM jobs WHERE {ended}"), cut).all()
+            conn.execute(
+                text(f"DELETE FROM job_events WHERE job_id IN (SELECT id FROM jobs WHERE {ended})"),
+                cut,
+            )
+            conn.execute(text(f"DELETE FROM jobs WHERE {ended}"), cut)
+        return len(rows), [str(p) for (p,) in rows if p]
+
     def queued_count(self, tenant: str) -> int:
         """How many of a tenant's jobs wait in the queue."""
         with self.engine.connect() as conn:

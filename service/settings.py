@@ -36,7 +36,9 @@ class Settings(BaseSettings):
     ``min_free_disk_bytes``: below this much free space on the data disk, /readyz
     answers 503. ``events_poll_s``: how often an event stream looks at its job;
     ``max_streams``: event streams open at once; ``max_queued_per_tenant``: a tenant's
-    jobs waiting at once (more answer 429 with Retry-After); ``max_evaluations``: synchronous
+    jobs waiting at once (more answer 429 with Retry-After); ``retention_days``: finished
+    jobs and their packages are deleted this long after they ended (serve purges hourly;
+    ``armsynth purge`` on demand); ``max_evaluations``: synchronous
     evaluations at once (each takes a core; more answer 503 with Retry-After).
     """
 
@@ -53,6 +55,7 @@ class Settings(BaseSettings):
     events_poll_s: float = Field(default=0.5, gt=0, le=60)
     max_streams: int = Field(default=200, ge=1, le=100_000)
     max_queued_per_tenant: int = Field(default=100, ge=1, le=1_000_000)
+    retention_days: float = Field(default=30.0, gt=0, le=36_500)
     max_evaluations: int = Field(default=2, ge=1, le=256)
 
 

@@ -100,3 +100,12 @@ def test_a_bad_setting_is_named_by_its_variable(tmp_path: Path) -> None:
         )
         assert r.returncode == 2 and "ARMSYNTH_LEASE_S" in r.stderr and problem in r.stderr
         assert "Traceback" not in r.stderr
+
+
+def test_purge_reports_what_it_deleted(tmp_path: Path) -> None:
+    """armsynth purge on a fresh data directory: nothing to delete, said so, exit 0."""
+    r = _run("purge", "--older-than-days", "7", "--data-dir", str(tmp_path))
+    assert (r.returncode, r.stdout.strip()) == (
+        0,
+        "purged 0 jobs (and their packages) that ended over 7 days ago",
+    )

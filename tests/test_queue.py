@@ -187,3 +187,17 @@ def test_claims_take_tenants_in_turn(queue: Queue, clock: Clock) -> None:
     first, second = queue.claim("w1"), queue.claim("w2")
     assert first is not None and second is not None
     assert (first.id, second.id) == (a_jobs[0], b_job)
+
+
+def test_a_purge_deletes_jobs_ended_before_the_cut_and_their_events(
+    queue: Queue, clock: Clock
+) -> None:
+    """An old finished job goes with its events; a recent one and a queued one stay."""
+    old, recent, waiting = (_add(queue, clock) for _ in range(3))
+    assert queue.claim("w") is not None and queue.claim("w") is not None
+    assert queue.finish(old, "w", "succeeded", package="/tmp/old.zip")
+    clock.advance(100)
+    assert queue.finish(recent, "w", "failed")
+    assert queue.purge(clock() - 50) == (1, ["/tmp/old.zip"])
+    assert queue.get(old) is None and queue.get(recent) is not None
+    assert queue.get(waiting) is not None and _events(queue, old) == []

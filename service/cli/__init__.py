@@ -15,6 +15,7 @@ from service.cli.db import add_db_command
 from service.cli.design import add_design_command
 from service.cli.evaluate import add_evaluate_command
 from service.cli.keys import add_keys_command
+from service.cli.purge import add_purge_command
 from service.cli.serve import add_serve_command
 from service.cli.submit import add_submit_command
 from service.cli.worker import add_worker_command
@@ -35,6 +36,7 @@ def build_parser() -> argparse.ArgumentParser:
         add_submit_command,
         add_db_command,
         add_keys_command,
+        add_purge_command,
     ):
         add(commands)
     return parser

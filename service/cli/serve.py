@@ -3,13 +3,20 @@
 from __future__ import annotations
 
 import argparse
+import logging
 import os
 import signal
 import threading
+import time
 from types import FrameType
 
+from sqlalchemy.exc import SQLAlchemyError
+
 from service.cli.common import EXIT_OK, BadInput, data_dir_of
+from service.cli.purge import purge
 from worker.main import WorkerOptions, WorkerPool
+
+log = logging.getLogger(__name__)
 
 
 def cmd_serve(args: argparse.Namespace) -> int:
@@ -33,9 +40,16 @@ def cmd_serve(args: argparse.Namespace) -> int:
     pool.start()
     watching = threading.Event()
 
-    def supervise() -> None:  # replace worker processes that die
+    def supervise() -> None:  # replace worker processes that die; purge hourly
+        purged = 0.0
         while not watching.wait(1.0):
             pool.check()
+            if time.monotonic() - purged > 3600:
+                purged = time.monotonic()
+                try:
+                    purge(app.state.queue, settings.retention_days)
+                except (SQLAlchemyError, OSError):
+                    log.warning("purge failed", exc_info=True, extra={"action": "purge_error"})
 
     supervisor = threading.Thread(target=supervise, name="worker-supervisor", daemon=True)
     supervisor.start()
