@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import asyncio
 from collections.abc import Awaitable, Callable, MutableMapping
 from typing import Any
 
@@ -23,10 +24,12 @@ ASGIApp = Callable[[Scope, Receive, Send], Awaitable[None]]
 
 
 class BodyLimit:
-    """Answers 413 (problem+json) when a request body passes ``limit`` bytes."""
+    """Answers 413 (problem+json) when a request body passes ``limit`` bytes, and 408
+    when its next part does not come within ``timeout_s`` (a client that declares a
+    body and stops sending is not waited on forever)."""
 
-    def __init__(self, app: ASGIApp, limit: int) -> None:
-        self.app, self.limit = app, limit
+    def __init__(self, app: ASGIApp, limit: int, timeout_s: float = 30.0) -> None:
+        self.app, self.limit, self.timeout_s = app, limit, timeout_s
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         if scope["type"] != "http":
@@ -38,10 +41,15 @@ class BodyLimit:
             return
         seen = 0
         too_big = False
+        too_slow = False
 
         async def counted() -> Message:
-            nonlocal seen, too_big
-            message = await receive()
+            nonlocal seen, too_big, too_slow
+            try:
+                message = await asyncio.wait_for(receive(), self.timeout_s)
+            except TimeoutError:
+                too_slow = True
+                return {"type": "http.disconnect"}
             if message["type"] == "http.request":
                 seen += len(message.get("body", b""))
                 if seen > self.limit:
@@ -53,7 +61,7 @@ class BodyLimit:
 
         async def guarded(message: Message) -> None:
             nonlocal started
-            if too_big and not started:
+            if (too_big or too_slow) and not started:
                 return
             started = started or message["type"] == "http.response.start"
             await send(message)
@@ -61,23 +69,34 @@ class BodyLimit:
         await self.app(scope, counted, guarded)
         if too_big and not started:
             await self._refuse(scope, send)
+        elif too_slow and not started:
+            await self._refuse(
+                scope, send, 408, "Request timeout", f"no body for {self.timeout_s:g} s"
+            )
 
-    async def _refuse(self, scope: Scope, send: Send) -> None:
+    async def _refuse(
+        self,
+        scope: Scope,
+        send: Send,
+        status: int = 413,
+        title: str = "Request too large",
+        detail: str = "",
+    ) -> None:
         import json
 
         body = json.dumps(
             {
                 "type": "about:blank",
-                "title": "Request too large",
-                "status": 413,
-                "detail": f"the request body is over {self.limit} bytes",
+                "title": title,
+                "status": status,
+                "detail": detail or f"the request body is over {self.limit} bytes",
                 "instance": scope.get("path", ""),
             }
         ).encode()
         await send(
             {
                 "type": "http.response.start",
-                "status": 413,
+                "status": status,
                 "headers": [
                     (b"content-type", b"application/problem+json"),
                     (b"content-length", str(len(body)).encode()),
@@ -104,5 +123,5 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(jobs.router)
     app.include_router(catalogs.router)
     app.include_router(misc.router)
-    app.add_middleware(BodyLimit, limit=settings.max_body_bytes)
+    app.add_middleware(BodyLimit, limit=settings.max_body_bytes, timeout_s=settings.body_timeout_s)
     return app

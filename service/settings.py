@@ -38,7 +38,8 @@ class Settings(BaseSettings):
     ``max_streams``: event streams open at once; ``max_queued_per_tenant``: a tenant's
     jobs waiting at once (more answer 429 with Retry-After); ``retention_days``: finished
     jobs and their packages are deleted this long after they ended (serve purges hourly;
-    ``armsynth purge`` on demand); ``max_evaluations``: synchronous
+    ``armsynth purge`` on demand); ``body_timeout_s``: the longest wait for the next
+    part of a request body (then 408); ``max_evaluations``: synchronous
     evaluations at once (each takes a core; more answer 503 with Retry-After).
     """
 
@@ -56,6 +57,7 @@ class Settings(BaseSettings):
     max_streams: int = Field(default=200, ge=1, le=100_000)
     max_queued_per_tenant: int = Field(default=100, ge=1, le=1_000_000)
     retention_days: float = Field(default=30.0, gt=0, le=36_500)
+    body_timeout_s: float = Field(default=30.0, gt=0, le=3600)
     max_evaluations: int = Field(default=2, ge=1, le=256)
 
 

@@ -27,6 +27,7 @@ WINDOW = json.loads((ROOT / "examples" / "window-seal.json").read_text())
 def server(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[Service]:
     monkeypatch.setenv("ARMSYNTH_MAX_STREAMS", "100")
     monkeypatch.setenv("ARMSYNTH_MAX_EVALUATIONS", "2")
+    monkeypatch.setenv("ARMSYNTH_BODY_TIMEOUT_S", "1")
     s = Service(tmp_path / "data")
     try:
         yield s
@@ -97,3 +98,16 @@ def test_event_streams_past_the_bound_are_refused_and_memory_stays_flat(
     sock, status = _open_stream(server.url, job["id"])
     sock.close()
     assert status == 200
+
+
+def test_a_body_that_stops_coming_is_a_408_not_a_wait_forever(server: Service) -> None:
+    """A POST that declares 100 bytes and sends none: 408 within a few seconds."""
+    host, port = server.url.removeprefix("http://").split(":")
+    with socket.create_connection((host, int(port)), timeout=10) as sock:
+        sock.sendall(
+            f"POST /v1/jobs HTTP/1.1\r\nHost: {host}\r\nContent-Type: application/json\r\n"
+            "Content-Length: 100\r\n\r\n".encode()
+        )
+        started = time.perf_counter()
+        head = sock.recv(1024)
+    assert head.split()[1] == b"408" and time.perf_counter() - started < 5
