@@ -39,8 +39,11 @@ class Settings(BaseSettings):
     jobs waiting at once (more answer 429 with Retry-After); ``retention_days``: finished
     jobs and their packages are deleted this long after they ended (serve purges hourly;
     ``armsynth purge`` on demand); ``body_timeout_s``: the longest wait for the next
-    part of a request body (then 408); ``max_evaluations``: synchronous
-    evaluations at once (each takes a core; more answer 503 with Retry-After).
+    part of a request body (then 408); ``allowed_hosts``: the Host headers served
+    (others get 400; add the names a server beyond loopback answers to);
+    ``cors_origins``: cross-origin callers allowed (none by default);
+    ``max_evaluations``: synchronous evaluations at once (each takes a core; more
+    answer 503 with Retry-After).
     """
 
     model_config = SettingsConfigDict(env_prefix=PREFIX, frozen=True, extra="forbid")
@@ -58,6 +61,14 @@ class Settings(BaseSettings):
     max_queued_per_tenant: int = Field(default=100, ge=1, le=1_000_000)
     retention_days: float = Field(default=30.0, gt=0, le=36_500)
     body_timeout_s: float = Field(default=30.0, gt=0, le=3600)
+    allowed_hosts: str = Field(
+        default="localhost,127.0.0.1,::1",
+        min_length=1,
+        description="Host headers served, comma-separated ('*': any)",
+    )
+    cors_origins: str = Field(
+        default="", description="origins allowed cross-origin, comma-separated (none: off)"
+    )
     max_evaluations: int = Field(default=2, ge=1, le=256)
 
 

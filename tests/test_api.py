@@ -30,7 +30,7 @@ def data_dir(tmp_path: Path) -> Path:
 @pytest.fixture
 def client(data_dir: Path) -> Iterator[TestClient]:
     settings = Settings(data_dir=str(data_dir), max_body_bytes=200_000, max_time_limit_s=120)
-    with TestClient(create_app(settings)) as c:
+    with TestClient(create_app(settings), base_url="http://localhost") as c:
         yield c
 
 
@@ -329,7 +329,7 @@ def test_readiness_fails_when_packages_cannot_be_stored(client: TestClient, data
 def test_readiness_fails_below_the_free_disk_floor(tmp_path: Path) -> None:
     """With a floor above the disk's free space, /readyz is a 503 with Retry-After."""
     settings = Settings(data_dir=str(tmp_path / "data"), min_free_disk_bytes=2**62)
-    with TestClient(create_app(settings)) as c:
+    with TestClient(create_app(settings), base_url="http://localhost") as c:
         r = c.get("/readyz")
     assert (r.status_code, r.headers["retry-after"]) == (503, "5")
 
@@ -364,3 +364,19 @@ def test_a_submission_that_meets_a_locked_database_is_a_503(
         other.close()
     assert (r.status_code, r.headers["retry-after"]) == (503, "5")
     assert _submit(client).status_code == 202
+
+
+def test_an_unknown_host_header_is_refused(client: TestClient) -> None:
+    """Host: evil.example is a 400; localhost is served."""
+    assert client.get("/healthz", headers={"Host": "evil.example"}).status_code == 400
+    assert client.get("/healthz").status_code == 200
+
+
+def test_cors_is_off_unless_origins_are_listed(tmp_path: Path) -> None:
+    """No ACAO header by default; with ARMSYNTH_CORS_ORIGINS set, that origin only."""
+    headers = {"Origin": "https://dash.example", "Access-Control-Request-Method": "GET"}
+    for origins, expected in (("", None), ("https://dash.example", "https://dash.example")):
+        settings = Settings(data_dir=str(tmp_path / origins[:5]), cors_origins=origins)
+        with TestClient(create_app(settings), base_url="http://localhost") as c:
+            r = c.options("/v1/jobs", headers=headers)
+        assert r.headers.get("access-control-allow-origin") == expected

@@ -31,7 +31,7 @@ def data_dir(tmp_path: Path) -> Path:
 
 @pytest.fixture
 def client(data_dir: Path) -> Iterator[TestClient]:
-    with TestClient(create_app(Settings(data_dir=str(data_dir)))) as c:
+    with TestClient(create_app(Settings(data_dir=str(data_dir))), base_url="http://localhost") as c:
         yield c
 
 
@@ -162,7 +162,7 @@ def test_a_tenant_past_its_queued_quota_gets_429_and_others_do_not(tmp_path: Pat
     still submits."""
     data_dir = tmp_path / "data"
     settings = Settings(data_dir=str(data_dir), max_queued_per_tenant=3)
-    with TestClient(create_app(settings)) as c:
+    with TestClient(create_app(settings), base_url="http://localhost") as c:
         keys = _keys(data_dir)
         answers = [
             c.post("/v1/jobs", json={"task": ARC}, headers=_as(keys["alice"])) for _ in range(4)
