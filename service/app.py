@@ -13,6 +13,8 @@ from starlette.middleware.trustedhost import TrustedHostMiddleware
 from jobs.db import make_engine
 from jobs.queue import Queue
 from service import problems
+from service.auth import RateLimit
+from service.problems import problem_responses
 from service.routes import catalogs, jobs, misc
 from service.routes.jobs import StreamCount
 from service.routes.misc import EvaluationPool
@@ -120,11 +122,13 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.engine = make_engine(settings.data_dir)
     app.state.queue = Queue(app.state.engine, settings.lease_s)
     app.state.streams = StreamCount()
+    app.state.rate_limit = RateLimit(settings.rate_per_s, settings.rate_burst)
     app.state.evaluations = EvaluationPool(settings.max_evaluations)
     problems.install(app)
-    app.include_router(jobs.router)
-    app.include_router(catalogs.router)
-    app.include_router(misc.router)
+    everywhere = problem_responses(400, 405, 408, 413, 422, 503)
+    app.include_router(jobs.router, responses=everywhere | problem_responses(401, 404, 429))
+    app.include_router(catalogs.router, responses=everywhere | problem_responses(404))
+    app.include_router(misc.router, responses=everywhere | problem_responses(401, 429))
     app.add_middleware(BodyLimit, limit=settings.max_body_bytes, timeout_s=settings.body_timeout_s)
     origins = [o.strip() for o in settings.cors_origins.split(",") if o.strip()]
     if origins:

@@ -8,10 +8,13 @@ request to the jobs and evaluations needs one: without it 401, with another tena
 
 from __future__ import annotations
 
+import threading
+import time
 from dataclasses import dataclass
 from typing import Annotated
 
-from fastapi import Depends, Header
+from fastapi import Depends, Request
+from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 
 from jobs.db import OPEN_TENANT
 from service.deps import QueueDep
@@ -31,8 +34,51 @@ class Principal:
         return None if self.admin else self.tenant
 
 
-def principal(queue: QueueDep, authorization: Annotated[str | None, Header()] = None) -> Principal:
-    """The request's principal, or a 401 problem."""
+class RateLimit:
+    """A token bucket per tenant: ``rate_per_s`` requests a second, bursts of ``burst``
+    (per API process; a request past it answers 429 with Retry-After)."""
+
+    def __init__(self, rate_per_s: float, burst: float) -> None:
+        self.rate, self.burst = rate_per_s, burst
+        self.buckets: dict[str, tuple[float, float]] = {}  # tenant: (tokens, at)
+        self.lock = threading.Lock()
+
+    def take(self, tenant: str) -> float:
+        """0 when the request may go, else the seconds until it may."""
+        now = time.monotonic()
+        with self.lock:
+            tokens, at = self.buckets.get(tenant, (self.burst, now))
+            tokens = min(self.burst, tokens + (now - at) * self.rate)
+            if tokens >= 1:
+                self.buckets[tenant] = (tokens - 1, now)
+                return 0.0
+            self.buckets[tenant] = (tokens, now)
+            return (1 - tokens) / self.rate
+
+
+BEARER = HTTPBearer(auto_error=False, description="an API key: armsynth keys create")
+
+
+def principal(
+    request: Request,
+    queue: QueueDep,
+    credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(BEARER)] = None,
+) -> Principal:
+    """The request's principal, within its tenant's request rate; else a 401 or a 429."""
+    authorization = request.headers.get("authorization")
+    who = _identify(queue, authorization)
+    wait = request.app.state.rate_limit.take(who.tenant)
+    if wait > 0:
+        raise Problem(
+            429,
+            "Too many requests",
+            f"tenant {who.tenant!r} is over its request rate",
+            headers={"Retry-After": str(max(1, round(wait + 0.5)))},
+        )
+    return who
+
+
+def _identify(queue: QueueDep, authorization: str | None) -> Principal:
     challenge = {"WWW-Authenticate": 'Bearer realm="armsynth"'}
     if authorization is None:
         if not queue.has_keys():

@@ -21,6 +21,50 @@ log = logging.getLogger(__name__)
 MEDIA_TYPE = "application/problem+json"
 
 
+PROBLEM_SCHEMA: dict[str, Any] = {
+    "type": "object",
+    "required": ["type", "title", "status", "detail", "instance"],
+    "properties": {
+        "type": {"type": "string"},
+        "title": {"type": "string"},
+        "status": {"type": "integer"},
+        "detail": {"type": "string"},
+        "instance": {"type": "string"},
+        "errors": {
+            "type": "array",
+            "items": {
+                "type": "object",
+                "required": ["field", "problem"],
+                "properties": {"field": {"type": "string"}, "problem": {"type": "string"}},
+            },
+        },
+    },
+}
+WHY = {
+    400: "the Host header is not one this server answers to",
+    401: "no API key, or not a valid one",
+    404: "no such resource (or another tenant's)",
+    405: "the method is not served at this path (Allow lists those that are)",
+    408: "the request body stopped coming",
+    409: "the job is not in a state that allows it",
+    413: "the request body is too large",
+    422: "invalid input: each field at fault is named",
+    429: "over a quota or the request rate (Retry-After)",
+    503: "busy or not ready: the database, the disk or a pool (Retry-After)",
+}
+
+
+def problem_responses(*codes: int) -> dict[int | str, dict[str, Any]]:
+    """OpenAPI responses for these status codes, each an RFC 9457 problem."""
+    return {
+        code: {
+            "description": WHY[code],
+            "content": {MEDIA_TYPE: {"schema": PROBLEM_SCHEMA}},
+        }
+        for code in codes
+    }
+
+
 class Problem(Exception):
     """An error answer: HTTP status, a title, a detail, optional field problems."""
 

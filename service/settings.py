@@ -35,7 +35,9 @@ class Settings(BaseSettings):
     without heartbeat (s); ``max_attempts``: claims of a job before it fails.
     ``min_free_disk_bytes``: below this much free space on the data disk, /readyz
     answers 503. ``events_poll_s``: how often an event stream looks at its job;
-    ``max_streams``: event streams open at once; ``max_queued_per_tenant``: a tenant's
+    ``max_streams``: event streams open at once (``max_streams_per_tenant`` of one
+    tenant's); ``rate_per_s`` and ``rate_burst``: a tenant's requests to the job and
+    evaluation routes (more answer 429); ``max_queued_per_tenant``: a tenant's
     jobs waiting at once (more answer 429 with Retry-After); ``retention_days``: finished
     jobs and their packages are deleted this long after they ended (serve purges hourly;
     ``armsynth purge`` on demand); ``body_timeout_s``: the longest wait for the next
@@ -59,6 +61,9 @@ class Settings(BaseSettings):
     events_poll_s: float = Field(default=0.5, gt=0, le=60)
     max_streams: int = Field(default=200, ge=1, le=100_000)
     max_queued_per_tenant: int = Field(default=100, ge=1, le=1_000_000)
+    max_streams_per_tenant: int = Field(default=50, ge=1, le=100_000)
+    rate_per_s: float = Field(default=20.0, gt=0, le=100_000)
+    rate_burst: float = Field(default=60.0, ge=1, le=1_000_000)
     retention_days: float = Field(default=30.0, gt=0, le=36_500)
     body_timeout_s: float = Field(default=30.0, gt=0, le=3600)
     allowed_hosts: str = Field(

@@ -170,3 +170,17 @@ def test_a_tenant_past_its_queued_quota_gets_429_and_others_do_not(tmp_path: Pat
         bob = c.post("/v1/jobs", json={"task": ARC}, headers=_as(keys["bob"]))
     assert [r.status_code for r in answers] == [202, 202, 202, 429]
     assert answers[3].headers["retry-after"] == "30" and bob.status_code == 202
+
+
+def test_a_tenant_over_its_request_rate_gets_429_and_another_does_not(tmp_path: Path) -> None:
+    """A burst of 2 at 1 request/s: Alice's third request at once is a 429 with
+    Retry-After; Bob's first passes."""
+    data_dir = tmp_path / "data"
+    settings = Settings(data_dir=str(data_dir), rate_per_s=1.0, rate_burst=2.0)
+    with TestClient(create_app(settings), base_url="http://localhost") as c:
+        keys = _keys(data_dir)
+        alice = [c.get("/v1/jobs", headers=_as(keys["alice"])).status_code for _ in range(3)]
+        bob = c.get("/v1/jobs", headers=_as(keys["bob"]))
+        third = c.get("/v1/jobs", headers=_as(keys["alice"]))
+    assert alice == [200, 200, 429] and bob.status_code == 200
+    assert int(third.headers["retry-after"]) >= 1

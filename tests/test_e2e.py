@@ -57,7 +57,14 @@ class Service:
         self.data_dir = data_dir
         self.port = _free_port()
         self.url = f"http://127.0.0.1:{self.port}"
-        self.env = {**os.environ, "ARMSYNTH_LEASE_S": LEASE_S, "PYTHONUNBUFFERED": "1"}
+        self.env = {
+            **os.environ,
+            "ARMSYNTH_LEASE_S": LEASE_S,
+            "PYTHONUNBUFFERED": "1",
+            # the tests send bursts on purpose; the request rate is tested on its own
+            "ARMSYNTH_RATE_PER_S": "100000",
+            "ARMSYNTH_RATE_BURST": "100000",
+        }
         self.server = subprocess.Popen(
             [
                 sys.executable,
@@ -229,8 +236,15 @@ def test_many_short_jobs_on_several_workers_each_run_once(service: Service) -> N
     assert sorted(ends) == sorted(ids)
 
 
-def test_a_fuzz_run_of_the_openapi_schema_finds_no_server_error(service: Service) -> None:
-    """schemathesis, bounded in examples, gets no 5xx from any operation."""
+def test_a_fuzz_run_finds_no_server_error_and_every_answer_as_documented(
+    service: Service,
+) -> None:
+    """schemathesis, bounded in examples, with a tenant's key: no 5xx from any operation,
+    and every status code, content type and body as the OpenAPI documents them."""
+    from jobs.db import make_engine
+    from jobs.queue import Queue
+
+    key = Queue(make_engine(service.data_dir)).create_key("fuzz")
     result = subprocess.run(
         [
             sys.executable,
@@ -239,7 +253,14 @@ def test_a_fuzz_run_of_the_openapi_schema_finds_no_server_error(service: Service
             "run",
             f"{service.url}/openapi.json",
             "--checks",
-            "not_a_server_error",
+            ",".join(
+                [
+                    "not_a_server_error",
+                    "status_code_conformance",
+                    "content_type_conformance",
+                    "response_schema_conformance",
+                ]
+            ),
             "--max-examples",
             "25",
             "--exclude-path-regex",
@@ -247,6 +268,8 @@ def test_a_fuzz_run_of_the_openapi_schema_finds_no_server_error(service: Service
             "--request-timeout",
             "20",
             "--generation-deterministic",
+            "-H",
+            f"Authorization: Bearer {key}",
         ],
         capture_output=True,
         text=True,

@@ -235,14 +235,16 @@ async def job_events(
     changed; at most ``max_streams`` are open at once (then 503 with Retry-After)."""
     _load(queue, job_id, who)
     streams: StreamCount = request.app.state.streams
-    if streams.open >= settings.max_streams:
+    mine = streams.of.get(who.tenant, 0)
+    if streams.open >= settings.max_streams or mine >= settings.max_streams_per_tenant:
         raise Problem(
             503,
             "Too many event streams",
-            f"{streams.open} event streams are open, the most this server keeps",
+            f"{streams.open} event streams are open ({mine} of yours), the most this server keeps",
             headers={"Retry-After": "5"},
         )
     streams.open += 1
+    streams.of[who.tenant] = mine + 1
 
     async def stream() -> AsyncIterator[str]:
         seen = -1
@@ -272,6 +274,7 @@ async def job_events(
                     quiet = 0.0
         finally:
             streams.open -= 1
+            streams.of[who.tenant] -= 1
 
     return StreamingResponse(
         stream(), media_type="text/event-stream", headers={"Cache-Control": "no-cache"}
@@ -279,7 +282,9 @@ async def job_events(
 
 
 class StreamCount:
-    """How many event streams are open (the app's, touched only on its event loop)."""
+    """How many event streams are open, in all and per tenant (the app's, touched only on
+    its event loop)."""
 
     def __init__(self) -> None:
         self.open = 0
+        self.of: dict[str, int] = {}

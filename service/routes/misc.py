@@ -109,7 +109,12 @@ class EvaluationPool:
             self.pool.shutdown(cancel_futures=True)
 
 
-@router.get("/v1/schemas/task", tags=["schemas"])
+@router.get(
+    "/v1/schemas/task",
+    tags=["schemas"],
+    response_class=JSONResponse,
+    responses={200: {"content": {"application/schema+json": {"schema": {"type": "object"}}}}},
+)
 def task_schema() -> JSONResponse:
     """The JSON Schema of tasks."""
     return JSONResponse(task_json_schema(), media_type="application/schema+json")
