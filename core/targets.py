@@ -9,7 +9,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from core.task import Task, TrajectoryIn
-from core.transforms import quat_to_matrix
+from core.transforms import matrix_to_quat, quat_to_matrix
 
 ARC_LENGTH_M_PER_RAD = 0.1  # weighs rotation against translation when spacing samples
 
@@ -38,6 +38,18 @@ def _slerp(q0: NDArray[np.float64], q1: NDArray[np.float64], u: float) -> NDArra
         return q / np.linalg.norm(q)
     theta = math.acos(dot)
     return (math.sin((1 - u) * theta) * q0 + math.sin(u * theta) * q1) / math.sin(theta)
+
+
+def between(a: NDArray[np.float64], b: NDArray[np.float64], fraction: float) -> NDArray[np.float64]:
+    """The frame ``fraction`` of the way from frame ``a`` to ``b`` (4x4), interpolated as
+    resampling does: linear in position, slerp in rotation."""
+    qa = np.array(matrix_to_quat(a[:3, :3]))
+    qb = np.array(matrix_to_quat(b[:3, :3]))
+    x, y, z, w = _slerp(qa, qb, fraction)
+    out = np.eye(4)
+    out[:3, :3] = quat_to_matrix((float(x), float(y), float(z), float(w)))
+    out[:3, 3] = a[:3, 3] + fraction * (b[:3, 3] - a[:3, 3])
+    return out
 
 
 def resolve(trajectory: TrajectoryIn) -> Targets:

@@ -18,7 +18,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-import pinocchio as pin
 from numpy.typing import NDArray
 
 from core.design import Design
@@ -35,7 +34,7 @@ from core.ik import IkOptions, IkResult, IkSolver
 from core.kinematics import ArmModel, build_arm, colliding_pairs, least_distances
 from core.parts import Part
 from core.prepared import PreparedTask
-from core.targets import Targets
+from core.targets import Targets, between
 
 
 @dataclass(frozen=True, slots=True)
@@ -202,11 +201,10 @@ class _Run:
         """Frame ``index`` solved through poses interpolated from the target of frame
         ``before`` (solved at ``q``), each from the last solution."""
         steps = self.options.recovery_substeps
-        start = pin.SE3(targets.tool_in_world[before])
-        motion = pin.log6(start.actInv(pin.SE3(targets.tool_in_world[index])))
+        start, end = targets.tool_in_world[before], targets.tool_in_world[index]
         result = None
         for k in range(1, steps + 1):
-            target = (start * pin.exp6(motion * (k / steps))).homogeneous
+            target = between(start, end, k / steps)
             result = self.solver.solve(target, q, self.options.ik.max_iterations)
             self.iterations += result.iterations
             q = result.q_rad

@@ -14,14 +14,13 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-import pinocchio as pin
 from numpy.typing import NDArray
 from scipy.stats import qmc
 
 from core.batch_ik import Array, BatchIk
 from core.errors import FieldProblem, InvalidOptions
 from core.ik import IkOptions
-from core.targets import Targets
+from core.targets import Targets, between
 
 
 @dataclass(frozen=True, slots=True)
@@ -199,12 +198,6 @@ def _sampled(targets: Targets, stride: int) -> list[int]:
     return frames
 
 
-def _between(a: Array, b: Array, fraction: float) -> Array:
-    """The pose ``fraction`` of the way from ``a`` to ``b`` (4x4, along the SE(3) geodesic)."""
-    start = pin.SE3(a)
-    return np.asarray((start * pin.exp6(pin.log6(start.actInv(pin.SE3(b))) * fraction)).homogeneous)
-
-
 def _distinct_branches(
     rows: NDArray[np.intp], q: Array, ok: NDArray[np.bool_], count: int, rescue: RescueSettings
 ) -> tuple[NDArray[np.intp], Array]:
@@ -342,7 +335,7 @@ def _track(
     for frame in range(before + 1, index + 1):
         at_frame = q.copy()
         for k in range(1, rescue.substeps + 1):
-            pose = _between(
+            pose = between(
                 targets.tool_in_world[frame - 1], targets.tool_in_world[frame], k / rescue.substeps
             )
             sol = solver.solve(rows, np.broadcast_to(pose, (len(rows), 4, 4)), q, iterations)
