@@ -30,7 +30,7 @@ class WorkerOptions:
 
     lease_s: float = DEFAULT_LEASE_S
     heartbeat_s: float = 1.0
-    poll_s: float = 0.5
+    poll_s: float = 0.1
     burst: bool = False
 
 
@@ -41,13 +41,22 @@ def work(data_dir: str, name: str, stop: threading.Event, options: WorkerOptions
     queue = Queue(make_engine(data_dir), options.lease_s)
     done = 0
     log.info("worker %s started", name, extra={"action": "worker_start", "worker": name})
+    backoff = options.poll_s
     while not stop.is_set():
         try:
             claimed = queue.claim(name)
         except SQLAlchemyError:
-            log.warning("claim failed", exc_info=True, extra={"action": "claim_error"})
-            stop.wait(options.poll_s)
+            # the database is locked or away: wait longer each time (to 30 s), never die
+            log.warning(
+                "claim failed; retrying in %.1f s",
+                backoff,
+                exc_info=True,
+                extra={"action": "claim_error"},
+            )
+            stop.wait(backoff)
+            backoff = min(backoff * 2, 30.0)
             continue
+        backoff = options.poll_s
         if claimed is None:
             if options.burst:
                 break
