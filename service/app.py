@@ -47,13 +47,18 @@ class BodyLimit:
         too_big = False
         too_slow = False
 
+        body_done = False
+
         async def counted() -> Message:
-            nonlocal seen, too_big, too_slow
+            nonlocal seen, too_big, too_slow, body_done
+            if body_done:  # (later reads wait for a disconnect: no time limit on them)
+                return await receive()
             try:
                 message = await asyncio.wait_for(receive(), self.timeout_s)
             except TimeoutError:
                 too_slow = True
                 return {"type": "http.disconnect"}
+            body_done = message["type"] != "http.request" or not message.get("more_body")
             if message["type"] == "http.request":
                 seen += len(message.get("body", b""))
                 if seen > self.limit:

@@ -26,6 +26,7 @@ WINDOW = json.loads((ROOT / "examples" / "window-seal.json").read_text())
 @pytest.fixture
 def server(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[Service]:
     monkeypatch.setenv("ARMSYNTH_MAX_STREAMS", "100")
+    monkeypatch.setenv("ARMSYNTH_MAX_STREAMS_PER_TENANT", "100")
     monkeypatch.setenv("ARMSYNTH_MAX_EVALUATIONS", "2")
     monkeypatch.setenv("ARMSYNTH_BODY_TIMEOUT_S", "1")
     s = Service(tmp_path / "data")
@@ -78,8 +79,9 @@ def _open_stream(url: str, job_id: str) -> tuple[socket.socket, int]:
 def test_event_streams_past_the_bound_are_refused_and_memory_stays_flat(
     server: Service,
 ) -> None:
-    """300 streams on one queued job: the first 100 open, the rest get 503; the server's
-    memory grows by less than 40 MB with 100 open streams polling for 3 s."""
+    """300 streams on one queued job: the first 100 open, the rest get 503; the 100 stay
+    open past the body timeout; the server's memory grows by less than 40 MB with 100
+    open streams polling for 3 s."""
     status, job = _call(f"{server.url}/v1/jobs", "POST", {"task": WINDOW})
     assert status == 202
     before = _rss_kb(server.server.pid)
@@ -88,9 +90,12 @@ def test_event_streams_past_the_bound_are_refused_and_memory_stays_flat(
         opened = [_open_stream(server.url, job["id"]) for _ in range(300)]
         statuses = [s for _, s in opened]
         assert (statuses.count(200), statuses.count(503)) == (100, 200)
-        time.sleep(3)
+        time.sleep(3)  # past the 1 s body timeout: open streams are not cut by it
         grown_mb = (_rss_kb(server.server.pid) - before) / 1024
         assert grown_mb < 40, grown_mb
+        extra, status = _open_stream(server.url, job["id"])
+        extra.close()
+        assert status == 503  # the hundred are still open
     finally:
         for sock, _ in opened:
             sock.close()
