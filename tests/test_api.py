@@ -380,3 +380,20 @@ def test_cors_is_off_unless_origins_are_listed(tmp_path: Path) -> None:
         with TestClient(create_app(settings), base_url="http://localhost") as c:
             r = c.options("/v1/jobs", headers=headers)
         assert r.headers.get("access-control-allow-origin") == expected
+
+
+def test_a_full_disk_is_a_503_with_retry_after(
+    client: TestClient, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A write that meets ENOSPC answers 503 with Retry-After (was a 500)."""
+    import errno
+
+    from jobs.queue import Queue
+
+    def full(*_: Any, **__: Any) -> Any:
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(Queue, "enqueue", full)
+    r = client.post("/v1/jobs", json={"task": ARC})
+    assert (r.status_code, r.headers["retry-after"]) == (503, "60")
+    assert r.headers["content-type"] == "application/problem+json"

@@ -116,3 +116,64 @@ def test_a_body_that_stops_coming_is_a_408_not_a_wait_forever(server: Service) -
         started = time.perf_counter()
         head = sock.recv(1024)
     assert head.split()[1] == b"408" and time.perf_counter() - started < 5
+
+
+def test_a_tenant_s_streams_are_bounded_apart_from_another_s(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Five streams a tenant: Alice's sixth is a 503, Bob's first opens."""
+    from jobs.db import make_engine
+    from jobs.queue import Queue
+
+    monkeypatch.setenv("ARMSYNTH_MAX_STREAMS_PER_TENANT", "5")
+    s = Service(tmp_path / "data")
+    try:
+        queue = Queue(make_engine(tmp_path / "data"))
+        keys = {who: queue.create_key(who) for who in ("alice", "bob")}
+        host, port = s.url.removeprefix("http://").split(":")
+
+        def stream(who: str, job_id: str) -> tuple[socket.socket, int]:
+            sock = socket.create_connection((host, int(port)), timeout=10)
+            sock.sendall(
+                f"GET /v1/jobs/{job_id}/events HTTP/1.1\r\nHost: {host}\r\n"
+                f"Authorization: Bearer {keys[who]}\r\n\r\n".encode()
+            )
+            return sock, int(sock.recv(1024).split()[1])
+
+        jobs = {}
+        for who in keys:
+            req = urllib.request.Request(
+                f"{s.url}/v1/jobs",
+                data=json.dumps({"task": WINDOW}).encode(),
+                headers={
+                    "Content-Type": "application/json",
+                    "Authorization": f"Bearer {keys[who]}",
+                },
+            )
+            with urllib.request.urlopen(req, timeout=30) as r:
+                jobs[who] = json.loads(r.read())["id"]
+        opened = [stream("alice", jobs["alice"]) for _ in range(6)]
+        bob = stream("bob", jobs["bob"])
+        assert [status for _, status in opened] == [200] * 5 + [503] and bob[1] == 200
+        for sock, _ in [*opened, bob]:
+            sock.close()
+    finally:
+        s.stop()
+
+
+def test_open_streams_end_when_the_server_stops(server: Service) -> None:
+    """SIGTERM with an event stream open: the stream is closed and serve exits within
+    the 5 s grace (it used to wait on the stream forever)."""
+    import signal
+
+    status, job = _call(f"{server.url}/v1/jobs", "POST", {"task": WINDOW})
+    sock, code = _open_stream(server.url, job["id"])
+    assert (status, code) == (202, 200)
+    started = time.perf_counter()
+    server.server.send_signal(signal.SIGTERM)
+    assert server.server.wait(timeout=20) == 0
+    assert time.perf_counter() - started < 12
+    sock.settimeout(5)
+    while sock.recv(65536):  # drains to EOF: the server closed the stream
+        pass
+    sock.close()
