@@ -130,3 +130,8 @@ def pose_matrix(pose: Pose) -> Matrix:
         if len(_MATRICES) < 100_000:
             _MATRICES[pose] = cached
     return cached
+
+
+def wrap_rad(angles: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Angles (rad) wrapped into [-π, π)."""
+    return np.asarray((angles + math.pi) % (2 * math.pi) - math.pi)

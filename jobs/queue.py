@@ -196,7 +196,7 @@ class Queue:
         that job back when the request's hash matches, and raises `IdempotencyConflict`
         when it does not, also when two submissions race on one key."""
         if new.idempotency_key is not None:
-            existing = self._by_key(new.idempotency_key, new.tenant)
+            existing = self.get_by_key(new.idempotency_key, new.tenant)
             if existing is not None:
                 return self._replay(existing, new), True
         now = self.clock()
@@ -221,7 +221,7 @@ class Queue:
                 session.rollback()
                 if new.idempotency_key is None:
                     raise
-                existing = self._by_key(new.idempotency_key, None)  # the race's winner
+                existing = self.get_by_key(new.idempotency_key, None)  # the race's winner
                 assert existing is not None
                 return self._replay(existing, new), True
             session.refresh(job)
@@ -229,9 +229,6 @@ class Queue:
 
     def get_by_key(self, key: str, tenant: str | None) -> Job | None:
         """The job that holds an Idempotency-Key (in ``tenant``; None: any), or None."""
-        return self._by_key(key, tenant)
-
-    def _by_key(self, key: str, tenant: str | None) -> Job | None:
         with Session(self.engine) as session:
             job = session.exec(select(Job).where(Job.idempotency_key == key)).first()
         return job if job is not None and tenant in (None, job.tenant) else None

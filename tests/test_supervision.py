@@ -10,7 +10,7 @@ import subprocess
 import sys
 import threading
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -63,15 +63,6 @@ def _worker_cli(data_dir: Path, *extra: str, **popen: object) -> subprocess.Pope
         stderr=subprocess.DEVNULL,
         **popen,  # type: ignore[arg-type]
     )
-
-
-@pytest.fixture
-def service(tmp_path: Path) -> Iterator[Service]:
-    s = Service(tmp_path / "data")
-    try:
-        yield s
-    finally:
-        s.stop()
 
 
 def test_a_worker_process_killed_is_replaced(tmp_path: Path) -> None:

@@ -35,6 +35,7 @@ from core.kinematics import ArmModel, build_arm, colliding_pairs, least_distance
 from core.parts import Part
 from core.prepared import PreparedTask
 from core.targets import Targets, between
+from core.transforms import wrap_rad
 
 
 @dataclass(frozen=True, slots=True)
@@ -68,10 +69,6 @@ class EvaluatorOptions:
     distinct_solution_rad: float = 0.2
     recovery_substeps: int = 4
     dynamics: DynamicsOptions | None = field(default_factory=DynamicsOptions)
-
-
-def _wrap(q: NDArray[np.float64]) -> NDArray[np.float64]:
-    return np.asarray((q + math.pi) % (2 * math.pi) - math.pi)
 
 
 class _Run:
@@ -238,9 +235,9 @@ class _Run:
             self.iterations += result.iterations
             p, o = result.position_error_m, result.orientation_error_rad
             if p <= self.tol_p and o <= self.tol_o:
-                wrapped = _wrap(result.q_rad)
+                wrapped = wrap_rad(result.q_rad)
                 if any(
-                    float(np.abs(_wrap(wrapped - s)).max()) < opt.distinct_solution_rad
+                    float(np.abs(wrap_rad(wrapped - s)).max()) < opt.distinct_solution_rad
                     for s in solutions
                 ):
                     continue

@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from core.batch_ik import chain_arrays
+from core.batch_ik import Array, chain_arrays
 from core.catalog import Catalog, Connection
 from core.design import Design
 from core.dynamics import check_motion
@@ -41,7 +41,6 @@ from core.search.scoring import (
 )
 from core.search.variants import MAX_RANKED, VariantChoice, assign_variants
 
-Array = np.ndarray
 RETRIED_BRANCHES = 4  # branches tried one by one when the kept one fails past the evaluation
 
 

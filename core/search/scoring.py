@@ -21,6 +21,7 @@ from core.batch_ik import Array, BatchIk
 from core.errors import FieldProblem, InvalidOptions
 from core.ik import IkOptions
 from core.targets import Targets, between
+from core.transforms import wrap_rad
 
 
 @dataclass(frozen=True, slots=True)
@@ -187,10 +188,6 @@ class Rescue:
     first_q_rad: tuple[tuple[Array, ...], ...]
 
 
-def _wrap(q: Array) -> Array:
-    return np.asarray((q + math.pi) % (2 * math.pi) - math.pi)
-
-
 def _sampled(targets: Targets, stride: int) -> list[int]:
     frames = list(range(0, len(targets), stride))
     if frames[-1] != len(targets) - 1:
@@ -211,8 +208,10 @@ def _distinct_branches(
         mine = kept[chain]
         if len(mine) >= rescue.branches:
             continue
-        wrapped = _wrap(q[k])
-        if any(float(np.abs(_wrap(wrapped - other)).max()) < rescue.distinct_rad for other in mine):
+        wrapped = wrap_rad(q[k])
+        if any(
+            float(np.abs(wrap_rad(wrapped - other)).max()) < rescue.distinct_rad for other in mine
+        ):
             continue
         mine.append(wrapped)
         out_rows.append(chain)
