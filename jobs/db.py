@@ -1,4 +1,5 @@
-"""The SQLite database: engine with WAL and a busy timeout, and the jobs table.
+"""The database: its engine (SQLite, the embedded default, or PostgreSQL, chosen by the
+URL) and its tables: jobs, their event log, API keys, finished packages.
 
 The jobs table is the queue and the source of truth. Its status machine:
 
@@ -73,7 +74,8 @@ class Job(SQLModel, table=True):
     result_json: str | None = None
     design_json: str | None = None
     error: str | None = None
-    package_path: str | None = None
+    package_path: str | None = None  # a package file (of jobs that earlier releases ran)
+    package_bytes: int | None = None  # the size of the package in `PackageChunk` rows
     version: int = 1
 
 
@@ -102,6 +104,51 @@ class JobEvent(SQLModel, table=True):
     at: float
 
 
+class PackageChunk(SQLModel, table=True):
+    """A finished package (its zip), stored in the database in chunks so that every host
+    reads it and a download streams it; written in the transaction that ends the job."""
+
+    __tablename__ = "package_chunks"
+
+    job_id: str = Field(primary_key=True)
+    seq: int = Field(primary_key=True)
+    data: bytes
+
+
+SQLITE_FILE = "armsynth.db"
+IDLE_IN_TRANSACTION_S = 10  # a PostgreSQL session idle this long in a transaction is ended
+
+
+class UnknownDatabase(ValueError):
+    """A database URL of a kind this service does not run on."""
+
+
+def sqlite_url(data_dir: str | os.PathLike[str]) -> str:
+    """The URL of the embedded default: ``<data_dir>/armsynth.db``."""
+    return f"sqlite:///{Path(data_dir).resolve() / SQLITE_FILE}"
+
+
+def normalise_url(url: str) -> str:
+    """``url`` with the driver we use (``postgresql://`` becomes
+    ``postgresql+psycopg://``); raises `UnknownDatabase` for any other kind."""
+    if url.startswith("sqlite:///"):
+        return url
+    for prefix in ("postgresql+psycopg://", "postgresql://", "postgres://"):
+        if url.startswith(prefix):
+            return "postgresql+psycopg://" + url[len(prefix) :]
+    raise UnknownDatabase(
+        "not a database URL this service runs on: use sqlite:///PATH or "
+        "postgresql+psycopg://USER@HOST:PORT/NAME"
+    )
+
+
+def sqlite_path(engine: Engine) -> Path | None:
+    """The SQLite file of an engine, or None for PostgreSQL."""
+    if engine.dialect.name != "sqlite" or not engine.url.database:
+        return None
+    return Path(engine.url.database)
+
+
 def _pragmas(dbapi_connection: Any, _record: Any) -> None:
     cursor = dbapi_connection.cursor()
     cursor.execute("PRAGMA journal_mode=WAL")
@@ -110,16 +157,33 @@ def _pragmas(dbapi_connection: Any, _record: Any) -> None:
     cursor.close()
 
 
-def make_engine(data_dir: str | os.PathLike[str]) -> Engine:
-    """The engine of ``<data_dir>/armsynth.db``, its schema brought to the newest
-    revision (`jobs.migrate`: a no-op when it is there already)."""
-    path = Path(data_dir)
-    path.mkdir(parents=True, exist_ok=True)
-    engine = create_engine(
-        f"sqlite:///{path / 'armsynth.db'}",
-        connect_args={"timeout": 10, "check_same_thread": False},
-    )
-    event.listen(engine, "connect", _pragmas)
+def make_engine(url: str) -> Engine:
+    """The engine of a database URL (`normalise_url`; see `sqlite_url`), its schema
+    brought to the newest revision (`jobs.migrate`: a no-op when it is there already).
+
+    SQLite runs in WAL mode with a 10 s busy timeout; PostgreSQL with a pool that checks
+    a connection before handing it out (a server restart costs one retry, not errors),
+    and sessions that the server ends when they sit in a transaction for
+    `IDLE_IN_TRANSACTION_S`: every transaction here is short, so such a session's host
+    is gone (killed, or its link down, which the server would not notice for hours), and
+    the row locks it holds must not keep its job from other workers."""
+    url = normalise_url(url)
+    if url.startswith("sqlite:"):
+        Path(url.removeprefix("sqlite:///")).parent.mkdir(parents=True, exist_ok=True)
+        engine = create_engine(url, connect_args={"timeout": 10, "check_same_thread": False})
+        event.listen(engine, "connect", _pragmas)
+    else:
+        engine = create_engine(
+            url,
+            pool_pre_ping=True,
+            pool_size=5,
+            max_overflow=10,
+            connect_args={
+                "connect_timeout": 10,
+                "application_name": "armsynth",
+                "options": f"-c idle_in_transaction_session_timeout={IDLE_IN_TRANSACTION_S}s",
+            },
+        )
     from jobs.migrate import upgrade  # (Alembic is imported only here)
 
     upgrade(engine)

@@ -10,13 +10,15 @@ from alembic import command
 from alembic.config import Config
 from alembic.runtime.migration import MigrationContext
 from alembic.script import ScriptDirectory
-from sqlalchemy import Engine, inspect
+from sqlalchemy import Engine, inspect, text
 
 MIGRATIONS = Path(__file__).resolve().parent / "migrations"
 FIRST_RELEASE = "0001"
+LOCK_KEY = 0x61726D73  # the advisory lock one upgrade at a time holds (PostgreSQL)
 
 
-def _config(connection: object) -> Config:
+def alembic_config(connection: object) -> Config:
+    """Alembic's configuration for our migrations, run on ``connection``."""
     config = Config()
     config.set_main_option("script_location", str(MIGRATIONS))
     config.attributes["connection"] = connection
@@ -25,7 +27,7 @@ def _config(connection: object) -> Config:
 
 def head() -> str:
     """The newest revision."""
-    revision = ScriptDirectory.from_config(_config(None)).get_current_head()
+    revision = ScriptDirectory.from_config(alembic_config(None)).get_current_head()
     assert revision is not None
     return revision
 
@@ -39,8 +41,10 @@ def current(engine: Engine) -> str | None:
 def upgrade(engine: Engine) -> str:
     """Bring the database to `head` (creating it when empty); returns the revision."""
     with engine.begin() as connection:
+        if engine.dialect.name == "postgresql":  # workers on many hosts start at once
+            connection.execute(text("SELECT pg_advisory_xact_lock(:key)"), {"key": LOCK_KEY})
         tables = set(inspect(connection).get_table_names())
-        config = _config(connection)
+        config = alembic_config(connection)
         if "jobs" in tables and "alembic_version" not in tables:
             command.stamp(config, FIRST_RELEASE)  # made by the first release
         command.upgrade(config, "head")

@@ -1,8 +1,12 @@
-"""Named queries on the jobs table: each one a single, short transaction.
+"""Named queries on the jobs table: each one a single, short transaction, the same on
+SQLite and PostgreSQL.
 
-Workers claim with one atomic UPDATE … RETURNING, renew their lease with a heartbeat
-that also carries progress and reads the cancel flag, and write a result only while
-their lease holds (``lease_owner`` matches and the job is still running).
+Workers claim with one atomic UPDATE … RETURNING (on PostgreSQL its row is taken with
+``FOR UPDATE SKIP LOCKED``, so claims on many hosts never wait on each other), renew
+their lease with a heartbeat that also carries progress and reads the cancel flag, and
+write a result only while their lease holds (``lease_owner`` matches and the job is
+still running). A success stores the package in the transaction that ends the job.
+On PostgreSQL, a job queued or handed back notifies ``armsynth_jobs`` (`jobs.wakeup`).
 """
 
 from __future__ import annotations
@@ -15,13 +19,15 @@ import time
 import uuid
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, TypeVar
 
-from sqlalchemy import Engine, text
+from sqlalchemy import Connection, Engine, text
 from sqlalchemy.exc import IntegrityError, OperationalError
 from sqlmodel import Session, col, select
 
 from jobs.db import OPEN_TENANT, ApiKey, Job, JobStatus
+from jobs.packages import delete_packages, store_package
 
 log = logging.getLogger(__name__)
 T = TypeVar("T")
@@ -50,7 +56,7 @@ WHERE status = 'running' AND lease_expires_at < :now AND attempts >= max_attempt
 RETURNING id
 """)
 
-CLAIM = text(f"""
+CLAIM = f"""
 UPDATE jobs SET status = 'running', lease_owner = :worker,
        lease_expires_at = :now + :lease, attempts = attempts + 1,
        started_at = COALESCE(started_at, :now), updated_at = :now, version = version + 1
@@ -64,15 +70,20 @@ WHERE id = (
               WHERE r.tenant = j.tenant AND r.status = 'running'
                 AND r.lease_expires_at >= :now),
              created_at, id
-    LIMIT 1
+    LIMIT 1 {{lock}}
 )
 RETURNING {JOB_COLUMNS}
-""")
+"""
+CLAIMS = {
+    "sqlite": text(CLAIM.format(lock="")),
+    "postgresql": text(CLAIM.format(lock="FOR UPDATE SKIP LOCKED")),
+}
+NOTIFY = "armsynth_jobs"  # the channel a new runnable job is announced on (PostgreSQL)
 
 HEARTBEAT = text("""
 UPDATE jobs SET lease_expires_at = :now + :lease, updated_at = :now,
-       progress_json = COALESCE(:progress, progress_json),
-       version = version + CASE WHEN :progress IS NULL THEN 0 ELSE 1 END
+       progress_json = COALESCE(CAST(:progress AS TEXT), progress_json),
+       version = version + CASE WHEN CAST(:progress AS TEXT) IS NULL THEN 0 ELSE 1 END
 WHERE id = :id AND lease_owner = :worker AND status = 'running'
 RETURNING cancel_requested
 """)
@@ -81,9 +92,11 @@ RETURNING cancel_requested
 FINISH = text("""
 UPDATE jobs SET status = CASE WHEN cancel_requested THEN 'cancelled' ELSE :status END,
        finished_at = :now, updated_at = :now,
-       lease_owner = NULL, progress_json = COALESCE(:progress, progress_json),
+       lease_owner = NULL, progress_json = COALESCE(CAST(:progress AS TEXT), progress_json),
        result_json = :result, design_json = :design, error = :error,
-       package_path = :package, version = version + 1
+       package_bytes = CASE WHEN cancel_requested THEN NULL
+                            ELSE CAST(:package_bytes AS INTEGER) END,
+       version = version + 1
 WHERE id = :id AND lease_owner = :worker AND status = 'running'
 RETURNING status
 """)
@@ -99,13 +112,13 @@ INSERT INTO job_events (job_id, action, worker, at) VALUES (:id, :action, :worke
 """)
 
 CANCEL_QUEUED = text("""
-UPDATE jobs SET status = 'cancelled', cancel_requested = 1, finished_at = :now,
+UPDATE jobs SET status = 'cancelled', cancel_requested = TRUE, finished_at = :now,
        updated_at = :now, version = version + 1
 WHERE id = :id AND status = 'queued'
 """)
 
 CANCEL_RUNNING = text("""
-UPDATE jobs SET cancel_requested = 1, updated_at = :now, version = version + 1
+UPDATE jobs SET cancel_requested = TRUE, updated_at = :now, version = version + 1
 WHERE id = :id AND status = 'running' AND NOT cancel_requested
 """)
 
@@ -166,6 +179,7 @@ class Queue:
         retry_s: float = 300.0,
     ) -> None:
         self.engine = engine
+        self.backend = engine.dialect.name  # 'sqlite' or 'postgresql'
         self.lease_s = lease_s
         self.clock = clock
         self.retry_s = retry_s
@@ -216,6 +230,8 @@ class Queue:
         with Session(self.engine) as session:
             session.add(job)
             try:
+                session.flush()
+                self._announce(session.connection())
                 session.commit()
             except IntegrityError:
                 session.rollback()
@@ -226,6 +242,12 @@ class Queue:
                 return self._replay(existing, new), True
             session.refresh(job)
         return job, False
+
+    def _announce(self, conn: Connection) -> None:
+        """Wake the idle workers (PostgreSQL's NOTIFY, sent when ``conn`` commits;
+        SQLite's workers poll)."""
+        if self.backend == "postgresql":
+            conn.execute(text(f"NOTIFY {NOTIFY}"))
 
     def get_by_key(self, key: str, tenant: str | None) -> Job | None:
         """The job that holds an Idempotency-Key (in ``tenant``; None: any), or None."""
@@ -277,8 +299,9 @@ class Queue:
         return None if row is None else (row.tenant, row.admin)
 
     def purge(self, finished_before: float) -> tuple[int, list[str]]:
-        """Delete the jobs that ended before ``finished_before`` (s since the epoch) and
-        their events; how many went, and their packages' paths (to delete after)."""
+        """Delete the jobs that ended before ``finished_before`` (s since the epoch), their
+        events and packages; how many went, and the package files of jobs that earlier
+        releases ran (to delete after)."""
         ended = "status IN ('succeeded', 'failed', 'cancelled') AND finished_at < :t"
         cut = {"t": finished_before}
         with self.engine.begin() as conn:
@@ -287,6 +310,7 @@ class Queue:
                 text(f"DELETE FROM job_events WHERE job_id IN (SELECT id FROM jobs WHERE {ended})"),
                 cut,
             )
+            delete_packages(conn, ended, cut)
             conn.execute(text(f"DELETE FROM jobs WHERE {ended}"), cut)
         return len(rows), [str(p) for (p,) in rows if p]
 
@@ -345,7 +369,9 @@ class Queue:
                         LOG, {"id": job_id, "action": action, "worker": "reaper", "now": now}
                     )
         with self.engine.begin() as conn:
-            row = conn.execute(CLAIM, {"worker": worker, "now": now, "lease": self.lease_s}).first()
+            row = conn.execute(
+                CLAIMS[self.backend], {"worker": worker, "now": now, "lease": self.lease_s}
+            ).first()
             if row is None:
                 return None
             m = row._mapping
@@ -390,11 +416,13 @@ class Queue:
         result: Mapping[str, Any] | None = None,
         design: Mapping[str, Any] | None = None,
         error: str | None = None,
-        package: str | None = None,
+        package: Path | None = None,
         progress: Mapping[str, Any] | None = None,
     ) -> bool:
-        """Record the end of a job (``cancelled`` instead, when its cancel was accepted);
+        """Record the end of a job (``cancelled`` instead, when its cancel was accepted)
+        and, when it succeeded, store its package (a zip file) in the same transaction;
         False when the lease was lost (nothing written)."""
+        size = None if package is None else package.stat().st_size
         params = {
             "id": job_id,
             "worker": worker,
@@ -403,7 +431,7 @@ class Queue:
             "result": None if result is None else json.dumps(result),
             "design": None if design is None else json.dumps(design),
             "error": error,
-            "package": package,
+            "package_bytes": size,
             "progress": None if progress is None else json.dumps(progress),
         }
 
@@ -411,6 +439,8 @@ class Queue:
             with self.engine.begin() as conn:
                 row = conn.execute(FINISH, params).first()
                 if row is not None:
+                    if package is not None and row[0] == JobStatus.SUCCEEDED:
+                        store_package(conn, job_id, package)
                     conn.execute(
                         LOG,
                         {"id": job_id, "action": row[0], "worker": worker, "now": params["now"]},
@@ -437,6 +467,7 @@ class Queue:
                 done = conn.execute(HAND_BACK, params).rowcount == 1
                 if done:
                     conn.execute(LOG, {**params, "action": "hand_back"})
+                    self._announce(conn)
                 return done
 
         return self._retrying("hand_back", attempt)

@@ -3,9 +3,16 @@
 # oracles, then lint, type-check and test.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-# urdfdom's check_urdf (Debian liburdfdom-tools) reads every package's URDF
-if ! command -v check_urdf >/dev/null 2>&1; then
-    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq liburdfdom-tools
+# urdfdom's check_urdf (Debian liburdfdom-tools) reads every package's URDF; the queue
+# tests run on PostgreSQL 15 too (started by the tests in a temporary directory), and
+# the many-host test needs iproute2 (ip netns) and procps (pgrep)
+missing=()
+command -v check_urdf >/dev/null 2>&1 || missing+=(liburdfdom-tools)
+ls /usr/lib/postgresql/*/bin/initdb >/dev/null 2>&1 || missing+=(postgresql-15)
+command -v ip >/dev/null 2>&1 || missing+=(iproute2)
+command -v pgrep >/dev/null 2>&1 || missing+=(procps)
+if [ ${#missing[@]} -gt 0 ]; then
+    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${missing[@]}"
 fi
 python3 -m venv .venv
 .venv/bin/python -m pip install -q -c constraints.txt -e '.[dev]'

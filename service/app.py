@@ -116,7 +116,7 @@ class BodyLimit:
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:
-    """The API, bound to the database in ``settings.data_dir``."""
+    """The API, bound to the database of ``settings`` (`Settings.database`)."""
     settings = settings or load_settings()
     app = FastAPI(
         title="armsynth",
@@ -124,7 +124,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         description="Design task-specific robot arms from modular parts.",
     )
     app.state.settings = settings
-    app.state.engine = make_engine(settings.data_dir)
+    app.state.engine = make_engine(settings.database())
     app.state.queue = Queue(app.state.engine, settings.lease_s)
     app.state.streams = StreamCount()
     app.state.rate_limit = RateLimit(settings.rate_per_s, settings.rate_burst)

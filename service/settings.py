@@ -10,10 +10,11 @@ from __future__ import annotations
 
 from typing import Any
 
-from pydantic import Field, ValidationError
+from pydantic import Field, ValidationError, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 from core.errors import FieldProblem, InvalidInput
+from jobs.db import UnknownDatabase, normalise_url, sqlite_url
 from jobs.queue import DEFAULT_LEASE_S, DEFAULT_MAX_ATTEMPTS
 
 PREFIX = "ARMSYNTH_"
@@ -29,9 +30,11 @@ class InvalidSettings(InvalidInput):
 class Settings(BaseSettings):
     """Service limits and locations, each from ``ARMSYNTH_<NAME>`` when set.
 
-    ``data_dir``: SQLite database and packages. Bounds: ``max_body_bytes`` per request,
-    ``max_time_limit_s`` per job, ``max_job_frames`` frames per job (after resampling),
-    ``max_evaluation_frames`` for synchronous evaluations. ``lease_s``: a worker's claim
+    ``database_url``: the database (``sqlite:///PATH`` or
+    ``postgresql+psycopg://USER@HOST:PORT/NAME``; default: SQLite in ``data_dir``).
+    Bounds: ``max_body_bytes`` per request, ``max_time_limit_s`` per job,
+    ``max_job_frames`` frames per job (after resampling), ``max_evaluation_frames`` for
+    synchronous evaluations. ``lease_s``: a worker's claim
     without heartbeat (s); ``max_attempts``: claims of a job before it fails.
     ``min_free_disk_bytes``: below this much free space on the data disk, /readyz
     answers 503. ``events_poll_s``: how often an event stream looks at its job;
@@ -51,6 +54,7 @@ class Settings(BaseSettings):
     model_config = SettingsConfigDict(env_prefix=PREFIX, frozen=True, extra="forbid")
 
     data_dir: str = Field(default="data", min_length=1)
+    database_url: str | None = Field(default=None, min_length=1)
     max_body_bytes: int = Field(default=8_000_000, ge=1024, le=2**31)
     max_time_limit_s: float = Field(default=600.0, gt=0, le=86_400)
     max_job_frames: int = Field(default=4000, ge=1, le=1_000_000)
@@ -75,6 +79,18 @@ class Settings(BaseSettings):
         default="", description="origins allowed cross-origin, comma-separated (none: off)"
     )
     max_evaluations: int = Field(default=2, ge=1, le=256)
+
+    @field_validator("database_url")
+    @classmethod
+    def _known_database(cls, url: str | None) -> str | None:
+        try:
+            return None if url is None else normalise_url(url)
+        except UnknownDatabase as exc:
+            raise ValueError(str(exc)) from None
+
+    def database(self) -> str:
+        """The database URL: ``database_url``, else SQLite in ``data_dir``."""
+        return self.database_url or sqlite_url(self.data_dir)
 
 
 def load_settings(**given: Any) -> Settings:

@@ -1,12 +1,18 @@
 from __future__ import annotations
 
+import itertools
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 
+from bench.postgres import TempPostgres
 from core.catalog import Catalog, get_catalog
+from jobs.db import make_engine, sqlite_url
 from tests.test_e2e import Service
+
+TEMPLATE = "armsynth_template"
+_databases = itertools.count()
 
 
 @pytest.fixture(scope="session")
@@ -27,3 +33,21 @@ def service(tmp_path: Path) -> Iterator[Service]:
         yield s
     finally:
         s.stop()
+
+
+@pytest.fixture(scope="session")
+def postgres() -> Iterator[TempPostgres]:
+    """The machine's PostgreSQL, run in a temporary directory for the session, with a
+    template database at the newest revision."""
+    with TempPostgres() as pg:
+        make_engine(pg.create_database(TEMPLATE)).dispose()
+        yield pg
+
+
+@pytest.fixture(params=["sqlite", "postgresql"])
+def database_url(request: pytest.FixtureRequest, tmp_path: Path) -> str:
+    """A new database at the newest revision, on each backend in turn."""
+    if request.param == "sqlite":
+        return sqlite_url(tmp_path / "data")
+    pg: TempPostgres = request.getfixturevalue("postgres")
+    return pg.create_database(f"test_{next(_databases)}", template=TEMPLATE)

@@ -10,9 +10,12 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+import psycopg
 import pytest
 from fastapi.testclient import TestClient
 
+from bench.postgres import TempPostgres
+from jobs.db import sqlite_url
 from service.app import create_app
 from service.settings import Settings
 from tests.helpers import ROOT
@@ -43,7 +46,7 @@ def _submit(client: TestClient, task: dict[str, Any] | None = None, **options: A
 
 
 def _run_queue(data_dir: Path) -> int:
-    return work(str(data_dir), "test-worker", threading.Event(), WorkerOptions(burst=True))
+    return work(sqlite_url(data_dir), "test-worker", threading.Event(), WorkerOptions(burst=True))
 
 
 def _fields(r: Any) -> list[str]:
@@ -319,11 +322,26 @@ def test_readiness_fails_without_the_database_file(client: TestClient, data_dir:
     assert (r.status_code, "database" in r.json()["detail"]) == (503, True)
 
 
-def test_readiness_fails_when_packages_cannot_be_stored(client: TestClient, data_dir: Path) -> None:
-    """A package storage that takes no file (here a file where the directory goes)."""
-    (data_dir / "packages").write_text("")
-    r = client.get("/readyz")
-    assert (r.status_code, "package storage" in r.json()["detail"]) == (503, True)
+def test_readiness_on_postgresql_is_a_503_while_the_jobs_table_is_locked(
+    postgres: TempPostgres,
+) -> None:
+    """PostgreSQL: ready, then 503 with Retry-After within the half second while another
+    session holds the jobs table, then ready again."""
+    url = postgres.create_database("readiness")
+    settings = Settings(data_dir="unused", database_url=url)
+    with TestClient(create_app(settings), base_url="http://localhost") as c:
+        before = c.get("/readyz").status_code
+        with psycopg.connect(url.replace("+psycopg", "")) as other:
+            other.execute("LOCK TABLE jobs IN ACCESS EXCLUSIVE MODE")
+            locked = c.get("/readyz")
+        after = c.get("/readyz").status_code
+        c.app.state.engine.dispose()  # type: ignore[attr-defined]
+    assert (before, locked.status_code, locked.headers["retry-after"], after) == (
+        200,
+        503,
+        "5",
+        200,
+    )
 
 
 def test_readiness_fails_below_the_free_disk_floor(tmp_path: Path) -> None:

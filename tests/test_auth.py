@@ -13,7 +13,7 @@ from typing import Any
 import pytest
 from fastapi.testclient import TestClient
 
-from jobs.db import make_engine
+from jobs.db import make_engine, sqlite_url
 from jobs.queue import Queue
 from service.app import create_app
 from service.settings import Settings
@@ -36,7 +36,7 @@ def client(data_dir: Path) -> Iterator[TestClient]:
 
 
 def _keys(data_dir: Path) -> dict[str, str]:
-    queue = Queue(make_engine(data_dir))
+    queue = Queue(make_engine(sqlite_url(data_dir)))
     return {
         "alice": queue.create_key("alice"),
         "bob": queue.create_key("bob"),
@@ -58,7 +58,7 @@ def test_the_authorization_matrix(client: TestClient, data_dir: Path) -> None:
     """Each job route × no key, a wrong key, another tenant, the owner, an admin."""
     keys = _keys(data_dir)
     job = client.post("/v1/jobs", json={"task": ARC}, headers=_as(keys["alice"])).json()
-    assert work(str(data_dir), "w", threading.Event(), WorkerOptions(burst=True)) == 1
+    assert work(sqlite_url(data_dir), "w", threading.Event(), WorkerOptions(burst=True)) == 1
     url = f"/v1/jobs/{job['id']}"
     routes: list[tuple[str, str, Any]] = [
         ("GET", url, None),
@@ -132,7 +132,7 @@ def test_keys_are_printed_once_and_stored_as_hashes(data_dir: Path) -> None:
     )
     key = r.stdout.strip()
     assert r.returncode == 0 and key.startswith("ak_")
-    assert Queue(make_engine(data_dir)).principal(key) == ("t1", False)
+    assert Queue(make_engine(sqlite_url(data_dir))).principal(key) == ("t1", False)
     assert key.encode() not in (data_dir / "armsynth.db").read_bytes()
 
 

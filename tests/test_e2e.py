@@ -21,9 +21,11 @@ from typing import Any
 import numpy as np
 import pytest
 import yourdfpy
+from sqlalchemy import create_engine, text
 
 from core.targets import resolve_task
 from core.task import parse_task
+from jobs.db import sqlite_url
 from tests.helpers import ROOT
 
 pytestmark = pytest.mark.slow
@@ -51,10 +53,12 @@ def _call(url: str, method: str = "GET", body: Any = None) -> tuple[int, Any]:
 
 
 class Service:
-    """A server process and the worker processes started against its data directory."""
+    """A server process and the worker processes started against its database (SQLite in
+    its data directory, or the one ``database_url`` names)."""
 
-    def __init__(self, data_dir: Path) -> None:
+    def __init__(self, data_dir: Path, database_url: str | None = None) -> None:
         self.data_dir = data_dir
+        self.database_url = database_url or sqlite_url(data_dir)
         self.port = _free_port()
         self.url = f"http://127.0.0.1:{self.port}"
         self.env = {
@@ -77,6 +81,8 @@ class Service:
                 "0",
                 "--data-dir",
                 str(data_dir),
+                "--database-url",
+                self.database_url,
             ],
             cwd=ROOT,
             env=self.env,
@@ -102,8 +108,8 @@ class Service:
                 "worker",
                 "--concurrency",
                 str(concurrency),
-                "--data-dir",
-                str(self.data_dir),
+                "--database-url",
+                self.database_url,
                 "--lease",
                 LEASE_S,
             ],
@@ -134,9 +140,12 @@ class Service:
         raise AssertionError(f"job {job_id} stuck at {self.job(job_id)['status']}")
 
     def events(self) -> list[tuple[str, str, str]]:
-        with sqlite3.connect(self.data_dir / "armsynth.db") as db:
-            rows = db.execute("SELECT job_id, action, worker FROM job_events ORDER BY id")
-            return [(a, b, c) for a, b, c in rows]
+        engine = create_engine(self.database_url)
+        with engine.connect() as conn:
+            rows = conn.execute(text("SELECT job_id, action, worker FROM job_events ORDER BY id"))
+            events = [(a, b, c) for a, b, c in rows]
+        engine.dispose()
+        return events
 
     def stop(self) -> None:
         for p in [*self.workers, self.server]:
@@ -235,7 +244,7 @@ def test_a_fuzz_run_finds_no_server_error_and_every_answer_as_documented(
     from jobs.db import make_engine
     from jobs.queue import Queue
 
-    key = Queue(make_engine(service.data_dir)).create_key("fuzz")
+    key = Queue(make_engine(sqlite_url(service.data_dir))).create_key("fuzz")
     result = subprocess.run(
         [
             sys.executable,

@@ -122,13 +122,13 @@ def test_a_tenant_s_streams_are_bounded_apart_from_another_s(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """Five streams a tenant: Alice's sixth is a 503, Bob's first opens."""
-    from jobs.db import make_engine
+    from jobs.db import make_engine, sqlite_url
     from jobs.queue import Queue
 
     monkeypatch.setenv("ARMSYNTH_MAX_STREAMS_PER_TENANT", "5")
     s = Service(tmp_path / "data")
     try:
-        queue = Queue(make_engine(tmp_path / "data"))
+        queue = Queue(make_engine(sqlite_url(tmp_path / "data")))
         keys = {who: queue.create_key(who) for who in ("alice", "bob")}
         host, port = s.url.removeprefix("http://").split(":")
 

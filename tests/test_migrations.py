@@ -1,5 +1,6 @@
-"""Schema migrations: an empty database and one the first release made both come to the
-newest revision, with the models' schema and their rows kept."""
+"""Schema migrations on SQLite and PostgreSQL: an empty database and one an earlier
+release made both come to the newest revision, with the models' schema and their rows
+kept."""
 
 from __future__ import annotations
 
@@ -8,12 +9,16 @@ import subprocess
 import sys
 from pathlib import Path
 
-from sqlalchemy import create_engine, inspect
+from alembic import command
+from sqlalchemy import create_engine, inspect, text
 from sqlmodel import SQLModel
 
-from jobs.db import make_engine
-from jobs.migrate import current, head
+from bench.postgres import TempPostgres
+from jobs.db import make_engine, sqlite_url
+from jobs.migrate import alembic_config, current, head
 from tests.helpers import ROOT
+
+PREVIOUS_RELEASE = "0002"  # armsynth 0.2: tenants and keys, packages as files
 
 # the schema as the first release's create_all made it (armsynth 0.1.0, SQLite)
 FIRST_RELEASE_DDL = """
@@ -37,8 +42,9 @@ INSERT INTO job_events (job_id, action, worker, at) VALUES ('j1', 'succeeded', '
 
 
 def _schema(url: str) -> dict[str, tuple[list[tuple[str, str, bool]], list[str]]]:
-    inspector = inspect(create_engine(url))
-    return {
+    engine = create_engine(url)
+    inspector = inspect(engine)
+    schema = {
         table: (
             sorted(
                 (c["name"], str(c["type"]), bool(c["nullable"]))
@@ -49,6 +55,8 @@ def _schema(url: str) -> dict[str, tuple[list[tuple[str, str, bool]], list[str]]
         for table in inspector.get_table_names()
         if table != "alembic_version"
     }
+    engine.dispose()
+    return schema
 
 
 def test_an_empty_database_is_made_at_the_newest_revision_with_the_models_schema(
@@ -56,7 +64,7 @@ def test_an_empty_database_is_made_at_the_newest_revision_with_the_models_schema
 ) -> None:
     """Upgraded from nothing, the database's tables, columns and indexes are the models'
     (a model changed without a migration fails here)."""
-    engine = make_engine(tmp_path / "new")
+    engine = make_engine(sqlite_url(tmp_path / "new"))
     assert current(engine) == head()
     models = tmp_path / "models.db"
     SQLModel.metadata.create_all(create_engine(f"sqlite:///{models}"))
@@ -88,3 +96,56 @@ def test_a_database_of_the_first_release_is_upgraded_with_its_rows(tmp_path: Pat
             ("old job", '{"cost": 6}')
         ]
         assert db.execute("SELECT count(*) FROM job_events").fetchone() == (1,)
+
+
+def test_an_empty_postgresql_database_is_made_with_the_models_schema(
+    postgres: TempPostgres,
+) -> None:
+    """On PostgreSQL too, the upgraded schema is the models' (types, nullability,
+    indexes)."""
+    engine = make_engine(postgres.create_database("migrate_empty"))
+    assert current(engine) == head()
+    engine.dispose()
+    models = create_engine(postgres.create_database("migrate_models"))
+    SQLModel.metadata.create_all(models)
+    models.dispose()
+    assert _schema(postgres.url("migrate_empty")) == _schema(postgres.url("migrate_models"))
+
+
+def test_a_postgresql_database_of_the_previous_release_is_upgraded_with_its_rows(
+    postgres: TempPostgres,
+) -> None:
+    """A database the previous release made (revision 0002) with a finished job and a
+    key: `armsynth db upgrade --database-url` brings it to the newest revision, its rows
+    kept, the old job without a stored package."""
+    url = postgres.create_database("migrate_previous")
+    engine = create_engine(url)
+    with engine.begin() as connection:
+        config = alembic_config(connection)
+        command.upgrade(config, PREVIOUS_RELEASE)
+        connection.execute(
+            text(
+                "INSERT INTO jobs (id, tenant, status, catalog, task_json, options_json, "
+                "task_name, created_at, updated_at, attempts, max_attempts, "
+                "cancel_requested, result_json, package_path, version) VALUES ('j1', 'acme', "
+                "'succeeded', 'hebi-x', '{}', '{}', 'old job', 1, 2, 1, 3, false, "
+                "'{\"cost\": 6}', '/data/packages/j1-1.zip', 4)"
+            )
+        )
+    r = subprocess.run(
+        [sys.executable, "-m", "service.cli", "db", "upgrade", "--database-url", url],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert (r.returncode, r.stdout.strip()) == (
+        0,
+        f"database at revision {head()} (newest {head()})",
+    )
+    with engine.connect() as connection:
+        rows = connection.execute(
+            text("SELECT tenant, task_name, package_path, package_bytes FROM jobs")
+        ).all()
+    engine.dispose()
+    assert [tuple(r) for r in rows] == [("acme", "old job", "/data/packages/j1-1.zip", None)]

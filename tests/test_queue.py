@@ -1,15 +1,22 @@
-"""The queue's rules on a real SQLite database: claims, leases, attempts, cancels."""
+"""The queue's rules on real databases, each rule on SQLite and on PostgreSQL: claims,
+leases, attempts, cancels, events, packages, wake-ups."""
 
 from __future__ import annotations
 
 import json
+import random
+import threading
+import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 from sqlmodel import Session, select
 
 from jobs.db import Job, JobEvent, make_engine
-from jobs.queue import Queue, new_job_id
+from jobs.packages import CHUNK_BYTES, read_package
+from jobs.queue import NewJob, Queue, new_job_id
+from jobs.wakeup import Wakeups
 
 LEASE_S = 15.0
 
@@ -33,8 +40,10 @@ def clock() -> Clock:
 
 
 @pytest.fixture
-def queue(tmp_path: Path, clock: Clock) -> Queue:
-    return Queue(make_engine(tmp_path), lease_s=LEASE_S, clock=clock)
+def queue(database_url: str, clock: Clock) -> Iterator[Queue]:
+    queue = Queue(make_engine(database_url), lease_s=LEASE_S, clock=clock)
+    yield queue
+    queue.engine.dispose()
 
 
 def _add(queue: Queue, clock: Clock, max_attempts: int = 3, tenant: str = "default") -> str:
@@ -190,14 +199,97 @@ def test_claims_take_tenants_in_turn(queue: Queue, clock: Clock) -> None:
 
 
 def test_a_purge_deletes_jobs_ended_before_the_cut_and_their_events(
-    queue: Queue, clock: Clock
+    queue: Queue, clock: Clock, tmp_path: Path
 ) -> None:
-    """An old finished job goes with its events; a recent one and a queued one stay."""
+    """An old finished job goes with its events and package; a recent one and a queued one
+    stay."""
     old, recent, waiting = (_add(queue, clock) for _ in range(3))
     assert queue.claim("w") is not None and queue.claim("w") is not None
-    assert queue.finish(old, "w", "succeeded", package="/tmp/old.zip")
+    assert queue.finish(old, "w", "succeeded", package=_zip(tmp_path, 10))
     clock.advance(100)
     assert queue.finish(recent, "w", "failed")
-    assert queue.purge(clock() - 50) == (1, ["/tmp/old.zip"])
+    assert queue.purge(clock() - 50) == (1, [])
     assert queue.get(old) is None and queue.get(recent) is not None
     assert queue.get(waiting) is not None and _events(queue, old) == []
+    assert list(read_package(queue.engine, old)) == []
+
+
+def _zip(tmp_path: Path, size: int) -> Path:
+    path = tmp_path / f"package-{size}.zip"
+    path.write_bytes(random.Random(size).randbytes(size))
+    return path
+
+
+def test_a_success_stores_its_package_in_chunks_that_read_back_whole(
+    queue: Queue, clock: Clock, tmp_path: Path
+) -> None:
+    """A package of 2.5 chunks comes back byte for byte, in 3 chunks, with its size."""
+    job_id = _add(queue, clock)
+    package = _zip(tmp_path, CHUNK_BYTES * 5 // 2)
+    assert queue.claim("w1") is not None
+    assert queue.finish(job_id, "w1", "succeeded", package=package)
+    chunks = list(read_package(queue.engine, job_id))
+    assert [len(c) for c in chunks] == [CHUNK_BYTES, CHUNK_BYTES, CHUNK_BYTES // 2]
+    assert b"".join(chunks) == package.read_bytes()
+    assert _job(queue, job_id).package_bytes == package.stat().st_size
+
+
+def test_a_package_is_stored_only_by_a_success_that_holds_its_lease(
+    queue: Queue, clock: Clock, tmp_path: Path
+) -> None:
+    """The worker that lost its lease and the one whose job was cancelled store none."""
+    lost, cancelled = _add(queue, clock), _add(queue, clock)
+    package = _zip(tmp_path, 100)
+    assert queue.claim("w1") is not None and queue.claim("w2") is not None
+    assert queue.cancel(cancelled) == "requested"
+    assert queue.finish(cancelled, "w2", "succeeded", package=package)
+    clock.advance(LEASE_S * 1.5)
+    assert queue.claim("w3") is not None  # takes `lost` over
+    assert queue.finish(lost, "w1", "succeeded", package=package) is False
+    for job_id in (lost, cancelled):
+        assert list(read_package(queue.engine, job_id)) == []
+        assert _job(queue, job_id).package_bytes is None
+
+
+def test_concurrent_claims_take_each_job_exactly_once(queue: Queue, clock: Clock) -> None:
+    """Eight threads claim 40 jobs at once: every job is claimed by one of them, once."""
+    jobs = {_add(queue, clock) for _ in range(40)}
+    claimed: list[str] = []
+
+    def claimer(name: str) -> None:
+        while (c := queue.claim(name)) is not None:
+            claimed.append(c.id)
+
+    threads = [threading.Thread(target=claimer, args=(f"w{i}",)) for i in range(8)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert sorted(claimed) == sorted(jobs)
+
+
+def test_an_idle_worker_is_woken_by_a_new_job_on_postgresql_and_polls_on_sqlite(
+    database_url: str,
+) -> None:
+    """On PostgreSQL a waiting worker returns when a job is queued, long before its poll
+    (5 s); on SQLite it sleeps its poll (0.2 s)."""
+    queue = Queue(make_engine(database_url))
+    wakeups = Wakeups(queue.engine, poll_s=0.2, listen_poll_s=5.0)
+    wakeups.listen()
+    stop = threading.Event()
+    submitter = threading.Timer(0.3, lambda: queue.enqueue(_new_job()))
+    submitter.start()
+    started = time.monotonic()
+    wakeups.wait(stop)
+    waited = time.monotonic() - started
+    submitter.join()
+    wakeups.close()
+    queue.engine.dispose()
+    if queue.backend == "postgresql":
+        assert 0.3 <= waited < 2.0
+    else:
+        assert 0.2 <= waited < 0.3
+
+
+def _new_job() -> NewJob:
+    return NewJob("tiny", "{}", "{}", "t", None, "h")

@@ -1,4 +1,5 @@
-"""Races against a real server and worker: idempotency keys and cancels, 50 times each."""
+"""Races against a real server and worker: idempotency keys and cancels, 50 times each,
+on SQLite and on PostgreSQL."""
 
 from __future__ import annotations
 
@@ -11,6 +12,7 @@ from typing import Any
 
 import pytest
 
+from bench.postgres import TempPostgres
 from tests.helpers import ROOT
 from tests.test_e2e import Service, _call
 
@@ -20,9 +22,15 @@ ARC = json.loads((ROOT / "examples" / "arc-1dof.json").read_text())
 ROUNDS = 50
 
 
-@pytest.fixture(scope="module")
-def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Service]:
-    s = Service(Path(tmp_path_factory.mktemp("races")) / "data")
+@pytest.fixture(scope="module", params=["sqlite", "postgresql"])
+def server(
+    request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory
+) -> Iterator[Service]:
+    url = None
+    if request.param == "postgresql":
+        pg: TempPostgres = request.getfixturevalue("postgres")
+        url = pg.create_database("races")
+    s = Service(Path(tmp_path_factory.mktemp("races")) / "data", url)
     try:
         yield s
     finally:

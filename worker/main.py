@@ -16,6 +16,7 @@ from sqlalchemy.exc import SQLAlchemyError
 
 from jobs.db import make_engine
 from jobs.queue import DEFAULT_LEASE_S, Queue
+from jobs.wakeup import Wakeups
 from worker.logs import setup_logging
 from worker.runner import run_job
 
@@ -25,8 +26,9 @@ log = logging.getLogger(__name__)
 @dataclass(frozen=True, slots=True)
 class WorkerOptions:
     """``lease_s``: how long a claim holds without a heartbeat (s); ``heartbeat_s``: how
-    often it is renewed; ``poll_s``: wait between claims when the queue is empty;
-    ``burst``: stop when the queue is empty (for tests and batch runs)."""
+        often it is renewed; ``poll_s``: wait between claims when the queue is empty (on
+    SQLite; on PostgreSQL a new job wakes the worker at once);
+        ``burst``: stop when the queue is empty (for tests and batch runs)."""
 
     lease_s: float = DEFAULT_LEASE_S
     heartbeat_s: float = 1.0
@@ -34,11 +36,14 @@ class WorkerOptions:
     burst: bool = False
 
 
-def work(data_dir: str, name: str, stop: threading.Event, options: WorkerOptions) -> int:
-    """Claim and run jobs until ``stop`` is set (or the queue is empty, in burst mode).
+def work(database_url: str, name: str, stop: threading.Event, options: WorkerOptions) -> int:
+    """Claim and run jobs from the database at ``database_url`` until ``stop`` is set (or
+    the queue is empty, in burst mode).
 
     Returns the number of jobs run."""
-    queue = Queue(make_engine(data_dir), options.lease_s)
+    queue = Queue(make_engine(database_url), options.lease_s)
+    wakeups = Wakeups(queue.engine, options.poll_s)
+    wakeups.listen()
     done = 0
     log.info("worker %s started", name, extra={"action": "worker_start", "worker": name})
     backoff = options.poll_s
@@ -60,9 +65,9 @@ def work(data_dir: str, name: str, stop: threading.Event, options: WorkerOptions
         if claimed is None:
             if options.burst:
                 break
-            stop.wait(options.poll_s)
+            wakeups.wait(stop)
             continue
-        outcome = run_job(claimed, queue, data_dir, name, stop, options.heartbeat_s)
+        outcome = run_job(claimed, queue, name, stop, options.heartbeat_s)
         log.info(  # the one end-of-job line, whatever the outcome
             "job %s: %s",
             claimed.id,
@@ -76,6 +81,7 @@ def work(data_dir: str, name: str, stop: threading.Event, options: WorkerOptions
             },
         )
         done += 1
+    wakeups.close()
     log.info("worker %s stopped", name, extra={"action": "worker_stop", "worker": name})
     return done
 
@@ -92,7 +98,7 @@ def _install_stops(stop: threading.Event) -> None:
     signal.signal(signal.SIGINT, handler)
 
 
-def worker_process(data_dir: str, index: int, options: WorkerOptions) -> None:
+def worker_process(database_url: str, index: int, options: WorkerOptions) -> None:
     """The body of one worker process of a pool: SIGTERM stops it (warm, then cold);
     SIGINT is ignored, because a terminal's Ctrl-C reaches the whole process group and
     the pool forwards it once."""
@@ -100,7 +106,7 @@ def worker_process(data_dir: str, index: int, options: WorkerOptions) -> None:
     stop = threading.Event()
     _install_stops(stop)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    work(data_dir, f"{socket.gethostname()}:{os.getpid()}:{index}", stop, options)
+    work(database_url, f"{socket.gethostname()}:{os.getpid()}:{index}", stop, options)
 
 
 class WorkerPool:
@@ -110,13 +116,13 @@ class WorkerPool:
 
     def __init__(
         self,
-        data_dir: str,
+        database_url: str,
         size: int,
         options: WorkerOptions,
         max_deaths: int = 5,
         window_s: float = 60.0,
     ) -> None:
-        self.data_dir, self.size, self.options = data_dir, size, options
+        self.database_url, self.size, self.options = database_url, size, options
         self.max_deaths, self.window_s = max_deaths, window_s
         self.context = mp.get_context("spawn")
         self.processes: list[mp.process.BaseProcess | None] = [None] * size
@@ -128,7 +134,7 @@ class WorkerPool:
     def _start(self, index: int) -> None:
         p = self.context.Process(
             target=worker_process,
-            args=(self.data_dir, index, self.options),
+            args=(self.database_url, index, self.options),
             name=f"armsynth-worker-{index}",
         )
         p.start()
@@ -186,12 +192,12 @@ class WorkerPool:
 
 
 def run_workers(
-    data_dir: str, concurrency: int, options: WorkerOptions, stop: threading.Event | None = None
+    database_url: str, concurrency: int, options: WorkerOptions, stop: threading.Event | None = None
 ) -> bool:
     """Run a pool of ``concurrency`` worker processes until stopped (the first SIGTERM or
     SIGINT: a warm stop; the second: cold). True when stopped as asked, False when the
     pool gave up (its processes kept dying)."""
-    pool = WorkerPool(data_dir, concurrency, options)
+    pool = WorkerPool(database_url, concurrency, options)
     pool.start()
     stop = stop or threading.Event()
     signals = 0

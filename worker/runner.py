@@ -1,10 +1,10 @@
-"""Running one claimed job: search under a heartbeat, write the package, record the end."""
+"""Running one claimed job: search under a heartbeat, make the package, record the end
+(the package goes into the database with it)."""
 
 from __future__ import annotations
 
 import logging
 import math
-import os
 import tempfile
 import threading
 from pathlib import Path
@@ -64,7 +64,6 @@ class Heartbeat(threading.Thread):
 def run_job(
     claimed: Claimed,
     queue: Queue,
-    data_dir: str | os.PathLike[str],
     worker: str,
     stop: threading.Event,
     heartbeat_s: float = 1.0,
@@ -74,7 +73,7 @@ def run_job(
     beat = Heartbeat(queue, claimed.id, worker, heartbeat_s)
     beat.start()
     try:
-        return _run(claimed, queue, Path(data_dir), worker, stop, beat)
+        return _run(claimed, queue, worker, stop, beat)
     except Exception as exc:  # the one last resort: a bug must end the job, not the worker
         log.exception("job failed", extra={"action": "job_error", "job": claimed.id})
         queue.finish(claimed.id, worker, "failed", error=f"internal error: {exc}")
@@ -86,7 +85,6 @@ def run_job(
 def _run(
     claimed: Claimed,
     queue: Queue,
-    data_dir: Path,
     worker: str,
     stop: threading.Event,
     beat: Heartbeat,
@@ -135,19 +133,6 @@ def _run(
             progress=progress,
         )
         return "failed"
-    packages = data_dir / "packages"
-    packages.mkdir(parents=True, exist_ok=True)
-    target = packages / f"{claimed.id}-{claimed.attempt}.zip"
-    with tempfile.TemporaryDirectory(dir=packages) as tmp:
-        directory = write_package(
-            Path(tmp) / package_name(task),
-            result.design,
-            catalog,
-            task,
-            result.evaluation,
-            result.summary(),
-        )
-        zip_package(directory, target)
     doc = design_document(result.design, catalog, task)
     outcome = (
         result.summary()
@@ -158,15 +143,24 @@ def _run(
             "ok": result.evaluation.ok,
         }
     )
-    if queue.finish(
-        claimed.id,
-        worker,
-        "succeeded",
-        result=outcome,
-        design=doc,
-        package=str(target),
-        progress=progress,
-    ):
-        return "succeeded"
-    target.unlink(missing_ok=True)  # the lease was lost: another worker owns the job
-    return "lost"
+    with tempfile.TemporaryDirectory(prefix="armsynth-package-") as tmp:
+        directory = write_package(
+            Path(tmp) / package_name(task),
+            result.design,
+            catalog,
+            task,
+            result.evaluation,
+            result.summary(),
+        )
+        package = zip_package(directory, Path(tmp) / "package.zip")
+        if queue.finish(
+            claimed.id,
+            worker,
+            "succeeded",
+            result=outcome,
+            design=doc,
+            package=package,
+            progress=progress,
+        ):
+            return "succeeded"
+    return "lost"  # the lease was lost: another worker owns the job

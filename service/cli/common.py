@@ -37,6 +37,28 @@ def data_dir_of(args: argparse.Namespace) -> str:
     return str(Path(args.data_dir or os.environ.get("ARMSYNTH_DATA_DIR", "data")).resolve())
 
 
+def database_url_of(args: argparse.Namespace) -> str:
+    """The database: --database-url, else $ARMSYNTH_DATABASE_URL, else SQLite in the
+    data directory (`data_dir_of`)."""
+    from service.settings import load_settings
+
+    given = getattr(args, "database_url", None)
+    extra = {} if given is None else {"database_url": given}
+    return load_settings(data_dir=data_dir_of(args), **extra).database()
+
+
+def add_database_options(parser: argparse.ArgumentParser) -> None:
+    """--data-dir and --database-url, for the commands that open the database."""
+    parser.add_argument(
+        "--data-dir", help="the SQLite database's directory (default $ARMSYNTH_DATA_DIR or ./data)"
+    )
+    parser.add_argument(
+        "--database-url",
+        help="sqlite:///PATH or postgresql+psycopg://USER@HOST:PORT/NAME "
+        "(default $ARMSYNTH_DATABASE_URL, else SQLite in the data directory)",
+    )
+
+
 def report_error(exc: ArmsynthError) -> int:
     """Print an input error to standard error; return the bad-input exit code."""
     if isinstance(exc, InvalidInput):

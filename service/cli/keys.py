@@ -6,7 +6,7 @@ import argparse
 
 from jobs.db import make_engine
 from jobs.queue import Queue
-from service.cli.common import EXIT_OK, BadInput, data_dir_of
+from service.cli.common import EXIT_OK, BadInput, add_database_options, database_url_of
 
 
 def cmd_keys_create(args: argparse.Namespace) -> int:
@@ -14,7 +14,7 @@ def cmd_keys_create(args: argparse.Namespace) -> int:
     tenant = args.tenant.strip()
     if not tenant or len(tenant) > 100:
         raise BadInput("--tenant: a name of 1 to 100 characters")
-    key = Queue(make_engine(data_dir_of(args))).create_key(tenant, admin=args.admin)
+    key = Queue(make_engine(database_url_of(args))).create_key(tenant, admin=args.admin)
     print(key)
     return EXIT_OK
 
@@ -25,5 +25,5 @@ def add_keys_command(commands: argparse._SubParsersAction[argparse.ArgumentParse
     create = actions.add_parser("create", help="make a key for a tenant (printed once)")
     create.add_argument("--tenant", required=True)
     create.add_argument("--admin", action="store_true", help="sees every tenant's jobs")
-    create.add_argument("--data-dir")
+    add_database_options(create)
     create.set_defaults(func=cmd_keys_create)

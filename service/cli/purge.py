@@ -8,7 +8,7 @@ from pathlib import Path
 
 from jobs.db import make_engine
 from jobs.queue import Queue
-from service.cli.common import EXIT_OK, BadInput, data_dir_of
+from service.cli.common import EXIT_OK, BadInput, add_database_options, data_dir_of, database_url_of
 
 
 def purge(queue: Queue, retention_days: float) -> int:
@@ -27,7 +27,7 @@ def cmd_purge(args: argparse.Namespace) -> int:
         days = load_settings(data_dir=data_dir_of(args)).retention_days
     if not days > 0:
         raise BadInput("--older-than-days: must be > 0")
-    queue = Queue(make_engine(data_dir_of(args)))
+    queue = Queue(make_engine(database_url_of(args)))
     count = purge(queue, days)
     print(f"purged {count} jobs (and their packages) that ended over {days:g} days ago")
     return EXIT_OK
@@ -36,5 +36,5 @@ def cmd_purge(args: argparse.Namespace) -> int:
 def add_purge_command(commands: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = commands.add_parser("purge", help="delete finished jobs past their retention")
     p.add_argument("--older-than-days", type=float, help="default $ARMSYNTH_RETENTION_DAYS")
-    p.add_argument("--data-dir")
+    add_database_options(p)
     p.set_defaults(func=cmd_purge)

@@ -12,7 +12,7 @@ from types import FrameType
 
 from sqlalchemy.exc import SQLAlchemyError
 
-from service.cli.common import EXIT_OK, BadInput, data_dir_of
+from service.cli.common import EXIT_OK, BadInput, add_database_options, data_dir_of
 from service.cli.purge import purge
 from worker.main import WorkerOptions, WorkerPool
 
@@ -20,7 +20,9 @@ log = logging.getLogger(__name__)
 
 
 def cmd_serve(args: argparse.Namespace) -> int:
-    """The API and local workers on the embedded default (SQLite in the data directory)."""
+    """The API and local workers: on the embedded default (SQLite in the data directory),
+    or on the database that --database-url or $ARMSYNTH_DATABASE_URL names (its schema
+    upgraded on start)."""
     import uvicorn
 
     from service.app import create_app
@@ -28,7 +30,8 @@ def cmd_serve(args: argparse.Namespace) -> int:
 
     data_dir = data_dir_of(args)
     os.environ["ARMSYNTH_DATA_DIR"] = data_dir
-    settings = load_settings(data_dir=data_dir)
+    given = {} if args.database_url is None else {"database_url": args.database_url}
+    settings = load_settings(data_dir=data_dir, **given)
     app = create_app(settings)
     loopback = args.host in ("127.0.0.1", "::1", "localhost")
     if not loopback and not args.insecure and not app.state.queue.has_keys():
@@ -36,7 +39,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
             f"--host {args.host}: serving beyond this machine needs API keys "
             "(armsynth keys create --tenant NAME) or --insecure"
         )
-    pool = WorkerPool(data_dir, args.workers, WorkerOptions(lease_s=settings.lease_s))
+    pool = WorkerPool(settings.database(), args.workers, WorkerOptions(lease_s=settings.lease_s))
     pool.start()
     watching = threading.Event()
 
@@ -55,7 +58,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
     supervisor.start()
     print(
         f"armsynth serving on http://{args.host}:{args.port} "
-        f"({args.workers} workers, data in {data_dir}); Ctrl-C stops",
+        f"({args.workers} workers, database {_shown(settings.database())}); Ctrl-C stops",
         flush=True,
     )
     server = uvicorn.Server(
@@ -89,6 +92,13 @@ def cmd_serve(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _shown(url: str) -> str:
+    """A database URL without its password."""
+    from sqlalchemy import make_url
+
+    return make_url(url).render_as_string(hide_password=True)
+
+
 def add_serve_command(commands: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     serve = commands.add_parser("serve", help="run the API and local workers")
     serve.add_argument("--host", default="127.0.0.1")
@@ -97,7 +107,5 @@ def add_serve_command(commands: argparse._SubParsersAction[argparse.ArgumentPars
     serve.add_argument(
         "--insecure", action="store_true", help="serve beyond loopback without API keys"
     )
-    serve.add_argument(
-        "--data-dir", help="database and packages (default $ARMSYNTH_DATA_DIR or ./data)"
-    )
+    add_database_options(serve)
     serve.set_defaults(func=cmd_serve)

@@ -5,14 +5,15 @@ from __future__ import annotations
 import argparse
 
 from jobs.queue import DEFAULT_LEASE_S
-from service.cli.common import EXIT_FAILED, EXIT_OK, data_dir_of
+from service.cli.common import EXIT_FAILED, EXIT_OK, add_database_options, database_url_of
 from worker.main import WorkerOptions, run_workers
 
 
 def cmd_worker(args: argparse.Namespace) -> int:
-    """Worker processes that claim jobs from the data directory's queue."""
+    """Worker processes that claim jobs from the database's queue (all a worker host
+    needs is the database URL: packages go into the database)."""
     stopped = run_workers(
-        data_dir_of(args), args.concurrency, WorkerOptions(lease_s=args.lease, burst=args.burst)
+        database_url_of(args), args.concurrency, WorkerOptions(lease_s=args.lease, burst=args.burst)
     )
     return EXIT_OK if stopped else EXIT_FAILED
 
@@ -20,7 +21,7 @@ def cmd_worker(args: argparse.Namespace) -> int:
 def add_worker_command(commands: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     worker = commands.add_parser("worker", help="run worker processes")
     worker.add_argument("--concurrency", type=int, default=1)
-    worker.add_argument("--data-dir")
+    add_database_options(worker)
     worker.add_argument(
         "--lease",
         type=float,

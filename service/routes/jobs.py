@@ -19,6 +19,7 @@ from core.catalog import Catalog, get_catalog, shipped_catalogs
 from core.errors import FieldProblem
 from core.prepared import prepare
 from jobs.db import TERMINAL, Job, JobStatus
+from jobs.packages import read_package
 from jobs.queue import IdempotencyConflict, NewJob
 from service.auth import Principal, PrincipalDep
 from service.deps import QueueDep, SettingsDep
@@ -203,15 +204,25 @@ def job_design(job_id: str, queue: QueueDep, who: PrincipalDep) -> JSONResponse:
 
 @router.get(
     "/{job_id}/package",
-    response_class=FileResponse,
+    response_class=StreamingResponse,
     responses={200: {"content": {"application/zip": {}}}, 409: {"description": "not finished"}},
 )
-def job_package(job_id: str, queue: QueueDep, who: PrincipalDep) -> FileResponse:
-    """The URDF package, zipped."""
+def job_package(job_id: str, queue: QueueDep, who: PrincipalDep) -> Response:
+    """The URDF package, zipped, streamed from the database (a job that an earlier
+    release ran: from its file)."""
     job = _finished(queue, job_id, who)
+    if job.package_bytes is not None:
+        return StreamingResponse(
+            read_package(queue.engine, job.id),
+            media_type="application/zip",
+            headers={
+                "Content-Length": str(job.package_bytes),
+                "Content-Disposition": f'attachment; filename="{download_name(job)}"',
+            },
+        )
     path = Path(job.package_path or "")
     if not path.is_file():
-        raise Problem(404, "Package missing", f"the package of job {job_id} is not on disk")
+        raise Problem(404, "Package missing", f"the package of job {job_id} is not stored")
     return FileResponse(path, media_type="application/zip", filename=download_name(job))
 
 

@@ -4,10 +4,8 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import shutil
-import tempfile
 import threading
 from concurrent.futures import ProcessPoolExecutor
-from pathlib import Path
 from typing import Any
 
 from fastapi import APIRouter, Request
@@ -20,6 +18,7 @@ from core.errors import FieldProblem
 from core.evaluation.solve import evaluate
 from core.prepared import prepare
 from core.task import parse_task, task_json_schema
+from jobs.db import sqlite_path
 from service.auth import PrincipalDep
 from service.deps import EngineDep, SettingsDep
 from service.problems import Problem
@@ -132,32 +131,34 @@ def healthz() -> dict[str, str]:
     responses={503: {"description": "not ready: the problem says what, Retry-After when"}},
 )
 def readyz(engine: EngineDep, settings: SettingsDep) -> dict[str, str]:
-    """Ready to take jobs: the database file is there and takes a write (within half a
-    second), the package storage takes a file, and the free disk is above the floor."""
+    """Ready to take jobs: the database takes a write within half a second (SQLite: its
+    file is there and its write lock is free; PostgreSQL: it answers a transaction
+    that takes a row lock on the jobs table), and, on SQLite, the free disk of the data
+    directory is above the floor."""
     retry = {"Retry-After": "5"}
-    database = Path(settings.data_dir) / "armsynth.db"
-    if not database.is_file():
+    database = sqlite_path(engine)
+    if database is not None and not database.is_file():
         raise Problem(503, "Not ready", f"the database {database} is missing")
     try:
         with engine.connect() as conn:
-            conn.exec_driver_sql("PRAGMA busy_timeout=500")
-            try:
-                conn.exec_driver_sql("BEGIN IMMEDIATE")  # takes the write lock, writes nothing
-                conn.exec_driver_sql("ROLLBACK")
-            finally:
-                conn.exec_driver_sql("PRAGMA busy_timeout=10000")
+            if database is not None:
+                conn.exec_driver_sql("PRAGMA busy_timeout=500")
+                try:
+                    conn.exec_driver_sql("BEGIN IMMEDIATE")  # the write lock, writes nothing
+                    conn.exec_driver_sql("ROLLBACK")
+                finally:
+                    conn.exec_driver_sql("PRAGMA busy_timeout=10000")
+            else:
+                with conn.begin():
+                    conn.exec_driver_sql("SET LOCAL statement_timeout = 500")
+                    conn.exec_driver_sql("SELECT id FROM jobs LIMIT 1 FOR UPDATE SKIP LOCKED")
     except SQLAlchemyError as exc:
         raise Problem(
             503, "Not ready", f"the database takes no write: {exc}", headers=retry
         ) from None
-    packages = Path(settings.data_dir) / "packages"
-    try:
-        packages.mkdir(parents=True, exist_ok=True)
-        with tempfile.NamedTemporaryFile(dir=packages, prefix=".ready-"):
-            pass
-    except OSError as exc:
-        raise Problem(503, "Not ready", f"the package storage takes no file: {exc}") from None
-    free = shutil.disk_usage(settings.data_dir).free
+    if database is None:
+        return {"status": "ready"}
+    free = shutil.disk_usage(database.parent).free
     if free < settings.min_free_disk_bytes:
         raise Problem(
             503,
