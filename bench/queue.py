@@ -27,6 +27,8 @@ from datetime import datetime
 from pathlib import Path
 from typing import Any
 
+from sqlalchemy.exc import OperationalError
+
 from bench.postgres import TempPostgres, free_port
 from jobs.db import make_engine, sqlite_url
 from jobs.queue import NewJob, Queue
@@ -107,20 +109,33 @@ def end_to_end(url: str, jobs: int) -> float:
     return jobs / (time.perf_counter() - started)
 
 
-def _drain(database_url: str, package: str, name: str) -> int:
+def _drain(database_url: str, package: str, name: str) -> tuple[int, int]:
+    """Claim, heartbeat and finish until the queue is empty; (jobs done, claims that met
+    a busy database and were tried again, as a worker does)."""
     queue = Queue(make_engine(database_url))
-    done = 0
-    while (claimed := queue.claim(name)) is not None:
+    done = busy = 0
+    while True:
+        try:
+            claimed = queue.claim(name)
+        except OperationalError:
+            busy += 1
+            time.sleep(0.05)
+            continue
+        if claimed is None:
+            break
         queue.heartbeat(claimed.id, name, {"expanded": 1})
         queue.finish(claimed.id, name, "succeeded", result={}, package=Path(package))
         done += 1
     queue.engine.dispose()
-    return done
+    return done, busy
 
 
-def queue_throughput(database_url: str, jobs: int, processes: int, package: Path) -> float:
+def queue_throughput(
+    database_url: str, jobs: int, processes: int, package: Path
+) -> tuple[float, int]:
     """Jobs per second through the queue alone: ``jobs`` enqueued, then drained by
-    ``processes`` processes (claim, heartbeat, finish storing ``package``)."""
+    ``processes`` processes (claim, heartbeat, finish storing ``package``); and the
+    claims that met a busy database."""
     queue = Queue(make_engine(database_url))
     for k in range(jobs):
         queue.enqueue(NewJob("tiny", "{}", "{}", f"j{k}", None, "h"))
@@ -132,12 +147,12 @@ def queue_throughput(database_url: str, jobs: int, processes: int, package: Path
             _drain, [(database_url, str(package), f"bench:{i}") for i in range(processes)]
         )
         elapsed = time.perf_counter() - started
-    assert sum(done) == jobs, done
-    return jobs / elapsed
+    assert sum(d for d, _ in done) == jobs, done
+    return jobs / elapsed, sum(b for _, b in done)
 
 
 def measure(name: str, database_url: str, data: Path, runs: int, package: Path) -> dict[str, Any]:
-    throughput = [queue_throughput(database_url, 500, 4, package) for _ in range(runs)]
+    drained = [queue_throughput(database_url, 500, 4, package) for _ in range(runs)]
     server, url = _serve(database_url, data, workers=1)
     try:
         waits = latency(url, 5 * runs)
@@ -154,7 +169,8 @@ def measure(name: str, database_url: str, data: Path, runs: int, package: Path) 
         "backend": name,
         "latency_median_ms": statistics.median(waits),
         "latency_max_ms": max(waits),
-        "queue_jobs_per_s": statistics.median(throughput),
+        "queue_jobs_per_s": statistics.median(rate for rate, _ in drained),
+        "busy_claims": sum(busy for _, busy in drained),
         "end_to_end_jobs_per_s": statistics.median(e2e),
     }
 
@@ -176,13 +192,14 @@ def queue_benchmark(runs: int = 3) -> list[dict[str, Any]]:
 def table(rows: list[dict[str, Any]]) -> str:
     lines = [
         "| backend | creation to claim, idle worker (median / max) | queue alone, 4 "
-        "processes | tiny jobs end to end, 2 workers |",
-        "|---|---|---|---|",
+        "processes | claims that met a busy database | tiny jobs end to end, 2 workers |",
+        "|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(
             f"| {r['backend']} | {r['latency_median_ms']:.0f} / {r['latency_max_ms']:.0f} ms | "
-            f"{r['queue_jobs_per_s']:.0f} jobs/s | {r['end_to_end_jobs_per_s']:.1f} jobs/s |"
+            f"{r['queue_jobs_per_s']:.0f} jobs/s | {r['busy_claims']} | "
+            f"{r['end_to_end_jobs_per_s']:.1f} jobs/s |"
         )
     return "\n".join(lines)
 

@@ -11,6 +11,7 @@ from alembic.config import Config
 from alembic.runtime.migration import MigrationContext
 from alembic.script import ScriptDirectory
 from sqlalchemy import Engine, inspect, text
+from sqlmodel import SQLModel
 
 MIGRATIONS = Path(__file__).resolve().parent / "migrations"
 FIRST_RELEASE = "0001"
@@ -51,3 +52,64 @@ def upgrade(engine: Engine) -> str:
     revision = current(engine)
     assert revision is not None
     return revision
+
+
+COPIED_TABLES = ("api_keys", "jobs", "job_events", "package_chunks")  # in this order
+
+
+class CopyRefused(Exception):
+    """A database copy that would lose or mix data (a target with jobs, a source with
+    running ones)."""
+
+
+def copy_database(source: Engine, target: Engine, batch: int = 500) -> dict[str, int]:
+    """Copy every row of ``source`` into ``target`` (both at `head`: `jobs.db.make_engine`
+    makes them so), in one transaction on the target: keys, jobs, events, packages; a
+    package that an earlier release kept as a file goes into the database. Returns the
+    rows copied per table. Refused (`CopyRefused`) when the target has jobs or keys, or
+    a job of the source is running (stop its server and workers first)."""
+    from sqlalchemy import func, insert, select
+
+    from jobs.db import JobStatus  # (and the tables' models)
+    from jobs.packages import store_package
+
+    tables = [SQLModel.metadata.tables[name] for name in COPIED_TABLES]
+    job_table = SQLModel.metadata.tables["jobs"]
+    with source.connect() as src, target.begin() as dst:
+        running = src.execute(
+            select(func.count())
+            .select_from(job_table)
+            .where(job_table.c.status == JobStatus.RUNNING)
+        ).scalar_one()
+        if running:
+            raise CopyRefused(f"{running} jobs of the source are running: stop its workers")
+        for table in tables[:2]:
+            if dst.execute(select(func.count()).select_from(table)).scalar_one():
+                raise CopyRefused(f"the target's {table.name} table is not empty")
+        copied = {}
+        for table in tables:
+            copied[table.name] = 0
+            rows = src.execute(select(table)).mappings()
+            while chunk := rows.fetchmany(batch):
+                dst.execute(insert(table), [dict(r) for r in chunk])
+                copied[table.name] += len(chunk)
+        legacy = src.execute(
+            select(job_table.c.id, job_table.c.package_path).where(
+                job_table.c.package_bytes.is_(None), job_table.c.package_path.is_not(None)
+            )
+        ).all()
+        for job_id, path in legacy:
+            if Path(path).is_file():
+                size = store_package(dst, job_id, Path(path))
+                dst.execute(
+                    job_table.update().where(job_table.c.id == job_id).values(package_bytes=size)
+                )
+                copied["package_files"] = copied.get("package_files", 0) + 1
+        if target.dialect.name == "postgresql":  # the event ids go on after the copied ones
+            dst.execute(
+                text(
+                    "SELECT setval(pg_get_serial_sequence('job_events', 'id'), "
+                    "COALESCE((SELECT max(id) FROM job_events), 0) + 1, false)"
+                )
+            )
+    return copied

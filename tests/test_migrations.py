@@ -16,6 +16,8 @@ from sqlmodel import SQLModel
 from bench.postgres import TempPostgres
 from jobs.db import make_engine, sqlite_url
 from jobs.migrate import alembic_config, current, head
+from jobs.packages import read_package
+from jobs.queue import NewJob, Queue
 from tests.helpers import ROOT
 
 PREVIOUS_RELEASE = "0002"  # armsynth 0.2: tenants and keys, packages as files
@@ -149,3 +151,61 @@ def test_a_postgresql_database_of_the_previous_release_is_upgraded_with_its_rows
         ).all()
     engine.dispose()
     assert [tuple(r) for r in rows] == [("acme", "old job", "/data/packages/j1-1.zip", None)]
+
+
+def test_a_sqlite_database_copied_to_postgresql_keeps_its_rows_and_packages(
+    tmp_path: Path, postgres: TempPostgres
+) -> None:
+    """`armsynth db copy --to`: the key still works, the jobs and events are there, the
+    stored package and an earlier release's package file both read back from the
+    target, new events follow the copied ones; a second copy is refused (exit 2)."""
+    source_url = sqlite_url(tmp_path / "data")
+    source = Queue(make_engine(source_url))
+    key = source.create_key("acme")
+    done, legacy = (
+        source.enqueue(NewJob("tiny", "{}", "{}", name, None, "h", tenant="acme"))[0].id
+        for name in ("done", "legacy")
+    )
+    package = tmp_path / "package.zip"
+    package.write_bytes(b"PK" + bytes(range(256)) * 5000)
+    old_file = tmp_path / "old.zip"
+    old_file.write_bytes(b"PK old")
+    assert source.claim("w") is not None and source.claim("w") is not None
+    assert source.finish(done, "w", "succeeded", package=package)
+    assert source.finish(legacy, "w", "succeeded")
+    with source.engine.begin() as conn:  # as the release before kept packages
+        conn.execute(text("UPDATE jobs SET package_path = :p WHERE id = :id"),
+                     {"p": str(old_file), "id": legacy})  # fmt: skip
+    source.engine.dispose()
+    target_url = postgres.create_database("copy_target")
+
+    def copy() -> subprocess.CompletedProcess[str]:
+        return subprocess.run(
+            [sys.executable, "-m", "service.cli", "db", "copy", "--database-url", source_url,
+             "--to", target_url],
+            cwd=ROOT, capture_output=True, text=True, timeout=60,
+        )  # fmt: skip
+
+    first, second = copy(), copy()
+    assert (first.returncode, first.stdout.strip()) == (
+        0,
+        "copied 1 api_keys, 2 jobs, 4 job_events, 2 package_chunks, 1 package_files",
+    )
+    assert (second.returncode, "copy refused" in second.stderr) == (2, True)
+    target = Queue(make_engine(target_url))
+    assert target.principal(key) == ("acme", False)
+    assert b"".join(read_package(target.engine, done)) == package.read_bytes()
+    assert b"".join(read_package(target.engine, legacy)) == b"PK old"
+    fresh = target.enqueue(NewJob("tiny", "{}", "{}", "new", None, "h2"))[0].id
+    assert target.claim("w2") is not None and target.finish(fresh, "w2", "failed")
+    with target.engine.connect() as conn:
+        events = conn.execute(text("SELECT job_id, action FROM job_events ORDER BY id")).all()
+    target.engine.dispose()
+    assert [tuple(e) for e in events] == [
+        (done, "claim"),
+        (legacy, "claim"),
+        (done, "succeeded"),
+        (legacy, "succeeded"),
+        (fresh, "claim"),
+        (fresh, "failed"),
+    ]
