@@ -87,7 +87,10 @@ def _wait_ended(url: str, job_id: str) -> dict[str, Any]:
 
 
 def latency(url: str, runs: int) -> list[float]:
-    """Creation to claim (ms) of ``runs`` small jobs, each submitted to an idle worker."""
+    """Creation to claim (ms) of ``runs`` small jobs, each submitted to an idle worker
+    (after one job that the worker's start does not delay)."""
+    _, warm = _call(f"{url}/v1/jobs", "POST", {"task": ARC})
+    _wait_ended(url, warm["id"])
     waits = []
     for seed in range(runs):
         _, job = _call(f"{url}/v1/jobs", "POST", {"task": ARC, "options": {"seed": seed}})
@@ -151,8 +154,25 @@ def queue_throughput(
     return jobs / elapsed, sum(b for _, b in done)
 
 
+def claim_cost(database_url: str, queued: int = 3000, claims: int = 60) -> float:
+    """The median time of one claim (ms) with ``queued`` jobs of 5 tenants waiting."""
+    queue = Queue(make_engine(database_url))
+    for k in range(queued):
+        queue.enqueue(NewJob("tiny", "{}", "{}", f"c{k}", None, "h", tenant=f"t{k % 5}"))
+    times = []
+    for i in range(claims):
+        started = time.perf_counter()
+        queue.claim(f"cost:{i}")
+        times.append(1e3 * (time.perf_counter() - started))
+    queue.engine.dispose()
+    return statistics.median(times)
+
+
 def measure(name: str, database_url: str, data: Path, runs: int, package: Path) -> dict[str, Any]:
     drained = [queue_throughput(database_url, 500, 4, package) for _ in range(runs)]
+    claim_ms = claim_cost(database_url)  # (after: its jobs are left queued, then purged)
+    with make_engine(database_url).begin() as conn:
+        conn.exec_driver_sql("DELETE FROM jobs WHERE status = 'queued'")
     server, url = _serve(database_url, data, workers=1)
     try:
         waits = latency(url, 5 * runs)
@@ -171,6 +191,7 @@ def measure(name: str, database_url: str, data: Path, runs: int, package: Path) 
         "latency_max_ms": max(waits),
         "queue_jobs_per_s": statistics.median(rate for rate, _ in drained),
         "busy_claims": sum(busy for _, busy in drained),
+        "claim_ms": claim_ms,
         "end_to_end_jobs_per_s": statistics.median(e2e),
     }
 
@@ -192,13 +213,14 @@ def queue_benchmark(runs: int = 3) -> list[dict[str, Any]]:
 def table(rows: list[dict[str, Any]]) -> str:
     lines = [
         "| backend | creation to claim, idle worker (median / max) | queue alone, 4 "
-        "processes | claims that met a busy database | tiny jobs end to end, 2 workers |",
-        "|---|---|---|---|---|",
+        "processes | claims that met a busy database | one claim, 3000 queued | tiny jobs "
+        "end to end, 2 workers |",
+        "|---|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(
             f"| {r['backend']} | {r['latency_median_ms']:.0f} / {r['latency_max_ms']:.0f} ms | "
-            f"{r['queue_jobs_per_s']:.0f} jobs/s | {r['busy_claims']} | "
+            f"{r['queue_jobs_per_s']:.0f} jobs/s | {r['busy_claims']} | {r['claim_ms']:.1f} ms | "
             f"{r['end_to_end_jobs_per_s']:.1f} jobs/s |"
         )
     return "\n".join(lines)

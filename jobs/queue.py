@@ -56,27 +56,29 @@ WHERE status = 'running' AND lease_expires_at < :now AND attempts >= max_attempt
 RETURNING id
 """)
 
+# tenants in turn: of the tenants with a runnable job, the one with the fewest running
+# jobs first, then its oldest job. The running jobs are counted once per claim (not once
+# per candidate: with thousands queued that took 300 ms, holding SQLite's write lock)
 CLAIM = f"""
 UPDATE jobs SET status = 'running', lease_owner = :worker,
        lease_expires_at = :now + :lease, attempts = attempts + 1,
        started_at = COALESCE(started_at, :now), updated_at = :now, version = version + 1
 WHERE id = (
-    SELECT id FROM jobs AS j
-    WHERE status = 'queued'
-       OR (status = 'running' AND lease_expires_at < :now AND NOT cancel_requested
-           AND attempts < max_attempts)
-    -- tenants in turn: the one with the fewest running jobs first, oldest job first
-    ORDER BY (SELECT count(*) FROM jobs AS r
-              WHERE r.tenant = j.tenant AND r.status = 'running'
-                AND r.lease_expires_at >= :now),
-             created_at, id
+    SELECT j.id FROM jobs AS j
+    LEFT JOIN (SELECT tenant, count(*) AS n FROM jobs
+               WHERE status = 'running' AND lease_expires_at >= :now
+               GROUP BY tenant) AS busy ON busy.tenant = j.tenant
+    WHERE j.status = 'queued'
+       OR (j.status = 'running' AND j.lease_expires_at < :now AND NOT j.cancel_requested
+           AND j.attempts < j.max_attempts)
+    ORDER BY COALESCE(busy.n, 0), j.created_at, j.id
     LIMIT 1 {{lock}}
 )
 RETURNING {JOB_COLUMNS}
 """
 CLAIMS = {
     "sqlite": text(CLAIM.format(lock="")),
-    "postgresql": text(CLAIM.format(lock="FOR UPDATE SKIP LOCKED")),
+    "postgresql": text(CLAIM.format(lock="FOR UPDATE OF j SKIP LOCKED")),
 }
 NOTIFY = "armsynth_jobs"  # the channel a new runnable job is announced on (PostgreSQL)
 
