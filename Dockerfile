@@ -18,6 +18,7 @@ COPY service ./service
 COPY jobs ./jobs
 COPY worker ./worker
 COPY parts_catalog ./parts_catalog
+COPY examples ./examples
 RUN pip install --no-cache-dir -c constraints.txt .
 
 USER armsynth

@@ -4,6 +4,10 @@ it one chunk at a time (no shared disk, no whole package in memory)."""
 
 from __future__ import annotations
 
+import io
+import threading
+import zipfile
+from collections import OrderedDict
 from collections.abc import Iterator, Mapping
 from pathlib import Path
 
@@ -47,3 +51,48 @@ def delete_packages(conn: Connection, jobs_where: str, params: Mapping[str, obje
         ),
         params,
     )
+
+
+class PackageFiles:
+    """The files of finished packages, read from their zips (each package whole, the last
+    ``keep`` of them kept in memory: a viewer asks for a package's URDF, then each mesh)."""
+
+    def __init__(self, keep: int = 8) -> None:
+        self.keep = keep
+        self._zips: OrderedDict[str, zipfile.ZipFile] = OrderedDict()
+        self._lock = threading.Lock()
+
+    def _zip(self, engine: Engine, job_id: str, legacy_path: str | None) -> zipfile.ZipFile:
+        with self._lock:
+            if job_id in self._zips:
+                self._zips.move_to_end(job_id)
+                return self._zips[job_id]
+        data = b"".join(read_package(engine, job_id))
+        if not data and legacy_path and Path(legacy_path).is_file():
+            data = Path(legacy_path).read_bytes()
+        archive = zipfile.ZipFile(io.BytesIO(data))
+        with self._lock:
+            self._zips[job_id] = archive
+            while len(self._zips) > self.keep:
+                self._zips.popitem(last=False)
+        return archive
+
+    def names(self, engine: Engine, job_id: str, legacy_path: str | None) -> list[str]:
+        """The package's file paths, relative to its top folder."""
+        return [
+            name.split("/", 1)[1]
+            for name in self._zip(engine, job_id, legacy_path).namelist()
+            if "/" in name and not name.endswith("/")
+        ]
+
+    def read(self, engine: Engine, job_id: str, legacy_path: str | None, path: str) -> bytes:
+        """One file by its path relative to the package's top folder; KeyError if the
+        package has none there."""
+        archive = self._zip(engine, job_id, legacy_path)
+        tops = {name.split("/", 1)[0] for name in archive.namelist()}
+        for top in tops:
+            try:
+                return archive.read(f"{top}/{path}")
+            except KeyError:
+                continue
+        raise KeyError(path)

@@ -15,7 +15,7 @@ from jobs.queue import Queue
 from service import problems
 from service.auth import RateLimit
 from service.problems import problem_responses
-from service.routes import catalogs, jobs, misc
+from service.routes import catalogs, examples, jobs, misc, web
 from service.routes.jobs import StreamCount
 from service.routes.misc import EvaluationPool
 from service.settings import Settings, load_settings
@@ -134,6 +134,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(jobs.router, responses=everywhere | problem_responses(401, 404, 429))
     app.include_router(catalogs.router, responses=everywhere | problem_responses(404))
     app.include_router(misc.router, responses=everywhere | problem_responses(401, 429))
+    app.include_router(examples.router, responses=everywhere | problem_responses(404))
+    app.include_router(web.router)
+    app.mount("/web", web.web_files(), name="web")
     app.add_middleware(BodyLimit, limit=settings.max_body_bytes, timeout_s=settings.body_timeout_s)
     origins = [o.strip() for o in settings.cors_origins.split(",") if o.strip()]
     if origins:

@@ -160,6 +160,12 @@ class PartOut(BaseModel):
     tool_xyz_m: list[float] | None
     input: dict[str, Any] | None
     output: dict[str, Any] | None
+    geometry: list[dict[str, Any]] = Field(
+        default_factory=list,
+        description="collision shapes in the part frame: box (size_m), cylinder "
+        "(radius_m, length_m, about z), sphere (radius_m) or mesh (url of its STL, scale), "
+        "each with xyz_m and quat_xyzw",
+    )
 
 
 class CatalogOut(BaseModel):
@@ -171,6 +177,14 @@ class CatalogOut(BaseModel):
 
 class CatalogDetail(CatalogOut):
     parts: list[PartOut]
+
+
+class KitOut(BaseModel):
+    """A kit of the catalog (a design its maker sells assembled)."""
+
+    name: str
+    design: str
+    parts: list[dict[str, Any]]
 
 
 class EvaluationRequest(Strict):

@@ -32,7 +32,7 @@ class WorkerOptions:
 
     lease_s: float = DEFAULT_LEASE_S
     heartbeat_s: float = 1.0
-    poll_s: float = 0.1
+    poll_s: float = 0.05
     burst: bool = False
 
 

@@ -124,11 +124,17 @@ def _run(
     motion = result.evaluation.motion if result.evaluation is not None else None
     dynamics = {"motion": motion.to_json() if motion is not None else None}
     if result.design is None or result.evaluation is None:
+        closest = None
+        if result.closest is not None and result.evaluation is not None:
+            closest = {
+                "design": result.closest.one_line(catalog),
+                "evaluation": result.evaluation.to_json(),
+            }
         queue.finish(
             claimed.id,
             worker,
             "failed",
-            result=result.summary() | dynamics,
+            result=result.summary() | dynamics | {"closest": closest},
             error=result.message,
             progress=progress,
         )

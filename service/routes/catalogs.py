@@ -2,13 +2,19 @@
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+from typing import Any
+
 from fastapi import APIRouter
+from fastapi.responses import FileResponse
 
 from core.catalog import Catalog, get_catalog, shipped_catalogs
+from core.design import Design
 from core.errors import UnknownCatalog
-from core.parts import Interface, Part
+from core.parts import Box, Cylinder, Interface, Mesh, Part, Sphere
 from service.problems import Problem
-from service.schemas import CatalogDetail, CatalogOut, PartOut
+from service.schemas import CatalogDetail, CatalogOut, KitOut, PartOut
 
 router = APIRouter(prefix="/v1/catalogs", tags=["catalogs"])
 
@@ -25,7 +31,25 @@ def _interface(i: Interface | None) -> dict[str, object] | None:
     }
 
 
-def part_out(p: Part) -> PartOut:
+def _geometry(catalog: str, p: Part) -> list[dict[str, Any]]:
+    out: list[dict[str, Any]] = []
+    for index, g in enumerate(p.geometry):
+        where = {"xyz_m": list(g.pose.xyz_m), "quat_xyzw": list(g.pose.quat_xyzw)}
+        s = g.shape
+        if isinstance(s, Box):
+            out.append({"shape": "box", "size_m": list(s.size_m)} | where)
+        elif isinstance(s, Cylinder):
+            out.append({"shape": "cylinder", "radius_m": s.radius_m, "length_m": s.length_m})
+            out[-1] |= where
+        elif isinstance(s, Sphere):
+            out.append({"shape": "sphere", "radius_m": s.radius_m} | where)
+        else:
+            url = f"/v1/catalogs/{catalog}/parts/{p.id}/meshes/{index}"
+            out.append({"shape": "mesh", "url": url, "scale": s.scale} | where)
+    return out
+
+
+def part_out(p: Part, catalog: str) -> PartOut:
     a = p.actuator
     return PartOut(
         id=p.id,
@@ -45,6 +69,7 @@ def part_out(p: Part) -> PartOut:
         tool_xyz_m=list(p.tool_pose.xyz_m) if p.tool_pose else None,
         input=_interface(p.input),
         output=_interface(p.output),
+        geometry=_geometry(catalog, p),
     )
 
 
@@ -77,7 +102,7 @@ def get_catalog_detail(name: str) -> CatalogDetail:
         description=c.description,
         currency=c.currency,
         part_count=len(c.parts),
-        parts=[part_out(p) for p in c],
+        parts=[part_out(p, c.name) for p in c],
     )
 
 
@@ -87,4 +112,34 @@ def get_part(name: str, part_id: str) -> PartOut:
     c = _catalog(name)
     if part_id not in c.parts:
         raise Problem(404, "Not found", f"catalog {name!r} has no part {part_id!r}")
-    return part_out(c.part(part_id))
+    return part_out(c.part(part_id), c.name)
+
+
+@router.get(
+    "/{name}/parts/{part_id}/meshes/{index}",
+    response_class=FileResponse,
+    responses={200: {"content": {"model/stl": {}}}},
+)
+def get_part_mesh(name: str, part_id: str, index: int) -> FileResponse:
+    """The STL file of one of a part's mesh shapes (its index in ``geometry``)."""
+    c = _catalog(name)
+    if part_id not in c.parts:
+        raise Problem(404, "Not found", f"catalog {name!r} has no part {part_id!r}")
+    shapes = c.part(part_id).geometry
+    if not 0 <= index < len(shapes) or not isinstance(shapes[index].shape, Mesh):
+        raise Problem(404, "Not found", f"part {part_id!r} has no mesh shape {index}")
+    mesh = shapes[index].shape
+    assert isinstance(mesh, Mesh)
+    return FileResponse(mesh.path, media_type="model/stl")
+
+
+@router.get("/{name}/kits", response_model=list[KitOut])
+def get_kits(name: str) -> list[KitOut]:
+    """The catalog's kits: each one's parts and its design in one line."""
+    c = _catalog(name)
+    kits = []
+    for path in sorted((Path(c.directory) / "kits").glob("*.json")):
+        data = json.loads(path.read_text(encoding="utf-8"))
+        design = Design.from_json(data, c)
+        kits.append(KitOut(name=data["name"], design=design.one_line(c), parts=data["parts"]))
+    return kits

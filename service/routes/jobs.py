@@ -19,7 +19,7 @@ from core.catalog import Catalog, get_catalog, shipped_catalogs
 from core.errors import FieldProblem
 from core.prepared import prepare
 from jobs.db import TERMINAL, Job, JobStatus
-from jobs.packages import read_package
+from jobs.packages import PackageFiles, read_package
 from jobs.queue import IdempotencyConflict, NewJob
 from service.auth import Principal, PrincipalDep
 from service.deps import QueueDep, SettingsDep
@@ -224,6 +224,89 @@ def job_package(job_id: str, queue: QueueDep, who: PrincipalDep) -> Response:
     if not path.is_file():
         raise Problem(404, "Package missing", f"the package of job {job_id} is not stored")
     return FileResponse(path, media_type="application/zip", filename=download_name(job))
+
+
+PACKAGE_FILES = PackageFiles()
+MEDIA_TYPES = {
+    ".urdf": "application/xml",
+    ".hrdf": "application/xml",
+    ".xml": "application/xml",
+    ".stl": "model/stl",
+    ".csv": "text/csv; charset=utf-8",
+    ".json": "application/json",
+    ".md": "text/markdown; charset=utf-8",
+    ".png": "image/png",
+    ".py": "text/x-python; charset=utf-8",
+    ".txt": "text/plain; charset=utf-8",
+}
+
+
+def _package_path(path: str) -> str:
+    """A file's path inside a package, or a 422 for one that would leave it."""
+    parts = path.split("/")
+    if (
+        not path
+        or path.startswith("/")
+        or "\\" in path
+        or "\x00" in path
+        or any(p in ("", ".", "..") for p in parts)
+    ):
+        raise Problem(
+            422,
+            "Invalid path",
+            "a package file's path is relative, with no empty, '.' or '..' part",
+            errors=[FieldProblem("path", f"{path!r} is not a path inside the package")],
+        )
+    return path
+
+
+@router.get(
+    "/{job_id}/package/files",
+    responses={409: {"description": "not finished"}},
+)
+def job_package_files(job_id: str, queue: QueueDep, who: PrincipalDep) -> dict[str, list[str]]:
+    """The paths of the package's files (relative to its top folder)."""
+    job = _finished(queue, job_id, who)
+    return {"files": PACKAGE_FILES.names(queue.engine, job.id, job.package_path)}
+
+
+@router.get(
+    "/{job_id}/package/files/{path:path}",
+    response_class=Response,
+    responses={
+        200: {"content": {"application/octet-stream": {}}},
+        409: {"description": "not finished"},
+    },
+)
+def job_package_file(job_id: str, path: str, queue: QueueDep, who: PrincipalDep) -> Response:
+    """One file of the package by its path relative to the package's top folder
+    (``urdf/NAME.urdf``, ``meshes/…``, ``motion.csv``); a path outside the package is a
+    422, one the package does not have a 404. Files never change: cached for a day."""
+    job = _finished(queue, job_id, who)
+    inside = _package_path(path)
+    try:
+        data = PACKAGE_FILES.read(queue.engine, job.id, job.package_path, inside)
+    except KeyError:
+        raise Problem(404, "Not found", f"the package of job {job_id} has no {inside}") from None
+    media = MEDIA_TYPES.get(Path(inside).suffix.lower(), "application/octet-stream")
+    return Response(data, media_type=media, headers={"Cache-Control": "private, max-age=86400"})
+
+
+@router.get("/{job_id}/task", responses={404: {"description": "no such job"}})
+def job_task(job_id: str, queue: QueueDep, who: PrincipalDep) -> JSONResponse:
+    """The task as submitted."""
+    return JSONResponse(json.loads(_load(queue, job_id, who).task_json))
+
+
+@router.get("/{job_id}/report", responses={409: {"description": "not finished"}})
+def job_report(job_id: str, queue: QueueDep, who: PrincipalDep) -> JSONResponse:
+    """The search's full report of an ended job: figures, the best cost over time
+    (``history``), and for a job without a design the closest partial design and its
+    evaluation (``closest``: which frames it misses and why)."""
+    job = _load(queue, job_id, who)
+    if job.status not in TERMINAL:
+        raise Problem(409, "Job not finished", f"job {job_id} is {job.status}")
+    return JSONResponse(json.loads(job.result_json or "{}"))
 
 
 def download_name(job: Job) -> str:

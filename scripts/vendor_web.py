@@ -1,0 +1,124 @@
+"""Vendor the web app's front-end dependencies into ``service/web/vendor``.
+
+    python scripts/vendor_web.py
+
+Installs exactly what ``frontend/package-lock.json`` pins (``npm ci``, no install
+scripts), then copies the ES modules the app imports and every module they import in
+turn, each package's licence, and a manifest (``vendor/MANIFEST.json``: versions and
+SHA-256 of every file, which the tests check). Bare specifiers (``'three'``,
+``'three/examples/jsm/…'``) are rewritten to relative paths, so the browser needs no
+import map and the pages need no inline script (the server's CSP forbids them).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+FRONTEND = ROOT / "frontend"
+VENDOR = ROOT / "service" / "web" / "vendor"
+
+# what the app imports (package, path in the package)
+ENTRIES = [
+    ("three", "build/three.module.js"),
+    ("three", "examples/jsm/controls/OrbitControls.js"),
+    ("three", "examples/jsm/loaders/STLLoader.js"),
+    ("urdf-loader", "src/URDFLoader.js"),
+    ("uplot", "dist/uPlot.esm.js"),
+]
+ASSETS = [("uplot", "dist/uPlot.min.css")]
+LICENCES = {"three": "LICENSE", "uplot": "LICENSE"}  # urdf-loader ships none: see below
+BARE = {"three": ("three", "build/three.module.js")}
+IMPORT = re.compile(r"""((?:import|export)\s[^'"]*?\sfrom\s*|import\s*)(['"])([^'"]+)\2""")
+
+
+def resolve(package: str, path: str, specifier: str) -> tuple[str, str]:
+    """The (package, path) a specifier in ``package/path`` names."""
+    if specifier.startswith("."):
+        target = os.path.normpath(os.path.join(os.path.dirname(path), specifier))
+        return package, target
+    if specifier in BARE:
+        return BARE[specifier]
+    name, _, rest = specifier.partition("/")
+    if name == "three" and rest.startswith("addons/"):  # three's exports map
+        return name, "examples/jsm/" + rest.removeprefix("addons/")
+    if name in {p for p, _ in ENTRIES} and rest:
+        return name, rest
+    raise SystemExit(f"{package}/{path}: cannot vendor the import {specifier!r}")
+
+
+def vendor(modules: Path) -> dict[str, str]:
+    """Copy the import closure of `ENTRIES` from ``modules`` (node_modules) to `VENDOR`;
+    the SHA-256 of each file written, by its path under `VENDOR`."""
+    shutil.rmtree(VENDOR, ignore_errors=True)
+    written: dict[str, str] = {}
+    pending = list(ENTRIES)
+    seen: set[tuple[str, str]] = set()
+    while pending:
+        package, path = pending.pop()
+        if (package, path) in seen:
+            continue
+        seen.add((package, path))
+        source = (modules / package / path).read_text(encoding="utf-8")
+
+        def rewrite(m: re.Match[str], package: str = package, path: str = path) -> str:
+            target = resolve(package, path, m.group(3))
+            pending.append(target)
+            here = Path(package, path).parent
+            relative = os.path.relpath(Path(*target), here)
+            relative = relative if relative.startswith(".") else f"./{relative}"
+            return f"{m.group(1)}{m.group(2)}{relative}{m.group(2)}"
+
+        _write(Path(package, path), IMPORT.sub(rewrite, source).encode(), written)
+    for package, path in ASSETS:
+        _write(Path(package, path), (modules / package / path).read_bytes(), written)
+    for package, name in LICENCES.items():
+        _write(Path(package, "LICENSE"), (modules / package / name).read_bytes(), written)
+    _write(Path("urdf-loader", "LICENSE"), _urdf_loader_licence(modules), written)
+    return written
+
+
+def _urdf_loader_licence(modules: Path) -> bytes:
+    meta = json.loads((modules / "urdf-loader" / "package.json").read_text())
+    return (
+        f"urdf-loader {meta['version']} by {meta.get('author', 'Garrett Johnson')}\n"
+        f"Licence: {meta['license']} (https://www.apache.org/licenses/LICENSE-2.0);\n"
+        f"source: {meta.get('repository', {}).get('url', 'gkjohnson/urdf-loaders')}\n"
+    ).encode()
+
+
+def _write(relative: Path, data: bytes, written: dict[str, str]) -> None:
+    target = VENDOR / relative
+    target.parent.mkdir(parents=True, exist_ok=True)
+    target.write_bytes(data)
+    written[relative.as_posix()] = hashlib.sha256(data).hexdigest()
+
+
+def versions(modules: Path) -> dict[str, str]:
+    return {
+        p: json.loads((modules / p / "package.json").read_text())["version"]
+        for p in sorted({p for p, _ in ENTRIES})
+    }
+
+
+def main() -> int:
+    subprocess.run(
+        ["npm", "ci", "--ignore-scripts", "--no-audit", "--no-fund"], cwd=FRONTEND, check=True
+    )
+    modules = FRONTEND / "node_modules"
+    files = vendor(modules)
+    manifest = {"versions": versions(modules), "files": dict(sorted(files.items()))}
+    (VENDOR / "MANIFEST.json").write_text(json.dumps(manifest, indent=1) + "\n")
+    print(f"vendored {len(files)} files into {VENDOR.relative_to(ROOT)}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

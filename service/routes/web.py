@@ -1,0 +1,51 @@
+"""The web app: ``/`` serves its page, ``/web/…`` its modules and the vendored libraries
+(``service/web/vendor``, from ``scripts/vendor_web.py``), all from this origin. The page
+and its files carry a Content-Security-Policy that lets them load and connect to this
+origin only (and blob: URLs the viewer makes for downloads)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from fastapi import APIRouter
+from fastapi.responses import FileResponse
+from starlette.staticfiles import StaticFiles
+from starlette.types import Receive, Scope, Send
+
+WEB = Path(__file__).resolve().parent.parent / "web"
+POLICY = (
+    "default-src 'self'; img-src 'self' data: blob:; connect-src 'self' blob:; "
+    "style-src 'self' 'unsafe-inline'; script-src 'self'; object-src 'none'; "
+    "base-uri 'self'; frame-ancestors 'none'; form-action 'self'"
+)
+HEADERS = {
+    "Content-Security-Policy": POLICY,
+    "X-Content-Type-Options": "nosniff",
+    "Referrer-Policy": "no-referrer",
+}
+
+router = APIRouter(include_in_schema=False)
+
+
+@router.get("/")
+def index() -> FileResponse:
+    """The web app's page (every view is a route of its own after ``#``)."""
+    return FileResponse(WEB / "index.html", media_type="text/html", headers=HEADERS)
+
+
+class WebFiles(StaticFiles):
+    """The app's static files, with the page's security headers."""
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        async def with_headers(message: dict) -> None:  # type: ignore[type-arg]
+            if message["type"] == "http.response.start":
+                message["headers"] = list(message.get("headers", [])) + [
+                    (k.lower().encode(), v.encode()) for k, v in HEADERS.items()
+                ]
+            await send(message)
+
+        await super().__call__(scope, receive, with_headers)  # type: ignore[arg-type]
+
+
+def web_files() -> WebFiles:
+    return WebFiles(directory=WEB)
