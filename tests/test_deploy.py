@@ -6,7 +6,11 @@ from __future__ import annotations
 
 import json
 import re
+import subprocess
+import sys
 import tomllib
+import zipfile
+from pathlib import Path
 from typing import Any
 
 import pytest
@@ -52,3 +56,19 @@ def test_the_image_copies_every_package_the_wheel_installs() -> None:
     packages = {p.rstrip("*") for p in project["tool"]["setuptools"]["packages"]["find"]["include"]}
     copied = set(re.findall(r"^COPY (\w+) \./\1$", DOCKERFILE, re.M))
     assert packages <= copied
+
+
+@pytest.mark.slow
+def test_the_wheel_carries_the_web_app_the_examples_and_the_migrations(tmp_path: Path) -> None:
+    """`pip install` then `armsynth serve` is all a user runs: the wheel holds every file
+    of service/web (the vendored libraries too), the example tasks and the migrations."""
+    subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "-w", str(tmp_path), str(ROOT)],
+        check=True, capture_output=True, timeout=300,
+    )  # fmt: skip
+    (wheel,) = tmp_path.glob("armsynth-*.whl")
+    names = set(zipfile.ZipFile(wheel).namelist())
+    wanted = [p for p in (ROOT / "service" / "web").rglob("*") if p.is_file()]
+    wanted += [*(ROOT / "examples").glob("*.json"), *(ROOT / "jobs" / "migrations").rglob("*.py")]
+    files = sorted(p.relative_to(ROOT).as_posix() for p in wanted)
+    assert [f for f in files if f not in names] == []

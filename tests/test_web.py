@@ -1,0 +1,349 @@
+"""The web app in a real browser: Debian's Chromium, headless, driven by Playwright,
+against a real `armsynth serve` with a real worker. Each test also holds that the page
+logged no error and sent no request beyond the server's origin; each saves screenshots
+to ``out/screenshots/``."""
+
+from __future__ import annotations
+
+import io
+import json
+import subprocess
+import sys
+import time
+import urllib.request
+import zipfile
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from playwright.sync_api import Browser, Page, sync_playwright
+
+from tests.helpers import ROOT
+from tests.test_e2e import Service
+
+pytestmark = pytest.mark.slow
+
+CHROMIUM = "/usr/bin/chromium"
+ARGS = [
+    "--no-sandbox",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--disable-quic",
+    "--enable-unsafe-swiftshader",  # WebGL without a GPU
+]
+SHOTS = ROOT / "out" / "screenshots"
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Service]:
+    s = Service(tmp_path_factory.mktemp("web") / "data")
+    s.start_workers(1)
+    try:
+        yield s
+    finally:
+        s.stop()
+
+
+@pytest.fixture(scope="module")
+def browser() -> Iterator[Browser]:
+    with sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, args=ARGS, headless=True)
+        try:
+            yield b
+        finally:
+            b.close()
+
+
+@dataclass
+class Watched:
+    """A page and what it did that it should not: errors logged, requests elsewhere."""
+
+    page: Page
+    origin: str
+    errors: list[str] = field(default_factory=list)
+    foreign: list[str] = field(default_factory=list)
+
+    def shot(self, name: str) -> None:
+        SHOTS.mkdir(parents=True, exist_ok=True)
+        self.page.screenshot(path=str(SHOTS / f"{name}.png"), full_page=True)
+
+    def js(self, expression: str) -> Any:
+        return self.page.evaluate(f"() => ({expression})")
+
+    def wait(self, expression: str, timeout_s: float = 60) -> Any:
+        """The expression's value once it is truthy (polled: the page's CSP forbids the
+        eval that Playwright's own wait_for_function needs)."""
+        deadline = time.monotonic() + timeout_s
+        while not (value := self.js(expression)):
+            assert time.monotonic() < deadline, f"never true: {expression}"
+            time.sleep(0.1)
+        return value
+
+
+def _watch(browser: Browser, origin: str) -> Iterator[Watched]:
+    context = browser.new_context(viewport={"width": 1400, "height": 1000}, accept_downloads=True)
+    page = context.new_page()
+    w = Watched(page, origin)
+    page.on("console", lambda m: w.errors.append(m.text) if m.type == "error" else None)
+    page.on("pageerror", lambda e: w.errors.append(str(e)))
+    page.on(
+        "request",
+        lambda r: None if r.url.startswith((origin, "blob:", "data:")) else w.foreign.append(r.url),
+    )
+    try:
+        yield w
+    finally:
+        context.close()
+
+
+@pytest.fixture
+def web(browser: Browser, server: Service) -> Iterator[Watched]:
+    yield from _watch(browser, server.url)
+
+
+def _clean(w: Watched) -> tuple[list[str], list[str]]:
+    return w.errors, w.foreign
+
+
+def _fill(w: Watched, path: str, value: float | str) -> None:
+    w.page.fill(f"[data-path='{path}']", str(value))
+
+
+def _package(url: str) -> zipfile.ZipFile:
+    with urllib.request.urlopen(url, timeout=30) as r:
+        return zipfile.ZipFile(io.BytesIO(r.read()))
+
+
+def _statuses_until(w: Watched, done: Callable[[str], bool], timeout_s: float = 120) -> list[str]:
+    seen: list[str] = []
+    deadline = time.monotonic() + timeout_s
+    while True:
+        status = w.page.inner_text("#job-status")
+        if not seen or seen[-1] != status:
+            seen.append(status)
+        if done(status):
+            return seen
+        assert time.monotonic() < deadline, f"the job stayed {status}"
+        time.sleep(0.05)
+
+
+def test_a_task_designed_from_primitives_runs_and_its_arm_is_seen_doing_it(
+    web: Watched, server: Service, tmp_path: Path
+) -> None:
+    """Designer → an arc of 8 frames from the form → submit → the job page follows it to
+    succeeded → the viewer has loaded every joint of the package's URDF, and at a chosen
+    time its tool point is the package's forward kinematics there (within 1 mm); the zip
+    downloads."""
+    page = web.page
+    page.goto(f"{server.url}/#/designer")
+    page.wait_for_selector("#submit:not([disabled])")
+    page.click("[data-field='trajectories.0'] .remove")
+    page.click("[data-add='arc']")
+    for path, value in {
+        "name": "arc-from-the-form",
+        "trajectories.0.n": 8,
+        "trajectories.0.center.0": 0.3,
+        "trajectories.0.center.1": 0,
+        "trajectories.0.center.2": 0.1,
+        "trajectories.0.radius": 0.06,
+        "trajectories.0.start_deg": 0,
+        "trajectories.0.end_deg": 90,
+        "options.time_limit": 40,
+    }.items():
+        _fill(web, path, value)
+    task = web.wait(
+        "window.armsynth.designer.errors().length === 0 && window.armsynth.designer.task()"
+    )
+    assert [len(t["frames"]) for t in task["trajectories"]] == [8]
+    web.shot("designer")
+    page.click("#submit")
+    page.wait_for_url("**/#/jobs/*")
+    job_id = page.url.rsplit("/", 1)[1]
+    seen = _statuses_until(web, lambda s: s in ("succeeded", "failed", "cancelled"))
+    web.shot("job-finished")
+    joints = web.wait(
+        "window.armsynth.viewer && window.armsynth.viewer.ready && window.armsynth.viewer.joints"
+    )
+    archive = _package(f"{server.url}/v1/jobs/{job_id}/package")
+    top = archive.namelist()[0].split("/")[0]
+    urdf = tmp_path / "arm.urdf"
+    urdf.write_bytes(archive.read(f"{top}/urdf/{top}.urdf"))
+    model = pin.buildModelFromUrdf(str(urdf))
+    rows = [line.split(",") for line in archive.read(f"{top}/motion.csv").decode().splitlines()]
+    header, samples = rows[0], np.array([[float(v) for v in r[1:]] for r in rows[1:]])
+    duration = float(samples[-1, 0])
+    t = 0.37 * duration
+    q = np.zeros(model.nq)
+    for k, name in enumerate(h for h in header if h.startswith("joint_")):
+        column = np.interp(t, samples[:, 0], samples[:, header.index(name) - 1])
+        q[model.joints[model.getJointId(name)].idx_q] = column
+        assert k < model.nq
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, q)
+    expected = data.oMf[model.getFrameId("tcp")].translation
+    shown = np.array(web.js(f"window.armsynth.viewer.tcpAt({t})"))
+    with page.expect_download() as download:
+        page.click("#downloads button:first-child")
+    saved = tmp_path / "download.zip"
+    download.value.save_as(saved)
+    assert seen[-1] == "succeeded" and "running" in seen
+    assert sorted(joints) == sorted(model.names[1:])
+    assert float(np.linalg.norm(shown - expected)) < 1e-3
+    assert zipfile.ZipFile(saved).namelist() == archive.namelist()
+    assert _clean(web) == ([], [])
+
+
+def test_a_bad_field_shows_its_error_beside_it_and_holds_the_submission(
+    web: Watched, server: Service
+) -> None:
+    """A negative position tolerance: 'must be > 0' beside that field, the submit button
+    disabled, the JSON panel listing it; fixed, all clear. Broken JSON says so."""
+    page = web.page
+    page.goto(f"{server.url}/#/designer")
+    page.wait_for_selector("#submit:not([disabled])")
+    _fill(web, "tolerance.position", -1)
+    beside = page.inner_text("[data-field='tolerance.position'] .error")
+    listed = page.inner_text("#json-errors")
+    blocked = page.is_disabled("#submit")
+    web.shot("designer-error")
+    _fill(web, "tolerance.position", 0.002)
+    cleared = page.inner_text("[data-field='tolerance.position'] .error")
+    page.fill("#task-json", "{ not json")
+    broken = web.wait("document.querySelector('#json-errors').textContent")
+    assert (beside, listed, blocked, cleared) == (
+        "must be > 0",
+        "tolerance.position: must be > 0",
+        True,
+        "",
+    )
+    assert broken.startswith("task: not JSON")
+    assert _clean(web) == ([], [])
+
+
+def test_a_running_job_is_cancelled_from_its_page_and_listed_so(
+    web: Watched, server: Service
+) -> None:
+    """The window example from the designer's example button, submitted, cancelled while
+    it runs: the page shows cancelled, and the jobs page filtered by 'cancelled' lists it."""
+    page = web.page
+    page.goto(f"{server.url}/#/designer")
+    page.click("[data-example='window-seal']")
+    web.wait("window.armsynth.designer.task().name === 'window-seal'")
+    _fill(web, "options.time_limit", 120)
+    page.wait_for_selector("#submit:not([disabled])")
+    page.click("#submit")
+    page.wait_for_url("**/#/jobs/*")
+    job_id = page.url.rsplit("/", 1)[1]
+    _statuses_until(web, lambda s: s == "running")
+    web.shot("job-running")
+    page.click("#cancel")
+    seen = _statuses_until(web, lambda s: s in ("succeeded", "failed", "cancelled"), timeout_s=20)
+    page.goto(f"{server.url}/#/jobs")
+    page.wait_for_selector(f"tr[data-job='{job_id}']")
+    page.select_option("#status-filter", "cancelled")
+    web.wait(
+        "[...document.querySelectorAll('#jobs-table tbody tr')]"
+        ".every(r => r.querySelector('.status')?.textContent === 'cancelled')"
+    )
+    listed = web.js(
+        "[...document.querySelectorAll('#jobs-table tbody tr')].map(r => r.dataset.job)"
+    )
+    web.shot("jobs")
+    assert seen[-1] == "cancelled" and job_id in listed
+    assert _clean(web) == ([], [])
+
+
+def test_a_job_without_a_design_shows_its_closest_one_and_the_frames_it_misses(
+    web: Watched, server: Service
+) -> None:
+    """A line 3 m away, 8 s to search: the job fails; its page names the closest partial
+    design and lists each of the line's 5 frames as missed."""
+    page = web.page
+    page.goto(f"{server.url}/#/designer")
+    page.wait_for_selector("#submit:not([disabled])")
+    for path, value in {
+        "trajectories.0.n": 5,
+        "trajectories.0.a.0": 3,
+        "trajectories.0.b.0": 3,
+        "options.time_limit": 8,
+    }.items():
+        _fill(web, path, value)
+    web.wait("window.armsynth.designer.errors().length === 0")
+    page.click("#submit")
+    page.wait_for_url("**/#/jobs/*")
+    seen = _statuses_until(web, lambda s: s in ("succeeded", "failed", "cancelled"))
+    page.wait_for_selector("#missed")
+    missed = web.js("document.querySelectorAll('#missed tbody tr').length")
+    closest = page.inner_text("#closest")
+    web.shot("job-failed")
+    assert (seen[-1], missed, closest.startswith("base-plate")) == ("failed", 5, True)
+    assert _clean(web) == ([], [])
+
+
+def test_the_catalog_page_shows_every_part_and_the_kits(web: Watched, server: Service) -> None:
+    """As many part rows as the API has parts, the five kits, and a part's preview."""
+    page = web.page
+    with urllib.request.urlopen(f"{server.url}/v1/catalogs/hebi-x", timeout=30) as r:
+        parts = json.loads(r.read())["parts"]
+    page.goto(f"{server.url}/#/catalog")
+    page.wait_for_selector("#parts tbody tr")
+    page.click("tr[data-part='welding-torch']")
+    page.wait_for_selector("#part-detail h3")
+    counts = web.js(
+        "[document.querySelectorAll('#parts tbody tr').length, "
+        "document.querySelectorAll('#kits tbody tr').length]"
+    )
+    title = page.inner_text("#part-detail h3")
+    web.shot("catalog")
+    assert (counts, title) == ([len(parts), 5], "Welding torch, 22.5° swan neck")
+    assert _clean(web) == ([], [])
+
+
+def test_with_api_keys_the_app_asks_for_one_and_works_with_it(
+    browser: Browser, tmp_path: Path
+) -> None:
+    """A server with a key: the jobs page says it needs one; the key entered in the
+    dialog, the page lists jobs, a job submitted from the designer opens, and its cancel
+    works (the streams and downloads carry the key too)."""
+    data = tmp_path / "data"
+    key = subprocess.run(
+        [sys.executable, "-m", "service.cli", "keys", "create", "--tenant", "web",
+         "--data-dir", str(data)],
+        cwd=ROOT, capture_output=True, text=True, check=True, timeout=60,
+    ).stdout.strip()  # fmt: skip
+    server = Service(data)
+    try:
+        watched = _watch(browser, server.url)
+        web = next(watched)
+        page = web.page
+        page.goto(f"{server.url}/#/jobs")
+        asked = web.wait(
+            "!document.querySelector('#notice').hidden"
+            " && document.querySelector('#notice').textContent"
+        )
+        web.errors.clear()  # the 401 the browser logs for the first try
+        page.click("#key-button")
+        page.fill("#key-input", key)
+        page.click("#key-save")
+        page.wait_for_selector("#jobs-table")
+        page.goto(f"{server.url}/#/designer")
+        page.wait_for_selector("#submit:not([disabled])")
+        page.click("#submit")
+        page.wait_for_url("**/#/jobs/*")
+        queued = page.inner_text("#job-status")
+        page.click("#cancel")
+        seen = _statuses_until(web, lambda s: s == "cancelled", timeout_s=20)
+        assert (asked, queued, seen[-1]) == (
+            "This server needs an API key (top right).",
+            "queued",
+            "cancelled",
+        )
+        assert _clean(web) == ([], [])
+        next(watched, None)
+    finally:
+        server.stop()
