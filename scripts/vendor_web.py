@@ -85,13 +85,19 @@ def vendor(modules: Path) -> dict[str, str]:
     return written
 
 
+APACHE_2 = Path("/usr/share/common-licenses/Apache-2.0")  # Debian's copy of the text
+
+
 def _urdf_loader_licence(modules: Path) -> bytes:
+    """urdf-loader's npm package ships no licence file: its package.json names
+    Apache-2.0, whose text (Debian's copy) follows a line naming the package."""
     meta = json.loads((modules / "urdf-loader" / "package.json").read_text())
-    return (
-        f"urdf-loader {meta['version']} by {meta.get('author', 'Garrett Johnson')}\n"
-        f"Licence: {meta['license']} (https://www.apache.org/licenses/LICENSE-2.0);\n"
-        f"source: {meta.get('repository', {}).get('url', 'gkjohnson/urdf-loaders')}\n"
-    ).encode()
+    if meta["license"] != "Apache-2.0":
+        raise SystemExit(f"urdf-loader's licence is now {meta['license']}: check it")
+    author = meta.get("author", "Garrett Johnson")
+    author = author.get("name", "") if isinstance(author, dict) else author
+    head = f"urdf-loader {meta['version']} by {author}, licensed under the Apache License 2.0:\n\n"
+    return head.encode() + APACHE_2.read_bytes()
 
 
 def _write(relative: Path, data: bytes, written: dict[str, str]) -> None:

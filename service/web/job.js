@@ -300,6 +300,7 @@ async function ended(job, box, base, series, chart) {
       tcp: tcpNow,
       tcpAt: (t) => { setTime(t); return tcpNow(); },
       fps: () => viewer.fps,
+      software: viewer.software,
       play: () => { if (!playing) play.click(); },
     },
   };
