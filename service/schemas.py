@@ -160,6 +160,11 @@ class PartOut(BaseModel):
     tool_xyz_m: list[float] | None
     input: dict[str, Any] | None
     output: dict[str, Any] | None
+    output_in_part: dict[str, list[float]] | None = Field(
+        default=None,
+        description="the output interface in the part frame (xyz_m, quat_xyzw), an "
+        "actuator's at joint zero (its output pose is given in the joint frame)",
+    )
     geometry: list[dict[str, Any]] = Field(
         default_factory=list,
         description="collision shapes in the part frame: box (size_m), cylinder "

@@ -69,6 +69,12 @@ def part_out(p: Part, catalog: str) -> PartOut:
         tool_xyz_m=list(p.tool_pose.xyz_m) if p.tool_pose else None,
         input=_interface(p.input),
         output=_interface(p.output),
+        output_in_part=None
+        if p.output is None
+        else {
+            "xyz_m": list(p.output_in_part().xyz_m),
+            "quat_xyzw": list(p.output_in_part().quat_xyzw),
+        },
         geometry=_geometry(catalog, p),
     )
 

@@ -66,14 +66,14 @@ export async function render(main) {
     selected = row;
     row.classList.add("selected");
     viewer.set("part", await shapes(part));
-    const frames = [part.input, part.output].filter(Boolean).map((i) => ({ xyz: i.xyz_m, quat_xyzw: i.quat_xyzw }));
+    const frames = [part.input, part.output_in_part].filter(Boolean).map((i) => ({ xyz: i.xyz_m, quat_xyzw: i.quat_xyzw }));
     viewer.setFrames("interfaces", frames, { size: 0.05, path: false });
     viewer.fit();
     const a = part.actuator;
     const iface = (name, i) => (i ? el("li", {}, `${name}: ${i.type} (${i.polarity}) at [${i.xyz_m.map((v) => n(v)).join(", ")}] m`) : null);
     detail.replaceChildren(
       el("h3", {}, part.name), el("p", { class: "muted" }, `${part.id} · ${part.kind} · ${part.price} · ${n(part.mass_kg)} kg`),
-      el("ul", {}, iface("input", part.input), iface("output", part.output),
+      el("ul", {}, iface("input", part.input), iface("output", part.output && { ...part.output, ...part.output_in_part }),
         a ? el("li", {}, `peak ${n(a.peak_torque_nm)} N·m, rated ${n(a.continuous_torque_nm)} N·m, ${n(a.max_speed_rad_s)} rad/s` +
           (a.position_limits_rad ? `, limits ${a.position_limits_rad.map((v) => n(v)).join(" to ")} rad` : ", continuous")) : null,
         part.tool_xyz_m ? el("li", {}, `tool point at [${part.tool_xyz_m.map((v) => n(v)).join(", ")}] m`) : null),
