@@ -27,10 +27,9 @@ from core.chain import mounted, place
 from core.ik import IkOptions
 from core.lm_kernel import forward_rows, solve_rows
 from core.parts import Part
-from core.transforms import Matrix, pose_matrix
+from core.transforms import AXES, Matrix, pose_matrix
 
 Array = NDArray[np.float64]
-AXES = {"x": 0, "y": 1, "z": 2}
 
 
 class ChainArrays(NamedTuple):

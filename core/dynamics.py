@@ -130,6 +130,7 @@ class MotionResult:
 
 
 def _requests(prepared: PreparedTask) -> list[TimingRequest]:
+    tol = prepared.task.tolerance
     out = []
     for spec, targets in zip(prepared.task.trajectories, prepared.targets, strict=True):
         out.append(
@@ -139,6 +140,8 @@ def _requests(prepared: PreparedTask) -> list[TimingRequest]:
                 spec.duration_s,
                 spec.max_tcp_speed_m_s,
                 spec.max_tcp_acceleration_m_s2,
+                targets.tool_in_world,
+                (tol.position, tol.orientation, tol.free_axis),
             )
         )
     return out

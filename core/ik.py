@@ -17,8 +17,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from core.kinematics import ArmModel
-
-AXES = {"x": 0, "y": 1, "z": 2}
+from core.transforms import AXES
 
 
 @dataclass(frozen=True, slots=True)

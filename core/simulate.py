@@ -27,9 +27,9 @@ from scipy.interpolate import CubicHermiteSpline
 from core.parts import ActuatorSpec
 from core.targets import Targets
 from core.timing import TimedTrajectory
+from core.transforms import AXES, orientation_error_rad
 
 Array = NDArray[np.float64]
-AXES = {"x": 0, "y": 1, "z": 2}
 
 
 @dataclass(frozen=True, slots=True)
@@ -70,14 +70,6 @@ class SimulationResult:
             "within_tolerance": self.within_tolerance,
             "simulated_s": round(self.simulated_s, 6),
         }
-
-
-def _orientation_error(rotation: Array, target: Array, axis: int | None) -> float:
-    if axis is None:
-        cos = (np.trace(target[:3, :3].T @ rotation) - 1.0) / 2.0
-        return math.acos(max(-1.0, min(1.0, float(cos))))
-    cos = float(rotation[:, axis] @ target[:3, axis])
-    return math.acos(max(-1.0, min(1.0, cos)))
 
 
 def envelope_of(actuators: Sequence[ActuatorSpec]) -> Callable[[Array], Array]:
@@ -154,7 +146,7 @@ def simulate(
                 rotation = after_r if u >= 0.5 else before_r
                 frame = target.tool_in_world[pending]
                 p_err = float(np.linalg.norm(position - frame[:3, 3]))
-                o_err = _orientation_error(rotation, frame, axis)
+                o_err = orientation_error_rad(rotation, frame, axis)
                 position_errors.append(p_err)
                 orientation_errors.append(o_err)
                 per_frame.append((motion.name, float(motion.frame_times_s[pending]), p_err))

@@ -96,3 +96,30 @@ def resolve(trajectory: TrajectoryIn) -> Targets:
 def resolve_task(task: Task) -> tuple[Targets, ...]:
     """Targets of every trajectory of a task, in task order."""
     return tuple(resolve(t) for t in task.trajectories)
+
+
+def sampled_frames(
+    targets: Targets,
+    stride: int,
+    max_frames: int | None = None,
+    origin_m: NDArray[np.float64] | None = None,
+) -> list[int]:
+    """The frames a score or a strided evaluation looks at, in order: every
+    ``stride``-th frame and the last. When that is more than ``max_frames`` (a long
+    path), about ``max_frames`` instead: the first and the last, the frames that bind
+    (nearest to and farthest from ``origin_m``, the base, and the extremes of each
+    component of the tool's z axis), and the rest spread evenly along the path."""
+    n = len(targets)
+    frames = list(range(0, n, stride))
+    if frames[-1] != n - 1:
+        frames.append(n - 1)
+    if max_frames is None or len(frames) <= max_frames:
+        return frames
+    position = targets.tool_in_world[:, :3, 3]
+    axis = targets.tool_in_world[:, :3, 2]
+    reach = np.linalg.norm(position - (np.zeros(3) if origin_m is None else origin_m), axis=1)
+    binding = {0, n - 1, int(np.argmin(reach)), int(np.argmax(reach))}
+    for k in range(3):
+        binding |= {int(np.argmin(axis[:, k])), int(np.argmax(axis[:, k]))}
+    spread = np.linspace(0, n - 1, max(max_frames - len(binding), 2)).round().astype(int)
+    return sorted(binding | {int(i) for i in spread})

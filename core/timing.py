@@ -2,6 +2,14 @@
 
 The joint path is a C2 cubic spline through the IK solutions of a trajectory's
 frames, parametrised by joint-space chord length; the motion starts and ends at rest.
+On a dense path (more frames than `TimingOptions.exact_knots`, frames closer together
+than the tolerance) the IK solutions form a staircase: a frame still within tolerance of
+the last solution keeps it, the next one steps; a spline through every step zig-zags
+(a 918-frame outline was timed at 20 s instead of 2.6 s, and missed its frames in
+simulation by 24 mm). There the joint path is a least-squares cubic spline instead, by
+the tool's path length (metres travelled plus 0.1 m per radian turned), with as few
+evenly spaced knots as keep every frame's tool pose within ``knot_tolerance_share`` of
+the task's tolerance of its target (checked by forward kinematics at each frame).
 `toppra` finds the fastest parametrisation under two kinds of limits per joint,
 chosen so that any solution lies inside the actuator's torque-speed envelope:
 speed ≤ α·(no-load speed) and |torque| ≤ envelope(α·no-load speed), for the α (of
@@ -17,9 +25,11 @@ even grid, with Pinocchio's inverse dynamics (RNEA, payload included) at every s
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -27,9 +37,10 @@ import toppra
 import toppra.algorithm
 import toppra.constraint
 from numpy.typing import NDArray
-from scipy.interpolate import CubicHermiteSpline, CubicSpline
+from scipy.interpolate import CubicHermiteSpline, CubicSpline, make_lsq_spline
 
 from core.parts import ActuatorSpec
+from core.transforms import AXES, orientation_error_rad
 
 Array = NDArray[np.float64]
 MAX_SLOWDOWNS = 4  # rounds of uniform slow-down after TOPP-RA (each resamples the motion)
@@ -56,6 +67,8 @@ class TimingOptions:
     sample_dt_s: float = 0.01
     min_samples: int = 200
     speed_shares: tuple[float, ...] = (0.3, 0.45, 0.6, 0.75)
+    exact_knots: int = 64
+    knot_tolerance_share: float = 0.5
     max_joint_acceleration_rad_s2: float | None = 20.0
     torque_share: float = 0.9
 
@@ -90,16 +103,33 @@ class TimingRequest:
     duration_s: float | None = None
     max_tcp_speed_m_s: float | None = None
     max_tcp_acceleration_m_s2: float | None = None
+    # the frames (n, 4, 4) and the task's tolerance (m, rad, free axis): a dense path's
+    # spline may leave out frames only while it passes every one within tolerance
+    targets_in_world: Array | None = None
+    tolerance: tuple[float, float, str | None] | None = None
 
 
 class _Path:
-    """The C2 joint path through the frames' joint values, by joint-space chord length:
-    one spline, which TOPP-RA times and the samples are taken from."""
+    """The C2 joint path: one spline, which TOPP-RA times and the samples are taken from,
+    and ``ss``, each frame's place along it. By default through the frames' joint values,
+    by joint-space chord length."""
 
-    def __init__(self, waypoints: Array) -> None:
-        steps = np.linalg.norm(np.diff(waypoints, axis=0), axis=1)
-        self.ss = np.concatenate([[0.0], np.cumsum(np.maximum(steps, 1e-9))])
-        self.spline = toppra.SplineInterpolator(self.ss, waypoints, bc_type="not-a-knot")
+    def __init__(self, waypoints: Array, ss: Array | None = None, spline: Any = None) -> None:
+        if ss is None:
+            steps = np.linalg.norm(np.diff(waypoints, axis=0), axis=1)
+            ss = np.concatenate([[0.0], np.cumsum(np.maximum(steps, 1e-9))])
+        self.ss = ss
+        self.spline = spline or toppra.SplineInterpolator(ss, waypoints, bc_type="not-a-knot")
+
+    @staticmethod
+    def fitted(waypoints: Array, ss: Array, knots: int) -> _Path:
+        """A least-squares cubic spline of the joint values by ``ss``, ``knots`` interior
+        knots evenly spaced (resampled densely for TOPP-RA's interpolator)."""
+        interior = np.linspace(ss[0], ss[-1], knots + 2)[1:-1]
+        t = np.concatenate([[ss[0]] * 4, interior, [ss[-1]] * 4])
+        fit = make_lsq_spline(ss, waypoints, t, k=3)
+        dense = np.linspace(ss[0], ss[-1], 8 * (knots + 1) + 1)
+        return _Path(waypoints, ss, toppra.SplineInterpolator(dense, fit(dense)))
 
     def grid(self, per_segment: int, least: int, most: int) -> tuple[Array, Array]:
         """TOPP-RA grid points containing every frame, and the frames' grid indices."""
@@ -112,6 +142,57 @@ class _Path:
             grid.extend(a + (b - a) * k / per for k in range(1, per + 1))
             frames.append(len(grid) - 1)
         return np.array(grid), np.array(frames)
+
+
+def _smooth_path(
+    model: pin.Model,
+    data: pin.Data,
+    tcp_frame: int,
+    waypoints: Array,
+    request: TimingRequest,
+    options: TimingOptions,
+) -> _Path:
+    """The path through every frame, or on a dense path a least-squares fit with as
+    few knots as keep each frame within tolerance (see the module)."""
+    n = len(waypoints)
+    targets = request.targets_in_world
+    if n <= options.exact_knots or targets is None or request.tolerance is None:
+        return _Path(waypoints)
+    tol_p, tol_o, free = request.tolerance
+    axis = AXES[free] if free else None
+    share = options.knot_tolerance_share
+    travelled = np.linalg.norm(np.diff(targets[:, :3, 3], axis=0), axis=1)
+    turned = np.array([orientation_error_rad(a, b, None) for a, b in itertools.pairwise(targets)])
+    ss = np.concatenate([[0.0], np.cumsum(np.maximum(travelled + 0.1 * turned, 1e-9))])
+    knots = 8
+    while knots + 4 <= n:
+        path = _Path.fitted(waypoints, ss, knots)
+        if all(
+            _within(
+                model, data, tcp_frame, path.spline(s), target, share * tol_p, share * tol_o, axis
+            )
+            for s, target in zip(ss, targets, strict=True)
+        ):
+            return path
+        knots *= 2
+    return _Path(waypoints)
+
+
+def _within(
+    model: pin.Model,
+    data: pin.Data,
+    tcp_frame: int,
+    q: Array,
+    target: Array,
+    tol_p: float,
+    tol_o: float,
+    axis: int | None,
+) -> bool:
+    pin.framesForwardKinematics(model, data, q)
+    tool = data.oMf[tcp_frame]
+    if float(np.linalg.norm(tool.translation - target[:3, 3])) > tol_p:
+        return False
+    return orientation_error_rad(tool.rotation, target, axis) <= tol_o
 
 
 def _inverse_dynamics(model: pin.Model, data: pin.Data) -> Callable[[Array, Array, Array], Array]:
@@ -248,7 +329,7 @@ def time_trajectory(
         return _hold(model, data, request.name, waypoints)
     if request.times_s is not None:
         return _user_timed(model, data, request.name, waypoints, request.times_s, options)
-    path = _Path(waypoints)
+    path = _smooth_path(model, data, tcp_frame, waypoints, request, options)
     grid, frames = path.grid(options.grid_per_segment, options.min_grid, options.max_grid)
     no_load = np.array([a.max_speed_rad_s for a in actuators])
     rnea = _inverse_dynamics(model, data)

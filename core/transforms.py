@@ -132,6 +132,21 @@ def pose_matrix(pose: Pose) -> Matrix:
     return cached
 
 
+AXES = {"x": 0, "y": 1, "z": 2}  # a free tool axis's name → its column
+
+
+def orientation_error_rad(
+    rotation: NDArray[np.float64], target: NDArray[np.float64], free_axis: int | None
+) -> float:
+    """The angle (rad) between a rotation (3×3) and a target frame's (its 3×3 block):
+    the whole rotation's, or with a free axis (0, 1, 2: x, y, z) only that axis's."""
+    if free_axis is None:
+        cos = (np.trace(target[:3, :3].T @ rotation[:3, :3]) - 1.0) / 2.0
+        return math.acos(max(-1.0, min(1.0, float(cos))))
+    cos = float(rotation[:3, free_axis] @ target[:3, free_axis])
+    return math.acos(max(-1.0, min(1.0, cos)))
+
+
 def wrap_rad(angles: NDArray[np.float64]) -> NDArray[np.float64]:
     """Angles (rad) wrapped into [-π, π)."""
     return np.asarray((angles + math.pi) % (2 * math.pi) - math.pi)

@@ -86,6 +86,9 @@ class MotionOut(BaseModel):
 
 class QuickScoreOut(BaseModel):
     frame_stride: int
+    max_frames: int | None = Field(
+        default=None, description="of a trajectory, on long paths (the binding ones and evenly)"
+    )
     starts: int
 
 

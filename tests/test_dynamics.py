@@ -245,3 +245,33 @@ def test_a_controller_that_cannot_follow_fails_in_simulation(hebi: Catalog) -> N
     sim = ev.motion.simulation
     assert sim is not None and not sim.within_tolerance
     assert f"by {sim.max_position_error_m * 1000:.2f} mm" in ev.reasons[0].message
+
+
+WINDOW_ARM = {
+    "parts": [
+        {"part": p}
+        for p in (
+            "base-plate", "X8-3", "link-400-0", "X8-3", "X5HeavyLeftOutside", "X8-9",
+            "X5HeavyRightOutside", "X5-4", "link-500-180", "X5-1", "X5LightLeft", "X5-1",
+            "sealing-gun",
+        )
+    ]
+}  # fmt: skip
+
+
+def test_a_dense_path_is_timed_as_fast_as_a_sparse_one_and_tracked_in_simulation(
+    hebi: Catalog,
+) -> None:
+    """The window outline at 918 frames (closer than the tolerance: the IK solutions
+    form a staircase) is timed within 20 % of the same outline at 230 frames and passes
+    its simulated run; a spline through every frame took 20 s and missed by 24 mm."""
+    from examples.generate import window_seal
+
+    cycles = {}
+    for samples in (230, 918):
+        raw = window_seal()
+        raw["trajectories"][0]["samples"] = samples
+        evaluation = evaluate(Design.from_json(WINDOW_ARM, hebi), prepare(parse_task(raw), hebi))
+        assert evaluation.ok and evaluation.motion is not None, evaluation.reasons
+        cycles[samples] = evaluation.motion.cycle_time_s
+    assert cycles[918] <= 1.2 * cycles[230]

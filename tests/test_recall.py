@@ -69,7 +69,7 @@ def test_the_result_says_which_acceptance_proved_it(hebi: Catalog) -> None:
     summary = search(case.task, hebi, SearchOptions(time_limit_s=30)).summary()
     acceptance = summary["acceptance"]
     assert acceptance["thorough_score"]["starts"] == RescueSettings().starts
-    assert acceptance["quick_score"] == {"frame_stride": 4, "starts": 2}
+    assert acceptance["quick_score"] == {"frame_stride": 4, "max_frames": 24, "starts": 2}
     assert acceptance["goal_evaluation"]["collisions"] is True
     quick_only = search(case.task, hebi, dataclasses.replace(QUICK_ONLY, time_limit_s=30))
     assert quick_only.summary()["acceptance"]["thorough_score"] is None

@@ -6,6 +6,7 @@ import base64
 import math
 from typing import Any
 
+import numpy as np
 import pytest
 
 from core.catalog import Catalog
@@ -13,7 +14,7 @@ from core.design import Design
 from core.errors import IncompatibleConnection, InvalidDesign, InvalidTask, UnknownPart
 from core.prepared import prepare
 from core.stl import box_triangles, write_stl
-from core.targets import resolve_task
+from core.targets import Targets, resolve_task, sampled_frames
 from core.task import parse_task, task_json_schema
 
 FRAME = {"xyz": [0.4, 0.0, 0.3], "quat_xyzw": [1.0, 0.0, 0.0, 0.0]}
@@ -222,3 +223,19 @@ def test_committed_examples_are_what_the_generator_writes() -> None:
 
     for path, text in render().items():
         assert path.read_text(encoding="utf-8") == text, path.name
+
+
+def test_a_short_path_is_sampled_every_stride_th_frame_and_at_its_end() -> None:
+    """25 frames, stride 4, a cap of 24: frames 0, 4, … 24 (the cap does not apply)."""
+    targets = Targets("t", np.tile(np.eye(4), (25, 1, 1)), None)
+    assert sampled_frames(targets, 4, 24) == [0, 4, 8, 12, 16, 20, 24]
+
+
+def test_a_long_path_is_sampled_at_its_binding_frames_and_evenly() -> None:
+    """A 900-frame line away from the base: about 24 frames in order, the first and last
+    (the nearest and farthest) among them, spread along the whole line."""
+    tool = np.tile(np.eye(4), (900, 1, 1))
+    tool[:, 0, 3] = np.linspace(0.2, 0.8, 900)
+    frames = sampled_frames(Targets("t", tool, None), 4, 24, np.zeros(3))
+    assert frames == sorted(set(frames)) and 20 <= len(frames) <= 26
+    assert (frames[0], frames[-1]) == (0, 899) and max(np.diff(frames)) <= 900 / 20

@@ -34,7 +34,7 @@ from core.ik import IkOptions, IkResult, IkSolver
 from core.kinematics import ArmModel, build_arm, colliding_pairs, least_distances
 from core.parts import Part
 from core.prepared import PreparedTask
-from core.targets import Targets, between
+from core.targets import Targets, between, sampled_frames
 from core.transforms import wrap_rad
 
 
@@ -47,7 +47,8 @@ class EvaluatorOptions:
     followed before giving up. ``max_joint_step_rad``: the largest joint change allowed
     between consecutive frames (a larger one means the arm flips branch). ``clearance``:
     compute distances (m) to obstacles, not only contact. ``frame_stride``: solve every
-    n-th frame only (a cheap score for search). ``stop_at_first_failure``: give up a
+    n-th frame only (a cheap score for search), at most about ``max_sampled_frames`` of a
+    trajectory (`core.targets.sampled_frames`). ``stop_at_first_failure``: give up a
     branch at its first failing frame (only for a goal check: it ruins the score).
     ``recovery_substeps``: when a frame fails from the previous frame's solution, it is
     solved again through that many poses interpolated between the two targets, each
@@ -65,6 +66,7 @@ class EvaluatorOptions:
     check_torque: bool = True
     check_speed: bool = True
     frame_stride: int = 1
+    max_sampled_frames: int | None = None
     stop_at_first_failure: bool = False
     distinct_solution_rad: float = 0.2
     recovery_substeps: int = 4
@@ -157,10 +159,8 @@ class _Run:
         """The branch from ``q0``, the first frame's solution, checked as ``first_frame``."""
         self.branches += 1
         opt = self.options
-        n = len(targets)
-        indices = list(range(0, n, opt.frame_stride))
-        if indices[-1] != n - 1:
-            indices.append(n - 1)
+        base = self.prepared.context.base_in_world[:3, 3]
+        indices = sampled_frames(targets, opt.frame_stride, opt.max_sampled_frames, base)
         frames = [first_frame]
         failed = 0 if self._frame_ok(first_frame, None) else 1
         error = first_frame.position_error_m + self.w * first_frame.orientation_error_rad

@@ -79,6 +79,12 @@ class Acceptance:
         )
 
 
+def base_xyz(prepared: PreparedTask) -> tuple[float, float, float]:
+    """Where the arm stands (m, world)."""
+    x, y, z = (float(v) for v in prepared.context.base_in_world[:3, 3])
+    return x, y, z
+
+
 def score_settings(prepared: PreparedTask, options: EvaluatorOptions) -> ScoreSettings:
     """What the batched scorer needs of a task, with the quick evaluator's settings."""
     tol = prepared.task.tolerance
@@ -89,6 +95,8 @@ def score_settings(prepared: PreparedTask, options: EvaluatorOptions) -> ScoreSe
         options.seeds,
         options.seed,
         options.frame_stride,
+        options.max_sampled_frames,
+        base_xyz(prepared),
     )
 
 
@@ -252,6 +260,7 @@ def acceptance_settings(
     return {
         "quick_score": {
             "frame_stride": quick.frame_stride,
+            "max_frames": quick.max_sampled_frames,
             "starts": quick.seeds + 1,  # and the tree parent's solution
         },
         "thorough_score": thorough,
@@ -272,7 +281,8 @@ def describe_acceptance(settings: dict[str, Any]) -> str:
     """`acceptance_settings` in a line."""
     quick = settings["quick_score"]
     goal = settings["goal_evaluation"]
-    parts = [f"quick score (frame stride {quick['frame_stride']}, {quick['starts']} starts)"]
+    cap = f", at most {quick['max_frames']} frames" if quick.get("max_frames") else ""
+    parts = [f"quick score (frame stride {quick['frame_stride']}{cap}, {quick['starts']} starts)"]
     thorough = settings["thorough_score"]
     if thorough:
         parts.append(

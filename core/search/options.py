@@ -11,6 +11,9 @@ from core.ik import IkOptions
 from core.search.scoring import RescueSettings
 
 DEFAULT_TIME_LIMIT_S = 60.0  # a search's time limit unless told (s)
+# a partial design is scored on at most this many frames of a trajectory: on a long path
+# every 4th frame would be hundreds (a complete design is still checked on every frame)
+QUICK_MAX_FRAMES = 24
 
 
 class Strategy(StrEnum):
@@ -32,6 +35,7 @@ def _quick_evaluator() -> EvaluatorOptions:
         clearance=False,
         check_torque=False,
         frame_stride=4,
+        max_sampled_frames=QUICK_MAX_FRAMES,
         dynamics=None,
     )
 

@@ -20,7 +20,7 @@ from scipy.stats import qmc
 from core.batch_ik import Array, BatchIk
 from core.errors import FieldProblem, InvalidOptions
 from core.ik import IkOptions
-from core.targets import Targets, between
+from core.targets import Targets, between, sampled_frames
 from core.transforms import wrap_rad
 
 
@@ -60,6 +60,14 @@ class ScoreSettings:
     seeds: int = 2
     seed: int = 0
     frame_stride: int = 4
+    max_frames: int | None = None  # per trajectory, on long paths (`sampled_frames`)
+    base_xyz_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def frames(self, targets: Targets) -> list[int]:
+        """The frames of a trajectory this scoring samples."""
+        return sampled_frames(
+            targets, self.frame_stride, self.max_frames, np.array(self.base_xyz_m)
+        )
 
 
 def score_arrays(
@@ -90,9 +98,7 @@ def score_arrays(
     starts = [np.zeros(n)] + [rng.uniform(-math.pi, math.pi, n) for _ in range(settings.seeds - 1)]
     first_q: list[Array] = []
     for t, targets in enumerate(settings.trajectories):
-        frames = list(range(0, len(targets), settings.frame_stride))
-        if frames[-1] != len(targets) - 1:
-            frames.append(len(targets) - 1)
+        frames = settings.frames(targets)
         evaluated += len(frames)
         first = targets.tool_in_world[frames[0]]
         tries = len(starts) + (warm_q is not None)
@@ -188,13 +194,6 @@ class Rescue:
     first_q_rad: tuple[tuple[Array, ...], ...]
 
 
-def _sampled(targets: Targets, stride: int) -> list[int]:
-    frames = list(range(0, len(targets), stride))
-    if frames[-1] != len(targets) - 1:
-        frames.append(len(targets) - 1)
-    return frames
-
-
 def _distinct_branches(
     rows: NDArray[np.intp], q: Array, ok: NDArray[np.bool_], count: int, rescue: RescueSettings
 ) -> tuple[NDArray[np.intp], Array]:
@@ -244,7 +243,7 @@ def rescue_arrays(
     spread = [np.clip(low + u * (high - low), lower, upper) for u in unit]
     chains = np.arange(count)  # those that passed every trajectory so far
     for t, targets in enumerate(settings.trajectories):
-        frames = _sampled(targets, settings.frame_stride)
+        frames = settings.frames(targets)
         # the screen: the first ``screen_starts`` spread starts (q = 0 and the warm start
         # were the quick score's); a chain none of them brings to the first frame gets
         # no more (most designs due are too short or too stiff for the task)
