@@ -30,23 +30,12 @@ from typing import Any
 from sqlalchemy.exc import OperationalError
 
 from bench.postgres import TempPostgres, free_port
+from bench.service import call as _call
 from jobs.db import make_engine, sqlite_url
 from jobs.queue import NewJob, Queue
 
 ROOT = Path(__file__).resolve().parent.parent
 ARC = json.loads((ROOT / "examples" / "arc-1dof.json").read_text())
-
-
-def _call(url: str, method: str = "GET", body: Any = None) -> tuple[int, Any]:
-    data = None if body is None else json.dumps(body).encode()
-    req = urllib.request.Request(
-        url, data=data, method=method, headers={"Content-Type": "application/json"}
-    )
-    try:
-        with urllib.request.urlopen(req, timeout=60) as r:
-            return r.status, json.loads(r.read())
-    except urllib.error.HTTPError as err:
-        return err.code, None
 
 
 def _serve(database_url: str, data: Path, workers: int) -> tuple[subprocess.Popen[bytes], str]:

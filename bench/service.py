@@ -27,7 +27,8 @@ WINDOW = json.loads((ROOT / "examples" / "window-seal.json").read_text())
 ARC = json.loads((ROOT / "examples" / "arc-1dof.json").read_text())
 
 
-def _call(url: str, method: str = "GET", body: Any = None) -> tuple[int, Any]:
+def call(url: str, method: str = "GET", body: Any = None) -> tuple[int, Any]:
+    """One JSON request: (status, the decoded answer, or None for an error)."""
     data = None if body is None else json.dumps(body).encode()
     req = urllib.request.Request(
         url, data=data, method=method, headers={"Content-Type": "application/json"}
@@ -63,7 +64,7 @@ def _start(data: Path, workers: int) -> tuple[subprocess.Popen[bytes], str]:
     url = f"http://127.0.0.1:{port}"
     for _ in range(300):
         try:
-            if _call(f"{url}/healthz")[0] == 200:
+            if call(f"{url}/healthz")[0] == 200:
                 return server, url
         except (urllib.error.URLError, ConnectionError):
             time.sleep(0.2)
@@ -74,10 +75,10 @@ def liveness(url: str) -> dict[str, Any]:
     body = {"design": {"parts": KIT["parts"]}, "task": {**WINDOW, "obstacles": []}}
     probes: list[float] = []
     with ThreadPoolExecutor(max_workers=50) as pool:
-        answers = [pool.submit(_call, f"{url}/v1/evaluations", "POST", body) for _ in range(50)]
+        answers = [pool.submit(call, f"{url}/v1/evaluations", "POST", body) for _ in range(50)]
         while not all(a.done() for a in answers):
             started = time.perf_counter()
-            _call(f"{url}/healthz")
+            call(f"{url}/healthz")
             probes.append(time.perf_counter() - started)
             time.sleep(0.02)
     statuses = [a.result()[0] for a in answers]
@@ -93,7 +94,7 @@ def liveness(url: str) -> dict[str, Any]:
 
 
 def streams(url: str, pid: int, count: int = 100) -> dict[str, Any]:
-    _, job = _call(f"{url}/v1/jobs", "POST", {"task": WINDOW})
+    _, job = call(f"{url}/v1/jobs", "POST", {"task": WINDOW})
     host, port = url.removeprefix("http://").split(":")
     before = _rss_mb(pid)
     sockets = []
@@ -106,7 +107,7 @@ def streams(url: str, pid: int, count: int = 100) -> dict[str, Any]:
     after = _rss_mb(pid)
     for sock in sockets:
         sock.close()
-    _call(f"{url}/v1/jobs/{job['id']}/cancel", "POST")  # frees the worker for what follows
+    call(f"{url}/v1/jobs/{job['id']}/cancel", "POST")  # frees the worker for what follows
     time.sleep(2)
     return {"streams": count, "rss_before_mb": before, "rss_after_mb": after}
 
@@ -114,15 +115,15 @@ def streams(url: str, pid: int, count: int = 100) -> dict[str, Any]:
 def latency(url: str, runs: int = 5) -> dict[str, Any]:
     waits = []
     for _ in range(runs):
-        _, job = _call(f"{url}/v1/jobs", "POST", {"task": ARC})
+        _, job = call(f"{url}/v1/jobs", "POST", {"task": ARC})
         started = time.perf_counter()
         while True:
-            _, now = _call(f"{url}/v1/jobs/{job['id']}")
+            _, now = call(f"{url}/v1/jobs/{job['id']}")
             if now["status"] != "queued":
                 break
             time.sleep(0.01)
         waits.append(time.perf_counter() - started)
-        while _call(f"{url}/v1/jobs/{job['id']}")[1]["status"] == "running":
+        while call(f"{url}/v1/jobs/{job['id']}")[1]["status"] == "running":
             time.sleep(0.05)
     return {"median_ms": 1e3 * statistics.median(waits), "max_ms": 1e3 * max(waits)}
 

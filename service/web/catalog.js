@@ -6,17 +6,8 @@ import { STLLoader } from "./vendor/three/examples/jsm/loaders/STLLoader.js";
 import { bytes, get } from "./api.js";
 import { poseMatrix } from "./poses.js";
 import { Viewer } from "./scene.js";
+import { el } from "./dom.js";
 
-const el = (tag, attrs = {}, ...children) => {
-  const node = document.createElement(tag);
-  for (const [k, v] of Object.entries(attrs)) {
-    if (k === "class") node.className = v;
-    else if (k.startsWith("on")) node.addEventListener(k.slice(2), v);
-    else if (v !== undefined && v !== null && v !== false) node.setAttribute(k, v === true ? "" : v);
-  }
-  node.append(...children.filter((c) => c !== null && c !== undefined));
-  return node;
-};
 
 const n = (v, digits = 3) => (v === null || v === undefined ? "" : Number(v.toPrecision(digits)).toString());
 

@@ -7,17 +7,8 @@ import { notify } from "./app.js";
 import { arc, line, outline, timed } from "./poses.js";
 import { Viewer } from "./scene.js";
 import { validate } from "./schema.js";
+import { el } from "./dom.js";
 
-const el = (tag, attrs = {}, ...children) => {
-  const node = document.createElement(tag);
-  for (const [k, v] of Object.entries(attrs)) {
-    if (k === "class") node.className = v;
-    else if (k.startsWith("on")) node.addEventListener(k.slice(2), v);
-    else if (v !== undefined && v !== null && v !== false) node.setAttribute(k, v === true ? "" : v);
-  }
-  node.append(...children.filter((c) => c !== null && c !== undefined));
-  return node;
-};
 
 const PRIMITIVES = {
   line: { label: "Line", params: { a: [0.3, -0.1, 0.1], b: [0.3, 0.1, 0.1], normal: [0, 0, 1] }, n: 8 },

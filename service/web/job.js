@@ -11,17 +11,8 @@ import { ApiError, download, follow, get, post, text } from "./api.js";
 import { notify } from "./app.js";
 import { seconds, when } from "./jobs.js";
 import { Viewer } from "./scene.js";
+import { el } from "./dom.js";
 
-const el = (tag, attrs = {}, ...children) => {
-  const node = document.createElement(tag);
-  for (const [k, v] of Object.entries(attrs)) {
-    if (k === "class") node.className = v;
-    else if (k.startsWith("on")) node.addEventListener(k.slice(2), v);
-    else if (v !== undefined && v !== null && v !== false) node.setAttribute(k, v === true ? "" : v);
-  }
-  node.append(...children.filter((c) => c !== null && c !== undefined));
-  return node;
-};
 
 const fmt = (v, digits = 4) => (v === null || v === undefined ? "—" : Number(v.toPrecision(digits)).toString());
 
