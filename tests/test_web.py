@@ -165,7 +165,6 @@ def test_a_task_designed_from_primitives_runs_and_its_arm_is_seen_doing_it(
     page.wait_for_url("**/#/jobs/*")
     job_id = page.url.rsplit("/", 1)[1]
     seen = _statuses_until(web, lambda s: s in ("succeeded", "failed", "cancelled"))
-    web.shot("job-finished")
     joints = web.wait(
         "window.armsynth.viewer && window.armsynth.viewer.ready && window.armsynth.viewer.joints"
     )
@@ -187,6 +186,7 @@ def test_a_task_designed_from_primitives_runs_and_its_arm_is_seen_doing_it(
     pin.framesForwardKinematics(model, data, q)
     expected = data.oMf[model.getFrameId("tcp")].translation
     shown = np.array(web.js(f"window.armsynth.viewer.tcpAt({t})"))
+    web.shot("job-finished")  # the arm drawn at that time
     with page.expect_download() as download:
         page.click("#downloads button:first-child")
     saved = tmp_path / "download.zip"
