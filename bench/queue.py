@@ -18,19 +18,17 @@ import multiprocessing as mp
 import os
 import statistics
 import subprocess
-import sys
 import tempfile
 import time
-import urllib.error
-import urllib.request
 from datetime import datetime
 from pathlib import Path
 from typing import Any
 
 from sqlalchemy.exc import OperationalError
 
-from bench.postgres import TempPostgres, free_port
+from bench.postgres import TempPostgres
 from bench.service import call as _call
+from bench.service import start_server
 from jobs.db import make_engine, sqlite_url
 from jobs.queue import NewJob, Queue
 
@@ -39,28 +37,11 @@ ARC = json.loads((ROOT / "examples" / "arc-1dof.json").read_text())
 
 
 def _serve(database_url: str, data: Path, workers: int) -> tuple[subprocess.Popen[bytes], str]:
-    port = free_port()
-    env = {
-        **os.environ,
-        "ARMSYNTH_RATE_PER_S": "100000",
-        "ARMSYNTH_RATE_BURST": "100000",
-        "ARMSYNTH_MAX_QUEUED_PER_TENANT": "100000",
-    }
-    server = subprocess.Popen(
-        [sys.executable, "-m", "service.cli", "serve", "--port", str(port), "--workers",
-         str(workers), "--data-dir", str(data), "--database-url", database_url],
-        cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-    )  # fmt: skip
-    url = f"http://127.0.0.1:{port}"
-    for _ in range(300):
-        try:
-            if _call(f"{url}/readyz")[0] == 200:
-                time.sleep(3)  # the workers import the engine and start listening
-                return server, url
-        except (urllib.error.URLError, ConnectionError):
-            pass
-        time.sleep(0.2)
-    raise RuntimeError("the server did not start")
+    server, url = start_server(
+        data, workers, database_url, {"ARMSYNTH_MAX_QUEUED_PER_TENANT": "100000"}
+    )
+    time.sleep(3)  # the workers import the engine and start listening
+    return server, url
 
 
 def _seconds(stamp: str) -> float:

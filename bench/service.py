@@ -21,6 +21,8 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
+from bench.postgres import free_port
+
 ROOT = Path(__file__).resolve().parent.parent
 KIT = json.loads((ROOT / "parts_catalog" / "hebi-x" / "kits" / "A-2085-04.json").read_text())
 WINDOW = json.loads((ROOT / "examples" / "window-seal.json").read_text())
@@ -40,12 +42,6 @@ def call(url: str, method: str = "GET", body: Any = None) -> tuple[int, Any]:
         return err.code, None
 
 
-def _port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
 def _rss_mb(pid: int) -> float:
     for line in Path(f"/proc/{pid}/status").read_text().splitlines():
         if line.startswith("VmRSS:"):
@@ -53,21 +49,29 @@ def _rss_mb(pid: int) -> float:
     return float("nan")
 
 
-def _start(data: Path, workers: int) -> tuple[subprocess.Popen[bytes], str]:
-    port = _port()
-    env = {**os.environ, "ARMSYNTH_RATE_PER_S": "100000", "ARMSYNTH_RATE_BURST": "100000"}
+def start_server(
+    data: Path, workers: int, database_url: str | None = None, env: dict[str, str] | None = None
+) -> tuple[subprocess.Popen[bytes], str]:
+    """``armsynth serve`` on a free loopback port (the request rate unlimited: the
+    benchmarks send bursts on purpose), once /readyz answers; the process and its URL."""
+    port = free_port()
+    limits = {"ARMSYNTH_RATE_PER_S": "100000", "ARMSYNTH_RATE_BURST": "100000"}
+    database = [] if database_url is None else ["--database-url", database_url]
     server = subprocess.Popen(
         [sys.executable, "-m", "service.cli", "serve", "--port", str(port), "--workers",
-         str(workers), "--data-dir", str(data)],
-        cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+         str(workers), "--data-dir", str(data), *database],
+        cwd=ROOT, env={**os.environ, **limits, **(env or {})},
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
     )  # fmt: skip
     url = f"http://127.0.0.1:{port}"
     for _ in range(300):
         try:
-            if call(f"{url}/healthz")[0] == 200:
+            if call(f"{url}/readyz")[0] == 200:
                 return server, url
         except (urllib.error.URLError, ConnectionError):
-            time.sleep(0.2)
+            pass
+        time.sleep(0.2)
+    server.kill()
     raise RuntimeError("the server did not start")
 
 
@@ -130,7 +134,7 @@ def latency(url: str, runs: int = 5) -> dict[str, Any]:
 
 def main() -> int:
     with tempfile.TemporaryDirectory() as tmp:
-        server, url = _start(Path(tmp) / "data", workers=1)
+        server, url = start_server(Path(tmp) / "data", workers=1)
         try:
             live = liveness(url)
             held = streams(url, server.pid)

@@ -14,15 +14,12 @@ from __future__ import annotations
 
 import json
 import statistics
-import subprocess
-import sys
 import tempfile
 import time
-import urllib.request
 from pathlib import Path
 from typing import Any
 
-from bench.postgres import free_port
+from bench.service import start_server
 from jobs.db import sqlite_url
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -39,11 +36,6 @@ PAGES = {
     "jobs": "#jobs-table tbody tr",
     "catalog": "#part-detail h3",
 }
-
-
-def _get(url: str) -> Any:
-    with urllib.request.urlopen(url, timeout=30) as r:
-        return json.loads(r.read())
 
 
 def _six_joint_job(database_url: str) -> str:
@@ -123,20 +115,8 @@ def measure(url: str, job_id: str, loads: int) -> dict[str, Any]:
 def main() -> int:
     loads = 5
     with tempfile.TemporaryDirectory() as tmp:
-        port = free_port()
-        server = subprocess.Popen(
-            [sys.executable, "-m", "service.cli", "serve", "--port", str(port), "--workers", "1",
-             "--data-dir", str(Path(tmp) / "data")],
-            cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-        )  # fmt: skip
-        url = f"http://127.0.0.1:{port}"
+        server, url = start_server(Path(tmp) / "data", workers=1)
         try:
-            for _ in range(300):
-                try:
-                    _get(f"{url}/readyz")
-                    break
-                except OSError:
-                    time.sleep(0.2)
             result = measure(url, _six_joint_job(sqlite_url(Path(tmp) / "data")), loads)
         finally:
             server.terminate()
