@@ -180,10 +180,12 @@ def get_job(
 )
 def cancel_job(job_id: str, queue: QueueDep, who: PrincipalDep) -> JobOut:
     """Cancel: a queued job at once, a running one within a second or two."""
-    job = _load(queue, job_id, who)
-    if queue.cancel(job_id) is None and job.status in TERMINAL:
+    _load(queue, job_id, who)
+    accepted = queue.cancel(job_id) is not None
+    job = _load(queue, job_id, who)  # as it is after the cancel, not before: it may have
+    if not accepted and job.status in TERMINAL:  # ended in between (then no 202)
         raise Problem(409, "Job has ended", f"job {job_id} is {job.status}")
-    return job_out(_load(queue, job_id, who))
+    return job_out(job)
 
 
 def _finished(queue: QueueDep, job_id: str, who: Principal) -> Job:
