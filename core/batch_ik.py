@@ -1,15 +1,16 @@
 """Batched damped least-squares IK over many chains at once (structure of arrays).
 
 Chains of one joint count stack into arrays (the search scores the children of several
-nodes at once: `core.search.scoring` is its policy). A chain of n revolute joints about z
-is
+nodes at once: `core.search.scoring` is its policy). A chain of n joints about z is
 
-    tool_in_world(q) = A_0 · Rz(q_1) · A_1 · … · Rz(q_n) · A_n
+    tool_in_world(q) = A_0 · M(q_1) · A_1 · … · M(q_n) · A_n
 
-with fixed transforms A_k (4x4). Forward kinematics, Jacobians (world-aligned, at the
-tool point), errors and Levenberg-Marquardt steps run compiled, row by row
-(`core.lm_kernel`), with the same error measure, damping, stopping rules and step
-bound as `core.ik`; each row stops on its own.
+with fixed transforms A_k (4x4) and M(q) = Rz(q) (rad) for an actuator's joint, or
+Tz(q) (m) for a link of adjustable length (the search's relaxation of a family of
+links that differ only in length: `core.catalog.LinkFamily`). Forward kinematics,
+Jacobians (world-aligned, at the tool point), errors and Levenberg-Marquardt steps run
+compiled, row by row (`core.lm_kernel`), with the same error measure, damping, stopping
+rules and step bound as `core.ik`; each row stops on its own.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from core.catalog import Connection
+from core.catalog import Connection, LinkFamily
 from core.chain import mounted, place
 from core.ik import IkOptions
 from core.lm_kernel import forward_rows, solve_rows
@@ -34,44 +35,68 @@ Array = NDArray[np.float64]
 
 class ChainArrays(NamedTuple):
     """A chain (or a stack of B chains) as arrays: the fixed transforms A_0..A_n
-    ((n+1, 4, 4) or (B, n+1, 4, 4)) and the joint limits (rad, (n,) or (B, n))."""
+    ((n+1, 4, 4) or (B, n+1, 4, 4)), the joint limits ((n,) or (B, n): rad, or m for a
+    sliding joint) and which joints slide ((n,) or (B, n), bool)."""
 
     fixed: Array
     lower_rad: Array
     upper_rad: Array
+    sliding: NDArray[np.bool_]
 
 
 @dataclass(frozen=True, slots=True)
 class ChainPrefix:
     """A chain built part by part: the fixed transforms A_0..A_{k-1} of its k joints so
-    far, their limits (rad), and ``here``, the last part's output frame (in the last
-    joint's frame, or in the world before the first joint)."""
+    far, their limits (rad, or m for a sliding joint), which slide, and ``here``, the
+    last part's output frame (in the last joint's frame, or in the world before the
+    first joint)."""
 
     fixed: tuple[Matrix, ...]
     lower: tuple[float, ...]
     upper: tuple[float, ...]
     here: Matrix
     empty: bool = True
+    sliding: tuple[bool, ...] = ()
 
     @staticmethod
     def start(base_in_world: Matrix) -> ChainPrefix:
         """The empty chain at the base pose (world)."""
         return ChainPrefix((), (), (), np.array(base_in_world, dtype=np.float64))
 
-    def then(self, part: Part, connection: Connection) -> ChainPrefix:
-        """This chain with ``part`` mounted on its output (not an end effector)."""
+    def _joint(
+        self, joint_in_body: Matrix, limits: tuple[float, float], slides: bool, after: Matrix
+    ) -> ChainPrefix:
+        return ChainPrefix(
+            (*self.fixed, joint_in_body),
+            (*self.lower, limits[0]),
+            (*self.upper, limits[1]),
+            after,
+            False,
+            (*self.sliding, slides),
+        )
+
+    def then(
+        self, part: Part, connection: Connection, family: LinkFamily | None = None
+    ) -> ChainPrefix:
+        """This chain with ``part`` mounted on its output (not an end effector).
+
+        ``family``: the link family ``part`` (its shortest member) stands for; the link
+        then gets a sliding joint along the family's direction, over its lengths.
+        """
         step = place(self.here, part, 0.0 if self.empty else connection.orientation_deg)
         assert step.next_output is not None, f"{part.id} has no output"
         if part.actuator is not None and step.joint_in_body is not None:
             limits = part.actuator.position_limits_rad or (-math.inf, math.inf)
-            return ChainPrefix(
-                (*self.fixed, step.joint_in_body),
-                (*self.lower, limits[0]),
-                (*self.upper, limits[1]),
-                step.next_output,
-                False,
-            )
-        return ChainPrefix(self.fixed, self.lower, self.upper, step.next_output, False)
+            return self._joint(step.joint_in_body, limits, False, step.next_output)
+        if family is not None and len(family.members) > 1:
+            # slide along the family's direction d (part frame): a frame whose z is d
+            slide = family.slide_in_part
+            joint_in_body = step.part_in_body @ slide
+            after = np.linalg.inv(slide) @ pose_matrix(part.output_in_part())
+            return self._joint(joint_in_body, (0.0, family.extensions_m[-1]), True, after)
+        return ChainPrefix(
+            self.fixed, self.lower, self.upper, step.next_output, False, self.sliding
+        )
 
     def tool(self, tool: Part, orientation_deg: float = 0.0) -> ChainArrays:
         """Fixed transforms A_0..A_n (n+1, 4, 4) and limits with ``tool`` (a part with a
@@ -82,6 +107,7 @@ class ChainPrefix:
             np.array((*self.fixed, here @ pose_matrix(tool.tool_pose))),
             np.array(self.lower),
             np.array(self.upper),
+            np.array(self.sliding, dtype=np.bool_),
         )
 
 
@@ -99,7 +125,8 @@ def chain_transforms(
 
 
 def stack_chains(chains: Sequence[ChainArrays]) -> ChainArrays:
-    """Stacked fixed transforms (B, n+1, 4, 4) and limits (B, n) of chains of one DoF."""
+    """Stacked fixed transforms (B, n+1, 4, 4), limits and joint kinds (B, n) of chains
+    of one joint count."""
     n = len(chains[0].lower_rad)
     if any(len(c.lower_rad) != n for c in chains):
         raise ValueError("chains must share their joint count")
@@ -107,12 +134,18 @@ def stack_chains(chains: Sequence[ChainArrays]) -> ChainArrays:
         np.array([c.fixed for c in chains]),
         np.array([c.lower_rad for c in chains]).reshape(len(chains), n),
         np.array([c.upper_rad for c in chains]).reshape(len(chains), n),
+        np.array([c.sliding for c in chains], dtype=np.bool_).reshape(len(chains), n),
     )
 
 
-def forward(fixed: Array, q: Array) -> tuple[Array, Array, Array]:
-    """Tool frames (B, 4, 4), joint axes (B, n, 3) and joint origins (B, n, 3), world."""
-    return forward_rows(np.ascontiguousarray(fixed, dtype=np.float64), np.ascontiguousarray(q))
+def forward(chains: ChainArrays, q: Array) -> tuple[Array, Array, Array]:
+    """Tool frames (B, 4, 4), joint axes (B, n, 3) and joint origins (B, n, 3), world,
+    of stacked chains at ``q`` (B, n)."""
+    return forward_rows(
+        np.ascontiguousarray(chains.fixed, dtype=np.float64),
+        np.ascontiguousarray(chains.sliding),
+        np.ascontiguousarray(q),
+    )
 
 
 @dataclass(frozen=True, slots=True)
@@ -130,18 +163,17 @@ class BatchIk:
 
     def __init__(
         self,
-        fixed: Array,
-        lower: Array,
-        upper: Array,
+        chains: ChainArrays,
         options: IkOptions,
         position_tolerance_m: float,
         orientation_tolerance_rad: float,
         free_axis: str | None,
     ) -> None:
-        self.fixed = fixed
-        self.lower = lower
-        self.upper = upper
-        self.limited = bool(np.isfinite(lower).any() or np.isfinite(upper).any())
+        self.fixed = chains.fixed
+        self.sliding = chains.sliding
+        self.lower = chains.lower_rad
+        self.upper = chains.upper_rad
+        self.limited = bool(np.isfinite(self.lower).any() or np.isfinite(self.upper).any())
         self.options = options
         self.tol_p = position_tolerance_m
         self.tol_o = orientation_tolerance_rad
@@ -154,6 +186,7 @@ class BatchIk:
         opt = self.options
         q, p_err, o_err, iterations = solve_rows(
             np.ascontiguousarray(self.fixed[rows]),
+            np.ascontiguousarray(self.sliding[rows]),
             np.ascontiguousarray(self.lower[rows]),
             np.ascontiguousarray(self.upper[rows]),
             self.limited,

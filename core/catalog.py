@@ -19,12 +19,16 @@ from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 from pydantic import ValidationError
 
 from core.catalog_schema import CatalogHeader, PartFile, to_part
 from core.errors import FieldProblem, InvalidCatalog, UnknownCatalog, UnknownPart
 from core.parts import Mesh, Part, PartKind, can_connect
+from core.transforms import Matrix
 from parts_catalog import CATALOGS_DIR
+
+FAMILY_TOLERANCE_M = 1e-6  # output translations this close to one line are on it
 
 
 def _field_path(loc: tuple[int | str, ...]) -> str:
@@ -39,6 +43,33 @@ class Connection:
     orientation_deg: float = 0.0
 
 
+@dataclass(frozen=True, slots=True)
+class LinkFamily:
+    """Links that differ only in length: same interfaces and output orientation, outputs
+    on one line. ``members``: shortest first; ``extensions_m``: each member's output
+    beyond the shortest's, along ``direction`` (a unit vector, part frame), so that the
+    output of member i is the shortest's moved by ``direction · extensions_m[i]``.
+
+    The search may branch on the family (its shortest member stands for it) and let the
+    scoring IK slide the length over the family's range: a relaxation.
+    """
+
+    members: tuple[str, ...]
+    extensions_m: tuple[float, ...]
+    direction: tuple[float, float, float]
+
+    @property
+    def slide_in_part(self) -> Matrix:
+        """A frame at the part's origin whose z axis is ``direction`` (4x4)."""
+        z = np.array(self.direction)
+        helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+        x = np.cross(helper, z)
+        x /= np.linalg.norm(x)
+        frame = np.eye(4)
+        frame[:3, 0], frame[:3, 1], frame[:3, 2] = x, np.cross(z, x), z
+        return frame
+
+
 @dataclass(frozen=True)
 class Catalog:
     """An immutable set of parts with their connection rules.
@@ -46,6 +77,8 @@ class Catalog:
     ``variant_groups`` maps each actuator id to the ids of every actuator that is
     kinematically the same (same interfaces, joint frame, limits and geometry), so that
     a search can branch over one and choose among the others by torque, speed and cost.
+    ``link_families`` maps each link that has others of other lengths to its
+    `LinkFamily`.
     """
 
     name: str
@@ -54,6 +87,7 @@ class Catalog:
     directory: str
     parts: Mapping[str, Part]
     variant_groups: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
+    link_families: Mapping[str, LinkFamily] = field(default_factory=dict)
 
     def part(self, part_id: str, field_name: str = "part") -> Part:
         """The part of that id; `UnknownPart` names ``field_name`` otherwise."""
@@ -107,6 +141,48 @@ def _group_variants(parts: Mapping[str, Part]) -> dict[str, tuple[str, ...]]:
         if p.actuator is not None:
             by_signature.setdefault(_variant_signature(p), []).append(p.id)
     return {pid: tuple(ids) for ids in by_signature.values() for pid in ids}
+
+
+def _family_signature(part: Part) -> tuple[object, ...]:
+    assert part.input is not None and part.output is not None
+    out = part.output
+    rotation = tuple(round(v, 9) for v in out.pose.matrix()[:3, :3].ravel())
+    return (part.kind, part.input, out.type, out.polarity, out.mount_orientations_deg, rotation)
+
+
+def _family(ids: list[str], parts: Mapping[str, Part]) -> LinkFamily | None:
+    """The family of links ``ids`` (one signature) when their outputs lie on one line."""
+    points = {pid: np.array(parts[pid].output_in_part().xyz_m) for pid in ids}
+    a, b = min(ids, key=lambda p: tuple(points[p])), max(ids, key=lambda p: tuple(points[p]))
+    span = points[b] - points[a]
+    length = float(np.linalg.norm(span))
+    if length <= FAMILY_TOLERANCE_M:
+        return None
+    direction = span / length
+    along = {pid: float((points[pid] - points[a]) @ direction) for pid in ids}
+    for pid in ids:
+        off_line = points[pid] - points[a] - along[pid] * direction
+        if np.linalg.norm(off_line) > FAMILY_TOLERANCE_M:
+            return None
+    order = sorted(ids, key=lambda p: along[p])
+    return LinkFamily(
+        tuple(order),
+        tuple(along[p] for p in order),
+        (float(direction[0]), float(direction[1]), float(direction[2])),
+    )
+
+
+def _group_link_families(parts: Mapping[str, Part]) -> dict[str, LinkFamily]:
+    by_signature: dict[tuple[object, ...], list[str]] = {}
+    for p in parts.values():
+        if p.kind == PartKind.LINK and p.input is not None and p.output is not None:
+            by_signature.setdefault(_family_signature(p), []).append(p.id)
+    out: dict[str, LinkFamily] = {}
+    for ids in by_signature.values():
+        family = _family(ids, parts) if len(ids) > 1 else None
+        if family is not None:
+            out.update(dict.fromkeys(family.members, family))
+    return out
 
 
 def _load_json(path: Path, problems: list[FieldProblem]) -> object | None:
@@ -183,6 +259,7 @@ def load_catalog(directory: str | os.PathLike[str]) -> Catalog:
         directory=str(root.resolve()),
         parts=parts,
         variant_groups=_group_variants(parts),
+        link_families=_group_link_families(parts),
     )
 
 

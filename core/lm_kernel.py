@@ -48,8 +48,11 @@ def _log3(r: Array, out: Array) -> None:
 
 
 @njit(cache=True)
-def _forward(fixed: Array, q: Array, tool: Array, axes: Array, origins: Array, work: Array) -> None:
+def _forward(
+    fixed: Array, sliding: Array, q: Array, tool: Array, axes: Array, origins: Array, work: Array
+) -> None:
     """Tool frame (4x4), joint axes and origins (n, 3), world, of one chain at ``q``;
+    joint k turns about its frame's z (rad), or slides along it (m) where ``sliding[k]``;
     ``work`` (3, 4, 4) is scratch space."""
     n = q.shape[0]
     frame, turned, nxt = work[0], work[1], work[2]  # (numba: loops, not slice copies)
@@ -60,13 +63,20 @@ def _forward(fixed: Array, q: Array, tool: Array, axes: Array, origins: Array, w
         for i in range(3):
             axes[k, i] = frame[i, 2]
             origins[k, i] = frame[i, 3]
-        c, s = math.cos(q[k]), math.sin(q[k])
         after = fixed[k + 1]
-        for j in range(4):
-            turned[0, j] = c * after[0, j] - s * after[1, j]
-            turned[1, j] = s * after[0, j] + c * after[1, j]
-            turned[2, j] = after[2, j]
-            turned[3, j] = after[3, j]
+        if sliding[k]:
+            for j in range(4):
+                turned[0, j] = after[0, j]
+                turned[1, j] = after[1, j]
+                turned[2, j] = after[2, j] + q[k] * after[3, j]
+                turned[3, j] = after[3, j]
+        else:
+            c, s = math.cos(q[k]), math.sin(q[k])
+            for j in range(4):
+                turned[0, j] = c * after[0, j] - s * after[1, j]
+                turned[1, j] = s * after[0, j] + c * after[1, j]
+                turned[2, j] = after[2, j]
+                turned[3, j] = after[3, j]
         for i in range(3):  # the last row stays (0, 0, 0, 1)
             for j in range(4):
                 acc = 0.0
@@ -147,6 +157,7 @@ def _solve_spd(h: Array, g: Array, out: Array, low: Array, y: Array) -> None:
 @njit(cache=True)
 def solve_rows(
     fixed: Array,
+    sliding: Array,
     lower: Array,
     upper: Array,
     limited: bool,
@@ -161,7 +172,8 @@ def solve_rows(
     max_step: float,
     axis: int,
 ) -> tuple[Array, Array, Array, int]:
-    """LM for each row: chains ``fixed`` (B, n+1, 4, 4) with limits (B, n) to targets
+    """LM for each row: chains ``fixed`` (B, n+1, 4, 4) with joint kinds ``sliding``
+    (B, n: true for a prismatic joint) and limits (B, n) to targets
     (B, 4, 4) from ``q_start`` (B, n). Returns the best joint values, their position and
     orientation errors, and the most iterations a row took. ``axis``: the free tool axis
     (0, 1, 2) or -1."""
@@ -191,7 +203,7 @@ def solve_rows(
         previous = np.inf
         iterations = 0
         for iterations in range(1, max_iterations + 1):
-            _forward(fixed[b], q, tool, axes, origins, work)
+            _forward(fixed[b], sliding[b], q, tool, axes, origins, work)
             p_err, o_err = _errors(tool, target[b], axis, e, rel, v)
             weighted = p_err + weight * o_err
             if weighted < best_w:
@@ -207,10 +219,14 @@ def solve_rows(
             if stop or n == 0:
                 break
             for k in range(n):
+                zx, zy, zz = axes[k, 0], axes[k, 1], axes[k, 2]
+                if sliding[b, k]:
+                    jac[0, k], jac[1, k], jac[2, k] = zx, zy, zz
+                    jac[3, k] = jac[4, k] = jac[5, k] = 0.0
+                    continue
                 dx = tool[0, 3] - origins[k, 0]
                 dy = tool[1, 3] - origins[k, 1]
                 dz = tool[2, 3] - origins[k, 2]
-                zx, zy, zz = axes[k, 0], axes[k, 1], axes[k, 2]
                 jac[0, k] = zy * dz - zz * dy
                 jac[1, k] = zz * dx - zx * dz
                 jac[2, k] = zx * dy - zy * dx
@@ -256,7 +272,7 @@ def solve_rows(
 
 
 @njit(cache=True)
-def forward_rows(fixed: Array, q: Array) -> tuple[Array, Array, Array]:
+def forward_rows(fixed: Array, sliding: Array, q: Array) -> tuple[Array, Array, Array]:
     """`_forward` for each row: tool frames (B, 4, 4), joint axes and origins (B, n, 3)."""
     count, n = q.shape
     tools = np.empty((count, 4, 4))
@@ -264,7 +280,7 @@ def forward_rows(fixed: Array, q: Array) -> tuple[Array, Array, Array]:
     origins = np.empty((count, n, 3))
     work = np.empty((3, 4, 4))
     for b in range(count):
-        _forward(fixed[b], q[b], tools[b], axes[b], origins[b], work)
+        _forward(fixed[b], sliding[b], q[b], tools[b], axes[b], origins[b], work)
     return tools, axes, origins
 
 
@@ -274,10 +290,12 @@ def compile_kernels() -> None:
     fixed = np.tile(np.eye(4), (1, 2, 1, 1))
     q = np.zeros((1, 1))
     limits = np.full((1, 1), np.inf)
-    forward_rows(fixed, q)
+    sliding = np.zeros((1, 1), dtype=np.bool_)
+    forward_rows(fixed, sliding, q)
     for axis in (-1, 2):
         solve_rows(
             fixed,
+            sliding,
             -limits,
             limits,
             False,

@@ -7,7 +7,7 @@ import json
 
 import numpy as np
 
-from core.batch_ik import chain_arrays, forward
+from core.batch_ik import ChainArrays, chain_arrays, forward
 from core.catalog import Catalog, Connection
 from core.design import Design
 from core.evaluation.solve import evaluate
@@ -47,9 +47,9 @@ def test_batched_forward_kinematics_equals_pinocchio(hebi: Catalog) -> None:
     """Tool frames of 52 chains at random joint values equal Pinocchio's (1e-12)."""
     designs = _children(hebi, Design(kit("A-2085-04", hebi).chain[:4]))
     chains = _chains(designs, hebi)
-    fixed, _, _ = chain_arrays(chains, BASE)
-    q = np.random.default_rng(0).uniform(-np.pi, np.pi, (len(chains), fixed.shape[1] - 1))
-    tools, _, _ = forward(fixed, q)
+    stacked = chain_arrays(chains, BASE)
+    q = np.random.default_rng(0).uniform(-np.pi, np.pi, stacked.lower_rad.shape)
+    tools, _, _ = forward(stacked, q)
     for chain, qi, tool in zip(chains, q, tools, strict=True):
         arm = build_arm(chain, ArmContext(base_in_world=BASE))
         np.testing.assert_allclose(tool, tcp_pose(arm, qi), atol=1e-12)
@@ -58,15 +58,15 @@ def test_batched_forward_kinematics_equals_pinocchio(hebi: Catalog) -> None:
 def test_batched_jacobian_matches_finite_differences(hebi: Catalog) -> None:
     """Each joint's column (z_k × (p - o_k), z_k) matches central differences (1e-6)."""
     design = kit("A-2085-05", hebi)
-    fixed, _, _ = chain_arrays([list(zip(design.parts(hebi), design.chain, strict=True))], BASE)
-    q = np.random.default_rng(1).uniform(-1, 1, (1, fixed.shape[1] - 1))
-    tool, axes, origins = forward(fixed, q)
+    chain = chain_arrays([list(zip(design.parts(hebi), design.chain, strict=True))], BASE)
+    q = np.random.default_rng(1).uniform(-1, 1, chain.lower_rad.shape)
+    tool, axes, origins = forward(chain, q)
     h = 1e-6
     for k in range(q.shape[1]):
         dq = np.zeros_like(q)
         dq[0, k] = h
-        plus, _, _ = forward(fixed, q + dq)
-        minus, _, _ = forward(fixed, q - dq)
+        plus, _, _ = forward(chain, q + dq)
+        minus, _, _ = forward(chain, q - dq)
         velocity = (plus[0, :3, 3] - minus[0, :3, 3]) / (2 * h)
         np.testing.assert_allclose(
             velocity, np.cross(axes[0, k], tool[0, :3, 3] - origins[0, k]), atol=1e-6
@@ -90,16 +90,16 @@ def test_a_chain_scores_the_same_alone_in_a_batch_or_on_two_cores(hebi: Catalog)
     """Scores of 52 children: batched, one by one, and split over 2 processes agree."""
     prepared = _kit4_task(hebi)
     designs = _children(hebi, Design(kit("A-2085-04", hebi).chain[:6]))
-    fixed, lower, upper = chain_arrays(_chains(designs, hebi), np.eye(4))
+    chains = chain_arrays(_chains(designs, hebi), np.eye(4))
     settings = _settings(prepared)
-    together = score_arrays(fixed, lower, upper, settings)
+    together = score_arrays(chains, settings)
     alone = [
-        score_arrays(fixed[i : i + 1], lower[i : i + 1], upper[i : i + 1], settings)[0]
+        score_arrays(ChainArrays(*(a[i : i + 1] for a in chains)), settings)[0]
         for i in range(len(designs))
     ]
     scorer = ParallelScorer(settings, processes=2)
     try:
-        split = scorer.score(fixed, lower, upper)
+        split = scorer.score(chains)
     finally:
         scorer.close()
     assert together == split
@@ -113,8 +113,8 @@ def test_batched_verdicts_agree_with_the_pinocchio_evaluator(hebi: Catalog) -> N
     """On the 52 last steps toward kit A-2085-04, both say the same designs reach all."""
     prepared = _kit4_task(hebi)
     designs = _children(hebi, Design(kit("A-2085-04", hebi).chain[:6]))
-    fixed, lower, upper = chain_arrays(_chains(designs, hebi), np.eye(4))
-    batched = [s.all_reached for s in score_arrays(fixed, lower, upper, _settings(prepared))]
+    chains = chain_arrays(_chains(designs, hebi), np.eye(4))
+    batched = [s.all_reached for s in score_arrays(chains, _settings(prepared))]
     scalar = [
         (e.frames_reached == e.frames_evaluated)
         for e in (evaluate(d, prepared, SearchOptions().quick) for d in designs)

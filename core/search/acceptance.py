@@ -121,12 +121,14 @@ def quick_score(design: Design, prepared: PreparedTask, options: EvaluatorOption
     complete = design.is_complete(catalog)
     if not complete:
         chain.append((prepared.end_effector, Connection(prepared.end_effector.id)))
-    fixed, lower, upper = chain_arrays([chain], prepared.context.base_in_world)
+    chains = chain_arrays([chain], prepared.context.base_in_world)
     parent = tree_parent(Design(design.chain[:-1]) if complete else design, catalog)
     warm = None
     if parent is not None:
-        warm = warm_starts([quick_score(parent, prepared, options).first_q_rad], lower.shape[1])
-    (score,) = score_arrays(fixed, lower, upper, score_settings(prepared, options), warm)
+        warm = warm_starts(
+            [quick_score(parent, prepared, options).first_q_rad], chains.lower_rad.shape[1]
+        )
+    (score,) = score_arrays(chains, score_settings(prepared, options), warm)
     return score
 
 
@@ -140,10 +142,10 @@ def rescue_score(
     complete = design.is_complete(catalog)
     if not complete:
         chain.append((prepared.end_effector, Connection(prepared.end_effector.id)))
-    fixed, lower, upper = chain_arrays([chain], prepared.context.base_in_world)
+    chains = chain_arrays([chain], prepared.context.base_in_world)
     quick = quick_score(Design(design.chain[:-1]) if complete else design, prepared, options)
-    warm = warm_starts([quick.first_q_rad], lower.shape[1])
-    (result,) = rescue_arrays(fixed, lower, upper, score_settings(prepared, options), rescue, warm)
+    warm = warm_starts([quick.first_q_rad], chains.lower_rad.shape[1])
+    (result,) = rescue_arrays(chains, score_settings(prepared, options), rescue, warm)
     return result
 
 

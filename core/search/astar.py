@@ -273,11 +273,11 @@ class _Search:
         if not self.options.batched_scoring:
             scored = [evaluate(d, self.prepared, self.quick_options) for d in designs]
             return [QuickScore(e.ik_error, e.frames_reached, e.frames_evaluated) for e in scored]
-        fixed, lower, upper = stack_chains(tools)
+        chains = stack_chains(tools)
         warm = None
         if parents_q is not None and self.options.warm_start:
-            warm = warm_starts(parents_q, lower.shape[1])
-        return self.scorer.score(fixed, lower, upper, warm)
+            warm = warm_starts(parents_q, chains.lower_rad.shape[1])
+        return self.scorer.score(chains, warm)
 
     def admit(
         self,
@@ -418,10 +418,10 @@ class _Search:
         self.rescued += len(batch)
         passed: list[tuple[_Due, tuple[tuple[Array, ...], ...]]] = []
         for group in by_dof.values():
-            fixed, lower, upper = stack_chains([d.tool for d in group])
-            warm = warm_starts([d.first_q_rad for d in group], lower.shape[1])
+            chains = stack_chains([d.tool for d in group])
+            warm = warm_starts([d.first_q_rad for d in group], chains.lower_rad.shape[1])
             for due, result in zip(
-                group, rescue_arrays(fixed, lower, upper, self.settings, rescue, warm), strict=True
+                group, rescue_arrays(chains, self.settings, rescue, warm), strict=True
             ):
                 if result.all_reached:
                     passed.append((due, result.first_q_rad))

@@ -12,7 +12,7 @@ from multiprocessing.pool import Pool
 
 import numpy as np
 
-from core.batch_ik import Array
+from core.batch_ik import Array, ChainArrays
 from core.search.scoring import QuickScore, ScoreSettings, score_arrays
 
 _SETTINGS: ScoreSettings | None = None
@@ -23,10 +23,10 @@ def _init(settings: ScoreSettings) -> None:
     _SETTINGS = settings
 
 
-def _score(args: tuple[Array, Array, Array, Array | None]) -> list[QuickScore]:
+def _score(args: tuple[ChainArrays, Array | None]) -> list[QuickScore]:
     assert _SETTINGS is not None
-    fixed, lower, upper, warm = args
-    return score_arrays(fixed, lower, upper, _SETTINGS, warm)
+    chains, warm = args
+    return score_arrays(chains, _SETTINGS, warm)
 
 
 class ParallelScorer:
@@ -39,22 +39,19 @@ class ParallelScorer:
         self.processes = processes
         self._pool: Pool | None = None
 
-    def score(
-        self, fixed: Array, lower: Array, upper: Array, warm_q: Array | None = None
-    ) -> list[QuickScore]:
-        if self.processes <= 1 or len(fixed) < self.MIN_SPLIT:
-            return score_arrays(fixed, lower, upper, self.settings, warm_q)
+    def score(self, chains: ChainArrays, warm_q: Array | None = None) -> list[QuickScore]:
+        """Quick scores of stacked chains (`score_arrays`), split over the cores."""
+        if self.processes <= 1 or len(chains.fixed) < self.MIN_SPLIT:
+            return score_arrays(chains, self.settings, warm_q)
         if self._pool is None:
             self._pool = mp.get_context("spawn").Pool(
                 self.processes - 1, initializer=_init, initargs=(self.settings,)
             )
-        parts = np.array_split(np.arange(len(fixed)), self.processes)
+        parts = np.array_split(np.arange(len(chains.fixed)), self.processes)
         warm = [None if warm_q is None else warm_q[:, p] for p in parts]
-        jobs = [(fixed[p], lower[p], upper[p], w) for p, w in zip(parts, warm, strict=True)]
+        jobs = [(ChainArrays(*(a[p] for a in chains)), w) for p, w in zip(parts, warm, strict=True)]
         pending = self._pool.map_async(_score, jobs[1:])
-        mine = score_arrays(
-            fixed[parts[0]], lower[parts[0]], upper[parts[0]], self.settings, warm[0]
-        )
+        mine = score_arrays(jobs[0][0], self.settings, warm[0])
         return mine + [s for chunk in pending.get() for s in chunk]
 
     def close(self) -> None:

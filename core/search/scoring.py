@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.stats import qmc
 
-from core.batch_ik import Array, BatchIk
+from core.batch_ik import Array, BatchIk, ChainArrays
 from core.errors import FieldProblem, InvalidOptions
 from core.ik import IkOptions
 from core.targets import Targets, between, sampled_frames
@@ -71,9 +71,7 @@ class ScoreSettings:
 
 
 def score_arrays(
-    fixed: Array,
-    lower: Array,
-    upper: Array,
+    chains: ChainArrays,
     settings: ScoreSettings,
     warm_q: Array | None = None,
 ) -> list[QuickScore]:
@@ -87,8 +85,9 @@ def score_arrays(
     half the work).
     """
     options = settings.options
+    fixed, lower, upper = chains.fixed, chains.lower_rad, chains.upper_rad
     n = fixed.shape[1] - 1
-    solver = BatchIk(fixed, lower, upper, options, *settings.tolerance)
+    solver = BatchIk(chains, options, *settings.tolerance)
     w = options.orientation_weight_m_per_rad
     count = len(fixed)
     error_sum = np.zeros(count)
@@ -219,9 +218,7 @@ def _distinct_branches(
 
 
 def rescue_arrays(
-    fixed: Array,
-    lower: Array,
-    upper: Array,
+    stacked: ChainArrays,
     settings: ScoreSettings,
     rescue: RescueSettings,
     warm_q: Array | None = None,
@@ -230,9 +227,10 @@ def rescue_arrays(
     `score_arrays`, tried after the screen. Each chain's result is independent of the
     others (the starts are the same for every chain, scaled to its limits)."""
     options = settings.options
+    fixed, lower, upper = stacked.fixed, stacked.lower_rad, stacked.upper_rad
     n = fixed.shape[1] - 1
     count = len(fixed)
-    solver = BatchIk(fixed, lower, upper, options, *settings.tolerance)
+    solver = BatchIk(stacked, options, *settings.tolerance)
     # the same starts for every chain (scaled to its limits), so that a chain's result
     # does not depend on the batch it is scored in
     unit = _spread_starts(n, rescue.starts - 1, settings.seed)
