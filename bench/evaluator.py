@@ -14,7 +14,7 @@ import numpy as np
 import pinocchio as pin
 
 from bench.make_tasks import kit_design
-from core.batch_ik import ChainArrays, chain_arrays
+from core.batch_ik import chain_arrays
 from core.catalog import get_catalog
 from core.evaluation.solve import EvaluatorOptions, evaluate
 from core.kinematics import ArmContext, build_arm, tcp_pose
@@ -69,7 +69,7 @@ def evaluator_benchmark(runs: int = 3) -> dict[str, Any]:
     settings = score_settings(prepared, EvaluatorOptions(seeds=1, frame_stride=1))
 
     stacked = chain_arrays(batch, prepared.context.base_in_world)
-    eight = ChainArrays(*(np.concatenate([a] * 8) for a in stacked))
+    eight = stacked.rows(np.tile(np.arange(len(batch)), 8))
 
     def batched() -> None:
         score_arrays(chain_arrays(batch, prepared.context.base_in_world), settings)

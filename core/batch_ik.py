@@ -43,6 +43,12 @@ class ChainArrays(NamedTuple):
     upper_rad: Array
     sliding: NDArray[np.bool_]
 
+    def rows(self, index: NDArray[np.intp] | slice) -> ChainArrays:
+        """The stacked chains ``index`` selects."""
+        return ChainArrays(
+            self.fixed[index], self.lower_rad[index], self.upper_rad[index], self.sliding[index]
+        )
+
 
 @dataclass(frozen=True, slots=True)
 class ChainPrefix:

@@ -15,6 +15,7 @@ from numba import njit
 from numpy.typing import NDArray
 
 Array = NDArray[np.float64]
+Flags = NDArray[np.bool_]
 
 
 @njit(cache=True)
@@ -49,7 +50,7 @@ def _log3(r: Array, out: Array) -> None:
 
 @njit(cache=True)
 def _forward(
-    fixed: Array, sliding: Array, q: Array, tool: Array, axes: Array, origins: Array, work: Array
+    fixed: Array, sliding: Flags, q: Array, tool: Array, axes: Array, origins: Array, work: Array
 ) -> None:
     """Tool frame (4x4), joint axes and origins (n, 3), world, of one chain at ``q``;
     joint k turns about its frame's z (rad), or slides along it (m) where ``sliding[k]``;
@@ -157,7 +158,7 @@ def _solve_spd(h: Array, g: Array, out: Array, low: Array, y: Array) -> None:
 @njit(cache=True)
 def solve_rows(
     fixed: Array,
-    sliding: Array,
+    sliding: Flags,
     lower: Array,
     upper: Array,
     limited: bool,
@@ -272,7 +273,7 @@ def solve_rows(
 
 
 @njit(cache=True)
-def forward_rows(fixed: Array, sliding: Array, q: Array) -> tuple[Array, Array, Array]:
+def forward_rows(fixed: Array, sliding: Flags, q: Array) -> tuple[Array, Array, Array]:
     """`_forward` for each row: tool frames (B, 4, 4), joint axes and origins (B, n, 3)."""
     count, n = q.shape
     tools = np.empty((count, 4, 4))

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Literal
 
 from pydantic import BaseModel, Field
 
@@ -117,6 +117,7 @@ class AcceptanceOut(BaseModel):
     goal_evaluation: GoalEvaluationOut
     variants_ranked: int
     dynamics: bool
+    link_lengths: Literal["relaxed", "each"] = "each"
 
 
 class ResultSummary(BaseModel):

@@ -1,17 +1,27 @@
-"""Helpers shared by tests: designs of the HEBI kits and trajectories made by FK."""
+"""Helpers shared by tests: designs of the HEBI kits, trajectories made by FK, and the
+brute-force oracle of the search on tiny catalogs."""
 
 from __future__ import annotations
 
+import dataclasses
+import itertools
 import json
+import math
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from core.catalog import Catalog
-from core.design import Design
+from core.catalog import Catalog, Connection
+from core.design import Design, check_design
+from core.errors import InvalidDesign
 from core.kinematics import ArmContext, build_arm, tcp_pose
+from core.objective import part_cost
+from core.parts import PartKind
+from core.prepared import PreparedTask
+from core.search import SearchOptions
+from core.search.acceptance import acceptance_test
 from core.transforms import IDENTITY, Pose
 from parts_catalog import CATALOGS_DIR
 
@@ -66,3 +76,57 @@ def task_json(end_effector: str, frames: list[dict[str, Any]], **extra: Any) -> 
     }
     task.update(extra)
     return task
+
+
+def enumerate_designs(catalog: Catalog, max_dof: int, max_connectors: int) -> list[Design]:
+    """Every complete design of a tiny catalog (actuator J1, end effector tip): every
+    connector the catalog has, each link of a family on its own."""
+    connectors = [
+        c
+        for c in catalog.children(catalog.part("J1"))
+        if catalog.part(c.part_id).kind != PartKind.END_EFFECTOR
+    ]
+    steps: list[tuple[Connection, ...]] = []
+    for k in range(max_connectors + 1):
+        for run in itertools.product(connectors, repeat=k):
+            steps.append((*run, Connection("J1")))
+    out = []
+    frontier = [Design.of(["tbase", "J1"])]
+    for _ in range(max_dof):
+        nxt = []
+        for d in frontier:
+            out.append(d.append(Connection("tip")))
+            for step in steps:
+                candidate = Design((*d.chain, *step))
+                try:
+                    check_design(candidate, catalog)
+                except InvalidDesign:
+                    continue
+                nxt.append(candidate)
+        frontier = nxt
+    return out
+
+
+def brute_force_cost(prepared: PreparedTask, options: SearchOptions) -> float:
+    """The least cost among the designs of `enumerate_designs` the acceptance test admits."""
+    best = math.inf
+    for complete in enumerate_designs(
+        prepared.catalog, options.max_dof, options.max_connectors_in_row
+    ):
+        if len(complete) > options.max_parts:
+            continue
+        best = min(best, accepted_cost(complete, prepared, options))
+    return best
+
+
+def accepted_cost(complete: Design, prepared: PreparedTask, options: SearchOptions) -> float:
+    """The design's cost if the search's acceptance test admits it, else inf."""
+    objective = prepared.task.objective
+    return acceptance_test(
+        complete,
+        prepared,
+        options.quick,
+        dataclasses.replace(options.goal, check_speed=False),
+        options.rescue,
+        lambda p: part_cost(prepared.catalog.part(p), objective),
+    ).choice.cost

@@ -7,7 +7,7 @@ import json
 
 import numpy as np
 
-from core.batch_ik import ChainArrays, chain_arrays, forward
+from core.batch_ik import chain_arrays, forward
 from core.catalog import Catalog, Connection
 from core.design import Design
 from core.evaluation.solve import evaluate
@@ -93,10 +93,7 @@ def test_a_chain_scores_the_same_alone_in_a_batch_or_on_two_cores(hebi: Catalog)
     chains = chain_arrays(_chains(designs, hebi), np.eye(4))
     settings = _settings(prepared)
     together = score_arrays(chains, settings)
-    alone = [
-        score_arrays(ChainArrays(*(a[i : i + 1] for a in chains)), settings)[0]
-        for i in range(len(designs))
-    ]
+    alone = [score_arrays(chains.rows(slice(i, i + 1)), settings)[0] for i in range(len(designs))]
     scorer = ParallelScorer(settings, processes=2)
     try:
         split = scorer.score(chains)

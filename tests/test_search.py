@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import itertools
 import math
 from typing import Any
 
@@ -11,18 +10,24 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from core.catalog import Catalog, Connection
-from core.design import Design, check_design
-from core.errors import InvalidDesign
+from core.catalog import Catalog
+from core.design import Design
 from core.kinematics import build_arm
-from core.objective import part_cost
 from core.parts import PartKind
 from core.prepared import PreparedTask, prepare
 from core.search import SearchNode, SearchOptions, SearchStatus, search
-from core.search.acceptance import acceptance_test, quick_score, tree_parent
+from core.search.acceptance import quick_score, tree_parent
 from core.search.tree import DesignTree, MacroStep, TreeLimits
 from core.task import parse_task
-from tests.helpers import fk_frames, kit, smooth_motion, task_json
+from tests.helpers import (
+    accepted_cost,
+    brute_force_cost,
+    enumerate_designs,
+    fk_frames,
+    kit,
+    smooth_motion,
+    task_json,
+)
 
 TINY_2R = ["tbase", "J1", "rod-350", "J1", "tip"]
 TINY_3R = ["tbase", "J1", "elbow", "J1", "rod-200", "J1", "tip"]
@@ -34,56 +39,6 @@ def _tiny_task(
     design = Design.of(chain)
     qs = smooth_motion(np.array(q0), np.array(amp), 12)
     return prepare(parse_task(task_json("tip", fk_frames(design, tiny, qs), **extra)), tiny)
-
-
-def _enumerate(catalog: Catalog, max_dof: int, max_connectors: int) -> list[Design]:
-    """Every complete design of the tiny catalog with the search's representatives."""
-    connectors = [
-        c
-        for c in catalog.children(catalog.part("J1"))
-        if catalog.part(c.part_id).kind != PartKind.END_EFFECTOR
-    ]
-    steps: list[tuple[Connection, ...]] = []
-    for k in range(max_connectors + 1):
-        for run in itertools.product(connectors, repeat=k):
-            steps.append((*run, Connection("J1")))
-    out = []
-    frontier = [Design.of(["tbase", "J1"])]
-    for _ in range(max_dof):
-        nxt = []
-        for d in frontier:
-            out.append(d.append(Connection("tip")))
-            for step in steps:
-                candidate = Design((*d.chain, *step))
-                try:
-                    check_design(candidate, catalog)
-                except InvalidDesign:
-                    continue
-                nxt.append(candidate)
-        frontier = nxt
-    return out
-
-
-def _brute_force(prepared: PreparedTask, options: SearchOptions) -> float:
-    best = math.inf
-    for complete in _enumerate(prepared.catalog, options.max_dof, options.max_connectors_in_row):
-        if len(complete) > options.max_parts:
-            continue
-        best = min(best, _accepted_cost(complete, prepared, options))
-    return best
-
-
-def _accepted_cost(complete: Design, prepared: PreparedTask, options: SearchOptions) -> float:
-    """The design's cost if the search's acceptance test admits it, else inf."""
-    objective = prepared.task.objective
-    return acceptance_test(
-        complete,
-        prepared,
-        options.quick,
-        dataclasses.replace(options.goal, check_speed=False),
-        options.rescue,
-        lambda p: part_cost(prepared.catalog.part(p), objective),
-    ).choice.cost
 
 
 SMALL = SearchOptions(max_dof=3, max_parts=9, time_limit_s=120)
@@ -105,7 +60,7 @@ def test_search_returns_the_cheapest_design_brute_force_accepts(
     prepared = _tiny_task(tiny, chain, q0, amp, objective=objective)
     result = search(prepared, tiny, SMALL)
     assert result.status == SearchStatus.OPTIMAL
-    assert result.cost == pytest.approx(_brute_force(prepared, SMALL))
+    assert result.cost == pytest.approx(brute_force_cost(prepared, SMALL))
     assert result.evaluation is not None and result.evaluation.ok
 
 
@@ -113,7 +68,7 @@ def test_no_design_is_reported_when_brute_force_finds_none(tiny: Catalog) -> Non
     """A 3-DoF full-orientation motion with one joint allowed: nothing, as brute force."""
     prepared = _tiny_task(tiny, TINY_3R, [0.3, 0.8, -0.6], [0.4, 0.3, 0.5])
     options = dataclasses.replace(SMALL, max_dof=1)
-    assert _brute_force(prepared, options) == math.inf
+    assert brute_force_cost(prepared, options) == math.inf
     result = search(prepared, tiny, options)
     assert result.status == SearchStatus.NOT_FOUND and result.design is None
 
@@ -124,9 +79,9 @@ def test_f_never_exceeds_the_cheapest_accepted_completion(tiny: Catalog) -> None
     nodes: list[SearchNode] = []
     search(prepared, tiny, SMALL, observer=nodes.append)
     accepted: dict[Design, float] = {}
-    for complete in _enumerate(tiny, SMALL.max_dof, SMALL.max_connectors_in_row):
+    for complete in enumerate_designs(tiny, SMALL.max_dof, SMALL.max_connectors_in_row):
         if len(complete) <= SMALL.max_parts:
-            cost = _accepted_cost(complete, prepared, SMALL)
+            cost = accepted_cost(complete, prepared, SMALL)
             if math.isfinite(cost):
                 accepted[complete] = cost
     checked = 0

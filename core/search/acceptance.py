@@ -247,9 +247,16 @@ def accept_complete(
 
 
 def acceptance_settings(
-    quick: EvaluatorOptions, goal: EvaluatorOptions, rescue: RescueSettings | None
+    quick: EvaluatorOptions,
+    goal: EvaluatorOptions,
+    rescue: RescueSettings | None,
+    relax_lengths: bool = False,
 ) -> dict[str, Any]:
-    """The settings of the acceptance test, JSON-ready: what "optimal" is proven among."""
+    """The settings of the acceptance test, JSON-ready: what "optimal" is proven among.
+
+    ``link_lengths``: ``relaxed`` when a design's links of a family were first scored
+    with their length free over the family's range (`SearchOptions.relax_lengths`),
+    ``each`` when every design was scored as it is."""
     thorough = None
     if rescue is not None:
         thorough = {
@@ -276,6 +283,7 @@ def acceptance_settings(
         },
         "variants_ranked": MAX_RANKED,
         "dynamics": goal.dynamics is not None,
+        "link_lengths": "relaxed" if relax_lengths else "each",
     }
 
 
@@ -284,7 +292,11 @@ def describe_acceptance(settings: dict[str, Any]) -> str:
     quick = settings["quick_score"]
     goal = settings["goal_evaluation"]
     cap = f", at most {quick['max_frames']} frames" if quick.get("max_frames") else ""
-    parts = [f"quick score (frame stride {quick['frame_stride']}{cap}, {quick['starts']} starts)"]
+    relaxed = ", link lengths relaxed" if settings.get("link_lengths") == "relaxed" else ""
+    parts = [
+        f"quick score (frame stride {quick['frame_stride']}{cap}, {quick['starts']} starts"
+        f"{relaxed})"
+    ]
     thorough = settings["thorough_score"]
     if thorough:
         parts.append(

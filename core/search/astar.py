@@ -27,6 +27,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
 from core.batch_ik import Array, ChainArrays, ChainPrefix, stack_chains
 from core.catalog import Catalog, Connection
@@ -90,12 +91,17 @@ class Incumbent:
 @dataclass(frozen=True, slots=True)
 class _Due:
     """A completion to score thoroughly when its cost is the lowest open bound: the
-    design without its end effector, and its quick score's first-frame solutions."""
+    design without its end effector, and its quick score's first-frame solutions.
+    ``relaxed``: its link families slide (its cost is then its cheapest members')."""
 
     design: Design
     cost: float  # of the completion, objective units
     first_q_rad: tuple[Array, ...]
     tool: ChainArrays  # the chain with the end effector, as the batched IK takes it
+    relaxed: bool = False
+
+
+CONCRETE_BATCH = 64  # a relaxed completion's member designs scored together
 
 
 class _Search:
@@ -115,16 +121,22 @@ class _Search:
         self.settings = score_settings(prepared, self.quick_options)
         self.scorer = ParallelScorer(self.settings, options.processes)
         self.goal = dataclasses.replace(options.goal, seed=options.seed, check_speed=False)
-        self.acceptance = acceptance_settings(self.quick_options, self.goal, options.rescue)
+        self.acceptance = acceptance_settings(
+            self.quick_options,
+            self.goal,
+            options.rescue,
+            options.relax_lengths and options.batched_scoring,
+        )
         self.ee = prepared.end_effector
         self.objective = prepared.task.objective
         self.tree = DesignTree(
             self.catalog,
             self.ee,
             TreeLimits(options.max_dof, options.max_parts, options.max_connectors_in_row),
+            relax_lengths=options.relax_lengths and options.batched_scoring,
         )
         self.costs: CostModel = build_cost_model(
-            self.catalog, self.objective, self.ee, self.tree.members
+            self.catalog, self.objective, self.ee, self.tree.members, self.tree.lengths()
         )
         self.started = time.perf_counter()
         self.nodes: list[_Node] = []
@@ -220,7 +232,8 @@ class _Search:
             acceptance = accept_complete(complete, self.prepared, self.goal, cost_of)
             if acceptance.rescuable and self.options.rescue is not None:
                 design = Design(complete.chain[:-1])
-                self.make_due(design, cost, first_q_rad, self.prefix(design).tool(self.ee))
+                tool = self.prefix(design, relaxed=False).tool(self.ee)
+                self.make_due(design, cost, first_q_rad, tool)
         choice = acceptance.choice
         if choice.design is None:
             log.debug("variants", extra={"action": "variants_infeasible", "why": choice.reason})
@@ -243,18 +256,100 @@ class _Search:
             )
 
     def make_due(
-        self, design: Design, cost: float, first_q_rad: tuple[Array, ...], tool: ChainArrays
+        self,
+        design: Design,
+        cost: float,
+        first_q_rad: tuple[Array, ...],
+        tool: ChainArrays,
+        relaxed: bool = False,
     ) -> None:
         """Queue ``design``'s completion (of cost ``cost``) for a thorough score."""
-        due = _Due(design, cost, first_q_rad, tool)
+        due = _Due(design, cost, first_q_rad, tool, relaxed)
         heapq.heappush(self.due, (cost, next(self.due_ties), due))
 
-    def prefix(self, design: Design) -> ChainPrefix:
-        """The design's kinematics, part by part (cheap: only expanded nodes need it)."""
+    def prefix(self, design: Design, relaxed: bool = True) -> ChainPrefix:
+        """The design's kinematics, part by part (cheap: only expanded nodes need it);
+        ``relaxed``: its link families slide (the tree's nodes are so scored)."""
         chain = ChainPrefix.start(self.prepared.context.base_in_world)
         for conn in design.chain:
-            chain = chain.then(self.catalog.part(conn.part_id), conn)
+            family = self.tree.family(conn.part_id) if relaxed else None
+            chain = chain.then(self.catalog.part(conn.part_id), conn, family)
         return chain
+
+    def members(
+        self,
+        design: Design,
+        cost: float,
+        first_q_rad: tuple[Array, ...],
+        sliding: NDArray[np.bool_],
+    ) -> list[tuple[float, Design, tuple[Array, ...]]]:
+        """The designs a relaxed completion (without its end effector, of cost ``cost``)
+        stands for, cheapest first and, among equal costs, nearest the lengths its IK
+        slid to at the first frames: (cost, design, first-frame solutions without the
+        slides, a warm start). Those no cheaper than the incumbent are left out."""
+        slots = [i for i, c in enumerate(design.chain) if self.tree.family(c.part_id)]
+        families = [self.tree.family(design.chain[i].part_id) for i in slots]
+        slid = [
+            float(np.mean([q[sliding][k] for q in first_q_rad])) if first_q_rad else 0.0
+            for k in range(len(slots))
+        ]
+        warm = tuple(q[~sliding] for q in first_q_rad)
+        best = self.best.cost if self.best else math.inf
+        out: list[tuple[float, float, Design, tuple[Array, ...]]] = []
+        base_cost = {i: self.costs.cost(design.chain[i].part_id) for i in slots}
+        choices = [
+            list(zip(f.members, f.extensions_m, strict=True)) for f in families if f is not None
+        ]
+        for pick in itertools.product(*choices):
+            extra = sum(
+                part_cost(self.catalog.part(pid), self.objective) - base_cost[i]
+                for i, (pid, _) in zip(slots, pick, strict=True)
+            )
+            if cost + extra >= best - COST_TOLERANCE:
+                continue
+            chain = list(design.chain)
+            for i, (pid, _) in zip(slots, pick, strict=True):
+                chain[i] = Connection(pid, chain[i].orientation_deg)
+            distance = sum(abs(e - s) for (_, e), s in zip(pick, slid, strict=True))
+            out.append((cost + extra, distance, Design(tuple(chain)), warm))
+        out.sort(key=lambda m: (m[0], m[1]))
+        return [(c, d, w) for c, _, d, w in out]
+
+    def complete_members(
+        self, design: Design, cost: float, first_q_rad: tuple[Array, ...], tool: ChainArrays
+    ) -> None:
+        """Goal-check the designs a relaxed completion that reached every frame stands
+        for, cheapest first, each scored as it would be alone (one that misses a frame is
+        due for a thorough score), until one is accepted: the rest cost no less."""
+        if not tool.sliding.any():
+            self.goal_check(design.append(Connection(self.ee.id)), cost, first_q_rad)
+            return
+        pending = self.members(design, cost, first_q_rad, tool.sliding)
+        for start in range(0, len(pending), CONCRETE_BATCH):
+            chunk = [
+                m
+                for m in pending[start : start + CONCRETE_BATCH]
+                if self.best is None or m[0] < self.best.cost - COST_TOLERANCE
+            ]
+            if not chunk:
+                return
+            tools = [self.prefix(d, relaxed=False).tool(self.ee) for _, d, _ in chunk]
+            scores = self.quick([d for _, d, _ in chunk], tools, [w for _, _, w in chunk])
+            for (c, member, _), member_tool, score in zip(chunk, tools, scores, strict=True):
+                if self.best is not None and c >= self.best.cost - COST_TOLERANCE:
+                    return
+                if score.all_reached:
+                    self.goal_check(member.append(Connection(self.ee.id)), c, score.first_q_rad)
+                elif self.options.rescue is not None:
+                    self.make_due(member, c, score.first_q_rad, member_tool)
+
+    def due_members(self, due: _Due, starts: tuple[tuple[Array, ...], ...]) -> None:
+        """Queue for thorough scores the designs a relaxed completion due stands for,
+        once its own thorough score passed (``starts``: its branches' first-frame
+        solutions, per trajectory; the first warm-starts them)."""
+        first = tuple(branches[0] for branches in starts) if starts else due.first_q_rad
+        for c, member, warm in self.members(due.design, due.cost, first, due.tool.sliding):
+            self.make_due(member, c, warm, self.prefix(member, relaxed=False).tool(self.ee))
 
     def quick(
         self,
@@ -306,11 +401,9 @@ class _Search:
             and (self.best is None or completion < self.best.cost - COST_TOLERANCE)
         ):  # a completion no cheaper than the incumbent cannot improve on it
             if score.all_reached:
-                self.goal_check(
-                    design.append(Connection(self.ee.id)), completion, score.first_q_rad
-                )
+                self.complete_members(design, completion, score.first_q_rad, tool)
             elif self.options.rescue is not None and h_reach == 0.0:
-                self.make_due(design, completion, score.first_q_rad, tool)
+                self.make_due(design, completion, score.first_q_rad, tool, bool(tool.sliding.any()))
         if self.catalog.part(last).actuator is None and len(design) > 1:
             return  # a connector-ending prefix: checked for completion only
         extra = 1 if direct else 0
@@ -371,12 +464,13 @@ class _Search:
             for step in steps[start:]:
                 chain = parent
                 for conn in step.design.chain[len(node.design) :]:
-                    chain = chain.then(self.catalog.part(conn.part_id), conn)
+                    family = self.tree.family(conn.part_id)
+                    chain = chain.then(self.catalog.part(conn.part_id), conn, family)
                 tools.append(chain.tool(self.ee))
                 parents_q.append(parent_q)
-        by_dof: dict[int, list[int]] = {}
-        for position, step in enumerate(steps):
-            by_dof.setdefault(step.dof, []).append(position)
+        by_dof: dict[int, list[int]] = {}  # by the chains' joint count, slides included
+        for position, tool in enumerate(tools):
+            by_dof.setdefault(len(tool.lower_rad), []).append(position)
         scores: dict[int, QuickScore] = {}
         for group in by_dof.values():
             batch = self.quick(
@@ -426,7 +520,11 @@ class _Search:
                 if result.all_reached:
                     passed.append((due, result.first_q_rad))
         for due, starts in sorted(passed, key=lambda p: p[0].cost):
-            if self.best is None or due.cost < self.best.cost - COST_TOLERANCE:
+            if self.best is not None and due.cost >= self.best.cost - COST_TOLERANCE:
+                continue
+            if due.relaxed:
+                self.due_members(due, starts)
+            else:
                 complete = due.design.append(Connection(self.ee.id))
                 self.goal_check(complete, due.cost, due.first_q_rad, starts)
         return True

@@ -66,12 +66,19 @@ def build_cost_model(
     objective: Objective,
     end_effector: Part,
     members: Mapping[str, tuple[str, ...]],
+    length_m: Mapping[str, float] | None = None,
 ) -> CostModel:
     """Costs and bound tables for a search over ``catalog`` toward ``end_effector``.
 
-    ``members``: each representative part id and the variants it stands for; a
-    representative costs as little as its cheapest variant.
+    ``members``: each representative part id and the parts it stands for; a
+    representative costs as little as its cheapest member. ``length_m``: each
+    representative's length (m), at least its longest member's (`part_length_m` of the
+    representative itself when not given).
     """
+
+    def length(pid: str) -> float:
+        return length_m[pid] if length_m is not None else part_length_m(catalog.part(pid))
+
     costs = {
         pid: min(part_cost(catalog.part(v), objective) for v in variants)
         for pid, variants in members.items()
@@ -109,13 +116,11 @@ def build_cost_model(
         if not changed:
             break
     ratios = [
-        costs[p] / part_length_m(catalog.part(p))
+        costs[p] / length(p)
         for p in nodes
-        if catalog.part(p).kind != PartKind.BASE and part_length_m(catalog.part(p)) > 1e-9
+        if catalog.part(p).kind != PartKind.BASE and length(p) > 1e-9
     ]
-    lengths = [
-        part_length_m(catalog.part(p)) for p in nodes if catalog.part(p).kind != PartKind.BASE
-    ]
+    lengths = [length(p) for p in nodes if catalog.part(p).kind != PartKind.BASE]
     return CostModel(
         costs=costs,
         finish=finish,

@@ -49,7 +49,7 @@ class ParallelScorer:
             )
         parts = np.array_split(np.arange(len(chains.fixed)), self.processes)
         warm = [None if warm_q is None else warm_q[:, p] for p in parts]
-        jobs = [(ChainArrays(*(a[p] for a in chains)), w) for p, w in zip(parts, warm, strict=True)]
+        jobs = [(chains.rows(p), w) for p, w in zip(parts, warm, strict=True)]
         pending = self._pool.map_async(_score, jobs[1:])
         mine = score_arrays(jobs[0][0], self.settings, warm[0])
         return mine + [s for chunk in pending.get() for s in chunk]

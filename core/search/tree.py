@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core.catalog import Catalog, Connection
+from core.catalog import Catalog, Connection, LinkFamily
 from core.design import Design
 from core.parts import Part, PartKind
 from core.prepared import PreparedTask
@@ -42,22 +42,40 @@ class TreeLimits:
 
 
 class DesignTree:
-    """Children and reach of designs, for one catalog and one end effector."""
+    """Children and reach of designs, for one catalog and one end effector.
 
-    def __init__(self, catalog: Catalog, end_effector: Part, limits: TreeLimits) -> None:
+    A representative stands for the parts it groups: an actuator for its variants, and,
+    with ``relax_lengths``, a link family's shortest member for the family; its length
+    is the longest member's (reach bounds stay upper bounds).
+    """
+
+    def __init__(
+        self,
+        catalog: Catalog,
+        end_effector: Part,
+        limits: TreeLimits,
+        relax_lengths: bool = False,
+    ) -> None:
         self.catalog = catalog
         self.end_effector = end_effector
         self.limits = limits
         self.representative: dict[str, str] = {}
         self.members: dict[str, tuple[str, ...]] = {}
+        self.families: dict[str, LinkFamily] = {}  # by representative
+        self._length_m = {part.id: part_length_m(part) for part in catalog}
         for part in catalog:
             if part.kind == PartKind.END_EFFECTOR:
                 continue
             group = catalog.variant_groups.get(part.id, (part.id,))
+            family = catalog.link_families.get(part.id) if relax_lengths else None
+            if family is not None:
+                group = family.members
+                self.families[group[0]] = family
             self.representative[part.id] = group[0]
             self.members[group[0]] = group
+        for rep, group in self.members.items():
+            self._length_m[rep] = max(self._length_m[p] for p in group)
         self._children: dict[str, tuple[Connection, ...]] = {}
-        self._length_m = {part.id: part_length_m(part) for part in catalog}
         self._takes_end_effector = {
             part.id: catalog.connection_problem(part, end_effector, 0.0) is None for part in catalog
         }
@@ -82,8 +100,17 @@ class DesignTree:
         return self._takes_end_effector[part_id]
 
     def length_m(self, part_id: str) -> float:
-        """The part's length (m): input to output, or to its tool point."""
+        """The part's length (m): input to output, or to its tool point; a family
+        representative's is its longest member's."""
         return self._length_m[part_id]
+
+    def family(self, part_id: str) -> LinkFamily | None:
+        """The link family ``part_id`` stands for in this tree, if any."""
+        return self.families.get(part_id)
+
+    def lengths(self) -> dict[str, float]:
+        """Every representative's length (m), as `length_m`."""
+        return {rep: self._length_m[rep] for rep in self.members}
 
     def collect(
         self,
@@ -126,7 +153,7 @@ class DesignTree:
 
     def beyond_reach(self, prepared: PreparedTask) -> tuple[tuple[str, tuple[int, ...]], ...]:
         """Frames no design within ``max_parts`` can reach (tool included)."""
-        longest = max((part_length_m(self.catalog.part(p)) for p in self.members), default=0.0)
+        longest = max((self._length_m[p] for p in self.members), default=0.0)
         tool = part_length_m(self.end_effector)
         out = []
         for base in self.catalog.of_kind(PartKind.BASE):

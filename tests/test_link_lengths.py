@@ -1,0 +1,199 @@
+"""Link lengths as a continuous variable: families of links, the sliding joint that
+relaxes them in the scoring IK, and the search that branches on families."""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+
+import numpy as np
+import pytest
+
+from core.batch_ik import ChainArrays, ChainPrefix, forward, stack_chains
+from core.catalog import Catalog, Connection, load_catalog
+from core.design import Design
+from core.kinematics import ArmContext, build_arm, tcp_pose
+from core.prepared import PreparedTask, prepare
+from core.search import SearchNode, SearchOptions, SearchStatus, search
+from core.task import parse_task
+from parts_catalog import CATALOGS_DIR
+from tests.helpers import (
+    accepted_cost,
+    brute_force_cost,
+    enumerate_designs,
+    fk_frames,
+    kit,
+    smooth_motion,
+    task_json,
+)
+
+# rods of the enlarged tiny catalog beyond tiny's rod-200 and rod-350: (length m, price)
+MORE_RODS = ((0.125, 2.5), (0.275, 3.5), (0.425, 4.5))
+
+
+@pytest.fixture(scope="module")
+def tiny_rods(tmp_path_factory: pytest.TempPathFactory) -> Catalog:
+    """The tiny catalog with five rod lengths (0.125 to 0.425 m) instead of two."""
+    root = tmp_path_factory.mktemp("tiny-rods")
+    shutil.copytree(CATALOGS_DIR / "tiny", root, dirs_exist_ok=True)
+    data = json.loads((root / "parts.json").read_text())
+    rod = next(p for p in data["parts"] if p["id"] == "rod-200")
+    for length, price in MORE_RODS:
+        extra = json.loads(json.dumps(rod))
+        extra["id"] = f"rod-{round(length * 1000)}"
+        extra["price"] = price
+        extra["mass_kg"] = round(length, 3)
+        extra["output"]["pose"]["xyz"] = [length, 0, 0]
+        extra["geometry"][0]["cylinder"]["length"] = length - 0.06
+        extra["geometry"][0]["pose"]["xyz"] = [length / 2, 0, 0]
+        data["parts"].append(extra)
+    (root / "parts.json").write_text(json.dumps(data))
+    (root / "catalog.json").write_text(
+        json.dumps({"name": "tiny-rods", "description": "tiny, five rods", "currency": "USD"})
+    )
+    return load_catalog(root)
+
+
+def test_hebi_links_form_one_family_per_twist(hebi: Catalog) -> None:
+    """HEBI's 20 links are 4 families (one per twist) of the 5 extensions, along x."""
+    families = {f.members: f for f in hebi.link_families.values()}
+    assert sorted(families) == sorted(
+        tuple(f"link-{e}-{t}" for e in (150, 250, 325, 400, 500)) for t in (0, 90, 180, 270)
+    )
+    for family in families.values():
+        assert family.extensions_m == pytest.approx((0.0, 0.1, 0.175, 0.25, 0.35))
+        assert family.direction == pytest.approx((1.0, 0.0, 0.0))
+
+
+def test_brackets_and_actuators_are_in_no_family(hebi: Catalog) -> None:
+    """Only links of one twist are grouped: no bracket or actuator has a family."""
+    assert {hebi.part(p).kind.value for p in hebi.link_families} == {"link"}
+
+
+def _relaxed_chain(catalog: Catalog, ids: list[str]) -> ChainArrays:
+    """The chain of ``ids`` (the last an end effector) with every family link sliding."""
+    prefix = ChainPrefix.start(np.eye(4))
+    for pid in ids[:-1]:
+        family = catalog.link_families.get(pid)
+        prefix = prefix.then(catalog.part(pid), Connection(pid), family)
+    return stack_chains([prefix.tool(catalog.part(ids[-1]))])
+
+
+RELAXED_3R = ["base-plate", "X5-4", "link-150-90", "X8-9", "X5LightLeft", "X5-1", "gripper"]
+
+
+@pytest.mark.parametrize("member", range(5))
+def test_a_sliding_link_at_a_members_extension_is_that_member(hebi: Catalog, member: int) -> None:
+    """A 3-joint chain with link(·, π/2) sliding, at member k's extension, has the tool
+    frame Pinocchio gives the chain built with member k (1e-12), at random joints."""
+    family = hebi.link_families["link-150-90"]
+    chain = _relaxed_chain(hebi, RELAXED_3R)
+    assert chain.sliding.tolist() == [[False, True, False, False]]
+    assert chain.upper_rad[0, 1] == pytest.approx(0.35)
+    q = np.random.default_rng(member).uniform(-np.pi, np.pi, 3)
+    tool, _, _ = forward(chain, np.array([[q[0], family.extensions_m[member], q[1], q[2]]]))
+    concrete = [*RELAXED_3R]
+    concrete[2] = family.members[member]
+    design = Design.of(concrete)
+    arm = build_arm(
+        list(zip(design.parts(hebi), design.chain, strict=True)),
+        ArmContext(base_in_world=np.eye(4)),
+    )
+    np.testing.assert_allclose(tool[0], tcp_pose(arm, q), atol=1e-12)
+
+
+def test_a_sliding_joints_jacobian_column_is_its_axis(hebi: Catalog) -> None:
+    """The slide moves the tool along the joint's axis and does not turn it: central
+    differences give (axis, 0) (1e-6)."""
+    chain = _relaxed_chain(hebi, RELAXED_3R)
+    q = np.array([[0.3, 0.12, -0.7, 1.1]])
+    _, axes, _ = forward(chain, q)
+    h = 1e-6
+    dq = np.array([[0.0, h, 0.0, 0.0]])
+    plus, _, _ = forward(chain, q + dq)
+    minus, _, _ = forward(chain, q - dq)
+    np.testing.assert_allclose((plus[0, :3, 3] - minus[0, :3, 3]) / (2 * h), axes[0, 1], atol=1e-6)
+    np.testing.assert_allclose(plus[0, :3, :3], minus[0, :3, :3], atol=1e-12)
+
+
+def _tiny_task(catalog: Catalog, chain: list[str], objective: str) -> PreparedTask:
+    design = Design.of(chain)
+    qs = smooth_motion(np.array([0.3, 0.8, -0.6]), np.array([0.4, 0.3, 0.5]), 12)
+    data = task_json("tip", fk_frames(design, catalog, qs), objective=objective)
+    return prepare(parse_task(data), catalog)
+
+
+# one connector in a row keeps brute force small: 8 steps a joint
+ENLARGED = SearchOptions(max_dof=3, max_parts=8, max_connectors_in_row=1, time_limit_s=120)
+
+
+@pytest.mark.parametrize("objective", ["count", "price", "mass"])
+@pytest.mark.parametrize("rod", ["rod-275", "rod-425"])
+def test_search_on_five_rods_costs_the_brute_force_minimum(
+    tiny_rods: Catalog, objective: str, rod: str
+) -> None:
+    """On tiny with five rods, the search with lengths relaxed proves optimal exactly the
+    brute-force minimum over every design (each rod on its own)."""
+    prepared = _tiny_task(tiny_rods, ["tbase", "J1", "elbow", "J1", rod, "J1", "tip"], objective)
+    result = search(prepared, tiny_rods, ENLARGED)
+    assert result.status == SearchStatus.OPTIMAL
+    assert result.acceptance["link_lengths"] == "relaxed"
+    assert result.cost == pytest.approx(brute_force_cost(prepared, ENLARGED))
+
+
+def test_every_nodes_bound_is_below_its_cheapest_accepted_design(tiny_rods: Catalog) -> None:
+    """With lengths relaxed, each node's f is at most the cost of every accepted design
+    below it, whichever rods that design has."""
+    prepared = _tiny_task(
+        tiny_rods, ["tbase", "J1", "elbow", "J1", "rod-275", "J1", "tip"], "price"
+    )
+    nodes: list[SearchNode] = []
+    search(prepared, tiny_rods, ENLARGED, observer=nodes.append)
+    family = tiny_rods.link_families["rod-200"]
+    shortest = family.members[0]
+
+    def as_node(design: Design, n: int) -> list[str]:  # its first n parts, as the tree has them
+        return [shortest if c.part_id in family.members else c.part_id for c in design.chain[:n]]
+
+    accepted: dict[Design, float] = {}
+    for complete in enumerate_designs(tiny_rods, 3, 1):
+        if len(complete) <= ENLARGED.max_parts:
+            cost = accepted_cost(complete, prepared, ENLARGED)
+            if math.isfinite(cost):
+                accepted[complete] = cost
+    assert accepted
+    checked = 0
+    for node in nodes:
+        assert all(c.part_id not in family.members[1:] for c in node.design.chain)
+        below = [
+            cost
+            for d, cost in accepted.items()
+            if len(d) > len(node.design) + 1
+            and [
+                shortest if c.part_id in family.members else c.part_id
+                for c in d.chain[: len(node.design)]
+            ]
+            == [c.part_id for c in node.design.chain]
+        ]
+        if below:
+            assert node.f <= min(below) + 1e-9, node.design.one_line(tiny_rods)
+            checked += 1
+    assert checked > 0
+
+
+def test_relaxed_and_plain_searches_prove_the_same_optimum_on_a_kit_motion(
+    hebi: Catalog,
+) -> None:
+    """Kit A-2085-04's own motion: both searches end optimal at the same cost, and the
+    relaxed one generates fewer nodes."""
+    design = kit("A-2085-04", hebi)
+    rng = np.random.default_rng(0)
+    qs = smooth_motion(rng.uniform(-1, 1, 4), rng.uniform(-0.6, 0.6, 4), 24)
+    prepared = prepare(parse_task(task_json("gripper", fk_frames(design, hebi, qs))), hebi)
+    plain = search(prepared, hebi, SearchOptions(time_limit_s=120, relax_lengths=False))
+    relaxed = search(prepared, hebi, SearchOptions(time_limit_s=120))
+    assert plain.status == relaxed.status == SearchStatus.OPTIMAL
+    assert relaxed.cost == plain.cost
+    assert relaxed.progress.generated < plain.progress.generated
+    assert plain.acceptance["link_lengths"] == "each"
