@@ -43,8 +43,8 @@ class ChainArrays(NamedTuple):
     upper_rad: Array
     sliding: NDArray[np.bool_]
 
-    def rows(self, index: NDArray[np.intp] | slice) -> ChainArrays:
-        """The stacked chains ``index`` selects."""
+    def rows(self, index: int | NDArray[np.intp] | slice) -> ChainArrays:
+        """The stacked chains ``index`` selects (an int: that chain alone, unstacked)."""
         return ChainArrays(
             self.fixed[index], self.lower_rad[index], self.upper_rad[index], self.sliding[index]
         )
@@ -98,7 +98,7 @@ class ChainPrefix:
             # slide along the family's direction d (part frame): a frame whose z is d
             slide = family.slide_in_part
             joint_in_body = step.part_in_body @ slide
-            after = np.linalg.inv(slide) @ pose_matrix(part.output_in_part())
+            after = slide.T @ pose_matrix(part.output_in_part())  # slide: a rotation
             return self._joint(joint_in_body, (0.0, family.extensions_m[-1]), True, after)
         return ChainPrefix(
             self.fixed, self.lower, self.upper, step.next_output, False, self.sliding
@@ -141,6 +141,35 @@ def stack_chains(chains: Sequence[ChainArrays]) -> ChainArrays:
         np.array([c.lower_rad for c in chains]).reshape(len(chains), n),
         np.array([c.upper_rad for c in chains]).reshape(len(chains), n),
         np.array([c.sliding for c in chains], dtype=np.bool_).reshape(len(chains), n),
+    )
+
+
+def fix_slides(chain: ChainArrays, slides_m: Array) -> ChainArrays:
+    """Stacked chains (B, n-s+1, 4, 4) without their s sliding joints: one chain per row
+    of ``slides_m`` (B, s), each sliding joint fixed at that value (m) and folded into
+    the fixed transforms around it. ``chain`` is one chain, not a stack."""
+    count = len(slides_m)
+    current = np.broadcast_to(chain.fixed[0], (count, 4, 4))
+    fixed: list[Array] = []
+    k = 0
+    for j, slides in enumerate(chain.sliding):
+        after = chain.fixed[j + 1]
+        if slides:
+            moved = np.broadcast_to(after, (count, 4, 4)).copy()
+            moved[:, 2, :] += slides_m[:, k, None] * after[3]
+            current = current @ moved
+            k += 1
+        else:
+            fixed.append(current)
+            current = np.broadcast_to(after, (count, 4, 4))
+    fixed.append(current)
+    keep = ~chain.sliding
+    n = int(keep.sum())
+    return ChainArrays(
+        np.stack(fixed, axis=1),
+        np.broadcast_to(chain.lower_rad[keep], (count, n)).copy(),
+        np.broadcast_to(chain.upper_rad[keep], (count, n)).copy(),
+        np.zeros((count, n), dtype=np.bool_),
     )
 
 

@@ -12,6 +12,7 @@ interface z axis). The child's frame is then
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import os
@@ -60,14 +61,20 @@ class LinkFamily:
 
     @property
     def slide_in_part(self) -> Matrix:
-        """A frame at the part's origin whose z axis is ``direction`` (4x4)."""
-        z = np.array(self.direction)
-        helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-        x = np.cross(helper, z)
-        x /= np.linalg.norm(x)
-        frame = np.eye(4)
-        frame[:3, 0], frame[:3, 1], frame[:3, 2] = x, np.cross(z, x), z
-        return frame
+        """A frame at the part's origin whose z axis is ``direction`` (4x4, read-only)."""
+        return _frame_along(self.direction)
+
+
+@functools.lru_cache(maxsize=256)
+def _frame_along(direction: tuple[float, float, float]) -> Matrix:
+    z = np.array(direction)
+    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    x = np.cross(helper, z)
+    x /= np.linalg.norm(x)
+    frame = np.eye(4)
+    frame[:3, 0], frame[:3, 1], frame[:3, 2] = x, np.cross(z, x), z
+    frame.flags.writeable = False
+    return frame
 
 
 @dataclass(frozen=True)

@@ -10,7 +10,7 @@ import shutil
 import numpy as np
 import pytest
 
-from core.batch_ik import ChainArrays, ChainPrefix, forward, stack_chains
+from core.batch_ik import ChainArrays, ChainPrefix, chain_arrays, fix_slides, forward, stack_chains
 from core.catalog import Catalog, Connection, load_catalog
 from core.design import Design
 from core.kinematics import ArmContext, build_arm, tcp_pose
@@ -197,3 +197,21 @@ def test_relaxed_and_plain_searches_prove_the_same_optimum_on_a_kit_motion(
     assert relaxed.cost == plain.cost
     assert relaxed.progress.generated < plain.progress.generated
     assert plain.acceptance["link_lengths"] == "each"
+
+
+def test_fixing_the_slides_gives_each_members_own_chain(hebi: Catalog) -> None:
+    """`fix_slides` at every pair of extensions of two sliding links gives the arrays
+    the members' own chains have (1e-12), without sliding joints."""
+    ids = ["base-plate", "X5-4", "link-150-90", "X8-9", "link-150-0", "X5-1", "gripper"]
+    relaxed = _relaxed_chain(hebi, ids)
+    first, second = hebi.link_families["link-150-90"], hebi.link_families["link-150-0"]
+    picks = [(a, b) for a in range(5) for b in range(5)]
+    slides = np.array([[first.extensions_m[a], second.extensions_m[b]] for a, b in picks])
+    fixed = fix_slides(relaxed.rows(0), slides)
+    assert not fixed.sliding.any() and fixed.fixed.shape == (25, 4, 4, 4)
+    for row, (a, b) in enumerate(picks):
+        concrete = [*ids]
+        concrete[2], concrete[4] = first.members[a], second.members[b]
+        design = Design.of(concrete)
+        own = chain_arrays([list(zip(design.parts(hebi), design.chain, strict=True))], np.eye(4))
+        np.testing.assert_allclose(fixed.fixed[row], own.fixed[0], atol=1e-12)

@@ -25,11 +25,11 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
-from numpy.typing import NDArray
 
-from core.batch_ik import Array, ChainArrays, ChainPrefix, stack_chains
+from core.batch_ik import Array, ChainArrays, ChainPrefix, fix_slides, stack_chains
 from core.catalog import Catalog, Connection
 from core.design import Design
 from core.evaluation.solve import evaluate
@@ -102,6 +102,15 @@ class _Due:
 
 
 CONCRETE_BATCH = 64  # a relaxed completion's member designs scored together
+
+
+class _Member(NamedTuple):
+    """A design a relaxed completion stands for: its cost (objective units), the design
+    (without its end effector), and the length each family link slides to (m)."""
+
+    cost: float
+    design: Design
+    slides_m: tuple[float, ...]
 
 
 class _Search:
@@ -277,43 +286,37 @@ class _Search:
         return chain
 
     def members(
-        self,
-        design: Design,
-        cost: float,
-        first_q_rad: tuple[Array, ...],
-        sliding: NDArray[np.bool_],
-    ) -> list[tuple[float, Design, tuple[Array, ...]]]:
-        """The designs a relaxed completion (without its end effector, of cost ``cost``)
-        stands for, cheapest first and, among equal costs, nearest the lengths its IK
-        slid to at the first frames: (cost, design, first-frame solutions without the
-        slides, a warm start). Those no cheaper than the incumbent are left out."""
+        self, design: Design, cost: float, tool: ChainArrays, first_q_rad: tuple[Array, ...]
+    ) -> tuple[list[_Member], ChainArrays]:
+        """The designs a relaxed completion (``design`` without its end effector, of cost
+        ``cost``, chain ``tool``) stands for, cheapest first and, among equal costs,
+        nearest the lengths its IK slid to at the first frames (``first_q_rad``), and
+        their chains. Those no cheaper than the incumbent are left out."""
         slots = [i for i, c in enumerate(design.chain) if self.tree.family(c.part_id)]
-        families = [self.tree.family(design.chain[i].part_id) for i in slots]
-        slid = [
-            float(np.mean([q[sliding][k] for q in first_q_rad])) if first_q_rad else 0.0
-            for k in range(len(slots))
-        ]
-        warm = tuple(q[~sliding] for q in first_q_rad)
+        families = [f for f in (self.tree.family(design.chain[i].part_id) for i in slots) if f]
+        slid = np.mean([q[tool.sliding] for q in first_q_rad], axis=0)
         best = self.best.cost if self.best else math.inf
-        out: list[tuple[float, float, Design, tuple[Array, ...]]] = []
-        base_cost = {i: self.costs.cost(design.chain[i].part_id) for i in slots}
-        choices = [
-            list(zip(f.members, f.extensions_m, strict=True)) for f in families if f is not None
-        ]
-        for pick in itertools.product(*choices):
+        ranked: list[tuple[float, float, _Member]] = []
+        for pick in itertools.product(*(range(len(f.members)) for f in families)):
+            ids = [f.members[k] for f, k in zip(families, pick, strict=True)]
             extra = sum(
-                part_cost(self.catalog.part(pid), self.objective) - base_cost[i]
-                for i, (pid, _) in zip(slots, pick, strict=True)
+                part_cost(self.catalog.part(pid), self.objective) - self.costs.cost(f.members[0])
+                for f, pid in zip(families, ids, strict=True)
             )
             if cost + extra >= best - COST_TOLERANCE:
                 continue
             chain = list(design.chain)
-            for i, (pid, _) in zip(slots, pick, strict=True):
+            for i, pid in zip(slots, ids, strict=True):
                 chain[i] = Connection(pid, chain[i].orientation_deg)
-            distance = sum(abs(e - s) for (_, e), s in zip(pick, slid, strict=True))
-            out.append((cost + extra, distance, Design(tuple(chain)), warm))
-        out.sort(key=lambda m: (m[0], m[1]))
-        return [(c, d, w) for c, _, d, w in out]
+            slides = tuple(f.extensions_m[k] for f, k in zip(families, pick, strict=True))
+            distance = float(np.abs(np.array(slides) - slid).sum())
+            ranked.append(
+                (cost + extra, distance, _Member(cost + extra, Design(tuple(chain)), slides))
+            )
+        ranked.sort(key=lambda m: (m[0], m[1]))
+        members = [m for _, _, m in ranked]
+        slides_m = np.array([m.slides_m for m in members]).reshape(len(members), len(families))
+        return members, fix_slides(tool, slides_m)
 
     def complete_members(
         self, design: Design, cost: float, first_q_rad: tuple[Array, ...], tool: ChainArrays
@@ -324,32 +327,34 @@ class _Search:
         if not tool.sliding.any():
             self.goal_check(design.append(Connection(self.ee.id)), cost, first_q_rad)
             return
-        pending = self.members(design, cost, first_q_rad, tool.sliding)
-        for start in range(0, len(pending), CONCRETE_BATCH):
-            chunk = [
-                m
-                for m in pending[start : start + CONCRETE_BATCH]
-                if self.best is None or m[0] < self.best.cost - COST_TOLERANCE
-            ]
-            if not chunk:
+        members, chains = self.members(design, cost, tool, first_q_rad)
+        warm = tuple(q[~tool.sliding] for q in first_q_rad)
+        for start in range(0, len(members), CONCRETE_BATCH):
+            if self.best is not None and members[start].cost >= self.best.cost - COST_TOLERANCE:
                 return
-            tools = [self.prefix(d, relaxed=False).tool(self.ee) for _, d, _ in chunk]
-            scores = self.quick([d for _, d, _ in chunk], tools, [w for _, _, w in chunk])
-            for (c, member, _), member_tool, score in zip(chunk, tools, scores, strict=True):
-                if self.best is not None and c >= self.best.cost - COST_TOLERANCE:
+            rows = np.arange(start, min(start + CONCRETE_BATCH, len(members)))
+            chunk = chains.rows(rows)
+            scores = self.quick_stacked(chunk, [warm] * len(rows))
+            for k, score in enumerate(scores):
+                member = members[start + k]
+                if self.best is not None and member.cost >= self.best.cost - COST_TOLERANCE:
                     return
                 if score.all_reached:
-                    self.goal_check(member.append(Connection(self.ee.id)), c, score.first_q_rad)
+                    complete = member.design.append(Connection(self.ee.id))
+                    self.goal_check(complete, member.cost, score.first_q_rad)
                 elif self.options.rescue is not None:
-                    self.make_due(member, c, score.first_q_rad, member_tool)
+                    tool_k = chunk.rows(k)
+                    self.make_due(member.design, member.cost, score.first_q_rad, tool_k)
 
     def due_members(self, due: _Due, starts: tuple[tuple[Array, ...], ...]) -> None:
         """Queue for thorough scores the designs a relaxed completion due stands for,
         once its own thorough score passed (``starts``: its branches' first-frame
         solutions, per trajectory; the first warm-starts them)."""
         first = tuple(branches[0] for branches in starts) if starts else due.first_q_rad
-        for c, member, warm in self.members(due.design, due.cost, first, due.tool.sliding):
-            self.make_due(member, c, warm, self.prefix(member, relaxed=False).tool(self.ee))
+        members, chains = self.members(due.design, due.cost, due.tool, first)
+        warm = tuple(q[~due.tool.sliding] for q in first)
+        for k, member in enumerate(members):
+            self.make_due(member.design, member.cost, warm, chains.rows(k))
 
     def quick(
         self,
@@ -364,11 +369,17 @@ class _Search:
         """
         if not designs:
             return []
-        self.evaluations += len(designs)
         if not self.options.batched_scoring:
+            self.evaluations += len(designs)
             scored = [evaluate(d, self.prepared, self.quick_options) for d in designs]
             return [QuickScore(e.ik_error, e.frames_reached, e.frames_evaluated) for e in scored]
-        chains = stack_chains(tools)
+        return self.quick_stacked(stack_chains(tools), parents_q)
+
+    def quick_stacked(
+        self, chains: ChainArrays, parents_q: list[tuple[np.ndarray, ...]] | None = None
+    ) -> list[QuickScore]:
+        """`quick` on chains already stacked."""
+        self.evaluations += len(chains.fixed)
         warm = None
         if parents_q is not None and self.options.warm_start:
             warm = warm_starts(parents_q, chains.lower_rad.shape[1])
