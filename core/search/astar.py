@@ -30,7 +30,7 @@ from typing import NamedTuple
 import numpy as np
 
 from core.batch_ik import Array, ChainArrays, ChainPrefix, fix_slides, stack_chains
-from core.catalog import Catalog, Connection
+from core.catalog import Catalog, Connection, LinkFamily
 from core.design import Design
 from core.evaluation.solve import evaluate
 from core.objective import part_cost
@@ -166,6 +166,7 @@ class _Search:
         self.due: list[tuple[float, int, _Due]] = []
         self.due_ties = itertools.count()
         self.rescued = 0
+        self.extra_costs: dict[str, Array] = {}  # by family representative
         # open nodes' solutions (rad) at each trajectory's first frame, to warm-start
         # their children
         self.first_q: dict[int, tuple[np.ndarray, ...]] = {}
@@ -296,27 +297,33 @@ class _Search:
         families = [f for f in (self.tree.family(design.chain[i].part_id) for i in slots) if f]
         slid = np.mean([q[tool.sliding] for q in first_q_rad], axis=0)
         best = self.best.cost if self.best else math.inf
-        ranked: list[tuple[float, float, _Member]] = []
-        for pick in itertools.product(*(range(len(f.members)) for f in families)):
-            ids = [f.members[k] for f, k in zip(families, pick, strict=True)]
-            extra = sum(
-                part_cost(self.catalog.part(pid), self.objective) - self.costs.cost(f.members[0])
-                for f, pid in zip(families, ids, strict=True)
-            )
-            if cost + extra >= best - COST_TOLERANCE:
-                continue
+        grid = np.meshgrid(*(np.arange(len(f.members)) for f in families), indexing="ij")
+        picks = np.stack([g.ravel() for g in grid], axis=1)  # (combinations, families)
+        extra = np.stack([self.extra_cost(f)[picks[:, k]] for k, f in enumerate(families)])
+        costs: Array = cost + extra.sum(axis=0)
+        slides_m = np.stack(
+            [np.array(f.extensions_m)[picks[:, k]] for k, f in enumerate(families)], axis=1
+        )
+        keep = np.flatnonzero(costs < best - COST_TOLERANCE)
+        distance = np.abs(slides_m[keep] - slid).sum(axis=1)
+        order = keep[np.lexsort((distance, costs[keep]))]
+        members = []
+        for row in order:
             chain = list(design.chain)
-            for i, pid in zip(slots, ids, strict=True):
-                chain[i] = Connection(pid, chain[i].orientation_deg)
-            slides = tuple(f.extensions_m[k] for f, k in zip(families, pick, strict=True))
-            distance = float(np.abs(np.array(slides) - slid).sum())
-            ranked.append(
-                (cost + extra, distance, _Member(cost + extra, Design(tuple(chain)), slides))
+            for k, i in enumerate(slots):
+                chain[i] = Connection(families[k].members[picks[row, k]], chain[i].orientation_deg)
+            members.append(
+                _Member(float(costs[row]), Design(tuple(chain)), tuple(slides_m[row].tolist()))
             )
-        ranked.sort(key=lambda m: (m[0], m[1]))
-        members = [m for _, _, m in ranked]
-        slides_m = np.array([m.slides_m for m in members]).reshape(len(members), len(families))
+        slides_m = slides_m[order]
         return members, fix_slides(tool, slides_m)
+
+    def extra_cost(self, family: LinkFamily) -> Array:
+        """Each member's cost above the family's cheapest (objective units)."""
+        if family.members[0] not in self.extra_costs:
+            costs = [part_cost(self.catalog.part(p), self.objective) for p in family.members]
+            self.extra_costs[family.members[0]] = np.array(costs) - min(costs)
+        return self.extra_costs[family.members[0]]
 
     def complete_members(
         self, design: Design, cost: float, first_q_rad: tuple[Array, ...], tool: ChainArrays
