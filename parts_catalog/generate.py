@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import math
+import shutil
 from pathlib import Path
 from typing import Any
 
@@ -170,10 +171,11 @@ def hebi_brackets() -> list[Json]:
     return parts
 
 
-def hebi_links() -> list[Json]:
+def hebi_links(extensions_m: tuple[float, ...] = LINK_EXTENSIONS_M) -> list[Json]:
+    """HEBI X-series links: each extension (m) at each of the four twists."""
     parts = []
     e = LINK_EDGE_M
-    for ext in LINK_EXTENSIONS_M:
+    for ext in extensions_m:
         for tag, twist, shown in LINK_TWISTS:
             mass = LINK_MASS_PER_M * ext + LINK_MASS_FIXED_KG
             tube = ext - 0.0254
@@ -462,6 +464,20 @@ def render() -> dict[Path, str]:
         **{CATALOGS_DIR / "tiny" / k: {"parts": v} for k, v in tiny_parts().items()},
     }
     return {p: json.dumps(v, indent=1, ensure_ascii=False) + "\n" for p, v in files.items()}
+
+
+def write_hebi_with_extensions(directory: Path, extensions_m: tuple[float, ...]) -> Path:
+    """A copy of the ``hebi-x`` catalog in ``directory`` whose links come in
+    ``extensions_m`` (m) instead of the shipped five: what a user who cuts tubes to
+    many lengths would list. The kits stay valid when it includes the shipped five."""
+    shutil.copytree(CATALOGS_DIR / "hebi-x", directory, dirs_exist_ok=True)
+    links = json.dumps({"parts": hebi_links(extensions_m)}, indent=1, ensure_ascii=False)
+    (directory / "links.json").write_text(links + "\n", encoding="utf-8")
+    header = json.loads((CATALOGS_DIR / "hebi-x" / "catalog.json").read_text(encoding="utf-8"))
+    header["name"] = f"hebi-x-{len(extensions_m)}-extensions"
+    header["description"] += f" Links in {len(extensions_m)} extensions."
+    (directory / "catalog.json").write_text(json.dumps(header), encoding="utf-8")
+    return directory
 
 
 def main() -> None:

@@ -1,0 +1,116 @@
+"""``python -m bench.catalog_size [--runs N] [--time-limit S] [--tasks A,B]``: the search
+against the catalog's size. The shipped ``hebi-x`` (links in 5 extensions: 20 links)
+beside copies whose links come in 12 and in 24 extensions (48 and 96 links; each
+includes the shipped five, so the kits stay valid), on the kit tasks, side by side, with
+link lengths relaxed (the search's default) and, as the baseline, each link its own
+branch (``relax_lengths=False``).
+
+Per row: time to the first valid design, to a design no larger than the kit, and to the
+end (proof or time limit), the cost and gap, nodes generated and the search process's
+peak memory. Medians over ``--runs`` runs (default 3), each search in a process of its
+own (so that the memory is its own).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import multiprocessing as mp
+import resource
+import statistics
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+from parts_catalog.generate import LINK_EXTENSIONS_M, write_hebi_with_extensions
+
+HERE = Path(__file__).resolve().parent
+TASKS = ("kit-3dof", "kit-4dof", "kit-5dof", "kit-6dof")
+EXTENSIONS_M: dict[str, tuple[float, ...]] = {
+    "shipped (5)": LINK_EXTENSIONS_M,
+    "12 extensions": (0.1, 0.15, 0.2, 0.25, 0.3, 0.325, 0.35, 0.4, 0.45, 0.5, 0.55, 0.6),
+    "24 extensions": tuple(round(0.075 + 0.025 * k, 3) for k in range(24)),  # 0.075-0.65
+}
+MODES = {"relaxed": True, "each link": False}
+
+
+def _search(catalog_dir: str, task_name: str, relax: bool, time_limit_s: float) -> dict[str, Any]:
+    """One search in this (fresh) process: its figures and the process's peak memory."""
+    from core.catalog import load_catalog
+    from core.search import SearchOptions, search
+    from core.task import parse_task
+
+    catalog = load_catalog(catalog_dir)
+    task = parse_task(json.loads((HERE / "tasks" / f"{task_name}.json").read_text()))
+    kit_cost = json.loads((HERE / "tasks" / "index.json").read_text())[task_name]["original_parts"]
+    started = time.perf_counter()
+    result = search(task, catalog, SearchOptions(time_limit_s=time_limit_s, relax_lengths=relax))
+    elapsed = time.perf_counter() - started
+    to_kit = next((t for t, cost in result.history if kit_cost and cost <= kit_cost), None)
+    return {
+        "first_s": result.first_found_s,
+        "kit_s": to_kit,
+        "end_s": elapsed,
+        "status": str(result.status),
+        "cost": result.cost,
+        "gap": result.progress.gap,
+        "generated": result.progress.generated,
+        "peak_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+    }
+
+
+def _in_own_process(*args: Any) -> dict[str, Any]:
+    with mp.get_context("spawn").Pool(1) as pool:
+        return pool.apply(_search, args)
+
+
+def _median(runs: list[dict[str, Any]], key: str) -> float | None:
+    values = [r[key] for r in runs if r[key] is not None]
+    return statistics.median(values) if len(values) == len(runs) else None
+
+
+def _seconds(value: float | None) -> str:
+    return "—" if value is None else f"{value:.2f} s"
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--runs", type=int, default=3)
+    parser.add_argument("--time-limit", type=float, default=60.0)
+    parser.add_argument("--tasks", default=",".join(TASKS))
+    args = parser.parse_args()
+    print(
+        "| task | catalog | links | search | first valid | kit size | ends | status | cost "
+        "| gap | nodes | peak memory |\n|---|---|---|---|---|---|---|---|---|---|---|---|",
+        flush=True,
+    )
+    with tempfile.TemporaryDirectory() as tmp:
+        dirs = {
+            name: str(write_hebi_with_extensions(Path(tmp) / f"c{len(ext)}", ext))
+            for name, ext in EXTENSIONS_M.items()
+        }
+        for task in args.tasks.split(","):
+            for name, directory in dirs.items():
+                for mode, relax in MODES.items():
+                    runs = [
+                        _in_own_process(directory, task, relax, args.time_limit)
+                        for _ in range(args.runs)
+                    ]
+                    gap = _median(runs, "gap")
+                    print(
+                        f"| {task} | {name} | {4 * len(EXTENSIONS_M[name])} | {mode} "
+                        f"| {_seconds(_median(runs, 'first_s'))} "
+                        f"| {_seconds(_median(runs, 'kit_s'))} "
+                        f"| {_seconds(_median(runs, 'end_s'))} | {runs[0]['status']} "
+                        f"| {statistics.median(r['cost'] for r in runs):g} "
+                        f"| {'—' if gap is None else f'{gap:g}'} "
+                        f"| {statistics.median(r['generated'] for r in runs):,.0f} "
+                        f"| {statistics.median(r['peak_mib'] for r in runs):.0f} MiB |",
+                        flush=True,
+                    )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
