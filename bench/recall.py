@@ -277,6 +277,7 @@ def judge(case: RecallCase, catalog: Catalog, options: SearchOptions | None = No
         dataclasses.replace(options.goal, seed=options.seed, check_speed=False),
         options.rescue,
         lambda p: part_cost(catalog.part(p), case.task.objective),
+        options.relax_lengths,
     )
     seconds = time.perf_counter() - started
     choice = acceptance.choice

@@ -129,4 +129,5 @@ def accepted_cost(complete: Design, prepared: PreparedTask, options: SearchOptio
         dataclasses.replace(options.goal, check_speed=False),
         options.rescue,
         lambda p: part_cost(prepared.catalog.part(p), objective),
+        options.relax_lengths and options.batched_scoring,
     ).choice.cost

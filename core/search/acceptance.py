@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from core.batch_ik import Array, chain_arrays
+from core.batch_ik import Array, ChainArrays, ChainPrefix, stack_chains
 from core.catalog import Catalog, Connection
 from core.design import Design
 from core.dynamics import check_motion
@@ -112,22 +112,48 @@ def tree_parent(design: Design, catalog: Catalog) -> Design | None:
     return Design(chain[: i + 1]) if len(chain) > 1 else None
 
 
-def quick_score(design: Design, prepared: PreparedTask, options: EvaluatorOptions) -> QuickScore:
+def relaxed_kind(design: Design, catalog: Catalog) -> Design:
+    """The design as the search's tree has it with link lengths relaxed: each link of a
+    family replaced by the family's shortest member (which stands for the family)."""
+    chain = []
+    for c in design.chain:
+        family = catalog.link_families.get(c.part_id)
+        chain.append(Connection(family.members[0], c.orientation_deg) if family else c)
+    return Design(tuple(chain))
+
+
+def _chain(design: Design, prepared: PreparedTask, relaxed: bool) -> ChainArrays:
+    """The design's chain (stacked, one row) with the task's end effector appended to a
+    partial design; ``relaxed``: each family's shortest member slides, as in the tree."""
+    catalog = prepared.catalog
+    parts = list(zip(design.parts(catalog), design.chain, strict=True))
+    if not design.is_complete(catalog):
+        parts.append((prepared.end_effector, Connection(prepared.end_effector.id)))
+    prefix = ChainPrefix.start(prepared.context.base_in_world)
+    for part, connection in parts[:-1]:
+        family = catalog.link_families.get(part.id) if relaxed else None
+        if family is not None and family.members[0] != part.id:
+            family = None
+        prefix = prefix.then(part, connection, family)
+    tool, connection = parts[-1]
+    return stack_chains([prefix.tool(tool, connection.orientation_deg)])
+
+
+def quick_score(
+    design: Design, prepared: PreparedTask, options: EvaluatorOptions, relaxed: bool = False
+) -> QuickScore:
     """The quick score of a design (partial ones with the task's end effector appended),
     as the search computes it: each first frame is also solved from the tree parent's
-    solution (scored the same way), the new joints at zero."""
+    solution (scored the same way), the new joints at zero. ``relaxed``: the design is
+    a tree node with link lengths relaxed (`relaxed_kind`), scored with them sliding."""
     catalog = prepared.catalog
-    chain = list(zip(design.parts(catalog), design.chain, strict=True))
     complete = design.is_complete(catalog)
-    if not complete:
-        chain.append((prepared.end_effector, Connection(prepared.end_effector.id)))
-    chains = chain_arrays([chain], prepared.context.base_in_world)
+    chains = _chain(design, prepared, relaxed)
     parent = tree_parent(Design(design.chain[:-1]) if complete else design, catalog)
     warm = None
     if parent is not None:
-        warm = warm_starts(
-            [quick_score(parent, prepared, options).first_q_rad], chains.lower_rad.shape[1]
-        )
+        first = quick_score(parent, prepared, options, relaxed).first_q_rad
+        warm = warm_starts([first], chains.lower_rad.shape[1])
     (score,) = score_arrays(chains, score_settings(prepared, options), warm)
     return score
 
@@ -137,16 +163,25 @@ def rescue_score(
 ) -> Rescue:
     """The thorough score of a design (a partial one with the task's end effector
     appended), as the search computes it: warm-started like `quick_score`."""
-    catalog = prepared.catalog
-    chain = list(zip(design.parts(catalog), design.chain, strict=True))
-    complete = design.is_complete(catalog)
-    if not complete:
-        chain.append((prepared.end_effector, Connection(prepared.end_effector.id)))
-    chains = chain_arrays([chain], prepared.context.base_in_world)
+    complete = design.is_complete(prepared.catalog)
     quick = quick_score(Design(design.chain[:-1]) if complete else design, prepared, options)
-    warm = warm_starts([quick.first_q_rad], chains.lower_rad.shape[1])
+    return _rescue(_chain(design, prepared, False), prepared, options, rescue, quick.first_q_rad)
+
+
+def _rescue(
+    chains: ChainArrays,
+    prepared: PreparedTask,
+    options: EvaluatorOptions,
+    rescue: RescueSettings,
+    first_q_rad: tuple[Array, ...],
+) -> Rescue:
+    warm = warm_starts([first_q_rad], chains.lower_rad.shape[1])
     (result,) = rescue_arrays(chains, score_settings(prepared, options), rescue, warm)
     return result
+
+
+def _turned_away(why: str) -> Acceptance:
+    return Acceptance(Stage.SCORE, VariantChoice(None, np.inf, reason=why))
 
 
 def acceptance_test(
@@ -156,6 +191,7 @@ def acceptance_test(
     goal: EvaluatorOptions,
     rescue: RescueSettings | None,
     cost_of: Callable[[str], float],
+    relax_lengths: bool = False,
 ) -> Acceptance:
     """The whole test for a complete design, stage by stage, as the search runs it (the
     search batches the scores and defers the thorough ones; the answers are the same).
@@ -163,18 +199,45 @@ def acceptance_test(
     A design whose quick score misses a frame, or whose goal evaluation or variant
     assignment fails after a quick score that passed, is scored thoroughly; when that
     reaches every frame, `accept_rescued` decides.
+
+    ``relax_lengths`` (`SearchOptions.relax_lengths`): a design with family links is
+    first scored as the tree node that stands for it (`relaxed_kind`, lengths sliding).
+    When that reaches every frame, the design's own quick score starts from its
+    solution (the slides left out); when it does not, the node's thorough score must,
+    and then the design's own thorough score starts from its first branch.
     """
-    first: Acceptance | None = None
-    if quick_score(Design(design.chain[:-1]), prepared, quick).all_reached:
-        first = accept_complete(design, prepared, goal, cost_of)
-        if rescue is None or not first.rescuable:
-            return first
+    stem = Design(design.chain[:-1])
+    own = _chain(stem, prepared, False)
+    kind = relaxed_kind(stem, prepared.catalog) if relax_lengths else stem
+    relaxed = _chain(kind, prepared, True) if relax_lengths else own
+    slides = relaxed.sliding[0]
+    if not slides.any():
+        score = quick_score(stem, prepared, quick)
+    else:
+        node = quick_score(kind, prepared, quick, relaxed=True)
+        if not node.all_reached:
+            if rescue is None:
+                return _turned_away("quick score")
+            thorough = _rescue(relaxed, prepared, quick, rescue, node.first_q_rad)
+            if not thorough.all_reached:
+                return _turned_away("thorough score")
+            first = tuple(branches[0][~slides] for branches in thorough.first_q_rad)
+            mine = _rescue(own, prepared, quick, rescue, first)
+            if not mine.all_reached:
+                return _turned_away("thorough score")
+            return accept_rescued(design, prepared, goal, cost_of, mine.first_q_rad)
+        warm = warm_starts([tuple(q[~slides] for q in node.first_q_rad)], int((~slides).sum()))
+        (score,) = score_arrays(own, score_settings(prepared, quick), warm)
+    first_try: Acceptance | None = None
+    if score.all_reached:
+        first_try = accept_complete(design, prepared, goal, cost_of)
+        if rescue is None or not first_try.rescuable:
+            return first_try
     elif rescue is None:
-        return Acceptance(Stage.SCORE, VariantChoice(None, np.inf, reason="quick score"))
-    thorough = rescue_score(design, prepared, quick, rescue)
+        return _turned_away("quick score")
+    thorough = _rescue(own, prepared, quick, rescue, score.first_q_rad)
     if not thorough.all_reached:
-        reason = VariantChoice(None, np.inf, reason="thorough score")
-        return first if first is not None else Acceptance(Stage.SCORE, reason)
+        return first_try if first_try is not None else _turned_away("thorough score")
     return accept_rescued(design, prepared, goal, cost_of, thorough.first_q_rad)
 
 
