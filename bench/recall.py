@@ -346,7 +346,7 @@ def recall_benchmark(
     score alone) and now (with the thorough score) on the same cases, and a table."""
     catalog = get_catalog(catalog_name)
     now = SearchOptions()
-    before = dataclasses.replace(now, rescue=None)
+    before = dataclasses.replace(now, rescue=None, relax_lengths=False)
     rows = []
     for with_obstacle in obstacles:
         for n in joints:

@@ -17,7 +17,8 @@ from core.search import SearchOptions, SearchStatus, search
 from core.search.acceptance import Stage
 from core.search.scoring import RescueSettings
 
-QUICK_ONLY = dataclasses.replace(SearchOptions(), rescue=None)
+# the acceptance test before the thorough score and relaxed lengths: the quick score alone
+QUICK_ONLY = dataclasses.replace(SearchOptions(), rescue=None, relax_lengths=False)
 
 
 def test_the_recall_generator_is_deterministic_per_seed(hebi: Catalog) -> None:
