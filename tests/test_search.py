@@ -224,9 +224,10 @@ def test_the_tree_parent_drops_the_last_macro_step(hebi: Catalog) -> None:
     assert tree_parent(Design.of([base]), hebi) is None
 
 
-def test_the_search_scores_a_design_as_quick_score_does(hebi: Catalog) -> None:
+@pytest.mark.parametrize("relax", [False, True])
+def test_the_search_scores_a_design_as_quick_score_does(hebi: Catalog, relax: bool) -> None:
     """Warm-started from its parents, a node's score in the search equals quick_score's,
-    its links' lengths sliding (5 nodes with a link, 5 without)."""
+    with link lengths relaxed or not (5 nodes with a link, 5 without)."""
     design = kit("A-2085-03", hebi)
     rng = np.random.default_rng(3)
     qs = smooth_motion(rng.uniform(-1, 1, 3), rng.uniform(-0.5, 0.5, 3), 16)
@@ -235,7 +236,7 @@ def test_the_search_scores_a_design_as_quick_score_does(hebi: Catalog) -> None:
     search(
         prepared,
         hebi,
-        dataclasses.replace(SearchOptions(), max_expansions=40),
+        dataclasses.replace(SearchOptions(), max_expansions=40, relax_lengths=relax),
         observer=lambda node: scored.setdefault(node.design, node),
     )
     with_link = [d for d in scored if any(c.part_id in hebi.link_families for c in d.chain)]
@@ -243,7 +244,7 @@ def test_the_search_scores_a_design_as_quick_score_does(hebi: Catalog) -> None:
     sample = with_link[:5] + without[:5]
     assert len(sample) == 10
     for d in sample:
-        alone = quick_score(d, prepared, SearchOptions().quick, relaxed=True)
+        alone = quick_score(d, prepared, SearchOptions().quick, relaxed=relax)
         assert alone.frames_reached == scored[d].frames_reached
         assert alone.ik_error == pytest.approx(scored[d].ik_error, rel=1e-9)
 

@@ -200,10 +200,11 @@ def acceptance_test(
     assignment fails after a quick score that passed, is scored thoroughly; when that
     reaches every frame, `accept_rescued` decides.
 
-    ``relax_lengths`` (`SearchOptions.relax_lengths`): a design with family links is a
-    member of a tree node with their lengths sliding (`relaxed_kind`); its quick score
-    is also started from that node's first-frame solutions (the slides left out), in
-    place of its tree parent's. The node's score decides nothing.
+    ``relax_lengths`` (`SearchOptions.relax_lengths`): a design with family links is
+    first scored as the tree node that stands for it (`relaxed_kind`, lengths sliding).
+    When that reaches every frame, the design's own quick score starts from its
+    solution (the slides left out); when it does not, the node's thorough score must,
+    and then the design's own thorough score starts from its first branch.
     """
     stem = Design(design.chain[:-1])
     own = _chain(stem, prepared, False)
@@ -214,6 +215,17 @@ def acceptance_test(
         score = quick_score(stem, prepared, quick)
     else:
         node = quick_score(kind, prepared, quick, relaxed=True)
+        if not node.all_reached:
+            if rescue is None:
+                return _turned_away("quick score")
+            thorough = _rescue(relaxed, prepared, quick, rescue, node.first_q_rad)
+            if not thorough.all_reached:
+                return _turned_away("thorough score")
+            first = tuple(branches[0][~slides] for branches in thorough.first_q_rad)
+            mine = _rescue(own, prepared, quick, rescue, first)
+            if not mine.all_reached:
+                return _turned_away("thorough score")
+            return accept_rescued(design, prepared, goal, cost_of, mine.first_q_rad)
         warm = warm_starts([tuple(q[~slides] for q in node.first_q_rad)], int((~slides).sum()))
         (score,) = score_arrays(own, score_settings(prepared, quick), warm)
     first_try: Acceptance | None = None

@@ -25,9 +25,9 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
+from numpy.typing import NDArray
 
 from core.batch_ik import Array, ChainArrays, ChainPrefix, fix_slides, stack_chains
 from core.catalog import Catalog, Connection, LinkFamily
@@ -42,7 +42,7 @@ from core.search.acceptance import (
     acceptance_settings,
     score_settings,
 )
-from core.search.costs import COST_TOLERANCE, CostModel, build_cost_model, part_length_m
+from core.search.costs import COST_TOLERANCE, CostModel, build_cost_model
 from core.search.frontier import Frontier
 from core.search.options import SearchOptions, Strategy
 from core.search.parallel import ParallelScorer
@@ -91,25 +91,45 @@ class Incumbent:
 @dataclass(frozen=True, slots=True)
 class _Due:
     """A completion to score thoroughly when its cost is the lowest open bound: the
-    design without its end effector, and its quick score's first-frame solutions."""
+    design without its end effector, and its quick score's first-frame solutions.
+    ``relaxed``: its link families slide (its cost is then its cheapest members')."""
 
     design: Design
     cost: float  # of the completion, objective units
     first_q_rad: tuple[Array, ...]
     tool: ChainArrays  # the chain with the end effector, as the batched IK takes it
+    relaxed: bool = False
 
 
 CONCRETE_BATCH = 64  # a relaxed completion's member designs scored together
 
 
-class _Member(NamedTuple):
-    """A design a relaxed completion stands for: its cost (objective units), the design
-    (without its end effector), and the length each family link slides to (m)."""
+@dataclass(frozen=True, slots=True)
+class _Members:
+    """The designs a relaxed completion (``design``, without its end effector; its
+    chain ``tool``) stands for, ranked: their costs (objective units), the member of
+    each family link (``picks``, indices into ``families``, at chain positions
+    ``slots``) and its length beyond the family's shortest (``slides_m``, m). Designs
+    and chains are made a chunk at a time: a completion with three links of a
+    24-length catalog stands for 13,824."""
 
-    cost: float
     design: Design
-    slides_m: tuple[float, ...]
-    short_m: float
+    slots: tuple[int, ...]
+    families: tuple[LinkFamily, ...]
+    costs: Array
+    picks: NDArray[np.intp]
+    slides_m: Array
+    tool: ChainArrays
+
+    def chunk(self, start: int, stop: int) -> tuple[list[Design], ChainArrays]:
+        """Members ``start`` to ``stop`` (past the end: up to it) and their chains."""
+        designs = []
+        for pick in self.picks[start:stop]:
+            chain = list(self.design.chain)
+            for k, i in enumerate(self.slots):
+                chain[i] = Connection(self.families[k].members[pick[k]], chain[i].orientation_deg)
+            designs.append(Design(tuple(chain)))
+        return designs, fix_slides(self.tool, self.slides_m[start:stop])
 
 
 class _Search:
@@ -166,7 +186,6 @@ class _Search:
         self.due_ties = itertools.count()
         self.rescued = 0
         self.extra_costs: dict[str, Array] = {}  # by family representative
-        self.shortfalls: dict[str, Array] = {}  # by family representative
         # open nodes' solutions (rad) at each trajectory's first frame, to warm-start
         # their children
         self.first_q: dict[int, tuple[np.ndarray, ...]] = {}
@@ -265,23 +284,16 @@ class _Search:
                 extra={"action": "incumbent", "cost": choice.cost},
             )
 
-    def reach(self, design: Design, reach_m: float) -> tuple[float, int]:
-        """(cost, parts) at least needed for a design of reach ``reach_m`` (m) to get its
-        tool to the farthest target (`reach_bound`)."""
-        c = self.costs
-        farthest = self.farthest_m[design.chain[0].part_id]
-        return reach_bound(farthest, reach_m, c.tool_length_m, c.cost_per_m, c.parts_per_m)
-
-    def reaches(self, design: Design, reach_m: float, member: _Member) -> bool:
-        """Whether a relaxed completion's member (the completion's reach ``reach_m``, its
-        families at their longest) can get its tool to the farthest target."""
-        return self.reach(design, reach_m - member.short_m)[0] == 0.0
-
     def make_due(
-        self, design: Design, cost: float, first_q_rad: tuple[Array, ...], tool: ChainArrays
+        self,
+        design: Design,
+        cost: float,
+        first_q_rad: tuple[Array, ...],
+        tool: ChainArrays,
+        relaxed: bool = False,
     ) -> None:
         """Queue ``design``'s completion (of cost ``cost``) for a thorough score."""
-        due = _Due(design, cost, first_q_rad, tool)
+        due = _Due(design, cost, first_q_rad, tool, relaxed)
         heapq.heappush(self.due, (cost, next(self.due_ties), due))
 
     def prefix(self, design: Design, relaxed: bool = True) -> ChainPrefix:
@@ -295,42 +307,26 @@ class _Search:
 
     def members(
         self, design: Design, cost: float, tool: ChainArrays, first_q_rad: tuple[Array, ...]
-    ) -> tuple[list[_Member], ChainArrays]:
+    ) -> _Members:
         """The designs a relaxed completion (``design`` without its end effector, of cost
         ``cost``, chain ``tool``) stands for, cheapest first and, among equal costs,
-        nearest the lengths its IK slid to at the first frames (``first_q_rad``), and
-        their chains. Those no cheaper than the incumbent are left out; a member's
-        ``short_m`` is how much shorter than the longest members its links are."""
-        slots = [i for i, c in enumerate(design.chain) if self.tree.family(c.part_id)]
-        families = [f for f in (self.tree.family(design.chain[i].part_id) for i in slots) if f]
+        nearest the lengths its IK slid to at the first frames (``first_q_rad``). Those
+        no cheaper than the incumbent are left out."""
+        slots = tuple(i for i, c in enumerate(design.chain) if self.tree.family(c.part_id))
+        families = tuple(f for f in (self.tree.family(design.chain[i].part_id) for i in slots) if f)
         slid = np.mean([q[tool.sliding] for q in first_q_rad], axis=0)
         best = self.best.cost if self.best else math.inf
         grid = np.meshgrid(*(np.arange(len(f.members)) for f in families), indexing="ij")
         picks = np.stack([g.ravel() for g in grid], axis=1)  # (combinations, families)
         extra = np.stack([self.extra_cost(f)[picks[:, k]] for k, f in enumerate(families)])
         costs: Array = cost + extra.sum(axis=0)
-        short = np.stack([self.shortfall(f)[picks[:, k]] for k, f in enumerate(families)])
-        short_m: Array = short.sum(axis=0)
         slides_m = np.stack(
             [np.array(f.extensions_m)[picks[:, k]] for k, f in enumerate(families)], axis=1
         )
         keep = np.flatnonzero(costs < best - COST_TOLERANCE)
         distance = np.abs(slides_m[keep] - slid).sum(axis=1)
         order = keep[np.lexsort((distance, costs[keep]))]
-        members = []
-        for row in order:
-            chain = list(design.chain)
-            for k, i in enumerate(slots):
-                chain[i] = Connection(families[k].members[picks[row, k]], chain[i].orientation_deg)
-            member = _Member(
-                float(costs[row]),
-                Design(tuple(chain)),
-                tuple(slides_m[row].tolist()),
-                float(short_m[row]),
-            )
-            members.append(member)
-        slides_m = slides_m[order]
-        return members, fix_slides(tool, slides_m)
+        return _Members(design, slots, families, costs[order], picks[order], slides_m[order], tool)
 
     def extra_cost(self, family: LinkFamily) -> Array:
         """Each member's cost above the family's cheapest (objective units)."""
@@ -339,48 +335,43 @@ class _Search:
             self.extra_costs[family.members[0]] = np.array(costs) - min(costs)
         return self.extra_costs[family.members[0]]
 
-    def shortfall(self, family: LinkFamily) -> Array:
-        """How much shorter (m) each member is than the family's longest."""
-        if family.members[0] not in self.shortfalls:
-            lengths = [part_length_m(self.catalog.part(p)) for p in family.members]
-            self.shortfalls[family.members[0]] = max(lengths) - np.array(lengths)
-        return self.shortfalls[family.members[0]]
-
     def complete_members(
-        self,
-        design: Design,
-        cost: float,
-        first_q_rad: tuple[Array, ...],
-        tool: ChainArrays,
-        reach_m: float,
+        self, design: Design, cost: float, first_q_rad: tuple[Array, ...], tool: ChainArrays
     ) -> None:
-        """Score and goal-check the designs a relaxed completion (of reach ``reach_m``,
-        its families at their longest) stands for, cheapest first, each as the search
-        scores a design (its quick score warm-started from the completion's solution; a
-        member that misses a frame, and can reach the farthest target, is due for a
-        thorough score), until one is accepted: the rest cost no less.
-
-        The completion's own score only orders and warm-starts them: with the slides the
-        IK searches a wider space from the same starts and can miss a path a member
-        follows (measured: bench/recall.py), so it never turns one away.
-        """
-        members, chains = self.members(design, cost, tool, first_q_rad)
+        """Goal-check the designs a relaxed completion that reached every frame stands
+        for, cheapest first, each scored as it would be alone (one that misses a frame is
+        due for a thorough score), until one is accepted: the rest cost no less."""
+        if not tool.sliding.any():
+            self.goal_check(design.append(Connection(self.ee.id)), cost, first_q_rad)
+            return
+        members = self.members(design, cost, tool, first_q_rad)
         warm = tuple(q[~tool.sliding] for q in first_q_rad)
-        for start in range(0, len(members), CONCRETE_BATCH):
-            if self.best is not None and members[start].cost >= self.best.cost - COST_TOLERANCE:
+        for start in range(0, len(members.costs), CONCRETE_BATCH):
+            if self.best is not None and members.costs[start] >= self.best.cost - COST_TOLERANCE:
                 return
-            rows = np.arange(start, min(start + CONCRETE_BATCH, len(members)))
-            chunk = chains.rows(rows)
-            scores = self.quick_stacked(chunk, [warm] * len(rows))
+            designs, chunk = members.chunk(start, start + CONCRETE_BATCH)
+            scores = self.quick_stacked(chunk, [warm] * len(designs))
             for k, score in enumerate(scores):
-                member = members[start + k]
-                if self.best is not None and member.cost >= self.best.cost - COST_TOLERANCE:
+                member, member_cost = designs[k], float(members.costs[start + k])
+                if self.best is not None and member_cost >= self.best.cost - COST_TOLERANCE:
                     return
                 if score.all_reached:
-                    complete = member.design.append(Connection(self.ee.id))
-                    self.goal_check(complete, member.cost, score.first_q_rad)
-                elif self.options.rescue is not None and self.reaches(design, reach_m, member):
-                    self.make_due(member.design, member.cost, score.first_q_rad, chunk.rows(k))
+                    complete = member.append(Connection(self.ee.id))
+                    self.goal_check(complete, member_cost, score.first_q_rad)
+                elif self.options.rescue is not None:
+                    self.make_due(member, member_cost, score.first_q_rad, chunk.rows(k))
+
+    def due_members(self, due: _Due, starts: tuple[tuple[Array, ...], ...]) -> None:
+        """Queue for thorough scores the designs a relaxed completion due stands for,
+        once its own thorough score passed (``starts``: its branches' first-frame
+        solutions, per trajectory; the first warm-starts them)."""
+        first = tuple(branches[0] for branches in starts) if starts else due.first_q_rad
+        members = self.members(due.design, due.cost, due.tool, first)
+        warm = tuple(q[~due.tool.sliding] for q in first)
+        for start in range(0, len(members.costs), CONCRETE_BATCH):
+            designs, chunk = members.chunk(start, start + CONCRETE_BATCH)
+            for k, member in enumerate(designs):
+                self.make_due(member, float(members.costs[start + k]), warm, chunk.rows(k))
 
     def quick(
         self,
@@ -424,22 +415,23 @@ class _Search:
         last = design.chain[-1].part_id
         direct = self.tree.takes_end_effector(last)
         c = self.costs
-        h_reach, parts_reach = self.reach(design, reach_m)
+        h_reach, parts_reach = reach_bound(
+            self.farthest_m[design.chain[0].part_id],
+            reach_m,
+            c.tool_length_m,
+            c.cost_per_m,
+            c.parts_per_m,
+        )
         completion = g + c.end_effector_cost
         if (
             direct
             and len(design) + 1 <= self.options.max_parts
             and (self.best is None or completion < self.best.cost - COST_TOLERANCE)
         ):  # a completion no cheaper than the incumbent cannot improve on it
-            if tool.sliding.any():
-                if h_reach == 0.0:  # else no member reaches the farthest target either
-                    self.complete_members(design, completion, score.first_q_rad, tool, reach_m)
-            elif score.all_reached:
-                self.goal_check(
-                    design.append(Connection(self.ee.id)), completion, score.first_q_rad
-                )
+            if score.all_reached:
+                self.complete_members(design, completion, score.first_q_rad, tool)
             elif self.options.rescue is not None and h_reach == 0.0:
-                self.make_due(design, completion, score.first_q_rad, tool)
+                self.make_due(design, completion, score.first_q_rad, tool, bool(tool.sliding.any()))
         if self.catalog.part(last).actuator is None and len(design) > 1:
             return  # a connector-ending prefix: checked for completion only
         extra = 1 if direct else 0
@@ -556,7 +548,11 @@ class _Search:
                 if result.all_reached:
                     passed.append((due, result.first_q_rad))
         for due, starts in sorted(passed, key=lambda p: p[0].cost):
-            if self.best is None or due.cost < self.best.cost - COST_TOLERANCE:
+            if self.best is not None and due.cost >= self.best.cost - COST_TOLERANCE:
+                continue
+            if due.relaxed:
+                self.due_members(due, starts)
+            else:
                 complete = due.design.append(Connection(self.ee.id))
                 self.goal_check(complete, due.cost, due.first_q_rad, starts)
         return True
