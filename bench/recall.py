@@ -7,10 +7,11 @@ stay clear of itself and above the floor, with some assignment of actuator varia
 carrying its static loads and its timed motion within every joint's envelope and
 rating; with ``obstacles``, a sphere placed near the path at least 3 cm from the arm at
 every frame. `recall_benchmark` runs the acceptance test as the search runs it on each
-case (`core.search.acceptance.acceptance_test`), before (the quick score alone) and now
-(with the thorough score), and tallies what it admits and, by stage and cause, what it
-turns away; every admitted design is checked again by `independent_check` (many
-starts, every frame, the path's poses, contacts at the frames and between them).
+case (`core.search.acceptance.acceptance_test`), before (the quick score alone), now
+(with the thorough score), and with link lengths relaxed
+(`SearchOptions.relax_lengths`), and tallies what it admits and, by stage and cause,
+what it turns away; every admitted design is checked again by `independent_check`
+(many starts, every frame, the path's poses, contacts at the frames and between them).
 """
 
 from __future__ import annotations
@@ -343,10 +344,12 @@ def recall_benchmark(
     catalog_name: str = "hebi-x",
 ) -> dict[str, Any]:
     """Rows per joint count and obstacle setting, the acceptance test before (the quick
-    score alone) and now (with the thorough score) on the same cases, and a table."""
+    score alone), now (with the thorough score) and with lengths relaxed, on the same
+    cases, and a table."""
     catalog = get_catalog(catalog_name)
     now = SearchOptions()
     before = dataclasses.replace(now, rescue=None, relax_lengths=False)
+    relaxed = dataclasses.replace(now, relax_lengths=True)
     rows = []
     for with_obstacle in obstacles:
         for n in joints:
@@ -362,6 +365,7 @@ def recall_benchmark(
                     "feasible": len(cases),
                     "before": _tally([judge(c, catalog, before) for c in cases], catalog, False),
                     "now": _tally([judge(c, catalog, now) for c in cases], catalog, True),
+                    "relaxed": _tally([judge(c, catalog, relaxed) for c in cases], catalog, False),
                 }
             )
     return {"rows": rows, "text": recall_table(rows, seeds, per_seed)}
@@ -374,24 +378,52 @@ def recall_table(rows: list[dict[str, Any]], seeds: Sequence[int], per_seed: int
         f"with a task it can do by construction ({FRAMES} frames, 3 mm / 0.05 rad; with "
         "obstacles, a sphere near the path); the acceptance test as the search runs it, "
         "before (the quick score alone gates the goal check) and now (a completion the "
-        "quick score turns away is scored thoroughly); precision: admitted designs that "
+        "quick score turns away is scored thoroughly), and now with link lengths relaxed "
+        "(`relax_lengths`, opt-in); precision: admitted designs that "
         "pass the independent check (many starts, every frame, poses and contacts checked "
         "afresh, halfway between frames too); the last column counts the rejected designs "
         "the evaluator with 64 starts and 8 branches accepts.",
         "",
         "| joints | obstacle | feasible | admitted before | recall before | admitted now | "
         "recall now | precision now | turned away now, by stage: cause | ms per design "
-        "before / now | rejected now, accepted by 64 starts |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "before / now | rejected now, accepted by 64 starts | recall, lengths relaxed | "
+        "precision, lengths relaxed |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
-        b, n = r["before"], r["now"]
+        b, n, x = r["before"], r["now"], r["relaxed"]
         causes = "; ".join(f"{k} ({v})" for k, v in n["causes"].items()) or "—"
         precision = f"{n['precise']}/{n['admitted']}"
         lines.append(
             f"| {r['joints']} | {'yes' if r['obstacles'] else 'no'} | {r['feasible']} | "
             f"{b['admitted']} | {100 * b['admitted'] / r['feasible']:.1f} % | {n['admitted']} | "
             f"{100 * n['admitted'] / r['feasible']:.1f} % | {precision} | {causes} | "
-            f"{b['median_ms']:.0f} / {n['median_ms']:.0f} | {n['rescued_by_thorough']} |"
+            f"{b['median_ms']:.0f} / {n['median_ms']:.0f} | {n['rescued_by_thorough']} | "
+            f"{100 * x['admitted'] / r['feasible']:.1f} % | {x['precise']}/{x['admitted']} |"
         )
     return "\n".join(lines)
+
+
+def main() -> int:
+    """``python -m bench.recall [--joints 3,4,5,6,7] [--per-seed 40] [--seeds 0,1]``: the
+    recall table alone (`python -m bench` also runs it)."""
+    import argparse
+
+    parser = argparse.ArgumentParser(description=main.__doc__)
+    parser.add_argument("--joints", default="3,4,5,6,7")
+    parser.add_argument("--per-seed", type=int, default=40)
+    parser.add_argument("--seeds", default="0,1")
+    parser.add_argument("--no-obstacles", action="store_true")
+    args = parser.parse_args()
+    result = recall_benchmark(
+        joints=tuple(int(j) for j in args.joints.split(",")),
+        seeds=tuple(int(s) for s in args.seeds.split(",")),
+        per_seed=args.per_seed,
+        obstacles=(False,) if args.no_obstacles else (False, True),
+    )
+    print(result["text"])
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
