@@ -3,6 +3,13 @@
 Each edge of the tree is a *macro step*: up to ``max_connectors_in_row`` passive parts
 (brackets, links), then one actuator. Actuators stand for their variant group (its
 first member); end effectors and bases never appear inside a design.
+
+Symmetry: a part mounted on the output of an actuator whose joint turns freely (no
+position limits) and whose output frame turns about the joint's own axis is, at any
+mount orientation, the same arm as at its first one with the joint offset by the
+difference: the actuator's mass and geometry ride its housing, so nothing on the
+moving side but that part and what follows it turns, and those turn the same either
+way. The tree keeps the first orientation only (`turns_freely`).
 """
 
 from __future__ import annotations
@@ -39,6 +46,19 @@ class TreeLimits:
     max_dof: int
     max_parts: int
     max_connectors_in_row: int
+
+
+def turns_freely(part: Part) -> bool:
+    """Whether a child's mount orientation on ``part``'s output is only a joint offset:
+    an actuator without position limits whose output frame, in its joint frame, is
+    turned about z and moved along z alone."""
+    a = part.actuator
+    if a is None or a.position_limits_rad is not None or part.output is None:
+        return False
+    pose = part.output.pose
+    x, y, _ = pose.xyz_m
+    qx, qy, _, _ = pose.quat_xyzw
+    return max(abs(x), abs(y), abs(qx), abs(qy)) <= 1e-12
 
 
 class DesignTree:
@@ -81,13 +101,18 @@ class DesignTree:
         }
 
     def children(self, design: Design) -> tuple[Connection, ...]:
-        """Parts that may follow the design's last part (representatives, no end effector)."""
+        """Parts that may follow the design's last part (representatives, no end effector;
+        after an actuator that `turns_freely`, each at its first mount orientation)."""
         last = design.chain[-1].part_id
         if last not in self._children:
             out: list[Connection] = []
+            first_only = turns_freely(self.catalog.part(last))
             for c in self.catalog.children(self.catalog.part(last)):
                 part = self.catalog.part(c.part_id)
                 if part.kind in (PartKind.END_EFFECTOR, PartKind.BASE):
+                    continue
+                assert part.input is not None
+                if first_only and c.orientation_deg != part.input.mount_orientations_deg[0]:
                     continue
                 conn = Connection(self.representative[c.part_id], c.orientation_deg)
                 if conn not in out:
