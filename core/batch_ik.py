@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 
 from core.catalog import Connection, LinkFamily
 from core.chain import mounted, place
-from core.ik import IkOptions
+from core.ik import IkOptions, IkResult
 from core.lm_kernel import forward_rows, solve_rows
 from core.parts import Part
 from core.transforms import AXES, Matrix, pose_matrix
@@ -237,6 +237,38 @@ class BatchIk:
             -1 if self.axis is None else self.axis,
         )
         return BatchSolve(q, p_err, o_err, iterations)
+
+
+class ChainIk:
+    """`core.ik.IkSolver`'s solve for one chain, compiled: the same rules and results
+    (to rounding) from the chain's arrays instead of a Pinocchio model per iteration."""
+
+    def __init__(
+        self,
+        chain: ChainArrays,
+        options: IkOptions,
+        position_tolerance_m: float,
+        orientation_tolerance_rad: float,
+        free_axis: str | None,
+    ) -> None:
+        self.batch = BatchIk(
+            stack_chains([chain]),
+            options,
+            position_tolerance_m,
+            orientation_tolerance_rad,
+            free_axis,
+        )
+        self.row = np.zeros(1, dtype=np.intp)
+
+    def solve(self, target: Matrix, q_start: Array, max_iterations: int) -> IkResult:
+        """Solve for the tool frame at ``target`` (4x4, world), starting at ``q_start``."""
+        sol = self.batch.solve(self.row, target[None], q_start[None], max_iterations)
+        return IkResult(
+            sol.q_rad[0],
+            float(sol.position_error_m[0]),
+            float(sol.orientation_error_rad[0]),
+            sol.iterations,
+        )
 
 
 def chain_arrays(

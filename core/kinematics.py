@@ -384,7 +384,9 @@ def least_distances(
     out = {}
     for name, pairs in groups.items():
         best = float("inf")
-        for k in sorted(pairs, key=lambda k: gap[k]):
+        ordered = np.asarray(pairs, dtype=np.intp)
+        ordered = ordered[np.argsort(gap[ordered], kind="stable")]
+        for k in ordered.tolist():
             if gap[k] >= best:
                 break
             best = min(

@@ -30,6 +30,13 @@ class JobOptions(Strict):
         description="s",
     )
     seed: int = Field(default=0, ge=0, le=2**31 - 1, strict=True)
+    relax_lengths: bool = Field(
+        default=False,
+        strict=True,
+        description="branch on families of links that differ only in length, each "
+        "family's length free in the scoring IK: faster on catalogs of many lengths, "
+        "admits fewer designs (see the README's guarantees)",
+    )
 
 
 class JobCreate(Strict):

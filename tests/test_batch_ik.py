@@ -6,11 +6,13 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pytest
 
-from core.batch_ik import chain_arrays, forward
+from core.batch_ik import ChainIk, chain_arrays, chain_transforms, forward
 from core.catalog import Catalog, Connection
 from core.design import Design
 from core.evaluation.solve import evaluate
+from core.ik import IkSolver
 from core.kinematics import ArmContext, build_arm, tcp_pose
 from core.parts import PartKind
 from core.prepared import PreparedTask, prepare
@@ -125,3 +127,27 @@ def test_bench_task_files_are_what_the_generator_writes() -> None:
 
     for name, (task, _) in tasks().items():
         assert json.loads((TASKS / f"{name}.json").read_text()) == json.loads(json.dumps(task))
+
+
+@pytest.mark.parametrize("free_axis", [None, "z"])
+def test_the_compiled_solver_gives_the_pinocchio_solvers_results(
+    hebi: Catalog, free_axis: str | None
+) -> None:
+    """On 20 of the 52 chains, solving to a reachable pose from a distant start: the
+    compiled single-chain solver and `core.ik.IkSolver` return the same joint values
+    (1e-7 rad), errors (1e-9) and iteration counts."""
+    designs = _children(hebi, Design(kit("A-2085-04", hebi).chain[:4]))[:20]
+    rng = np.random.default_rng(5)
+    for design, chain in zip(designs, _chains(designs, hebi), strict=True):
+        arm = build_arm(chain, ArmContext(base_in_world=BASE))
+        goal = rng.uniform(-np.pi, np.pi, arm.nq)
+        target = tcp_pose(arm, goal)
+        start = goal + rng.uniform(-0.4, 0.4, arm.nq)
+        options = SearchOptions().goal.ik
+        scalar = IkSolver(arm, options, 0.003, 0.05, free_axis).solve(target, start, 50)
+        compiled = ChainIk(chain_transforms(chain, BASE), options, 0.003, 0.05, free_axis)
+        fast = compiled.solve(target, start, 50)
+        np.testing.assert_allclose(fast.q_rad, scalar.q_rad, atol=1e-7)
+        assert fast.position_error_m == pytest.approx(scalar.position_error_m, abs=1e-9)
+        assert fast.orientation_error_rad == pytest.approx(scalar.orientation_error_rad, abs=1e-9)
+        assert fast.iterations == scalar.iterations, design.one_line(hebi)

@@ -20,6 +20,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from core.batch_ik import ChainArrays, ChainIk, chain_transforms
+from core.catalog import Connection
 from core.design import Design
 from core.dynamics import DynamicsOptions, check_motion
 from core.evaluation.judge import Branch, static_loads, trajectory_reasons, trajectory_result
@@ -79,6 +81,7 @@ class _Run:
     def __init__(
         self,
         arm: ArmModel,
+        chain: ChainArrays,
         prepared: PreparedTask,
         parts: Sequence[Part],
         options: EvaluatorOptions,
@@ -90,11 +93,12 @@ class _Run:
         self.parts = parts
         self.options = options
         self.prepared = prepared
-        self.solver = IkSolver(arm, options.ik, tol.position, tol.orientation, tol.free_axis)
+        self.errors = IkSolver(arm, options.ik, tol.position, tol.orientation, tol.free_axis)
+        self.solver = ChainIk(chain, options.ik, tol.position, tol.orientation, tol.free_axis)
         # a solution in contact is refined to these (tighter) settings before it fails:
         # within the tolerances, a solution may drift into a contact the path avoids
         fine = dataclasses.replace(options.ik, converged_fraction=0.02, min_improvement=1e-3)
-        self.fine = IkSolver(arm, fine, tol.position, tol.orientation, tol.free_axis)
+        self.fine = ChainIk(chain, fine, tol.position, tol.orientation, tol.free_axis)
         self.tol_p = tol.position
         self.tol_o = tol.orientation
         self.w = options.ik.orientation_weight_m_per_rad
@@ -229,7 +233,7 @@ class _Run:
         branches = opt.branches + len(given)
         for start in self.first_frame_starts(trajectory):
             if self.arm.nq == 0:
-                p, o = self.solver.errors(start, first)
+                p, o = self.errors.errors(start, first)
                 return self.follow(targets, start, self.frame(start, p, o))
             result = self.solver.solve(first, start, opt.ik.first_frame_iterations)
             self.iterations += result.iterations
@@ -289,7 +293,17 @@ def evaluate(
         with_geometry=options.check_collisions,
     )
     all_parts: list[Part] = list(parts) + ([virtual] if virtual else [])
-    run = _Run(arm, prepared, all_parts, options, starts)
+    chain = list(zip(parts, design.chain, strict=True))
+    if virtual is not None:
+        chain.append((virtual, Connection(virtual.id)))
+    run = _Run(
+        arm,
+        chain_transforms(chain, prepared.context.base_in_world),
+        prepared,
+        all_parts,
+        options,
+        starts,
+    )
     built = time.perf_counter()
     reasons: list[Reason] = []
     if not complete:

@@ -81,7 +81,12 @@ def cmd_design(args: argparse.Namespace) -> int:
     """Search for a design; exit 0 when found, 1 when not."""
     catalog = get_catalog(args.catalog)
     task = parse_task(read_json(args.task, "task"))
-    options = SearchOptions(epsilon=args.epsilon, time_limit_s=args.time_limit, seed=args.seed)
+    options = SearchOptions(
+        epsilon=args.epsilon,
+        time_limit_s=args.time_limit,
+        seed=args.seed,
+        relax_lengths=args.relax_lengths,
+    )
     out = Path(args.out) if args.out else Path(package_name(task))
     in_use = out.exists() and (not out.is_dir() or any(out.iterdir()))
     if in_use and not args.force:
@@ -147,4 +152,10 @@ def add_design_command(commands: argparse._SubParsersAction[argparse.ArgumentPar
         help=f"seconds (default {DEFAULT_TIME_LIMIT_S:g})",
     )
     d.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    d.add_argument(
+        "--relax-lengths",
+        action="store_true",
+        help="branch on link families with their length free in the scoring IK: faster "
+        "on catalogs of many lengths, admits fewer designs",
+    )
     d.set_defaults(func=cmd_design)
