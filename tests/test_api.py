@@ -415,3 +415,21 @@ def test_a_full_disk_is_a_503_with_retry_after(
     r = client.post("/v1/jobs", json={"task": ARC})
     assert (r.status_code, r.headers["retry-after"]) == (503, "60")
     assert r.headers["content-type"] == "application/problem+json"
+
+
+def test_a_job_asked_to_relax_lengths_says_so_in_its_result(
+    client: TestClient, data_dir: Path
+) -> None:
+    """options.relax_lengths reaches the search: the result's acceptance settings say
+    the lengths were relaxed; a job without it says each link was scored as it is."""
+    relaxed = _submit(client, relax_lengths=True).headers["location"]
+    plain = _submit(client).headers["location"]
+    assert _run_queue(data_dir) == 2
+    assert client.get(relaxed).json()["result"]["acceptance"]["link_lengths"] == "relaxed"
+    assert client.get(plain).json()["result"]["acceptance"]["link_lengths"] == "each"
+
+
+def test_relax_lengths_must_be_a_boolean(client: TestClient) -> None:
+    """A string for options.relax_lengths is a 422 naming the field."""
+    r = client.post("/v1/jobs", json={"task": ARC, "options": {"relax_lengths": "yes"}})
+    assert _fields(r) == ["options.relax_lengths"]
