@@ -10,12 +10,14 @@ import shutil
 import numpy as np
 import pytest
 
+from bench.recall import feasible_cases, judge
 from core.batch_ik import ChainArrays, ChainPrefix, chain_arrays, fix_slides, forward, stack_chains
 from core.catalog import Catalog, Connection, load_catalog
 from core.design import Design
 from core.kinematics import ArmContext, build_arm, tcp_pose
 from core.prepared import PreparedTask, prepare
 from core.search import SearchNode, SearchOptions, SearchStatus, search
+from core.search.acceptance import Stage, quick_score, relaxed_kind
 from core.task import parse_task
 from parts_catalog import CATALOGS_DIR
 from tests.helpers import (
@@ -217,3 +219,19 @@ def test_fixing_the_slides_gives_each_members_own_chain(hebi: Catalog) -> None:
         design = Design.of(concrete)
         own = chain_arrays([list(zip(design.parts(hebi), design.chain, strict=True))], np.eye(4))
         np.testing.assert_allclose(fixed.fixed[row], own.fixed[0], atol=1e-12)
+
+
+@pytest.mark.parametrize(("joints", "index"), [(3, 1), (4, 5)])
+def test_a_member_is_scored_when_its_relaxed_node_reaches_only_the_first_frames(
+    hebi: Catalog, joints: int, index: int
+) -> None:
+    """A generated design whose relaxed node loses the path after the first frame (the
+    slides wander) is still admitted with lengths relaxed, and checks out."""
+    case = feasible_cases(hebi, joints, 0, 12)[index]
+    prepared = prepare(case.task, hebi)
+    stem = Design(case.design.chain[:-1])
+    quick = SearchOptions().quick
+    node = quick_score(relaxed_kind(stem, hebi), prepared, quick, relaxed=True)
+    assert node.first_frames_reached and not node.all_reached
+    verdict = judge(case, hebi, SearchOptions(relax_lengths=True))
+    assert (verdict.stage, verdict.precise) == (Stage.ADMITTED, True)

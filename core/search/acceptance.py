@@ -35,6 +35,7 @@ from core.search.scoring import (
     Rescue,
     RescueSettings,
     ScoreSettings,
+    member_starts,
     rescue_arrays,
     score_arrays,
     warm_starts,
@@ -180,6 +181,12 @@ def _rescue(
     return result
 
 
+def relaxed_screen(rescue: RescueSettings) -> RescueSettings:
+    """The thorough score of a relaxed chain: every start screens its first frames (its
+    slides make the space wider than the starts cover)."""
+    return dataclasses.replace(rescue, screen_starts=rescue.starts)
+
+
 def _turned_away(why: str) -> Acceptance:
     return Acceptance(Stage.SCORE, VariantChoice(None, np.inf, reason=why))
 
@@ -202,9 +209,10 @@ def acceptance_test(
 
     ``relax_lengths`` (`SearchOptions.relax_lengths`): a design with family links is
     first scored as the tree node that stands for it (`relaxed_kind`, lengths sliding).
-    When that reaches every frame, the design's own quick score starts from its
-    solution (the slides left out); when it does not, the node's thorough score must,
-    and then the design's own thorough score starts from its first branch.
+    When that reaches every trajectory's first frame, the design's own quick score
+    starts from its solution (the slides left out) and the test goes on as above; when
+    it does not, the node's thorough score must reach them, and then the design's own
+    thorough score starts from the node's first passing branch (or its quick solution).
     """
     stem = Design(design.chain[:-1])
     own = _chain(stem, prepared, False)
@@ -215,14 +223,14 @@ def acceptance_test(
         score = quick_score(stem, prepared, quick)
     else:
         node = quick_score(kind, prepared, quick, relaxed=True)
-        if not node.all_reached:
+        if not (node.all_reached or node.first_frames_reached):
             if rescue is None:
                 return _turned_away("quick score")
-            thorough = _rescue(relaxed, prepared, quick, rescue, node.first_q_rad)
-            if not thorough.all_reached:
-                return _turned_away("thorough score")
-            first = tuple(branches[0][~slides] for branches in thorough.first_q_rad)
-            mine = _rescue(own, prepared, quick, rescue, first)
+            thorough = _rescue(relaxed, prepared, quick, relaxed_screen(rescue), node.first_q_rad)
+            if not thorough.all_reached and thorough.first_frame_missed:
+                return _turned_away("thorough score, lengths relaxed: no first frame")
+            starts = member_starts(thorough.first_q_rad, node.first_q_rad)
+            mine = _rescue(own, prepared, quick, rescue, tuple(q[~slides] for q in starts))
             if not mine.all_reached:
                 return _turned_away("thorough score")
             return accept_rescued(design, prepared, goal, cost_of, mine.first_q_rad)

@@ -40,6 +40,7 @@ from core.search.acceptance import (
     accept_complete,
     accept_rescued,
     acceptance_settings,
+    relaxed_screen,
     score_settings,
 )
 from core.search.costs import COST_TOLERANCE, CostModel, build_cost_model
@@ -54,7 +55,7 @@ from core.search.result import (
     found_message,
     not_found_message,
 )
-from core.search.scoring import QuickScore, rescue_arrays, warm_starts
+from core.search.scoring import QuickScore, member_starts, rescue_arrays, warm_starts
 from core.search.tree import DesignTree, MacroStep, TreeLimits, reach_bound
 from core.task import Task
 
@@ -363,9 +364,10 @@ class _Search:
 
     def due_members(self, due: _Due, starts: tuple[tuple[Array, ...], ...]) -> None:
         """Queue for thorough scores the designs a relaxed completion due stands for,
-        once its own thorough score passed (``starts``: its branches' first-frame
-        solutions, per trajectory; the first warm-starts them)."""
-        first = tuple(branches[0] for branches in starts) if starts else due.first_q_rad
+        once its own thorough score reached every first frame (``starts``: the
+        first-frame solutions of its branches that passed, per trajectory; the first
+        warm-starts them, else its quick score's solution)."""
+        first = member_starts(starts, due.first_q_rad)
         members = self.members(due.design, due.cost, due.tool, first)
         warm = tuple(q[~due.tool.sliding] for q in first)
         for start in range(0, len(members.costs), CONCRETE_BATCH):
@@ -428,7 +430,10 @@ class _Search:
             and len(design) + 1 <= self.options.max_parts
             and (self.best is None or completion < self.best.cost - COST_TOLERANCE)
         ):  # a completion no cheaper than the incumbent cannot improve on it
-            if score.all_reached:
+            relaxed = bool(tool.sliding.any())
+            if score.all_reached or (relaxed and score.first_frames_reached and h_reach == 0.0):
+                # a relaxed completion that gets to the first frames has its members
+                # scored on their own: the slides lose paths that members follow
                 self.complete_members(design, completion, score.first_q_rad, tool)
             elif self.options.rescue is not None and h_reach == 0.0:
                 self.make_due(design, completion, score.first_q_rad, tool, bool(tool.sliding.any()))
@@ -533,19 +538,20 @@ class _Search:
             cost, _, due = heapq.heappop(self.due)
             if cost < best - COST_TOLERANCE:
                 batch.append(due)
-        by_dof: dict[int, list[_Due]] = {}
+        by_dof: dict[tuple[int, bool], list[_Due]] = {}  # by joint count and relaxation
         for due in batch:
-            by_dof.setdefault(len(due.tool.lower_rad), []).append(due)
+            by_dof.setdefault((len(due.tool.lower_rad), due.relaxed), []).append(due)
         self.evaluations += len(batch)
         self.rescued += len(batch)
         passed: list[tuple[_Due, tuple[tuple[Array, ...], ...]]] = []
-        for group in by_dof.values():
+        for (_, relaxed), group in by_dof.items():
             chains = stack_chains([d.tool for d in group])
             warm = warm_starts([d.first_q_rad for d in group], chains.lower_rad.shape[1])
+            settings = relaxed_screen(rescue) if relaxed else rescue
             for due, result in zip(
-                group, rescue_arrays(chains, self.settings, rescue, warm), strict=True
+                group, rescue_arrays(chains, self.settings, settings, warm), strict=True
             ):
-                if result.all_reached:
+                if result.all_reached or (due.relaxed and not result.first_frame_missed):
                     passed.append((due, result.first_q_rad))
         for due, starts in sorted(passed, key=lambda p: p[0].cost):
             if self.best is not None and due.cost >= self.best.cost - COST_TOLERANCE:

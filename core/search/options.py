@@ -92,16 +92,17 @@ class SearchOptions:
     ``relax_lengths`` (off by default): the tree branches on a family of links that
     differ only in length (`core.catalog.LinkFamily`) instead of on each of them, and
     the scoring IK slides the link's length over the family's range. A completion
-    whose relaxed score (quick, or thorough when due) reaches every sampled frame is
-    then made with each member (cheapest first; among equal costs, nearest the length
-    the IK chose), each scored and checked as it would be alone; one whose relaxed
-    score does not is turned away with all its members. The bound stays admissible
-    under every objective (a family costs as its cheapest member and reaches as its
-    longest; a part's cost is its own under count, price, mass and weights), and the
-    slide can only lower the least error a chain can reach; but the IK, from the same
-    starts, searches a wider space and misses paths some members follow, so the
-    acceptance test admits fewer designs (measured: `python -m bench.recall`). It
-    trades recall for speed on catalogs with many lengths. Needs ``batched_scoring``.
+    whose relaxed score (quick, or thorough when due) reaches every trajectory's first
+    frame is then made with each member (cheapest first; among equal costs, nearest the
+    length the IK chose), each scored and checked as it would be alone; one whose
+    relaxed score misses a first frame is turned away with all its members. The bound
+    stays admissible under every objective (a family costs as its cheapest member and
+    reaches as its longest; a part's cost is its own under count, price, mass and
+    weights), and the slide can only lower the least error a chain can reach; but the
+    IK, from the same starts, searches a wider space and misses poses some members
+    reach, so the acceptance test admits fewer designs (measured: `python -m
+    bench.recall`). It trades recall for speed on catalogs with many lengths. Needs
+    ``batched_scoring``.
     ``progress_interval_s``: least time between two progress reports.
     """
 

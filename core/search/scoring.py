@@ -33,6 +33,7 @@ class QuickScore:
     frames_reached: int
     frames_evaluated: int
     first_q_rad: tuple[Array, ...] = field(default=(), compare=False)  # rad, per trajectory
+    first_frames_reached: bool = False  # every trajectory's first frame
 
     @property
     def all_reached(self) -> bool:
@@ -96,6 +97,7 @@ def score_arrays(
     rng = np.random.default_rng(settings.seed)
     starts = [np.zeros(n)] + [rng.uniform(-math.pi, math.pi, n) for _ in range(settings.seeds - 1)]
     first_q: list[Array] = []
+    first_hit = np.ones(count, dtype=bool)
     for t, targets in enumerate(settings.trajectories):
         frames = settings.frames(targets)
         evaluated += len(frames)
@@ -118,6 +120,7 @@ def score_arrays(
         error_sum += p_err + w * o_err
         hit = (p_err <= solver.tol_p) & (o_err <= solver.tol_o)
         reached += hit
+        first_hit &= hit
         # a chain that misses the first frame cannot reach them all: it is not tracked,
         # and scores its first-frame error on every frame
         rows = np.flatnonzero(hit)
@@ -140,6 +143,7 @@ def score_arrays(
             int(reached[i]),
             evaluated,
             tuple(solutions[i] for solutions in first_q),
+            bool(first_hit[i]),
         )
         for i in range(count)
     ]
@@ -187,10 +191,25 @@ class RescueSettings:
 class Rescue:
     """A chain's thorough score: whether, on every trajectory, some branch reaches every
     sampled frame, and the first-frame solutions (rad) of those branches, per trajectory
-    (starts for the goal evaluation)."""
+    (starts for the goal evaluation). ``first_frame_missed``: on a trajectory it was
+    tried on, no start reached the first frame (a chain that failed one trajectory is
+    not tried on the next)."""
 
     all_reached: bool
     first_q_rad: tuple[tuple[Array, ...], ...]
+    first_frame_missed: bool = False
+
+
+def member_starts(
+    branches: Sequence[Sequence[Array]], quick_first_q: Sequence[Array]
+) -> tuple[Array, ...]:
+    """Per trajectory, the first-frame solution a relaxed chain's members start from:
+    its thorough score's first passing branch (``branches``, per trajectory), else its
+    quick score's solution."""
+    return tuple(
+        mine[0] if mine else quick
+        for mine, quick in zip(branches or [()] * len(quick_first_q), quick_first_q, strict=True)
+    )
 
 
 def _distinct_branches(
@@ -240,6 +259,7 @@ def rescue_arrays(
     limit = rescue.max_joint_step_rad
     spread = [np.clip(low + u * (high - low), lower, upper) for u in unit]
     chains = np.arange(count)  # those that passed every trajectory so far
+    missed = np.zeros(count, dtype=bool)
     for t, targets in enumerate(settings.trajectories):
         frames = settings.frames(targets)
         # the screen: the first ``screen_starts`` spread starts (q = 0 and the warm start
@@ -257,6 +277,7 @@ def rescue_arrays(
             rows = np.concatenate([rows, rows2])
             q_first = np.concatenate([q_first, q2])
             ok = np.concatenate([ok, ok2])
+        missed[np.setdiff1d(chains, rows[ok])] = True
         branch_rows, q = _distinct_branches(rows, q_first, ok, count, rescue)
         first_q = q.copy()
         alive = np.ones(len(branch_rows), dtype=bool)
@@ -290,7 +311,10 @@ def rescue_arrays(
         for b in np.flatnonzero(alive):
             passing[int(branch_rows[b])][t].append(first_q[b])
         chains = np.array([i for i in chains if passing[i][t]], dtype=np.intp)
-    return [Rescue(all(len(p) for p in mine), tuple(tuple(p) for p in mine)) for mine in passing]
+    return [
+        Rescue(all(len(p) for p in mine), tuple(tuple(p) for p in mine), bool(missed[i]))
+        for i, mine in enumerate(passing)
+    ]
 
 
 def _spread_starts(n: int, count: int, seed: int) -> Array:
