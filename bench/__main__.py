@@ -23,6 +23,8 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from bench.catalog_size import TASKS as SIZE_TASKS
+from bench.catalog_size import catalog_size_benchmark
 from bench.dynamics import dynamics_benchmark
 from bench.evaluator import evaluator_benchmark
 from bench.recall import recall_benchmark
@@ -54,6 +56,7 @@ BEFORE = "armsynth ε=0, before the speed pass"
 QUICK_ONLY = "armsynth ε=0, quick acceptance only"
 ONE_NODE = "armsynth ε=0, one node a step"
 TWO_CORES = "armsynth ε=0, 2 processes"
+RELAXED = "armsynth ε=0, lengths relaxed"
 # side-by-side baselines of the speed pass, on a few tasks
 EXTRA: dict[str, tuple[dict[str, Any], tuple[str, ...]]] = {
     BEFORE: (  # children scored one by one by the Pinocchio evaluator, as before
@@ -73,6 +76,10 @@ EXTRA: dict[str, tuple[dict[str, Any], tuple[str, ...]]] = {
     TWO_CORES: (
         {"strategy": "astar", "processes": 2},
         ("kit-4dof", "kit-5dof", "window-seal"),
+    ),
+    RELAXED: (
+        {"strategy": "astar", "relax_lengths": True},
+        ("kit-3dof", "kit-4dof", "kit-5dof", "kit-6dof", "weld-seam", "window-seal", "pick-place"),
     ),
     QUICK_ONLY: (  # the acceptance test before the thorough score: the quick score gates
         {"strategy": "astar", "rescue": None},
@@ -251,6 +258,7 @@ def report(
     quick: bool,
     dynamics: dict[str, Any] | None = None,
     recall: dict[str, Any] | None = None,
+    sizes: dict[str, Any] | None = None,
 ) -> str:
     """RESULTS.md from the raw runs."""
     index = json.loads((HERE / "tasks" / "index.json").read_text())
@@ -364,6 +372,14 @@ the same run (s, median; the ratio is with / without):
 
 {dynamics["text"]}
 """
+    if sizes is not None:
+        text += (
+            "\n## Catalog size\n\nThe kit tasks on the shipped catalog and on copies with "
+            "links in 12 and 24 extensions, lengths relaxed and each link its own branch "
+            f"(`python -m bench.catalog_size`; median of {runs}, {limit:g} s a search):\n\n"
+            + sizes["text"]
+            + "\n"
+        )
     return text
 
 
@@ -391,6 +407,7 @@ def main(argv: list[str] | None = None) -> int:
             quick,
             data.get("dynamics"),
             data.get("recall"),
+            data.get("catalog_size"),
         )
         (Path(args.out) / f"RESULTS{'-quick' if quick else ''}.md").write_text(text)
         index = json.loads((HERE / "tasks" / "index.json").read_text())
@@ -437,6 +454,10 @@ def main(argv: list[str] | None = None) -> int:
         else recall_benchmark()
     )
     print(recall["text"], flush=True)
+    sizes = catalog_size_benchmark(
+        ("kit-3dof", "kit-4dof") if args.quick else SIZE_TASKS, runs, limit
+    )
+    print(sizes["text"], flush=True)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     suffix = "-quick" if args.quick else ""
@@ -450,13 +471,14 @@ def main(argv: list[str] | None = None) -> int:
                 "evaluator": evaluator,
                 "dynamics": dynamics,
                 "recall": recall,
+                "catalog_size": sizes,
             },
             indent=1,
         )
         + "\n"
     )
     plot(summary, index, out / f"time_vs_dof{suffix}.png")
-    text = report(raw, evaluator, machine(), runs, limit, args.quick, dynamics, recall)
+    text = report(raw, evaluator, machine(), runs, limit, args.quick, dynamics, recall, sizes)
     (out / f"RESULTS{suffix}.md").write_text(text)
     print(text)
     return 0

@@ -74,41 +74,57 @@ def _seconds(value: float | None) -> str:
     return "—" if value is None else f"{value:.2f} s"
 
 
+HEADER = (
+    "| task | catalog | links | search | first valid | kit size | ends | status | cost "
+    "| gap | nodes | peak memory |\n|---|---|---|---|---|---|---|---|---|---|---|---|"
+)
+
+
+def catalog_size_benchmark(
+    tasks: tuple[str, ...] = TASKS, runs: int = 3, time_limit_s: float = 60.0, echo: bool = False
+) -> dict[str, Any]:
+    """Every task on every catalog size, relaxed and not: rows and a Markdown table
+    (printed row by row with ``echo``)."""
+    rows: list[dict[str, Any]] = []
+    lines = [HEADER]
+    if echo:
+        print(HEADER, flush=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        dirs = {
+            name: str(write_hebi_with_extensions(Path(tmp) / f"c{len(ext)}", ext))
+            for name, ext in EXTENSIONS_M.items()
+        }
+        for task in tasks:
+            for name, directory in dirs.items():
+                for mode, relax in MODES.items():
+                    found = [
+                        _in_own_process(directory, task, relax, time_limit_s) for _ in range(runs)
+                    ]
+                    rows.append({"task": task, "catalog": name, "search": mode, "runs": found})
+                    gap = _median(found, "gap")
+                    line = (
+                        f"| {task} | {name} | {4 * len(EXTENSIONS_M[name])} | {mode} "
+                        f"| {_seconds(_median(found, 'first_s'))} "
+                        f"| {_seconds(_median(found, 'kit_s'))} "
+                        f"| {_seconds(_median(found, 'end_s'))} | {found[0]['status']} "
+                        f"| {statistics.median(r['cost'] for r in found):g} "
+                        f"| {'—' if gap is None else f'{gap:g}'} "
+                        f"| {statistics.median(r['generated'] for r in found):,.0f} "
+                        f"| {statistics.median(r['peak_mib'] for r in found):.0f} MiB |"
+                    )
+                    lines.append(line)
+                    if echo:
+                        print(line, flush=True)
+    return {"rows": rows, "text": "\n".join(lines)}
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--runs", type=int, default=3)
     parser.add_argument("--time-limit", type=float, default=60.0)
     parser.add_argument("--tasks", default=",".join(TASKS))
     args = parser.parse_args()
-    print(
-        "| task | catalog | links | search | first valid | kit size | ends | status | cost "
-        "| gap | nodes | peak memory |\n|---|---|---|---|---|---|---|---|---|---|---|---|",
-        flush=True,
-    )
-    with tempfile.TemporaryDirectory() as tmp:
-        dirs = {
-            name: str(write_hebi_with_extensions(Path(tmp) / f"c{len(ext)}", ext))
-            for name, ext in EXTENSIONS_M.items()
-        }
-        for task in args.tasks.split(","):
-            for name, directory in dirs.items():
-                for mode, relax in MODES.items():
-                    runs = [
-                        _in_own_process(directory, task, relax, args.time_limit)
-                        for _ in range(args.runs)
-                    ]
-                    gap = _median(runs, "gap")
-                    print(
-                        f"| {task} | {name} | {4 * len(EXTENSIONS_M[name])} | {mode} "
-                        f"| {_seconds(_median(runs, 'first_s'))} "
-                        f"| {_seconds(_median(runs, 'kit_s'))} "
-                        f"| {_seconds(_median(runs, 'end_s'))} | {runs[0]['status']} "
-                        f"| {statistics.median(r['cost'] for r in runs):g} "
-                        f"| {'—' if gap is None else f'{gap:g}'} "
-                        f"| {statistics.median(r['generated'] for r in runs):,.0f} "
-                        f"| {statistics.median(r['peak_mib'] for r in runs):.0f} MiB |",
-                        flush=True,
-                    )
+    catalog_size_benchmark(tuple(args.tasks.split(",")), args.runs, args.time_limit, echo=True)
     return 0
 
 

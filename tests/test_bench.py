@@ -47,3 +47,39 @@ def test_the_report_can_be_rebuilt_from_the_raw_json(tmp_path: Path) -> None:
     assert main(["--report-only", str(tmp_path / "results.json"), "--out", str(tmp_path)]) == 0
     assert "a test machine" in (tmp_path / "RESULTS.md").read_text()
     assert (tmp_path / "time_vs_dof.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_a_catalog_with_more_lengths_has_families_of_them_and_keeps_the_kits(
+    tmp_path: Path,
+) -> None:
+    """The 12-extension copy: 48 links in 4 families of 12, and every kit loads in it."""
+    from bench.catalog_size import EXTENSIONS_M
+    from core.catalog import load_catalog
+    from core.design import check_design
+    from parts_catalog.generate import write_hebi_with_extensions
+    from tests.helpers import KITS, kit
+
+    catalog = load_catalog(write_hebi_with_extensions(tmp_path, EXTENSIONS_M["12 extensions"]))
+    links = [p for p in catalog if p.kind.value == "link"]
+    assert len(links) == 48
+    assert sorted({len(f.members) for f in catalog.link_families.values()}) == [12]
+    assert len({f.members for f in catalog.link_families.values()}) == 4
+    for name in KITS:
+        check_design(kit(name, catalog), catalog)
+
+
+def test_the_catalog_size_benchmark_runs_each_search_on_each_catalog() -> None:
+    """kit-3dof: six rows (3 catalogs × relaxed or not), each proven optimal at the
+    kit's 6 parts, in a table."""
+    from bench.catalog_size import catalog_size_benchmark
+
+    result = catalog_size_benchmark(("kit-3dof",), runs=1, time_limit_s=30.0)
+    assert [(r["catalog"], r["search"]) for r in result["rows"]] == [
+        (c, s)
+        for c in ("shipped (5)", "12 extensions", "24 extensions")
+        for s in ("relaxed", "each link")
+    ]
+    assert {(r["runs"][0]["status"], r["runs"][0]["cost"]) for r in result["rows"]} == {
+        ("optimal", 6.0)
+    }
+    assert result["text"].count("| kit-3dof |") == 6
