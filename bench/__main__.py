@@ -56,7 +56,7 @@ BEFORE = "armsynth ε=0, before the speed pass"
 QUICK_ONLY = "armsynth ε=0, quick acceptance only"
 ONE_NODE = "armsynth ε=0, one node a step"
 TWO_CORES = "armsynth ε=0, 2 processes"
-RELAXED = "armsynth ε=0, lengths relaxed"
+EACH_LENGTH = "armsynth ε=0, each link length"
 # side-by-side baselines of the speed pass, on a few tasks
 EXTRA: dict[str, tuple[dict[str, Any], tuple[str, ...]]] = {
     BEFORE: (  # children scored one by one by the Pinocchio evaluator, as before
@@ -77,12 +77,12 @@ EXTRA: dict[str, tuple[dict[str, Any], tuple[str, ...]]] = {
         {"strategy": "astar", "processes": 2},
         ("kit-4dof", "kit-5dof", "window-seal"),
     ),
-    RELAXED: (
-        {"strategy": "astar", "relax_lengths": True},
+    EACH_LENGTH: (
+        {"strategy": "astar", "relax_lengths": False},
         ("kit-3dof", "kit-4dof", "kit-5dof", "kit-6dof", "weld-seam", "window-seal", "pick-place"),
     ),
     QUICK_ONLY: (  # the acceptance test before the thorough score: the quick score gates
-        {"strategy": "astar", "rescue": None},
+        {"strategy": "astar", "rescue": None, "relax_lengths": False},
         ("kit-3dof", "kit-4dof", "kit-5dof", "kit-6dof", "weld-seam", "window-seal", "pick-place"),
     ),
 }

@@ -8,10 +8,11 @@ carrying its static loads and its timed motion within every joint's envelope and
 rating; with ``obstacles``, a sphere placed near the path at least 3 cm from the arm at
 every frame. `recall_benchmark` runs the acceptance test as the search runs it on each
 case (`core.search.acceptance.acceptance_test`), before (the quick score alone), now
-(with the thorough score), and with link lengths relaxed
-(`SearchOptions.relax_lengths`), and tallies what it admits and, by stage and cause,
-what it turns away; every admitted design is checked again by `independent_check`
-(many starts, every frame, the path's poses, contacts at the frames and between them).
+(with the thorough score and link lengths relaxed), and with each link length scored
+on its own (`SearchOptions.relax_lengths` False), and tallies what it admits and, by
+stage and cause, what it turns away; every admitted design is checked again by
+`independent_check` (many starts, every frame, the path's poses, contacts at the frames
+and between them).
 """
 
 from __future__ import annotations
@@ -349,7 +350,7 @@ def recall_benchmark(
     catalog = get_catalog(catalog_name)
     now = SearchOptions()
     before = dataclasses.replace(now, rescue=None, relax_lengths=False)
-    relaxed = dataclasses.replace(now, relax_lengths=True)
+    each = dataclasses.replace(now, relax_lengths=False)
     rows = []
     for with_obstacle in obstacles:
         for n in joints:
@@ -365,7 +366,7 @@ def recall_benchmark(
                     "feasible": len(cases),
                     "before": _tally([judge(c, catalog, before) for c in cases], catalog, False),
                     "now": _tally([judge(c, catalog, now) for c in cases], catalog, True),
-                    "relaxed": _tally([judge(c, catalog, relaxed) for c in cases], catalog, False),
+                    "each": _tally([judge(c, catalog, each) for c in cases], catalog, False),
                 }
             )
     return {"rows": rows, "text": recall_table(rows, seeds, per_seed)}
@@ -378,20 +379,21 @@ def recall_table(rows: list[dict[str, Any]], seeds: Sequence[int], per_seed: int
         f"with a task it can do by construction ({FRAMES} frames, 3 mm / 0.05 rad; with "
         "obstacles, a sphere near the path); the acceptance test as the search runs it, "
         "before (the quick score alone gates the goal check) and now (a completion the "
-        "quick score turns away is scored thoroughly), and now with link lengths relaxed "
-        "(`relax_lengths`, opt-in); precision: admitted designs that "
+        "quick score turns away is scored thoroughly; link lengths relaxed, the default), and "
+        "now with each link length its own branch (`relax_lengths=False`); precision: "
+        "admitted designs that "
         "pass the independent check (many starts, every frame, poses and contacts checked "
         "afresh, halfway between frames too); the last column counts the rejected designs "
         "the evaluator with 64 starts and 8 branches accepts.",
         "",
         "| joints | obstacle | feasible | admitted before | recall before | admitted now | "
         "recall now | precision now | turned away now, by stage: cause | ms per design "
-        "before / now | rejected now, accepted by 64 starts | recall, lengths relaxed | "
-        "precision, lengths relaxed |",
+        "before / now | rejected now, accepted by 64 starts | recall, each length | "
+        "precision, each length |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
-        b, n, x = r["before"], r["now"], r["relaxed"]
+        b, n, x = r["before"], r["now"], r["each"]
         causes = "; ".join(f"{k} ({v})" for k, v in n["causes"].items()) or "—"
         precision = f"{n['precise']}/{n['admitted']}"
         lines.append(

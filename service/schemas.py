@@ -31,11 +31,11 @@ class JobOptions(Strict):
     )
     seed: int = Field(default=0, ge=0, le=2**31 - 1, strict=True)
     relax_lengths: bool = Field(
-        default=False,
+        default=True,
         strict=True,
         description="branch on families of links that differ only in length, each "
-        "family's length free in the scoring IK: faster on catalogs of many lengths, "
-        "admits fewer designs (see the README's guarantees)",
+        "family's length free in the scoring IK (the default); false scores every link "
+        "length as its own branch (see the README's guarantees)",
     )
 
 
@@ -105,6 +105,8 @@ class ThoroughScoreOut(BaseModel):
     branches: int
     max_joint_step_rad: float
     recovery_substeps: int
+    relaxed_screen_starts: int | None = None  # with link lengths relaxed
+    member_screen_starts: int | None = None
 
 
 class GoalEvaluationOut(BaseModel):

@@ -420,10 +420,10 @@ def test_a_full_disk_is_a_503_with_retry_after(
 def test_a_job_asked_to_relax_lengths_says_so_in_its_result(
     client: TestClient, data_dir: Path
 ) -> None:
-    """options.relax_lengths reaches the search: the result's acceptance settings say
-    the lengths were relaxed; a job without it says each link was scored as it is."""
-    relaxed = _submit(client, relax_lengths=True).headers["location"]
-    plain = _submit(client).headers["location"]
+    """options.relax_lengths reaches the search: by default the result's acceptance
+    settings say the lengths were relaxed; with false, each link was scored as it is."""
+    relaxed = _submit(client).headers["location"]
+    plain = _submit(client, relax_lengths=False).headers["location"]
     assert _run_queue(data_dir) == 2
     assert client.get(relaxed).json()["result"]["acceptance"]["link_lengths"] == "relaxed"
     assert client.get(plain).json()["result"]["acceptance"]["link_lengths"] == "each"

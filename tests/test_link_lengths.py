@@ -195,7 +195,7 @@ def test_relaxed_and_plain_searches_prove_the_same_optimum_on_a_kit_motion(
     rng = np.random.default_rng(0)
     qs = smooth_motion(rng.uniform(-1, 1, 4), rng.uniform(-0.6, 0.6, 4), 24)
     prepared = prepare(parse_task(task_json("gripper", fk_frames(design, hebi, qs))), hebi)
-    plain = search(prepared, hebi, SearchOptions(time_limit_s=120))
+    plain = search(prepared, hebi, SearchOptions(time_limit_s=120, relax_lengths=False))
     relaxed = search(prepared, hebi, SearchOptions(time_limit_s=120, relax_lengths=True))
     assert plain.status == relaxed.status == SearchStatus.OPTIMAL
     assert relaxed.cost == plain.cost

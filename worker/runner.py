@@ -97,7 +97,7 @@ def _run(
             epsilon=float(o.get("epsilon", 0.0)),
             time_limit_s=float(o.get("time_limit", DEFAULT_TIME_LIMIT_S)),
             seed=int(o.get("seed", 0)),
-            relax_lengths=bool(o.get("relax_lengths", False)),
+            relax_lengths=bool(o.get("relax_lengths", True)),
         )
         prepared = prepare(task, catalog)
     except ArmsynthError as exc:

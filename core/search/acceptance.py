@@ -35,7 +35,9 @@ from core.search.scoring import (
     Rescue,
     RescueSettings,
     ScoreSettings,
+    member_screen,
     member_starts,
+    relaxed_screen,
     rescue_arrays,
     score_arrays,
     warm_starts,
@@ -181,12 +183,6 @@ def _rescue(
     return result
 
 
-def relaxed_screen(rescue: RescueSettings) -> RescueSettings:
-    """The thorough score of a relaxed chain: every start screens its first frames (its
-    slides make the space wider than the starts cover)."""
-    return dataclasses.replace(rescue, screen_starts=rescue.starts)
-
-
 def _turned_away(why: str) -> Acceptance:
     return Acceptance(Stage.SCORE, VariantChoice(None, np.inf, reason=why))
 
@@ -230,7 +226,9 @@ def acceptance_test(
             if not thorough.all_reached and thorough.first_frame_missed:
                 return _turned_away("thorough score, lengths relaxed: no first frame")
             starts = member_starts(thorough.first_q_rad, node.first_q_rad)
-            mine = _rescue(own, prepared, quick, rescue, tuple(q[~slides] for q in starts))
+            mine = _rescue(
+                own, prepared, quick, member_screen(rescue), tuple(q[~slides] for q in starts)
+            )
             if not mine.all_reached:
                 return _turned_away("thorough score")
             return accept_rescued(design, prepared, goal, cost_of, mine.first_q_rad)
@@ -243,7 +241,8 @@ def acceptance_test(
             return first_try
     elif rescue is None:
         return _turned_away("quick score")
-    thorough = _rescue(own, prepared, quick, rescue, score.first_q_rad)
+    screen = member_screen(rescue) if relax_lengths else rescue
+    thorough = _rescue(own, prepared, quick, screen, score.first_q_rad)
     if not thorough.all_reached:
         return first_try if first_try is not None else _turned_away("thorough score")
     return accept_rescued(design, prepared, goal, cost_of, thorough.first_q_rad)
@@ -336,6 +335,8 @@ def acceptance_settings(
             "branches": rescue.branches,
             "max_joint_step_rad": rescue.max_joint_step_rad,
             "recovery_substeps": rescue.substeps,
+            "relaxed_screen_starts": rescue.relaxed_screen_starts,
+            "member_screen_starts": rescue.member_screen_starts,
         }
     return {
         "quick_score": {

@@ -40,7 +40,6 @@ from core.search.acceptance import (
     accept_complete,
     accept_rescued,
     acceptance_settings,
-    relaxed_screen,
     score_settings,
 )
 from core.search.costs import COST_TOLERANCE, CostModel, build_cost_model
@@ -55,7 +54,14 @@ from core.search.result import (
     found_message,
     not_found_message,
 )
-from core.search.scoring import QuickScore, member_starts, rescue_arrays, warm_starts
+from core.search.scoring import (
+    QuickScore,
+    member_screen,
+    member_starts,
+    relaxed_screen,
+    rescue_arrays,
+    warm_starts,
+)
 from core.search.tree import DesignTree, MacroStep, TreeLimits, reach_bound
 from core.task import Task
 
@@ -547,7 +553,13 @@ class _Search:
         for (_, relaxed), group in by_dof.items():
             chains = stack_chains([d.tool for d in group])
             warm = warm_starts([d.first_q_rad for d in group], chains.lower_rad.shape[1])
-            settings = relaxed_screen(rescue) if relaxed else rescue
+            settings = (
+                relaxed_screen(rescue)
+                if relaxed
+                else member_screen(rescue)
+                if self.tree.families
+                else rescue
+            )
             for due, result in zip(
                 group, rescue_arrays(chains, self.settings, settings, warm), strict=True
             ):

@@ -89,20 +89,20 @@ class SearchOptions:
     among what the quick score admits). A complete design is accepted when a score and
     the goal evaluation pass and some assignment of actuator variants meets its
     torques, speeds and timed motion (`core.search.acceptance`).
-    ``relax_lengths`` (off by default): the tree branches on a family of links that
+    ``relax_lengths`` (on by default): the tree branches on a family of links that
     differ only in length (`core.catalog.LinkFamily`) instead of on each of them, and
     the scoring IK slides the link's length over the family's range. A completion
-    whose relaxed score (quick, or thorough when due) reaches every trajectory's first
-    frame is then made with each member (cheapest first; among equal costs, nearest the
-    length the IK chose), each scored and checked as it would be alone; one whose
-    relaxed score misses a first frame is turned away with all its members. The bound
-    stays admissible under every objective (a family costs as its cheapest member and
-    reaches as its longest; a part's cost is its own under count, price, mass and
-    weights), and the slide can only lower the least error a chain can reach; but the
-    IK, from the same starts, searches a wider space and misses poses some members
-    reach, so the acceptance test admits fewer designs (measured: `python -m
-    bench.recall`). It trades recall for speed on catalogs with many lengths. Needs
-    ``batched_scoring``.
+    whose relaxed score (quick, or thorough when due: every start screens it) reaches
+    every trajectory's first frame is then made with each member (cheapest first; among
+    equal costs, nearest the length the IK chose), each scored and checked as it would
+    be alone (a thorough score screening from more starts,
+    `RescueSettings.member_screen_starts`); one whose relaxed score misses a first frame
+    is turned away with all its members. The bound stays admissible under every
+    objective (a family costs as its cheapest member and reaches as its longest; a
+    part's cost is its own under count, price, mass and weights). The slide can only
+    lower the least error a chain can reach, but the IK, from the same starts, searches
+    a wider space; the acceptance test's recall is measured against scoring each length
+    on its own (False; `python -m bench.recall`). Needs ``batched_scoring``.
     ``progress_interval_s``: least time between two progress reports.
     """
 
@@ -126,7 +126,7 @@ class SearchOptions:
     goal: EvaluatorOptions = field(default_factory=_goal_evaluator)
     rescue: RescueSettings | None = field(default_factory=RescueSettings)
     progress_interval_s: float = 0.25
-    relax_lengths: bool = False
+    relax_lengths: bool = True
 
     def __post_init__(self) -> None:
         problems = []

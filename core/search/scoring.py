@@ -9,6 +9,7 @@ trajectory's first frame not tracked along it.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -164,6 +165,12 @@ class RescueSettings:
     ``max_joint_step_rad`` between two of them, is dropped. The search scores up to
     ``batch`` such designs together, cheapest first, when the cheapest is due (its cost
     is the lowest bound still open).
+
+    With link lengths relaxed (`SearchOptions.relax_lengths`), a relaxed chain (a tree
+    node standing for a link family's lengths) is screened from
+    ``relaxed_screen_starts`` starts, and each of its designs from
+    ``member_screen_starts``: the slides make the space wider than a few starts cover,
+    and a design is only tried once its relaxed node passed.
     """
 
     starts: int = 64
@@ -173,9 +180,18 @@ class RescueSettings:
     max_joint_step_rad: float = 0.5
     substeps: int = 2
     batch: int = 512
+    relaxed_screen_starts: int = 64
+    member_screen_starts: int = 24
 
     def __post_init__(self) -> None:
-        least = {"screen_starts": 1, "branches": 1, "substeps": 1, "batch": 1}
+        least = {
+            "screen_starts": 1,
+            "branches": 1,
+            "substeps": 1,
+            "batch": 1,
+            "relaxed_screen_starts": 1,
+            "member_screen_starts": 1,
+        }
         problems = [
             FieldProblem(f"options.rescue.{name}", f"must be >= {low}")
             for name, low in least.items()
@@ -185,6 +201,20 @@ class RescueSettings:
             problems.append(FieldProblem("options.rescue.starts", "must be >= screen_starts"))
         if problems:
             raise InvalidOptions(problems)
+
+
+def relaxed_screen(rescue: RescueSettings) -> RescueSettings:
+    """The thorough score of a relaxed chain (see `RescueSettings`)."""
+    return dataclasses.replace(
+        rescue, screen_starts=min(rescue.starts, rescue.relaxed_screen_starts)
+    )
+
+
+def member_screen(rescue: RescueSettings) -> RescueSettings:
+    """The thorough score of a design in a search with link lengths relaxed."""
+    return dataclasses.replace(
+        rescue, screen_starts=min(rescue.starts, rescue.member_screen_starts)
+    )
 
 
 @dataclass(frozen=True, slots=True)

@@ -154,8 +154,9 @@ def add_design_command(commands: argparse._SubParsersAction[argparse.ArgumentPar
     d.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     d.add_argument(
         "--relax-lengths",
-        action="store_true",
-        help="branch on link families with their length free in the scoring IK: faster "
-        "on catalogs of many lengths, admits fewer designs",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="branch on link families with their length free in the scoring IK (default); "
+        "--no-relax-lengths scores every link length as its own branch",
     )
     d.set_defaults(func=cmd_design)
