@@ -103,7 +103,7 @@ def evaluator_benchmark(runs: int = 3) -> dict[str, Any]:
     rows_text = [
         (dynamics_label, "dynamics"),
         ("full (IK, collisions with clearance, static torques)", "full"),
-        ("IK only (scalar, Pinocchio per iteration)", "ik"),
+        ("IK only (the evaluator: one chain, compiled LM)", "ik"),
         ("IK only, batched, compiled LM (52 designs at once: one node's children)", "batched"),
         ("IK only, batched, compiled LM (416 at once: 8 nodes' children)", "batched8"),
         (f"floor: Pinocchio FK + frame Jacobian × {iterations} calls from Python", "floor"),
