@@ -212,6 +212,7 @@ def acceptance_test(
     """
     stem = Design(design.chain[:-1])
     own = _chain(stem, prepared, False)
+    relax_lengths = relax_lengths and bool(prepared.catalog.link_families)  # as the tree
     kind = relaxed_kind(stem, prepared.catalog) if relax_lengths else stem
     relaxed = _chain(kind, prepared, True) if relax_lengths else own
     slides = relaxed.sliding[0]

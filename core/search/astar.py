@@ -156,12 +156,6 @@ class _Search:
         self.settings = score_settings(prepared, self.quick_options)
         self.scorer = ParallelScorer(self.settings, options.processes)
         self.goal = dataclasses.replace(options.goal, seed=options.seed, check_speed=False)
-        self.acceptance = acceptance_settings(
-            self.quick_options,
-            self.goal,
-            options.rescue,
-            options.relax_lengths and options.batched_scoring,
-        )
         self.ee = prepared.end_effector
         self.objective = prepared.task.objective
         self.tree = DesignTree(
@@ -169,6 +163,10 @@ class _Search:
             self.ee,
             TreeLimits(options.max_dof, options.max_parts, options.max_connectors_in_row),
             relax_lengths=options.relax_lengths and options.batched_scoring,
+        )
+        # lengths are relaxed where the tree has families to relax
+        self.acceptance = acceptance_settings(
+            self.quick_options, self.goal, options.rescue, bool(self.tree.families)
         )
         self.costs: CostModel = build_cost_model(
             self.catalog, self.objective, self.ee, self.tree.members, self.tree.lengths()
@@ -345,9 +343,10 @@ class _Search:
     def complete_members(
         self, design: Design, cost: float, first_q_rad: tuple[Array, ...], tool: ChainArrays
     ) -> None:
-        """Goal-check the designs a relaxed completion that reached every frame stands
-        for, cheapest first, each scored as it would be alone (one that misses a frame is
-        due for a thorough score), until one is accepted: the rest cost no less."""
+        """Goal-check the designs a relaxed completion that reached every first frame
+        stands for, cheapest first, each scored as it would be alone (one that misses a
+        frame is due for a thorough score), until one is accepted: the rest cost no
+        less. A completion without slides is goal-checked as it is."""
         if not tool.sliding.any():
             self.goal_check(design.append(Connection(self.ee.id)), cost, first_q_rad)
             return
