@@ -16,7 +16,7 @@ rules and step bound as `core.ik`; each row stops on its own.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -118,15 +118,18 @@ class ChainPrefix:
 
 
 def chain_transforms(
-    parts: Sequence[tuple[Part, Connection]], base_in_world: Matrix
+    parts: Sequence[tuple[Part, Connection]],
+    base_in_world: Matrix,
+    sliding: Mapping[str, LinkFamily] | None = None,
 ) -> ChainArrays:
     """Fixed transforms A_0..A_n (n+1, 4, 4) of a chain ending in a tool, and its limits.
 
-    The last part must carry a tool point (an end effector, real or virtual).
+    The last part must carry a tool point (an end effector, real or virtual). A part
+    whose id ``sliding`` maps to a family slides over that family's lengths.
     """
     prefix = ChainPrefix.start(base_in_world)
     for part, connection in parts[:-1]:
-        prefix = prefix.then(part, connection)
+        prefix = prefix.then(part, connection, (sliding or {}).get(part.id))
     return prefix.tool(parts[-1][0], parts[-1][1].orientation_deg)
 
 

@@ -11,7 +11,14 @@ import numpy as np
 import pytest
 
 from bench.recall import feasible_cases, judge
-from core.batch_ik import ChainArrays, ChainPrefix, chain_arrays, fix_slides, forward, stack_chains
+from core.batch_ik import (
+    ChainArrays,
+    chain_arrays,
+    chain_transforms,
+    fix_slides,
+    forward,
+    stack_chains,
+)
 from core.catalog import Catalog, Connection, load_catalog
 from core.design import Design
 from core.kinematics import ArmContext, build_arm, tcp_pose
@@ -75,11 +82,8 @@ def test_brackets_and_actuators_are_in_no_family(hebi: Catalog) -> None:
 
 def _relaxed_chain(catalog: Catalog, ids: list[str]) -> ChainArrays:
     """The chain of ``ids`` (the last an end effector) with every family link sliding."""
-    prefix = ChainPrefix.start(np.eye(4))
-    for pid in ids[:-1]:
-        family = catalog.link_families.get(pid)
-        prefix = prefix.then(catalog.part(pid), Connection(pid), family)
-    return stack_chains([prefix.tool(catalog.part(ids[-1]))])
+    parts = [(catalog.part(pid), Connection(pid)) for pid in ids]
+    return stack_chains([chain_transforms(parts, np.eye(4), catalog.link_families)])
 
 
 RELAXED_3R = ["base-plate", "X5-4", "link-150-90", "X8-9", "X5LightLeft", "X5-1", "gripper"]

@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from core.batch_ik import Array, ChainArrays, ChainPrefix, stack_chains
+from core.batch_ik import Array, ChainArrays, chain_transforms, stack_chains
 from core.catalog import Catalog, Connection
 from core.design import Design
 from core.dynamics import check_motion
@@ -132,14 +132,8 @@ def _chain(design: Design, prepared: PreparedTask, relaxed: bool) -> ChainArrays
     parts = list(zip(design.parts(catalog), design.chain, strict=True))
     if not design.is_complete(catalog):
         parts.append((prepared.end_effector, Connection(prepared.end_effector.id)))
-    prefix = ChainPrefix.start(prepared.context.base_in_world)
-    for part, connection in parts[:-1]:
-        family = catalog.link_families.get(part.id) if relaxed else None
-        if family is not None and family.members[0] != part.id:
-            family = None
-        prefix = prefix.then(part, connection, family)
-    tool, connection = parts[-1]
-    return stack_chains([prefix.tool(tool, connection.orientation_deg)])
+    sliding = {f.members[0]: f for f in catalog.link_families.values()} if relaxed else None
+    return stack_chains([chain_transforms(parts, prepared.context.base_in_world, sliding)])
 
 
 def quick_score(
@@ -159,16 +153,6 @@ def quick_score(
         warm = warm_starts([first], chains.lower_rad.shape[1])
     (score,) = score_arrays(chains, score_settings(prepared, options), warm)
     return score
-
-
-def rescue_score(
-    design: Design, prepared: PreparedTask, options: EvaluatorOptions, rescue: RescueSettings
-) -> Rescue:
-    """The thorough score of a design (a partial one with the task's end effector
-    appended), as the search computes it: warm-started like `quick_score`."""
-    complete = design.is_complete(prepared.catalog)
-    quick = quick_score(Design(design.chain[:-1]) if complete else design, prepared, options)
-    return _rescue(_chain(design, prepared, False), prepared, options, rescue, quick.first_q_rad)
 
 
 def _rescue(
