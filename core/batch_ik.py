@@ -94,12 +94,12 @@ class ChainPrefix:
         if part.actuator is not None and step.joint_in_body is not None:
             limits = part.actuator.position_limits_rad or (-math.inf, math.inf)
             return self._joint(step.joint_in_body, limits, False, step.next_output)
-        if family is not None and len(family.members) > 1:
+        if family is not None and family.range_m > 0.0:
             # slide along the family's direction d (part frame): a frame whose z is d
             slide = family.slide_in_part
             joint_in_body = step.part_in_body @ slide
             after = slide.T @ pose_matrix(part.output_in_part())  # slide: a rotation
-            return self._joint(joint_in_body, (0.0, family.extensions_m[-1]), True, after)
+            return self._joint(joint_in_body, (0.0, family.range_m), True, after)
         return ChainPrefix(
             self.fixed, self.lower, self.upper, step.next_output, False, self.sliding
         )

@@ -16,6 +16,7 @@ import functools
 import json
 import math
 import os
+import re
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -24,12 +25,14 @@ import numpy as np
 from pydantic import ValidationError
 
 from core.catalog_schema import CatalogHeader, PartFile, to_part
-from core.errors import FieldProblem, InvalidCatalog, UnknownCatalog, UnknownPart
-from core.parts import Mesh, Part, PartKind, can_connect
+from core.errors import FieldProblem, InvalidCatalog, InvalidDesign, UnknownCatalog, UnknownPart
+from core.parts import CUT_SEPARATOR, Mesh, Part, PartKind, can_connect, cut_id, cut_part
 from core.transforms import Matrix
 from parts_catalog import CATALOGS_DIR
 
 FAMILY_TOLERANCE_M = 1e-6  # output translations this close to one line are on it
+CUT_GRID = 5  # lengths across a cut link's range tried besides the one its IK slid to
+_CUT_SUFFIX = re.compile(r"(\d+)mm")
 
 
 def _field_path(loc: tuple[int | str, ...]) -> str:
@@ -53,11 +56,46 @@ class LinkFamily:
 
     The search may branch on the family (its shortest member stands for it) and let the
     scoring IK slide the length over the family's range: a relaxation.
+
+    ``cut_m``: set for a link cut to length (`core.parts.CutToLength`), its extension
+    range (m); ``members`` is then the link as listed, its shortest cut, and
+    `candidates` gives the lengths to try.
     """
 
     members: tuple[str, ...]
     extensions_m: tuple[float, ...]
     direction: tuple[float, float, float]
+    cut_m: tuple[float, float] | None = None
+
+    @property
+    def range_m(self) -> float:
+        """How far the length slides beyond the shortest member's (m)."""
+        if self.cut_m is not None:
+            return self.cut_m[1] - self.cut_m[0]
+        return self.extensions_m[-1]
+
+    @property
+    def longest(self) -> str:
+        """The id of the longest member (for a cut link, its longest cut)."""
+        if self.cut_m is not None:
+            return cut_id(self.members[0], round(self.cut_m[1] * 1000))
+        return self.members[-1]
+
+    def candidates(self, slid_m: float) -> LinkFamily:
+        """The members to try when the IK slid the length ``slid_m`` (m) beyond the
+        shortest: a family's own; for a cut link, the cut nearest ``slid_m`` (to the
+        millimetre) and `CUT_GRID` cuts evenly across the range, as a family of those."""
+        if self.cut_m is None:
+            return self
+        shortest_mm, longest_mm = (round(v * 1000) for v in self.cut_m)
+        grid = np.linspace(shortest_mm, longest_mm, CUT_GRID)
+        wanted = round(shortest_mm + 1000 * slid_m)
+        lengths_mm = sorted({min(max(wanted, shortest_mm), longest_mm), *map(round, grid)})
+        return LinkFamily(
+            tuple(cut_id(self.members[0], mm) for mm in lengths_mm),
+            tuple((mm - shortest_mm) / 1000 for mm in lengths_mm),
+            self.direction,
+        )
 
     @property
     def slide_in_part(self) -> Matrix:
@@ -84,8 +122,8 @@ class Catalog:
     ``variant_groups`` maps each actuator id to the ids of every actuator that is
     kinematically the same (same interfaces, joint frame, limits and geometry), so that
     a search can branch over one and choose among the others by torque, speed and cost.
-    ``link_families`` maps each link that has others of other lengths to its
-    `LinkFamily`.
+    ``link_families`` maps each link that has others of other lengths, and each link
+    cut to length, to its `LinkFamily`.
     """
 
     name: str
@@ -95,13 +133,45 @@ class Catalog:
     parts: Mapping[str, Part]
     variant_groups: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
     link_families: Mapping[str, LinkFamily] = field(default_factory=dict)
+    _cuts: dict[str, Part] = field(default_factory=dict, repr=False, compare=False)
 
     def part(self, part_id: str, field_name: str = "part") -> Part:
-        """The part of that id; `UnknownPart` names ``field_name`` otherwise."""
-        try:
-            return self.parts[part_id]
-        except KeyError:
-            raise UnknownPart(field_name, part_id, self.name) from None
+        """The part of that id; `UnknownPart` names ``field_name`` otherwise.
+
+        A cut-to-length link cut to e mm is ``<its id>@<e>mm`` (`core.parts.cut_id`);
+        a length outside its range raises `InvalidDesign` naming ``field_name``."""
+        found = self.parts.get(part_id) or self._cuts.get(part_id)
+        if found is not None:
+            return found
+        listed, _, length = part_id.rpartition(CUT_SEPARATOR)
+        template = self.parts.get(listed)
+        matched = _CUT_SUFFIX.fullmatch(length)
+        if template is None or template.cut is None or matched is None:
+            raise UnknownPart(field_name, part_id, self.name)
+        lo_mm, hi_mm = (round(v * 1000) for v in template.cut.extension_range_m)
+        extension_mm = int(matched.group(1))
+        if not lo_mm <= extension_mm <= hi_mm:
+            why = f"{listed!r} is cut from {lo_mm} to {hi_mm} mm, not to {extension_mm} mm"
+            raise InvalidDesign([FieldProblem(field_name, why)])
+        cut = cut_part(template, extension_mm)
+        if len(self._cuts) < 100_000:
+            self._cuts[part_id] = cut
+        return cut
+
+    def family(self, part_id: str) -> LinkFamily | None:
+        """The link family of a part (a cut link's for each of its cuts), if any."""
+        listed = part_id.rpartition(CUT_SEPARATOR)[0] if CUT_SEPARATOR in part_id else part_id
+        return self.link_families.get(listed)
+
+    def sliding_families(self, relax_lengths: bool) -> dict[str, LinkFamily]:
+        """The families whose length a search slides, by their shortest member: cut
+        links' always (their lengths cannot be listed), the others' with
+        ``relax_lengths`` (`core.search.options.SearchOptions.relax_lengths`)."""
+        return {
+            f.members[0]: f
+            for f in self.link_families.values()
+            if relax_lengths or f.cut_m is not None
+        }
 
     def of_kind(self, kind: PartKind) -> tuple[Part, ...]:
         """Parts of one kind, in catalog order."""
@@ -181,10 +251,12 @@ def _family(ids: list[str], parts: Mapping[str, Part]) -> LinkFamily | None:
 
 def _group_link_families(parts: Mapping[str, Part]) -> dict[str, LinkFamily]:
     by_signature: dict[tuple[object, ...], list[str]] = {}
-    for p in parts.values():
-        if p.kind == PartKind.LINK and p.input is not None and p.output is not None:
-            by_signature.setdefault(_family_signature(p), []).append(p.id)
     out: dict[str, LinkFamily] = {}
+    for p in parts.values():
+        if p.cut is not None:
+            out[p.id] = LinkFamily((p.id,), (0.0,), (1.0, 0.0, 0.0), p.cut.extension_range_m)
+        elif p.kind == PartKind.LINK and p.input is not None and p.output is not None:
+            by_signature.setdefault(_family_signature(p), []).append(p.id)
     for ids in by_signature.values():
         family = _family(ids, parts) if len(ids) > 1 else None
         if family is not None:
@@ -201,6 +273,39 @@ def _load_json(path: Path, problems: list[FieldProblem]) -> object | None:
         return None
 
 
+def _header(root: Path, problems: list[FieldProblem]) -> CatalogHeader | None:
+    header_raw = _load_json(root / "catalog.json", problems)
+    if header_raw is None:
+        return None
+    try:
+        return CatalogHeader.model_validate(header_raw)
+    except ValidationError as exc:
+        for err in exc.errors():
+            problems.append(FieldProblem(f"catalog.json:{_field_path(err['loc'])}", err["msg"]))
+        return None
+
+
+def _part_files(
+    root: Path, header: CatalogHeader, problems: list[FieldProblem], seen: tuple[Path, ...] = ()
+) -> dict[str, Path]:
+    """The part files of a catalog by name, those of the catalog it extends included
+    (its own replace theirs)."""
+    files: dict[str, Path] = {}
+    if header.extends is not None:
+        name = header.extends
+        shipped = CATALOGS_DIR / name
+        is_shipped = "/" not in name and (shipped / "catalog.json").is_file()
+        base = (shipped if is_shipped else root / name).resolve()
+        if base in (root.resolve(), *seen):
+            problems.append(FieldProblem("catalog.json:extends", "catalogs extend in a circle"))
+        elif not (base / "catalog.json").is_file():
+            problems.append(FieldProblem("catalog.json:extends", f"no catalog {name!r} to extend"))
+        elif (base_header := _header(base, problems)) is not None:
+            files = _part_files(base, base_header, problems, (*seen, root.resolve()))
+    files.update({p.name: p for p in sorted(root.glob("*.json")) if p.name != "catalog.json"})
+    return files
+
+
 def load_catalog(directory: str | os.PathLike[str]) -> Catalog:
     """Load and validate the catalog in ``directory``.
 
@@ -208,18 +313,10 @@ def load_catalog(directory: str | os.PathLike[str]) -> Catalog:
     """
     root = Path(directory)
     problems: list[FieldProblem] = []
-    header_raw = _load_json(root / "catalog.json", problems)
-    header = None
-    if header_raw is not None:
-        try:
-            header = CatalogHeader.model_validate(header_raw)
-        except ValidationError as exc:
-            for err in exc.errors():
-                problems.append(FieldProblem(f"catalog.json:{_field_path(err['loc'])}", err["msg"]))
+    header = _header(root, problems)
+    files = _part_files(root, header, problems) if header is not None else {}
     parts: dict[str, Part] = {}
-    for path in sorted(root.glob("*.json")):
-        if path.name == "catalog.json":
-            continue
+    for path in files.values():
         raw = _load_json(path, problems)
         if raw is None:
             continue
@@ -245,7 +342,7 @@ def load_catalog(directory: str | os.PathLike[str]) -> Catalog:
                     FieldProblem(f"{path.name}:part {entry.id}:id", "duplicate part id")
                 )
                 continue
-            part = to_part(entry, str(root))
+            part = to_part(entry, str(path.parent))
             for n, g in enumerate(part.geometry):
                 if isinstance(g.shape, Mesh) and not os.path.isfile(g.shape.path):
                     problems.append(

@@ -1,7 +1,8 @@
 """The JSON schema of catalog data files (pydantic), and its conversion to `Part` values.
 
-A catalog directory holds ``catalog.json`` (``{"name", "description", "currency"}``)
-and any number of part files ``*.json``, each ``{"parts": [ ... ]}``. Lengths in m,
+A catalog directory holds ``catalog.json`` (``{"name", "description", "currency"}``,
+and ``extends`` to build on another catalog) and any number of part files ``*.json``,
+each ``{"parts": [ ... ]}``. Lengths in m,
 masses in kg, torques in N·m, speeds in rad/s, angles in rad except mounting
 orientations (deg, so that they compare exactly).
 """
@@ -17,6 +18,7 @@ from pydantic import Field, field_validator, model_validator
 from core.parts import (
     ActuatorSpec,
     Box,
+    CutToLength,
     Cylinder,
     Geometry,
     HrdfElement,
@@ -127,6 +129,26 @@ class HrdfSpec(Strict):
         return self
 
 
+class CutSpec(Strict):
+    """A link cut to any length (see `core.parts.CutToLength`): its entry describes it
+    at the shortest extension of the range."""
+
+    extension_range_m: tuple[NonNegative, Positive] = Field(
+        description="[shortest, longest] extension (m), each a whole number of millimetres"
+    )
+    price_per_m: NonNegative = Field(description="price added per metre of extension")
+    mass_per_m: NonNegative = Field(description="mass (kg) added per metre of extension")
+
+    @field_validator("extension_range_m")
+    @classmethod
+    def _whole_mm(cls, value: tuple[float, float]) -> tuple[float, float]:
+        if not value[0] < value[1]:
+            raise ValueError("must be [shortest, longest] with shortest < longest")
+        if any(abs(v * 1000 - round(v * 1000)) > 1e-6 for v in value):
+            raise ValueError("links are cut to the millimetre: give whole millimetres")
+        return value
+
+
 class PartSpec(Strict):
     id: str = Field(min_length=1, pattern=r"^[A-Za-z0-9_.\-]+$")
     name: str = Field(min_length=1)
@@ -142,6 +164,7 @@ class PartSpec(Strict):
     actuator: ActuatorFields | None = None
     tool_pose: PoseIn | None = None
     hrdf: HrdfSpec | None = None
+    cut_to_length: CutSpec | None = None
 
     @model_validator(mode="after")
     def _fields_of_kind(self) -> PartSpec:
@@ -157,6 +180,16 @@ class PartSpec(Strict):
             raise ValueError("tool_pose goes with kind 'end_effector', and only with it")
         if self.hrdf is not None and self.hrdf.element != self.kind.replace("_", "-"):
             raise ValueError(f"hrdf.element {self.hrdf.element!r} does not fit kind {self.kind!r}")
+        if self.cut_to_length is not None:
+            if self.kind != "link":
+                raise ValueError("cut_to_length goes with kind 'link' only")
+            shortest = self.cut_to_length.extension_range_m[0]
+            listed = self.hrdf.extension_m if self.hrdf is not None else None
+            if listed is not None and abs(listed - shortest) > 1e-9:
+                raise ValueError(
+                    f"hrdf.extension_m {listed:g} must be the shortest cut {shortest:g}: "
+                    "a cut link's entry describes its shortest cut"
+                )
         return self
 
 
@@ -164,6 +197,12 @@ class CatalogHeader(Strict):
     name: str = Field(min_length=1, pattern=r"^[A-Za-z0-9_.\-]+$")
     description: str = ""
     currency: str = "USD"
+    extends: str | None = Field(
+        default=None,
+        description="a catalog whose part files this one also has (a shipped catalog's "
+        "name, or a directory relative to this one); a file of the same name here "
+        "replaces that catalog's",
+    )
 
 
 class PartFile(Strict):
@@ -214,6 +253,11 @@ def to_part(spec: PartSpec, directory: str) -> Part:
         hrdf=(
             HrdfElement(h.element, h.type, h.extension_m, h.twist_rad)
             if (h := spec.hrdf) is not None
+            else None
+        ),
+        cut=(
+            CutToLength(c.extension_range_m, c.price_per_m, c.mass_per_m)
+            if (c := spec.cut_to_length) is not None
             else None
         ),
     )

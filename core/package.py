@@ -45,21 +45,23 @@ from core.urdf import write_urdf
 
 
 def bill_of_materials(design: Design, catalog: Catalog) -> list[dict[str, Any]]:
-    """Parts with counts and prices, in the order they first appear."""
+    """Parts with counts and prices, in the order they first appear; a link cut to
+    length also gives the extension to cut it to (``cut_to_m``, m)."""
     counts = Counter(c.part_id for c in design.chain)
     rows = []
     for pid in dict.fromkeys(c.part_id for c in design.chain):
         part = catalog.part(pid)
-        rows.append(
-            {
-                "part": pid,
-                "name": part.name,
-                "kind": str(part.kind),
-                "count": counts[pid],
-                "unit_price": part.price,
-                "price": round(part.price * counts[pid], 2),
-            }
-        )
+        row: dict[str, Any] = {
+            "part": pid,
+            "name": part.name,
+            "kind": str(part.kind),
+            "count": counts[pid],
+            "unit_price": part.price,
+            "price": round(part.price * counts[pid], 2),
+        }
+        if part.cut_to_m is not None:
+            row["cut_to_m"] = part.cut_to_m
+        rows.append(row)
     return rows
 
 
@@ -77,6 +79,8 @@ def design_document(design: Design, catalog: Catalog, task: Task) -> dict[str, A
         if index > 0:
             entry["mounted_on"] = design.chain[index - 1].part_id
             entry["orientation_deg"] = conn.orientation_deg
+        if part.cut_to_m is not None:
+            entry["cut_to_m"] = part.cut_to_m
         parts.append(entry)
     objective = task.objective
     return {

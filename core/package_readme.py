@@ -7,6 +7,11 @@ from typing import Any
 from core.evaluation.result import Evaluation
 
 
+def _cut(row: dict[str, Any]) -> str:
+    """How a bill-of-materials row says a link's length to cut, if it is cut."""
+    return f" (cut to {row['cut_to_m']:g} m)" if "cut_to_m" in row else ""
+
+
 def _describe(path: str, name: str, dof: int) -> str:
     """What one file of the package is."""
     fixed = {
@@ -64,7 +69,7 @@ def readme(
             )
     listed = "\n".join(f"- `{f}`: {_describe(f, name, dof)}" for f in files)
     bom = "\n".join(
-        f"| {r['part']} | {r['count']} | {r['unit_price']:g} | {r['price']:g} |"
+        f"| {r['part']}{_cut(r)} | {r['count']} | {r['unit_price']:g} | {r['price']:g} |"
         for r in doc["bill_of_materials"]
     )
     hrdf_note = (

@@ -140,6 +140,23 @@ class HrdfElement:
 
 
 @dataclass(frozen=True, slots=True)
+class CutToLength:
+    """A link the supplier cuts to any length in ``extension_range_m`` (m), to the
+    millimetre. Its catalog entry describes it at the shortest extension; each metre
+    more adds ``price_per_m`` to its price and ``mass_per_m`` (kg) to its mass. Its
+    length runs along its frame's +x (see `cut_part`)."""
+
+    extension_range_m: tuple[float, float]
+    price_per_m: float
+    mass_per_m: float
+
+    @property
+    def range_m(self) -> float:
+        """How much longer than its listed extension it may be cut (m)."""
+        return self.extension_range_m[1] - self.extension_range_m[0]
+
+
+@dataclass(frozen=True, slots=True)
 class Part:
     """One modular part of a catalog.
 
@@ -147,6 +164,8 @@ class Part:
     effectors only): the tool point in the part frame. ``label``: short text for the
     one-line form of a design. ``hrdf``: the HEBI element this part is (``None``: not a
     HEBI part; end effectors without one are written as HRDF custom end effectors).
+    ``cut``: set on a link listed as cut to length (the entry is its shortest cut);
+    `cut_part` gives it at another length, with ``cut_to_m``, the extension (m) to cut.
     """
 
     id: str
@@ -161,6 +180,8 @@ class Part:
     actuator: ActuatorSpec | None = None
     tool_pose: Pose | None = None
     hrdf: HrdfElement | None = None
+    cut: CutToLength | None = None
+    cut_to_m: float | None = None
 
     @property
     def is_actuator(self) -> bool:
@@ -183,3 +204,79 @@ def can_connect(parent_output: Interface, child_input: Interface) -> str | None:
     if parent_output.polarity == child_input.polarity:
         return f"both interfaces have polarity {child_input.polarity}"
     return None
+
+
+CUT_SEPARATOR = "@"  # a cut link's id: its catalog id, then "@", then its extension in mm
+
+
+def cut_id(part_id: str, extension_mm: int) -> str:
+    """The id of a cut-to-length link cut to ``extension_mm`` (mm)."""
+    return f"{part_id}{CUT_SEPARATOR}{extension_mm}mm"
+
+
+def cut_part(part: Part, extension_mm: int) -> Part:
+    """``part``, a cut-to-length link, cut to an extension of ``extension_mm`` (mm).
+
+    Extending a link by d (m) beyond its listed, shortest cut stretches it along its
+    frame's x: the output moves by d along x; cylinders along x and boxes lengthen by d
+    and their centres move by d/2; other shapes beyond the listed middle move with the
+    output, the rest stay. The mass grows by ``mass_per_m`` · d and its centre moves by
+    d/2 along x; the inertia scales with the mass and its two axes across x add
+    m · (e² − e₀²) / 12, e₀ and e the listed and the new extension (a uniform tube's).
+    For HEBI's X-series links this gives the parts HEBI lists at each length.
+    """
+    cut = part.cut
+    if cut is None or part.output is None:
+        raise ValueError(f"part {part.id!r} is not cut to length")
+    extension_m = extension_mm / 1000.0
+    listed_m = cut.extension_range_m[0]
+    d = extension_m - listed_m
+    mass = part.inertial.mass_kg + cut.mass_per_m * d
+    ratio = mass / part.inertial.mass_kg
+    ixx, iyy, izz, ixy, ixz, iyz = (v * ratio for v in part.inertial.inertia_kgm2)
+    across = mass * (extension_m**2 - listed_m**2) / 12.0
+    cx, cy, cz = part.inertial.com_m
+    hrdf = part.hrdf
+    if hrdf is not None and hrdf.extension_m is not None:
+        hrdf = HrdfElement(hrdf.element, hrdf.type, extension_m, hrdf.twist_rad)
+    output = part.output
+    ox, oy, oz = output.pose.xyz_m
+    return Part(
+        id=cut_id(part.id, extension_mm),
+        name=f"{part.name}, cut to {extension_m:g} m",
+        kind=part.kind,
+        label=f"{part.label}[{extension_mm}mm]",
+        price=round(part.price + cut.price_per_m * d, 2),
+        inertial=Inertial(
+            mass, (cx + d / 2, cy, cz), (ixx, iyy + across, izz + across, ixy, ixz, iyz)
+        ),
+        geometry=tuple(_stretched(g, d, listed_m) for g in part.geometry),
+        input=part.input,
+        output=Interface(
+            output.type,
+            output.polarity,
+            Pose((ox + d, oy, oz), output.pose.quat_xyzw),
+            output.mount_orientations_deg,
+        ),
+        hrdf=hrdf,
+        cut_to_m=extension_m,
+    )
+
+
+def _stretched(geometry: Geometry, d: float, listed_m: float) -> Geometry:
+    """One shape of a cut link lengthened by ``d`` (m), as `cut_part` says."""
+    rotation = geometry.pose.matrix()[:3, :3]
+    gx, gy, gz = geometry.pose.xyz_m
+    shape = geometry.shape
+    along = np.abs(rotation[0, :])  # the part's x in the shape's own axes
+    if isinstance(shape, Cylinder) and along[2] > 1.0 - 1e-9:
+        shape, gx = Cylinder(shape.radius_m, shape.length_m + d), gx + d / 2
+    elif isinstance(shape, Box) and along.max() > 1.0 - 1e-9:
+        size = list(shape.size_m)
+        size[int(along.argmax())] += d
+        shape, gx = Box((size[0], size[1], size[2])), gx + d / 2
+    elif gx > listed_m / 2:
+        gx += d
+    else:
+        return geometry
+    return Geometry(shape, Pose((gx, gy, gz), geometry.pose.quat_xyzw))

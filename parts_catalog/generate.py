@@ -75,6 +75,8 @@ LINK_MASS_PER_M = 0.4  # kg/m; a link weighs 0.4·extension + 0.199 kg (hebi-py 
 LINK_MASS_FIXED_KG = 0.199
 LINK_TUBE_RADIUS_M = 0.016
 LINK_EXTENSIONS_M = (0.15, 0.25, 0.325, 0.4, 0.5)
+LINK_CUT_RANGE_M = (0.1, 0.6)  # the extensions a cut-to-length copy cuts between
+LINK_PRICE_PER_M = 100.0  # a link costs 60 + 100 per metre of extension
 LINK_TWISTS = (
     ("0", 0.0, "0"),
     ("90", math.pi / 2, "π/2"),
@@ -185,7 +187,7 @@ def hebi_links(extensions_m: tuple[float, ...] = LINK_EXTENSIONS_M) -> list[Json
                     "name": f"HEBI X-series link, extension {ext} m, twist {shown}",
                     "label": f"link({ext:g}, {shown})",
                     "kind": "link",
-                    "price": round(60.0 + 100.0 * ext, 2),
+                    "price": round(60.0 + LINK_PRICE_PER_M * ext, 2),
                     "mass_kg": round(mass, 12),
                     "com_m": [ext / 2, 0.0, e],
                     "inertia_kgm2": {
@@ -215,6 +217,27 @@ def hebi_links(extensions_m: tuple[float, ...] = LINK_EXTENSIONS_M) -> list[Json
                     },
                 }
             )
+    return parts
+
+
+def hebi_cut_links(extension_range_m: tuple[float, float] = LINK_CUT_RANGE_M) -> list[Json]:
+    """HEBI X-series links cut to length, one per twist: each entry is the link at the
+    shortest extension of the range, as `hebi_links` makes it, and grows along x at
+    HEBI's 0.4 kg and (in this catalog's prices) 100 per metre."""
+    shortest, longest = extension_range_m
+    parts = []
+    for (tag, _, shown), link in zip(LINK_TWISTS, hebi_links((shortest,)), strict=True):
+        link.update(
+            id=f"link-cut-{tag}",
+            name=f"HEBI X-series link cut to length ({shortest:g} to {longest:g} m), twist {shown}",
+            label=f"link(cut, {shown})",
+            cut_to_length={
+                "extension_range_m": [shortest, longest],
+                "price_per_m": LINK_PRICE_PER_M,
+                "mass_per_m": LINK_MASS_PER_M,
+            },
+        )
+        parts.append(link)
     return parts
 
 
@@ -453,6 +476,16 @@ def torch_neck_stl() -> bytes:
     return write_stl(tube_triangles(np.array(points), 0.009, sides=12))
 
 
+HEBI_CUT_HEADER = {
+    "name": "hebi-x-cut",
+    "description": "The hebi-x catalog with its links cut to any length from "
+    f"{LINK_CUT_RANGE_M[0]:g} to {LINK_CUT_RANGE_M[1]:g} m (to the millimetre) instead "
+    "of five lengths.",
+    "currency": "USD",
+    "extends": "hebi-x",
+}
+
+
 def render() -> dict[Path, str]:
     """Every generated file and its text."""
     files = {
@@ -462,6 +495,8 @@ def render() -> dict[Path, str]:
         CATALOGS_DIR / "hebi-x" / "bases.json": {"parts": hebi_base()},
         CATALOGS_DIR / "hebi-x" / "end_effectors.json": {"parts": hebi_end_effectors()},
         **{CATALOGS_DIR / "tiny" / k: {"parts": v} for k, v in tiny_parts().items()},
+        CATALOGS_DIR / "hebi-x-cut" / "catalog.json": HEBI_CUT_HEADER,
+        CATALOGS_DIR / "hebi-x-cut" / "links.json": {"parts": hebi_cut_links()},
     }
     return {p: json.dumps(v, indent=1, ensure_ascii=False) + "\n" for p, v in files.items()}
 

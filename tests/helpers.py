@@ -7,21 +7,23 @@ import dataclasses
 import itertools
 import json
 import math
+import shutil
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from core.catalog import Catalog, Connection
+from core.catalog import Catalog, Connection, load_catalog
 from core.design import Design, check_design
 from core.errors import InvalidDesign
 from core.kinematics import ArmContext, build_arm, tcp_pose
 from core.objective import part_cost
 from core.parts import PartKind
-from core.prepared import PreparedTask
+from core.prepared import PreparedTask, prepare
 from core.search import SearchOptions
 from core.search.acceptance import acceptance_test
+from core.task import parse_task
 from core.transforms import IDENTITY, Pose
 from parts_catalog import CATALOGS_DIR
 
@@ -131,3 +133,43 @@ def accepted_cost(complete: Design, prepared: PreparedTask, options: SearchOptio
         lambda p: part_cost(prepared.catalog.part(p), objective),
         options.relax_lengths and options.batched_scoring,
     ).choice.cost
+
+
+# rods of the enlarged tiny catalog beyond tiny's rod-200 and rod-350: (length m, price)
+MORE_RODS = ((0.125, 2.5), (0.275, 3.5), (0.425, 4.5))
+
+
+def tiny_with_rods(root: Path) -> Catalog:
+    """The tiny catalog, in ``root``, with five rod lengths (0.125 to 0.425 m) instead
+    of two (`MORE_RODS` beside rod-200 and rod-350)."""
+    shutil.copytree(CATALOGS_DIR / "tiny", root, dirs_exist_ok=True)
+    data = json.loads((root / "parts.json").read_text())
+    rod = next(p for p in data["parts"] if p["id"] == "rod-200")
+    for length, price in MORE_RODS:
+        extra = json.loads(json.dumps(rod))
+        extra["id"] = f"rod-{round(length * 1000)}"
+        extra["price"] = price
+        extra["mass_kg"] = round(length, 3)
+        extra["output"]["pose"]["xyz"] = [length, 0, 0]
+        extra["geometry"][0]["cylinder"]["length"] = length - 0.06
+        extra["geometry"][0]["pose"]["xyz"] = [length / 2, 0, 0]
+        data["parts"].append(extra)
+    (root / "parts.json").write_text(json.dumps(data))
+    (root / "catalog.json").write_text(
+        json.dumps({"name": "tiny-rods", "description": "tiny, five rods", "currency": "USD"})
+    )
+    return load_catalog(root)
+
+
+def rods_task(catalog: Catalog, chain: list[str], objective: str) -> PreparedTask:
+    """A task the tiny design ``chain`` traces: a smooth 12-frame motion of 3 joints."""
+    design = Design.of(chain)
+    qs = smooth_motion(np.array([0.3, 0.8, -0.6]), np.array([0.4, 0.3, 0.5]), 12)
+    data = task_json("tip", fk_frames(design, catalog, qs), objective=objective)
+    return prepare(parse_task(data), catalog)
+
+
+# one connector in a row keeps brute force small: 8 steps a joint
+ENLARGED = SearchOptions(
+    max_dof=3, max_parts=8, max_connectors_in_row=1, time_limit_s=120, relax_lengths=True
+)

@@ -18,9 +18,10 @@ from parts_catalog.generate import render, torch_neck_stl
 ALL_PARTS = [(name, pid) for name in shipped_catalogs() for pid in get_catalog(name).parts]
 
 
-def test_shipped_catalogs_are_hebi_x_and_tiny() -> None:
-    """Two catalogs ship: the HEBI X-series default and the small test catalog."""
-    assert shipped_catalogs() == ("hebi-x", "tiny")
+def test_shipped_catalogs_are_hebi_x_its_cut_links_and_tiny() -> None:
+    """Three catalogs ship: the HEBI X-series default, the same with links cut to
+    length, and the small test catalog."""
+    assert shipped_catalogs() == ("hebi-x", "hebi-x-cut", "tiny")
 
 
 @pytest.mark.parametrize(("catalog_name", "part_id"), ALL_PARTS)
@@ -116,7 +117,7 @@ def test_an_unknown_catalog_name_lists_the_shipped_ones() -> None:
     """Asking for a catalog that does not exist names the ones that do."""
     with pytest.raises(UnknownCatalog) as info:
         get_catalog("no-such-catalog")
-    assert info.value.known == ("hebi-x", "tiny")
+    assert info.value.known == ("hebi-x", "hebi-x-cut", "tiny")
 
 
 def test_stl_errors_are_armsynth_errors() -> None:

@@ -3,9 +3,7 @@ relaxes them in the scoring IK, and the search that branches on families."""
 
 from __future__ import annotations
 
-import json
 import math
-import shutil
 
 import numpy as np
 import pytest
@@ -19,49 +17,31 @@ from core.batch_ik import (
     forward,
     stack_chains,
 )
-from core.catalog import Catalog, Connection, load_catalog
+from core.catalog import Catalog, Connection
 from core.design import Design
 from core.kinematics import ArmContext, build_arm, tcp_pose
-from core.prepared import PreparedTask, prepare
+from core.prepared import prepare
 from core.search import SearchNode, SearchOptions, SearchStatus, search
 from core.search.acceptance import Stage, quick_score, relaxed_kind
 from core.task import parse_task
-from parts_catalog import CATALOGS_DIR
 from tests.helpers import (
+    ENLARGED,
     accepted_cost,
     brute_force_cost,
     enumerate_designs,
     fk_frames,
     kit,
+    rods_task,
     smooth_motion,
     task_json,
+    tiny_with_rods,
 )
-
-# rods of the enlarged tiny catalog beyond tiny's rod-200 and rod-350: (length m, price)
-MORE_RODS = ((0.125, 2.5), (0.275, 3.5), (0.425, 4.5))
 
 
 @pytest.fixture(scope="module")
 def tiny_rods(tmp_path_factory: pytest.TempPathFactory) -> Catalog:
     """The tiny catalog with five rod lengths (0.125 to 0.425 m) instead of two."""
-    root = tmp_path_factory.mktemp("tiny-rods")
-    shutil.copytree(CATALOGS_DIR / "tiny", root, dirs_exist_ok=True)
-    data = json.loads((root / "parts.json").read_text())
-    rod = next(p for p in data["parts"] if p["id"] == "rod-200")
-    for length, price in MORE_RODS:
-        extra = json.loads(json.dumps(rod))
-        extra["id"] = f"rod-{round(length * 1000)}"
-        extra["price"] = price
-        extra["mass_kg"] = round(length, 3)
-        extra["output"]["pose"]["xyz"] = [length, 0, 0]
-        extra["geometry"][0]["cylinder"]["length"] = length - 0.06
-        extra["geometry"][0]["pose"]["xyz"] = [length / 2, 0, 0]
-        data["parts"].append(extra)
-    (root / "parts.json").write_text(json.dumps(data))
-    (root / "catalog.json").write_text(
-        json.dumps({"name": "tiny-rods", "description": "tiny, five rods", "currency": "USD"})
-    )
-    return load_catalog(root)
+    return tiny_with_rods(tmp_path_factory.mktemp("tiny-rods"))
 
 
 def test_hebi_links_form_one_family_per_twist(hebi: Catalog) -> None:
@@ -123,19 +103,6 @@ def test_a_sliding_joints_jacobian_column_is_its_axis(hebi: Catalog) -> None:
     np.testing.assert_allclose(plus[0, :3, :3], minus[0, :3, :3], atol=1e-12)
 
 
-def _tiny_task(catalog: Catalog, chain: list[str], objective: str) -> PreparedTask:
-    design = Design.of(chain)
-    qs = smooth_motion(np.array([0.3, 0.8, -0.6]), np.array([0.4, 0.3, 0.5]), 12)
-    data = task_json("tip", fk_frames(design, catalog, qs), objective=objective)
-    return prepare(parse_task(data), catalog)
-
-
-# one connector in a row keeps brute force small: 8 steps a joint
-ENLARGED = SearchOptions(
-    max_dof=3, max_parts=8, max_connectors_in_row=1, time_limit_s=120, relax_lengths=True
-)
-
-
 @pytest.mark.parametrize("objective", ["count", "price", "mass"])
 @pytest.mark.parametrize("rod", ["rod-275", "rod-425"])
 def test_search_on_five_rods_costs_the_brute_force_minimum(
@@ -143,7 +110,7 @@ def test_search_on_five_rods_costs_the_brute_force_minimum(
 ) -> None:
     """On tiny with five rods, the search with lengths relaxed proves optimal exactly the
     brute-force minimum over every design (each rod on its own)."""
-    prepared = _tiny_task(tiny_rods, ["tbase", "J1", "elbow", "J1", rod, "J1", "tip"], objective)
+    prepared = rods_task(tiny_rods, ["tbase", "J1", "elbow", "J1", rod, "J1", "tip"], objective)
     result = search(prepared, tiny_rods, ENLARGED)
     assert result.status == SearchStatus.OPTIMAL
     assert result.acceptance["link_lengths"] == "relaxed"
@@ -153,9 +120,7 @@ def test_search_on_five_rods_costs_the_brute_force_minimum(
 def test_every_nodes_bound_is_below_its_cheapest_accepted_design(tiny_rods: Catalog) -> None:
     """With lengths relaxed, each node's f is at most the cost of every accepted design
     below it, whichever rods that design has."""
-    prepared = _tiny_task(
-        tiny_rods, ["tbase", "J1", "elbow", "J1", "rod-275", "J1", "tip"], "price"
-    )
+    prepared = rods_task(tiny_rods, ["tbase", "J1", "elbow", "J1", "rod-275", "J1", "tip"], "price")
     nodes: list[SearchNode] = []
     search(prepared, tiny_rods, ENLARGED, observer=nodes.append)
     family = tiny_rods.link_families["rod-200"]

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from core.batch_ik import Array, ChainArrays, chain_transforms, stack_chains
-from core.catalog import Catalog, Connection
+from core.catalog import Catalog, Connection, LinkFamily
 from core.design import Design
 from core.dynamics import check_motion
 from core.evaluation.result import ReasonCode
@@ -115,24 +115,30 @@ def tree_parent(design: Design, catalog: Catalog) -> Design | None:
     return Design(chain[: i + 1]) if len(chain) > 1 else None
 
 
-def relaxed_kind(design: Design, catalog: Catalog) -> Design:
-    """The design as the search's tree has it with link lengths relaxed: each link of a
-    family replaced by the family's shortest member (which stands for the family)."""
+def relaxed_kind(design: Design, catalog: Catalog, relax_lengths: bool = True) -> Design:
+    """The design as the search's tree has it: each link of a family that slides
+    (`Catalog.sliding_families`) replaced by the family's shortest member (which stands
+    for the family)."""
+    sliding = catalog.sliding_families(relax_lengths)
     chain = []
     for c in design.chain:
-        family = catalog.link_families.get(c.part_id)
-        chain.append(Connection(family.members[0], c.orientation_deg) if family else c)
+        family = catalog.family(c.part_id)
+        if family is not None and family.members[0] in sliding:
+            c = Connection(family.members[0], c.orientation_deg)
+        chain.append(c)
     return Design(tuple(chain))
 
 
-def _chain(design: Design, prepared: PreparedTask, relaxed: bool) -> ChainArrays:
+def _chain(
+    design: Design, prepared: PreparedTask, sliding: dict[str, LinkFamily] | None = None
+) -> ChainArrays:
     """The design's chain (stacked, one row) with the task's end effector appended to a
-    partial design; ``relaxed``: each family's shortest member slides, as in the tree."""
+    partial design; ``sliding``: the families whose shortest member slides, as in the
+    tree (`Catalog.sliding_families`)."""
     catalog = prepared.catalog
     parts = list(zip(design.parts(catalog), design.chain, strict=True))
     if not design.is_complete(catalog):
         parts.append((prepared.end_effector, Connection(prepared.end_effector.id)))
-    sliding = {f.members[0]: f for f in catalog.link_families.values()} if relaxed else None
     return stack_chains([chain_transforms(parts, prepared.context.base_in_world, sliding)])
 
 
@@ -142,10 +148,11 @@ def quick_score(
     """The quick score of a design (partial ones with the task's end effector appended),
     as the search computes it: each first frame is also solved from the tree parent's
     solution (scored the same way), the new joints at zero. ``relaxed``: the design is
-    a tree node with link lengths relaxed (`relaxed_kind`), scored with them sliding."""
+    a tree node with link lengths relaxed (`relaxed_kind`), scored with them sliding;
+    a cut link's listed id always slides over its cuts, as in the tree."""
     catalog = prepared.catalog
     complete = design.is_complete(catalog)
-    chains = _chain(design, prepared, relaxed)
+    chains = _chain(design, prepared, catalog.sliding_families(relaxed))
     parent = tree_parent(Design(design.chain[:-1]) if complete else design, catalog)
     warm = None
     if parent is not None:
@@ -195,15 +202,16 @@ def acceptance_test(
     thorough score starts from the node's first passing branch (or its quick solution).
     """
     stem = Design(design.chain[:-1])
-    own = _chain(stem, prepared, False)
-    relax_lengths = relax_lengths and bool(prepared.catalog.link_families)  # as the tree
-    kind = relaxed_kind(stem, prepared.catalog) if relax_lengths else stem
-    relaxed = _chain(kind, prepared, True) if relax_lengths else own
+    own = _chain(stem, prepared)
+    sliding = prepared.catalog.sliding_families(relax_lengths)
+    relax = bool(sliding)  # as the tree: lengths are relaxed where families slide
+    kind = relaxed_kind(stem, prepared.catalog, relax_lengths) if relax else stem
+    relaxed = _chain(kind, prepared, sliding) if relax else own
     slides = relaxed.sliding[0]
     if not slides.any():
         score = quick_score(stem, prepared, quick)
     else:
-        node = quick_score(kind, prepared, quick, relaxed=True)
+        node = quick_score(kind, prepared, quick, relaxed=relax_lengths)
         if not (node.all_reached or node.first_frames_reached):
             if rescue is None:
                 return _turned_away("quick score")
@@ -226,7 +234,7 @@ def acceptance_test(
             return first_try
     elif rescue is None:
         return _turned_away("quick score")
-    screen = member_screen(rescue) if relax_lengths else rescue
+    screen = member_screen(rescue) if relax else rescue
     thorough = _rescue(own, prepared, quick, screen, score.first_q_rad)
     if not thorough.all_reached:
         return first_try if first_try is not None else _turned_away("thorough score")

@@ -32,6 +32,7 @@ from numpy.typing import NDArray
 from core.batch_ik import Array, ChainArrays, ChainPrefix, fix_slides, stack_chains
 from core.catalog import Catalog, Connection, LinkFamily
 from core.design import Design
+from core.errors import FieldProblem, InvalidOptions
 from core.evaluation.solve import evaluate
 from core.objective import part_cost
 from core.parts import PartKind
@@ -151,6 +152,9 @@ class _Search:
         self.observer = observer
         self.catalog: Catalog = prepared.catalog
         self.options = options
+        if not options.batched_scoring and self.catalog.sliding_families(False):
+            why = "a catalog with links cut to length is searched with batched scoring only"
+            raise InvalidOptions([FieldProblem("options.batched_scoring", why)])
         self.report = progress
         self.quick_options = dataclasses.replace(options.quick, seed=options.seed)
         self.settings = score_settings(prepared, self.quick_options)
@@ -190,7 +194,7 @@ class _Search:
         self.due: list[tuple[float, int, _Due]] = []
         self.due_ties = itertools.count()
         self.rescued = 0
-        self.extra_costs: dict[str, Array] = {}  # by family representative
+        self.extra_costs: dict[tuple[str, ...], Array] = {}  # by family members
         # open nodes' solutions (rad) at each trajectory's first frame, to warm-start
         # their children
         self.first_q: dict[int, tuple[np.ndarray, ...]] = {}
@@ -315,15 +319,22 @@ class _Search:
     ) -> _Members:
         """The designs a relaxed completion (``design`` without its end effector, of cost
         ``cost``, chain ``tool``) stands for, cheapest first and, among equal costs,
-        nearest the lengths its IK slid to at the first frames (``first_q_rad``). Those
-        no cheaper than the incumbent are left out."""
+        nearest the lengths its IK slid to at the first frames (``first_q_rad``; a link
+        cut to length is tried at the cut nearest those and across its range:
+        `LinkFamily.candidates`). Those no cheaper than the incumbent are left out."""
         slots = tuple(i for i, c in enumerate(design.chain) if self.tree.family(c.part_id))
-        families = tuple(f for f in (self.tree.family(design.chain[i].part_id) for i in slots) if f)
+        relaxed = (self.tree.family(design.chain[i].part_id) for i in slots)
         slid = np.mean([q[tool.sliding] for q in first_q_rad], axis=0)
+        families = tuple(f.candidates(float(s)) for f, s in zip(relaxed, slid, strict=True) if f)
         best = self.best.cost if self.best else math.inf
         grid = np.meshgrid(*(np.arange(len(f.members)) for f in families), indexing="ij")
         picks = np.stack([g.ravel() for g in grid], axis=1)  # (combinations, families)
-        extra = np.stack([self.extra_cost(f)[picks[:, k]] for k, f in enumerate(families)])
+        extra = np.stack(
+            [
+                self.extra_cost(f, design.chain[i].part_id)[picks[:, k]]
+                for k, (f, i) in enumerate(zip(families, slots, strict=True))
+            ]
+        )
         costs: Array = cost + extra.sum(axis=0)
         slides_m = np.stack(
             [np.array(f.extensions_m)[picks[:, k]] for k, f in enumerate(families)], axis=1
@@ -333,12 +344,16 @@ class _Search:
         order = keep[np.lexsort((distance, costs[keep]))]
         return _Members(design, slots, families, costs[order], picks[order], slides_m[order], tool)
 
-    def extra_cost(self, family: LinkFamily) -> Array:
-        """Each member's cost above the family's cheapest (objective units)."""
-        if family.members[0] not in self.extra_costs:
+    def extra_cost(self, family: LinkFamily, representative: str) -> Array:
+        """Each member's cost above the cost of ``representative``, which stands for
+        them in the tree: their cheapest's (objective units; a cut link's cheapest cut
+        is its shortest, the part as listed)."""
+        if family.members not in self.extra_costs:
+            if len(self.extra_costs) > 100_000:
+                self.extra_costs.clear()
             costs = [part_cost(self.catalog.part(p), self.objective) for p in family.members]
-            self.extra_costs[family.members[0]] = np.array(costs) - min(costs)
-        return self.extra_costs[family.members[0]]
+            self.extra_costs[family.members] = np.array(costs) - self.costs.cost(representative)
+        return self.extra_costs[family.members]
 
     def complete_members(
         self, design: Design, cost: float, first_q_rad: tuple[Array, ...], tool: ChainArrays

@@ -65,8 +65,9 @@ class DesignTree:
     """Children and reach of designs, for one catalog and one end effector.
 
     A representative stands for the parts it groups: an actuator for its variants, and,
-    with ``relax_lengths``, a link family's shortest member for the family; its length
-    is the longest member's (reach bounds stay upper bounds).
+    with ``relax_lengths``, a link family's shortest member for the family (a link cut
+    to length always stands for its cuts: `Catalog.sliding_families`); its length is the
+    longest member's (reach bounds stay upper bounds).
     """
 
     def __init__(
@@ -81,20 +82,21 @@ class DesignTree:
         self.limits = limits
         self.representative: dict[str, str] = {}
         self.members: dict[str, tuple[str, ...]] = {}
-        self.families: dict[str, LinkFamily] = {}  # by representative
+        self.families = catalog.sliding_families(relax_lengths)  # by representative
         self._length_m = {part.id: part_length_m(part) for part in catalog}
         for part in catalog:
             if part.kind == PartKind.END_EFFECTOR:
                 continue
             group = catalog.variant_groups.get(part.id, (part.id,))
-            family = catalog.link_families.get(part.id) if relax_lengths else None
-            if family is not None:
+            family = catalog.link_families.get(part.id)
+            if family is not None and family.members[0] in self.families:
                 group = family.members
-                self.families[group[0]] = family
             self.representative[part.id] = group[0]
             self.members[group[0]] = group
         for rep, group in self.members.items():
             self._length_m[rep] = max(self._length_m[p] for p in group)
+        for rep, family in self.families.items():
+            self._length_m[rep] = part_length_m(catalog.part(family.longest))
         self._children: dict[str, tuple[Connection, ...]] = {}
         self._takes_end_effector = {
             part.id: catalog.connection_problem(part, end_effector, 0.0) is None for part in catalog

@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import math
 import sys
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -67,12 +68,15 @@ def _part_output(part: Part, q: float) -> Array:
     return pose_matrix(part.actuator.joint_pose) @ _rz4(q) @ pose_matrix(part.output.pose)
 
 
-def part_differences(catalog: Catalog) -> list[Difference]:
-    """Every part with an HRDF element, against HEBI's SDK loading it alone."""
-    parts = [p for p in catalog if p.hrdf is not None]
+def part_differences(catalog: Catalog, parts: Sequence[Part] = ()) -> list[Difference]:
+    """Every part with an HRDF element (or ``parts``), against HEBI's SDK loading it
+    alone."""
+    parts = list(parts) or [p for p in catalog if p.hrdf is not None]
     rng = np.random.default_rng(SEED)
     qs = [[float(v)] for v in rng.uniform(-math.pi, math.pi, CONFIGURATIONS)]
-    models = [{"hrdf": _part_hrdf(p), "q": qs if p.is_actuator else [[]]} for p in parts]
+    models: list[dict[str, Any]] = [
+        {"hrdf": _part_hrdf(p), "q": qs if p.is_actuator else [[]]} for p in parts
+    ]
     result = run_hebi(models)
     out: list[Difference] = []
     for part, model, spec in zip(parts, result["models"], models, strict=True):
