@@ -1,9 +1,11 @@
-"""``python -m bench.catalog_size [--runs N] [--time-limit S] [--tasks A,B]``: the search
-against the catalog's size. The shipped ``hebi-x`` (links in 5 extensions: 20 links)
+"""The search against the catalog's size:
+``python -m bench.catalog_size [--runs N] [--time-limit S] [--tasks A,B] [--catalogs C,D]``.
+The shipped ``hebi-x`` (links in 5 extensions: 20 links)
 beside copies whose links come in 12 and in 24 extensions (48 and 96 links; each
-includes the shipped five, so the kits stay valid), on the kit tasks, side by side, with
-link lengths relaxed (the search's default) and, as the baseline, each link its own
-branch (``relax_lengths=False``).
+includes the shipped five, so the kits stay valid), and ``hebi-x-cut`` (4 links cut to
+any length from 0.1 to 0.6 m), on the kit tasks, side by side, with link lengths relaxed
+(the search's default) and, as the baseline, each link its own branch
+(``relax_lengths=False``; not for the cut links, which always slide).
 
 Per row: time to the first valid design, to a design no larger than the kit, and to the
 end (proof or time limit), the cost and gap, nodes generated and the search process's
@@ -23,6 +25,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from parts_catalog import CATALOGS_DIR
 from parts_catalog.generate import LINK_EXTENSIONS_M, write_hebi_with_extensions
 
 HERE = Path(__file__).resolve().parent
@@ -33,6 +36,7 @@ EXTENSIONS_M: dict[str, tuple[float, ...]] = {
     "24 extensions": tuple(round(0.075 + 0.025 * k, 3) for k in range(24)),  # 0.075-0.65
 }
 MODES = {"relaxed": True, "each link": False}
+CUT = "cut to length"  # the shipped hebi-x-cut, searched relaxed only
 
 
 def _search(catalog_dir: str, task_name: str, relax: bool, time_limit_s: float) -> dict[str, Any]:
@@ -81,29 +85,38 @@ HEADER = (
 
 
 def catalog_size_benchmark(
-    tasks: tuple[str, ...] = TASKS, runs: int = 3, time_limit_s: float = 60.0, echo: bool = False
+    tasks: tuple[str, ...] = TASKS,
+    runs: int = 3,
+    time_limit_s: float = 60.0,
+    echo: bool = False,
+    catalogs: tuple[str, ...] = (*EXTENSIONS_M, CUT),
 ) -> dict[str, Any]:
-    """Every task on every catalog size, relaxed and not: rows and a Markdown table
-    (printed row by row with ``echo``)."""
+    """Every task on every catalog of ``catalogs`` (names of `EXTENSIONS_M`, and `CUT`),
+    relaxed and not: rows and a Markdown table (printed row by row with ``echo``)."""
     rows: list[dict[str, Any]] = []
     lines = [HEADER]
     if echo:
         print(HEADER, flush=True)
     with tempfile.TemporaryDirectory() as tmp:
         dirs = {
-            name: str(write_hebi_with_extensions(Path(tmp) / f"c{len(ext)}", ext))
+            name: (str(write_hebi_with_extensions(Path(tmp) / f"c{len(ext)}", ext)), 4 * len(ext))
             for name, ext in EXTENSIONS_M.items()
+            if name in catalogs
         }
+        if CUT in catalogs:
+            dirs[CUT] = (str(CATALOGS_DIR / "hebi-x-cut"), 4)
         for task in tasks:
-            for name, directory in dirs.items():
+            for name, (directory, links) in dirs.items():
                 for mode, relax in MODES.items():
+                    if name == CUT and not relax:
+                        continue
                     found = [
                         _in_own_process(directory, task, relax, time_limit_s) for _ in range(runs)
                     ]
                     rows.append({"task": task, "catalog": name, "search": mode, "runs": found})
                     gap = _median(found, "gap")
                     line = (
-                        f"| {task} | {name} | {4 * len(EXTENSIONS_M[name])} | {mode} "
+                        f"| {task} | {name} | {links} | {mode} "
                         f"| {_seconds(_median(found, 'first_s'))} "
                         f"| {_seconds(_median(found, 'kit_s'))} "
                         f"| {_seconds(_median(found, 'end_s'))} | {found[0]['status']} "
@@ -123,8 +136,15 @@ def main() -> int:
     parser.add_argument("--runs", type=int, default=3)
     parser.add_argument("--time-limit", type=float, default=60.0)
     parser.add_argument("--tasks", default=",".join(TASKS))
+    parser.add_argument("--catalogs", default=",".join((*EXTENSIONS_M, CUT)))
     args = parser.parse_args()
-    catalog_size_benchmark(tuple(args.tasks.split(",")), args.runs, args.time_limit, echo=True)
+    catalog_size_benchmark(
+        tuple(args.tasks.split(",")),
+        args.runs,
+        args.time_limit,
+        echo=True,
+        catalogs=tuple(args.catalogs.split(",")),
+    )
     return 0
 
 

@@ -184,6 +184,14 @@ class PartOut(BaseModel):
         "(radius_m, length_m, about z), sphere (radius_m) or mesh (url of its STL, scale), "
         "each with xyz_m and quat_xyzw",
     )
+    cut_to_length: dict[str, Any] | None = Field(
+        default=None,
+        description="a link cut to any length: extension_range_m, price_per_m, mass_per_m; "
+        "the entry is its shortest cut, and '<id>@<mm>mm' is the link cut to that extension",
+    )
+    cut_to_m: float | None = Field(
+        default=None, description="a link cut from one cut to length: its extension (m)"
+    )
 
 
 class CatalogOut(BaseModel):

@@ -280,9 +280,40 @@ def test_a_bad_design_in_an_evaluation_names_its_part(client: TestClient) -> Non
     assert r.status_code == 422 and _fields(r) == ["design.parts.2"]
 
 
+def test_a_cut_outside_its_range_in_an_evaluation_names_its_part(client: TestClient) -> None:
+    """A link cut to 700 mm of one cut from 100 to 600 mm is a 422 at design.parts.2.part."""
+    design = {"parts": ["base-plate", "X5-1", "link-cut-0@700mm", "X5-1", "welding-torch"]}
+    r = client.post(
+        "/v1/evaluations", json={"design": design, "task": ARC, "catalog": "hebi-x-cut"}
+    )
+    assert r.status_code == 422 and _fields(r) == ["design.parts.2.part"]
+    assert "cut from 100 to 600 mm, not to 700 mm" in r.json()["errors"][0]["problem"]
+
+
+def test_a_cut_link_is_a_part_of_its_catalog(client: TestClient) -> None:
+    """GET a link cut to length gives its range; GET it cut to 333 mm gives that cut,
+    its output 0.233 m further along x and its price 23.30 higher."""
+    listed = client.get("/v1/catalogs/hebi-x-cut/parts/link-cut-0").json()
+    assert listed["cut_to_length"] == {
+        "extension_range_m": [0.1, 0.6],
+        "price_per_m": 100.0,
+        "mass_per_m": 0.4,
+    }
+    made = client.get("/v1/catalogs/hebi-x-cut/parts/link-cut-0@333mm").json()
+    assert made["cut_to_m"] == 0.333 and made["cut_to_length"] is None
+    gained = made["output"]["xyz_m"][0] - listed["output"]["xyz_m"][0]
+    assert gained == pytest.approx(0.233)
+    assert made["price"] - listed["price"] == pytest.approx(23.3)
+    assert client.get("/v1/catalogs/hebi-x-cut/parts/link-cut-0@900mm").status_code == 404
+
+
 def test_catalogs_and_parts_are_listed(client: TestClient) -> None:
     """The catalogs, one catalog's parts, one part; unknown ones are 404s."""
-    assert [c["name"] for c in client.get("/v1/catalogs").json()] == ["hebi-x", "tiny"]
+    assert [c["name"] for c in client.get("/v1/catalogs").json()] == [
+        "hebi-x",
+        "hebi-x-cut",
+        "tiny",
+    ]
     detail = client.get("/v1/catalogs/hebi-x").json()
     assert detail["part_count"] == len(detail["parts"]) == 37
     part = client.get("/v1/catalogs/hebi-x/parts/X8-16").json()

@@ -69,17 +69,20 @@ def test_a_catalog_with_more_lengths_has_families_of_them_and_keeps_the_kits(
 
 
 def test_the_catalog_size_benchmark_runs_each_search_on_each_catalog() -> None:
-    """kit-3dof: six rows (3 catalogs × relaxed or not), each proven optimal at the
-    kit's 6 parts, in a table."""
+    """kit-3dof: seven rows (3 catalogs × relaxed or not, and the cut links relaxed),
+    each proven optimal at the kit's 6 parts, in a table."""
     from bench.catalog_size import catalog_size_benchmark
 
     result = catalog_size_benchmark(("kit-3dof",), runs=1, time_limit_s=30.0)
     assert [(r["catalog"], r["search"]) for r in result["rows"]] == [
-        (c, s)
-        for c in ("shipped (5)", "12 extensions", "24 extensions")
-        for s in ("relaxed", "each link")
+        *(
+            (c, s)
+            for c in ("shipped (5)", "12 extensions", "24 extensions")
+            for s in ("relaxed", "each link")
+        ),
+        ("cut to length", "relaxed"),
     ]
     assert {(r["runs"][0]["status"], r["runs"][0]["cost"]) for r in result["rows"]} == {
         ("optimal", 6.0)
     }
-    assert result["text"].count("| kit-3dof |") == 6
+    assert result["text"].count("| kit-3dof |") == 7

@@ -304,6 +304,20 @@ def test_the_catalog_page_shows_every_part_and_the_kits(web: Watched, server: Se
     assert _clean(web) == ([], [])
 
 
+def test_the_catalog_page_says_a_link_is_cut_to_length(web: Watched, server: Service) -> None:
+    """In hebi-x-cut, a cut link's detail gives its range and what a metre adds."""
+    page = web.page
+    page.goto(f"{server.url}/#/catalog")
+    page.wait_for_selector("#parts tbody tr")
+    page.select_option("#catalog-select", "hebi-x-cut")
+    page.wait_for_selector("tr[data-part='link-cut-90']")
+    page.click("tr[data-part='link-cut-90']")
+    page.wait_for_selector("#part-detail li.cut")
+    said = page.inner_text("#part-detail li.cut")
+    assert said == "cut to length from 0.1 to 0.6 m (shown at the shortest; +100 and +0.4 kg per m)"
+    assert _clean(web) == ([], [])
+
+
 def test_with_api_keys_the_app_asks_for_one_and_works_with_it(
     browser: Browser, tmp_path: Path
 ) -> None:

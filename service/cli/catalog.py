@@ -13,7 +13,7 @@ def cmd_catalog_show(args: argparse.Namespace) -> int:
     if args.name is None:
         for name in shipped_catalogs():
             c = get_catalog(name)
-            print(f"{name:10s} {len(c.parts):3d} parts  {c.description}")
+            print(f"{name:11s} {len(c.parts):3d} parts  {c.description}")
         return EXIT_OK
     catalog = get_catalog(args.name)
     print(f"{catalog.name}: {catalog.description}")
@@ -29,6 +29,12 @@ def cmd_catalog_show(args: argparse.Namespace) -> int:
         elif p.tool_pose is not None:
             x, y, z = p.tool_pose.xyz_m
             notes = f"tcp (tool point) at ({x:.3f}, {y:.3f}, {z:.3f}) m"
+        elif p.cut is not None:
+            shortest, longest = p.cut.extension_range_m
+            notes = (
+                f"cut to length, {shortest:g} to {longest:g} m (as {p.id}@<mm>mm): "
+                f"+{p.cut.price_per_m:g} and +{p.cut.mass_per_m:g} kg per m"
+            )
         elif p.label != p.id:
             notes = p.label
         print(f"{p.id:24s} {p.kind:13s} {p.inertial.mass_kg:8.3f} {p.price:9.2f}  {notes}")

@@ -11,7 +11,7 @@ from fastapi.responses import FileResponse
 
 from core.catalog import Catalog, get_catalog, shipped_catalogs
 from core.design import Design
-from core.errors import UnknownCatalog
+from core.errors import InvalidDesign, UnknownCatalog
 from core.parts import Box, Cylinder, Interface, Mesh, Part, Sphere
 from service.problems import Problem
 from service.schemas import CatalogDetail, CatalogOut, KitOut, PartOut
@@ -76,6 +76,14 @@ def part_out(p: Part, catalog: str) -> PartOut:
             "quat_xyzw": list(p.output_in_part().quat_xyzw),
         },
         geometry=_geometry(catalog, p),
+        cut_to_length=None
+        if p.cut is None
+        else {
+            "extension_range_m": list(p.cut.extension_range_m),
+            "price_per_m": p.cut.price_per_m,
+            "mass_per_m": p.cut.mass_per_m,
+        },
+        cut_to_m=p.cut_to_m,
     )
 
 
@@ -114,11 +122,13 @@ def get_catalog_detail(name: str) -> CatalogDetail:
 
 @router.get("/{name}/parts/{part_id}", response_model=PartOut)
 def get_part(name: str, part_id: str) -> PartOut:
-    """One part."""
+    """One part; ``<id>@<mm>mm`` is a link cut to length cut to that extension."""
     c = _catalog(name)
-    if part_id not in c.parts:
-        raise Problem(404, "Not found", f"catalog {name!r} has no part {part_id!r}")
-    return part_out(c.part(part_id), c.name)
+    try:
+        part = c.part(part_id)
+    except InvalidDesign as exc:
+        raise Problem(404, "Not found", f"catalog {name!r} has no part {part_id!r}") from exc
+    return part_out(part, c.name)
 
 
 @router.get(

@@ -67,7 +67,9 @@ export async function render(main) {
       el("ul", {}, iface("input", part.input), iface("output", part.output && { ...part.output, ...part.output_in_part }),
         a ? el("li", {}, `peak ${n(a.peak_torque_nm)} N·m, rated ${n(a.continuous_torque_nm)} N·m, ${n(a.max_speed_rad_s)} rad/s` +
           (a.position_limits_rad ? `, limits ${a.position_limits_rad.map((v) => n(v)).join(" to ")} rad` : ", continuous")) : null,
-        part.tool_xyz_m ? el("li", {}, `tool point at [${part.tool_xyz_m.map((v) => n(v)).join(", ")}] m`) : null),
+        part.tool_xyz_m ? el("li", {}, `tool point at [${part.tool_xyz_m.map((v) => n(v)).join(", ")}] m`) : null,
+        part.cut_to_length ? el("li", { class: "cut" }, `cut to length from ${part.cut_to_length.extension_range_m.map((v) => n(v)).join(" to ")} m` +
+          ` (shown at the shortest; +${part.cut_to_length.price_per_m} and +${n(part.cut_to_length.mass_per_m)} kg per m)`) : null),
     );
   }
 
