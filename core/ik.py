@@ -134,9 +134,10 @@ class IkSolver:
             if self.axis is not None:
                 a = pose.rotation[:, self.axis]
                 jacobian[3:] -= np.outer(a, a @ jacobian[3:])
-            hessian = jacobian.T @ jacobian
-            hessian.flat[:: arm.nq + 1] += 0.5 * float(e @ e) + opt.damping
-            step = np.linalg.solve(hessian, jacobian.T @ e)
+            lam = 0.5 * float(e @ e) + opt.damping
+            step = _damped_step(jacobian, e, lam)
+            if limited:
+                step = _bound_step(jacobian, e, lam, q, step, lower, upper)
             biggest = float(np.abs(step).max())
             if biggest > opt.max_step_rad:
                 step *= opt.max_step_rad / biggest
@@ -144,3 +145,35 @@ class IkSolver:
             if limited:
                 np.clip(q, lower, upper, out=q)
         return IkResult(best_q, best_p, best_o, iterations)
+
+
+def _damped_step(
+    jacobian: NDArray[np.float64], e: NDArray[np.float64], lam: float
+) -> NDArray[np.float64]:
+    """The LM step (JᵀJ + λI)⁻¹ Jᵀe."""
+    hessian = jacobian.T @ jacobian
+    hessian.flat[:: hessian.shape[0] + 1] += lam
+    return np.asarray(np.linalg.solve(hessian, jacobian.T @ e))
+
+
+def _bound_step(
+    jacobian: NDArray[np.float64],
+    e: NDArray[np.float64],
+    lam: float,
+    q: NDArray[np.float64],
+    step: NDArray[np.float64],
+    lower: NDArray[np.float64],
+    upper: NDArray[np.float64],
+) -> NDArray[np.float64]:
+    """A step that takes joints past their limits, mended: those joints move to the
+    limit and the others are solved again for the error that leaves
+    (`core.lm_kernel._bound_step`, the compiled solver's rule)."""
+    target = q + step
+    held = (target < lower) | (target > upper)
+    if not held.any():
+        return step
+    out = np.clip(target, lower, upper) - q
+    out[~held] = 0.0
+    rest = e - jacobian[:, held] @ out[held]
+    out[~held] = _damped_step(jacobian[:, ~held], rest, lam)
+    return out

@@ -156,6 +156,66 @@ def _solve_spd(h: Array, g: Array, out: Array, low: Array, y: Array) -> None:
 
 
 @njit(cache=True)
+def _bound_step(
+    jac: Array,
+    e: Array,
+    q: Array,
+    lower: Array,
+    upper: Array,
+    lam: float,
+    step: Array,
+    hessian: Array,
+    gradient: Array,
+    low: Array,
+    y: Array,
+) -> None:
+    """Mend an LM ``step`` that takes joints past their limits: those joints move to
+    the limit, and the others are solved again for the error that leaves (clipping alone
+    would keep the others' share of the motion the clipped joints no longer make, and
+    the iteration stalls at the limit)."""
+    n = q.shape[0]
+    hit = False
+    for i in range(n):
+        target = q[i] + step[i]
+        if target < lower[i] or target > upper[i]:
+            hit = True
+    if not hit:
+        return
+    rest = np.empty(6)
+    for m in range(6):
+        rest[m] = e[m]
+    held = np.zeros(n, dtype=np.bool_)
+    for i in range(n):
+        target = q[i] + step[i]
+        if target < lower[i] or target > upper[i]:
+            held[i] = True
+            step[i] = min(max(target, lower[i]), upper[i]) - q[i]
+            for m in range(6):
+                rest[m] -= jac[m, i] * step[i]
+    for i in range(n):
+        if held[i]:
+            gradient[i] = step[i]
+            for j in range(n):
+                hessian[i, j] = 1.0 if i == j else 0.0
+                hessian[j, i] = hessian[i, j]
+            continue
+        acc = 0.0
+        for m in range(6):
+            acc += jac[m, i] * rest[m]
+        gradient[i] = acc
+        for j in range(i + 1):
+            if held[j]:
+                continue
+            acc = 0.0
+            for m in range(6):
+                acc += jac[m, i] * jac[m, j]
+            hessian[i, j] = acc
+            hessian[j, i] = acc
+        hessian[i, i] += lam
+    _solve_spd(hessian, gradient, step, low, y)
+
+
+@njit(cache=True)
 def solve_rows(
     fixed: Array,
     sliding: Flags,
@@ -260,6 +320,8 @@ def solve_rows(
                     hessian[j, i] = acc
                 hessian[i, i] += lam
             _solve_spd(hessian, gradient, step, low, y)
+            if limited:
+                _bound_step(jac, e, q, lower[b], upper[b], lam, step, hessian, gradient, low, y)
             biggest = 0.0
             for i in range(n):
                 biggest = max(biggest, abs(step[i]))

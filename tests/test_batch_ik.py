@@ -129,6 +129,52 @@ def test_bench_task_files_are_what_the_generator_writes() -> None:
         assert json.loads((TASKS / f"{name}.json").read_text()) == json.loads(json.dumps(task))
 
 
+def test_at_joint_limits_the_compiled_solver_gives_the_pinocchio_solvers_results(
+    tiny: Catalog, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """tiny's joints stop at ±2.8 rad: solving to poses near the limits from the other
+    side, the compiled solver and `core.ik.IkSolver` mend the steps that pass a limit
+    alike (same joint values 1e-7 rad, errors 1e-9, iterations), and some steps do."""
+    import core.ik
+
+    mended = []
+    bound_step = core.ik._bound_step
+
+    def counted(*args: np.ndarray | float) -> np.ndarray:
+        out = bound_step(*args)  # type: ignore[arg-type]
+        mended.append(not np.array_equal(out, args[4]))
+        return out
+
+    monkeypatch.setattr(core.ik, "_bound_step", counted)
+    design = Design.of(["tbase", "J1", "elbow", "J1", "rod-200", "J1", "tip"])
+    chain = list(zip(design.parts(tiny), design.chain, strict=True))
+    arm = build_arm(chain, ArmContext(base_in_world=BASE))
+    compiled = ChainIk(chain_transforms(chain, BASE), SearchOptions().goal.ik, 0.003, 0.05, None)
+    rng = np.random.default_rng(11)
+    for _ in range(30):
+        goal = rng.choice([-1.0, 1.0], 3) * rng.uniform(2.3, 2.8, 3)
+        start = -goal * rng.uniform(0.5, 1.0, 3)
+        target = tcp_pose(arm, goal)
+        scalar = IkSolver(arm, SearchOptions().goal.ik, 0.003, 0.05, None).solve(target, start, 50)
+        fast = compiled.solve(target, start, 50)
+        np.testing.assert_allclose(fast.q_rad, scalar.q_rad, atol=1e-7)
+        assert fast.position_error_m == pytest.approx(scalar.position_error_m, abs=1e-9)
+        assert fast.iterations == scalar.iterations
+    assert any(mended)
+
+
+def test_a_slide_stopped_at_its_limit_leaves_the_joints_the_rest(hebi: Catalog) -> None:
+    """Generated 5-joint designs beside an obstacle whose relaxed node's IK, clipping its
+    slides at the family's lengths, missed the first frame from 64 starts: with the
+    step mended at the limits, the acceptance test with lengths relaxed admits them."""
+    from bench.recall import feasible_cases, judge
+    from core.search.acceptance import Stage
+
+    cases = [feasible_cases(hebi, 5, seed, 40, True)[i] for seed, i in ((0, 7), (1, 27))]
+    verdicts = [judge(c, hebi, SearchOptions(relax_lengths=True)) for c in cases]
+    assert [(v.stage, v.precise) for v in verdicts] == [(Stage.ADMITTED, True)] * 2
+
+
 @pytest.mark.parametrize("free_axis", [None, "z"])
 def test_the_compiled_solver_gives_the_pinocchio_solvers_results(
     hebi: Catalog, free_axis: str | None
