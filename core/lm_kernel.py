@@ -168,11 +168,13 @@ def _bound_step(
     gradient: Array,
     low: Array,
     y: Array,
+    rest: Array,
+    held: Flags,
 ) -> None:
     """Mend an LM ``step`` that takes joints past their limits: those joints move to
     the limit, and the others are solved again for the error that leaves (clipping alone
     would keep the others' share of the motion the clipped joints no longer make, and
-    the iteration stalls at the limit)."""
+    the iteration stalls at the limit). ``rest`` (6,) and ``held`` (n,) are scratch."""
     n = q.shape[0]
     hit = False
     for i in range(n):
@@ -181,14 +183,12 @@ def _bound_step(
             hit = True
     if not hit:
         return
-    rest = np.empty(6)
     for m in range(6):
         rest[m] = e[m]
-    held = np.zeros(n, dtype=np.bool_)
     for i in range(n):
         target = q[i] + step[i]
-        if target < lower[i] or target > upper[i]:
-            held[i] = True
+        held[i] = target < lower[i] or target > upper[i]
+        if held[i]:
             step[i] = min(max(target, lower[i]), upper[i]) - q[i]
             for m in range(6):
                 rest[m] -= jac[m, i] * step[i]
@@ -256,6 +256,8 @@ def solve_rows(
     low = np.empty((n, n))
     y = np.empty(n)
     q = np.empty(n)
+    rest = np.empty(6)
+    held = np.zeros(n, dtype=np.bool_)
     most = 0
     for b in range(count):
         for i in range(n):
@@ -321,7 +323,9 @@ def solve_rows(
                 hessian[i, i] += lam
             _solve_spd(hessian, gradient, step, low, y)
             if limited:
-                _bound_step(jac, e, q, lower[b], upper[b], lam, step, hessian, gradient, low, y)
+                _bound_step(
+                    jac, e, q, lower[b], upper[b], lam, step, hessian, gradient, low, y, rest, held
+                )
             biggest = 0.0
             for i in range(n):
                 biggest = max(biggest, abs(step[i]))
