@@ -256,6 +256,7 @@ def _cause_of(reason: str) -> str:
         ("thorough score", "no branch reaches every frame"),
         ("quick score", "quick score misses a frame"),
         ("collide", "contact"),
+        ("hits obstacle", "contact"),
         ("out of reach", "a frame not reached"),
         ("jump", "a joint jumps between frames"),
         ("limit", "joint limit"),

@@ -116,6 +116,11 @@ class GoalEvaluationOut(BaseModel):
     recovery_substeps: int
     collisions: bool
     max_joint_step_rad: float
+    in_contact_again_from: dict[str, int] | None = Field(
+        default=None,
+        description="an evaluation whose branches all end in contact is run again from "
+        "these starts, following up to these branches",
+    )
 
 
 class AcceptanceOut(BaseModel):

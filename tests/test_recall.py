@@ -13,7 +13,7 @@ from core.catalog import Catalog
 from core.errors import InvalidOptions
 from core.evaluation.solve import evaluate
 from core.prepared import prepare
-from core.search import SearchOptions, SearchStatus, search
+from core.search import SearchOptions, SearchStatus, acceptance, search
 from core.search.acceptance import Stage
 from core.search.scoring import RescueSettings
 
@@ -74,6 +74,23 @@ def test_the_result_says_which_acceptance_proved_it(hebi: Catalog) -> None:
     assert acceptance["goal_evaluation"]["collisions"] is True
     quick_only = search(case.task, hebi, dataclasses.replace(QUICK_ONLY, time_limit_s=30))
     assert quick_only.summary()["acceptance"]["thorough_score"] is None
+
+
+def test_an_evaluation_in_contact_is_run_again_from_more_starts(
+    hebi: Catalog, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A 6-joint design by an obstacle: every branch the goal evaluation follows from the
+    thorough score's branches and its own starts hits the ball (turned away in contact
+    when the retry adds no starts); from 64 starts a branch runs clear, and the design
+    is admitted and checks out."""
+    case = feasible_cases(hebi, 6, 0, 40, True)[27]
+    with monkeypatch.context() as m:
+        m.setattr(acceptance, "CONTACT_RETRY_STARTS", 0)
+        m.setattr(acceptance, "CONTACT_RETRY_BRANCHES", 0)
+        without = judge(case, hebi)
+    verdict = judge(case, hebi)
+    assert (without.stage, without.cause) == (Stage.EVALUATION, "contact")
+    assert (verdict.stage, verdict.precise) == (Stage.ADMITTED, True)
 
 
 @pytest.mark.parametrize("index", [6, 11])

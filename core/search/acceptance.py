@@ -45,6 +45,11 @@ from core.search.scoring import (
 from core.search.variants import MAX_RANKED, VariantChoice, assign_variants
 
 RETRIED_BRANCHES = 4  # branches tried one by one when the kept one fails past the evaluation
+# a goal evaluation whose branches all end in contact is run again from this many starts,
+# following this many distinct branches: the path may run on a branch its starts missed
+CONTACT_RETRY_STARTS = 64
+CONTACT_RETRY_BRANCHES = 16
+_CONTACT = (ReasonCode.COLLISION, ReasonCode.SELF_COLLISION)
 
 
 class Stage(StrEnum):
@@ -64,7 +69,8 @@ class Acceptance:
 
     stage: Stage
     choice: VariantChoice
-    starts: tuple[tuple[Array, ...], ...] = ()  # the first-frame starts it passed from
+    # per trajectory, the first frame of the path it passed on, then the starts it was given
+    starts: tuple[tuple[Array, ...], ...] = ()
     code: ReasonCode | None = None  # the first reason's, when turned away
 
     @property
@@ -271,11 +277,20 @@ def accept_complete(
     starts: Sequence[Sequence[Array]] = (),
 ) -> Acceptance:
     """Stages (2) to (4) of the test: the goal evaluation (first frames also from
-    ``starts``, per trajectory), the variant assignment and the dynamic checks.
+    ``starts``, per trajectory; when it fails in contact, again from
+    `CONTACT_RETRY_STARTS` starts), the variant assignment and the dynamic checks.
 
     Returns the concrete design and its cost, or ``design=None`` with the reason.
     """
-    ev = evaluate(design, prepared, dataclasses.replace(goal, dynamics=None), starts)
+    kinematic = dataclasses.replace(goal, dynamics=None)
+    ev = evaluate(design, prepared, kinematic, starts)
+    if not ev.ok and any(r.code in _CONTACT for r in ev.reasons) and goal.check_collisions:
+        wide = dataclasses.replace(
+            kinematic,
+            seeds=max(goal.seeds, CONTACT_RETRY_STARTS),
+            branches=max(goal.branches, CONTACT_RETRY_BRANCHES),
+        )
+        ev = evaluate(design, prepared, wide, starts)
     if not ev.ok:
         reason = "; ".join(r.message for r in ev.reasons)
         failed = VariantChoice(None, np.inf, reason=reason)
@@ -286,7 +301,8 @@ def accept_complete(
     choice = assign_variants(design, prepared.catalog, prepared.context, paths, speeds, cost_of)
     if choice.design is None:
         return Acceptance(Stage.VARIANTS, choice)
-    given = tuple(tuple(b) for b in starts)
+    # the path's own first frames lead a later evaluation (the result's, a check) to it
+    given = tuple((path[0], *b) for path, b in zip(paths, starts or [()] * len(paths), strict=True))
     if goal.dynamics is None:
         return Acceptance(Stage.ADMITTED, choice, given)
     failures = []
@@ -344,6 +360,10 @@ def acceptance_settings(
             "branches": goal.branches,
             "recovery_substeps": goal.recovery_substeps,
             "collisions": goal.check_collisions,
+            "in_contact_again_from": {
+                "starts": max(goal.seeds, CONTACT_RETRY_STARTS),
+                "branches": max(goal.branches, CONTACT_RETRY_BRANCHES),
+            },
             "max_joint_step_rad": goal.max_joint_step_rad,
         },
         "variants_ranked": MAX_RANKED,

@@ -87,9 +87,9 @@ class _Node:
 
 @dataclass(frozen=True, slots=True)
 class Incumbent:
-    """The best design accepted so far, its cost (objective units), and the first-frame
-    starts (rad, per trajectory) its evaluation passed from, when a thorough score
-    found them."""
+    """The best design accepted so far, its cost (objective units), and per trajectory
+    the first frame (rad) of the path its evaluation passed on, then the starts that
+    evaluation was given (`Acceptance.starts`)."""
 
     design: Design
     cost: float
