@@ -190,7 +190,7 @@ def test_fixing_the_slides_gives_each_members_own_chain(hebi: Catalog) -> None:
         np.testing.assert_allclose(fixed.fixed[row], own.fixed[0], atol=1e-12)
 
 
-@pytest.mark.parametrize(("joints", "index"), [(3, 1), (4, 5)])
+@pytest.mark.parametrize(("joints", "index"), [(5, 9), (5, 11)])
 def test_a_member_is_scored_when_its_relaxed_node_reaches_only_the_first_frames(
     hebi: Catalog, joints: int, index: int
 ) -> None:

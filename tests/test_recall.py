@@ -4,6 +4,7 @@ thorough score, recovery in the evaluator, and what "proven optimal" now means."
 from __future__ import annotations
 
 import dataclasses
+from typing import Any
 
 import numpy as np
 import pytest
@@ -13,7 +14,7 @@ from core.catalog import Catalog
 from core.errors import InvalidOptions
 from core.evaluation.solve import evaluate
 from core.prepared import prepare
-from core.search import SearchOptions, SearchStatus, acceptance, search
+from core.search import SearchOptions, SearchStatus, acceptance, scoring, search
 from core.search.acceptance import Stage
 from core.search.scoring import RescueSettings
 
@@ -91,6 +92,26 @@ def test_an_evaluation_in_contact_is_run_again_from_more_starts(
     verdict = judge(case, hebi)
     assert (without.stage, without.cause) == (Stage.EVALUATION, "contact")
     assert (verdict.stage, verdict.precise) == (Stage.ADMITTED, True)
+
+
+def test_recovery_that_loses_the_path_tries_twice_as_many_substeps(
+    hebi: Catalog, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A 6-joint design whose thorough score loses every branch through 2 interpolated
+    poses a frame holds one through 4, and is admitted and checks out."""
+    held: list[int] = []
+    interpolated = scoring._interpolated
+
+    def watched(*args: Any) -> Any:
+        ok, q = interpolated(*args)
+        held.extend([args[-1]] * int(ok.sum()))
+        return ok, q
+
+    monkeypatch.setattr(scoring, "_interpolated", watched)
+    case = feasible_cases(hebi, 6, 1, 100)[42]
+    verdict = judge(case, hebi)
+    assert (verdict.stage, verdict.precise) == (Stage.ADMITTED, True)
+    assert 4 in held
 
 
 @pytest.mark.parametrize("index", [6, 11])

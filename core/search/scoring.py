@@ -160,8 +160,9 @@ class RescueSettings:
     solutions (``distinct_rad`` apart, angles wrapped) are each followed along the sampled
     frames. Where a branch misses a sampled frame, or steps more than
     ``max_joint_step_rad`` a frame to reach it, the stretch from the last sampled frame
-    is tracked again frame by frame, each frame through ``substeps`` interpolated poses
-    (recovery); a branch still missing a frame, or stepping more than
+    is tracked again frame by frame, each frame through ``substeps`` interpolated poses,
+    and where that fails through twice as many (recovery; finer steps hold some branches
+    and lose others); a branch still missing a frame, or stepping more than
     ``max_joint_step_rad`` between two of them, is dropped. The search scores up to
     ``batch`` such designs together, cheapest first, when the cheapest is due (its cost
     is the lowest bound still open).
@@ -327,14 +328,7 @@ def rescue_arrays(
             lost = idx[~good]
             if len(lost):
                 recovered, q_lost = _track(
-                    solver,
-                    branch_rows[lost],
-                    q[lost],
-                    targets,
-                    before,
-                    index,
-                    rescue,
-                    options.max_iterations,
+                    solver, branch_rows[lost], q[lost], targets, before, index, rescue, options
                 )
                 q[lost] = q_lost
                 alive[lost[~recovered]] = False
@@ -377,20 +371,42 @@ def _track(
     before: int,
     index: int,
     rescue: RescueSettings,
-    iterations: int,
+    options: IkOptions,
 ) -> tuple[NDArray[np.bool_], Array]:
     """Recovery: branches at ``q`` (frame ``before``) tracked frame by frame to frame
-    ``index``, each frame through interpolated poses; which kept every frame and step."""
+    ``index``, each frame through ``rescue.substeps`` interpolated poses, and those that
+    lose a frame or a step so again through twice as many; which kept every frame and
+    step, and where they got."""
+    span = (targets, before, index, rescue.max_joint_step_rad, options.max_iterations)
+    ok, out = _interpolated(solver, rows, q, span, rescue.substeps)
+    again = np.flatnonzero(~ok)
+    if len(again):
+        ok[again], out[again] = _interpolated(
+            solver, rows[again], q[again], span, 2 * rescue.substeps
+        )
+    return ok, out
+
+
+def _interpolated(
+    solver: BatchIk,
+    rows: NDArray[np.intp],
+    q: Array,
+    span: tuple[Targets, int, int, float, int],
+    substeps: int,
+) -> tuple[NDArray[np.bool_], Array]:
+    """`_track` through ``substeps`` poses a frame; ``span``: the targets, the frames
+    from and to, the largest joint step (rad) and the IK's iterations."""
+    targets, before, index, max_step_rad, iterations = span
     ok = np.ones(len(rows), dtype=bool)
     for frame in range(before + 1, index + 1):
         at_frame = q.copy()
-        for k in range(1, rescue.substeps + 1):
+        for k in range(1, substeps + 1):
             pose = between(
-                targets.tool_in_world[frame - 1], targets.tool_in_world[frame], k / rescue.substeps
+                targets.tool_in_world[frame - 1], targets.tool_in_world[frame], k / substeps
             )
             sol = solver.solve(rows, np.broadcast_to(pose, (len(rows), 4, 4)), q, iterations)
             q = sol.q_rad
         ok &= (sol.position_error_m <= solver.tol_p) & (sol.orientation_error_rad <= solver.tol_o)
         if q.shape[1]:
-            ok &= np.abs(q - at_frame).max(axis=1) <= rescue.max_joint_step_rad
+            ok &= np.abs(q - at_frame).max(axis=1) <= max_step_rad
     return ok, q
