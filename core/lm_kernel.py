@@ -156,6 +156,35 @@ def _solve_spd(h: Array, g: Array, out: Array, low: Array, y: Array) -> None:
 
 
 @njit(cache=True)
+def _normal_equations(
+    jac: Array, e: Array, lam: float, held: Flags, hessian: Array, gradient: Array
+) -> None:
+    """The damped normal equations of an LM step, JᵀJ + λI (``hessian``) and Jᵀe
+    (``gradient``), over the joints not ``held``; a held joint's row and column are the
+    identity's, and its ``gradient`` entry is left for the caller (its fixed step)."""
+    n = jac.shape[1]
+    for i in range(n):
+        if held[i]:
+            for j in range(n):
+                hessian[i, j] = 1.0 if i == j else 0.0
+                hessian[j, i] = hessian[i, j]
+            continue
+        acc = 0.0
+        for m in range(6):
+            acc += jac[m, i] * e[m]
+        gradient[i] = acc
+        for j in range(i + 1):
+            if held[j]:
+                continue
+            acc = 0.0
+            for m in range(6):
+                acc += jac[m, i] * jac[m, j]
+            hessian[i, j] = acc
+            hessian[j, i] = acc
+        hessian[i, i] += lam
+
+
+@njit(cache=True)
 def _bound_step(
     jac: Array,
     e: Array,
@@ -192,26 +221,10 @@ def _bound_step(
             step[i] = min(max(target, lower[i]), upper[i]) - q[i]
             for m in range(6):
                 rest[m] -= jac[m, i] * step[i]
+    _normal_equations(jac, rest, lam, held, hessian, gradient)
     for i in range(n):
         if held[i]:
             gradient[i] = step[i]
-            for j in range(n):
-                hessian[i, j] = 1.0 if i == j else 0.0
-                hessian[j, i] = hessian[i, j]
-            continue
-        acc = 0.0
-        for m in range(6):
-            acc += jac[m, i] * rest[m]
-        gradient[i] = acc
-        for j in range(i + 1):
-            if held[j]:
-                continue
-            acc = 0.0
-            for m in range(6):
-                acc += jac[m, i] * jac[m, j]
-            hessian[i, j] = acc
-            hessian[j, i] = acc
-        hessian[i, i] += lam
     _solve_spd(hessian, gradient, step, low, y)
 
 
@@ -258,6 +271,7 @@ def solve_rows(
     q = np.empty(n)
     rest = np.empty(6)
     held = np.zeros(n, dtype=np.bool_)
+    free = np.zeros(n, dtype=np.bool_)  # no joint held: the plain LM step
     most = 0
     for b in range(count):
         for i in range(n):
@@ -309,18 +323,7 @@ def solve_rows(
             for i in range(6):
                 ee += e[i] * e[i]
             lam = 0.5 * ee + damping
-            for i in range(n):
-                acc = 0.0
-                for m in range(6):
-                    acc += jac[m, i] * e[m]
-                gradient[i] = acc
-                for j in range(i + 1):
-                    acc = 0.0
-                    for m in range(6):
-                        acc += jac[m, i] * jac[m, j]
-                    hessian[i, j] = acc
-                    hessian[j, i] = acc
-                hessian[i, i] += lam
+            _normal_equations(jac, e, lam, free, hessian, gradient)
             _solve_spd(hessian, gradient, step, low, y)
             if limited:
                 _bound_step(
