@@ -314,6 +314,7 @@ def test_the_catalog_page_says_a_link_is_cut_to_length(web: Watched, server: Ser
     page.click("tr[data-part='link-cut-90']")
     page.wait_for_selector("#part-detail li.cut")
     said = page.inner_text("#part-detail li.cut")
+    web.shot("catalog-cut")
     assert said == "cut to length from 0.1 to 0.6 m (shown at the shortest; +100 and +0.4 kg per m)"
     assert _clean(web) == ([], [])
 
