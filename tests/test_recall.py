@@ -94,24 +94,24 @@ def test_an_evaluation_in_contact_is_run_again_from_more_starts(
     assert (verdict.stage, verdict.precise) == (Stage.ADMITTED, True)
 
 
-def test_recovery_that_loses_the_path_tries_twice_as_many_substeps(
+def test_recovery_that_loses_a_frame_tries_it_through_twice_as_many_substeps(
     hebi: Catalog, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """A 6-joint design whose thorough score loses every branch through 2 interpolated
-    poses a frame holds one through 4, and is admitted and checks out."""
+    """A 6-joint design whose thorough score loses its branches at a frame through 2
+    interpolated poses holds one there through 4, and is admitted and checks out."""
     held: list[int] = []
-    interpolated = scoring._interpolated
+    to_frame = scoring._to_frame
 
     def watched(*args: Any) -> Any:
-        ok, q = interpolated(*args)
+        ok, q = to_frame(*args)
         held.extend([args[-1]] * int(ok.sum()))
         return ok, q
 
-    monkeypatch.setattr(scoring, "_interpolated", watched)
+    monkeypatch.setattr(scoring, "_to_frame", watched)
     case = feasible_cases(hebi, 6, 1, 100)[42]
     verdict = judge(case, hebi)
     assert (verdict.stage, verdict.precise) == (Stage.ADMITTED, True)
-    assert 4 in held
+    assert 2 in held
 
 
 @pytest.mark.parametrize("index", [6, 11])

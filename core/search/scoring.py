@@ -374,39 +374,51 @@ def _track(
     options: IkOptions,
 ) -> tuple[NDArray[np.bool_], Array]:
     """Recovery: branches at ``q`` (frame ``before``) tracked frame by frame to frame
-    ``index``, each frame through ``rescue.substeps`` interpolated poses, and those that
-    lose a frame or a step so again through twice as many; which kept every frame and
-    step, and where they got."""
-    span = (targets, before, index, rescue.max_joint_step_rad, options.max_iterations)
-    ok, out = _interpolated(solver, rows, q, span, rescue.substeps)
-    again = np.flatnonzero(~ok)
-    if len(again):
-        ok[again], out[again] = _interpolated(
-            solver, rows[again], q[again], span, 2 * rescue.substeps
-        )
-    return ok, out
+    ``index``, each frame through ``rescue.substeps`` interpolated poses; a branch that
+    loses a frame (or steps too far to it) so tries that frame again through twice as
+    many, and is dropped if it loses it still. Which kept every frame and step, and
+    where they got (a dropped branch's joint values are those it had when dropped)."""
+    ok = np.ones(len(rows), dtype=bool)
+    q = q.copy()
+    for frame in range(before + 1, index + 1):
+        live = np.flatnonzero(ok)
+        if not len(live):
+            break
+        pair = (targets.tool_in_world[frame - 1], targets.tool_in_world[frame])
+        held, reached = _to_frame(solver, rows[live], q[live], pair, rescue, options, 1)
+        lost = ~held
+        if lost.any():
+            again, q_again = _to_frame(
+                solver, rows[live[lost]], q[live[lost]], pair, rescue, options, 2
+            )
+            reached[lost] = q_again
+            held[lost] = again
+        q[live] = reached
+        ok[live] = held
+    return ok, q
 
 
-def _interpolated(
+def _to_frame(
     solver: BatchIk,
     rows: NDArray[np.intp],
     q: Array,
-    span: tuple[Targets, int, int, float, int],
-    substeps: int,
+    pair: tuple[Array, Array],
+    rescue: RescueSettings,
+    options: IkOptions,
+    finer: int,
 ) -> tuple[NDArray[np.bool_], Array]:
-    """`_track` through ``substeps`` poses a frame; ``span``: the targets, the frames
-    from and to, the largest joint step (rad) and the IK's iterations."""
-    targets, before, index, max_step_rad, iterations = span
-    ok = np.ones(len(rows), dtype=bool)
-    for frame in range(before + 1, index + 1):
-        at_frame = q.copy()
-        for k in range(1, substeps + 1):
-            pose = between(
-                targets.tool_in_world[frame - 1], targets.tool_in_world[frame], k / substeps
-            )
-            sol = solver.solve(rows, np.broadcast_to(pose, (len(rows), 4, 4)), q, iterations)
-            q = sol.q_rad
-        ok &= (sol.position_error_m <= solver.tol_p) & (sol.orientation_error_rad <= solver.tol_o)
-        if q.shape[1]:
-            ok &= np.abs(q - at_frame).max(axis=1) <= max_step_rad
+    """Branches at ``q`` moved from one frame's pose to the next's (``pair``) through
+    ``finer`` · ``rescue.substeps`` interpolated poses: which reach it within the
+    tolerances and the joint step, and their joint values there."""
+    substeps = finer * rescue.substeps
+    start = q
+    for k in range(1, substeps + 1):
+        pose = between(pair[0], pair[1], k / substeps)
+        sol = solver.solve(
+            rows, np.broadcast_to(pose, (len(rows), 4, 4)), q, options.max_iterations
+        )
+        q = sol.q_rad
+    ok = (sol.position_error_m <= solver.tol_p) & (sol.orientation_error_rad <= solver.tol_o)
+    if q.shape[1]:
+        ok &= np.abs(q - start).max(axis=1) <= rescue.max_joint_step_rad
     return ok, q
