@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import subprocess
 from pathlib import Path
 
 from bench.__main__ import BEFORE, EXTRA, SOLVERS, main, report, run_one
@@ -86,3 +87,19 @@ def test_the_catalog_size_benchmark_runs_each_search_on_each_catalog() -> None:
         ("optimal", 6.0)
     }
     assert result["text"].count("| kit-3dof |") == 7
+
+
+def test_side_by_side_runs_both_checkouts_in_turn(tmp_path: Path) -> None:
+    """A baseline checkout (a clone of this one) against this one on kit-3dof, twice:
+    two runs a side, each proven optimal at 6 parts, and one table row with the ratio."""
+    from bench.side_by_side import HERE, side_by_side
+
+    baseline = tmp_path / "baseline"
+    subprocess.run(["git", "clone", "-q", str(HERE), str(baseline)], check=True, timeout=120)
+    result = side_by_side(baseline, ("kit-3dof",), runs=2, time_limit_s=60)
+    (row,) = result["rows"]
+    outcomes = [(r["status"], r["cost"]) for side in row["runs"].values() for r in side]
+    assert outcomes == [("optimal", 6.0)] * 4
+    ratio = row["this_s"] / row["baseline_s"]
+    assert result["text"].splitlines()[2].startswith(f"| kit-3dof | {row['baseline_s']:.2f} s")
+    assert f"{ratio:.2f}×" in result["text"]
