@@ -78,8 +78,13 @@ class LinkFamily:
     def longest(self) -> str:
         """The id of the longest member (for a cut link, its longest cut)."""
         if self.cut_m is not None:
-            return cut_id(self.members[0], round(self.cut_m[1] * 1000))
+            return cut_id(self.members[0], self._cut_mm[1])
         return self.members[-1]
+
+    @property
+    def _cut_mm(self) -> tuple[int, int]:
+        assert self.cut_m is not None
+        return round(self.cut_m[0] * 1000), round(self.cut_m[1] * 1000)
 
     def candidates(self, slid_m: float) -> LinkFamily:
         """The members to try when the IK slid the length ``slid_m`` (m) beyond the
@@ -87,7 +92,7 @@ class LinkFamily:
         millimetre) and `CUT_GRID` cuts evenly across the range, as a family of those."""
         if self.cut_m is None:
             return self
-        shortest_mm, longest_mm = (round(v * 1000) for v in self.cut_m)
+        shortest_mm, longest_mm = self._cut_mm
         grid = np.linspace(shortest_mm, longest_mm, CUT_GRID)
         wanted = round(shortest_mm + 1000 * slid_m)
         lengths_mm = sorted({min(max(wanted, shortest_mm), longest_mm), *map(round, grid)})
@@ -148,7 +153,7 @@ class Catalog:
         matched = _CUT_SUFFIX.fullmatch(length)
         if template is None or template.cut is None or matched is None:
             raise UnknownPart(field_name, part_id, self.name)
-        lo_mm, hi_mm = (round(v * 1000) for v in template.cut.extension_range_m)
+        lo_mm, hi_mm = template.cut.extension_range_mm
         extension_mm = int(matched.group(1))
         if not lo_mm <= extension_mm <= hi_mm:
             why = f"{listed!r} is cut from {lo_mm} to {hi_mm} mm, not to {extension_mm} mm"

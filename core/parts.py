@@ -151,9 +151,10 @@ class CutToLength:
     mass_per_m: float
 
     @property
-    def range_m(self) -> float:
-        """How much longer than its listed extension it may be cut (m)."""
-        return self.extension_range_m[1] - self.extension_range_m[0]
+    def extension_range_mm(self) -> tuple[int, int]:
+        """``extension_range_m`` in whole millimetres, the unit cuts are named in."""
+        shortest, longest = self.extension_range_m
+        return round(shortest * 1000), round(longest * 1000)
 
 
 @dataclass(frozen=True, slots=True)

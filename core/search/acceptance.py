@@ -269,6 +269,15 @@ def accept_rescued(
     return result
 
 
+def _in_contact_again(goal: EvaluatorOptions) -> EvaluatorOptions:
+    """The goal evaluation run again when its branches all end in contact."""
+    return dataclasses.replace(
+        goal,
+        seeds=max(goal.seeds, CONTACT_RETRY_STARTS),
+        branches=max(goal.branches, CONTACT_RETRY_BRANCHES),
+    )
+
+
 def accept_complete(
     design: Design,
     prepared: PreparedTask,
@@ -284,13 +293,8 @@ def accept_complete(
     """
     kinematic = dataclasses.replace(goal, dynamics=None)
     ev = evaluate(design, prepared, kinematic, starts)
-    if not ev.ok and any(r.code in _CONTACT for r in ev.reasons) and goal.check_collisions:
-        wide = dataclasses.replace(
-            kinematic,
-            seeds=max(goal.seeds, CONTACT_RETRY_STARTS),
-            branches=max(goal.branches, CONTACT_RETRY_BRANCHES),
-        )
-        ev = evaluate(design, prepared, wide, starts)
+    if goal.check_collisions and not ev.ok and any(r.code in _CONTACT for r in ev.reasons):
+        ev = evaluate(design, prepared, _in_contact_again(kinematic), starts)
     if not ev.ok:
         reason = "; ".join(r.message for r in ev.reasons)
         failed = VariantChoice(None, np.inf, reason=reason)
@@ -361,8 +365,8 @@ def acceptance_settings(
             "recovery_substeps": goal.recovery_substeps,
             "collisions": goal.check_collisions,
             "in_contact_again_from": {
-                "starts": max(goal.seeds, CONTACT_RETRY_STARTS),
-                "branches": max(goal.branches, CONTACT_RETRY_BRANCHES),
+                "starts": (again := _in_contact_again(goal)).seeds,
+                "branches": again.branches,
             },
             "max_joint_step_rad": goal.max_joint_step_rad,
         },

@@ -161,8 +161,8 @@ class RescueSettings:
     frames. Where a branch misses a sampled frame, or steps more than
     ``max_joint_step_rad`` a frame to reach it, the stretch from the last sampled frame
     is tracked again frame by frame, each frame through ``substeps`` interpolated poses,
-    and where that fails through twice as many (recovery; finer steps hold some branches
-    and lose others); a branch still missing a frame, or stepping more than
+    and a frame lost so through twice as many (recovery; finer steps everywhere hold
+    some branches and lose others); a branch still missing a frame, or stepping more than
     ``max_joint_step_rad`` between two of them, is dropped. The search scores up to
     ``batch`` such designs together, cheapest first, when the cheapest is due (its cost
     is the lowest bound still open).
