@@ -5,8 +5,9 @@
 sample against the torque-speed envelope at that sample's speed, and the RMS torque over
 the whole cycle against the continuous rating. Then the trajectories' durations against
 their ``duration_s`` and the task's ``cycle_time_s``. When all of that holds, the motion
-is simulated in MuJoCo (`core.simulate`) and the tool point must stay within the task's
-tolerance. Reasons name the joint, the time and the figures.
+is simulated in MuJoCo (`core.simulate`, the arm with its self-contact pairs; the
+obstacles are the evaluator's to check, at every frame) and the tool point must stay
+within the task's tolerance. Reasons name the joint, the time and the figures.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from core.budget import Budget, check
 from core.design import Design
 from core.evaluation.result import Reason, ReasonCode
 from core.kinematics import build_arm
@@ -262,6 +264,7 @@ def _sustainable(
     actuators: Sequence[ActuatorSpec],
     part_ids: Sequence[str],
     options: DynamicsOptions,
+    budget: Budget | None = None,
 ) -> tuple[TimedTrajectory, ...]:
     """The freely timed trajectories slowed uniformly, as little as needed, so that every
     joint's RMS torque over the cycle is within its continuous rating (the fastest
@@ -269,6 +272,7 @@ def _sustainable(
     slow-down up to `MAX_SLOWDOWN` achieves it (the check then says so)."""
 
     def at(factor: float) -> tuple[TimedTrajectory, ...]:
+        check(budget)
         return tuple(
             slowed(model, m, factor, options.timing) if f else m
             for m, f in zip(motions, free, strict=True)
@@ -297,9 +301,11 @@ def check_motion(
     prepared: PreparedTask,
     joint_paths: Sequence[Array],
     options: DynamicsOptions | None = None,
+    budget: Budget | None = None,
 ) -> MotionResult:
     """Time, load and simulate a complete design along its joint paths (one (frames, nq)
-    array per trajectory, the IK solutions the evaluator found)."""
+    array per trajectory, the IK solutions the evaluator found). ``budget`` is checked
+    all along (`core.budget`): `OutOfBudget` leaves the check unfinished."""
     options = options or DynamicsOptions()
     catalog = prepared.catalog
     parts = design.parts(catalog)
@@ -312,11 +318,11 @@ def check_motion(
     part_ids = [parts[i].id for i in arm.joint_parts]
     requests = _requests(prepared)
     motions = tuple(
-        time_trajectory(arm.model, arm.tcp_frame, specs, path, request, options.timing)
+        time_trajectory(arm.model, arm.tcp_frame, specs, path, request, options.timing, budget)
         for path, request in zip(joint_paths, requests, strict=True)
     )
     free = [r.times_s is None and r.duration_s is None for r in requests]
-    motions = _sustainable(arm.model, motions, free, specs, part_ids, options)
+    motions = _sustainable(arm.model, motions, free, specs, part_ids, options, budget)
     joints = joint_figures(motions, specs, part_ids)
     limiting = max(joints, key=lambda j: j.utilisation).joint if joints else None
     reasons = _reasons(prepared, motions, joints, limiting)
@@ -324,12 +330,13 @@ def check_motion(
     if not reasons and options.simulation is not None and arm.nq:
         tol = prepared.task.tolerance
         simulation = simulate(
-            design_to_mjcf(design, catalog, prepared, "arm"),
+            design_to_mjcf(design, catalog, prepared, "arm", obstacles=False),
             motions,
             prepared.targets,
             specs,
             (tol.position, tol.orientation, tol.free_axis),
             options.simulation,
+            budget,
         )
         if not simulation.within_tolerance:
             reasons.append(

@@ -47,7 +47,7 @@ OBSTACLE_RGBA = "0.55 0.45 0.3 0.6"
 
 
 def _text(values: Sequence[float] | NDArray[np.float64]) -> str:
-    return " ".join(repr(float(v)) if v != 0 else "0" for v in np.asarray(values).ravel())
+    return " ".join(repr(v) if v != 0 else "0" for v in np.asarray(values, float).ravel().tolist())
 
 
 def _pose_attributes(matrix: Matrix) -> dict[str, str]:
@@ -55,17 +55,27 @@ def _pose_attributes(matrix: Matrix) -> dict[str, str]:
     return {"pos": _text(matrix[:3, 3]), "quat": _text((w, x, y, z))}
 
 
+CONVEX_CHECK_CHUNK = 1 << 22  # face-vertex pairs measured at once (32 MiB of heights)
+
+
 def is_convex(triangles: Triangles) -> bool:
-    """True when every vertex lies on the inner side of every face's plane."""
-    vertices = triangles.reshape(-1, 3)
+    """True when every vertex lies on the inner side of every face's plane (measured a
+    chunk of faces at a time, stopping at the first vertex outside: a large concave
+    mesh is told apart in its first chunk, in bounded memory)."""
+    vertices = np.unique(triangles.reshape(-1, 3), axis=0)
     normals = np.cross(triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0])
     lengths = np.linalg.norm(normals, axis=1)
     keep = lengths > 1e-15
     normals = normals[keep] / lengths[keep, None]
-    heights = np.einsum(
-        "fvk,fk->fv", vertices[None, :, :] - triangles[keep, 0][:, None, :], normals
-    )
-    return bool(np.all(heights <= CONVEX_TOLERANCE_M))
+    origins = triangles[keep, 0]
+    faces = max(1, CONVEX_CHECK_CHUNK // max(1, len(vertices)))
+    for start in range(0, len(normals), faces):
+        heights = (vertices @ normals[start : start + faces].T) - np.einsum(
+            "fk,fk->f", origins[start : start + faces], normals[start : start + faces]
+        )
+        if np.any(heights > CONVEX_TOLERANCE_M):
+            return False
+    return True
 
 
 def convex_pieces(triangles: Triangles) -> list[NDArray[np.float64]]:
@@ -73,15 +83,12 @@ def convex_pieces(triangles: Triangles) -> list[NDArray[np.float64]]:
     itself when convex, else one thin prism per (non-degenerate) triangle."""
     if is_convex(triangles):
         return [triangles.reshape(-1, 3)]
-    pieces = []
-    for tri in triangles:
-        normal = np.cross(tri[1] - tri[0], tri[2] - tri[0])
-        length = float(np.linalg.norm(normal))
-        if length < 1e-15:
-            continue
-        offset = normal / length * PRISM_HALF_THICKNESS_M
-        pieces.append(np.vstack([tri + offset, tri - offset]))
-    return pieces
+    normals = np.cross(triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0])
+    lengths = np.linalg.norm(normals, axis=1)
+    keep = lengths >= 1e-15
+    offsets = (normals[keep] / lengths[keep, None] * PRISM_HALF_THICKNESS_M)[:, None, :]
+    kept = triangles[keep]
+    return list(np.concatenate([kept + offsets, kept - offsets], axis=1))
 
 
 class _Writer:
@@ -140,8 +147,17 @@ def _inertial(body: ET.Element, inertia: pin.Inertia) -> None:
     )
 
 
-def design_to_mjcf(design: Design, catalog: Catalog, prepared: PreparedTask, name: str) -> str:
-    """The MJCF text of a complete design doing ``prepared``'s task (see the module)."""
+def design_to_mjcf(
+    design: Design,
+    catalog: Catalog,
+    prepared: PreparedTask,
+    name: str,
+    obstacles: bool = True,
+) -> str:
+    """The MJCF text of a complete design doing ``prepared``'s task (see the module);
+    ``obstacles`` False leaves out the task's obstacles and their contact pairs (the
+    simulated tracking run: the evaluator checks contacts at every frame, and a large
+    mesh obstacle, one prism per triangle, would cost seconds to write and compile)."""
     parts = design.parts(catalog)
     arm = build_arm(list(zip(parts, design.chain, strict=True)), prepared.context)
     model, geometry = arm.model, arm.geometry
@@ -187,7 +203,7 @@ def design_to_mjcf(design: Design, catalog: Catalog, prepared: PreparedTask, nam
             "site",
             {"name": site, "size": "0.005", **_pose_attributes(frame.placement.homogeneous)},
         )
-    for k, obstacle in enumerate(prepared.task.obstacles):
+    for k, obstacle in enumerate(prepared.task.obstacles if obstacles else ()):
         placement = prepared.context.obstacles[k].pose_in_world
         geom_names.append(
             writer.geoms(
@@ -211,7 +227,7 @@ def design_to_mjcf(design: Design, catalog: Catalog, prepared: PreparedTask, nam
                 },
             )
     contact = ET.SubElement(root, "contact")
-    for k in (*arm.self_pairs, *arm.obstacle_pairs):
+    for k in (*arm.self_pairs, *(arm.obstacle_pairs if obstacles else ())):
         pair = geometry.collisionPairs[k]
         for first in geom_names[pair.first]:
             for second in geom_names[pair.second]:

@@ -24,12 +24,14 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.interpolate import CubicHermiteSpline
 
+from core.budget import Budget, check
 from core.parts import ActuatorSpec
 from core.targets import Targets
 from core.timing import TimedTrajectory
 from core.transforms import AXES, orientation_error_rad
 
 Array = NDArray[np.float64]
+BUDGET_STEPS = 200  # simulation steps between two budget checks (a few ms)
 
 
 @dataclass(frozen=True, slots=True)
@@ -91,10 +93,12 @@ def simulate(
     actuators: Sequence[ActuatorSpec],
     tolerance: tuple[float, float, str | None],
     options: SimulationOptions | None = None,
+    budget: Budget | None = None,
 ) -> SimulationResult:
     """Simulate every trajectory's timed motion and measure the tcp against its frames.
 
     ``tolerance``: (position m, orientation rad, free axis or None) of the task.
+    ``budget`` is checked every `BUDGET_STEPS` steps (`core.budget`).
     """
     options = options or SimulationOptions()
     longest = max((float(m.frame_times_s[-1]) for m in motions if len(m.frame_times_s)), default=0)
@@ -155,6 +159,8 @@ def simulate(
                 pending += 1
             if step == steps:
                 break
+            if step % BUDGET_STEPS == 0:
+                check(budget)
             before_p, before_r = after_p, after_r
             command = ff[step] + kp * (q_ref[step] - data.qpos) + kd * (qd_ref[step] - data.qvel)
             limit = envelope(data.qvel)

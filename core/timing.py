@@ -39,6 +39,7 @@ import toppra.constraint
 from numpy.typing import NDArray
 from scipy.interpolate import CubicHermiteSpline, CubicSpline, make_lsq_spline
 
+from core.budget import Budget, check
 from core.parts import ActuatorSpec
 from core.transforms import AXES, orientation_error_rad
 
@@ -317,10 +318,12 @@ def time_trajectory(
     waypoints_rad: Array,
     request: TimingRequest,
     options: TimingOptions | None = None,
+    budget: Budget | None = None,
 ) -> TimedTrajectory:
     """Time one trajectory's joint path (see the module). ``model`` carries the payload;
     ``actuators[k]`` rates joint k. Always returns a motion: whether it fits the
-    envelope, the duration or the cycle is for `core.dynamics` to judge."""
+    envelope, the duration or the cycle is for `core.dynamics` to judge. ``budget`` is
+    checked before each TOPP-RA pass and each slow-down (`core.budget`)."""
     options = options or TimingOptions()
     data = model.createData()
     waypoints = np.asarray(waypoints_rad, dtype=np.float64).reshape(len(waypoints_rad), -1)
@@ -335,6 +338,7 @@ def time_trajectory(
     rnea = _inverse_dynamics(model, data)
     best: tuple[float, Array] | None = None
     for share in options.speed_shares:
+        check(budget)
         cap = share * no_load
         torque = np.array(
             [float(a.available_torque_nm(share * a.max_speed_rad_s)) for a in actuators]
@@ -371,6 +375,7 @@ def time_trajectory(
         sd = best[1]
     t, q, qd, qdd, frame_times = _parametrise(path, grid, frames, sd, options)
     for _ in range(MAX_SLOWDOWNS):  # each slow-down resamples: check the new samples too
+        check(budget)
         factor: float = _overshoot(model, data, actuators, q, qd, qdd, options)
         if request.max_tcp_speed_m_s is not None:  # exact at the grid points only
             top_speed = _tcp_speed(model, data, tcp_frame, q, qd)

@@ -21,6 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from core.batch_ik import ChainArrays, ChainIk, chain_transforms
+from core.budget import Budget, check
 from core.catalog import Connection
 from core.design import Design
 from core.dynamics import DynamicsOptions, check_motion
@@ -86,8 +87,10 @@ class _Run:
         parts: Sequence[Part],
         options: EvaluatorOptions,
         starts: Sequence[Sequence[NDArray[np.float64]]] = (),
+        budget: Budget | None = None,
     ) -> None:
         tol = prepared.task.tolerance
+        self.budget = budget
         self.starts = starts
         self.arm = arm
         self.parts = parts
@@ -172,6 +175,7 @@ class _Run:
         for pos in range(1, len(indices)):
             if failed and opt.stop_at_first_failure:
                 break
+            check(self.budget)
             result = self.solver.solve(
                 targets.tool_in_world[indices[pos]], q, opt.ik.max_iterations
             )
@@ -232,6 +236,7 @@ class _Run:
         given = self.starts[trajectory] if trajectory < len(self.starts) else ()
         branches = opt.branches + len(given)
         for start in self.first_frame_starts(trajectory):
+            check(self.budget)
             if self.arm.nq == 0:
                 p, o = self.errors.errors(start, first)
                 return self.follow(targets, start, self.frame(start, p, o))
@@ -261,6 +266,7 @@ class _Run:
                 break
         if best is None or best.failed:
             for q, first_frame in in_contact:
+                check(self.budget)
                 branch = self.follow(targets, q, first_frame)
                 if best is None or (branch.failed, branch.error) < (best.failed, best.error):
                     best = branch
@@ -273,9 +279,12 @@ def evaluate(
     prepared: PreparedTask,
     options: EvaluatorOptions | None = None,
     starts: Sequence[Sequence[NDArray[np.float64]]] = (),
+    budget: Budget | None = None,
 ) -> Evaluation:
     """Evaluate ``design`` on the prepared task. Never raises for a design that fails:
-    the verdict says why. Raises `InvalidDesign` for parts unknown to the catalog.
+    the verdict says why. Raises `InvalidDesign` for parts unknown to the catalog, and
+    `core.budget.OutOfBudget` when ``budget`` runs out before the verdict (checked at
+    every frame, clearance and dynamics step).
 
     ``starts``: per trajectory, first-frame joint values (rad) tried before the seeded
     starts (such as the branches the search's thorough score found).
@@ -303,6 +312,7 @@ def evaluate(
         all_parts,
         options,
         starts,
+        budget,
     )
     built = time.perf_counter()
     reasons: list[Reason] = []
@@ -327,10 +337,13 @@ def evaluate(
     for number, targets in enumerate(prepared.targets):
         branch = run.trajectory(targets, number)
         if options.clearance:
-            branch.frames = [
-                dataclasses.replace(f, clearance_m=run.clearances(f.q_rad)) if f.reached else f
-                for f in branch.frames
-            ]
+            measured = []
+            for f in branch.frames:
+                check(budget)
+                measured.append(
+                    dataclasses.replace(f, clearance_m=run.clearances(f.q_rad)) if f.reached else f
+                )
+            branch.frames = measured
         chosen.append((targets, branch))
         error_sum += branch.error
         evaluated += len(branch.frames)
@@ -364,7 +377,7 @@ def evaluate(
     motion = None
     if options.dynamics is not None and complete and not reasons:
         paths = [np.array([f.q_rad for f in t.frames]).reshape(-1, arm.nq) for t in trajectories]
-        motion = check_motion(design, prepared, paths, options.dynamics)
+        motion = check_motion(design, prepared, paths, options.dynamics, budget)
         reasons.extend(motion.reasons)
     finished = time.perf_counter()
     return Evaluation(

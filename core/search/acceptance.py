@@ -24,10 +24,11 @@ from typing import Any
 import numpy as np
 
 from core.batch_ik import Array, ChainArrays, chain_transforms, stack_chains
+from core.budget import Budget, check
 from core.catalog import Catalog, Connection, LinkFamily
 from core.design import Design
 from core.dynamics import check_motion
-from core.evaluation.result import ReasonCode
+from core.evaluation.result import Evaluation, ReasonCode
 from core.evaluation.solve import EvaluatorOptions, evaluate
 from core.prepared import PreparedTask
 from core.search.scoring import (
@@ -72,6 +73,9 @@ class Acceptance:
     # per trajectory, the first frame of the path it passed on, then the starts it was given
     starts: tuple[tuple[Array, ...], ...] = ()
     code: ReasonCode | None = None  # the first reason's, when turned away
+    # when admitted: the goal evaluation it passed, of the concrete design, with its
+    # timed motion (no clearances or static loads: the goal options compute neither)
+    evaluation: Evaluation | None = None
 
     @property
     def admitted(self) -> bool:
@@ -253,17 +257,18 @@ def accept_rescued(
     goal: EvaluatorOptions,
     cost_of: Callable[[str], float],
     branches: Sequence[Sequence[Array]],
+    budget: Budget | None = None,
 ) -> Acceptance:
     """Stages (2) to (4) from the first-frame solutions of the branches a thorough score
     passed (per trajectory): all of them first; when the branch the evaluation keeps
     fails the variant assignment (another branch loads the joints otherwise) or the
     simulated tracking, each of the next `RETRIED_BRANCHES` branches on its own."""
-    result = accept_complete(design, prepared, goal, cost_of, branches)
+    result = accept_complete(design, prepared, goal, cost_of, branches, budget)
     if result.stage not in (Stage.VARIANTS, Stage.DYNAMICS) or not result.rescuable:
         return result
     for k in range(1, min(RETRIED_BRANCHES + 1, max(len(b) for b in branches))):
         alone = tuple((b[min(k, len(b) - 1)],) for b in branches)
-        other = accept_complete(design, prepared, goal, cost_of, alone)
+        other = accept_complete(design, prepared, goal, cost_of, alone, budget)
         if other.admitted:
             return other
     return result
@@ -284,17 +289,19 @@ def accept_complete(
     goal: EvaluatorOptions,
     cost_of: Callable[[str], float],
     starts: Sequence[Sequence[Array]] = (),
+    budget: Budget | None = None,
 ) -> Acceptance:
     """Stages (2) to (4) of the test: the goal evaluation (first frames also from
     ``starts``, per trajectory; when it fails in contact, again from
-    `CONTACT_RETRY_STARTS` starts), the variant assignment and the dynamic checks.
+    `CONTACT_RETRY_STARTS` starts), the variant assignment and the dynamic checks, all
+    checking ``budget`` (`core.budget.OutOfBudget` leaves the test unfinished).
 
     Returns the concrete design and its cost, or ``design=None`` with the reason.
     """
     kinematic = dataclasses.replace(goal, dynamics=None)
-    ev = evaluate(design, prepared, kinematic, starts)
+    ev = evaluate(design, prepared, kinematic, starts, budget)
     if goal.check_collisions and not ev.ok and any(r.code in _CONTACT for r in ev.reasons):
-        ev = evaluate(design, prepared, _in_contact_again(kinematic), starts)
+        ev = evaluate(design, prepared, _in_contact_again(kinematic), starts, budget)
     if not ev.ok:
         reason = "; ".join(r.message for r in ev.reasons)
         failed = VariantChoice(None, np.inf, reason=reason)
@@ -308,13 +315,18 @@ def accept_complete(
     # the path's own first frames lead a later evaluation (the result's, a check) to it
     given = tuple((path[0], *b) for path, b in zip(paths, starts or [()] * len(paths), strict=True))
     if goal.dynamics is None:
-        return Acceptance(Stage.ADMITTED, choice, given)
+        passed = dataclasses.replace(ev, design=choice.design.one_line(prepared.catalog))
+        return Acceptance(Stage.ADMITTED, choice, given, evaluation=passed)
     failures = []
     for candidate, cost in choice.ranked:
-        motion = check_motion(candidate, prepared, paths, goal.dynamics)
+        check(budget)
+        motion = check_motion(candidate, prepared, paths, goal.dynamics, budget)
         if motion.ok:
             admitted = VariantChoice(candidate, cost, choice.max_torque_nm)
-            return Acceptance(Stage.ADMITTED, admitted, given)
+            passed = dataclasses.replace(
+                ev, design=candidate.one_line(prepared.catalog), motion=motion
+            )
+            return Acceptance(Stage.ADMITTED, admitted, given, evaluation=passed)
         failures.append((motion.cycle_time_s, candidate, motion.reasons[0]))
     cycle, fastest, _ = min(failures, key=lambda f: f[0])
     first = failures[0][2]

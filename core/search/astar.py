@@ -30,10 +30,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from core.batch_ik import Array, ChainArrays, ChainPrefix, fix_slides, stack_chains
+from core.budget import Budget, OutOfBudget, StopCause
 from core.catalog import Catalog, Connection, LinkFamily
 from core.design import Design
 from core.errors import FieldProblem, InvalidOptions
-from core.evaluation.solve import evaluate
+from core.evaluation.result import Evaluation
+from core.evaluation.solve import EvaluatorOptions, evaluate
 from core.objective import part_cost
 from core.parts import PartKind
 from core.prepared import PreparedTask, prepare
@@ -48,6 +50,7 @@ from core.search.frontier import Frontier
 from core.search.options import SearchOptions, Strategy
 from core.search.parallel import ParallelScorer
 from core.search.result import (
+    EndCause,
     SearchNode,
     SearchProgress,
     SearchResult,
@@ -89,11 +92,14 @@ class _Node:
 class Incumbent:
     """The best design accepted so far, its cost (objective units), and per trajectory
     the first frame (rad) of the path its evaluation passed on, then the starts that
-    evaluation was given (`Acceptance.starts`)."""
+    evaluation was given (`Acceptance.starts`); the goal evaluation it passed, with its
+    timed motion (`Acceptance.evaluation`), and how long its acceptance took (s)."""
 
     design: Design
     cost: float
     starts: tuple[tuple[Array, ...], ...] = ()
+    evaluation: Evaluation | None = None
+    accepted_in_s: float = 0.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -110,6 +116,14 @@ class _Due:
 
 
 CONCRETE_BATCH = 64  # a relaxed completion's member designs scored together
+# Time kept from the search for the final evaluation of its best design (clearances,
+# static loads, the timed motion and the simulated run; the package is written after
+# it): a share of the limit and at least a floor, or FINAL_RESERVE_FACTOR times what the
+# incumbent's acceptance took when that is more, never above FINAL_RESERVE_MOST of it
+FINAL_RESERVE_SHARE = 0.03
+FINAL_RESERVE_FLOOR_S = 0.2
+FINAL_RESERVE_FACTOR = 2.0
+FINAL_RESERVE_MOST = 0.5
 
 
 @dataclass(frozen=True, slots=True)
@@ -176,6 +190,9 @@ class _Search:
             self.catalog, self.objective, self.ee, self.tree.members, self.tree.lengths()
         )
         self.started = time.perf_counter()
+        # the least bound of the nodes (or completions due) taken from the open sets and
+        # not yet replaced by their children: part of the lower bound while they are out
+        self.in_flight = math.inf
         self.nodes: list[_Node] = []
         self.frontier = Frontier()
         self.strategy = options.strategy
@@ -190,6 +207,10 @@ class _Search:
         self.history: list[tuple[float, float]] = []
         self.closest: int | None = None
         self.last_report = -math.inf
+        # the one deadline and stop flag every long loop checks (`core.budget`); the
+        # search's own ends the final reserve before the limit
+        self.budget = Budget(self.started + options.time_limit_s, self.maybe_report)
+        self.budget.deadline_s -= self.final_reserve_s()
         # completions whose quick score missed a frame, by cost: (cost, tie, _Due)
         self.due: list[tuple[float, int, _Due]] = []
         self.due_ties = itertools.count()
@@ -217,8 +238,17 @@ class _Search:
         return time.perf_counter() - self.started
 
     def lowest_open_f(self) -> float:
-        """The least bound still open: of the open nodes and the completions due."""
-        return min(self.frontier.lowest_f(), self.due[0][0] if self.due else math.inf)
+        """The least bound still open: of the open nodes, the completions due and those
+        being expanded or scored."""
+        due = self.due[0][0] if self.due else math.inf
+        return min(self.frontier.lowest_f(), due, self.in_flight)
+
+    def final_reserve_s(self) -> float:
+        """Time kept for the final evaluation (see `FINAL_RESERVE_SHARE`), s."""
+        limit = self.options.time_limit_s
+        measured = FINAL_RESERVE_FACTOR * self.best.accepted_in_s if self.best else 0.0
+        least = max(FINAL_RESERVE_FLOOR_S, FINAL_RESERVE_SHARE * limit, measured)
+        return min(FINAL_RESERVE_MOST * limit, least)
 
     def lower_bound(self) -> float:
         best = self.best.cost if self.best else math.inf
@@ -260,14 +290,19 @@ class _Search:
         score's first-frame solutions ``first_q_rad`` warm-start it). ``rescued``: the
         branches a thorough score passed, tried instead."""
         self.evaluations += 1
+        checked_from = time.perf_counter()
 
         def cost_of(part_id: str) -> float:
             return part_cost(self.catalog.part(part_id), self.objective)
 
         if rescued:
-            acceptance = accept_rescued(complete, self.prepared, self.goal, cost_of, rescued)
+            acceptance = accept_rescued(
+                complete, self.prepared, self.goal, cost_of, rescued, self.budget
+            )
         else:
-            acceptance = accept_complete(complete, self.prepared, self.goal, cost_of)
+            acceptance = accept_complete(
+                complete, self.prepared, self.goal, cost_of, (), self.budget
+            )
             if acceptance.rescuable and self.options.rescue is not None:
                 design = Design(complete.chain[:-1])
                 tool = self.prefix(design, relaxed=False).tool(self.ee)
@@ -281,8 +316,17 @@ class _Search:
                 self.fastest_rejected = (choice.rejected, choice.rejected_cycle_s)
             return
         if self.best is None or choice.cost < self.best.cost - COST_TOLERANCE:
-            self.best = Incumbent(choice.design, choice.cost, acceptance.starts)
             now = self.elapsed()
+            self.best = Incumbent(
+                choice.design,
+                choice.cost,
+                acceptance.starts,
+                acceptance.evaluation,
+                time.perf_counter() - checked_from,
+            )
+            self.budget.deadline_s = (
+                self.started + self.options.time_limit_s - self.final_reserve_s()
+            )
             self.history.append((now, choice.cost))
             if self.first_found_s is None:
                 self.first_found_s = now
@@ -370,6 +414,7 @@ class _Search:
         for start in range(0, len(members.costs), CONCRETE_BATCH):
             if self.best is not None and members.costs[start] >= self.best.cost - COST_TOLERANCE:
                 return
+            self.budget.check()
             designs, chunk = members.chunk(start, start + CONCRETE_BATCH)
             scores = self.quick_stacked(chunk, [warm] * len(designs))
             for k, score in enumerate(scores):
@@ -391,6 +436,7 @@ class _Search:
         members = self.members(due.design, due.cost, due.tool, first)
         warm = tuple(q[~due.tool.sliding] for q in first)
         for start in range(0, len(members.costs), CONCRETE_BATCH):
+            self.budget.check()
             designs, chunk = members.chunk(start, start + CONCRETE_BATCH)
             for k, member in enumerate(designs):
                 self.make_due(member, float(members.costs[start + k]), warm, chunk.rows(k))
@@ -410,7 +456,9 @@ class _Search:
             return []
         if not self.options.batched_scoring:
             self.evaluations += len(designs)
-            scored = [evaluate(d, self.prepared, self.quick_options) for d in designs]
+            scored = [
+                evaluate(d, self.prepared, self.quick_options, budget=self.budget) for d in designs
+            ]
             return [QuickScore(e.ik_error, e.frames_reached, e.frames_evaluated) for e in scored]
         return self.quick_stacked(stack_chains(tools), parents_q)
 
@@ -422,7 +470,7 @@ class _Search:
         warm = None
         if parents_q is not None and self.options.warm_start:
             warm = warm_starts(parents_q, chains.lower_rad.shape[1])
-        return self.scorer.score(chains, warm)
+        return self.scorer.score(chains, warm, self.budget)
 
     def admit(
         self,
@@ -505,6 +553,7 @@ class _Search:
         steps: list[MacroStep] = []
         tools: list[ChainArrays] = []
         parents_q: list[tuple[np.ndarray, ...]] = []
+        self.in_flight = min((self.nodes[i].f for i in indices), default=math.inf)
         for index in indices:
             node = self.nodes[index]
             self.expanded += 1
@@ -526,6 +575,7 @@ class _Search:
             by_dof.setdefault(len(tool.lower_rad), []).append(position)
         scores: dict[int, QuickScore] = {}
         for group in by_dof.values():
+            self.budget.check()
             batch = self.quick(
                 [steps[i].design for i in group],
                 [tools[i] for i in group],
@@ -537,6 +587,7 @@ class _Search:
             self.admit(
                 step.design, tools[position], scores[position], step.g, step.reach_m, step.dof
             )
+        self.in_flight = math.inf
 
     def rescue_due(self) -> bool:
         """Score thoroughly the completions due (cost below every open node's f, up to a
@@ -558,6 +609,7 @@ class _Search:
             cost, _, due = heapq.heappop(self.due)
             if cost < best - COST_TOLERANCE:
                 batch.append(due)
+        self.in_flight = min((d.cost for d in batch), default=math.inf)
         by_dof: dict[tuple[int, bool], list[_Due]] = {}  # by joint count and relaxation
         for due in batch:
             by_dof.setdefault((len(due.tool.lower_rad), due.relaxed), []).append(due)
@@ -574,9 +626,8 @@ class _Search:
                 if self.tree.families
                 else rescue
             )
-            for due, result in zip(
-                group, rescue_arrays(chains, self.settings, settings, warm), strict=True
-            ):
+            thorough = rescue_arrays(chains, self.settings, settings, warm, self.budget)
+            for due, result in zip(group, thorough, strict=True):
                 if result.all_reached or (due.relaxed and not result.first_frame_missed):
                     passed.append((due, result.first_q_rad))
         for due, starts in sorted(passed, key=lambda p: p[0].cost):
@@ -587,6 +638,7 @@ class _Search:
             else:
                 complete = due.design.append(Connection(self.ee.id))
                 self.goal_check(complete, due.cost, due.first_q_rad, starts)
+        self.in_flight = math.inf
         return True
 
     # -- selection --------------------------------------------------------------------------
@@ -635,21 +687,31 @@ class _Search:
 
     # -- the loop ----------------------------------------------------------------------------
     def run(self) -> SearchResult:
+        status: SearchStatus | None = None
+        try:
+            status, ended = self.loop()
+        except OutOfBudget as exc:
+            stopped = exc.cause == StopCause.STOPPED
+            status = SearchStatus.CANCELLED if stopped else None
+            ended = EndCause.CANCELLED if stopped else EndCause.TIME_LIMIT
+        return self.finish(status, ended)
+
+    def loop(self) -> tuple[SearchStatus | None, EndCause]:
+        """Expand until the proof closes or a limit is reached; `OutOfBudget` ends it
+        at the deadline or a stop."""
         opt = self.options
         for base in self.catalog.of_kind(PartKind.BASE):
+            self.budget.check()
             design = Design((Connection(base.id),))
             tool = self.prefix(design).tool(self.ee)
             (score,) = self.quick([design], [tool])
             self.admit(design, tool, score, 0.0, self.tree.length_m(base.id), 0)
-        status: SearchStatus | None = None
         while True:
             if self.greedy and (
                 self.best is not None or self.evaluations >= opt.greedy_evaluations
             ):
                 self.end_greedy()
-            if self.maybe_report():
-                status = SearchStatus.CANCELLED
-                break
+            self.budget.check()
             # a batch of thorough scores, when due, then a batch of expansions: the nodes
             # past the bound go on meanwhile (finding designs), the proof waits for both
             self.rescue_due()
@@ -658,16 +720,13 @@ class _Search:
                 self.best is not None
                 and self.best.cost <= lower * (1 + opt.epsilon) + COST_TOLERANCE
             ):
-                status = SearchStatus.OPTIMAL
-                break
+                return SearchStatus.OPTIMAL, EndCause.PROOF
             if self.best is not None and self.strategy in (Strategy.WEIGHTED, Strategy.GREEDY):
-                break  # these baselines return their first design
-            if (
-                self.elapsed() >= opt.time_limit_s
-                or self.expanded >= opt.max_expansions
-                or len(self.nodes) >= opt.max_nodes
-            ):
-                break
+                return None, EndCause.FIRST_DESIGN  # these baselines return their first design
+            if self.expanded >= opt.max_expansions:
+                return None, EndCause.MAX_EXPANSIONS
+            if len(self.nodes) >= opt.max_nodes:
+                return None, EndCause.MAX_NODES
             batch = self.select_batch()
             if not batch:
                 if self.greedy:
@@ -675,12 +734,18 @@ class _Search:
                     continue
                 if self.due and self.rescue_due():
                     continue
-                status = SearchStatus.OPTIMAL if self.best else SearchStatus.NOT_FOUND
-                break
+                if self.best:
+                    return SearchStatus.OPTIMAL, EndCause.PROOF
+                return SearchStatus.NOT_FOUND, EndCause.EXHAUSTED
             self.expand(batch)
-        return self.finish(status)
 
-    def finish(self, status: SearchStatus | None) -> SearchResult:
+    def final_budget(self) -> Budget:
+        """The final evaluation's budget: the rest of the time limit, the same stop flag."""
+        final = Budget(self.started + self.options.time_limit_s, self.maybe_report)
+        final.stopped = self.budget.stopped
+        return final
+
+    def finish(self, status: SearchStatus | None, ended: EndCause) -> SearchResult:
         progress = self.progress()
         if self.report is not None:
             self.report(progress)
@@ -693,7 +758,15 @@ class _Search:
         )
         if self.best is not None:
             design, cost = self.best.design, self.best.cost
-            evaluation = evaluate(design, self.prepared, final, self.best.starts)
+            evaluation, cut = self.best.evaluation, True
+            if status != SearchStatus.CANCELLED:
+                try:
+                    budget = self.final_budget()
+                    evaluation = evaluate(design, self.prepared, final, self.best.starts, budget)
+                    cut = False
+                except OutOfBudget as exc:
+                    if exc.cause == StopCause.STOPPED:
+                        status, ended = SearchStatus.CANCELLED, EndCause.CANCELLED
             if status is None:
                 status = SearchStatus.FOUND
             message = found_message(
@@ -702,7 +775,13 @@ class _Search:
                 progress.gap,
                 status == SearchStatus.OPTIMAL,
                 self.options.epsilon,
+                ended,
             )
+            if cut and status != SearchStatus.CANCELLED:
+                message += (
+                    "; its final evaluation did not fit in the time limit: the evaluation "
+                    "shown is the one it was accepted by (no clearances or static loads)"
+                )
             return SearchResult(
                 status=status,
                 design=design,
@@ -715,18 +794,22 @@ class _Search:
                 first_found_s=self.first_found_s,
                 history=tuple(self.history),
                 acceptance=self.acceptance,
+                ended_by=ended,
+                final_evaluation_cut=cut and status != SearchStatus.CANCELLED,
             )
         closest = self.nodes[self.closest].design if self.closest is not None else None
         if self.fastest_rejected is not None:  # complete, failed only its dynamic checks
             closest = self.fastest_rejected[0]
-        closest_evaluation = (
-            evaluate(closest, self.prepared, final) if closest is not None else None
-        )
+        closest_evaluation = None
+        if closest is not None and status != SearchStatus.CANCELLED:
+            closest_evaluation = self.closest_evaluation(closest, final)
+        if closest_evaluation is None and self.budget.stopped:
+            status, ended = SearchStatus.CANCELLED, EndCause.CANCELLED
         if status is None:
             status = SearchStatus.NOT_FOUND
         beyond = self.tree.beyond_reach(self.prepared)
         message = not_found_message(
-            progress.lower_bound == math.inf,
+            ended,
             beyond,
             self.options.max_parts,
             closest.one_line(self.catalog) if closest is not None else None,
@@ -745,7 +828,21 @@ class _Search:
             history=tuple(self.history),
             beyond_reach=beyond,
             acceptance=self.acceptance,
+            ended_by=ended,
         )
+
+    def closest_evaluation(self, closest: Design, final: EvaluatorOptions) -> Evaluation | None:
+        """The closest design's evaluation with the final options, or (when that does not
+        fit in the time left) with the quick score's (a frame in four, at most
+        `core.search.options.QUICK_MAX_FRAMES` of a trajectory, one start); None when a
+        stop was asked."""
+        budget = self.final_budget()
+        try:
+            return evaluate(closest, self.prepared, final, budget=budget)
+        except OutOfBudget as exc:
+            if exc.cause == StopCause.STOPPED:
+                return None
+        return evaluate(closest, self.prepared, self.quick_options)
 
 
 def search(

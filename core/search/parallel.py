@@ -13,6 +13,7 @@ from multiprocessing.pool import Pool
 import numpy as np
 
 from core.batch_ik import Array, ChainArrays
+from core.budget import Budget
 from core.search.scoring import QuickScore, ScoreSettings, score_arrays
 
 _SETTINGS: ScoreSettings | None = None
@@ -39,10 +40,13 @@ class ParallelScorer:
         self.processes = processes
         self._pool: Pool | None = None
 
-    def score(self, chains: ChainArrays, warm_q: Array | None = None) -> list[QuickScore]:
-        """Quick scores of stacked chains (`score_arrays`), split over the cores."""
+    def score(
+        self, chains: ChainArrays, warm_q: Array | None = None, budget: Budget | None = None
+    ) -> list[QuickScore]:
+        """Quick scores of stacked chains (`score_arrays`), split over the cores; this
+        process's share checks ``budget``."""
         if self.processes <= 1 or len(chains.fixed) < self.MIN_SPLIT:
-            return score_arrays(chains, self.settings, warm_q)
+            return score_arrays(chains, self.settings, warm_q, budget)
         if self._pool is None:
             self._pool = mp.get_context("spawn").Pool(
                 self.processes - 1, initializer=_init, initargs=(self.settings,)
@@ -51,7 +55,7 @@ class ParallelScorer:
         warm = [None if warm_q is None else warm_q[:, p] for p in parts]
         jobs = [(chains.rows(p), w) for p, w in zip(parts, warm, strict=True)]
         pending = self._pool.map_async(_score, jobs[1:])
-        mine = score_arrays(jobs[0][0], self.settings, warm[0])
+        mine = score_arrays(jobs[0][0], self.settings, warm[0], budget)
         return mine + [s for chunk in pending.get() for s in chunk]
 
     def close(self) -> None:

@@ -21,6 +21,30 @@ class SearchStatus(StrEnum):
     CANCELLED = "cancelled"  # the progress callback asked to stop
 
 
+class EndCause(StrEnum):
+    """Why a search ended."""
+
+    PROOF = "proof"  # no open design can be cheaper than the one found (within ε)
+    EXHAUSTED = "exhausted"  # no open design is left: none exists within the limits
+    FIRST_DESIGN = "first_design"  # a baseline strategy, which stops at its first design
+    TIME_LIMIT = "time_limit"
+    CANCELLED = "cancelled"  # asked to stop (a cancel, a worker stopping)
+    MAX_EXPANSIONS = "max_expansions"
+    MAX_NODES = "max_nodes"
+
+    def describe(self) -> str:
+        """Why the search ended, in words."""
+        return {
+            EndCause.PROOF: "the proof closed",
+            EndCause.EXHAUSTED: "the search space is exhausted",
+            EndCause.FIRST_DESIGN: "this strategy stops at its first design",
+            EndCause.TIME_LIMIT: "the time limit ran out",
+            EndCause.CANCELLED: "it was cancelled",
+            EndCause.MAX_EXPANSIONS: "the expansion limit was reached",
+            EndCause.MAX_NODES: "the node limit was reached",
+        }[self]
+
+
 @dataclass(frozen=True, slots=True)
 class SearchProgress:
     """A progress report. Costs are in the task objective's unit.
@@ -93,11 +117,36 @@ class SearchResult:
     history: tuple[tuple[float, float], ...] = field(default=())  # (elapsed s, best cost)
     beyond_reach: tuple[tuple[str, tuple[int, ...]], ...] = ()  # (trajectory, frames)
     acceptance: dict[str, Any] = field(default_factory=dict)  # what the design passed
+    ended_by: EndCause = EndCause.EXHAUSTED
+    # the final evaluation of the design found ran out of time: ``evaluation`` is then
+    # the goal evaluation it was accepted by (with its timed motion; without
+    # clearances and static loads)
+    final_evaluation_cut: bool = False
+
+    @property
+    def proven(self) -> bool:
+        """Whether the design returned is proven optimal (within ε)."""
+        return self.status == SearchStatus.OPTIMAL
+
+    def verdict(self) -> str:
+        """ "proven optimal", "not proven (gap N)" or "no design", and why it ended."""
+        if self.design is None:
+            head = "no design"
+        elif self.proven:
+            head = "proven optimal" if self.progress.gap <= COST_TOLERANCE else "proven within ε"
+        else:
+            gap = self.progress.gap
+            head = f"not proven (gap {gap:.4g})" if math.isfinite(gap) else "not proven"
+        return f"{head}: {self.ended_by.describe()}"
 
     def summary(self) -> dict[str, Any]:
         """The search's figures, JSON-ready (for report.json and the API)."""
         return {
             "status": str(self.status),
+            "ended_by": str(self.ended_by),
+            "verdict": self.verdict(),
+            "proven_optimal": self.proven,
+            "final_evaluation_cut": self.final_evaluation_cut,
             "message": self.message,
             "cost": None if not math.isfinite(self.cost) else self.cost,
             "lower_bound": None if not math.isfinite(self.lower_bound) else self.lower_bound,
@@ -109,20 +158,25 @@ class SearchResult:
 
 
 def found_message(
-    design: str, cost: float, gap: float, within_epsilon: bool, epsilon: float
+    design: str,
+    cost: float,
+    gap: float,
+    within_epsilon: bool,
+    epsilon: float,
+    ended_by: EndCause = EndCause.PROOF,
 ) -> str:
-    """One sentence on a found design: its cost and what is proven of it."""
+    """One sentence on a found design: its cost, what is proven of it, and (when not
+    proven) why the search ended."""
     if gap <= COST_TOLERANCE:
-        how = "proven optimal"
-    elif within_epsilon:
-        how = f"within {1 + epsilon:g}× of the optimum"
-    else:
-        how = f"gap {gap:.4g} to the lower bound"
-    return f"found {design} at cost {cost:.4g}, {how}"
+        return f"found {design} at cost {cost:.4g}, proven optimal"
+    if within_epsilon:
+        return f"found {design} at cost {cost:.4g}, within {1 + epsilon:g}× of the optimum"
+    how = f"not proven (gap {gap:.4g} to the lower bound)" if math.isfinite(gap) else "not proven"
+    return f"found {design} at cost {cost:.4g}, {how}: {ended_by.describe()}"
 
 
 def not_found_message(
-    exhausted: bool,
+    ended_by: EndCause,
     beyond: tuple[tuple[str, tuple[int, ...]], ...],
     max_parts: int,
     closest: str | None,
@@ -130,11 +184,7 @@ def not_found_message(
 ) -> str:
     """Why no design was found: the budget or the space, frames beyond any reach, and
     what the closest partial design fails."""
-    message = (
-        "no design found ("
-        + ("the search space is exhausted" if exhausted else "the budget ran out")
-        + ")"
-    )
+    message = f"no design found ({ended_by.describe()})"
     for name, frames in beyond:
         shown = ", ".join(str(i) for i in frames[:10]) + (" …" if len(frames) > 10 else "")
         message += (

@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 from scipy.stats import qmc
 
 from core.batch_ik import Array, BatchIk, ChainArrays
+from core.budget import Budget, check
 from core.errors import FieldProblem, InvalidOptions
 from core.ik import IkOptions
 from core.targets import Targets, between, sampled_frames
@@ -76,8 +77,10 @@ def score_arrays(
     chains: ChainArrays,
     settings: ScoreSettings,
     warm_q: Array | None = None,
+    budget: Budget | None = None,
 ) -> list[QuickScore]:
     """Quick scores of stacked chains; each chain's score is independent of the others.
+    ``budget`` is checked at every frame (`core.budget`).
 
     ``warm_q`` (trajectories, B, n), rad: one more start for each chain's first frames,
     such as its parent's solution with the new joints at zero. A chain is tracked along
@@ -131,6 +134,7 @@ def score_arrays(
         for position in range(1, len(frames)):
             if not len(rows):
                 break
+            check(budget)
             target = np.broadcast_to(targets.tool_in_world[frames[position]], (len(rows), 4, 4))
             sol = solver.solve(rows, target, q, options.max_iterations)
             q = sol.q_rad
@@ -272,10 +276,12 @@ def rescue_arrays(
     settings: ScoreSettings,
     rescue: RescueSettings,
     warm_q: Array | None = None,
+    budget: Budget | None = None,
 ) -> list[Rescue]:
-    """Thorough scores of stacked chains (see `RescueSettings`); ``warm_q`` as in
-    `score_arrays`, tried after the screen. Each chain's result is independent of the
-    others (the starts are the same for every chain, scaled to its limits)."""
+    """Thorough scores of stacked chains (see `RescueSettings`); ``warm_q`` and
+    ``budget`` as in `score_arrays`, the warm start tried after the screen. Each chain's
+    result is independent of the others (the starts are the same for every chain,
+    scaled to its limits)."""
     options = settings.options
     fixed, lower, upper = stacked.fixed, stacked.lower_rad, stacked.upper_rad
     n = fixed.shape[1] - 1
@@ -292,6 +298,7 @@ def rescue_arrays(
     chains = np.arange(count)  # those that passed every trajectory so far
     missed = np.zeros(count, dtype=bool)
     for t, targets in enumerate(settings.trajectories):
+        check(budget)
         frames = settings.frames(targets)
         # the screen: the first ``screen_starts`` spread starts (q = 0 and the warm start
         # were the quick score's); a chain none of them brings to the first frame gets
@@ -316,6 +323,7 @@ def rescue_arrays(
             idx = np.flatnonzero(alive)
             if not len(idx):
                 break
+            check(budget)
             before, index = frames[position - 1], frames[position]
             target = np.broadcast_to(targets.tool_in_world[index], (len(idx), 4, 4))
             sol = solver.solve(branch_rows[idx], target, q[idx], options.max_iterations)
