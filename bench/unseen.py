@@ -2,8 +2,8 @@
 
 - ``far-seam``: the examples' weld seam, 0.4 m long, 2.5 m from the base: out of reach
   of any design (the search must say so within its budget);
-- ``long-reach-up``: two reach goals 1 m from the base, the tool pointing up, no
-  obstacles, 1 cm / 0.1 rad;
+- ``long-reach-up``: two reach goals 1 m from the base (10 cm above its plane), the
+  tool pointing up, no obstacles, 1 cm / 0.1 rad;
 - ``enclosure-reach``: three reach goals inside a machine enclosure given as a mesh of
   about 26,000 triangles (1.3 MB of STL), reached through its open front;
 - ``window-918``: the examples' window outline resampled to 918 poses, the frame a
@@ -51,7 +51,7 @@ def far_seam() -> dict[str, Any]:
 def long_reach_up() -> dict[str, Any]:
     """Two reach goals 1 m from the base, the tool's z pointing up."""
     up = np.eye(3)
-    goals = ((0.8, 0.5, 0.4), (0.8, -0.5, 0.4))
+    goals = ((1.0, 0.0, 0.1), (0.0, 1.0, 0.1))
     return {
         "name": "long-reach-up",
         "end_effector": "gripper",

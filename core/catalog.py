@@ -30,6 +30,7 @@ from core.parts import CUT_SEPARATOR, Mesh, Part, PartKind, can_connect, cut_id,
 from core.transforms import Matrix
 from parts_catalog import CATALOGS_DIR
 
+DEFAULT_CATALOG = "hebi-x"  # the catalog a task or job uses unless it names one
 FAMILY_TOLERANCE_M = 1e-6  # output translations this close to one line are on it
 CUT_GRID = 5  # lengths across a cut link's range tried besides the one its IK slid to
 _CUT_SUFFIX = re.compile(r"(\d+)mm")

@@ -8,9 +8,12 @@ limits them), one ``motor`` actuator per joint (control in N·m, limited at the 
 torque). Sites: ``tool0`` (mounting face), ``tcp`` (tool point) and every task frame
 (``target_<trajectory>_<k>``). Obstacles are static world geoms.
 
-Collisions are exactly the evaluator's: every geom has ``contype = conaffinity = 0``
-and the pairs the evaluator checks are listed as explicit ``<pair>`` elements (arm
-against arm beyond neighbouring parts, arm but the base against each obstacle). Meshes
+Collisions are exactly the evaluator's: arm against arm beyond neighbouring parts as
+explicit ``<pair>`` elements, arm but the base against every obstacle by contact bits
+(the arm's geoms but the base's have ``contype`` 1 and ``conaffinity`` 0, the obstacles'
+``contype`` 0 and ``conaffinity`` 1, the base's both 0: an obstacle's thousands of
+prisms need no pair each, and an object a user adds with MuJoCo's default bits
+collides with the arm). Meshes
 are inlined as vertex lists; MuJoCo collides meshes by their convex hulls, so a mesh
 that is not convex is written as one thin prism per triangle (what coal collides is
 that surface too).
@@ -44,6 +47,8 @@ RGBA = {
     PartKind.END_EFFECTOR: "0.2 0.3 0.8 1",
 }
 OBSTACLE_RGBA = "0.55 0.45 0.3 0.6"
+ARM_BITS = (1, 0)  # contype, conaffinity of the arm's geoms but the base's
+OBSTACLE_BITS = (0, 1)
 
 
 def _text(values: Sequence[float] | NDArray[np.float64]) -> str:
@@ -99,10 +104,22 @@ class _Writer:
         self.meshes = 0
 
     def geoms(
-        self, parent: ET.Element, name: str, shape: Shape | Triangles, placement: Matrix, rgba: str
+        self,
+        parent: ET.Element,
+        name: str,
+        shape: Shape | Triangles,
+        placement: Matrix,
+        rgba: str,
+        bits: tuple[int, int] = (0, 0),
     ) -> list[str]:
-        """Add a shape as geoms under ``parent`` at ``placement`` (4x4); their names."""
-        common = {"contype": "0", "conaffinity": "0", "rgba": rgba, **_pose_attributes(placement)}
+        """Add a shape as geoms under ``parent`` at ``placement`` (4x4), with contact
+        ``bits`` (contype, conaffinity); their names."""
+        common = {
+            "contype": str(bits[0]),
+            "conaffinity": str(bits[1]),
+            "rgba": rgba,
+            **_pose_attributes(placement),
+        }
         if isinstance(shape, Box):
             size = _text(np.array(shape.size_m) / 2)
             ET.SubElement(parent, "geom", {"name": name, "type": "box", "size": size, **common})
@@ -155,9 +172,9 @@ def design_to_mjcf(
     obstacles: bool = True,
 ) -> str:
     """The MJCF text of a complete design doing ``prepared``'s task (see the module);
-    ``obstacles`` False leaves out the task's obstacles and their contact pairs (the
-    simulated tracking run: the evaluator checks contacts at every frame, and a large
-    mesh obstacle, one prism per triangle, would cost seconds to write and compile)."""
+    ``obstacles`` False leaves out the task's obstacles (the simulated tracking run: the
+    evaluator checks contacts at every frame, and a large mesh obstacle, one prism per
+    triangle, would cost seconds to write and compile)."""
     parts = design.parts(catalog)
     arm = build_arm(list(zip(parts, design.chain, strict=True)), prepared.context)
     model, geometry = arm.model, arm.geometry
@@ -194,6 +211,7 @@ def design_to_mjcf(
                 shape,
                 obj.placement.homogeneous,
                 RGBA[part.kind],
+                ARM_BITS if int(index) > 0 else (0, 0),
             )
         )
     for frame_id, site in ((arm.tool0_frame, "tool0"), (arm.tcp_frame, "tcp")):
@@ -212,6 +230,7 @@ def design_to_mjcf(
                 obstacle_shape(obstacle),
                 placement,
                 OBSTACLE_RGBA,
+                OBSTACLE_BITS,
             )
         )
     for targets in prepared.targets:
@@ -227,7 +246,7 @@ def design_to_mjcf(
                 },
             )
     contact = ET.SubElement(root, "contact")
-    for k in (*arm.self_pairs, *(arm.obstacle_pairs if obstacles else ())):
+    for k in arm.self_pairs:  # (the obstacles collide by their bits)
         pair = geometry.collisionPairs[k]
         for first in geom_names[pair.first]:
             for second in geom_names[pair.second]:

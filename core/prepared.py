@@ -35,6 +35,11 @@ class PreparedTask:
     def frame_count(self) -> int:
         return sum(len(t) for t in self.targets)
 
+    @property
+    def mesh_triangles(self) -> int:
+        """Triangles of the task's mesh obstacles, in all."""
+        return sum(len(o.mesh.triangles()) for o in self.task.obstacles if o.mesh is not None)
+
 
 def obstacle_shape(obstacle: ObstacleIn) -> Shape | Triangles:
     """A task obstacle's shape: a primitive, or its mesh's triangles (m)."""

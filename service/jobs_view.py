@@ -17,21 +17,21 @@ def iso(t: float | None) -> str | None:
 
 def job_out(job: Job) -> JobOut:
     result = None
-    if job.result_json:
-        r: dict[str, Any] = json.loads(job.result_json)
-        if r.get("design"):
-            result = ResultSummary(
-                design=r["design"],
-                cost=r.get("cost"),
-                gap=r.get("gap"),
-                status=r.get("status", ""),
-                message=r.get("message", ""),
-                first_found_s=r.get("first_found_s"),
-                motion=MotionOut.model_validate(r["motion"]) if r.get("motion") else None,
-                acceptance=AcceptanceOut.model_validate(r["acceptance"])
-                if r.get("acceptance")
-                else None,
-            )
+    r: dict[str, Any] = json.loads(job.result_json) if job.result_json else {}
+    if r.get("design"):
+        result = ResultSummary(
+            design=r["design"],
+            cost=r.get("cost"),
+            gap=r.get("gap"),
+            status=r.get("status", ""),
+            message=r.get("message", ""),
+            first_found_s=r.get("first_found_s"),
+            proven_optimal=bool(r.get("proven_optimal")),
+            motion=MotionOut.model_validate(r["motion"]) if r.get("motion") else None,
+            acceptance=AcceptanceOut.model_validate(r["acceptance"])
+            if r.get("acceptance")
+            else None,
+        )
     base = f"/v1/jobs/{job.id}"
     links = {"self": base, "events": f"{base}/events", "cancel": f"{base}/cancel"}
     if job.status == "succeeded":
@@ -52,6 +52,8 @@ def job_out(job: Job) -> JobOut:
         else None,
         result=result,
         error=job.error,
+        verdict=r.get("verdict"),
+        ended_by=r.get("ended_by"),
         links=links,
     )
 

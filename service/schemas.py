@@ -6,8 +6,10 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, Field
 
+from core.catalog import DEFAULT_CATALOG
 from core.schema_types import Strict
 from core.search.options import DEFAULT_TIME_LIMIT_S
+from core.search.result import EndCause
 from core.task import Task
 from jobs.db import JobStatus
 
@@ -41,7 +43,7 @@ class JobOptions(Strict):
 
 class JobCreate(Strict):
     task: Task
-    catalog: str = Field(default="hebi-x", min_length=1, max_length=200)
+    catalog: str = Field(default=DEFAULT_CATALOG, min_length=1, max_length=200)
     options: JobOptions = JobOptions()
 
 
@@ -140,6 +142,9 @@ class ResultSummary(BaseModel):
     gap: float | None
     status: str
     message: str
+    proven_optimal: bool = Field(
+        default=False, description="no design the search admits is cheaper (within ε)"
+    )
     first_found_s: float | None = None
     motion: MotionOut | None = None
     acceptance: AcceptanceOut | None = None
@@ -159,6 +164,14 @@ class JobOut(BaseModel):
     progress: Progress | None
     result: ResultSummary | None
     error: str | None
+    verdict: str | None = Field(
+        default=None,
+        description=(
+            "when the search has ended: 'proven optimal', 'not proven (gap N)' or 'no design', "
+            "and why it ended"
+        ),
+    )
+    ended_by: EndCause | None = Field(default=None, description="why the search ended")
     links: dict[str, str]
 
 
@@ -221,4 +234,4 @@ class KitOut(BaseModel):
 class EvaluationRequest(Strict):
     design: dict[str, Any] = Field(description='{"parts": [{"part": id}, ...]}')
     task: Task
-    catalog: str = Field(default="hebi-x", min_length=1, max_length=200)
+    catalog: str = Field(default=DEFAULT_CATALOG, min_length=1, max_length=200)

@@ -123,6 +123,9 @@ class Service:
 
     def submit(self, example: str, **options: Any) -> str:
         task = json.loads((ROOT / "examples" / f"{example}.json").read_text())
+        return self.submit_task(task, **options)
+
+    def submit_task(self, task: dict[str, Any], **options: Any) -> str:
         status, job = _call(f"{self.url}/v1/jobs", "POST", {"task": task, "options": options})
         assert status == 202, job
         return str(job["id"])

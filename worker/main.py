@@ -12,8 +12,16 @@ import time
 from dataclasses import dataclass
 from types import FrameType
 
+import numpy as np
 from sqlalchemy.exc import SQLAlchemyError
 
+from core.catalog import DEFAULT_CATALOG, get_catalog
+from core.design import Design
+from core.evaluation.solve import evaluate
+from core.kinematics import ArmContext, build_arm, tcp_pose
+from core.prepared import prepare
+from core.task import parse_task
+from core.transforms import Pose
 from jobs.db import make_engine
 from jobs.queue import DEFAULT_LEASE_S, Queue
 from jobs.wakeup import Wakeups
@@ -98,14 +106,36 @@ def _install_stops(stop: threading.Event) -> None:
     signal.signal(signal.SIGINT, handler)
 
 
+def warm_up() -> float:
+    """Evaluate a one-joint design on a two-frame task, dynamics and simulated run
+    included, so that the libraries' first-call costs (about 0.4 s of imports inside
+    TOPP-RA, SciPy and MuJoCo) are paid before a job's clock starts. Returns the time
+    it took (s)."""
+    started = time.perf_counter()
+    catalog = get_catalog(DEFAULT_CATALOG)
+    design = Design.of(["base-plate", "X5-1", "flange"])
+    arm = build_arm(list(zip(design.parts(catalog), design.chain, strict=True)), ArmContext())
+    frames = []
+    for q in (0.0, 0.3):
+        pose = Pose.from_matrix(tcp_pose(arm, np.array([q])))
+        frames.append({"xyz": list(pose.xyz_m), "quat_xyzw": list(pose.quat_xyzw)})
+    task = parse_task(
+        {"end_effector": "flange", "trajectories": [{"frames": frames, "samples": 4}]}
+    )
+    evaluate(design, prepare(task, catalog))
+    return time.perf_counter() - started
+
+
 def worker_process(database_url: str, index: int, options: WorkerOptions) -> None:
     """The body of one worker process of a pool: SIGTERM stops it (warm, then cold);
     SIGINT is ignored, because a terminal's Ctrl-C reaches the whole process group and
-    the pool forwards it once."""
+    the pool forwards it once. The engine is warmed up (`warm_up`) before the first
+    claim."""
     setup_logging(logging.INFO)
     stop = threading.Event()
     _install_stops(stop)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    warm_up()
     work(database_url, f"{socket.gethostname()}:{os.getpid()}:{index}", stop, options)
 
 

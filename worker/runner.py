@@ -7,6 +7,7 @@ import logging
 import math
 import tempfile
 import threading
+import time
 from pathlib import Path
 from typing import Any
 
@@ -23,6 +24,21 @@ from core.task import parse_task
 from jobs.queue import Claimed, Queue
 
 log = logging.getLogger(__name__)
+
+# The package is written after the search, inside the job's time limit: the search is
+# given the limit less the time spent preparing the task and this estimate of the
+# package's writing (s), measured on this machine: 0.4-1.4 s for tasks of primitives and
+# up to 918 frames (the plots are most of it), about 2 s more for a 30,000-triangle mesh
+# obstacle (the MJCF writes a prism per triangle)
+PACKAGE_BASE_S = 1.0
+PACKAGE_PER_TRIANGLE_S = 1e-4
+LEAST_SEARCH_S = 0.1  # a search always gets this much, however long preparing took
+
+
+def package_reserve_s(task_triangles: int) -> float:
+    """The time kept from the search for the package of a task whose obstacle meshes
+    have ``task_triangles`` triangles in all (s)."""
+    return PACKAGE_BASE_S + PACKAGE_PER_TRIANGLE_S * task_triangles
 
 
 class Heartbeat(threading.Thread):
@@ -89,17 +105,20 @@ def _run(
     stop: threading.Event,
     beat: Heartbeat,
 ) -> str:
+    started = time.perf_counter()  # the job's time limit counts from its claim
     try:
         catalog = get_catalog(claimed.catalog)
         task = parse_task(claimed.task)
         o = claimed.options
+        limit_s = float(o.get("time_limit", DEFAULT_TIME_LIMIT_S))
+        prepared = prepare(task, catalog)
+        reserve = package_reserve_s(prepared.mesh_triangles)
         options = SearchOptions(
             epsilon=float(o.get("epsilon", 0.0)),
-            time_limit_s=float(o.get("time_limit", DEFAULT_TIME_LIMIT_S)),
+            time_limit_s=max(LEAST_SEARCH_S, limit_s - (time.perf_counter() - started) - reserve),
             seed=int(o.get("seed", 0)),
             relax_lengths=bool(o.get("relax_lengths", True)),
         )
-        prepared = prepare(task, catalog)
     except ArmsynthError as exc:
         queue.finish(claimed.id, worker, "failed", error=str(exc))
         return "failed"

@@ -192,7 +192,8 @@ class _Search:
         self.started = time.perf_counter()
         # the least bound of the nodes (or completions due) taken from the open sets and
         # not yet replaced by their children: part of the lower bound while they are out
-        self.in_flight = math.inf
+        # (at the start, the whole tree: nothing is bounded before the bases are scored)
+        self.in_flight = 0.0
         self.nodes: list[_Node] = []
         self.frontier = Frontier()
         self.strategy = options.strategy
@@ -706,6 +707,7 @@ class _Search:
             tool = self.prefix(design).tool(self.ee)
             (score,) = self.quick([design], [tool])
             self.admit(design, tool, score, 0.0, self.tree.length_m(base.id), 0)
+        self.in_flight = math.inf
         while True:
             if self.greedy and (
                 self.best is not None or self.evaluations >= opt.greedy_evaluations

@@ -9,7 +9,7 @@ import shutil
 import sys
 from pathlib import Path
 
-from core.catalog import get_catalog
+from core.catalog import DEFAULT_CATALOG, get_catalog
 from core.package import package_name, write_package
 from core.prepared import prepare
 from core.search import SearchOptions, SearchProgress, search
@@ -130,7 +130,7 @@ def _objective(objective: object) -> str:
 def add_design_command(commands: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     d = commands.add_parser("design", help="search for the cheapest arm that does a task")
     d.add_argument("task", help="task JSON file")
-    d.add_argument("--catalog", default="hebi-x", help="catalog name or directory")
+    d.add_argument("--catalog", default=DEFAULT_CATALOG, help="catalog name or directory")
     d.add_argument(
         "--out",
         default=None,

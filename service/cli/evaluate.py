@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from core.catalog import get_catalog
+from core.catalog import DEFAULT_CATALOG, get_catalog
 from core.design import Design
 from core.evaluation.solve import evaluate
 from core.prepared import prepare
@@ -32,6 +32,6 @@ def add_evaluate_command(commands: argparse._SubParsersAction[argparse.ArgumentP
     ev = commands.add_parser("evaluate", help="evaluate a design on a task")
     ev.add_argument("design", help="design JSON file (- for standard input)")
     ev.add_argument("task", help="task JSON file")
-    ev.add_argument("--catalog", default="hebi-x", help="catalog name or directory")
+    ev.add_argument("--catalog", default=DEFAULT_CATALOG, help="catalog name or directory")
     ev.add_argument("--json", action="store_true", help="print the evaluation as JSON")
     ev.set_defaults(func=cmd_evaluate)

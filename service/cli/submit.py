@@ -12,6 +12,7 @@ import urllib.request
 from pathlib import Path
 from typing import Any
 
+from core.catalog import DEFAULT_CATALOG
 from core.search.options import DEFAULT_TIME_LIMIT_S
 from service.cli.common import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, read_json
 
@@ -31,6 +32,11 @@ def _request(
             return resp.status, dict(resp.headers), resp.read()
     except urllib.error.HTTPError as err:
         return err.code, dict(err.headers), err.read()
+
+
+def _figure(value: float | None) -> str:
+    """A cost or bound as printed: '—' before there is one."""
+    return "—" if value is None else f"{value:g}"
 
 
 def cmd_submit(args: argparse.Namespace) -> int:
@@ -69,19 +75,21 @@ def cmd_submit(args: argparse.Namespace) -> int:
         p = job.get("progress") or {}
         print(
             f"  {job['status']:9s} {p.get('elapsed_s', 0):6.1f}s  evaluations "
-            f"{p.get('evaluations', 0)}  best {p.get('best_cost')}  lower bound "
-            f"{p.get('lower_bound')}",
+            f"{p.get('evaluations', 0)}  best {_figure(p.get('best_cost'))}  lower bound "
+            f"{_figure(p.get('lower_bound'))}",
             flush=True,
         )
+    verdict = job.get("verdict") or ""
     if job["status"] != "succeeded":
-        print(f"job {job['status']}: {job.get('error') or ''}")
+        print(f"job {job['status']}" + (f" ({verdict})" if verdict else "") + ":")
+        print(f"  {job.get('error') or ''}")
         return EXIT_FAILED
     result = job["result"]
-    print(f"design   {result['design']}\ncost     {result['cost']}\ngap      {result['gap']}")
+    print(f"design   {result['design']}\ncost     {_figure(result['cost'])}\nverdict  {verdict}")
     status, _, raw = _request(f"{base}{location}/package")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    target = out / f"{job['id']}.zip"
+    target = out / f"{job['task_name']}-{job['id'][:8]}.zip"
     target.write_bytes(raw)
     print(f"package  {target}")
     return EXIT_OK
@@ -91,7 +99,7 @@ def add_submit_command(commands: argparse._SubParsersAction[argparse.ArgumentPar
     submit = commands.add_parser("submit", help="submit a task to a running service")
     submit.add_argument("task")
     submit.add_argument("--url", default="http://127.0.0.1:8000")
-    submit.add_argument("--catalog", default="hebi-x")
+    submit.add_argument("--catalog", default=DEFAULT_CATALOG)
     submit.add_argument("--epsilon", type=float, default=0.0)
     submit.add_argument("--time-limit", type=float, default=DEFAULT_TIME_LIMIT_S)
     submit.add_argument("--seed", type=int, default=0)
