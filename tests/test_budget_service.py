@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import time
 from datetime import datetime
 from typing import Any
@@ -52,7 +53,7 @@ def test_an_unreachable_job_ends_by_its_time_limit_with_progress_every_second(
     assert job["status"] == "failed"
     assert job["verdict"] == "no design: the time limit ran out"
     assert _ran_s(job) <= 11.0
-    assert max(b - a for a, b in zip(changes, changes[1:], strict=False)) <= 2.0
+    assert max(b - a for a, b in itertools.pairwise(changes)) <= 2.0
 
 
 def test_a_cancel_three_seconds_into_a_long_job_ends_it_within_two(service: Service) -> None:

@@ -261,8 +261,8 @@ def test_a_running_job_is_cancelled_from_its_page_and_listed_so(
 def test_a_job_without_a_design_shows_its_closest_one_and_the_frames_it_misses(
     web: Watched, server: Service
 ) -> None:
-    """A line 3 m away, 8 s to search: the job fails; its page names the closest partial
-    design and lists each of the line's 5 frames as missed."""
+    """A line 3 m away, 8 s to search: the job fails; its page says why it ended, names the
+    closest partial design and lists each of the line's 5 frames as missed."""
     page = web.page
     page.goto(f"{server.url}/#/designer")
     page.wait_for_selector("#submit:not([disabled])")
@@ -280,8 +280,10 @@ def test_a_job_without_a_design_shows_its_closest_one_and_the_frames_it_misses(
     page.wait_for_selector("#missed")
     missed = web.js("document.querySelectorAll('#missed tbody tr').length")
     closest = page.inner_text("#closest")
+    verdict = page.inner_text("#result-verdict")
     web.shot("job-failed")
     assert (seen[-1], missed, closest.startswith("base-plate")) == ("failed", 5, True)
+    assert verdict == "no design: the time limit ran out"
     assert _clean(web) == ([], [])
 
 

@@ -158,7 +158,8 @@ async function ended(job, box, base, series, chart) {
     chart.setData([order.map((i) => series.t[i]), order.map((i) => series.best[i]), order.map((i) => series.bound[i])]);
   }
   const message = el("p", { id: "result-message" }, job.result?.message || report.message || job.error || "");
-  box.append(el("h3", {}, job.status === "succeeded" ? "The design" : "How it ended"), message);
+  const verdict = job.verdict ? el("p", { id: "result-verdict", class: "verdict" }, job.verdict) : null;
+  box.append(el("h3", {}, job.status === "succeeded" ? "The design" : "How it ended"), verdict, message);
   const targets = task.trajectories.flatMap((t) => t.frames);
   if (job.status !== "succeeded") return missed(job, box, task, report, targets);
 

@@ -29,7 +29,7 @@ export async function render(main) {
     el("h2", {}, "Jobs"),
     el("div", { class: "toolbar" }, el("label", {}, "Show ", filter), el("a", { href: "#/designer" }, "New task…")),
     el("table", { id: "jobs-table" },
-      el("thead", {}, el("tr", {}, ...["created", "task", "status", "design", "cost", "elapsed", ""].map((h) => el("th", {}, h)))),
+      el("thead", {}, el("tr", {}, ...["created", "task", "status", "design", "cost", "verdict", "elapsed", ""].map((h) => el("th", {}, h)))),
       body),
     more,
   );
@@ -82,6 +82,7 @@ export async function render(main) {
       el("td", {}, el("span", { class: `status ${job.status}` }, job.status)),
       el("td", {}, r.design || p.best_design || ""),
       el("td", { class: "num" }, r.cost ?? p.best_cost ?? ""),
+      el("td", { class: "verdict" }, job.verdict || ""),
       el("td", { class: "num" }, seconds(p.elapsed_s)),
       el("td", {}, cancel));
     if (cancel && job.cancel_requested) cancel.disabled = true;
