@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from bench.budget import budget_benchmark
 from bench.catalog_size import TASKS as SIZE_TASKS
 from bench.catalog_size import catalog_size_benchmark
 from bench.dynamics import dynamics_benchmark
@@ -383,6 +384,16 @@ the same run (s, median; the ratio is with / without):
     return text
 
 
+def budget_section(budget: dict[str, Any]) -> str:
+    """The budget benchmark's section of RESULTS.md (`bench.budget`)."""
+    return (
+        "\n## The time limit and cancel, on tasks the search was not tuned on\n\n"
+        "`python -m bench.budget` (`bench/unseen.py`: an unreachable seam, long reach, "
+        "reach goals in an enclosure mesh, a 918-pose outline, kit motions on a base "
+        "plate).\n\n" + str(budget["text"])
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m bench")
     parser.add_argument("--quick", action="store_true", help="a subset, one run, under 2 min")
@@ -409,6 +420,8 @@ def main(argv: list[str] | None = None) -> int:
             data.get("recall"),
             data.get("catalog_size"),
         )
+        if data.get("budget"):
+            text += budget_section(data["budget"])
         (Path(args.out) / f"RESULTS{'-quick' if quick else ''}.md").write_text(text)
         index = json.loads((HERE / "tasks" / "index.json").read_text())
         rebuilt = {
@@ -458,6 +471,8 @@ def main(argv: list[str] | None = None) -> int:
         ("kit-3dof", "kit-4dof") if args.quick else SIZE_TASKS, runs, limit
     )
     print(sizes["text"], flush=True)
+    budget = budget_benchmark(1 if args.quick else runs, min(limit, 10.0))
+    print(budget["text"], flush=True)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     suffix = "-quick" if args.quick else ""
@@ -472,6 +487,7 @@ def main(argv: list[str] | None = None) -> int:
                 "dynamics": dynamics,
                 "recall": recall,
                 "catalog_size": sizes,
+                "budget": budget,
             },
             indent=1,
         )
@@ -479,6 +495,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     plot(summary, index, out / f"time_vs_dof{suffix}.png")
     text = report(raw, evaluator, machine(), runs, limit, args.quick, dynamics, recall, sizes)
+    text += budget_section(budget)
     (out / f"RESULTS{suffix}.md").write_text(text)
     print(text)
     return 0

@@ -14,6 +14,7 @@ import argparse
 import itertools
 import json
 import statistics
+import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -27,7 +28,7 @@ from worker.main import warm_up
 
 HERE = Path(__file__).resolve().parent
 BENCH_TASKS = ("kit-5dof", "kit-6dof")
-CANCEL_TASKS = ("far-seam", "window-918")
+CANCEL_TASKS = ("far-seam", "window-918", "enclosure-reach")
 CANCEL_AFTER_S = 3.0
 
 
@@ -62,19 +63,21 @@ def run_limited(task: dict[str, Any], limit_s: float) -> dict[str, Any]:
 
 
 def run_cancelled(task: dict[str, Any]) -> float:
-    """The time (s) from a stop asked `CANCEL_AFTER_S` into a 60 s search to its return."""
+    """The time (s) from a stop asked `CANCEL_AFTER_S` into a 60 s search (a flag set by
+    another thread, as the worker's heartbeat sets it) to the search's return."""
     catalog = get_catalog(DEFAULT_CATALOG)
     prepared = prepare(parse_task(task), catalog)
-    started = time.perf_counter()
-    asked: list[float] = []
+    asked = threading.Event()
+    asked_at: list[float] = []
 
-    def watch(_: SearchProgress) -> bool:
-        if not asked and time.perf_counter() - started >= CANCEL_AFTER_S:
-            asked.append(time.perf_counter())
-        return bool(asked)
+    def ask() -> None:
+        asked_at.append(time.perf_counter())
+        asked.set()
 
-    search(prepared, catalog, SearchOptions(time_limit_s=60.0), watch)
-    return time.perf_counter() - asked[0]
+    timer = threading.Timer(CANCEL_AFTER_S, ask)
+    timer.start()
+    search(prepared, catalog, SearchOptions(time_limit_s=60.0), lambda _: asked.is_set())
+    return time.perf_counter() - asked_at[0]
 
 
 def _median(values: list[float | None]) -> float | None:

@@ -6,7 +6,9 @@ import json
 import subprocess
 from pathlib import Path
 
+from bench import unseen
 from bench.__main__ import BEFORE, EXTRA, SOLVERS, main, report, run_one
+from bench.budget import run_cancelled, run_limited
 
 TASKS = Path(__file__).resolve().parents[1] / "bench" / "tasks"
 
@@ -103,3 +105,12 @@ def test_side_by_side_runs_both_checkouts_in_turn(tmp_path: Path) -> None:
     ratio = row["this_s"] / row["baseline_s"]
     assert result["text"].splitlines()[2].startswith(f"| kit-3dof | {row['baseline_s']:.2f} s")
     assert f"{ratio:.2f}×" in result["text"]
+
+
+def test_the_budget_benchmark_times_a_proof_and_a_cancel() -> None:
+    """bench.budget on two unseen tasks: the long reach is proven (its proof time is its
+    end), and a stop asked 3 s into the unreachable seam's 60 s search returns within 2 s."""
+    proven = run_limited(unseen.long_reach_up(), 20.0)
+    latency = run_cancelled(unseen.far_seam())
+    assert (proven["ended_by"], proven["proof_s"]) == ("proof", proven["ended_s"])
+    assert latency <= 2.0

@@ -3,13 +3,17 @@
 from __future__ import annotations
 
 import itertools
+import subprocess
+import sys
 import time
 from datetime import datetime
+from pathlib import Path
 from typing import Any
 
 import pytest
 
 from bench.unseen import enclosure_reach, far_seam
+from tests.helpers import ROOT
 from tests.test_e2e import Service, _call, _ended
 
 pytestmark = pytest.mark.slow
@@ -87,3 +91,32 @@ def test_a_job_the_limit_cuts_short_keeps_its_best_design_and_says_why(
         assert job["verdict"].endswith(": the time limit ran out")
     status, package = _call(f"{service.url}/v1/jobs/{job_id}/package")
     assert status == 200 and package[:2] == b"PK"
+
+
+def test_submit_wait_prints_the_verdict_and_saves_the_package_by_task_name(
+    service: Service, tmp_path: Path
+) -> None:
+    service.start_workers(1)
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "service.cli",
+            "submit",
+            str(ROOT / "examples" / "arc-1dof.json"),
+            "--url",
+            service.url,
+            "--wait",
+            "--out",
+            str(tmp_path),
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    job_id = done.stdout.split()[1]
+    assert done.returncode == 0, done.stderr
+    assert "None" not in done.stdout
+    assert "verdict  proven optimal: the proof closed" in done.stdout.splitlines()
+    assert [p.name for p in tmp_path.iterdir()] == [f"arc-1dof-{job_id[:8]}.zip"]
