@@ -108,7 +108,7 @@ def test_submit_wait_prints_the_verdict_and_saves_the_package_by_task_name(
             service.url,
             "--wait",
             "--out",
-            str(tmp_path),
+            str(tmp_path / "out"),
         ],
         cwd=ROOT,
         capture_output=True,
@@ -119,4 +119,4 @@ def test_submit_wait_prints_the_verdict_and_saves_the_package_by_task_name(
     assert done.returncode == 0, done.stderr
     assert "None" not in done.stdout
     assert "verdict  proven optimal: the proof closed" in done.stdout.splitlines()
-    assert [p.name for p in tmp_path.iterdir()] == [f"arc-1dof-{job_id[:8]}.zip"]
+    assert [p.name for p in (tmp_path / "out").iterdir()] == [f"arc-1dof-{job_id[:8]}.zip"]
