@@ -23,7 +23,7 @@ RUN pip install --no-cache-dir -c constraints.txt .
 
 USER armsynth
 # the IK kernels compiled once, into numba's cache, not by each worker's first job
-RUN cd /tmp && python -m core.lm_kernel  # (from /tmp: the installed package, not /app)
+RUN cd /tmp && python -m core.kinematics.lm_kernel  # (from /tmp: the installed package, not /app)
 VOLUME ["/data"]
 EXPOSE 8000
 HEALTHCHECK --interval=15s --timeout=3s --start-period=20s --retries=3 \

@@ -29,10 +29,10 @@ from bench.catalog_size import catalog_size_benchmark
 from bench.dynamics import dynamics_benchmark
 from bench.evaluator import evaluator_benchmark
 from bench.recall import recall_benchmark
-from core.catalog import get_catalog
-from core.ik import IkOptions
+from core.kinematics.ik import IkOptions
+from core.model.catalog import get_catalog
+from core.model.task import parse_task
 from core.search import SearchOptions, SearchProgress, search
-from core.task import parse_task
 
 HERE = Path(__file__).resolve().parent
 SOLVERS: dict[str, dict[str, Any]] = {

@@ -20,10 +20,10 @@ from pathlib import Path
 from typing import Any
 
 from bench.unseen import tasks as unseen_tasks
-from core.catalog import DEFAULT_CATALOG, get_catalog
-from core.prepared import prepare
+from core.kinematics.prepared import prepare
+from core.model.catalog import DEFAULT_CATALOG, get_catalog
+from core.model.task import parse_task
 from core.search import SearchOptions, SearchProgress, search
-from core.task import parse_task
 from worker.main import warm_up
 
 HERE = Path(__file__).resolve().parent

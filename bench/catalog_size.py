@@ -41,9 +41,9 @@ CUT = "cut to length"  # the shipped hebi-x-cut, searched relaxed only
 
 def _search(catalog_dir: str, task_name: str, relax: bool, time_limit_s: float) -> dict[str, Any]:
     """One search in this (fresh) process: its figures and the process's peak memory."""
-    from core.catalog import load_catalog
+    from core.model.catalog import load_catalog
+    from core.model.task import parse_task
     from core.search import SearchOptions, search
-    from core.task import parse_task
 
     catalog = load_catalog(catalog_dir)
     task = parse_task(json.loads((HERE / "tasks" / f"{task_name}.json").read_text()))

@@ -13,12 +13,12 @@ from typing import Any
 
 import numpy as np
 
-from core.catalog import get_catalog
-from core.dynamics import DynamicsOptions, check_motion
 from core.evaluation.solve import EvaluatorOptions, evaluate
-from core.prepared import prepare
+from core.kinematics.prepared import prepare
+from core.model.catalog import get_catalog
+from core.model.task import parse_task
+from core.motion.dynamics import DynamicsOptions, check_motion
 from core.search import SearchOptions, search
-from core.task import parse_task
 
 HERE = Path(__file__).resolve().parent
 

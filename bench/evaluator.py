@@ -14,15 +14,15 @@ import numpy as np
 import pinocchio as pin
 
 from bench.make_tasks import kit_design
-from core.batch_ik import chain_arrays
-from core.catalog import get_catalog
 from core.evaluation.solve import EvaluatorOptions, evaluate
-from core.kinematics import ArmContext, build_arm, tcp_pose
-from core.prepared import prepare
+from core.kinematics.arm import ArmContext, build_arm, tcp_pose
+from core.kinematics.batch_ik import chain_arrays
+from core.kinematics.prepared import prepare
+from core.model.catalog import get_catalog
+from core.model.task import parse_task
+from core.model.transforms import Pose
 from core.search.acceptance import score_settings
 from core.search.scoring import score_arrays
-from core.task import parse_task
-from core.transforms import Pose
 
 
 def _task(design: Any) -> Any:

@@ -12,10 +12,10 @@ import statistics
 import time
 from typing import Any
 
-from core.catalog import get_catalog
-from core.prepared import prepare
+from core.kinematics.prepared import prepare
+from core.model.catalog import get_catalog
+from core.model.task import parse_task
 from core.search import SearchOptions, search
-from core.task import parse_task
 from examples.generate import window_seal
 
 SIZES = (62, 230, 918)

@@ -15,10 +15,10 @@ from typing import Any
 
 import numpy as np
 
-from core.catalog import get_catalog
-from core.design import Design
-from core.kinematics import ArmContext, build_arm, tcp_pose
-from core.transforms import Pose
+from core.kinematics.arm import ArmContext, build_arm, tcp_pose
+from core.model.catalog import get_catalog
+from core.model.design import Design
+from core.model.transforms import Pose
 from parts_catalog import CATALOGS_DIR
 
 HERE = Path(__file__).resolve().parent

@@ -29,6 +29,7 @@ from sqlalchemy.exc import OperationalError
 from bench.postgres import TempPostgres
 from bench.service import call as _call
 from bench.service import start_server
+from jobs.contract import JobStatus
 from jobs.db import make_engine, sqlite_url
 from jobs.queue import NewJob, Queue
 
@@ -97,7 +98,7 @@ def _drain(database_url: str, package: str, name: str) -> tuple[int, int]:
         if claimed is None:
             break
         queue.heartbeat(claimed.id, name, {"expanded": 1})
-        queue.finish(claimed.id, name, "succeeded", result={}, package=Path(package))
+        queue.finish(claimed.id, name, JobStatus.SUCCEEDED, package=Path(package))
         done += 1
     queue.engine.dispose()
     return done, busy

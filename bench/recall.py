@@ -29,11 +29,8 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from core.catalog import Catalog, Connection, get_catalog
-from core.design import Design
-from core.dynamics import DynamicsOptions, check_motion
 from core.evaluation.solve import EvaluatorOptions, evaluate
-from core.kinematics import (
+from core.kinematics.arm import (
     ArmContext,
     ArmModel,
     build_arm,
@@ -41,15 +38,18 @@ from core.kinematics import (
     least_distances,
     tcp_pose,
 )
-from core.objective import part_cost
-from core.parts import Part, PartKind
-from core.prepared import PreparedTask, prepare
+from core.kinematics.prepared import PreparedTask, prepare
+from core.model.catalog import Catalog, Connection, get_catalog
+from core.model.design import Design
+from core.model.objective import part_cost
+from core.model.parts import Part, PartKind
+from core.model.task import Task, parse_task
+from core.model.transforms import IDENTITY, Pose
+from core.motion.dynamics import DynamicsOptions, check_motion
 from core.search import SearchOptions
 from core.search.acceptance import Stage, acceptance_test
 from core.search.tree import DesignTree, MacroStep, TreeLimits
 from core.search.variants import assign_variants
-from core.task import Task, parse_task
-from core.transforms import IDENTITY, Pose
 
 FRAMES = 24
 TOLERANCE = {"position": 0.003, "orientation": 0.05}

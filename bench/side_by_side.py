@@ -21,13 +21,19 @@ from typing import Any
 HERE = Path(__file__).resolve().parent.parent
 TASKS = ("kit-5dof", "kit-6dof", "window-seal", "pick-place")
 
-# run in the checkout measured: only what every checkout of the project has
+# run in the checkout measured: only what every checkout of the project has (the engine's
+# modules moved into rooms: core.model.catalog was core.catalog; told by the checkout's
+# files, since an editable install's finder may resolve a module the checkout lacks)
 _ONE_SEARCH = """
 import json, sys, time
 from pathlib import Path
-from core.catalog import get_catalog
+if Path("core/model/catalog.py").is_file():
+    from core.model.catalog import get_catalog
+    from core.model.task import parse_task
+else:
+    from core.catalog import get_catalog
+    from core.task import parse_task
 from core.search import SearchOptions, search
-from core.task import parse_task
 name = sys.argv[1]
 path = next(p for p in (Path("bench/tasks") / f"{name}.json", Path("examples") / f"{name}.json")
             if p.is_file())

@@ -23,9 +23,9 @@ from typing import Any
 import numpy as np
 
 from bench.make_tasks import KITS, _frames, _motion, kit_design
-from core.catalog import get_catalog
-from core.stl import write_stl
-from core.transforms import matrix_to_quat, rot_x, rot_y
+from core.model.catalog import get_catalog
+from core.model.stl import write_stl
+from core.model.transforms import matrix_to_quat, rot_x, rot_y
 from examples.generate import weld_seam, window_seal
 
 

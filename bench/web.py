@@ -42,11 +42,13 @@ def _six_joint_job(database_url: str) -> str:
     """The kit A-2085-06 arm on its own trajectory, evaluated and packaged as a worker
     would, then recorded as a finished job; its id."""
     from bench.make_tasks import kit_design
-    from core.catalog import get_catalog
     from core.evaluation.solve import evaluate
-    from core.package import design_document, package_name, write_package, zip_package
-    from core.prepared import prepare
-    from core.task import parse_task
+    from core.export.package import design_document, package_name, write_package, zip_package
+    from core.kinematics.prepared import prepare
+    from core.model.catalog import get_catalog
+    from core.model.task import parse_task
+    from core.search.result import EndCause
+    from jobs.contract import JobResult, JobStatus
     from jobs.db import make_engine
     from jobs.queue import NewJob, Queue
 
@@ -60,14 +62,20 @@ def _six_joint_job(database_url: str) -> str:
     job, _ = queue.enqueue(NewJob("hebi-x", json.dumps(raw), "{}", task.name, None, "bench"))
     claimed = queue.claim("bench")
     assert claimed is not None and claimed.id == job.id
-    summary = {"design": design.one_line(catalog), "cost": float(len(design.parts(catalog))),
-               "status": "optimal", "message": "kit A-2085-06, evaluated (not searched)",
-               "motion": evaluation.motion.to_json()}  # fmt: skip
+    summary = JobResult(
+        design=design.one_line(catalog),
+        cost=float(len(design.parts(catalog))),
+        status="optimal",
+        ended_by=EndCause.PROOF,
+        verdict="proven optimal: kit A-2085-06, evaluated (not searched)",
+        message="kit A-2085-06, evaluated (not searched)",
+        motion=evaluation.motion.to_json(),
+    )
     with tempfile.TemporaryDirectory() as tmp:
         root = write_package(Path(tmp) / package_name(task), design, catalog, task, evaluation,
-                             summary)  # fmt: skip
+                             summary.model_dump())  # fmt: skip
         package = zip_package(root, Path(tmp) / "package.zip")
-        queue.finish(job.id, "bench", "succeeded", result=summary,
+        queue.finish(job.id, "bench", JobStatus.SUCCEEDED, result=summary,
                      design=design_document(design, catalog, task), package=package)  # fmt: skip
     queue.engine.dispose()
     return job.id

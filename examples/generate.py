@@ -15,8 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from core.stl import box_triangles, write_stl
-from core.transforms import matrix_to_quat, rot_x, rot_y, rot_z
+from core.model.stl import box_triangles, write_stl
+from core.model.transforms import matrix_to_quat, rot_x, rot_y, rot_z
 
 HERE = Path(__file__).resolve().parent
 

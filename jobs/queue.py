@@ -11,23 +11,23 @@ On PostgreSQL, a job queued or handed back notifies ``armsynth_jobs`` (`jobs.wak
 
 from __future__ import annotations
 
-import hashlib
 import json
 import logging
-import secrets
 import time
 import uuid
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any, NamedTuple, TypeVar
 
 from sqlalchemy import Connection, Engine, text
 from sqlalchemy.exc import IntegrityError, OperationalError
 from sqlmodel import Session, col, select
 
-from jobs.db import OPEN_TENANT, ApiKey, Job, JobStatus
-from jobs.packages import delete_packages, store_package
+from jobs.contract import JobOptions, JobResult
+from jobs.db import OPEN_TENANT, Job, JobStatus
+from jobs.keys import KeyStore
+from jobs.packages import store_package
 
 log = logging.getLogger(__name__)
 T = TypeVar("T")
@@ -133,6 +133,35 @@ class IdempotencyConflict(Exception):
         self.job = job
 
 
+class Enqueued(NamedTuple):
+    """A submission's job, and whether it was there already (an Idempotency-Key replay)."""
+
+    job: Job
+    replayed: bool
+
+
+class JobVersion(NamedTuple):
+    """A job's version (its ETag) and status."""
+
+    version: int
+    status: JobStatus
+
+
+class Position(NamedTuple):
+    """A place in the job list, newest first: after the job created at ``created_at``
+    (s since the epoch) with id ``id``."""
+
+    created_at: float
+    id: str
+
+
+class Page(NamedTuple):
+    """A page of the job list, and the position after its last job when more follow."""
+
+    jobs: list[Job]
+    after: Position | None
+
+
 @dataclass(frozen=True, slots=True)
 class NewJob:
     """What a submission stores: the catalog, the task and options (JSON text), the
@@ -155,13 +184,8 @@ class Claimed:
     id: str
     catalog: str
     task: dict[str, Any]
-    options: dict[str, Any]
+    options: JobOptions
     attempt: int
-
-
-def key_hash(key: str) -> str:
-    """The stored form of an API key (SHA-256: keys are random, 256 bits)."""
-    return hashlib.sha256(key.encode()).hexdigest()
 
 
 def new_job_id() -> str:
@@ -171,7 +195,8 @@ def new_job_id() -> str:
 
 class Queue:
     """The named queries, bound to an engine, a lease length (s) and a clock (a function
-    giving the time in s since the epoch; tests pass one they advance by hand)."""
+    giving the time in s since the epoch; tests pass one they advance by hand). ``keys``:
+    the database's API keys (`jobs.keys`)."""
 
     def __init__(
         self,
@@ -185,6 +210,7 @@ class Queue:
         self.lease_s = lease_s
         self.clock = clock
         self.retry_s = retry_s
+        self.keys = KeyStore(engine, clock)
 
     def _retrying(self, what: str, attempt: Callable[[], T]) -> T:
         """``attempt`` (one transaction), again with backoff while the database answers
@@ -207,14 +233,14 @@ class Queue:
                 time.sleep(delay)
                 delay = min(delay * 2, 5.0)
 
-    def enqueue(self, new: NewJob) -> tuple[Job, bool]:
-        """Queue a job; (the job, whether it was there already). A key a job holds gives
+    def enqueue(self, new: NewJob) -> Enqueued:
+        """Queue a job; the job, and whether it was there already. A key a job holds gives
         that job back when the request's hash matches, and raises `IdempotencyConflict`
         when it does not, also when two submissions race on one key."""
         if new.idempotency_key is not None:
             existing = self.get_by_key(new.idempotency_key, new.tenant)
             if existing is not None:
-                return self._replay(existing, new), True
+                return Enqueued(self._replay(existing, new), True)
         now = self.clock()
         job = Job(
             id=new_job_id(),
@@ -241,9 +267,9 @@ class Queue:
                     raise
                 existing = self.get_by_key(new.idempotency_key, None)  # the race's winner
                 assert existing is not None
-                return self._replay(existing, new), True
+                return Enqueued(self._replay(existing, new), True)
             session.refresh(job)
-        return job, False
+        return Enqueued(job, False)
 
     def _announce(self, conn: Connection) -> None:
         """Wake the idle workers (PostgreSQL's NOTIFY, sent when ``conn`` commits;
@@ -263,58 +289,19 @@ class Queue:
             raise IdempotencyConflict(existing)
         return existing
 
-    def version(self, job_id: str) -> tuple[int, JobStatus] | None:
+    def version(self, job_id: str) -> JobVersion | None:
         """A job's version and status (a light read for watchers), or None."""
         with self.engine.connect() as conn:
             row = conn.execute(
                 text("SELECT version, status FROM jobs WHERE id = :id"), {"id": job_id}
             ).first()
-        return None if row is None else (int(row[0]), JobStatus(row[1]))
+        return None if row is None else JobVersion(int(row[0]), JobStatus(row[1]))
 
     def get(self, job_id: str, tenant: str | None = None) -> Job | None:
         """A job by id (of ``tenant``; None: of any), or None."""
         with Session(self.engine) as session:
             job = session.get(Job, job_id)
         return job if job is not None and tenant in (None, job.tenant) else None
-
-    # -- API keys ---------------------------------------------------------------------------
-    def create_key(self, tenant: str, admin: bool = False) -> str:
-        """A new API key for ``tenant`` (returned once; only its hash is kept)."""
-        key = "ak_" + secrets.token_urlsafe(32)
-        with Session(self.engine) as session:
-            session.add(
-                ApiKey(
-                    id=new_job_id(),
-                    key_hash=key_hash(key),
-                    tenant=tenant,
-                    admin=admin,
-                    created_at=self.clock(),
-                )
-            )
-            session.commit()
-        return key
-
-    def principal(self, key: str) -> tuple[str, bool] | None:
-        """The tenant a key acts for and whether it is an admin's, or None."""
-        with Session(self.engine) as session:
-            row = session.exec(select(ApiKey).where(ApiKey.key_hash == key_hash(key))).first()
-        return None if row is None else (row.tenant, row.admin)
-
-    def purge(self, finished_before: float) -> tuple[int, list[str]]:
-        """Delete the jobs that ended before ``finished_before`` (s since the epoch), their
-        events and packages; how many went, and the package files of jobs that earlier
-        releases ran (to delete after)."""
-        ended = "status IN ('succeeded', 'failed', 'cancelled') AND finished_at < :t"
-        cut = {"t": finished_before}
-        with self.engine.begin() as conn:
-            rows = conn.execute(text(f"SELECT package_path FROM jobs WHERE {ended}"), cut).all()
-            conn.execute(
-                text(f"DELETE FROM job_events WHERE job_id IN (SELECT id FROM jobs WHERE {ended})"),
-                cut,
-            )
-            delete_packages(conn, ended, cut)
-            conn.execute(text(f"DELETE FROM jobs WHERE {ended}"), cut)
-        return len(rows), [str(p) for (p,) in rows if p]
 
     def queued_count(self, tenant: str) -> int:
         """How many of a tenant's jobs wait in the queue."""
@@ -325,18 +312,13 @@ class Queue:
             ).first()
         return int(row[0]) if row is not None else 0
 
-    def has_keys(self) -> bool:
-        """Whether any API key exists (without one, a loopback server runs open)."""
-        with Session(self.engine) as session:
-            return session.exec(select(ApiKey.id).limit(1)).first() is not None
-
     def page(
         self,
         status: JobStatus | None,
         limit: int,
-        after: tuple[float, str] | None = None,
+        after: Position | None = None,
         tenant: str | None = None,
-    ) -> tuple[list[Job], tuple[float, str] | None]:
+    ) -> Page:
         """Jobs (of ``tenant``; None: of all) newest first (by creation, then id),
         ``limit`` of them after the position ``after`` (created_at, id); and the position
         after the last, when more follow."""
@@ -355,9 +337,9 @@ class Queue:
         with Session(self.engine) as session:
             rows = list(session.exec(query))
         if len(rows) <= limit:
-            return rows, None
+            return Page(rows, None)
         last = rows[limit - 1]
-        return rows[:limit], (last.created_at, last.id)
+        return Page(rows[:limit], Position(last.created_at, last.id))
 
     def claim(self, worker: str) -> Claimed | None:
         """Take a runnable job, or None: of the tenant with the fewest running jobs, its
@@ -387,7 +369,7 @@ class Queue:
             m["id"],
             m["catalog"],
             json.loads(m["task_json"]),
-            json.loads(m["options_json"]),
+            JobOptions.model_validate_json(m["options_json"]),
             int(m["attempts"]),
         )
 
@@ -413,9 +395,9 @@ class Queue:
         self,
         job_id: str,
         worker: str,
-        status: str,
+        status: JobStatus,
         *,
-        result: Mapping[str, Any] | None = None,
+        result: JobResult | None = None,
         design: Mapping[str, Any] | None = None,
         error: str | None = None,
         package: Path | None = None,
@@ -430,7 +412,7 @@ class Queue:
             "worker": worker,
             "status": status,
             "now": self.clock(),
-            "result": None if result is None else json.dumps(result),
+            "result": None if result is None else result.model_dump_json(),
             "design": None if design is None else json.dumps(design),
             "error": error,
             "package_bytes": size,

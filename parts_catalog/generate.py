@@ -462,7 +462,7 @@ def tiny_parts() -> dict[str, list[Json]]:
 
 def torch_neck_stl() -> bytes:
     """The swan neck of the welding torch: a tube from the body to the contact tip."""
-    from core.stl import tube_triangles, write_stl
+    from core.model.stl import tube_triangles, write_stl
 
     bend = [
         (

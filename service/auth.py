@@ -81,7 +81,7 @@ def principal(
 def _identify(queue: QueueDep, authorization: str | None) -> Principal:
     challenge = {"WWW-Authenticate": 'Bearer realm="armsynth"'}
     if authorization is None:
-        if not queue.has_keys():
+        if not queue.keys.any():
             return Principal(OPEN_TENANT, admin=True)
         raise Problem(
             401,
@@ -90,7 +90,7 @@ def _identify(queue: QueueDep, authorization: str | None) -> Principal:
             headers=challenge,
         )
     scheme, _, key = authorization.partition(" ")
-    found = queue.principal(key.strip()) if scheme.lower() == "bearer" else None
+    found = queue.keys.principal(key.strip()) if scheme.lower() == "bearer" else None
     if found is None:
         raise Problem(401, "Unauthorized", "the API key is not valid", headers=challenge)
     return Principal(*found)

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import json
 from datetime import UTC, datetime
-from typing import Any
 
+from jobs.contract import JobOptions, JobResult, JobStatus
 from jobs.db import Job
-from service.schemas import AcceptanceOut, JobOptions, JobOut, MotionOut, Progress, ResultSummary
+from service.schemas import AcceptanceOut, JobOut, MotionOut, Progress, ResultSummary
 
 
 def iso(t: float | None) -> str | None:
@@ -16,20 +16,20 @@ def iso(t: float | None) -> str | None:
 
 
 def job_out(job: Job) -> JobOut:
+    recorded = JobResult.model_validate_json(job.result_json) if job.result_json else None
     result = None
-    r: dict[str, Any] = json.loads(job.result_json) if job.result_json else {}
-    if r.get("design"):
+    if recorded is not None and recorded.design:
         result = ResultSummary(
-            design=r["design"],
-            cost=r.get("cost"),
-            gap=r.get("gap"),
-            status=r.get("status", ""),
-            message=r.get("message", ""),
-            first_found_s=r.get("first_found_s"),
-            proven_optimal=bool(r.get("proven_optimal")),
-            motion=MotionOut.model_validate(r["motion"]) if r.get("motion") else None,
-            acceptance=AcceptanceOut.model_validate(r["acceptance"])
-            if r.get("acceptance")
+            design=recorded.design,
+            cost=recorded.cost,
+            gap=recorded.gap,
+            status=recorded.status,
+            message=recorded.message,
+            first_found_s=recorded.first_found_s,
+            proven_optimal=recorded.proven_optimal,
+            motion=MotionOut.model_validate(recorded.motion) if recorded.motion else None,
+            acceptance=AcceptanceOut.model_validate(recorded.acceptance)
+            if recorded.acceptance
             else None,
         )
     base = f"/v1/jobs/{job.id}"
@@ -38,7 +38,7 @@ def job_out(job: Job) -> JobOut:
         links |= {"design": f"{base}/design", "package": f"{base}/package"}
     return JobOut(
         id=job.id,
-        status=job.status,  # type: ignore[arg-type]
+        status=JobStatus(job.status),
         task_name=job.task_name,
         catalog=job.catalog,
         options=JobOptions.model_validate(json.loads(job.options_json)),
@@ -52,8 +52,8 @@ def job_out(job: Job) -> JobOut:
         else None,
         result=result,
         error=job.error,
-        verdict=r.get("verdict"),
-        ended_by=r.get("ended_by"),
+        verdict=recorded.verdict if recorded else None,
+        ended_by=recorded.ended_by if recorded else None,
         links=links,
     )
 

@@ -15,7 +15,7 @@ from sqlalchemy.exc import OperationalError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from core.errors import ArmsynthError, FieldProblem, InvalidInput, UnknownCatalog
-from core.task import validation_problems
+from core.model.task import validation_problems
 
 log = logging.getLogger(__name__)
 MEDIA_TYPE = "application/problem+json"

@@ -6,39 +6,11 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, Field
 
-from core.catalog import DEFAULT_CATALOG
-from core.schema_types import Strict
-from core.search.options import DEFAULT_TIME_LIMIT_S
+from core.model.catalog import DEFAULT_CATALOG
+from core.model.schema_types import Strict
+from core.model.task import Task
 from core.search.result import EndCause
-from core.task import Task
-from jobs.db import JobStatus
-
-
-class JobOptions(Strict):
-    epsilon: float = Field(
-        default=0.0,
-        ge=0,
-        le=10,
-        allow_inf_nan=False,
-        strict=True,
-        description="accept up to (1 + ε) × the optimal cost",
-    )
-    time_limit: float = Field(
-        default=DEFAULT_TIME_LIMIT_S,
-        gt=0,
-        le=86_400,
-        allow_inf_nan=False,
-        strict=True,
-        description="s",
-    )
-    seed: int = Field(default=0, ge=0, le=2**31 - 1, strict=True)
-    relax_lengths: bool = Field(
-        default=True,
-        strict=True,
-        description="branch on families of links that differ only in length, each "
-        "family's length free in the scoring IK (the default); false scores every link "
-        "length as its own branch (see the README's guarantees)",
-    )
+from jobs.contract import JobOptions, JobStatus
 
 
 class JobCreate(Strict):

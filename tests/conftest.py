@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from bench.postgres import TempPostgres
-from core.catalog import Catalog, get_catalog
+from core.model.catalog import Catalog, get_catalog
 from jobs.db import make_engine, sqlite_url
 from tests.test_e2e import Service
 

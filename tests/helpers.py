@@ -14,17 +14,17 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from core.catalog import Catalog, Connection, load_catalog
-from core.design import Design, check_design
 from core.errors import InvalidDesign
-from core.kinematics import ArmContext, build_arm, tcp_pose
-from core.objective import part_cost
-from core.parts import PartKind
-from core.prepared import PreparedTask, prepare
+from core.kinematics.arm import ArmContext, build_arm, tcp_pose
+from core.kinematics.prepared import PreparedTask, prepare
+from core.model.catalog import Catalog, Connection, load_catalog
+from core.model.design import Design, check_design
+from core.model.objective import part_cost
+from core.model.parts import PartKind
+from core.model.task import parse_task
+from core.model.transforms import IDENTITY, Pose
 from core.search import SearchOptions
 from core.search.acceptance import acceptance_test
-from core.task import parse_task
-from core.transforms import IDENTITY, Pose
 from parts_catalog import CATALOGS_DIR
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import base64
 import io
 import json
 import threading
@@ -125,6 +126,12 @@ def test_a_bad_cursor_or_status_is_a_422(client: TestClient) -> None:
     """A cursor not made by the API, or an unknown status, names the parameter."""
     assert _fields(client.get("/v1/jobs", params={"cursor": "xx"})) == ["cursor"]
     assert _fields(client.get("/v1/jobs", params={"status": "done"})) == ["status"]
+
+
+@pytest.mark.parametrize("created", ["nan", "1e999", "-inf"])
+def test_a_cursor_at_a_time_that_is_not_finite_is_a_422(client: TestClient, created: str) -> None:
+    cursor = base64.urlsafe_b64encode(f"{created}|x".encode()).decode()
+    assert _fields(client.get("/v1/jobs", params={"cursor": cursor})) == ["cursor"]
 
 
 def test_cancelling_a_queued_job_ends_it_at_once(client: TestClient) -> None:

@@ -38,9 +38,9 @@ def client(data_dir: Path) -> Iterator[TestClient]:
 def _keys(data_dir: Path) -> dict[str, str]:
     queue = Queue(make_engine(sqlite_url(data_dir)))
     return {
-        "alice": queue.create_key("alice"),
-        "bob": queue.create_key("bob"),
-        "admin": queue.create_key("ops", admin=True),
+        "alice": queue.keys.create("alice"),
+        "bob": queue.keys.create("bob"),
+        "admin": queue.keys.create("ops", admin=True),
     }
 
 
@@ -132,7 +132,7 @@ def test_keys_are_printed_once_and_stored_as_hashes(data_dir: Path) -> None:
     )
     key = r.stdout.strip()
     assert r.returncode == 0 and key.startswith("ak_")
-    assert Queue(make_engine(sqlite_url(data_dir))).principal(key) == ("t1", False)
+    assert Queue(make_engine(sqlite_url(data_dir))).keys.principal(key) == ("t1", False)
     assert key.encode() not in (data_dir / "armsynth.db").read_bytes()
 
 

@@ -8,20 +8,20 @@ import json
 import numpy as np
 import pytest
 
-from core.batch_ik import ChainIk, chain_arrays, chain_transforms, forward
-from core.catalog import Catalog, Connection
-from core.design import Design
 from core.evaluation.solve import evaluate
-from core.ik import IkSolver
-from core.kinematics import ArmContext, build_arm, tcp_pose
-from core.parts import PartKind
-from core.prepared import PreparedTask, prepare
+from core.kinematics.arm import ArmContext, build_arm, tcp_pose
+from core.kinematics.batch_ik import ChainIk, chain_arrays, chain_transforms, forward
+from core.kinematics.ik import IkSolver
+from core.kinematics.prepared import PreparedTask, prepare
+from core.model.catalog import Catalog, Connection
+from core.model.design import Design
+from core.model.parts import PartKind
+from core.model.task import parse_task
+from core.model.transforms import Pose
 from core.search.acceptance import score_settings
 from core.search.options import SearchOptions
 from core.search.parallel import ParallelScorer
 from core.search.scoring import ScoreSettings, score_arrays
-from core.task import parse_task
-from core.transforms import Pose
 from tests.helpers import fk_frames, kit, smooth_motion, task_json
 
 BASE = Pose.from_xyz_rpy((0.1, 0.0, 0.2), (0.0, 0.3, 0.5)).matrix()
@@ -133,19 +133,19 @@ def test_at_joint_limits_the_compiled_solver_gives_the_pinocchio_solvers_results
     tiny: Catalog, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """tiny's joints stop at ±2.8 rad: solving to poses near the limits from the other
-    side, the compiled solver and `core.ik.IkSolver` mend the steps that pass a limit
+    side, the compiled solver and `core.kinematics.ik.IkSolver` mend the steps that pass a limit
     alike (same joint values 1e-7 rad, errors 1e-9, iterations), and some steps do."""
-    import core.ik
+    import core.kinematics.ik
 
     mended = []
-    bound_step = core.ik._bound_step
+    bound_step = core.kinematics.ik._bound_step
 
     def counted(*args: np.ndarray | float) -> np.ndarray:
         out = bound_step(*args)  # type: ignore[arg-type]
         mended.append(not np.array_equal(out, args[4]))
         return out
 
-    monkeypatch.setattr(core.ik, "_bound_step", counted)
+    monkeypatch.setattr(core.kinematics.ik, "_bound_step", counted)
     design = Design.of(["tbase", "J1", "elbow", "J1", "rod-200", "J1", "tip"])
     chain = list(zip(design.parts(tiny), design.chain, strict=True))
     arm = build_arm(chain, ArmContext(base_in_world=BASE))
@@ -180,7 +180,7 @@ def test_the_compiled_solver_gives_the_pinocchio_solvers_results(
     hebi: Catalog, free_axis: str | None
 ) -> None:
     """On 20 of the 52 chains, solving to a reachable pose from a distant start: the
-    compiled single-chain solver and `core.ik.IkSolver` return the same joint values
+    compiled single-chain solver and `core.kinematics.ik.IkSolver` return the same joint values
     (1e-7 rad), errors (1e-9) and iteration counts."""
     designs = _children(hebi, Design(kit("A-2085-04", hebi).chain[:4]))[:20]
     rng = np.random.default_rng(5)

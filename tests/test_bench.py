@@ -57,8 +57,8 @@ def test_a_catalog_with_more_lengths_has_families_of_them_and_keeps_the_kits(
 ) -> None:
     """The 12-extension copy: 48 links in 4 families of 12, and every kit loads in it."""
     from bench.catalog_size import EXTENSIONS_M
-    from core.catalog import load_catalog
-    from core.design import check_design
+    from core.model.catalog import load_catalog
+    from core.model.design import check_design
     from parts_catalog.generate import write_hebi_with_extensions
     from tests.helpers import KITS, kit
 

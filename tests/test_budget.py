@@ -10,13 +10,13 @@ import pytest
 
 from bench.unseen import far_seam
 from core.budget import Budget, OutOfBudget, StopCause
-from core.catalog import Catalog
-from core.design import Design
 from core.evaluation.solve import evaluate
-from core.prepared import prepare
+from core.kinematics.prepared import prepare
+from core.model.catalog import Catalog
+from core.model.design import Design
+from core.model.task import parse_task
 from core.search import SearchOptions, SearchProgress, search
 from core.search.result import EndCause, SearchStatus
-from core.task import parse_task
 from tests.helpers import ROOT
 
 WELD_DESIGN = Design.of(

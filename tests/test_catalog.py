@@ -9,9 +9,9 @@ from pathlib import Path
 
 import pytest
 
-from core.catalog import get_catalog, load_catalog, shipped_catalogs
 from core.errors import InvalidCatalog, UnknownCatalog
-from core.parts import PartKind
+from core.model.catalog import get_catalog, load_catalog, shipped_catalogs
+from core.model.parts import PartKind
 from parts_catalog import CATALOGS_DIR
 from parts_catalog.generate import render, torch_neck_stl
 
@@ -123,7 +123,7 @@ def test_an_unknown_catalog_name_lists_the_shipped_ones() -> None:
 def test_stl_errors_are_armsynth_errors() -> None:
     """An unreadable mesh raises under the one exception root, by its own name."""
     from core.errors import ArmsynthError, MeshUnreadable
-    from core.stl import parse_stl
+    from core.model.stl import parse_stl
 
     with pytest.raises(MeshUnreadable) as info:
         parse_stl(b"not a mesh")

@@ -14,17 +14,17 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from core.catalog import Catalog, get_catalog, load_catalog
-from core.design import Design
 from core.errors import InvalidCatalog, InvalidDesign, InvalidOptions, UnknownPart
 from core.evaluation.solve import evaluate
-from core.objective import part_cost
-from core.package import bill_of_materials, write_package
-from core.parts import Part, cut_id
-from core.prepared import prepare
+from core.export.package import bill_of_materials, write_package
+from core.kinematics.prepared import prepare
+from core.model.catalog import Catalog, get_catalog, load_catalog
+from core.model.design import Design
+from core.model.objective import part_cost
+from core.model.parts import Part, cut_id
+from core.model.task import Task, parse_task
 from core.search import SearchOptions, SearchStatus, search
 from core.search.acceptance import Stage, acceptance_test
-from core.task import Task, parse_task
 from parts_catalog import CATALOGS_DIR
 from parts_catalog.generate import LINK_TWISTS
 from tests.helpers import ENLARGED, ROOT, brute_force_cost, rods_task, tiny_with_rods

@@ -11,16 +11,16 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from core.catalog import Catalog
-from core.design import Design
-from core.evaluation.result import ReasonCode
 from core.evaluation.solve import evaluate
-from core.kinematics import ArmContext, build_arm
-from core.prepared import prepare
+from core.kinematics.arm import ArmContext, build_arm
+from core.kinematics.prepared import prepare
+from core.model.catalog import Catalog
+from core.model.design import Design
+from core.model.reasons import ReasonCode
+from core.model.task import parse_task
+from core.model.transforms import rot_x
+from core.motion.timing import TimingOptions, TimingRequest, time_trajectory
 from core.search import SearchOptions, search
-from core.task import parse_task
-from core.timing import TimingOptions, TimingRequest, time_trajectory
-from core.transforms import rot_x
 from tests.helpers import ROOT, fk_frames, kit, smooth_motion, task_json
 
 ARC = json.loads((ROOT / "examples" / "arc-1dof.json").read_text())
@@ -234,9 +234,9 @@ def test_user_times_too_fast_exceed_the_envelope_naming_joint_time_and_figures(
 def test_a_controller_that_cannot_follow_fails_in_simulation(hebi: Catalog) -> None:
     """Feedback at 400 Hz is too stiff for the simulation's step and shakes the arm off its
     motion: the verdict is tracking, naming the frame the tcp misses most and by how much."""
-    from core.dynamics import DynamicsOptions
     from core.evaluation.solve import EvaluatorOptions
-    from core.simulate import SimulationOptions
+    from core.motion.dynamics import DynamicsOptions
+    from core.motion.simulate import SimulationOptions
 
     design, prepared = _kit_task(hebi, trajectory={"duration_s": 4.0})
     stiff = DynamicsOptions(simulation=SimulationOptions(bandwidth_hz=400.0))

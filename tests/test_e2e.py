@@ -23,8 +23,8 @@ import pytest
 import yourdfpy
 from sqlalchemy import create_engine, text
 
-from core.targets import resolve_task
-from core.task import parse_task
+from core.model.targets import resolve_task
+from core.model.task import parse_task
 from jobs.db import sqlite_url
 from tests.helpers import ROOT
 
@@ -247,7 +247,7 @@ def test_a_fuzz_run_finds_no_server_error_and_every_answer_as_documented(
     from jobs.db import make_engine
     from jobs.queue import Queue
 
-    key = Queue(make_engine(sqlite_url(service.data_dir))).create_key("fuzz")
+    key = Queue(make_engine(sqlite_url(service.data_dir))).keys.create("fuzz")
     result = subprocess.run(
         [
             sys.executable,

@@ -8,13 +8,13 @@ from typing import Any
 import numpy as np
 import pytest
 
-from core.catalog import Catalog
-from core.design import Design
-from core.evaluation.result import ReasonCode
 from core.evaluation.solve import EvaluatorOptions, evaluate
-from core.prepared import prepare
-from core.task import parse_task
-from core.transforms import Pose, quat_to_matrix, rot_x
+from core.kinematics.prepared import prepare
+from core.model.catalog import Catalog
+from core.model.design import Design
+from core.model.reasons import ReasonCode
+from core.model.task import parse_task
+from core.model.transforms import Pose, quat_to_matrix, rot_x
 from tests.helpers import KITS, fk_frames, kit, smooth_motion, task_json
 
 SWING = (np.array([0.0, 0.5, 1.0]), np.array([0.8, 0.3, -0.4]))

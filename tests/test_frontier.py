@@ -7,12 +7,12 @@ from typing import Any
 import numpy as np
 import pytest
 
-from core.catalog import Catalog
-from core.design import Design
-from core.prepared import prepare
+from core.kinematics.prepared import prepare
+from core.model.catalog import Catalog
+from core.model.design import Design
+from core.model.task import parse_task
 from core.search import SearchOptions, search
 from core.search.frontier import Frontier
-from core.task import parse_task
 from tests.helpers import fk_frames, smooth_motion, task_json
 
 

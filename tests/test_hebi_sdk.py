@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from core.catalog import Catalog
-from core.parts import PartKind
+from core.model.catalog import Catalog
+from core.model.parts import PartKind
 from tests.oracles.hebi_compare import Difference, kit_differences, part_differences
 
 TOLERANCE = 1e-6  # m, kg, N·m, rad/s, kg·m²

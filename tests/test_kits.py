@@ -9,8 +9,8 @@ import pinocchio as pin
 import pytest
 from numpy.typing import NDArray
 
-from core.catalog import Catalog
-from core.kinematics import ArmContext, build_arm
+from core.kinematics.arm import ArmContext, build_arm
+from core.model.catalog import Catalog
 from tests.helpers import KITS, kit
 
 # Reference figures (shared/reference/hebi-x-series.md), re-entered here on purpose.

@@ -41,3 +41,42 @@ def test_a_layer_does_not_import_the_layers_above_it(package: str) -> None:
         if bad:
             offenders.append(f"{path.relative_to(ROOT)}: {sorted(bad)}")
     assert offenders == []
+
+
+# the engine's rooms, each importing only those before it (and the roots core.errors and
+# core.budget); export sits beside search, above evaluation
+ROOMS = ("model", "kinematics", "motion", "evaluation", "search")
+BELOW = {room: set(ROOMS[: k + 1]) for k, room in enumerate(ROOMS)}
+BELOW["export"] = {"model", "kinematics", "motion", "evaluation", "export"}
+ROOTS = {"errors", "budget"}
+
+
+def _core_rooms(path: Path) -> set[str]:
+    tree = ast.parse(path.read_text())
+    rooms = set()
+    for node in ast.walk(tree):
+        modules = []
+        if isinstance(node, ast.Import):
+            modules = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            modules = [node.module]
+        for module in modules:
+            parts = module.split(".")
+            if parts[0] == "core" and len(parts) > 1:
+                rooms.add(parts[1])
+    return rooms
+
+
+@pytest.mark.parametrize("room", sorted(BELOW))
+def test_an_engine_room_imports_only_the_rooms_below_it(room: str) -> None:
+    offenders = []
+    for path in sorted((ROOT / "core" / room).rglob("*.py")):
+        bad = _core_rooms(path) - BELOW[room] - ROOTS
+        if bad:
+            offenders.append(f"{path.relative_to(ROOT)}: {sorted(bad)}")
+    assert offenders == []
+
+
+def test_the_engine_has_no_module_outside_its_rooms_but_the_roots() -> None:
+    loose = {p.stem for p in (ROOT / "core").glob("*.py")} - {"__init__"}
+    assert loose == ROOTS

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from bench.recall import feasible_cases, judge
-from core.batch_ik import (
+from core.kinematics.arm import ArmContext, build_arm, tcp_pose
+from core.kinematics.batch_ik import (
     ChainArrays,
     chain_arrays,
     chain_transforms,
@@ -17,13 +18,12 @@ from core.batch_ik import (
     forward,
     stack_chains,
 )
-from core.catalog import Catalog, Connection
-from core.design import Design
-from core.kinematics import ArmContext, build_arm, tcp_pose
-from core.prepared import prepare
+from core.kinematics.prepared import prepare
+from core.model.catalog import Catalog, Connection
+from core.model.design import Design
+from core.model.task import parse_task
 from core.search import SearchNode, SearchOptions, SearchStatus, search
 from core.search.acceptance import Stage, quick_score, relaxed_kind
-from core.task import parse_task
 from tests.helpers import (
     ENLARGED,
     accepted_cost,

@@ -129,7 +129,7 @@ def test_a_tenant_s_streams_are_bounded_apart_from_another_s(
     s = Service(tmp_path / "data")
     try:
         queue = Queue(make_engine(sqlite_url(tmp_path / "data")))
-        keys = {who: queue.create_key(who) for who in ("alice", "bob")}
+        keys = {who: queue.keys.create(who) for who in ("alice", "bob")}
         host, port = s.url.removeprefix("http://").split(":")
 
         def stream(who: str, job_id: str) -> tuple[socket.socket, int]:

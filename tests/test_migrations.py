@@ -161,7 +161,7 @@ def test_a_sqlite_database_copied_to_postgresql_keeps_its_rows_and_packages(
     target, new events follow the copied ones; a second copy is refused (exit 2)."""
     source_url = sqlite_url(tmp_path / "data")
     source = Queue(make_engine(source_url))
-    key = source.create_key("acme")
+    key = source.keys.create("acme")
     done, legacy = (
         source.enqueue(NewJob("tiny", "{}", "{}", name, None, "h", tenant="acme"))[0].id
         for name in ("done", "legacy")
@@ -193,7 +193,7 @@ def test_a_sqlite_database_copied_to_postgresql_keeps_its_rows_and_packages(
     )
     assert (second.returncode, "copy refused" in second.stderr) == (2, True)
     target = Queue(make_engine(target_url))
-    assert target.principal(key) == ("acme", False)
+    assert target.keys.principal(key) == ("acme", False)
     assert b"".join(read_package(target.engine, done)) == package.read_bytes()
     assert b"".join(read_package(target.engine, legacy)) == b"PK old"
     fresh = target.enqueue(NewJob("tiny", "{}", "{}", "new", None, "h2"))[0].id

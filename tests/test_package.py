@@ -19,18 +19,18 @@ import pytest
 import yourdfpy
 from catkin_pkg.package import parse_package
 
-from core.catalog import Catalog, get_catalog
-from core.design import Design
 from core.evaluation.solve import evaluate
-from core.kinematics import build_arm, colliding_pairs
-from core.mjcf import convex_pieces
-from core.package import package_name, write_package, zip_package
-from core.prepared import prepare
-from core.ros import ROS_NAME, ros_package_name
+from core.export.package import package_name, write_package, zip_package
+from core.export.ros import ROS_NAME, ros_package_name
+from core.kinematics.arm import build_arm, colliding_pairs
+from core.kinematics.prepared import prepare
+from core.model.catalog import Catalog, get_catalog
+from core.model.design import Design
+from core.model.stl import box_triangles, parse_stl
+from core.model.targets import resolve_task
+from core.model.task import Task, parse_task
+from core.motion.mjcf import convex_pieces
 from core.search import SearchOptions, search
-from core.stl import box_triangles, parse_stl
-from core.targets import resolve_task
-from core.task import Task, parse_task
 from tests.helpers import ROOT, fk_frames, smooth_motion, task_json
 from tests.oracles.hebi_runner import run_hebi
 

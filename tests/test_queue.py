@@ -16,6 +16,7 @@ from sqlmodel import Session, select
 from jobs.db import Job, JobEvent, make_engine
 from jobs.packages import CHUNK_BYTES, read_package
 from jobs.queue import NewJob, Queue, new_job_id
+from jobs.retention import purge_finished
 from jobs.wakeup import Wakeups
 
 LEASE_S = 15.0
@@ -208,7 +209,7 @@ def test_a_purge_deletes_jobs_ended_before_the_cut_and_their_events(
     assert queue.finish(old, "w", "succeeded", package=_zip(tmp_path, 10))
     clock.advance(100)
     assert queue.finish(recent, "w", "failed")
-    assert queue.purge(clock() - 50) == (1, [])
+    assert purge_finished(queue.engine, clock() - 50) == (1, [])
     assert queue.get(old) is None and queue.get(recent) is not None
     assert queue.get(waiting) is not None and _events(queue, old) == []
     assert list(read_package(queue.engine, old)) == []

@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 from bench.recall import feasible_cases, independent_check, judge
-from core.catalog import Catalog
 from core.errors import InvalidOptions
 from core.evaluation.solve import evaluate
-from core.prepared import prepare
+from core.kinematics.prepared import prepare
+from core.model.catalog import Catalog
 from core.search import SearchOptions, SearchStatus, acceptance, scoring, search
 from core.search.acceptance import Stage
 from core.search.scoring import RescueSettings

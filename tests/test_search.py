@@ -10,15 +10,15 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from core.catalog import Catalog
-from core.design import Design
-from core.kinematics import build_arm
-from core.parts import PartKind
-from core.prepared import PreparedTask, prepare
+from core.kinematics.arm import build_arm
+from core.kinematics.prepared import PreparedTask, prepare
+from core.model.catalog import Catalog
+from core.model.design import Design
+from core.model.parts import PartKind
+from core.model.task import parse_task
 from core.search import SearchNode, SearchOptions, SearchStatus, search
 from core.search.acceptance import quick_score, tree_parent
 from core.search.tree import DesignTree, MacroStep, TreeLimits
-from core.task import parse_task
 from tests.helpers import (
     accepted_cost,
     brute_force_cost,

@@ -11,13 +11,13 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from core.catalog import Catalog, Connection, load_catalog
-from core.design import Design
-from core.kinematics import ArmContext, build_arm
-from core.prepared import PreparedTask, prepare
+from core.kinematics.arm import ArmContext, build_arm
+from core.kinematics.prepared import PreparedTask, prepare
+from core.model.catalog import Catalog, Connection, load_catalog
+from core.model.design import Design
+from core.model.task import parse_task
 from core.search import SearchOptions, SearchStatus, search
 from core.search.tree import DesignTree, TreeLimits, turns_freely
-from core.task import parse_task
 from parts_catalog import CATALOGS_DIR
 from tests.helpers import brute_force_cost, fk_frames, smooth_motion, task_json
 

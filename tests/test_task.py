@@ -9,13 +9,13 @@ from typing import Any
 import numpy as np
 import pytest
 
-from core.catalog import Catalog
-from core.design import Design
 from core.errors import IncompatibleConnection, InvalidDesign, InvalidTask, UnknownPart
-from core.prepared import prepare
-from core.stl import box_triangles, write_stl
-from core.targets import Targets, resolve_task, sampled_frames
-from core.task import parse_task, task_json_schema
+from core.kinematics.prepared import prepare
+from core.model.catalog import Catalog
+from core.model.design import Design
+from core.model.stl import box_triangles, write_stl
+from core.model.targets import Targets, resolve_task, sampled_frames
+from core.model.task import parse_task, task_json_schema
 
 FRAME = {"xyz": [0.4, 0.0, 0.3], "quat_xyzw": [1.0, 0.0, 0.0, 0.0]}
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from core.transforms import Pose, matrix_to_quat, matrix_to_rpy, quat_to_matrix, rpy_to_matrix
+from core.model.transforms import Pose, matrix_to_quat, matrix_to_rpy, quat_to_matrix, rpy_to_matrix
 
 
 def _random_quats(n: int) -> list[tuple[float, float, float, float]]:

@@ -9,11 +9,11 @@ import pinocchio as pin
 import pytest
 import yourdfpy
 
-from core.catalog import Catalog
-from core.design import Design
-from core.kinematics import ArmContext, build_arm, tcp_pose
-from core.transforms import Pose
-from core.urdf import write_urdf
+from core.export.urdf import write_urdf
+from core.kinematics.arm import ArmContext, build_arm, tcp_pose
+from core.model.catalog import Catalog
+from core.model.design import Design
+from core.model.transforms import Pose
 from tests.helpers import KITS, kit
 
 BASE = Pose.from_xyz_rpy((0.1, -0.2, 0.3), (0.2, -0.1, 0.4))

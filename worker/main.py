@@ -15,13 +15,13 @@ from types import FrameType
 import numpy as np
 from sqlalchemy.exc import SQLAlchemyError
 
-from core.catalog import DEFAULT_CATALOG, get_catalog
-from core.design import Design
 from core.evaluation.solve import evaluate
-from core.kinematics import ArmContext, build_arm, tcp_pose
-from core.prepared import prepare
-from core.task import parse_task
-from core.transforms import Pose
+from core.kinematics.arm import ArmContext, build_arm, tcp_pose
+from core.kinematics.prepared import prepare
+from core.model.catalog import DEFAULT_CATALOG, get_catalog
+from core.model.design import Design
+from core.model.task import parse_task
+from core.model.transforms import Pose
 from jobs.db import make_engine
 from jobs.queue import DEFAULT_LEASE_S, Queue
 from jobs.wakeup import Wakeups

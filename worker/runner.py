@@ -13,14 +13,14 @@ from typing import Any
 
 from sqlalchemy.exc import SQLAlchemyError
 
-from core.catalog import get_catalog
 from core.errors import ArmsynthError
-from core.package import design_document, package_name, write_package, zip_package
-from core.prepared import prepare
-from core.search import SearchOptions, SearchProgress, search
-from core.search.options import DEFAULT_TIME_LIMIT_S
+from core.export.package import design_document, package_name, write_package, zip_package
+from core.kinematics.prepared import prepare
+from core.model.catalog import get_catalog
+from core.model.task import parse_task
+from core.search import SearchProgress, search
 from core.search.result import SearchStatus
-from core.task import parse_task
+from jobs.contract import JobResult, JobStatus
 from jobs.queue import Claimed, Queue
 
 log = logging.getLogger(__name__)
@@ -92,8 +92,8 @@ def run_job(
         return _run(claimed, queue, worker, stop, beat)
     except Exception as exc:  # the one last resort: a bug must end the job, not the worker
         log.exception("job failed", extra={"action": "job_error", "job": claimed.id})
-        queue.finish(claimed.id, worker, "failed", error=f"internal error: {exc}")
-        return "failed"
+        queue.finish(claimed.id, worker, JobStatus.FAILED, error=f"internal error: {exc}")
+        return JobStatus.FAILED
     finally:
         beat.done.set()
 
@@ -109,19 +109,13 @@ def _run(
     try:
         catalog = get_catalog(claimed.catalog)
         task = parse_task(claimed.task)
-        o = claimed.options
-        limit_s = float(o.get("time_limit", DEFAULT_TIME_LIMIT_S))
         prepared = prepare(task, catalog)
         reserve = package_reserve_s(prepared.mesh_triangles)
-        options = SearchOptions(
-            epsilon=float(o.get("epsilon", 0.0)),
-            time_limit_s=max(LEAST_SEARCH_S, limit_s - (time.perf_counter() - started) - reserve),
-            seed=int(o.get("seed", 0)),
-            relax_lengths=bool(o.get("relax_lengths", True)),
-        )
+        left_s = claimed.options.time_limit - (time.perf_counter() - started) - reserve
+        options = claimed.options.search_options(max(LEAST_SEARCH_S, left_s))
     except ArmsynthError as exc:
-        queue.finish(claimed.id, worker, "failed", error=str(exc))
-        return "failed"
+        queue.finish(claimed.id, worker, JobStatus.FAILED, error=str(exc))
+        return JobStatus.FAILED
 
     def on_progress(progress: SearchProgress) -> bool:
         beat.progress = progress.to_json()
@@ -139,10 +133,9 @@ def _run(
     ):
         return "handed_back"
     if beat.cancelled.is_set():
-        queue.finish(claimed.id, worker, "cancelled", result=result.summary(), progress=progress)
-        return "cancelled"
-    motion = result.evaluation.motion if result.evaluation is not None else None
-    dynamics = {"motion": motion.to_json() if motion is not None else None}
+        cancelled = JobResult.of(result)
+        queue.finish(claimed.id, worker, JobStatus.CANCELLED, result=cancelled, progress=progress)
+        return JobStatus.CANCELLED
     if result.design is None or result.evaluation is None:
         closest = None
         if result.closest is not None and result.evaluation is not None:
@@ -153,21 +146,18 @@ def _run(
         queue.finish(
             claimed.id,
             worker,
-            "failed",
-            result=result.summary() | dynamics | {"closest": closest},
+            JobStatus.FAILED,
+            result=JobResult.of(result, closest=closest),
             error=result.message,
             progress=progress,
         )
-        return "failed"
+        return JobStatus.FAILED
     doc = design_document(result.design, catalog, task)
-    outcome = (
-        result.summary()
-        | dynamics
-        | {
-            "design": result.design.one_line(catalog),
-            "gap": None if not math.isfinite(result.progress.gap) else result.progress.gap,
-            "ok": result.evaluation.ok,
-        }
+    outcome = JobResult.of(
+        result,
+        design=result.design.one_line(catalog),
+        gap=None if not math.isfinite(result.progress.gap) else result.progress.gap,
+        ok=result.evaluation.ok,
     )
     with tempfile.TemporaryDirectory(prefix="armsynth-package-") as tmp:
         directory = write_package(
@@ -182,11 +172,11 @@ def _run(
         if queue.finish(
             claimed.id,
             worker,
-            "succeeded",
+            JobStatus.SUCCEEDED,
             result=outcome,
             design=doc,
             package=package,
             progress=progress,
         ):
-            return "succeeded"
+            return JobStatus.SUCCEEDED
     return "lost"  # the lease was lost: another worker owns the job

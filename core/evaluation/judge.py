@@ -8,10 +8,11 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from core.evaluation.result import FrameResult, JointLoad, Reason, ReasonCode, TrajectoryResult
-from core.kinematics import ArmModel
-from core.parts import Part
-from core.targets import Targets
+from core.evaluation.result import FrameResult, JointLoad, TrajectoryResult
+from core.kinematics.arm import ArmModel
+from core.model.parts import Part
+from core.model.reasons import Reason, ReasonCode
+from core.model.targets import Targets
 
 
 @dataclass(slots=True)

@@ -20,25 +20,20 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from core.batch_ik import ChainArrays, ChainIk, chain_transforms
 from core.budget import Budget, check
-from core.catalog import Connection
-from core.design import Design
-from core.dynamics import DynamicsOptions, check_motion
 from core.evaluation.judge import Branch, static_loads, trajectory_reasons, trajectory_result
-from core.evaluation.result import (
-    Evaluation,
-    FrameResult,
-    Reason,
-    ReasonCode,
-    TrajectoryResult,
-)
-from core.ik import IkOptions, IkResult, IkSolver
-from core.kinematics import ArmModel, build_arm, colliding_pairs, least_distances
-from core.parts import Part
-from core.prepared import PreparedTask
-from core.targets import Targets, between, sampled_frames
-from core.transforms import wrap_rad
+from core.evaluation.result import Evaluation, FrameResult, TrajectoryResult
+from core.kinematics.arm import ArmModel, build_arm, colliding_pairs, least_distances
+from core.kinematics.batch_ik import ChainArrays, ChainIk, chain_transforms
+from core.kinematics.ik import IkOptions, IkResult, IkSolver
+from core.kinematics.prepared import PreparedTask
+from core.model.catalog import Connection
+from core.model.design import Design
+from core.model.parts import Part
+from core.model.reasons import Reason, ReasonCode
+from core.model.targets import Targets, between, sampled_frames
+from core.model.transforms import wrap_rad
+from core.motion.dynamics import DynamicsOptions, check_motion
 
 
 @dataclass(frozen=True, slots=True)
@@ -51,7 +46,7 @@ class EvaluatorOptions:
     between consecutive frames (a larger one means the arm flips branch). ``clearance``:
     compute distances (m) to obstacles, not only contact. ``frame_stride``: solve every
     n-th frame only (a cheap score for search), at most about ``max_sampled_frames`` of a
-    trajectory (`core.targets.sampled_frames`). ``stop_at_first_failure``: give up a
+    trajectory (`core.model.targets.sampled_frames`). ``stop_at_first_failure``: give up a
     branch at its first failing frame (only for a goal check: it ruins the score).
     ``recovery_substeps``: when a frame fails from the previous frame's solution, it is
     solved again through that many poses interpolated between the two targets, each

@@ -10,7 +10,7 @@ the evaluator with the goal options passes on every frame (collisions included),
 and (4) the cheapest such assignment (of the `MAX_RANKED` cheapest) whose timed motion
 keeps every joint within its torque-speed envelope and rating, meets the task's
 durations and cycle time, and tracks the frames within tolerance in simulation
-(`core.dynamics`). The search returns the cheapest accepted design.
+(`core.motion.dynamics`). The search returns the cheapest accepted design.
 """
 
 from __future__ import annotations
@@ -23,14 +23,15 @@ from typing import Any
 
 import numpy as np
 
-from core.batch_ik import Array, ChainArrays, chain_transforms, stack_chains
 from core.budget import Budget, check
-from core.catalog import Catalog, Connection, LinkFamily
-from core.design import Design
-from core.dynamics import check_motion
-from core.evaluation.result import Evaluation, ReasonCode
+from core.evaluation.result import Evaluation
 from core.evaluation.solve import EvaluatorOptions, evaluate
-from core.prepared import PreparedTask
+from core.kinematics.batch_ik import Array, ChainArrays, chain_transforms, stack_chains
+from core.kinematics.prepared import PreparedTask
+from core.model.catalog import Catalog, Connection, LinkFamily
+from core.model.design import Design
+from core.model.reasons import ReasonCode
+from core.motion.dynamics import check_motion
 from core.search.scoring import (
     QuickScore,
     Rescue,

@@ -29,16 +29,17 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from core.batch_ik import Array, ChainArrays, ChainPrefix, fix_slides, stack_chains
 from core.budget import Budget, OutOfBudget, StopCause
-from core.catalog import Catalog, Connection, LinkFamily
-from core.design import Design
 from core.errors import FieldProblem, InvalidOptions
 from core.evaluation.result import Evaluation
 from core.evaluation.solve import EvaluatorOptions, evaluate
-from core.objective import part_cost
-from core.parts import PartKind
-from core.prepared import PreparedTask, prepare
+from core.kinematics.batch_ik import Array, ChainArrays, ChainPrefix, fix_slides, stack_chains
+from core.kinematics.prepared import PreparedTask, prepare
+from core.model.catalog import Catalog, Connection, LinkFamily
+from core.model.design import Design
+from core.model.objective import part_cost
+from core.model.parts import PartKind
+from core.model.task import Task
 from core.search.acceptance import (
     accept_complete,
     accept_rescued,
@@ -67,7 +68,6 @@ from core.search.scoring import (
     warm_starts,
 )
 from core.search.tree import DesignTree, MacroStep, TreeLimits, reach_bound
-from core.task import Task
 
 log = logging.getLogger(__name__)
 

@@ -22,10 +22,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core.catalog import Catalog
-from core.objective import part_cost
-from core.parts import Part, PartKind
-from core.task import Objective
+from core.model.catalog import Catalog
+from core.model.objective import part_cost
+from core.model.parts import Part, PartKind
+from core.model.task import Objective
 
 COST_TOLERANCE = 1e-9  # two costs closer than this are equal (objective units)
 

@@ -7,7 +7,7 @@ from enum import StrEnum
 
 from core.errors import FieldProblem, InvalidOptions
 from core.evaluation.solve import EvaluatorOptions
-from core.ik import IkOptions
+from core.kinematics.ik import IkOptions
 from core.search.scoring import RescueSettings
 
 DEFAULT_TIME_LIMIT_S = 60.0  # a search's time limit unless told (s)
@@ -61,7 +61,7 @@ class SearchOptions:
     ``greedy`` (IK error alone); the last two stop at their first design. All of them
     track the admissible f of every open node, so each reports a true lower bound.
 
-    ``batched_scoring``: score a node's children together in numpy (`core.batch_ik`);
+    ``batched_scoring``: score a node's children together in numpy (`core.kinematics.batch_ik`);
     False scores them one by one with the Pinocchio evaluator (the slower engine this
     replaced, kept as the benchmark's baseline). ``warm_start``: each child's first
     frames are also solved from its parent's solution (the new joints at zero).
@@ -80,7 +80,7 @@ class SearchOptions:
     ``max_connectors_in_row``: passive parts (brackets, links) allowed between two
     actuators in one step of the tree.
     ``quick`` scores partial designs (every 4th frame, first frames from q = 0 and
-    from the parent's solution, in batches: `core.batch_ik`);
+    from the parent's solution, in batches: `core.kinematics.batch_ik`);
     ``goal`` checks complete ones on every frame, collisions included, stopping at the
     first failing frame. ``rescue``: a completion the quick score misses a frame of is
     scored again thoroughly (`RescueSettings`: many starts, every branch, recovery)
@@ -90,7 +90,7 @@ class SearchOptions:
     the goal evaluation pass and some assignment of actuator variants meets its
     torques, speeds and timed motion (`core.search.acceptance`).
     ``relax_lengths`` (on by default): the tree branches on a family of links that
-    differ only in length (`core.catalog.LinkFamily`) instead of on each of them, and
+    differ only in length (`core.model.catalog.LinkFamily`) instead of on each of them, and
     the scoring IK slides the link's length over the family's range. A completion
     whose relaxed score (quick, or thorough when due: every start screens it) reaches
     every trajectory's first frame is then made with each member (cheapest first; among

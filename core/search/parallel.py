@@ -12,8 +12,8 @@ from multiprocessing.pool import Pool
 
 import numpy as np
 
-from core.batch_ik import Array, ChainArrays
 from core.budget import Budget
+from core.kinematics.batch_ik import Array, ChainArrays
 from core.search.scoring import QuickScore, ScoreSettings, score_arrays
 
 _SETTINGS: ScoreSettings | None = None

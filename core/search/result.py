@@ -7,8 +7,8 @@ from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import Any
 
-from core.design import Design
 from core.evaluation.result import Evaluation
+from core.model.design import Design
 from core.search.costs import COST_TOLERANCE
 
 

@@ -2,7 +2,7 @@
 on, from which starts, what counts as reached, and the score that orders the search.
 
 `score_arrays` scores stacked chains of one joint count (the children of several
-nodes) with `core.batch_ik.BatchIk`: every ``frame_stride``-th frame, first frames from
+nodes) with `core.kinematics.batch_ik.BatchIk`: every ``frame_stride``-th frame, first frames from
 q = 0 and the chain's parent's solution (`warm_starts`), a chain that misses a
 trajectory's first frame not tracked along it.
 """
@@ -18,12 +18,12 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.stats import qmc
 
-from core.batch_ik import Array, BatchIk, ChainArrays
 from core.budget import Budget, check
 from core.errors import FieldProblem, InvalidOptions
-from core.ik import IkOptions
-from core.targets import Targets, between, sampled_frames
-from core.transforms import wrap_rad
+from core.kinematics.batch_ik import Array, BatchIk, ChainArrays
+from core.kinematics.ik import IkOptions
+from core.model.targets import Targets, between, sampled_frames
+from core.model.transforms import wrap_rad
 
 
 @dataclass(frozen=True, slots=True)

@@ -20,10 +20,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core.catalog import Catalog, Connection, LinkFamily
-from core.design import Design
-from core.parts import Part, PartKind
-from core.prepared import PreparedTask
+from core.kinematics.prepared import PreparedTask
+from core.model.catalog import Catalog, Connection, LinkFamily
+from core.model.design import Design
+from core.model.parts import Part, PartKind
 from core.search.costs import part_length_m
 
 

@@ -22,10 +22,10 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from core.catalog import Catalog, Connection
-from core.design import Design
-from core.kinematics import ArmContext, ArmModel, build_arm
-from core.parts import Part
+from core.kinematics.arm import ArmContext, ArmModel, build_arm
+from core.model.catalog import Catalog, Connection
+from core.model.design import Design
+from core.model.parts import Part
 
 GRAVITY_UP_M_S2 = np.array([0.0, 0.0, 9.81])
 MAX_ASSIGNMENTS = 60_000

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from core.catalog import get_catalog, shipped_catalogs
+from core.model.catalog import get_catalog, shipped_catalogs
 from service.cli.common import EXIT_OK
 
 

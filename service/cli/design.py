@@ -9,14 +9,14 @@ import shutil
 import sys
 from pathlib import Path
 
-from core.catalog import DEFAULT_CATALOG, get_catalog
-from core.package import package_name, write_package
-from core.prepared import prepare
+from core.export.package import package_name, write_package
+from core.kinematics.prepared import prepare
+from core.model.catalog import DEFAULT_CATALOG, get_catalog
+from core.model.task import parse_task
 from core.search import SearchOptions, SearchProgress, search
 from core.search.acceptance import describe_acceptance
 from core.search.costs import COST_TOLERANCE
 from core.search.options import DEFAULT_TIME_LIMIT_S
-from core.task import parse_task
 from service.cli.common import EXIT_FAILED, EXIT_OK, BadInput, read_json
 
 

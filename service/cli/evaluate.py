@@ -5,11 +5,11 @@ from __future__ import annotations
 import argparse
 import json
 
-from core.catalog import DEFAULT_CATALOG, get_catalog
-from core.design import Design
 from core.evaluation.solve import evaluate
-from core.prepared import prepare
-from core.task import parse_task
+from core.kinematics.prepared import prepare
+from core.model.catalog import DEFAULT_CATALOG, get_catalog
+from core.model.design import Design
+from core.model.task import parse_task
 from service.cli.common import EXIT_FAILED, EXIT_OK, read_json
 from service.cli.report import evaluation_text
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from jobs.db import make_engine
-from jobs.queue import Queue
+from jobs.keys import KeyStore
 from service.cli.common import EXIT_OK, BadInput, add_database_options, database_url_of
 
 
@@ -14,7 +14,7 @@ def cmd_keys_create(args: argparse.Namespace) -> int:
     tenant = args.tenant.strip()
     if not tenant or len(tenant) > 100:
         raise BadInput("--tenant: a name of 1 to 100 characters")
-    key = Queue(make_engine(database_url_of(args))).create_key(tenant, admin=args.admin)
+    key = KeyStore(make_engine(database_url_of(args))).create(tenant, admin=args.admin)
     print(key)
     return EXIT_OK
 

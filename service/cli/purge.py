@@ -8,15 +8,16 @@ from pathlib import Path
 
 from jobs.db import make_engine
 from jobs.queue import Queue
+from jobs.retention import purge_finished
 from service.cli.common import EXIT_OK, BadInput, add_database_options, data_dir_of, database_url_of
 
 
 def purge(queue: Queue, retention_days: float) -> int:
     """Delete what ended more than ``retention_days`` ago; how many jobs went."""
-    count, paths = queue.purge(time.time() - retention_days * 86_400)
-    for path in paths:
+    purged = purge_finished(queue.engine, time.time() - retention_days * 86_400)
+    for path in purged.legacy_files:
         Path(path).unlink(missing_ok=True)
-    return count
+    return purged.jobs
 
 
 def cmd_purge(args: argparse.Namespace) -> int:

@@ -12,7 +12,7 @@ import urllib.request
 from pathlib import Path
 from typing import Any
 
-from core.catalog import DEFAULT_CATALOG
+from core.model.catalog import DEFAULT_CATALOG
 from core.search.options import DEFAULT_TIME_LIMIT_S
 from service.cli.common import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, read_json
 

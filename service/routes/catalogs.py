@@ -9,10 +9,10 @@ from typing import Any
 from fastapi import APIRouter
 from fastapi.responses import FileResponse
 
-from core.catalog import Catalog, get_catalog, shipped_catalogs
-from core.design import Design
 from core.errors import InvalidDesign, UnknownCatalog
-from core.parts import Box, Cylinder, Interface, Mesh, Part, Sphere
+from core.model.catalog import Catalog, get_catalog, shipped_catalogs
+from core.model.design import Design
+from core.model.parts import Box, Cylinder, Interface, Mesh, Part, Sphere
 from service.problems import Problem
 from service.schemas import CatalogDetail, CatalogOut, KitOut, PartOut
 

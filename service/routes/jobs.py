@@ -7,6 +7,7 @@ import base64
 import binascii
 import hashlib
 import json
+import math
 import re
 from collections.abc import AsyncIterator
 from pathlib import Path
@@ -15,12 +16,12 @@ from typing import Annotated
 from fastapi import APIRouter, Header, Query, Request, Response
 from fastapi.responses import FileResponse, JSONResponse, StreamingResponse
 
-from core.catalog import Catalog, get_catalog, shipped_catalogs
 from core.errors import FieldProblem
-from core.prepared import prepare
+from core.kinematics.prepared import prepare
+from core.model.catalog import Catalog, get_catalog, shipped_catalogs
 from jobs.db import TERMINAL, Job, JobStatus
 from jobs.packages import PackageFiles, read_package
-from jobs.queue import IdempotencyConflict, NewJob
+from jobs.queue import IdempotencyConflict, NewJob, Position
 from service.auth import Principal, PrincipalDep
 from service.deps import QueueDep, SettingsDep
 from service.jobs_view import etag, job_out
@@ -138,7 +139,9 @@ def list_jobs(
     if cursor is not None:
         try:
             created_s, job_id = base64.urlsafe_b64decode(cursor.encode()).decode().split("|")
-            after = (float(created_s), job_id)
+            after = Position(float(created_s), job_id)
+            if not math.isfinite(after.created_at):
+                raise ValueError("not finite")
         except (ValueError, binascii.Error, UnicodeDecodeError):
             raise Problem(
                 422,
@@ -146,11 +149,12 @@ def list_jobs(
                 "cursor: not a cursor from this API",
                 [FieldProblem("cursor", "not a cursor from this API")],
             ) from None
-    rows, position = queue.page(status, limit, after, who.scope)
+    page = queue.page(status, limit, after, who.scope)
     next_cursor = None
-    if position is not None:
-        next_cursor = base64.urlsafe_b64encode(f"{position[0]!r}|{position[1]}".encode()).decode()
-    return JobPage(items=[job_out(j) for j in rows], next_cursor=next_cursor)
+    if page.after is not None:
+        position = f"{page.after.created_at!r}|{page.after.id}"
+        next_cursor = base64.urlsafe_b64encode(position.encode()).decode()
+    return JobPage(items=[job_out(j) for j in page.jobs], next_cursor=next_cursor)
 
 
 @router.get(

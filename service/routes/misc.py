@@ -12,12 +12,12 @@ from fastapi import APIRouter, Request
 from fastapi.responses import JSONResponse
 from sqlalchemy.exc import SQLAlchemyError
 
-from core.catalog import get_catalog
-from core.design import Design
 from core.errors import FieldProblem
 from core.evaluation.solve import evaluate
-from core.prepared import prepare
-from core.task import parse_task, task_json_schema
+from core.kinematics.prepared import prepare
+from core.model.catalog import get_catalog
+from core.model.design import Design
+from core.model.task import parse_task, task_json_schema
 from jobs.db import sqlite_path
 from service.auth import PrincipalDep
 from service.deps import EngineDep, SettingsDep

@@ -20,13 +20,13 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from core.catalog import Catalog, get_catalog
-from core.chain import walk
-from core.design import Design
-from core.hrdf import HRDF_VERSION, design_to_hrdf, hrdf_element
-from core.kinematics import ArmContext, build_arm
-from core.parts import Part, PartKind
-from core.transforms import pose_matrix, rot_z
+from core.export.hrdf import HRDF_VERSION, design_to_hrdf, hrdf_element
+from core.kinematics.arm import ArmContext, build_arm
+from core.kinematics.chain import walk
+from core.model.catalog import Catalog, get_catalog
+from core.model.design import Design
+from core.model.parts import Part, PartKind
+from core.model.transforms import pose_matrix, rot_z
 from tests.oracles.hebi_runner import run_hebi
 
 Array = NDArray[np.float64]

@@ -1,6 +1,6 @@
 """Writing a design and its task as a MuJoCo model (MJCF), one self-contained XML file.
 
-The model is a translation of the arm the evaluator builds (`core.kinematics.build_arm`),
+The model is a translation of the arm the evaluator builds (`core.kinematics.arm.build_arm`),
 so both agree by construction: one MuJoCo body per Pinocchio body (the parts rigidly
 joined between two actuators), its inertia the Pinocchio body's (parts and payload
 combined), hinge joints ``joint_1`` … ``joint_n`` about z (ranges where the catalog
@@ -28,13 +28,13 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from core.catalog import Catalog
-from core.design import Design
-from core.kinematics import build_arm
-from core.parts import Box, Cylinder, Mesh, PartKind, Shape, Sphere
-from core.prepared import PreparedTask, Triangles, obstacle_shape
-from core.stl import parse_stl
-from core.transforms import Matrix, matrix_to_quat
+from core.kinematics.arm import build_arm
+from core.kinematics.prepared import PreparedTask, Triangles, obstacle_shape
+from core.model.catalog import Catalog
+from core.model.design import Design
+from core.model.parts import Box, Cylinder, Mesh, PartKind, Shape, Sphere
+from core.model.stl import parse_stl
+from core.model.transforms import Matrix, matrix_to_quat
 
 PRISM_HALF_THICKNESS_M = 5e-5  # a non-convex mesh's triangles become prisms this thick
 CONVEX_TOLERANCE_M = 1e-9

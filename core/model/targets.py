@@ -8,8 +8,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from core.task import Task, TrajectoryIn
-from core.transforms import matrix_to_quat, quat_to_matrix
+from core.model.task import Task, TrajectoryIn
+from core.model.transforms import matrix_to_quat, quat_to_matrix
 
 ARC_LENGTH_M_PER_RAD = 0.1  # weighs rotation against translation when spacing samples
 

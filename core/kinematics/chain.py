@@ -14,9 +14,9 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from core.catalog import Connection
-from core.parts import Part
-from core.transforms import Matrix, pose_matrix, rot_z
+from core.model.catalog import Connection
+from core.model.parts import Part
+from core.model.transforms import Matrix, pose_matrix, rot_z
 
 
 def mounted(output_in_body: Matrix, orientation_deg: float) -> Matrix:

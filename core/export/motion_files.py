@@ -16,8 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from core.dynamics import MotionResult
-from core.parts import ActuatorSpec
+from core.model.parts import ActuatorSpec
+from core.motion.dynamics import MotionResult
 
 
 def write_motion_csv(path: Path, motion: MotionResult, turns: Sequence[np.ndarray]) -> None:

@@ -7,12 +7,12 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from core.catalog import Catalog
 from core.errors import FieldProblem, InvalidTask
-from core.kinematics import ArmContext, Obstacle, coal_shape, mesh_obstacle
-from core.parts import Box, Cylinder, Part, PartKind, Shape, Sphere
-from core.targets import Targets, resolve_task
-from core.task import ObstacleIn, Task
+from core.kinematics.arm import ArmContext, Obstacle, coal_shape, mesh_obstacle
+from core.model.catalog import Catalog
+from core.model.parts import Box, Cylinder, Part, PartKind, Shape, Sphere
+from core.model.targets import Targets, resolve_task
+from core.model.task import ObstacleIn, Task
 
 Triangles = NDArray[np.float64]  # (n, 3, 3) triangle corners, m
 

@@ -1,6 +1,6 @@
 """The batched Levenberg-Marquardt step loop, compiled (numba), one row at a time.
 
-`core.batch_ik.BatchIk` holds the rules (error measure, damping, stopping, step bound)
+`core.kinematics.batch_ik.BatchIk` holds the rules (error measure, damping, stopping, step bound)
 and calls `solve_rows`; this module is their machine form: the same arithmetic per row
 as the whole-batch numpy form it replaced, without numpy's per-call overhead (a row's
 iteration costs about a tenth). Rows are independent: each stops on its own.

@@ -15,7 +15,7 @@ from typing import Literal
 
 from pydantic import Field, field_validator, model_validator
 
-from core.parts import (
+from core.model.parts import (
     ActuatorSpec,
     Box,
     CutToLength,
@@ -29,7 +29,7 @@ from core.parts import (
     PartKind,
     Sphere,
 )
-from core.schema_types import (
+from core.model.schema_types import (
     BoxIn,
     CylinderIn,
     Finite,
@@ -114,7 +114,7 @@ class ActuatorFields(Strict):
 
 
 class HrdfSpec(Strict):
-    """The HEBI element a part is, for HRDF export (see `core.parts.HrdfElement`)."""
+    """The HEBI element a part is, for HRDF export (see `core.model.parts.HrdfElement`)."""
 
     element: Literal["actuator", "bracket", "link", "end-effector"]
     type: str = Field(min_length=1)
@@ -130,7 +130,7 @@ class HrdfSpec(Strict):
 
 
 class CutSpec(Strict):
-    """A link cut to any length (see `core.parts.CutToLength`): its entry describes it
+    """A link cut to any length (see `core.model.parts.CutToLength`): its entry describes it
     at the shortest extension of the range."""
 
     extension_range_m: tuple[NonNegative, Positive] = Field(

@@ -1,6 +1,6 @@
 """A simulated run of a timed motion in MuJoCo, with a controller like HEBI's.
 
-The package's MJCF (`core.mjcf`) is simulated with gravity and the payload on, one
+The package's MJCF (`core.motion.mjcf`) is simulated with gravity and the payload on, one
 trajectory at a time from rest at its first sample. Each joint's command is HEBI's
 scheme: the feed-forward torque of the timed motion (inverse dynamics) plus position
 and velocity feedback, limited by the actuator's torque-speed envelope at the joint's
@@ -25,10 +25,10 @@ from numpy.typing import NDArray
 from scipy.interpolate import CubicHermiteSpline
 
 from core.budget import Budget, check
-from core.parts import ActuatorSpec
-from core.targets import Targets
-from core.timing import TimedTrajectory
-from core.transforms import AXES, orientation_error_rad
+from core.model.parts import ActuatorSpec
+from core.model.targets import Targets
+from core.model.transforms import AXES, orientation_error_rad
+from core.motion.timing import TimedTrajectory
 
 Array = NDArray[np.float64]
 BUDGET_STEPS = 200  # simulation steps between two budget checks (a few ms)

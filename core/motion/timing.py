@@ -40,8 +40,8 @@ from numpy.typing import NDArray
 from scipy.interpolate import CubicHermiteSpline, CubicSpline, make_lsq_spline
 
 from core.budget import Budget, check
-from core.parts import ActuatorSpec
-from core.transforms import AXES, orientation_error_rad
+from core.model.parts import ActuatorSpec
+from core.model.transforms import AXES, orientation_error_rad
 
 Array = NDArray[np.float64]
 MAX_SLOWDOWNS = 4  # rounds of uniform slow-down after TOPP-RA (each resamples the motion)
@@ -97,7 +97,7 @@ class TimedTrajectory:
 
 @dataclass(frozen=True, slots=True)
 class TimingRequest:
-    """What one trajectory asks of its timing (see `core.task.TrajectoryIn`)."""
+    """What one trajectory asks of its timing (see `core.model.task.TrajectoryIn`)."""
 
     name: str
     times_s: Array | None = None
@@ -322,7 +322,7 @@ def time_trajectory(
 ) -> TimedTrajectory:
     """Time one trajectory's joint path (see the module). ``model`` carries the payload;
     ``actuators[k]`` rates joint k. Always returns a motion: whether it fits the
-    envelope, the duration or the cycle is for `core.dynamics` to judge. ``budget`` is
+    envelope, the duration or the cycle is for `core.motion.dynamics` to judge. ``budget`` is
     checked before each TOPP-RA pass and each slow-down (`core.budget`)."""
     options = options or TimingOptions()
     data = model.createData()

@@ -7,7 +7,7 @@ from typing import Annotated
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from core.transforms import Pose, matrix_to_quat, rpy_to_matrix
+from core.model.transforms import Pose, matrix_to_quat, rpy_to_matrix
 
 # Every number is a JSON number (strict: no strings, no booleans), finite, and within a
 # physical bound: a robot cell is well inside ±100 m, an angle within ±100 rad.

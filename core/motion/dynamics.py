@@ -1,11 +1,11 @@
 """Dynamics of a design doing its task: a timed motion, torques along it, a simulated run.
 
-`check_motion` times each trajectory's joint path (`core.timing`), runs inverse dynamics
+`check_motion` times each trajectory's joint path (`core.motion.timing`), runs inverse dynamics
 (Pinocchio RNEA, payload included) along it and judges every joint: the torque at each
 sample against the torque-speed envelope at that sample's speed, and the RMS torque over
 the whole cycle against the continuous rating. Then the trajectories' durations against
 their ``duration_s`` and the task's ``cycle_time_s``. When all of that holds, the motion
-is simulated in MuJoCo (`core.simulate`, the arm with its self-contact pairs; the
+is simulated in MuJoCo (`core.motion.simulate`, the arm with its self-contact pairs; the
 obstacles are the evaluator's to check, at every frame) and the tool point must stay
 within the task's tolerance. Reasons name the joint, the time and the figures.
 """
@@ -21,14 +21,20 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from core.budget import Budget, check
-from core.design import Design
-from core.evaluation.result import Reason, ReasonCode
-from core.kinematics import build_arm
-from core.mjcf import design_to_mjcf
-from core.parts import ActuatorSpec
-from core.prepared import PreparedTask
-from core.simulate import SimulationOptions, SimulationResult, simulate
-from core.timing import TimedTrajectory, TimingOptions, TimingRequest, slowed, time_trajectory
+from core.kinematics.arm import build_arm
+from core.kinematics.prepared import PreparedTask
+from core.model.design import Design
+from core.model.parts import ActuatorSpec
+from core.model.reasons import Reason, ReasonCode
+from core.motion.mjcf import design_to_mjcf
+from core.motion.simulate import SimulationOptions, SimulationResult, simulate
+from core.motion.timing import (
+    TimedTrajectory,
+    TimingOptions,
+    TimingRequest,
+    slowed,
+    time_trajectory,
+)
 
 Array = NDArray[np.float64]
 TORQUE_SLACK = 1e-6  # relative; the timing's limits hold at its grid, samples lie between

@@ -18,9 +18,9 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from core.catalog import Catalog, Connection
 from core.errors import FieldProblem, IncompatibleConnection, InvalidDesign
-from core.parts import Part, PartKind
+from core.model.catalog import Catalog, Connection
+from core.model.parts import Part, PartKind
 
 
 @dataclass(frozen=True, slots=True)

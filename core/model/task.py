@@ -14,7 +14,7 @@ from typing import Annotated, Any, Literal
 from pydantic import Field, ValidationError, field_validator, model_validator
 
 from core.errors import FieldProblem, InvalidTask
-from core.schema_types import (
+from core.model.schema_types import (
     BoxIn,
     CylinderIn,
     PoseIn,
@@ -23,7 +23,7 @@ from core.schema_types import (
     Vec3,
     check_one_shape,
 )
-from core.stl import StlError, parse_stl
+from core.model.stl import StlError, parse_stl
 
 MAX_TRAJECTORIES = 16
 MAX_FRAMES = 2000

@@ -22,11 +22,11 @@ from pathlib import Path
 import numpy as np
 import yourdfpy
 
-from core.catalog import Catalog
-from core.chain import mounted
-from core.design import Design
-from core.parts import Box, Cylinder, Geometry, Mesh, Part, PartKind, Sphere
-from core.transforms import Matrix, rot_x, rot_z
+from core.kinematics.chain import mounted
+from core.model.catalog import Catalog
+from core.model.design import Design
+from core.model.parts import Box, Cylinder, Geometry, Mesh, Part, PartKind, Sphere
+from core.model.transforms import Matrix, rot_x, rot_z
 
 # Continuously rotating actuators are written as revolute joints with these limits (rad),
 # so that every loader gives one coordinate per joint (Pinocchio would give a continuous

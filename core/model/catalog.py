@@ -24,10 +24,10 @@ from pathlib import Path
 import numpy as np
 from pydantic import ValidationError
 
-from core.catalog_schema import CatalogHeader, PartFile, to_part
 from core.errors import FieldProblem, InvalidCatalog, InvalidDesign, UnknownCatalog, UnknownPart
-from core.parts import CUT_SEPARATOR, Mesh, Part, PartKind, can_connect, cut_id, cut_part
-from core.transforms import Matrix
+from core.model.catalog_schema import CatalogHeader, PartFile, to_part
+from core.model.parts import CUT_SEPARATOR, Mesh, Part, PartKind, can_connect, cut_id, cut_part
+from core.model.transforms import Matrix
 from parts_catalog import CATALOGS_DIR
 
 DEFAULT_CATALOG = "hebi-x"  # the catalog a task or job uses unless it names one
@@ -58,7 +58,7 @@ class LinkFamily:
     The search may branch on the family (its shortest member stands for it) and let the
     scoring IK slide the length over the family's range: a relaxation.
 
-    ``cut_m``: set for a link cut to length (`core.parts.CutToLength`), its extension
+    ``cut_m``: set for a link cut to length (`core.model.parts.CutToLength`), its extension
     range (m); ``members`` is then the link as listed, its shortest cut, and
     `candidates` gives the lengths to try.
     """
@@ -144,7 +144,7 @@ class Catalog:
     def part(self, part_id: str, field_name: str = "part") -> Part:
         """The part of that id; `UnknownPart` names ``field_name`` otherwise.
 
-        A cut-to-length link cut to e mm is ``<its id>@<e>mm`` (`core.parts.cut_id`);
+        A cut-to-length link cut to e mm is ``<its id>@<e>mm`` (`core.model.parts.cut_id`);
         a length outside its range raises `InvalidDesign` naming ``field_name``."""
         found = self.parts.get(part_id) or self._cuts.get(part_id)
         if found is not None:

@@ -23,16 +23,11 @@ from typing import Any
 
 import numpy as np
 
-from core.catalog import Catalog
-from core.design import Design
 from core.evaluation.result import Evaluation
-from core.hrdf import design_to_hrdf, hrdf_problem
-from core.mjcf import design_to_mjcf
-from core.motion_files import write_motion_csv, write_plots
-from core.objective import design_cost
-from core.package_readme import readme
-from core.prepared import prepare
-from core.ros import (
+from core.export.hrdf import design_to_hrdf, hrdf_problem
+from core.export.motion_files import write_motion_csv, write_plots
+from core.export.package_readme import readme
+from core.export.ros import (
     INSTALLED_FOLDERS,
     cmake_lists,
     launch_file,
@@ -40,8 +35,13 @@ from core.ros import (
     ros_package_name,
     rviz_config,
 )
-from core.task import Task
-from core.urdf import write_urdf
+from core.export.urdf import write_urdf
+from core.kinematics.prepared import prepare
+from core.model.catalog import Catalog
+from core.model.design import Design
+from core.model.objective import design_cost
+from core.model.task import Task
+from core.motion.mjcf import design_to_mjcf
 
 
 def bill_of_materials(design: Design, catalog: Catalog) -> list[dict[str, Any]]:

@@ -5,8 +5,8 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
 
-from core.parts import Part, PartKind
-from core.task import Objective
+from core.model.parts import Part, PartKind
+from core.model.task import Objective
 
 
 def part_cost(part: Part, objective: Objective) -> float:

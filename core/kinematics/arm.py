@@ -17,11 +17,11 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from core.catalog import Connection
-from core.chain import walk
-from core.parts import Box, Cylinder, Geometry, Mesh, Part, Sphere
-from core.stl import parse_stl
-from core.transforms import Matrix, pose_matrix
+from core.kinematics.chain import walk
+from core.model.catalog import Connection
+from core.model.parts import Box, Cylinder, Geometry, Mesh, Part, Sphere
+from core.model.stl import parse_stl
+from core.model.transforms import Matrix, pose_matrix
 
 CONTINUOUS_LIMIT_RAD = 1e9  # stands for "no limit" in Pinocchio's bounds
 

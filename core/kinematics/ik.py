@@ -16,8 +16,8 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from core.kinematics import ArmModel
-from core.transforms import AXES
+from core.kinematics.arm import ArmModel
+from core.model.transforms import AXES
 
 
 @dataclass(frozen=True, slots=True)
@@ -167,7 +167,7 @@ def _bound_step(
 ) -> NDArray[np.float64]:
     """A step that takes joints past their limits, mended: those joints move to the
     limit and the others are solved again for the error that leaves
-    (`core.lm_kernel._bound_step`, the compiled solver's rule)."""
+    (`core.kinematics.lm_kernel._bound_step`, the compiled solver's rule)."""
     target = q + step
     held = (target < lower) | (target > upper)
     if not held.any():

@@ -6,7 +6,7 @@ a ``Custom`` end effector with its mass, centre of mass, inertia and tool point.
 base is not an HRDF element: the robot's base frame (``rot``/``trans`` of ``<robot>``)
 is the base's output face in the task's world, where the first actuator mounts. A
 mounting orientation other than zero becomes a massless ``<rigid-body>`` that turns the
-next element about z, exactly as `core.chain.mounted` does.
+next element about z, exactly as `core.kinematics.chain.mounted` does.
 
 Frames in HEBI's model: the ``output`` frame of the last actuator is the arm's
 ``tool0`` (the URDF's mounting face), the end-effector frame is its ``tcp``.
@@ -20,11 +20,11 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from core.catalog import Catalog
-from core.design import Design
 from core.errors import ArmsynthError
-from core.parts import Part, PartKind
-from core.transforms import Matrix, pose_matrix
+from core.model.catalog import Catalog
+from core.model.design import Design
+from core.model.parts import Part, PartKind
+from core.model.transforms import Matrix, pose_matrix
 
 HRDF_VERSION = "1.4.0"
 

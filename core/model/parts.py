@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from core.errors import NoOutput
-from core.transforms import IDENTITY, Pose
+from core.model.transforms import IDENTITY, Pose
 
 
 class PartKind(StrEnum):

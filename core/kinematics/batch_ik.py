@@ -7,10 +7,10 @@ nodes at once: `core.search.scoring` is its policy). A chain of n joints about z
 
 with fixed transforms A_k (4x4) and M(q) = Rz(q) (rad) for an actuator's joint, or
 Tz(q) (m) for a link of adjustable length (the search's relaxation of a family of
-links that differ only in length: `core.catalog.LinkFamily`). Forward kinematics,
+links that differ only in length: `core.model.catalog.LinkFamily`). Forward kinematics,
 Jacobians (world-aligned, at the tool point), errors and Levenberg-Marquardt steps run
-compiled, row by row (`core.lm_kernel`), with the same error measure, damping, stopping
-rules and step bound as `core.ik`; each row stops on its own.
+compiled, row by row (`core.kinematics.lm_kernel`), with the same error measure, damping, stopping
+rules and step bound as `core.kinematics.ik`; each row stops on its own.
 """
 
 from __future__ import annotations
@@ -23,12 +23,12 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from core.catalog import Connection, LinkFamily
-from core.chain import mounted, place
-from core.ik import IkOptions, IkResult
-from core.lm_kernel import forward_rows, solve_rows
-from core.parts import Part
-from core.transforms import AXES, Matrix, pose_matrix
+from core.kinematics.chain import mounted, place
+from core.kinematics.ik import IkOptions, IkResult
+from core.kinematics.lm_kernel import forward_rows, solve_rows
+from core.model.catalog import Connection, LinkFamily
+from core.model.parts import Part
+from core.model.transforms import AXES, Matrix, pose_matrix
 
 Array = NDArray[np.float64]
 
@@ -197,7 +197,7 @@ class BatchSolve:
 
 
 class BatchIk:
-    """LM over a batch of chains with a common joint count; see `core.ik` for the rules."""
+    """LM over a batch of chains with a common joint count (the rules: `core.kinematics.ik`)."""
 
     def __init__(
         self,
@@ -243,7 +243,7 @@ class BatchIk:
 
 
 class ChainIk:
-    """`core.ik.IkSolver`'s solve for one chain, compiled: the same rules and results
+    """`core.kinematics.ik.IkSolver`'s solve for one chain, compiled: the same rules and results
     (to rounding) from the chain's arrays instead of a Pinocchio model per iteration."""
 
     def __init__(

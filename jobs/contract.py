@@ -1,0 +1,90 @@
+"""The job's contract, written once: what a job asks (`JobOptions`), where it is
+(`JobStatus`) and what it ends with (`JobResult`). The API validates and serves these,
+the worker reads the options and writes the result, the CLI reads them back."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from pydantic import BaseModel, Field
+
+from core.model.schema_types import Strict
+from core.search import SearchOptions
+from core.search.options import DEFAULT_TIME_LIMIT_S
+from core.search.result import EndCause, SearchResult
+from jobs.db import TERMINAL, JobStatus  # (the jobs table's status column)
+
+__all__ = ["TERMINAL", "JobOptions", "JobResult", "JobStatus"]
+
+
+class JobOptions(Strict):
+    """The search's options a job may set."""
+
+    epsilon: float = Field(
+        default=0.0,
+        ge=0,
+        le=10,
+        allow_inf_nan=False,
+        strict=True,
+        description="accept up to (1 + ε) × the optimal cost",
+    )
+    time_limit: float = Field(
+        default=DEFAULT_TIME_LIMIT_S,
+        gt=0,
+        le=86_400,
+        allow_inf_nan=False,
+        strict=True,
+        description="s",
+    )
+    seed: int = Field(default=0, ge=0, le=2**31 - 1, strict=True)
+    relax_lengths: bool = Field(
+        default=True,
+        strict=True,
+        description="branch on families of links that differ only in length, each "
+        "family's length free in the scoring IK (the default); false scores every link "
+        "length as its own branch (see the README's guarantees)",
+    )
+
+    def search_options(self, time_limit_s: float) -> SearchOptions:
+        """The search's options, with ``time_limit_s`` (s: the job's limit less what the
+        worker keeps for itself)."""
+        return SearchOptions(
+            epsilon=self.epsilon,
+            time_limit_s=time_limit_s,
+            seed=self.seed,
+            relax_lengths=self.relax_lengths,
+        )
+
+
+class JobResult(BaseModel):
+    """What a finished job records of its search (the result column), for a design found
+    or not: the search's figures (`SearchResult.summary`), why it ended and its verdict,
+    the timed motion of the design (or of the closest one) and, without a design, the
+    closest partial design with its evaluation."""
+
+    status: str
+    ended_by: EndCause
+    verdict: str
+    proven_optimal: bool = False
+    final_evaluation_cut: bool = False
+    message: str
+    cost: float | None = None
+    lower_bound: float | None = None
+    first_found_s: float | None = None
+    progress: dict[str, Any] = Field(default_factory=dict)
+    history: list[list[float]] = Field(default_factory=list)
+    acceptance: dict[str, Any] = Field(default_factory=dict)
+    motion: dict[str, Any] | None = None
+    design: str | None = None  # the design found, in one line
+    gap: float | None = None
+    ok: bool | None = None  # the final evaluation passed
+    closest: dict[str, Any] | None = None  # {"design": one line, "evaluation": {...}}
+
+    @classmethod
+    def of(cls, result: SearchResult, **more: Any) -> JobResult:
+        """A search's result as a job records it; ``more``: the fields beyond the
+        search's summary (the design, its gap and verdict, the closest design)."""
+        motion = result.evaluation.motion if result.evaluation is not None else None
+        return cls.model_validate(
+            result.summary() | {"motion": None if motion is None else motion.to_json()} | more
+        )
