@@ -42,7 +42,7 @@ class JobOptions(Strict):
         strict=True,
         description="branch on families of links that differ only in length, each "
         "family's length free in the scoring IK (the default); false scores every link "
-        "length as its own branch (see the README's guarantees)",
+        "length as its own branch (see docs/search.md)",
     )
 
     def search_options(self, time_limit_s: float) -> SearchOptions:

@@ -100,6 +100,7 @@ def cmd_design(args: argparse.Namespace) -> int:
     p = result.progress
     if result.design is None:
         print(f"no design found in {p.elapsed_s:.1f} s ({p.evaluations} evaluations)")
+        print(f"verdict  {result.verdict()}")
         print(result.message)
         return EXIT_FAILED
     assert result.evaluation is not None
@@ -114,6 +115,7 @@ def cmd_design(args: argparse.Namespace) -> int:
         "0 (proven optimal)" if p.gap <= 1e-9 else f"{p.gap:.4g} (lower bound {p.lower_bound:.4g})"
     )
     print(f"gap      {gap}")
+    print(f"verdict  {result.verdict()}")
     print(f"accepted {describe_acceptance(result.acceptance)}")
     print(
         f"time     {p.elapsed_s:.1f} s, first design after {result.first_found_s:.2f} s, "
