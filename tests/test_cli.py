@@ -102,6 +102,23 @@ def test_a_bad_setting_is_named_by_its_variable(tmp_path: Path) -> None:
         assert "Traceback" not in r.stderr
 
 
+def test_the_worker_reads_its_lease_from_the_settings_as_serve_does(tmp_path: Path) -> None:
+    """armsynth worker with ARMSYNTH_LEASE_S=-5 and no --lease: exit 2 naming the variable
+    (it is read, not ignored)."""
+    import os
+
+    r = subprocess.run(
+        [sys.executable, "-m", "service.cli", "worker", "--burst", "--data-dir", str(tmp_path)],
+        cwd=ROOT,
+        env={**os.environ, "ARMSYNTH_LEASE_S": "-5"},
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert r.returncode == 2
+    assert "ARMSYNTH_LEASE_S" in r.stderr and "greater than or equal to 1" in r.stderr
+
+
 def test_purge_reports_what_it_deleted(tmp_path: Path) -> None:
     """armsynth purge on a fresh data directory: nothing to delete, said so, exit 0."""
     r = _run("purge", "--older-than-days", "7", "--data-dir", str(tmp_path))

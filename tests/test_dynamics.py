@@ -275,3 +275,17 @@ def test_a_dense_path_is_timed_as_fast_as_a_sparse_one_and_tracked_in_simulation
         assert evaluation.ok and evaluation.motion is not None, evaluation.reasons
         cycles[samples] = evaluation.motion.cycle_time_s
     assert cycles[918] <= 1.2 * cycles[230]
+
+
+def test_a_trajectory_of_one_pose_repeated_is_held_still_in_no_time(hebi: Catalog) -> None:
+    """The weld seam's two frames made one pose, untimed, resampled to 25: a design holds
+    it, and its motion takes 0 s (TOPP-RA has no path to time)."""
+    task = _example("weld-seam")
+    frames = task["trajectories"][0]["frames"]
+    frames[1] = dict(frames[0])
+    for frame in frames:
+        del frame["t"]
+    prepared = prepare(parse_task(task), hebi)
+    result = search(prepared, hebi, SearchOptions(time_limit_s=30))
+    assert result.evaluation is not None and result.evaluation.motion is not None
+    assert result.evaluation.motion.cycle_time_s == 0.0

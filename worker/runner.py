@@ -8,6 +8,7 @@ import math
 import tempfile
 import threading
 import time
+import uuid
 from pathlib import Path
 from typing import Any
 
@@ -90,9 +91,16 @@ def run_job(
     beat.start()
     try:
         return _run(claimed, queue, worker, stop, beat)
-    except Exception as exc:  # the one last resort: a bug must end the job, not the worker
-        log.exception("job failed", extra={"action": "job_error", "job": claimed.id})
-        queue.finish(claimed.id, worker, JobStatus.FAILED, error=f"internal error: {exc}")
+    except Exception:  # the one last resort: a bug must end the job, not the worker
+        # the client gets a reference; what went wrong is in the worker's log under it
+        reference = uuid.uuid4().hex[:12]
+        log.exception(
+            "job failed (reference %s)",
+            reference,
+            extra={"action": "job_error", "job": claimed.id},
+        )
+        error = f"internal error (reference {reference} in the worker's log)"
+        queue.finish(claimed.id, worker, JobStatus.FAILED, error=error)
         return JobStatus.FAILED
     finally:
         beat.done.set()

@@ -46,6 +46,8 @@ from core.model.transforms import AXES, orientation_error_rad
 Array = NDArray[np.float64]
 MAX_SLOWDOWNS = 4  # rounds of uniform slow-down after TOPP-RA (each resamples the motion)
 
+STILL_RAD = 1e-6  # a joint path whose joints all move less than this holds still (rad)
+
 
 @dataclass(frozen=True, slots=True)
 class TimingOptions:
@@ -328,8 +330,8 @@ def time_trajectory(
     data = model.createData()
     waypoints = np.asarray(waypoints_rad, dtype=np.float64).reshape(len(waypoints_rad), -1)
     nq = waypoints.shape[1]
-    if len(waypoints) < 2 or nq == 0:
-        return _hold(model, data, request.name, waypoints)
+    if len(waypoints) < 2 or nq == 0 or float(np.ptp(waypoints, axis=0).max()) <= STILL_RAD:
+        return _hold(model, data, request.name, waypoints)  # (a path that does not move)
     if request.times_s is not None:
         return _user_timed(model, data, request.name, waypoints, request.times_s, options)
     path = _smooth_path(model, data, tcp_frame, waypoints, request, options)

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import logging
 import multiprocessing as mp
 import shutil
 import threading
+import uuid
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
@@ -25,6 +27,7 @@ from service.problems import Problem
 from service.routes.jobs import api_catalog
 from service.schemas import EvaluationRequest
 
+log = logging.getLogger(__name__)
 router = APIRouter()
 
 
@@ -152,9 +155,19 @@ def readyz(engine: EngineDep, settings: SettingsDep) -> dict[str, str]:
                 with conn.begin():
                     conn.exec_driver_sql("SET LOCAL statement_timeout = 500")
                     conn.exec_driver_sql("SELECT id FROM jobs LIMIT 1 FOR UPDATE SKIP LOCKED")
-    except SQLAlchemyError as exc:
+    except SQLAlchemyError:
+        reference = uuid.uuid4().hex[:12]
+        log.warning(
+            "readyz: the database takes no write (reference %s)",
+            reference,
+            exc_info=True,
+            extra={"action": "not_ready"},
+        )
         raise Problem(
-            503, "Not ready", f"the database takes no write: {exc}", headers=retry
+            503,
+            "Not ready",
+            f"the database takes no write (reference {reference} in the server's log)",
+            headers=retry,
         ) from None
     if database is None:
         return {"status": "ready"}
