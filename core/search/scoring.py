@@ -22,6 +22,7 @@ from core.budget import Budget, check
 from core.errors import FieldProblem, InvalidOptions
 from core.kinematics.batch_ik import Array, BatchIk, ChainArrays
 from core.kinematics.ik import IkOptions
+from core.kinematics.reach import within_reach
 from core.model.targets import Targets, between, sampled_frames
 from core.model.transforms import wrap_rad
 
@@ -227,8 +228,10 @@ class Rescue:
     """A chain's thorough score: whether, on every trajectory, some branch reaches every
     sampled frame, and the first-frame solutions (rad) of those branches, per trajectory
     (starts for the goal evaluation). ``first_frame_missed``: on a trajectory it was
-    tried on, no start reached the first frame (a chain that failed one trajectory is
-    not tried on the next)."""
+    tried on, no start reached the first frame, or a sampled frame is out of the chain's
+    reach (`core.kinematics.reach`: no joint values reach it; for a chain whose links
+    slide, no member of their families does either). A chain that failed one trajectory
+    is not tried on the next."""
 
     all_reached: bool
     first_q_rad: tuple[tuple[Array, ...], ...]
@@ -300,6 +303,13 @@ def rescue_arrays(
     for t, targets in enumerate(settings.trajectories):
         check(budget)
         frames = settings.frames(targets)
+        # chains that provably cannot reach a sampled frame are not solved at all
+        reach = within_reach(
+            stacked.rows(chains), targets.tool_in_world[frames], settings.tolerance
+        )
+        hopeless = ~reach.all(axis=1)
+        missed[chains[hopeless]] = True
+        chains = chains[~hopeless]
         # the screen: the first ``screen_starts`` spread starts (q = 0 and the warm start
         # were the quick score's); a chain none of them brings to the first frame gets
         # no more (most designs due are too short or too stiff for the task)
