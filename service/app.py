@@ -27,6 +27,58 @@ Send = Callable[[Message], Awaitable[None]]
 ASGIApp = Callable[[Scope, Receive, Send], Awaitable[None]]
 
 
+class JsonBodies:
+    """A POST whose Content-Type is not JSON (``application/json`` or ``…+json``) is a
+    415 problem, before its body is read; a POST without one is read as JSON."""
+
+    def __init__(self, app: ASGIApp) -> None:
+        self.app = app
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] == "http" and scope["method"] == "POST":
+            given = dict(scope["headers"]).get(b"content-type", b"").decode("latin-1")
+            media = given.split(";", 1)[0].strip().lower()
+            if media and media != "application/json" and not media.endswith("+json"):
+                refusal = problems.problem_response(
+                    415,
+                    "Unsupported media type",
+                    f"Content-Type {media!r}: the API takes application/json",
+                    scope.get("path", ""),
+                )
+                await refusal(scope, receive, send)
+                return
+        await self.app(scope, receive, send)
+
+
+class HeadAsGet:
+    """HEAD answered wherever GET is (RFC 9110 §9.3.2): the GET's status and headers,
+    no body. Event streams, which do not end, are left to answer 405."""
+
+    def __init__(self, app: ASGIApp) -> None:
+        self.app = app
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if (
+            scope["type"] != "http"
+            or scope["method"] != "HEAD"
+            or scope["path"].endswith("/events")
+        ):
+            await self.app(scope, receive, send)
+            return
+        ended = False
+
+        async def headless(message: Message) -> None:
+            nonlocal ended
+            if message["type"] == "http.response.body":
+                if ended:
+                    return
+                ended = True
+                message = {"type": "http.response.body", "body": b"", "more_body": False}
+            await send(message)
+
+        await self.app({**scope, "method": "GET"}, receive, headless)
+
+
 class BodyLimit:
     """Answers 413 (problem+json) when a request body passes ``limit`` bytes, and 408
     when its next part does not come within ``timeout_s`` (a client that declares a
@@ -130,7 +182,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.rate_limit = RateLimit(settings.rate_per_s, settings.rate_burst)
     app.state.evaluations = EvaluationPool(settings.max_evaluations)
     problems.install(app)
-    everywhere = problem_responses(400, 405, 408, 413, 422, 503)
+    everywhere = problem_responses(400, 405, 408, 413, 415, 422, 503)
     app.include_router(jobs.router, responses=everywhere | problem_responses(401, 404, 429))
     app.include_router(catalogs.router, responses=everywhere | problem_responses(404))
     app.include_router(misc.router, responses=everywhere | problem_responses(401, 429))
@@ -138,6 +190,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(web.router)
     app.mount("/web", web.web_files(), name="web")
     app.add_middleware(BodyLimit, limit=settings.max_body_bytes, timeout_s=settings.body_timeout_s)
+    app.add_middleware(HeadAsGet)
+    app.add_middleware(JsonBodies)
     origins = [o.strip() for o in settings.cors_origins.split(",") if o.strip()]
     if origins:
         app.add_middleware(

@@ -48,6 +48,7 @@ WHY = {
     408: "the request body stopped coming",
     409: "the job is not in a state that allows it",
     413: "the request body is too large",
+    415: "the body is not JSON by its Content-Type",
     422: "invalid input: each field at fault is named",
     429: "over a quota or the request rate (Retry-After)",
     503: "busy or not ready: the database, the disk or a pool (Retry-After)",

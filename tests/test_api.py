@@ -471,3 +471,17 @@ def test_relax_lengths_must_be_a_boolean(client: TestClient) -> None:
     """A string for options.relax_lengths is a 422 naming the field."""
     r = client.post("/v1/jobs", json={"task": ARC, "options": {"relax_lengths": "yes"}})
     assert _fields(r) == ["options.relax_lengths"]
+
+
+def test_head_answers_where_get_does_with_its_headers_and_no_body(client: TestClient) -> None:
+    url = _submit(client).headers["location"]
+    got, head = client.get(url), client.head(url)
+    assert (head.status_code, head.content) == (200, b"")
+    assert head.headers["etag"] == got.headers["etag"]
+    assert head.headers["content-length"] == got.headers["content-length"]
+
+
+def test_a_body_that_is_not_json_by_its_content_type_is_a_415(client: TestClient) -> None:
+    r = client.post("/v1/jobs", content=b"task=1", headers={"Content-Type": "text/plain"})
+    assert (r.status_code, r.headers["content-type"]) == (415, "application/problem+json")
+    assert r.json()["detail"] == "Content-Type 'text/plain': the API takes application/json"

@@ -126,3 +126,33 @@ def test_purge_reports_what_it_deleted(tmp_path: Path) -> None:
         0,
         "purged 0 jobs (and their packages) that ended over 7 days ago",
     )
+
+
+def test_a_reader_that_goes_away_ends_the_command_quietly() -> None:
+    """`armsynth catalog show hebi-x | true`: the reader is gone before the first line
+    is written; exit 0 and no traceback."""
+    with subprocess.Popen(
+        [sys.executable, "-m", "service.cli", "catalog", "show", "hebi-x"],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    ) as p:
+        assert p.stdout is not None and p.stderr is not None
+        p.stdout.close()
+        errors = p.stderr.read().decode()
+        code = p.wait(timeout=60)
+    assert (code, errors) == (0, "")
+
+
+def test_libraries_info_lines_are_held_back_at_info_level() -> None:
+    """With the logs at INFO, TOPP-RA's, Alembic's and numba's INFO lines are not written."""
+    import logging
+
+    from worker.logs import QUIET, setup_logging
+
+    setup_logging(logging.INFO)
+    try:
+        levels = {name: logging.getLogger(name).getEffectiveLevel() for name in QUIET}
+    finally:
+        setup_logging(logging.WARNING)
+    assert levels == dict.fromkeys(QUIET, logging.WARNING)

@@ -9,7 +9,6 @@ import pytest
 from core.kinematics.batch_ik import ChainArrays, chain_transforms, forward, stack_chains
 from core.kinematics.reach import within_reach
 from core.model.catalog import Catalog
-from core.model.design import Design
 from core.model.transforms import rot_x, rot_z
 from tests.helpers import kit
 

@@ -8,6 +8,9 @@ import logging
 import sys
 
 FIELDS = ("action", "job", "worker", "attempt", "outcome", "status", "cost", "why")
+# libraries whose INFO lines say nothing to an operator (TOPP-RA's "Solver wrapper not
+# supplied" at every timing, Alembic's migration context at every start): WARNING and up
+QUIET = ("toppra", "alembic", "numba")
 
 
 class FieldsFormatter(logging.Formatter):
@@ -34,3 +37,5 @@ def setup_logging(level: int = logging.INFO) -> None:
     handler.armsynth = True  # type: ignore[attr-defined]
     root.addHandler(handler)
     root.setLevel(level)
+    for name in QUIET:
+        logging.getLogger(name).setLevel(max(level, logging.WARNING))

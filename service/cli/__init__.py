@@ -5,12 +5,13 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 import sys
 from collections.abc import Sequence
 
 from core.errors import ArmsynthError
 from service.cli.catalog import add_catalog_command
-from service.cli.common import report_error
+from service.cli.common import EXIT_OK, report_error
 from service.cli.db import add_db_command
 from service.cli.design import add_design_command
 from service.cli.evaluate import add_evaluate_command
@@ -54,4 +55,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader went away (`armsynth catalog show | head`)
+        # the interpreter's own flush of stdout at exit would raise again: point it away
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_OK
     return code
