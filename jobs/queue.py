@@ -18,10 +18,11 @@ import uuid
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, NamedTuple, TypeVar
+from typing import Any, NamedTuple, TypeVar, cast
 
 from sqlalchemy import Connection, Engine, text
 from sqlalchemy.exc import IntegrityError, OperationalError
+from sqlalchemy.orm import QueryableAttribute, defer
 from sqlmodel import Session, col, select
 
 from jobs.contract import JobOptions, JobResult
@@ -321,8 +322,10 @@ class Queue:
     ) -> Page:
         """Jobs (of ``tenant``; None: of all) newest first (by creation, then id),
         ``limit`` of them after the position ``after`` (created_at, id); and the position
-        after the last, when more follow."""
-        query = select(Job)
+        after the last, when more follow. The tasks and designs are not read (a task's
+        meshes run to megabytes): those attributes are unloaded on the jobs returned."""
+        unread = (cast(QueryableAttribute[Any], c) for c in (Job.task_json, Job.design_json))
+        query = select(Job).options(*(defer(c) for c in unread))
         if tenant is not None:
             query = query.where(Job.tenant == tenant)
         if status is not None:

@@ -294,3 +294,14 @@ def test_an_idle_worker_is_woken_by_a_new_job_on_postgresql_and_polls_on_sqlite(
 
 def _new_job() -> NewJob:
     return NewJob("tiny", "{}", "{}", "t", None, "h")
+
+
+def test_the_job_list_does_not_read_tasks_or_designs(database_url: str) -> None:
+    """A page of jobs leaves their task and design unloaded (a task's meshes run to
+    megabytes); what the list shows is loaded."""
+    queue = Queue(make_engine(database_url))
+    queue.enqueue(_new_job())
+    (job,) = queue.page(None, 10).jobs
+    queue.engine.dispose()
+    assert {"task_json", "design_json"}.isdisjoint(job.__dict__)
+    assert {"id", "status", "task_name", "options_json", "result_json"} <= set(job.__dict__)
