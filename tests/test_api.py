@@ -485,3 +485,9 @@ def test_a_body_that_is_not_json_by_its_content_type_is_a_415(client: TestClient
     r = client.post("/v1/jobs", content=b"task=1", headers={"Content-Type": "text/plain"})
     assert (r.status_code, r.headers["content-type"]) == (415, "application/problem+json")
     assert r.json()["detail"] == "Content-Type 'text/plain': the API takes application/json"
+
+
+def test_an_empty_idempotency_key_is_a_422_naming_the_header(client: TestClient) -> None:
+    task = json.loads((ROOT / "examples" / "arc-1dof.json").read_text())
+    r = client.post("/v1/jobs", json={"task": task}, headers={"Idempotency-Key": " "})
+    assert _fields(r) == ["Idempotency-Key"]

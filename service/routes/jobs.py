@@ -88,6 +88,13 @@ def create_job(
     idempotency_key: Annotated[str | None, Header(max_length=200)] = None,
 ) -> JobOut:
     """Submit a design job; it is queued and a worker takes it up."""
+    if idempotency_key is not None and not idempotency_key.strip():
+        raise Problem(
+            422,
+            "Invalid request",
+            "Idempotency-Key: empty",
+            [FieldProblem("Idempotency-Key", "empty: give a key, or no header")],
+        )
     canonical = json.dumps(body.model_dump(mode="json"), sort_keys=True)
     digest = hashlib.sha256(canonical.encode()).hexdigest()
     if idempotency_key is None or queue.get_by_key(idempotency_key, who.tenant) is None:
