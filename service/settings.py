@@ -48,7 +48,8 @@ class Settings(BaseSettings):
     (others get 400; add the names a server beyond loopback answers to);
     ``cors_origins``: cross-origin callers allowed (none by default);
     ``max_evaluations``: synchronous evaluations at once (each takes a core; more
-    answer 503 with Retry-After).
+    answer 503 with Retry-After); ``max_evaluation_s``: the longest one may take (then a
+    422: submit a job for more).
     """
 
     model_config = SettingsConfigDict(env_prefix=PREFIX, frozen=True, extra="forbid")
@@ -79,6 +80,7 @@ class Settings(BaseSettings):
         default="", description="origins allowed cross-origin, comma-separated (none: off)"
     )
     max_evaluations: int = Field(default=2, ge=1, le=256)
+    max_evaluation_s: float = Field(default=20.0, gt=0, le=3600)
 
     @field_validator("database_url")
     @classmethod

@@ -56,7 +56,9 @@ class Service:
     """A server process and the worker processes started against its database (SQLite in
     its data directory, or the one ``database_url`` names)."""
 
-    def __init__(self, data_dir: Path, database_url: str | None = None) -> None:
+    def __init__(
+        self, data_dir: Path, database_url: str | None = None, env: dict[str, str] | None = None
+    ) -> None:
         self.data_dir = data_dir
         self.database_url = database_url or sqlite_url(data_dir)
         self.port = _free_port()
@@ -68,6 +70,7 @@ class Service:
             # the tests send bursts on purpose; the request rate is tested on its own
             "ARMSYNTH_RATE_PER_S": "100000",
             "ARMSYNTH_RATE_BURST": "100000",
+            **(env or {}),
         }
         self.server = subprocess.Popen(
             [

@@ -8,12 +8,14 @@ import shutil
 import threading
 import uuid
 from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
 from fastapi import APIRouter, Request
 from fastapi.responses import JSONResponse
 from sqlalchemy.exc import SQLAlchemyError
 
+from core.budget import Budget, OutOfBudget
 from core.errors import FieldProblem
 from core.evaluation.solve import evaluate
 from core.kinematics.prepared import prepare
@@ -62,7 +64,15 @@ def create_evaluation(
     prepare(body.task, catalog)
     pool: EvaluationPool = request.app.state.evaluations
     task = body.task.model_dump(mode="json", exclude_none=True)
-    result = pool.run(task, dict(body.design), body.catalog)
+    try:
+        result = pool.run(task, dict(body.design), body.catalog)
+    except BrokenProcessPool:
+        raise Problem(
+            503,
+            "Evaluation lost",
+            "the evaluation's process ended before it answered; a new one is started: retry",
+            headers={"Retry-After": "1"},
+        ) from None
     if result is None:
         raise Problem(
             503,
@@ -71,22 +81,41 @@ def create_evaluation(
             "retry shortly or submit a job",
             headers={"Retry-After": "2"},
         )
+    if result.get(OVER_TIME):
+        detail = (
+            f"the evaluation takes over {settings.max_evaluation_s:g} s, the most a "
+            "synchronous one may: use fewer frames or a coarser mesh, or submit a job"
+        )
+        raise Problem(422, "Invalid request", f"task: {detail}", [FieldProblem("task", detail)])
     return result
 
 
-def _evaluate(task: dict[str, Any], design: dict[str, Any], catalog: str) -> dict[str, Any]:
-    """One evaluation, in a pool process: JSON in, JSON out."""
+OVER_TIME = "over_time"  # what a pool process answers for an evaluation past its bound
+
+
+def _evaluate(
+    task: dict[str, Any], design: dict[str, Any], catalog: str, limit_s: float
+) -> dict[str, Any]:
+    """One evaluation, in a pool process: JSON in, JSON out (``{OVER_TIME: true}`` when
+    it would take over ``limit_s``)."""
+    budget = Budget.after(limit_s)
     chosen = get_catalog(catalog)
     prepared = prepare(parse_task(task), chosen)
-    return evaluate(Design.from_json(design, chosen), prepared).to_json()
+    try:
+        return evaluate(Design.from_json(design, chosen), prepared, budget=budget).to_json()
+    except OutOfBudget:
+        return {OVER_TIME: True}
 
 
 class EvaluationPool:
     """At most ``size`` evaluations at once, each in a process of its own pool (so the
-    event loop never waits on them for the interpreter lock); started on first use."""
+    event loop never waits on them for the interpreter lock), each bounded to
+    ``limit_s``; started on first use, and started again when one of its processes died
+    (the evaluation it held answers `BrokenProcessPool`)."""
 
-    def __init__(self, size: int) -> None:
+    def __init__(self, size: int, limit_s: float = 20.0) -> None:
         self.size = size
+        self.limit_s = limit_s
         self.slots = threading.BoundedSemaphore(size)
         self.lock = threading.Lock()
         self.pool: ProcessPoolExecutor | None = None
@@ -101,7 +130,17 @@ class EvaluationPool:
             with self.lock:
                 if self.pool is None:
                     self.pool = ProcessPoolExecutor(self.size, mp.get_context("spawn"))
-            result: dict[str, Any] = self.pool.submit(_evaluate, task, design, catalog).result()
+                pool = self.pool
+            try:
+                result: dict[str, Any] = pool.submit(
+                    _evaluate, task, design, catalog, self.limit_s
+                ).result()
+            except BrokenProcessPool:
+                with self.lock:
+                    if self.pool is pool:  # (another evaluation may have replaced it)
+                        self.pool = None
+                pool.shutdown(wait=False, cancel_futures=True)
+                raise
             return result
         finally:
             self.slots.release()
