@@ -180,6 +180,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.queue = Queue(app.state.engine, settings.lease_s)
     app.state.streams = StreamCount()
     app.state.rate_limit = RateLimit(settings.rate_per_s, settings.rate_burst)
+    app.state.not_ready = None  # why serve's local workers cannot take jobs now, if so
     app.state.evaluations = EvaluationPool(settings.max_evaluations, settings.max_evaluation_s)
     problems.install(app)
     everywhere = problem_responses(400, 405, 408, 413, 415, 422, 503)

@@ -167,3 +167,54 @@ def test_a_worker_outlives_a_30_s_database_lock_at_its_job_s_end(service: Servic
     job = service.wait(job_id, lambda j: j["status"] != "running", timeout_s=120)
     assert job["status"] == "succeeded"
     assert _workers_of(pool.pid) == worker
+
+
+def test_serve_whose_workers_keep_dying_is_unready_then_starts_new_ones(tmp_path: Path) -> None:
+    """serve --workers 1, its worker killed 5 times in a row: the pool gives up, /readyz
+    says 503 with Retry-After, and within the first restart's wait (5 s) and a few
+    seconds more a new worker runs and /readyz says 200 again."""
+    import urllib.error
+    import urllib.request
+
+    port = _free_port()
+    serve = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "service.cli",
+            "serve",
+            "--port",
+            str(port),
+            "--workers",
+            "1",
+            "--data-dir",
+            str(tmp_path / "data"),
+        ],
+        cwd=ROOT,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+
+    def ready() -> tuple[int, str | None]:
+        try:
+            with urllib.request.urlopen(f"http://127.0.0.1:{port}/readyz", timeout=5) as r:
+                return r.status, None
+        except urllib.error.HTTPError as err:
+            return err.code, err.headers.get("Retry-After")
+        except (urllib.error.URLError, ConnectionError):
+            return 0, None
+
+    try:
+        _until(lambda: ready()[0] == 200)
+        for _ in range(5):
+            _until(lambda: len(_workers_of(serve.pid)) == 1)
+            (pid,) = _workers_of(serve.pid)
+            os.kill(pid, signal.SIGKILL)
+            _until(lambda p=pid: _gone(p) and p not in _workers_of(serve.pid), 20)
+        _until(lambda: ready()[0] == 503, 10)
+        unready = ready()
+        _until(lambda: ready()[0] == 200 and len(_workers_of(serve.pid)) == 1, 20)
+    finally:
+        serve.send_signal(signal.SIGTERM)
+        serve.wait(timeout=40)
+    assert unready == (503, "5")

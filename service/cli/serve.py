@@ -17,6 +17,8 @@ from service.cli.purge import purge
 from worker.main import WorkerOptions, WorkerPool
 
 log = logging.getLogger(__name__)
+RESTART_S = 5.0  # the first wait before local workers that kept dying are started again
+RESTART_MOST_S = 300.0
 
 
 def cmd_serve(args: argparse.Namespace) -> int:
@@ -39,14 +41,43 @@ def cmd_serve(args: argparse.Namespace) -> int:
             f"--host {args.host}: serving beyond this machine needs API keys "
             "(armsynth keys create --tenant NAME) or --insecure"
         )
-    pool = WorkerPool(settings.database(), args.workers, WorkerOptions(lease_s=settings.lease_s))
-    pool.start()
+
+    def new_pool() -> WorkerPool:
+        fresh = WorkerPool(
+            settings.database(), args.workers, WorkerOptions(lease_s=settings.lease_s)
+        )
+        fresh.start()
+        return fresh
+
+    pools = [new_pool()]  # the current pool, replaced when it gives up
     watching = threading.Event()
 
-    def supervise() -> None:  # replace worker processes that die; purge hourly
+    def supervise() -> None:
+        """Replace worker processes that die; when they keep dying and the pool gives
+        up, serve is not ready (`/readyz` 503) until a new pool starts, after a wait that
+        doubles each time (from `RESTART_S` to `RESTART_MOST_S`); purge hourly."""
         purged = 0.0
+        wait_s = RESTART_S
+        restart_at: float | None = None
         while not watching.wait(1.0):
-            pool.check()
+            pools[0].check()
+            now = time.monotonic()
+            if pools[0].failed and restart_at is None:
+                restart_at = now + wait_s
+                app.state.not_ready = (
+                    f"the local workers kept dying and were stopped; new ones start in {wait_s:g} s"
+                )
+                log.error(
+                    "the local workers kept dying: not ready; new ones in %g s",
+                    wait_s,
+                    extra={"action": "workers_restart_planned"},
+                )
+            elif restart_at is not None and now >= restart_at:
+                restart_at = None
+                pools[0] = new_pool()
+                app.state.not_ready = None
+                wait_s = min(wait_s * 2, RESTART_MOST_S)
+                log.warning("local workers started again", extra={"action": "workers_restarted"})
             if time.monotonic() - purged > 3600:
                 purged = time.monotonic()
                 try:
@@ -85,8 +116,8 @@ def cmd_serve(args: argparse.Namespace) -> int:
     finally:
         watching.set()
         supervisor.join(timeout=5)
-        pool.stop()
-        pool.join(timeout_s=20)
+        pools[0].stop()
+        pools[0].join(timeout_s=20)
         app.state.evaluations.close()
         print("armsynth stopped", flush=True)
     return EXIT_OK

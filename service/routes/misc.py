@@ -172,12 +172,15 @@ def healthz() -> dict[str, str]:
     tags=["health"],
     responses={503: {"description": "not ready: the problem says what, Retry-After when"}},
 )
-def readyz(engine: EngineDep, settings: SettingsDep) -> dict[str, str]:
+def readyz(request: Request, engine: EngineDep, settings: SettingsDep) -> dict[str, str]:
     """Ready to take jobs: the database takes a write within half a second (SQLite: its
     file is there and its write lock is free; PostgreSQL: it answers a transaction
     that takes a row lock on the jobs table), and, on SQLite, the free disk of the data
-    directory is above the floor."""
+    directory is above the floor; and `armsynth serve`'s local workers have not given up
+    (they are started again after a wait)."""
     retry = {"Retry-After": "5"}
+    if request.app.state.not_ready:
+        raise Problem(503, "Not ready", request.app.state.not_ready, headers=retry)
     database = sqlite_path(engine)
     if database is not None and not database.is_file():
         raise Problem(503, "Not ready", f"the database {database} is missing")
