@@ -218,3 +218,31 @@ def test_serve_whose_workers_keep_dying_is_unready_then_starts_new_ones(tmp_path
         serve.send_signal(signal.SIGTERM)
         serve.wait(timeout=40)
     assert unready == (503, "5")
+
+
+def test_workers_end_with_a_serve_killed_by_sigkill(tmp_path: Path) -> None:
+    """kill -9 serve --workers 2: its two worker processes end too (within 5 s)."""
+    port = _free_port()
+    serve = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "service.cli",
+            "serve",
+            "--port",
+            str(port),
+            "--workers",
+            "2",
+            "--data-dir",
+            str(tmp_path / "data"),
+        ],
+        cwd=ROOT,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    _until(lambda: len(_workers_of(serve.pid)) == 2)
+    workers = _workers_of(serve.pid)
+    time.sleep(3.0)  # the workers warmed up and polling
+    serve.kill()
+    serve.wait(timeout=10)
+    _until(lambda: all(_gone(pid) for pid in workers), 5)

@@ -106,6 +106,23 @@ def _install_stops(stop: threading.Event) -> None:
     signal.signal(signal.SIGINT, handler)
 
 
+ORPHAN_GRACE_S = 10.0  # a warm stop's time to hand a job back once the parent is gone
+
+
+def _end_with_parent(parent: int, stop: threading.Event) -> None:
+    """A worker process outlives no parent (a pool killed with SIGKILL cannot stop it):
+    once its parent is gone, a warm stop (the job handed back), then exit."""
+    while not stop.wait(1.0):
+        if os.getppid() != parent:
+            log.warning(
+                "the worker pool's process is gone: stopping",
+                extra={"action": "orphaned"},
+            )
+            stop.set()
+            time.sleep(ORPHAN_GRACE_S)
+            os._exit(1)
+
+
 def warm_up() -> float:
     """Evaluate a one-joint design on a two-frame task, dynamics and simulated run
     included, so that the libraries' first-call costs (about 0.4 s of imports inside
@@ -135,6 +152,12 @@ def worker_process(database_url: str, index: int, options: WorkerOptions) -> Non
     stop = threading.Event()
     _install_stops(stop)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    parent = mp.parent_process()  # (its pid as spawn gave it, though it died since)
+    if parent is not None and parent.pid is not None:
+        watch = threading.Thread(
+            target=_end_with_parent, args=(parent.pid, stop), name="parent-watch", daemon=True
+        )
+        watch.start()
     warm_up()
     work(database_url, f"{socket.gethostname()}:{os.getpid()}:{index}", stop, options)
 
