@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import asyncio
-from collections.abc import Awaitable, Callable, MutableMapping
+from collections.abc import Awaitable, Callable, MutableMapping, Sequence
 from typing import Any
 
 from fastapi import FastAPI
 from starlette.middleware.cors import CORSMiddleware
-from starlette.middleware.trustedhost import TrustedHostMiddleware
 
 from jobs.db import make_engine
 from jobs.queue import Queue
@@ -25,6 +24,38 @@ Message = MutableMapping[str, Any]
 Receive = Callable[[], Awaitable[Message]]
 Send = Callable[[Message], Awaitable[None]]
 ASGIApp = Callable[[Scope, Receive, Send], Awaitable[None]]
+
+
+def host_of(header: str) -> str:
+    """The host of a Host header, without its port (``[::1]:8000`` is ``::1``)."""
+    header = header.strip().lower()
+    if header.startswith("["):  # an IPv6 literal
+        return header[1:].split("]", 1)[0]
+    return header.rsplit(":", 1)[0] if header.count(":") == 1 else header
+
+
+class AllowedHosts:
+    """Requests whose Host is not one of ``hosts`` are a 400 problem (DNS rebinding
+    cannot reach a loopback server by another name); IPv6 literals in brackets count by
+    their address."""
+
+    def __init__(self, app: ASGIApp, hosts: Sequence[str]) -> None:
+        self.app = app
+        self.hosts = {h.strip().lower().strip("[]") for h in hosts if h.strip()}
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] in ("http", "websocket") and "*" not in self.hosts:
+            header = dict(scope["headers"]).get(b"host", b"").decode("latin-1")
+            if host_of(header) not in self.hosts:
+                refusal = problems.problem_response(
+                    400,
+                    "Unknown host",
+                    f"Host {header!r} is not served here (ARMSYNTH_ALLOWED_HOSTS)",
+                    scope.get("path", ""),
+                )
+                await refusal(scope, receive, send)
+                return
+        await self.app(scope, receive, send)
 
 
 class JsonBodies:
@@ -203,5 +234,5 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             expose_headers=["ETag", "Location", "Retry-After"],
         )
     hosts = [h.strip() for h in settings.allowed_hosts.split(",") if h.strip()]
-    app.add_middleware(TrustedHostMiddleware, allowed_hosts=hosts)
+    app.add_middleware(AllowedHosts, hosts=hosts)
     return app

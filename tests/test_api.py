@@ -423,9 +423,18 @@ def test_a_submission_that_meets_a_locked_database_is_a_503(
 
 
 def test_an_unknown_host_header_is_refused(client: TestClient) -> None:
-    """Host: evil.example is a 400; localhost is served."""
-    assert client.get("/healthz", headers={"Host": "evil.example"}).status_code == 400
+    """Host: evil.example is a 400 problem; localhost is served."""
+    refused = client.get("/healthz", headers={"Host": "evil.example:8000"})
+    assert (refused.status_code, refused.headers["content-type"]) == (
+        400,
+        "application/problem+json",
+    )
     assert client.get("/healthz").status_code == 200
+
+
+@pytest.mark.parametrize("host", ["[::1]:8000", "[::1]", "127.0.0.1:8000", "LOCALHOST"])
+def test_loopback_hosts_are_served_whatever_their_form(client: TestClient, host: str) -> None:
+    assert client.get("/healthz", headers={"Host": host}).status_code == 200
 
 
 def test_cors_is_off_unless_origins_are_listed(tmp_path: Path) -> None:

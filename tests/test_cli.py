@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 from tests.helpers import ROOT
@@ -156,3 +157,52 @@ def test_libraries_info_lines_are_held_back_at_info_level() -> None:
     finally:
         setup_logging(logging.WARNING)
     assert levels == dict.fromkeys(QUIET, logging.WARNING)
+
+
+def test_serve_on_ipv6_loopback_prints_its_url_and_answers_there(tmp_path: Path) -> None:
+    """serve --host ::1: it prints http://[::1]:PORT and answers /healthz there."""
+    import socket
+    import urllib.request
+
+    with socket.socket(socket.AF_INET6) as s:
+        s.bind(("::1", 0))
+        port = s.getsockname()[1]
+    serve = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "service.cli",
+            "serve",
+            "--host",
+            "::1",
+            "--port",
+            str(port),
+            "--workers",
+            "0",
+            "--data-dir",
+            str(tmp_path / "data"),
+        ],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.DEVNULL,
+        text=True,
+    )
+    try:
+        assert serve.stdout is not None
+        line = serve.stdout.readline()
+        url = f"http://[::1]:{port}"
+        status = 0
+        for _ in range(100):
+            try:
+                with urllib.request.urlopen(f"{url}/healthz", timeout=5) as r:
+                    status = r.status
+                    break
+            except OSError:
+                time.sleep(0.1)
+    finally:
+        serve.terminate()
+        serve.wait(timeout=30)
+        if serve.stdout is not None:
+            serve.stdout.close()
+    assert line.startswith(f"armsynth serving on {url} ")
+    assert status == 200

@@ -88,7 +88,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
     supervisor = threading.Thread(target=supervise, name="worker-supervisor", daemon=True)
     supervisor.start()
     print(
-        f"armsynth serving on http://{args.host}:{args.port} "
+        f"armsynth serving on http://{_url_host(args.host)}:{args.port} "
         f"({args.workers} workers, database {_shown(settings.database())}); Ctrl-C stops",
         flush=True,
     )
@@ -121,6 +121,11 @@ def cmd_serve(args: argparse.Namespace) -> int:
         app.state.evaluations.close()
         print("armsynth stopped", flush=True)
     return EXIT_OK
+
+
+def _url_host(host: str) -> str:
+    """A host as a URL writes it: an IPv6 address in brackets."""
+    return f"[{host}]" if ":" in host else host
 
 
 def _shown(url: str) -> str:
