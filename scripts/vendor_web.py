@@ -33,8 +33,18 @@ ENTRIES = [
     ("urdf-loader", "src/URDFLoader.js"),
     ("uplot", "dist/uPlot.esm.js"),
 ]
-ASSETS = [("uplot", "dist/uPlot.min.css")]
-LICENCES = {"three": "LICENSE", "uplot": "LICENSE"}  # urdf-loader ships none: see below
+# copied as they are: a stylesheet, and Swagger UI's bundle (a classic script, for /docs)
+ASSETS = [
+    ("uplot", "dist/uPlot.min.css"),
+    ("swagger-ui-dist", "swagger-ui-bundle.js"),
+    ("swagger-ui-dist", "swagger-ui.css"),
+    ("swagger-ui-dist", "NOTICE"),  # (the Apache licence asks that it travel with it)
+]
+LICENCES = {  # urdf-loader ships none: see below
+    "three": "LICENSE",
+    "uplot": "LICENSE",
+    "swagger-ui-dist": "LICENSE",
+}
 BARE = {"three": ("three", "build/three.module.js")}
 IMPORT = re.compile(r"""((?:import|export)\s[^'"]*?\sfrom\s*|import\s*)(['"])([^'"]+)\2""")
 
@@ -110,7 +120,7 @@ def _write(relative: Path, data: bytes, written: dict[str, str]) -> None:
 def versions(modules: Path) -> dict[str, str]:
     return {
         p: json.loads((modules / p / "package.json").read_text())["version"]
-        for p in sorted({p for p, _ in ENTRIES})
+        for p in sorted({p for p, _ in ENTRIES} | {p for p, _ in ASSETS})
     }
 
 

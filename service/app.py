@@ -81,6 +81,30 @@ class JsonBodies:
         await self.app(scope, receive, send)
 
 
+class StandardHeaders:
+    """Every response says ``X-Content-Type-Options: nosniff`` (a browser takes no
+    answer for another type than it says) and sends no referrer onwards."""
+
+    ADDED = ((b"x-content-type-options", b"nosniff"), (b"referrer-policy", b"no-referrer"))
+
+    def __init__(self, app: ASGIApp) -> None:
+        self.app = app
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] != "http":
+            await self.app(scope, receive, send)
+            return
+
+        async def with_headers(message: Message) -> None:
+            if message["type"] == "http.response.start":
+                present = {k.lower() for k, _ in message.get("headers", [])}
+                extra = [(k, v) for k, v in self.ADDED if k not in present]
+                message["headers"] = [*message.get("headers", []), *extra]
+            await send(message)
+
+        await self.app(scope, receive, with_headers)
+
+
 class HeadAsGet:
     """HEAD answered wherever GET is (RFC 9110 §9.3.2): the GET's status and headers,
     no body. Event streams, which do not end, are left to answer 405."""
@@ -205,6 +229,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         title="armsynth",
         version="1.0.0",
         description="Design task-specific robot arms from modular parts.",
+        docs_url=None,  # /docs is served from vendored files (`service.routes.web`),
+        redoc_url=None,  # not from a CDN
     )
     app.state.settings = settings
     app.state.engine = make_engine(settings.database())
@@ -235,4 +261,5 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         )
     hosts = [h.strip() for h in settings.allowed_hosts.split(",") if h.strip()]
     app.add_middleware(AllowedHosts, hosts=hosts)
+    app.add_middleware(StandardHeaders)
     return app

@@ -500,3 +500,8 @@ def test_an_empty_idempotency_key_is_a_422_naming_the_header(client: TestClient)
     task = json.loads((ROOT / "examples" / "arc-1dof.json").read_text())
     r = client.post("/v1/jobs", json={"task": task}, headers={"Idempotency-Key": " "})
     assert _fields(r) == ["Idempotency-Key"]
+
+
+def test_every_answer_says_nosniff_errors_included(client: TestClient) -> None:
+    answers = [client.get("/healthz"), client.get("/v1/jobs/nope"), client.get("/openapi.json")]
+    assert [r.headers["x-content-type-options"] for r in answers] == ["nosniff"] * 3

@@ -364,3 +364,15 @@ def test_with_api_keys_the_app_asks_for_one_and_works_with_it(
         next(watched, None)
     finally:
         server.stop()
+
+
+def test_the_api_docs_load_offline_from_vendored_files(web: Watched, server: Service) -> None:
+    """/docs: Swagger UI from this origin only, under the app's policy, lists the API's
+    operations (POST /v1/jobs among them) with no error logged."""
+    page = web.page
+    page.goto(f"{server.url}/docs")
+    count = web.wait("document.querySelectorAll('.opblock').length")
+    paths = web.js("[...document.querySelectorAll('.opblock-summary-path')].map(e => e.innerText)")
+    web.shot("docs")
+    assert count >= 10 and "/v1/jobs" in paths
+    assert _clean(web) == ([], [])

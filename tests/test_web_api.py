@@ -158,8 +158,14 @@ def test_the_app_is_served_at_the_root_with_its_security_policy(
         )
 
 
+# classic scripts, not modules: Swagger UI's bundle (its text quotes import statements of
+# the sources it bundles) and the /docs page's script that starts it
+CLASSIC = {"vendor/swagger-ui-dist/swagger-ui-bundle.js", "docs.js"}
+
+
 def _modules() -> list[Path]:
-    return sorted(WEB.rglob("*.js"))
+    """The web app's ES modules."""
+    return sorted(p for p in WEB.rglob("*.js") if p.relative_to(WEB).as_posix() not in CLASSIC)
 
 
 def test_every_import_of_the_app_names_a_file_it_ships() -> None:

@@ -33,6 +33,13 @@ def index() -> FileResponse:
     return FileResponse(WEB / "index.html", media_type="text/html", headers=HEADERS)
 
 
+@router.get("/docs")
+def docs() -> FileResponse:
+    """The interactive API documentation: Swagger UI, vendored (nothing from elsewhere),
+    under the same policy as the web app."""
+    return FileResponse(WEB / "docs.html", media_type="text/html", headers=HEADERS)
+
+
 class WebFiles(StaticFiles):
     """The app's static files, with the page's security headers."""
 
