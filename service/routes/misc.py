@@ -162,8 +162,9 @@ def task_schema() -> JSONResponse:
 
 
 @router.get("/healthz", tags=["health"])
-def healthz() -> dict[str, str]:
-    """The process is up."""
+async def healthz() -> dict[str, str]:
+    """The process is up: answered on the event loop, so no database wait and no busy
+    worker thread delays it (a liveness probe must not fail for a slow database)."""
     return {"status": "ok"}
 
 
