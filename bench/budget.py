@@ -93,10 +93,11 @@ def budget_benchmark(runs: int, limit_s: float) -> dict[str, Any]:
     """Both tables, as text and figures."""
     warm_up()
     rows: dict[str, list[dict[str, Any]]] = {}
-    for name, task in _tasks().items():
+    tasks = _tasks()
+    for name, task in tasks.items():
         rows[name] = [run_limited(task, limit_s) for _ in range(runs)]
         print(name, rows[name][-1], flush=True)
-    cancels = {name: [run_cancelled(_tasks()[name]) for _ in range(runs)] for name in CANCEL_TASKS}
+    cancels = {name: [run_cancelled(tasks[name]) for _ in range(runs)] for name in CANCEL_TASKS}
     lines = [
         f"Time limit {limit_s:g} s; medians of {runs} runs; '—': not in every run.",
         "",

@@ -79,13 +79,6 @@ class Budget:
         if now >= self.deadline_s:
             raise OutOfBudget(StopCause.TIME_LIMIT)
 
-    def until(self, deadline_s: float) -> Budget:
-        """A budget of the same stop flag whose deadline is the earlier of this one's
-        and ``deadline_s``."""
-        inner = Budget(min(self.deadline_s, deadline_s), self.poll, self.poll_interval_s)
-        inner.stopped = self.stopped
-        return inner
-
 
 def check(budget: Budget | None) -> None:
     """`Budget.check` for an optional budget."""

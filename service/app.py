@@ -26,6 +26,14 @@ Send = Callable[[Message], Awaitable[None]]
 ASGIApp = Callable[[Scope, Receive, Send], Awaitable[None]]
 
 
+async def refuse(
+    scope: Scope, receive: Receive, send: Send, status: int, title: str, detail: str
+) -> None:
+    """Answer a request a middleware turns away, as the problem+json the routes answer."""
+    response = problems.problem_response(status, title, detail, scope.get("path", ""))
+    await response(scope, receive, send)
+
+
 def host_of(header: str) -> str:
     """The host of a Host header, without its port (``[::1]:8000`` is ``::1``)."""
     header = header.strip().lower()
@@ -47,13 +55,8 @@ class AllowedHosts:
         if scope["type"] in ("http", "websocket") and "*" not in self.hosts:
             header = dict(scope["headers"]).get(b"host", b"").decode("latin-1")
             if host_of(header) not in self.hosts:
-                refusal = problems.problem_response(
-                    400,
-                    "Unknown host",
-                    f"Host {header!r} is not served here (ARMSYNTH_ALLOWED_HOSTS)",
-                    scope.get("path", ""),
-                )
-                await refusal(scope, receive, send)
+                detail = f"Host {header!r} is not served here (ARMSYNTH_ALLOWED_HOSTS)"
+                await refuse(scope, receive, send, 400, "Unknown host", detail)
                 return
         await self.app(scope, receive, send)
 
@@ -70,13 +73,8 @@ class JsonBodies:
             given = dict(scope["headers"]).get(b"content-type", b"").decode("latin-1")
             media = given.split(";", 1)[0].strip().lower()
             if media and media != "application/json" and not media.endswith("+json"):
-                refusal = problems.problem_response(
-                    415,
-                    "Unsupported media type",
-                    f"Content-Type {media!r}: the API takes application/json",
-                    scope.get("path", ""),
-                )
-                await refusal(scope, receive, send)
+                detail = f"Content-Type {media!r}: the API takes application/json"
+                await refuse(scope, receive, send, 415, "Unsupported media type", detail)
                 return
         await self.app(scope, receive, send)
 
@@ -147,8 +145,9 @@ class BodyLimit:
             await self.app(scope, receive, send)
             return
         declared = dict(scope.get("headers", [])).get(b"content-length")
+        too_large = f"the request body is over {self.limit} bytes"
         if declared is not None and declared.isdigit() and int(declared) > self.limit:
-            await self._refuse(scope, send)
+            await refuse(scope, receive, send, 413, "Request too large", too_large)
             return
         seen = 0
         too_big = False
@@ -184,42 +183,10 @@ class BodyLimit:
 
         await self.app(scope, counted, guarded)
         if too_big and not started:
-            await self._refuse(scope, send)
+            await refuse(scope, receive, send, 413, "Request too large", too_large)
         elif too_slow and not started:
-            await self._refuse(
-                scope, send, 408, "Request timeout", f"no body for {self.timeout_s:g} s"
-            )
-
-    async def _refuse(
-        self,
-        scope: Scope,
-        send: Send,
-        status: int = 413,
-        title: str = "Request too large",
-        detail: str = "",
-    ) -> None:
-        import json
-
-        body = json.dumps(
-            {
-                "type": "about:blank",
-                "title": title,
-                "status": status,
-                "detail": detail or f"the request body is over {self.limit} bytes",
-                "instance": scope.get("path", ""),
-            }
-        ).encode()
-        await send(
-            {
-                "type": "http.response.start",
-                "status": status,
-                "headers": [
-                    (b"content-type", b"application/problem+json"),
-                    (b"content-length", str(len(body)).encode()),
-                ],
-            }
-        )
-        await send({"type": "http.response.body", "body": body})
+            detail = f"no body for {self.timeout_s:g} s"
+            await refuse(scope, receive, send, 408, "Request timeout", detail)
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:

@@ -8,6 +8,7 @@ import itertools
 import json
 import math
 import shutil
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -29,6 +30,18 @@ from parts_catalog import CATALOGS_DIR
 
 ROOT = Path(__file__).resolve().parent.parent
 KITS = ("A-2085-03", "A-2085-04", "A-2085-05", "A-2085-06")
+# a design that does the weld-seam example (a 4-joint arm with the torch)
+WELD_SEAM_PARTS = (
+    "base-plate",
+    "X5-1",
+    "link-250-90",
+    "X5-4",
+    "link-325-180",
+    "X5-1",
+    "X5LightRight",
+    "X5-1",
+    "welding-torch",
+)
 
 
 def kit(name: str, catalog: Catalog, end_effector: str | None = None) -> Design:
@@ -173,3 +186,20 @@ def rods_task(catalog: Catalog, chain: list[str], objective: str) -> PreparedTas
 ENLARGED = SearchOptions(
     max_dof=3, max_parts=8, max_connectors_in_row=1, time_limit_s=120, relax_lengths=True
 )
+
+
+def serve_command(data_dir: Path, port: int, workers: int, *extra: str) -> list[str]:
+    """`armsynth serve` on a loopback port with ``workers`` local workers, as a command."""
+    return [
+        sys.executable,
+        "-m",
+        "service.cli",
+        "serve",
+        "--port",
+        str(port),
+        "--workers",
+        str(workers),
+        "--data-dir",
+        str(data_dir),
+        *extra,
+    ]

@@ -17,21 +17,9 @@ from core.model.design import Design
 from core.model.task import parse_task
 from core.search import SearchOptions, SearchProgress, search
 from core.search.result import EndCause, SearchStatus
-from tests.helpers import ROOT
+from tests.helpers import ROOT, WELD_SEAM_PARTS
 
-WELD_DESIGN = Design.of(
-    [
-        "base-plate",
-        "X5-1",
-        "link-250-90",
-        "X5-4",
-        "link-325-180",
-        "X5-1",
-        "X5LightRight",
-        "X5-1",
-        "welding-torch",
-    ]
-)
+WELD_DESIGN = Design.of(list(WELD_SEAM_PARTS))
 
 
 def _tolerance_s(limit_s: float) -> float:

@@ -8,7 +8,7 @@ import sys
 import time
 from pathlib import Path
 
-from tests.helpers import ROOT
+from tests.helpers import ROOT, serve_command
 
 KIT_05 = ROOT / "parts_catalog" / "hebi-x" / "kits" / "A-2085-05.json"
 KIT_03 = ROOT / "parts_catalog" / "hebi-x" / "kits" / "A-2085-03.json"
@@ -168,20 +168,7 @@ def test_serve_on_ipv6_loopback_prints_its_url_and_answers_there(tmp_path: Path)
         s.bind(("::1", 0))
         port = s.getsockname()[1]
     serve = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "service.cli",
-            "serve",
-            "--host",
-            "::1",
-            "--port",
-            str(port),
-            "--workers",
-            "0",
-            "--data-dir",
-            str(tmp_path / "data"),
-        ],
+        serve_command(tmp_path / "data", port, 0, "--host", "::1"),
         cwd=ROOT,
         stdout=subprocess.PIPE,
         stderr=subprocess.DEVNULL,

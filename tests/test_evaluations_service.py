@@ -11,26 +11,15 @@ from typing import Any
 
 import pytest
 
-from tests.helpers import ROOT
+from tests.helpers import ROOT, WELD_SEAM_PARTS
 from tests.test_e2e import Service, _call
 
 pytestmark = pytest.mark.slow
-WELD = [
-    "base-plate",
-    "X5-1",
-    "link-250-90",
-    "X5-4",
-    "link-325-180",
-    "X5-1",
-    "X5LightRight",
-    "X5-1",
-    "welding-torch",
-]
 
 
 def _body() -> dict[str, Any]:
     task = json.loads((ROOT / "examples" / "weld-seam.json").read_text())
-    return {"task": task, "design": {"parts": WELD}}
+    return {"task": task, "design": {"parts": list(WELD_SEAM_PARTS)}}
 
 
 def _pool_processes(server: subprocess.Popen[bytes]) -> list[int]:

@@ -10,9 +10,7 @@ from core.kinematics.batch_ik import ChainArrays, chain_transforms, forward, sta
 from core.kinematics.reach import within_reach
 from core.model.catalog import Catalog
 from core.model.transforms import rot_x, rot_z
-from tests.helpers import kit
-
-KITS = ("A-2085-03", "A-2085-04", "A-2085-05", "A-2085-06")
+from tests.helpers import KITS, kit
 
 
 def _chains(hebi: Catalog, base: np.ndarray, relaxed: bool = False) -> list[ChainArrays]:

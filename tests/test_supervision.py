@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.helpers import ROOT
+from tests.helpers import ROOT, serve_command
 from tests.test_e2e import LEASE_S, Service, _free_port
 
 pytestmark = pytest.mark.slow
@@ -87,18 +87,7 @@ def test_sigterm_to_serve_stops_its_workers(tmp_path: Path) -> None:
     """serve --workers 2, then SIGTERM: serve exits and both workers are gone."""
     port = _free_port()
     serve = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "service.cli",
-            "serve",
-            "--port",
-            str(port),
-            "--workers",
-            "2",
-            "--data-dir",
-            str(tmp_path / "data"),
-        ],
+        serve_command(tmp_path / "data", port, 2),
         cwd=ROOT,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
@@ -178,18 +167,7 @@ def test_serve_whose_workers_keep_dying_is_unready_then_starts_new_ones(tmp_path
 
     port = _free_port()
     serve = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "service.cli",
-            "serve",
-            "--port",
-            str(port),
-            "--workers",
-            "1",
-            "--data-dir",
-            str(tmp_path / "data"),
-        ],
+        serve_command(tmp_path / "data", port, 1),
         cwd=ROOT,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
@@ -224,18 +202,7 @@ def test_workers_end_with_a_serve_killed_by_sigkill(tmp_path: Path) -> None:
     """kill -9 serve --workers 2: its two worker processes end too (within 5 s)."""
     port = _free_port()
     serve = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "service.cli",
-            "serve",
-            "--port",
-            str(port),
-            "--workers",
-            "2",
-            "--data-dir",
-            str(tmp_path / "data"),
-        ],
+        serve_command(tmp_path / "data", port, 2),
         cwd=ROOT,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import coal
 import numpy as np
 from numpy.typing import NDArray
 
@@ -37,8 +38,13 @@ class PreparedTask:
 
     @property
     def mesh_triangles(self) -> int:
-        """Triangles of the task's mesh obstacles, in all."""
-        return sum(len(o.mesh.triangles()) for o in self.task.obstacles if o.mesh is not None)
+        """Triangles of the task's mesh obstacles, in all (counted on their collision
+        meshes: the STL is not read again)."""
+        return sum(
+            int(o.shape.num_tris)
+            for o in self.context.obstacles
+            if isinstance(o.shape, coal.BVHModelBase)
+        )
 
 
 def obstacle_shape(obstacle: ObstacleIn) -> Shape | Triangles:

@@ -210,8 +210,7 @@ class _Search:
         self.last_report = -math.inf
         # the one deadline and stop flag every long loop checks (`core.budget`); the
         # search's own ends the final reserve before the limit
-        self.budget = Budget(self.started + options.time_limit_s, self.maybe_report)
-        self.budget.deadline_s -= self.final_reserve_s()
+        self.budget = Budget(self.search_deadline_s(), self.maybe_report)
         # completions whose quick score missed a frame, by cost: (cost, tie, _Due)
         self.due: list[tuple[float, int, _Due]] = []
         self.due_ties = itertools.count()
@@ -243,6 +242,11 @@ class _Search:
         being expanded or scored."""
         due = self.due[0][0] if self.due else math.inf
         return min(self.frontier.lowest_f(), due, self.in_flight)
+
+    def search_deadline_s(self) -> float:
+        """When the search stops (`time.perf_counter` s): the time limit less the final
+        reserve, which grows with the incumbent's acceptance time."""
+        return self.started + self.options.time_limit_s - self.final_reserve_s()
 
     def final_reserve_s(self) -> float:
         """Time kept for the final evaluation (see `FINAL_RESERVE_SHARE`), s."""
@@ -325,9 +329,7 @@ class _Search:
                 acceptance.evaluation,
                 time.perf_counter() - checked_from,
             )
-            self.budget.deadline_s = (
-                self.started + self.options.time_limit_s - self.final_reserve_s()
-            )
+            self.budget.deadline_s = self.search_deadline_s()
             self.history.append((now, choice.cost))
             if self.first_found_s is None:
                 self.first_found_s = now
@@ -741,13 +743,8 @@ class _Search:
                 return SearchStatus.NOT_FOUND, EndCause.EXHAUSTED
             self.expand(batch)
 
-    def final_budget(self) -> Budget:
-        """The final evaluation's budget: the rest of the time limit, the same stop flag."""
-        final = Budget(self.started + self.options.time_limit_s, self.maybe_report)
-        final.stopped = self.budget.stopped
-        return final
-
     def finish(self, status: SearchStatus | None, ended: EndCause) -> SearchResult:
+        self.budget.deadline_s = self.started + self.options.time_limit_s  # the reserve
         progress = self.progress()
         if self.report is not None:
             self.report(progress)
@@ -760,15 +757,17 @@ class _Search:
         )
         if self.best is not None:
             design, cost = self.best.design, self.best.cost
-            evaluation, cut = self.best.evaluation, True
+            # cancelled, or out of time: the evaluation it was accepted by stands
+            evaluation, cut = self.best.evaluation, False
             if status != SearchStatus.CANCELLED:
                 try:
-                    budget = self.final_budget()
-                    evaluation = evaluate(design, self.prepared, final, self.best.starts, budget)
-                    cut = False
+                    starts = self.best.starts
+                    evaluation = evaluate(design, self.prepared, final, starts, self.budget)
                 except OutOfBudget as exc:
                     if exc.cause == StopCause.STOPPED:
                         status, ended = SearchStatus.CANCELLED, EndCause.CANCELLED
+                    else:
+                        cut = True
             if status is None:
                 status = SearchStatus.FOUND
             message = found_message(
@@ -779,7 +778,7 @@ class _Search:
                 self.options.epsilon,
                 ended,
             )
-            if cut and status != SearchStatus.CANCELLED:
+            if cut:
                 message += (
                     "; its final evaluation did not fit in the time limit: the evaluation "
                     "shown is the one it was accepted by (no clearances or static loads)"
@@ -797,7 +796,7 @@ class _Search:
                 history=tuple(self.history),
                 acceptance=self.acceptance,
                 ended_by=ended,
-                final_evaluation_cut=cut and status != SearchStatus.CANCELLED,
+                final_evaluation_cut=cut,
             )
         closest = self.nodes[self.closest].design if self.closest is not None else None
         if self.fastest_rejected is not None:  # complete, failed only its dynamic checks
@@ -838,9 +837,8 @@ class _Search:
         fit in the time left) with the quick score's (a frame in four, at most
         `core.search.options.QUICK_MAX_FRAMES` of a trajectory, one start); None when a
         stop was asked."""
-        budget = self.final_budget()
         try:
-            return evaluate(closest, self.prepared, final, budget=budget)
+            return evaluate(closest, self.prepared, final, budget=self.budget)
         except OutOfBudget as exc:
             if exc.cause == StopCause.STOPPED:
                 return None

@@ -18,11 +18,7 @@ POLICY = (
     "style-src 'self' 'unsafe-inline'; script-src 'self'; object-src 'none'; "
     "base-uri 'self'; frame-ancestors 'none'; form-action 'self'"
 )
-HEADERS = {
-    "Content-Security-Policy": POLICY,
-    "X-Content-Type-Options": "nosniff",
-    "Referrer-Policy": "no-referrer",
-}
+HEADERS = {"Content-Security-Policy": POLICY}  # (nosniff and no-referrer: on every answer)
 
 router = APIRouter(include_in_schema=False)
 
