@@ -66,7 +66,7 @@ EXTRA: dict[str, tuple[dict[str, Any], tuple[str, ...]]] = {
             "batched_scoring": False,
             "expansion_batch": 1,
             "quick": dataclasses.replace(SearchOptions().quick, ik=IkOptions(), seeds=2),
-            "rescue": None,
+            "thorough": None,
         },
         ("arc-1dof", "kit-3dof", "kit-4dof", "weld-seam"),
     ),
@@ -83,7 +83,7 @@ EXTRA: dict[str, tuple[dict[str, Any], tuple[str, ...]]] = {
         ("kit-3dof", "kit-4dof", "kit-5dof", "kit-6dof", "weld-seam", "window-seal", "pick-place"),
     ),
     QUICK_ONLY: (  # the acceptance test before the thorough score: the quick score gates
-        {"strategy": "astar", "rescue": None, "relax_lengths": False},
+        {"strategy": "astar", "thorough": None, "relax_lengths": False},
         ("kit-3dof", "kit-4dof", "kit-5dof", "kit-6dof", "weld-seam", "window-seal", "pick-place"),
     ),
 }

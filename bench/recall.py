@@ -278,7 +278,7 @@ def judge(case: RecallCase, catalog: Catalog, options: SearchOptions | None = No
         prepared,
         dataclasses.replace(options.quick, seed=options.seed),
         dataclasses.replace(options.goal, seed=options.seed, check_speed=False),
-        options.rescue,
+        options.thorough,
         lambda p: part_cost(catalog.part(p), case.task.objective),
         options.relax_lengths,
     )
@@ -321,7 +321,7 @@ def independent_check(
     return True
 
 
-def rescued(verdict: Verdict, catalog: Catalog) -> bool:
+def passed_thorough(verdict: Verdict, catalog: Catalog) -> bool:
     """Whether the thorough evaluator accepts a case the acceptance test turned away."""
     return evaluate(verdict.case.design, prepare(verdict.case.task, catalog), THOROUGH).ok
 
@@ -333,7 +333,9 @@ def _tally(verdicts: list[Verdict], catalog: Catalog, oracle: bool) -> dict[str,
         "admitted": len(admitted),
         "precise": sum(1 for v in admitted if v.precise),
         "causes": dict(Counter(f"{v.stage}: {v.cause}" for v in rejected).most_common()),
-        "rescued_by_thorough": sum(1 for v in rejected if rescued(v, catalog)) if oracle else None,
+        "thorough_passed": sum(1 for v in rejected if passed_thorough(v, catalog))
+        if oracle
+        else None,
         "median_ms": 1e3 * float(np.median([v.seconds for v in verdicts])),
     }
 
@@ -350,7 +352,7 @@ def recall_benchmark(
     cases, and a table."""
     catalog = get_catalog(catalog_name)
     now = SearchOptions()
-    before = dataclasses.replace(now, rescue=None, relax_lengths=False)
+    before = dataclasses.replace(now, thorough=None, relax_lengths=False)
     each = dataclasses.replace(now, relax_lengths=False)
     rows = []
     for with_obstacle in obstacles:
@@ -401,7 +403,7 @@ def recall_table(rows: list[dict[str, Any]], seeds: Sequence[int], per_seed: int
             f"| {r['joints']} | {'yes' if r['obstacles'] else 'no'} | {r['feasible']} | "
             f"{b['admitted']} | {100 * b['admitted'] / r['feasible']:.1f} % | {n['admitted']} | "
             f"{100 * n['admitted'] / r['feasible']:.1f} % | {precision} | {causes} | "
-            f"{b['median_ms']:.0f} / {n['median_ms']:.0f} | {n['rescued_by_thorough']} | "
+            f"{b['median_ms']:.0f} / {n['median_ms']:.0f} | {n['thorough_passed']} | "
             f"{100 * x['admitted'] / r['feasible']:.1f} % | {x['precise']}/{x['admitted']} |"
         )
     return "\n".join(lines)

@@ -142,7 +142,7 @@ def accepted_cost(complete: Design, prepared: PreparedTask, options: SearchOptio
         prepared,
         options.quick,
         dataclasses.replace(options.goal, check_speed=False),
-        options.rescue,
+        options.thorough,
         lambda p: part_cost(prepared.catalog.part(p), objective),
         options.relax_lengths and options.batched_scoring,
     ).choice.cost

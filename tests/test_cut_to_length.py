@@ -225,7 +225,7 @@ def test_the_search_proves_kit_3_with_a_cut_link_its_acceptance_test_admits(
         prepared,
         options.quick,
         options.goal,
-        options.rescue,
+        options.thorough,
         lambda p: part_cost(cut.part(p), prepared.task.objective),
         True,
     )

@@ -127,6 +127,29 @@ def _group_pids(pgid: int) -> set[int]:
     return {int(p) for p in out.split()}
 
 
+def _wait_ready(api: str, key: str) -> None:
+    deadline = time.monotonic() + 60
+    while True:
+        try:
+            if _call(f"{api}/readyz", key)[0] == 200:
+                return
+        except (urllib.error.URLError, ConnectionError):
+            pass
+        assert time.monotonic() < deadline, "the API host did not start"
+        time.sleep(0.2)
+
+
+def _stop(processes: list[subprocess.Popen[bytes]]) -> None:
+    for p in processes:
+        if p.poll() is None:
+            p.send_signal(signal.SIGTERM)
+    for p in processes:
+        try:
+            p.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            p.kill()
+
+
 def test_two_worker_hosts_one_killed_every_job_ends_once(network: Network) -> None:
     """200 short jobs through the API host; worker host w1 is killed (SIGKILL, link
     down) while it runs jobs. Every job succeeds exactly once: one end event each, the
@@ -151,15 +174,7 @@ def test_two_worker_hosts_one_killed_every_job_ends_once(network: Network) -> No
                      "--database-url", url, prefix=net.exec("api"),
                      env={"ARMSYNTH_ALLOWED_HOSTS": net.ip("api")})
             )  # fmt: skip
-            deadline = time.monotonic() + 60
-            while True:
-                try:
-                    if _call(f"{api}/readyz", key)[0] == 200:
-                        break
-                except (urllib.error.URLError, ConnectionError):
-                    pass
-                assert time.monotonic() < deadline, "the API host did not start"
-                time.sleep(0.2)
+            _wait_ready(api, key)
             workers = {
                 host: _cli("worker", "--concurrency", "2", "--database-url", url,
                            "--lease", LEASE_S, prefix=net.exec(host), start_new_session=True)
@@ -207,14 +222,7 @@ def test_two_worker_hosts_one_killed_every_job_ends_once(network: Network) -> No
                 urdf = "arc_1dof_arm/urdf/arc_1dof_arm.urdf" in names
                 downloads[job_id] = (status, len(body), urdf)
         finally:
-            for p in processes:
-                if p.poll() is None:
-                    p.send_signal(signal.SIGTERM)
-            for p in processes:
-                try:
-                    p.wait(timeout=20)
-                except subprocess.TimeoutExpired:
-                    p.kill()
+            _stop(processes)
         assert sorted(jobs) == sorted(ids)
         assert {status for status, _, _ in jobs.values()} == {"succeeded"}
         by_job: dict[str, list[tuple[str, str, float]]] = {}

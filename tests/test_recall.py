@@ -16,10 +16,10 @@ from core.kinematics.prepared import prepare
 from core.model.catalog import Catalog
 from core.search import SearchOptions, SearchStatus, acceptance, scoring, search
 from core.search.acceptance import Stage
-from core.search.scoring import RescueSettings
+from core.search.scoring import ThoroughSettings
 
 # the acceptance test before the thorough score and relaxed lengths: the quick score alone
-QUICK_ONLY = dataclasses.replace(SearchOptions(), rescue=None, relax_lengths=False)
+QUICK_ONLY = dataclasses.replace(SearchOptions(), thorough=None, relax_lengths=False)
 
 
 def test_the_recall_generator_is_deterministic_per_seed(hebi: Catalog) -> None:
@@ -70,7 +70,7 @@ def test_the_result_says_which_acceptance_proved_it(hebi: Catalog) -> None:
     case = feasible_cases(hebi, 3, 5, 12)[4]
     summary = search(case.task, hebi, SearchOptions(time_limit_s=30)).summary()
     acceptance = summary["acceptance"]
-    assert acceptance["thorough_score"]["starts"] == RescueSettings().starts
+    assert acceptance["thorough_score"]["starts"] == ThoroughSettings().starts
     assert acceptance["quick_score"] == {"frame_stride": 4, "max_frames": 24, "starts": 2}
     assert acceptance["goal_evaluation"]["collisions"] is True
     quick_only = search(case.task, hebi, dataclasses.replace(QUICK_ONLY, time_limit_s=30))
@@ -125,11 +125,11 @@ def test_recovery_follows_a_branch_the_direct_step_loses(hebi: Catalog, index: i
     assert (without.ok, evaluate(case.design, prepared, goal).ok) == (False, True)
 
 
-def test_bad_rescue_settings_name_the_field() -> None:
+def test_bad_thorough_settings_name_the_field() -> None:
     """A screen of no starts, or more screened starts than starts, is refused by name."""
     with pytest.raises(InvalidOptions) as caught:
-        RescueSettings(screen_starts=0)
-    assert [p.field for p in caught.value.problems] == ["options.rescue.screen_starts"]
+        ThoroughSettings(screen_starts=0)
+    assert [p.field for p in caught.value.problems] == ["options.thorough.screen_starts"]
     with pytest.raises(InvalidOptions) as caught:
-        RescueSettings(starts=8, screen_starts=12)
-    assert [p.field for p in caught.value.problems] == ["options.rescue.starts"]
+        ThoroughSettings(starts=8, screen_starts=12)
+    assert [p.field for p in caught.value.problems] == ["options.thorough.starts"]

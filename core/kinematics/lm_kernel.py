@@ -229,6 +229,55 @@ def _bound_step(
 
 
 @njit(cache=True)
+def _jacobian(
+    tool: Array, axes: Array, origins: Array, sliding: Flags, weight: float, axis: int, jac: Array
+) -> None:
+    """The tool's geometric Jacobian (6, n) in the world frame into ``jac``: linear rows,
+    then angular rows times ``weight`` (m/rad); with a free tool ``axis`` (0, 1, 2), the
+    angular rows lose their part about that axis (turning about it costs nothing)."""
+    n = jac.shape[1]
+    for k in range(n):
+        zx, zy, zz = axes[k, 0], axes[k, 1], axes[k, 2]
+        if sliding[k]:
+            jac[0, k], jac[1, k], jac[2, k] = zx, zy, zz
+            jac[3, k] = jac[4, k] = jac[5, k] = 0.0
+            continue
+        dx = tool[0, 3] - origins[k, 0]
+        dy = tool[1, 3] - origins[k, 1]
+        dz = tool[2, 3] - origins[k, 2]
+        jac[0, k] = zy * dz - zz * dy
+        jac[1, k] = zz * dx - zx * dz
+        jac[2, k] = zx * dy - zy * dx
+        jac[3, k] = zx * weight
+        jac[4, k] = zy * weight
+        jac[5, k] = zz * weight
+    if axis >= 0:
+        ax, ay, az = tool[0, axis], tool[1, axis], tool[2, axis]
+        for k in range(n):
+            along = ax * jac[3, k] + ay * jac[4, k] + az * jac[5, k]
+            jac[3, k] -= ax * along
+            jac[4, k] -= ay * along
+            jac[5, k] -= az * along
+
+
+@njit(cache=True)
+def _take_step(
+    q: Array, step: Array, max_step: float, limited: bool, lower: Array, upper: Array
+) -> None:
+    """Move ``q`` by ``step``, scaled down to at most ``max_step`` on every joint, then
+    (``limited``) clipped to the joint limits."""
+    n = q.shape[0]
+    biggest = 0.0
+    for i in range(n):
+        biggest = max(biggest, abs(step[i]))
+    scale = max_step / max(biggest, 1e-300) if biggest > max_step else 1.0
+    for i in range(n):
+        q[i] += step[i] * scale
+        if limited:
+            q[i] = min(max(q[i], lower[i]), upper[i])
+
+
+@njit(cache=True)
 def solve_rows(
     fixed: Array,
     sliding: Flags,
@@ -295,28 +344,7 @@ def solve_rows(
             previous = weighted
             if stop or n == 0:
                 break
-            for k in range(n):
-                zx, zy, zz = axes[k, 0], axes[k, 1], axes[k, 2]
-                if sliding[b, k]:
-                    jac[0, k], jac[1, k], jac[2, k] = zx, zy, zz
-                    jac[3, k] = jac[4, k] = jac[5, k] = 0.0
-                    continue
-                dx = tool[0, 3] - origins[k, 0]
-                dy = tool[1, 3] - origins[k, 1]
-                dz = tool[2, 3] - origins[k, 2]
-                jac[0, k] = zy * dz - zz * dy
-                jac[1, k] = zz * dx - zx * dz
-                jac[2, k] = zx * dy - zy * dx
-                jac[3, k] = zx * weight
-                jac[4, k] = zy * weight
-                jac[5, k] = zz * weight
-            if axis >= 0:
-                ax, ay, az = tool[0, axis], tool[1, axis], tool[2, axis]
-                for k in range(n):
-                    along = ax * jac[3, k] + ay * jac[4, k] + az * jac[5, k]
-                    jac[3, k] -= ax * along
-                    jac[4, k] -= ay * along
-                    jac[5, k] -= az * along
+            _jacobian(tool, axes, origins, sliding[b], weight, axis, jac)
             for i in range(3, 6):
                 e[i] *= weight
             ee = 0.0
@@ -329,14 +357,7 @@ def solve_rows(
                 _bound_step(
                     jac, e, q, lower[b], upper[b], lam, step, hessian, gradient, low, y, rest, held
                 )
-            biggest = 0.0
-            for i in range(n):
-                biggest = max(biggest, abs(step[i]))
-            scale = max_step / max(biggest, 1e-300) if biggest > max_step else 1.0
-            for i in range(n):
-                q[i] += step[i] * scale
-                if limited:
-                    q[i] = min(max(q[i], lower[b, i]), upper[b, i])
+            _take_step(q, step, max_step, limited, lower[b], upper[b])
         most = max(most, iterations)
     return best_q, best_p, best_o, most
 

@@ -2,7 +2,7 @@
 
 A complete design is accepted when (1) its quick score (every 4th frame, batched IK,
 first frames also from its tree parent's solution) reaches every sampled frame, or,
-where it misses one, its thorough score does (`core.search.scoring.RescueSettings`:
+where it misses one, its thorough score does (`core.search.scoring.ThoroughSettings`:
 many first-frame starts, every distinct branch followed, recovery where tracking
 breaks; the branches that pass start the goal evaluation), (2)
 the evaluator with the goal options passes on every frame (collisions included), and
@@ -34,14 +34,14 @@ from core.model.reasons import ReasonCode
 from core.motion.dynamics import check_motion
 from core.search.scoring import (
     QuickScore,
-    Rescue,
-    RescueSettings,
     ScoreSettings,
+    ThoroughScore,
+    ThoroughSettings,
     member_screen,
     member_starts,
     relaxed_screen,
-    rescue_arrays,
     score_arrays,
+    thorough_arrays,
     warm_starts,
 )
 from core.search.variants import MAX_RANKED, VariantChoice, assign_variants
@@ -83,7 +83,7 @@ class Acceptance:
         return self.stage == Stage.ADMITTED
 
     @property
-    def rescuable(self) -> bool:
+    def retry_thorough(self) -> bool:
         """Whether a thorough score's branches might pass where this failed: the goal
         evaluation, the variant assignment or the simulated tracking failed on the
         branch the evaluation kept (the timing limits, which another branch rarely
@@ -173,15 +173,15 @@ def quick_score(
     return score
 
 
-def _rescue(
+def _thorough(
     chains: ChainArrays,
     prepared: PreparedTask,
     options: EvaluatorOptions,
-    rescue: RescueSettings,
+    thorough_settings: ThoroughSettings,
     first_q_rad: tuple[Array, ...],
-) -> Rescue:
+) -> ThoroughScore:
     warm = warm_starts([first_q_rad], chains.lower_rad.shape[1])
-    (result,) = rescue_arrays(chains, score_settings(prepared, options), rescue, warm)
+    (result,) = thorough_arrays(chains, score_settings(prepared, options), thorough_settings, warm)
     return result
 
 
@@ -194,7 +194,7 @@ def acceptance_test(
     prepared: PreparedTask,
     quick: EvaluatorOptions,
     goal: EvaluatorOptions,
-    rescue: RescueSettings | None,
+    thorough_settings: ThoroughSettings | None,
     cost_of: Callable[[str], float],
     relax_lengths: bool = False,
 ) -> Acceptance:
@@ -203,7 +203,7 @@ def acceptance_test(
 
     A design whose quick score misses a frame, or whose goal evaluation or variant
     assignment fails after a quick score that passed, is scored thoroughly; when that
-    reaches every frame, `accept_rescued` decides.
+    reaches every frame, `accept_thorough` decides.
 
     ``relax_lengths`` (`SearchOptions.relax_lengths`): a design with family links is
     first scored as the tree node that stands for it (`relaxed_kind`, lengths sliding).
@@ -224,35 +224,41 @@ def acceptance_test(
     else:
         node = quick_score(kind, prepared, quick, relaxed=relax_lengths)
         if not (node.all_reached or node.first_frames_reached):
-            if rescue is None:
+            if thorough_settings is None:
                 return _turned_away("quick score")
-            thorough = _rescue(relaxed, prepared, quick, relaxed_screen(rescue), node.first_q_rad)
-            if not thorough.all_reached and thorough.first_frame_missed:
+            scored = _thorough(
+                relaxed, prepared, quick, relaxed_screen(thorough_settings), node.first_q_rad
+            )
+            if not scored.all_reached and scored.first_frame_missed:
                 return _turned_away("thorough score, lengths relaxed: no first frame")
-            starts = member_starts(thorough.first_q_rad, node.first_q_rad)
-            mine = _rescue(
-                own, prepared, quick, member_screen(rescue), tuple(q[~slides] for q in starts)
+            starts = member_starts(scored.first_q_rad, node.first_q_rad)
+            mine = _thorough(
+                own,
+                prepared,
+                quick,
+                member_screen(thorough_settings),
+                tuple(q[~slides] for q in starts),
             )
             if not mine.all_reached:
                 return _turned_away("thorough score")
-            return accept_rescued(design, prepared, goal, cost_of, mine.first_q_rad)
+            return accept_thorough(design, prepared, goal, cost_of, mine.first_q_rad)
         warm = warm_starts([tuple(q[~slides] for q in node.first_q_rad)], int((~slides).sum()))
         (score,) = score_arrays(own, score_settings(prepared, quick), warm)
     first_try: Acceptance | None = None
     if score.all_reached:
         first_try = accept_complete(design, prepared, goal, cost_of)
-        if rescue is None or not first_try.rescuable:
+        if thorough_settings is None or not first_try.retry_thorough:
             return first_try
-    elif rescue is None:
+    elif thorough_settings is None:
         return _turned_away("quick score")
-    screen = member_screen(rescue) if relax else rescue
-    thorough = _rescue(own, prepared, quick, screen, score.first_q_rad)
-    if not thorough.all_reached:
+    screen = member_screen(thorough_settings) if relax else thorough_settings
+    scored = _thorough(own, prepared, quick, screen, score.first_q_rad)
+    if not scored.all_reached:
         return first_try if first_try is not None else _turned_away("thorough score")
-    return accept_rescued(design, prepared, goal, cost_of, thorough.first_q_rad)
+    return accept_thorough(design, prepared, goal, cost_of, scored.first_q_rad)
 
 
-def accept_rescued(
+def accept_thorough(
     design: Design,
     prepared: PreparedTask,
     goal: EvaluatorOptions,
@@ -265,7 +271,7 @@ def accept_rescued(
     fails the variant assignment (another branch loads the joints otherwise) or the
     simulated tracking, each of the next `RETRIED_BRANCHES` branches on its own."""
     result = accept_complete(design, prepared, goal, cost_of, branches, budget)
-    if result.stage not in (Stage.VARIANTS, Stage.DYNAMICS) or not result.rescuable:
+    if result.stage not in (Stage.VARIANTS, Stage.DYNAMICS) or not result.retry_thorough:
         return result
     for k in range(1, min(RETRIED_BRANCHES + 1, max(len(b) for b in branches))):
         alone = tuple((b[min(k, len(b) - 1)],) for b in branches)
@@ -345,7 +351,7 @@ def accept_complete(
 def acceptance_settings(
     quick: EvaluatorOptions,
     goal: EvaluatorOptions,
-    rescue: RescueSettings | None,
+    thorough_settings: ThoroughSettings | None,
     relax_lengths: bool = False,
 ) -> dict[str, Any]:
     """The settings of the acceptance test, JSON-ready: what "optimal" is proven among.
@@ -354,15 +360,15 @@ def acceptance_settings(
     with their length free over the family's range (`SearchOptions.relax_lengths`),
     ``each`` when every design was scored as it is."""
     thorough = None
-    if rescue is not None:
+    if thorough_settings is not None:
         thorough = {
-            "starts": rescue.starts,
-            "screen_starts": rescue.screen_starts,
-            "branches": rescue.branches,
-            "max_joint_step_rad": rescue.max_joint_step_rad,
-            "recovery_substeps": rescue.substeps,
-            "relaxed_screen_starts": rescue.relaxed_screen_starts,
-            "member_screen_starts": rescue.member_screen_starts,
+            "starts": thorough_settings.starts,
+            "screen_starts": thorough_settings.screen_starts,
+            "branches": thorough_settings.branches,
+            "max_joint_step_rad": thorough_settings.max_joint_step_rad,
+            "recovery_substeps": thorough_settings.substeps,
+            "relaxed_screen_starts": thorough_settings.relaxed_screen_starts,
+            "member_screen_starts": thorough_settings.member_screen_starts,
         }
     return {
         "quick_score": {

@@ -18,8 +18,6 @@ at the first frames: the order of expansions, not the bounds, is what batching c
 from __future__ import annotations
 
 import dataclasses
-import heapq
-import itertools
 import logging
 import math
 import time
@@ -27,27 +25,27 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
 
 from core.budget import Budget, OutOfBudget, StopCause
 from core.errors import FieldProblem, InvalidOptions
-from core.evaluation.result import Evaluation
-from core.evaluation.solve import EvaluatorOptions, evaluate
-from core.kinematics.batch_ik import Array, ChainArrays, ChainPrefix, fix_slides, stack_chains
+from core.evaluation.solve import evaluate
+from core.kinematics.batch_ik import Array, ChainArrays, ChainPrefix, stack_chains
 from core.kinematics.prepared import PreparedTask, prepare
-from core.model.catalog import Catalog, Connection, LinkFamily
+from core.model.catalog import Catalog, Connection
 from core.model.design import Design
 from core.model.objective import part_cost
 from core.model.parts import PartKind
 from core.model.task import Task
 from core.search.acceptance import (
     accept_complete,
-    accept_rescued,
+    accept_thorough,
     acceptance_settings,
     score_settings,
 )
+from core.search.assembly import Finishing, Incumbent, SearchEnd, assemble
 from core.search.costs import COST_TOLERANCE, CostModel, build_cost_model
 from core.search.frontier import Frontier
+from core.search.members import MEMBER_BATCH, MemberRanking
 from core.search.options import SearchOptions, Strategy
 from core.search.parallel import ParallelScorer
 from core.search.result import (
@@ -56,17 +54,13 @@ from core.search.result import (
     SearchProgress,
     SearchResult,
     SearchStatus,
-    found_message,
-    not_found_message,
 )
 from core.search.scoring import (
     QuickScore,
-    member_screen,
     member_starts,
-    relaxed_screen,
-    rescue_arrays,
     warm_starts,
 )
+from core.search.thorough import Due, DueQueue, score_thorough
 from core.search.tree import DesignTree, MacroStep, TreeLimits, reach_bound
 
 log = logging.getLogger(__name__)
@@ -88,34 +82,6 @@ class _Node:
     frames_reached: int
 
 
-@dataclass(frozen=True, slots=True)
-class Incumbent:
-    """The best design accepted so far, its cost (objective units), and per trajectory
-    the first frame (rad) of the path its evaluation passed on, then the starts that
-    evaluation was given (`Acceptance.starts`); the goal evaluation it passed, with its
-    timed motion (`Acceptance.evaluation`), and how long its acceptance took (s)."""
-
-    design: Design
-    cost: float
-    starts: tuple[tuple[Array, ...], ...] = ()
-    evaluation: Evaluation | None = None
-    accepted_in_s: float = 0.0
-
-
-@dataclass(frozen=True, slots=True)
-class _Due:
-    """A completion to score thoroughly when its cost is the lowest open bound: the
-    design without its end effector, and its quick score's first-frame solutions.
-    ``relaxed``: its link families slide (its cost is then its cheapest members')."""
-
-    design: Design
-    cost: float  # of the completion, objective units
-    first_q_rad: tuple[Array, ...]
-    tool: ChainArrays  # the chain with the end effector, as the batched IK takes it
-    relaxed: bool = False
-
-
-CONCRETE_BATCH = 64  # a relaxed completion's member designs scored together
 # Time kept from the search for the final evaluation of its best design (clearances,
 # static loads, the timed motion and the simulated run; the package is written after
 # it): a share of the limit and at least a floor, or FINAL_RESERVE_FACTOR times what the
@@ -124,34 +90,6 @@ FINAL_RESERVE_SHARE = 0.03
 FINAL_RESERVE_FLOOR_S = 0.2
 FINAL_RESERVE_FACTOR = 2.0
 FINAL_RESERVE_MOST = 0.5
-
-
-@dataclass(frozen=True, slots=True)
-class _Members:
-    """The designs a relaxed completion (``design``, without its end effector; its
-    chain ``tool``) stands for, ranked: their costs (objective units), the member of
-    each family link (``picks``, indices into ``families``, at chain positions
-    ``slots``) and its length beyond the family's shortest (``slides_m``, m). Designs
-    and chains are made a chunk at a time: a completion with three links of a
-    24-length catalog stands for 13,824."""
-
-    design: Design
-    slots: tuple[int, ...]
-    families: tuple[LinkFamily, ...]
-    costs: Array
-    picks: NDArray[np.intp]
-    slides_m: Array
-    tool: ChainArrays
-
-    def chunk(self, start: int, stop: int) -> tuple[list[Design], ChainArrays]:
-        """Members ``start`` to ``stop`` (past the end: up to it) and their chains."""
-        designs = []
-        for pick in self.picks[start:stop]:
-            chain = list(self.design.chain)
-            for k, i in enumerate(self.slots):
-                chain[i] = Connection(self.families[k].members[pick[k]], chain[i].orientation_deg)
-            designs.append(Design(tuple(chain)))
-        return designs, fix_slides(self.tool, self.slides_m[start:stop])
 
 
 class _Search:
@@ -184,7 +122,7 @@ class _Search:
         )
         # lengths are relaxed where the tree has families to relax
         self.acceptance = acceptance_settings(
-            self.quick_options, self.goal, options.rescue, bool(self.tree.families)
+            self.quick_options, self.goal, options.thorough, bool(self.tree.families)
         )
         self.costs: CostModel = build_cost_model(
             self.catalog, self.objective, self.ee, self.tree.members, self.tree.lengths()
@@ -211,11 +149,9 @@ class _Search:
         # the one deadline and stop flag every long loop checks (`core.budget`); the
         # search's own ends the final reserve before the limit
         self.budget = Budget(self.search_deadline_s(), self.maybe_report)
-        # completions whose quick score missed a frame, by cost: (cost, tie, _Due)
-        self.due: list[tuple[float, int, _Due]] = []
-        self.due_ties = itertools.count()
-        self.rescued = 0
-        self.extra_costs: dict[tuple[str, ...], Array] = {}  # by family members
+        self.due = DueQueue()  # completions whose quick score missed a frame
+        self.thorough_scored = 0
+        self.members = MemberRanking(self.catalog, self.objective, self.costs, self.tree)
         # open nodes' solutions (rad) at each trajectory's first frame, to warm-start
         # their children
         self.first_q: dict[int, tuple[np.ndarray, ...]] = {}
@@ -240,8 +176,7 @@ class _Search:
     def lowest_open_f(self) -> float:
         """The least bound still open: of the open nodes, the completions due and those
         being expanded or scored."""
-        due = self.due[0][0] if self.due else math.inf
-        return min(self.frontier.lowest_f(), due, self.in_flight)
+        return min(self.frontier.lowest_f(), self.due.lowest_cost(), self.in_flight)
 
     def search_deadline_s(self) -> float:
         """When the search stops (`time.perf_counter` s): the time limit less the final
@@ -255,9 +190,12 @@ class _Search:
         least = max(FINAL_RESERVE_FLOOR_S, FINAL_RESERVE_SHARE * limit, measured)
         return min(FINAL_RESERVE_MOST * limit, least)
 
+    def best_cost(self) -> float:
+        """The incumbent's cost (objective units); infinite before the first design."""
+        return self.best.cost if self.best else math.inf
+
     def lower_bound(self) -> float:
-        best = self.best.cost if self.best else math.inf
-        return min(best, self.lowest_open_f())
+        return min(self.best_cost(), self.lowest_open_f())
 
     def progress(self) -> SearchProgress:
         best = self.best.cost if self.best else math.inf
@@ -288,11 +226,11 @@ class _Search:
         complete: Design,
         cost: float,
         first_q_rad: tuple[Array, ...],
-        rescued: tuple[tuple[Array, ...], ...] = (),
+        passed_branches: tuple[tuple[Array, ...], ...] = (),
     ) -> None:
         """Accept or reject a completion of cost ``cost``; one that fails its evaluation or
         variants on the branch the evaluator kept is due for a thorough score (its quick
-        score's first-frame solutions ``first_q_rad`` warm-start it). ``rescued``: the
+        score's first-frame solutions ``first_q_rad`` warm-start it). ``passed_branches``: the
         branches a thorough score passed, tried instead."""
         self.evaluations += 1
         checked_from = time.perf_counter()
@@ -300,15 +238,15 @@ class _Search:
         def cost_of(part_id: str) -> float:
             return part_cost(self.catalog.part(part_id), self.objective)
 
-        if rescued:
-            acceptance = accept_rescued(
-                complete, self.prepared, self.goal, cost_of, rescued, self.budget
+        if passed_branches:
+            acceptance = accept_thorough(
+                complete, self.prepared, self.goal, cost_of, passed_branches, self.budget
             )
         else:
             acceptance = accept_complete(
                 complete, self.prepared, self.goal, cost_of, (), self.budget
             )
-            if acceptance.rescuable and self.options.rescue is not None:
+            if acceptance.retry_thorough and self.options.thorough is not None:
                 design = Design(complete.chain[:-1])
                 tool = self.prefix(design, relaxed=False).tool(self.ee)
                 self.make_due(design, cost, first_q_rad, tool)
@@ -349,8 +287,7 @@ class _Search:
         relaxed: bool = False,
     ) -> None:
         """Queue ``design``'s completion (of cost ``cost``) for a thorough score."""
-        due = _Due(design, cost, first_q_rad, tool, relaxed)
-        heapq.heappush(self.due, (cost, next(self.due_ties), due))
+        self.due.push(Due(design, cost, first_q_rad, tool, relaxed))
 
     def prefix(self, design: Design, relaxed: bool = True) -> ChainPrefix:
         """The design's kinematics, part by part (cheap: only expanded nodes need it);
@@ -360,47 +297,6 @@ class _Search:
             family = self.tree.family(conn.part_id) if relaxed else None
             chain = chain.then(self.catalog.part(conn.part_id), conn, family)
         return chain
-
-    def members(
-        self, design: Design, cost: float, tool: ChainArrays, first_q_rad: tuple[Array, ...]
-    ) -> _Members:
-        """The designs a relaxed completion (``design`` without its end effector, of cost
-        ``cost``, chain ``tool``) stands for, cheapest first and, among equal costs,
-        nearest the lengths its IK slid to at the first frames (``first_q_rad``; a link
-        cut to length is tried at the cut nearest those and across its range:
-        `LinkFamily.candidates`). Those no cheaper than the incumbent are left out."""
-        slots = tuple(i for i, c in enumerate(design.chain) if self.tree.family(c.part_id))
-        relaxed = (self.tree.family(design.chain[i].part_id) for i in slots)
-        slid = np.mean([q[tool.sliding] for q in first_q_rad], axis=0)
-        families = tuple(f.candidates(float(s)) for f, s in zip(relaxed, slid, strict=True) if f)
-        best = self.best.cost if self.best else math.inf
-        grid = np.meshgrid(*(np.arange(len(f.members)) for f in families), indexing="ij")
-        picks = np.stack([g.ravel() for g in grid], axis=1)  # (combinations, families)
-        extra = np.stack(
-            [
-                self.extra_cost(f, design.chain[i].part_id)[picks[:, k]]
-                for k, (f, i) in enumerate(zip(families, slots, strict=True))
-            ]
-        )
-        costs: Array = cost + extra.sum(axis=0)
-        slides_m = np.stack(
-            [np.array(f.extensions_m)[picks[:, k]] for k, f in enumerate(families)], axis=1
-        )
-        keep = np.flatnonzero(costs < best - COST_TOLERANCE)
-        distance = np.abs(slides_m[keep] - slid).sum(axis=1)
-        order = keep[np.lexsort((distance, costs[keep]))]
-        return _Members(design, slots, families, costs[order], picks[order], slides_m[order], tool)
-
-    def extra_cost(self, family: LinkFamily, representative: str) -> Array:
-        """Each member's cost above the cost of ``representative``, which stands for
-        them in the tree: their cheapest's (objective units; a cut link's cheapest cut
-        is its shortest, the part as listed)."""
-        if family.members not in self.extra_costs:
-            if len(self.extra_costs) > 100_000:
-                self.extra_costs.clear()
-            costs = [part_cost(self.catalog.part(p), self.objective) for p in family.members]
-            self.extra_costs[family.members] = np.array(costs) - self.costs.cost(representative)
-        return self.extra_costs[family.members]
 
     def complete_members(
         self, design: Design, cost: float, first_q_rad: tuple[Array, ...], tool: ChainArrays
@@ -412,13 +308,13 @@ class _Search:
         if not tool.sliding.any():
             self.goal_check(design.append(Connection(self.ee.id)), cost, first_q_rad)
             return
-        members = self.members(design, cost, tool, first_q_rad)
+        members = self.members.rank(design, cost, tool, first_q_rad, self.best_cost())
         warm = tuple(q[~tool.sliding] for q in first_q_rad)
-        for start in range(0, len(members.costs), CONCRETE_BATCH):
+        for start in range(0, len(members.costs), MEMBER_BATCH):
             if self.best is not None and members.costs[start] >= self.best.cost - COST_TOLERANCE:
                 return
             self.budget.check()
-            designs, chunk = members.chunk(start, start + CONCRETE_BATCH)
+            designs, chunk = members.chunk(start, start + MEMBER_BATCH)
             scores = self.quick_stacked(chunk, [warm] * len(designs))
             for k, score in enumerate(scores):
                 member, member_cost = designs[k], float(members.costs[start + k])
@@ -427,20 +323,20 @@ class _Search:
                 if score.all_reached:
                     complete = member.append(Connection(self.ee.id))
                     self.goal_check(complete, member_cost, score.first_q_rad)
-                elif self.options.rescue is not None:
+                elif self.options.thorough is not None:
                     self.make_due(member, member_cost, score.first_q_rad, chunk.rows(k))
 
-    def due_members(self, due: _Due, starts: tuple[tuple[Array, ...], ...]) -> None:
+    def due_members(self, due: Due, starts: tuple[tuple[Array, ...], ...]) -> None:
         """Queue for thorough scores the designs a relaxed completion due stands for,
         once its own thorough score reached every first frame (``starts``: the
         first-frame solutions of its branches that passed, per trajectory; the first
         warm-starts them, else its quick score's solution)."""
         first = member_starts(starts, due.first_q_rad)
-        members = self.members(due.design, due.cost, due.tool, first)
+        members = self.members.rank(due.design, due.cost, due.tool, first, self.best_cost())
         warm = tuple(q[~due.tool.sliding] for q in first)
-        for start in range(0, len(members.costs), CONCRETE_BATCH):
+        for start in range(0, len(members.costs), MEMBER_BATCH):
             self.budget.check()
-            designs, chunk = members.chunk(start, start + CONCRETE_BATCH)
+            designs, chunk = members.chunk(start, start + MEMBER_BATCH)
             for k, member in enumerate(designs):
                 self.make_due(member, float(members.costs[start + k]), warm, chunk.rows(k))
 
@@ -506,7 +402,7 @@ class _Search:
                 # a relaxed completion that gets to the first frames has its members
                 # scored on their own: the slides lose paths that members follow
                 self.complete_members(design, completion, score.first_q_rad, tool)
-            elif self.options.rescue is not None and h_reach == 0.0:
+            elif self.options.thorough is not None and h_reach == 0.0:
                 self.make_due(design, completion, score.first_q_rad, tool, bool(tool.sliding.any()))
         if self.catalog.part(last).actuator is None and len(design) > 1:
             return  # a connector-ending prefix: checked for completion only
@@ -592,48 +488,28 @@ class _Search:
             )
         self.in_flight = math.inf
 
-    def rescue_due(self) -> bool:
+    def score_due(self) -> bool:
         """Score thoroughly the completions due (cost below every open node's f, up to a
         batch, cheapest first) and goal-check those that reach every frame; False when
         none is due."""
-        rescue = self.options.rescue
-        if rescue is None or not self.due or self.greedy:
+        thorough = self.options.thorough
+        if thorough is None or not self.due or self.greedy:
             return False  # (the greedy dive looks for a first design; this is proof work)
-        best = self.best.cost if self.best else math.inf
-        if self.due[0][0] >= best - COST_TOLERANCE:
+        best = self.best_cost()
+        if self.due.lowest_cost() >= best - COST_TOLERANCE:
             self.due.clear()  # none of them can improve on the incumbent
         # due once every open node's bound is above its cost (ties go to the nodes: they
         # may find designs; the completions due only close the proof)
         bound = self.frontier.lowest_f() - COST_TOLERANCE
-        if not self.due or self.due[0][0] >= bound:
+        if self.due.lowest_cost() >= bound:
             return False
-        batch: list[_Due] = []
-        while self.due and self.due[0][0] < bound and len(batch) < rescue.batch:
-            cost, _, due = heapq.heappop(self.due)
-            if cost < best - COST_TOLERANCE:
-                batch.append(due)
+        batch = self.due.take(bound, best, thorough.batch)
         self.in_flight = min((d.cost for d in batch), default=math.inf)
-        by_dof: dict[tuple[int, bool], list[_Due]] = {}  # by joint count and relaxation
-        for due in batch:
-            by_dof.setdefault((len(due.tool.lower_rad), due.relaxed), []).append(due)
         self.evaluations += len(batch)
-        self.rescued += len(batch)
-        passed: list[tuple[_Due, tuple[tuple[Array, ...], ...]]] = []
-        for (_, relaxed), group in by_dof.items():
-            chains = stack_chains([d.tool for d in group])
-            warm = warm_starts([d.first_q_rad for d in group], chains.lower_rad.shape[1])
-            settings = (
-                relaxed_screen(rescue)
-                if relaxed
-                else member_screen(rescue)
-                if self.tree.families
-                else rescue
-            )
-            thorough = rescue_arrays(chains, self.settings, settings, warm, self.budget)
-            for due, result in zip(group, thorough, strict=True):
-                if result.all_reached or (due.relaxed and not result.first_frame_missed):
-                    passed.append((due, result.first_q_rad))
-        for due, starts in sorted(passed, key=lambda p: p[0].cost):
+        self.thorough_scored += len(batch)
+        families = bool(self.tree.families)
+        passed = score_thorough(batch, self.settings, thorough, families, self.budget)
+        for due, starts in passed:
             if self.best is not None and due.cost >= self.best.cost - COST_TOLERANCE:
                 continue
             if due.relaxed:
@@ -699,6 +575,36 @@ class _Search:
             ended = EndCause.CANCELLED if stopped else EndCause.TIME_LIMIT
         return self.finish(status, ended)
 
+    def finish(self, status: SearchStatus | None, ended: EndCause) -> SearchResult:
+        """The result, its best design evaluated in the time kept for it."""
+        self.budget.deadline_s = self.started + self.options.time_limit_s  # the reserve
+        progress = self.progress()
+        if self.report is not None:
+            self.report(progress)
+        closest = self.nodes[self.closest].design if self.closest is not None else None
+        if self.fastest_rejected is not None:  # complete, failed only its dynamic checks
+            closest = self.fastest_rejected[0]
+        end = SearchEnd(
+            status,
+            ended,
+            progress,
+            self.best,
+            closest,
+            tuple(self.history),
+            self.first_found_s,
+            self.acceptance,
+        )
+        how = Finishing(
+            self.prepared,
+            self.goal,
+            self.quick_options,
+            self.options.epsilon,
+            self.options.max_parts,
+            self.tree,
+            self.budget,
+        )
+        return assemble(end, how)
+
     def loop(self) -> tuple[SearchStatus | None, EndCause]:
         """Expand until the proof closes or a limit is reached; `OutOfBudget` ends it
         at the deadline or a stop."""
@@ -718,7 +624,7 @@ class _Search:
             self.budget.check()
             # a batch of thorough scores, when due, then a batch of expansions: the nodes
             # past the bound go on meanwhile (finding designs), the proof waits for both
-            self.rescue_due()
+            self.score_due()
             lower = self.lowest_open_f()
             if (
                 self.best is not None
@@ -736,113 +642,12 @@ class _Search:
                 if self.greedy:
                     self.end_greedy()
                     continue
-                if self.due and self.rescue_due():
+                if self.due and self.score_due():
                     continue
                 if self.best:
                     return SearchStatus.OPTIMAL, EndCause.PROOF
                 return SearchStatus.NOT_FOUND, EndCause.EXHAUSTED
             self.expand(batch)
-
-    def finish(self, status: SearchStatus | None, ended: EndCause) -> SearchResult:
-        self.budget.deadline_s = self.started + self.options.time_limit_s  # the reserve
-        progress = self.progress()
-        if self.report is not None:
-            self.report(progress)
-        final = dataclasses.replace(
-            self.goal,
-            stop_at_first_failure=False,
-            clearance=True,
-            check_torque=True,
-            check_speed=True,
-        )
-        if self.best is not None:
-            design, cost = self.best.design, self.best.cost
-            # cancelled, or out of time: the evaluation it was accepted by stands
-            evaluation, cut = self.best.evaluation, False
-            if status != SearchStatus.CANCELLED:
-                try:
-                    starts = self.best.starts
-                    evaluation = evaluate(design, self.prepared, final, starts, self.budget)
-                except OutOfBudget as exc:
-                    if exc.cause == StopCause.STOPPED:
-                        status, ended = SearchStatus.CANCELLED, EndCause.CANCELLED
-                    else:
-                        cut = True
-            if status is None:
-                status = SearchStatus.FOUND
-            message = found_message(
-                design.one_line(self.catalog),
-                cost,
-                progress.gap,
-                status == SearchStatus.OPTIMAL,
-                self.options.epsilon,
-                ended,
-            )
-            if cut:
-                message += (
-                    "; its final evaluation did not fit in the time limit: the evaluation "
-                    "shown is the one it was accepted by (no clearances or static loads)"
-                )
-            return SearchResult(
-                status=status,
-                design=design,
-                cost=cost,
-                lower_bound=progress.lower_bound,
-                evaluation=evaluation,
-                closest=None,
-                message=message,
-                progress=progress,
-                first_found_s=self.first_found_s,
-                history=tuple(self.history),
-                acceptance=self.acceptance,
-                ended_by=ended,
-                final_evaluation_cut=cut,
-            )
-        closest = self.nodes[self.closest].design if self.closest is not None else None
-        if self.fastest_rejected is not None:  # complete, failed only its dynamic checks
-            closest = self.fastest_rejected[0]
-        closest_evaluation = None
-        if closest is not None and status != SearchStatus.CANCELLED:
-            closest_evaluation = self.closest_evaluation(closest, final)
-        if closest_evaluation is None and self.budget.stopped:
-            status, ended = SearchStatus.CANCELLED, EndCause.CANCELLED
-        if status is None:
-            status = SearchStatus.NOT_FOUND
-        beyond = self.tree.beyond_reach(self.prepared)
-        message = not_found_message(
-            ended,
-            beyond,
-            self.options.max_parts,
-            closest.one_line(self.catalog) if closest is not None else None,
-            closest_evaluation,
-        )
-        return SearchResult(
-            status=status,
-            design=None,
-            cost=math.inf,
-            lower_bound=progress.lower_bound,
-            evaluation=closest_evaluation,
-            closest=closest,
-            message=message,
-            progress=progress,
-            first_found_s=None,
-            history=tuple(self.history),
-            beyond_reach=beyond,
-            acceptance=self.acceptance,
-            ended_by=ended,
-        )
-
-    def closest_evaluation(self, closest: Design, final: EvaluatorOptions) -> Evaluation | None:
-        """The closest design's evaluation with the final options, or (when that does not
-        fit in the time left) with the quick score's (a frame in four, at most
-        `core.search.options.QUICK_MAX_FRAMES` of a trajectory, one start); None when a
-        stop was asked."""
-        try:
-            return evaluate(closest, self.prepared, final, budget=self.budget)
-        except OutOfBudget as exc:
-            if exc.cause == StopCause.STOPPED:
-                return None
-        return evaluate(closest, self.prepared, self.quick_options)
 
 
 def search(

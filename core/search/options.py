@@ -8,7 +8,7 @@ from enum import StrEnum
 from core.errors import FieldProblem, InvalidOptions
 from core.evaluation.solve import EvaluatorOptions
 from core.kinematics.ik import IkOptions
-from core.search.scoring import RescueSettings
+from core.search.scoring import ThoroughSettings
 
 DEFAULT_TIME_LIMIT_S = 60.0  # a search's time limit unless told (s)
 # a partial design is scored on at most this many frames of a trajectory: on a long path
@@ -82,8 +82,8 @@ class SearchOptions:
     ``quick`` scores partial designs (every 4th frame, first frames from q = 0 and
     from the parent's solution, in batches: `core.kinematics.batch_ik`);
     ``goal`` checks complete ones on every frame, collisions included, stopping at the
-    first failing frame. ``rescue``: a completion the quick score misses a frame of is
-    scored again thoroughly (`RescueSettings`: many starts, every branch, recovery)
+    first failing frame. ``thorough``: a completion the quick score misses a frame of is
+    scored again thoroughly (`ThoroughSettings`: many starts, every branch, recovery)
     when its cost is the lowest open bound, so that no cheaper design is turned away
     for a branch the quick score did not try; None turns this off (then "optimal" is
     among what the quick score admits). A complete design is accepted when a score and
@@ -96,7 +96,7 @@ class SearchOptions:
     every trajectory's first frame is then made with each member (cheapest first; among
     equal costs, nearest the length the IK chose), each scored and checked as it would
     be alone (a thorough score screening from more starts,
-    `RescueSettings.member_screen_starts`); one whose relaxed score misses a first frame
+    `ThoroughSettings.member_screen_starts`); one whose relaxed score misses a first frame
     is turned away with all its members. The bound stays admissible under every
     objective (a family costs as its cheapest member and reaches as its longest; a
     part's cost is its own under count, price, mass and weights). The slide can only
@@ -124,7 +124,7 @@ class SearchOptions:
     seed: int = 0
     quick: EvaluatorOptions = field(default_factory=_quick_evaluator)
     goal: EvaluatorOptions = field(default_factory=_goal_evaluator)
-    rescue: RescueSettings | None = field(default_factory=RescueSettings)
+    thorough: ThoroughSettings | None = field(default_factory=ThoroughSettings)
     progress_interval_s: float = 0.25
     relax_lengths: bool = True
 

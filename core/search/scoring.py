@@ -156,7 +156,7 @@ def score_arrays(
 
 
 @dataclass(frozen=True, slots=True)
-class RescueSettings:
+class ThoroughSettings:
     """The thorough score of a design close to a goal whose quick score missed a frame.
 
     Each trajectory's first frame is solved from ``starts`` starts (spread evenly within
@@ -199,32 +199,32 @@ class RescueSettings:
             "member_screen_starts": 1,
         }
         problems = [
-            FieldProblem(f"options.rescue.{name}", f"must be >= {low}")
+            FieldProblem(f"options.thorough.{name}", f"must be >= {low}")
             for name, low in least.items()
             if getattr(self, name) < low
         ]
         if self.starts < self.screen_starts:
-            problems.append(FieldProblem("options.rescue.starts", "must be >= screen_starts"))
+            problems.append(FieldProblem("options.thorough.starts", "must be >= screen_starts"))
         if problems:
             raise InvalidOptions(problems)
 
 
-def relaxed_screen(rescue: RescueSettings) -> RescueSettings:
-    """The thorough score of a relaxed chain (see `RescueSettings`)."""
+def relaxed_screen(thorough: ThoroughSettings) -> ThoroughSettings:
+    """The thorough score of a relaxed chain (see `ThoroughSettings`)."""
     return dataclasses.replace(
-        rescue, screen_starts=min(rescue.starts, rescue.relaxed_screen_starts)
+        thorough, screen_starts=min(thorough.starts, thorough.relaxed_screen_starts)
     )
 
 
-def member_screen(rescue: RescueSettings) -> RescueSettings:
+def member_screen(thorough: ThoroughSettings) -> ThoroughSettings:
     """The thorough score of a design in a search with link lengths relaxed."""
     return dataclasses.replace(
-        rescue, screen_starts=min(rescue.starts, rescue.member_screen_starts)
+        thorough, screen_starts=min(thorough.starts, thorough.member_screen_starts)
     )
 
 
 @dataclass(frozen=True, slots=True)
-class Rescue:
+class ThoroughScore:
     """A chain's thorough score: whether, on every trajectory, some branch reaches every
     sampled frame, and the first-frame solutions (rad) of those branches, per trajectory
     (starts for the goal evaluation). ``first_frame_missed``: on a trajectory it was
@@ -251,21 +251,21 @@ def member_starts(
 
 
 def _distinct_branches(
-    rows: NDArray[np.intp], q: Array, ok: NDArray[np.bool_], count: int, rescue: RescueSettings
+    rows: NDArray[np.intp], q: Array, ok: NDArray[np.bool_], count: int, thorough: ThoroughSettings
 ) -> tuple[NDArray[np.intp], Array]:
     """The chains and first-frame solutions of the distinct reached solutions, in the
-    order of the starts, at most ``rescue.branches`` per chain."""
+    order of the starts, at most ``thorough.branches`` per chain."""
     kept: list[list[Array]] = [[] for _ in range(count)]
     out_rows: list[int] = []
     out_q: list[Array] = []
     for k in np.flatnonzero(ok):
         chain = int(rows[k])
         mine = kept[chain]
-        if len(mine) >= rescue.branches:
+        if len(mine) >= thorough.branches:
             continue
         wrapped = wrap_rad(q[k])
         if any(
-            float(np.abs(wrap_rad(wrapped - other)).max()) < rescue.distinct_rad for other in mine
+            float(np.abs(wrap_rad(wrapped - other)).max()) < thorough.distinct_rad for other in mine
         ):
             continue
         mine.append(wrapped)
@@ -274,14 +274,14 @@ def _distinct_branches(
     return np.array(out_rows, dtype=np.intp), np.array(out_q).reshape(len(out_q), q.shape[1])
 
 
-def rescue_arrays(
+def thorough_arrays(
     stacked: ChainArrays,
     settings: ScoreSettings,
-    rescue: RescueSettings,
+    thorough: ThoroughSettings,
     warm_q: Array | None = None,
     budget: Budget | None = None,
-) -> list[Rescue]:
-    """Thorough scores of stacked chains (see `RescueSettings`); ``warm_q`` and
+) -> list[ThoroughScore]:
+    """Thorough scores of stacked chains (see `ThoroughSettings`); ``warm_q`` and
     ``budget`` as in `score_arrays`, the warm start tried after the screen. Each chain's
     result is independent of the others (the starts are the same for every chain,
     scaled to its limits)."""
@@ -292,11 +292,11 @@ def rescue_arrays(
     solver = BatchIk(stacked, options, *settings.tolerance)
     # the same starts for every chain (scaled to its limits), so that a chain's result
     # does not depend on the batch it is scored in
-    unit = _spread_starts(n, rescue.starts - 1, settings.seed)
+    unit = _spread_starts(n, thorough.starts - 1, settings.seed)
     low = np.where(np.isfinite(lower), lower, -math.pi)
     high = np.where(np.isfinite(upper), upper, math.pi)
     passing: list[list[list[Array]]] = [[[] for _ in settings.trajectories] for _ in range(count)]
-    limit = rescue.max_joint_step_rad
+    limit = thorough.max_joint_step_rad
     spread = [np.clip(low + u * (high - low), lower, upper) for u in unit]
     chains = np.arange(count)  # those that passed every trajectory so far
     missed = np.zeros(count, dtype=bool)
@@ -314,10 +314,10 @@ def rescue_arrays(
         # were the quick score's); a chain none of them brings to the first frame gets
         # no more (most designs due are too short or too stiff for the task)
         first = targets.tool_in_world[frames[0]]
-        screen = spread[: rescue.screen_starts]
+        screen = spread[: thorough.screen_starts]
         rows, q_first, ok = _solve_first(solver, first, screen, chains, options)
         more = np.unique(rows[ok])
-        rest = [np.zeros((count, n)), *spread[rescue.screen_starts :]]
+        rest = [np.zeros((count, n)), *spread[thorough.screen_starts :]]
         if warm_q is not None:
             rest.insert(0, np.clip(warm_q[t], lower, upper))
         if len(more):
@@ -326,7 +326,7 @@ def rescue_arrays(
             q_first = np.concatenate([q_first, q2])
             ok = np.concatenate([ok, ok2])
         missed[np.setdiff1d(chains, rows[ok])] = True
-        branch_rows, q = _distinct_branches(rows, q_first, ok, count, rescue)
+        branch_rows, q = _distinct_branches(rows, q_first, ok, count, thorough)
         first_q = q.copy()
         alive = np.ones(len(branch_rows), dtype=bool)
         for position in range(1, len(frames)):
@@ -346,7 +346,7 @@ def rescue_arrays(
             lost = idx[~good]
             if len(lost):
                 recovered, q_lost = _track(
-                    solver, branch_rows[lost], q[lost], targets, before, index, rescue, options
+                    solver, branch_rows[lost], q[lost], targets, before, index, thorough, options
                 )
                 q[lost] = q_lost
                 alive[lost[~recovered]] = False
@@ -354,7 +354,7 @@ def rescue_arrays(
             passing[int(branch_rows[b])][t].append(first_q[b])
         chains = np.array([i for i in chains if passing[i][t]], dtype=np.intp)
     return [
-        Rescue(all(len(p) for p in mine), tuple(tuple(p) for p in mine), bool(missed[i]))
+        ThoroughScore(all(len(p) for p in mine), tuple(tuple(p) for p in mine), bool(missed[i]))
         for i, mine in enumerate(passing)
     ]
 
@@ -388,11 +388,11 @@ def _track(
     targets: Targets,
     before: int,
     index: int,
-    rescue: RescueSettings,
+    thorough: ThoroughSettings,
     options: IkOptions,
 ) -> tuple[NDArray[np.bool_], Array]:
     """Recovery: branches at ``q`` (frame ``before``) tracked frame by frame to frame
-    ``index``, each frame through ``rescue.substeps`` interpolated poses; a branch that
+    ``index``, each frame through ``thorough.substeps`` interpolated poses; a branch that
     loses a frame (or steps too far to it) so tries that frame again through twice as
     many, and is dropped if it loses it still. Which kept every frame and step, and
     where they got (a dropped branch's joint values are those it had when dropped)."""
@@ -403,11 +403,11 @@ def _track(
         if not len(live):
             break
         pair = (targets.tool_in_world[frame - 1], targets.tool_in_world[frame])
-        held, reached = _to_frame(solver, rows[live], q[live], pair, rescue, options, 1)
+        held, reached = _to_frame(solver, rows[live], q[live], pair, thorough, options, 1)
         lost = ~held
         if lost.any():
             again, q_again = _to_frame(
-                solver, rows[live[lost]], q[live[lost]], pair, rescue, options, 2
+                solver, rows[live[lost]], q[live[lost]], pair, thorough, options, 2
             )
             reached[lost] = q_again
             held[lost] = again
@@ -421,14 +421,14 @@ def _to_frame(
     rows: NDArray[np.intp],
     q: Array,
     pair: tuple[Array, Array],
-    rescue: RescueSettings,
+    thorough: ThoroughSettings,
     options: IkOptions,
     finer: int,
 ) -> tuple[NDArray[np.bool_], Array]:
     """Branches at ``q`` moved from one frame's pose to the next's (``pair``) through
-    ``finer`` · ``rescue.substeps`` interpolated poses: which reach it within the
+    ``finer`` · ``thorough.substeps`` interpolated poses: which reach it within the
     tolerances and the joint step, and their joint values there."""
-    substeps = finer * rescue.substeps
+    substeps = finer * thorough.substeps
     start = q
     for k in range(1, substeps + 1):
         pose = between(pair[0], pair[1], k / substeps)
@@ -438,5 +438,5 @@ def _to_frame(
         q = sol.q_rad
     ok = (sol.position_error_m <= solver.tol_p) & (sol.orientation_error_rad <= solver.tol_o)
     if q.shape[1]:
-        ok &= np.abs(q - start).max(axis=1) <= rescue.max_joint_step_rad
+        ok &= np.abs(q - start).max(axis=1) <= thorough.max_joint_step_rad
     return ok, q
