@@ -46,8 +46,9 @@ def _six_joint_job(database_url: str) -> str:
     from core.export.package import design_document, package_name, write_package, zip_package
     from core.kinematics.prepared import prepare
     from core.model.catalog import get_catalog
+    from core.model.serial import to_json
     from core.model.task import parse_task
-    from core.search.result import EndCause
+    from core.search.result import EndCause, SearchStatus
     from jobs.contract import JobResult, JobStatus
     from jobs.db import make_engine
     from jobs.queue import NewJob, Queue
@@ -65,15 +66,15 @@ def _six_joint_job(database_url: str) -> str:
     summary = JobResult(
         design=design.one_line(catalog),
         cost=float(len(design.parts(catalog))),
-        status="optimal",
+        status=SearchStatus.OPTIMAL,
         ended_by=EndCause.PROOF,
         verdict="proven optimal: kit A-2085-06, evaluated (not searched)",
         message="kit A-2085-06, evaluated (not searched)",
-        motion=evaluation.motion.to_json(),
+        motion=evaluation.motion,
     )
     with tempfile.TemporaryDirectory() as tmp:
         root = write_package(Path(tmp) / package_name(task), design, catalog, task, evaluation,
-                             summary.model_dump())  # fmt: skip
+                             to_json(summary))  # fmt: skip
         package = zip_package(root, Path(tmp) / "package.zip")
         queue.finish(job.id, "bench", JobStatus.SUCCEEDED, result=summary,
                      design=design_document(design, catalog, task), package=package)  # fmt: skip

@@ -4,17 +4,20 @@ the worker reads the options and writes the result, the CLI reads them back."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
-from pydantic import BaseModel, Field
+from pydantic import Field
 
+from core.evaluation.result import Evaluation
 from core.model.schema_types import Strict
+from core.motion.dynamics import MotionResult
 from core.search import SearchOptions
 from core.search.options import DEFAULT_TIME_LIMIT_S
-from core.search.result import EndCause, SearchResult
+from core.search.result import SearchResult, SearchSummary
 from jobs.db import TERMINAL, JobStatus  # (the jobs table's status column)
 
-__all__ = ["TERMINAL", "JobOptions", "JobResult", "JobStatus"]
+__all__ = ["TERMINAL", "Closest", "JobOptions", "JobResult", "JobStatus"]
 
 
 class JobOptions(Strict):
@@ -56,35 +59,31 @@ class JobOptions(Strict):
         )
 
 
-class JobResult(BaseModel):
-    """What a finished job records of its search (the result column), for a design found
-    or not: the search's figures (`SearchResult.summary`), why it ended and its verdict,
-    the timed motion of the design (or of the closest one) and, without a design, the
-    closest partial design with its evaluation."""
+@dataclass(frozen=True, slots=True)
+class Closest:
+    """Without a design: the closest partial design (in one line) and its evaluation."""
 
-    status: str
-    ended_by: EndCause
-    verdict: str
-    proven_optimal: bool = False
-    final_evaluation_cut: bool = False
-    message: str
-    cost: float | None = None
-    lower_bound: float | None = None
-    first_found_s: float | None = None
-    progress: dict[str, Any] = Field(default_factory=dict)
-    history: list[list[float]] = Field(default_factory=list)
-    acceptance: dict[str, Any] = Field(default_factory=dict)
-    motion: dict[str, Any] | None = None
-    design: str | None = None  # the design found, in one line
-    gap: float | None = None
-    ok: bool | None = None  # the final evaluation passed
-    closest: dict[str, Any] | None = None  # {"design": one line, "evaluation": {...}}
+    design: str
+    evaluation: Evaluation
+
+
+class JobResult(SearchSummary):
+    """What a finished job records of its search (the result column), for a design found
+    or not: the search's figures (`SearchSummary`), the timed motion of the design (or
+    of the closest one) and, without a design, the closest partial design with its
+    evaluation."""
+
+    motion: MotionResult | None = None
+    design: str | None = Field(default=None, description="the design found, in one line")
+    gap: float | None = Field(default=None, description="cost less the lower bound")
+    ok: bool | None = Field(default=None, description="the final evaluation passed")
+    closest: Closest | None = None
 
     @classmethod
     def of(cls, result: SearchResult, **more: Any) -> JobResult:
         """A search's result as a job records it; ``more``: the fields beyond the
-        search's summary (the design, its gap and verdict, the closest design)."""
+        search's summary (the design, its gap, the closest design)."""
         motion = result.evaluation.motion if result.evaluation is not None else None
-        return cls.model_validate(
-            result.summary() | {"motion": None if motion is None else motion.to_json()} | more
-        )
+        summary = result.summary()
+        fields = {name: getattr(summary, name) for name in SearchSummary.model_fields}
+        return cls(**fields, motion=motion, **more)

@@ -5,9 +5,11 @@ from __future__ import annotations
 import json
 from datetime import UTC, datetime
 
+from core.model.serial import from_json
+from core.search.result import SearchProgress
 from jobs.contract import JobOptions, JobResult, JobStatus
 from jobs.db import Job
-from service.schemas import AcceptanceOut, JobOut, MotionOut, Progress, ResultSummary
+from service.schemas import JobOut
 
 
 def iso(t: float | None) -> str | None:
@@ -17,21 +19,6 @@ def iso(t: float | None) -> str | None:
 
 def job_out(job: Job) -> JobOut:
     recorded = JobResult.model_validate_json(job.result_json) if job.result_json else None
-    result = None
-    if recorded is not None and recorded.design:
-        result = ResultSummary(
-            design=recorded.design,
-            cost=recorded.cost,
-            gap=recorded.gap,
-            status=recorded.status,
-            message=recorded.message,
-            first_found_s=recorded.first_found_s,
-            proven_optimal=recorded.proven_optimal,
-            motion=MotionOut.model_validate(recorded.motion) if recorded.motion else None,
-            acceptance=AcceptanceOut.model_validate(recorded.acceptance)
-            if recorded.acceptance
-            else None,
-        )
     base = f"/v1/jobs/{job.id}"
     links = {"self": base, "events": f"{base}/events", "cancel": f"{base}/cancel"}
     if job.status == "succeeded":
@@ -47,10 +34,10 @@ def job_out(job: Job) -> JobOut:
         finished_at=iso(job.finished_at),
         attempts=job.attempts,
         cancel_requested=job.cancel_requested,
-        progress=Progress.model_validate(json.loads(job.progress_json))
+        progress=from_json(SearchProgress, json.loads(job.progress_json))
         if job.progress_json
         else None,
-        result=result,
+        result=recorded if recorded is not None and recorded.design else None,
         error=job.error,
         verdict=recorded.verdict if recorded else None,
         ended_by=recorded.ended_by if recorded else None,

@@ -2,124 +2,21 @@
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Any
 
 from pydantic import BaseModel, Field
 
 from core.model.catalog import DEFAULT_CATALOG
 from core.model.schema_types import Strict
 from core.model.task import Task
-from core.search.result import EndCause
-from jobs.contract import JobOptions, JobStatus
+from core.search.result import EndCause, SearchProgress
+from jobs.contract import JobOptions, JobResult, JobStatus
 
 
 class JobCreate(Strict):
     task: Task
     catalog: str = Field(default=DEFAULT_CATALOG, min_length=1, max_length=200)
     options: JobOptions = JobOptions()
-
-
-class Progress(BaseModel):
-    expanded: int = 0
-    generated: int = 0
-    evaluations: int = 0
-    lower_bound: float | None = None
-    best_cost: float | None = None
-    gap: float | None = None
-    elapsed_s: float = 0.0
-    best_design: str = ""
-
-
-class JointDynamicsOut(BaseModel):
-    """One joint along the timed motion (N·m, s, rad/s)."""
-
-    joint: int
-    part: str
-    peak_torque_nm: float
-    peak_time_s: float
-    envelope_at_peak_nm: float
-    rms_torque_nm: float
-    continuous_torque_nm: float
-    max_speed_rad_s: float
-    no_load_speed_rad_s: float
-    within_envelope: bool
-    within_rating: bool
-
-
-class SimulationOut(BaseModel):
-    """The simulated run's tcp errors against the task frames (m, rad)."""
-
-    max_position_error_m: float
-    rms_position_error_m: float
-    max_orientation_error_rad: float
-    within_tolerance: bool
-
-
-class MotionOut(BaseModel):
-    """The design's timed motion: cycle time (s), the joint that limits it, each joint's
-    figures and the simulated run."""
-
-    cycle_time_s: float
-    limiting_joint: int | None
-    joints: list[JointDynamicsOut]
-    simulation: SimulationOut | None
-
-
-class QuickScoreOut(BaseModel):
-    frame_stride: int
-    max_frames: int | None = Field(
-        default=None, description="of a trajectory, on long paths (the binding ones and evenly)"
-    )
-    starts: int
-
-
-class ThoroughScoreOut(BaseModel):
-    starts: int
-    screen_starts: int
-    branches: int
-    max_joint_step_rad: float
-    recovery_substeps: int
-    relaxed_screen_starts: int | None = None  # with link lengths relaxed
-    member_screen_starts: int | None = None
-
-
-class GoalEvaluationOut(BaseModel):
-    frame_stride: int
-    starts: int
-    branches: int
-    recovery_substeps: int
-    collisions: bool
-    max_joint_step_rad: float
-    in_contact_again_from: dict[str, int] | None = Field(
-        default=None,
-        description="an evaluation whose branches all end in contact is run again from "
-        "these starts, following up to these branches",
-    )
-
-
-class AcceptanceOut(BaseModel):
-    """The acceptance test a result's design passed, and "optimal" is proven under."""
-
-    quick_score: QuickScoreOut
-    thorough_score: ThoroughScoreOut | None
-    goal_evaluation: GoalEvaluationOut
-    variants_ranked: int
-    dynamics: bool
-    link_lengths: Literal["relaxed", "each"] = "each"
-
-
-class ResultSummary(BaseModel):
-    design: str
-    cost: float | None
-    gap: float | None
-    status: str
-    message: str
-    proven_optimal: bool = Field(
-        default=False, description="no design the search admits is cheaper (within ε)"
-    )
-    first_found_s: float | None = None
-    motion: MotionOut | None = None
-    acceptance: AcceptanceOut | None = None
 
 
 class JobOut(BaseModel):
@@ -133,8 +30,8 @@ class JobOut(BaseModel):
     finished_at: str | None
     attempts: int
     cancel_requested: bool
-    progress: Progress | None
-    result: ResultSummary | None
+    progress: SearchProgress | None
+    result: JobResult | None = Field(description="when a design was found")
     error: str | None
     verdict: str | None = Field(
         default=None,

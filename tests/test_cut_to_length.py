@@ -217,7 +217,7 @@ def test_the_search_proves_kit_3_with_a_cut_link_its_acceptance_test_admits(
     assert result.design is not None
     cuts = [p for p in result.design.parts(cut) if p.cut_to_m is not None]
     assert len(cuts) == 1 and 0.1 <= (cuts[0].cut_to_m or 0) <= 0.6
-    assert result.acceptance["link_lengths"] == "relaxed"
+    assert result.acceptance.link_lengths == "relaxed"
     prepared = prepare(task, cut)
     options = SearchOptions()
     verdict = acceptance_test(

@@ -195,7 +195,7 @@ def test_a_top_tcp_speed_holds_along_the_whole_motion(hebi: Catalog) -> None:
     design, prepared = _kit_task(hebi, trajectory={"max_tcp_speed_m_s": 0.05})
     ev = evaluate(design, prepared)
     assert ev.ok
-    motion = ev.motion.trajectories[0]
+    motion = ev.motion.sampled[0]
     parts = design.parts(hebi)
     arm = build_arm(list(zip(parts, design.chain, strict=True)), ArmContext(), with_geometry=False)
     points = []

@@ -113,7 +113,7 @@ def test_search_on_five_rods_costs_the_brute_force_minimum(
     prepared = rods_task(tiny_rods, ["tbase", "J1", "elbow", "J1", rod, "J1", "tip"], objective)
     result = search(prepared, tiny_rods, ENLARGED)
     assert result.status == SearchStatus.OPTIMAL
-    assert result.acceptance["link_lengths"] == "relaxed"
+    assert result.acceptance.link_lengths == "relaxed"
     assert result.cost == pytest.approx(brute_force_cost(prepared, ENLARGED))
 
 
@@ -169,7 +169,7 @@ def test_relaxed_and_plain_searches_prove_the_same_optimum_on_a_kit_motion(
     assert plain.status == relaxed.status == SearchStatus.OPTIMAL
     assert relaxed.cost == plain.cost
     assert relaxed.progress.generated < plain.progress.generated
-    assert plain.acceptance["link_lengths"] == "each"
+    assert plain.acceptance.link_lengths == "each"
 
 
 def test_fixing_the_slides_gives_each_members_own_chain(hebi: Catalog) -> None:

@@ -26,6 +26,7 @@ from core.kinematics.arm import build_arm, colliding_pairs
 from core.kinematics.prepared import prepare
 from core.model.catalog import Catalog, get_catalog
 from core.model.design import Design
+from core.model.serial import to_json
 from core.model.stl import box_triangles, parse_stl
 from core.model.targets import resolve_task
 from core.model.task import Task, parse_task
@@ -57,7 +58,7 @@ def packages(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
             hebi,
             task,
             result.evaluation,
-            result.summary(),
+            to_json(result.summary()),
         )
     return out
 

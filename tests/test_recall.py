@@ -14,6 +14,7 @@ from core.errors import InvalidOptions
 from core.evaluation.solve import evaluate
 from core.kinematics.prepared import prepare
 from core.model.catalog import Catalog
+from core.model.serial import to_json
 from core.search import SearchOptions, SearchStatus, acceptance, scoring, search
 from core.search.acceptance import Stage
 from core.search.scoring import ThoroughSettings
@@ -68,13 +69,13 @@ def test_the_search_no_longer_proves_a_costlier_design_optimal(hebi: Catalog) ->
 def test_the_result_says_which_acceptance_proved_it(hebi: Catalog) -> None:
     """The summary carries the acceptance settings: quick, thorough and goal stages."""
     case = feasible_cases(hebi, 3, 5, 12)[4]
-    summary = search(case.task, hebi, SearchOptions(time_limit_s=30)).summary()
+    summary = to_json(search(case.task, hebi, SearchOptions(time_limit_s=30)).summary())
     acceptance = summary["acceptance"]
     assert acceptance["thorough_score"]["starts"] == ThoroughSettings().starts
     assert acceptance["quick_score"] == {"frame_stride": 4, "max_frames": 24, "starts": 2}
     assert acceptance["goal_evaluation"]["collisions"] is True
     quick_only = search(case.task, hebi, dataclasses.replace(QUICK_ONLY, time_limit_s=30))
-    assert quick_only.summary()["acceptance"]["thorough_score"] is None
+    assert to_json(quick_only.summary())["acceptance"]["thorough_score"] is None
 
 
 def test_an_evaluation_in_contact_is_run_again_from_more_starts(

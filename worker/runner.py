@@ -18,10 +18,11 @@ from core.errors import ArmsynthError
 from core.export.package import design_document, package_name, write_package, zip_package
 from core.kinematics.prepared import prepare
 from core.model.catalog import get_catalog
+from core.model.serial import to_json
 from core.model.task import parse_task
 from core.search import SearchProgress, search
 from core.search.result import SearchStatus
-from jobs.contract import JobResult, JobStatus
+from jobs.contract import Closest, JobResult, JobStatus
 from jobs.queue import Claimed, Queue
 
 log = logging.getLogger(__name__)
@@ -126,11 +127,11 @@ def _run(
         return JobStatus.FAILED
 
     def on_progress(progress: SearchProgress) -> bool:
-        beat.progress = progress.to_json()
+        beat.progress = to_json(progress)
         return beat.cancelled.is_set() or beat.lost.is_set() or stop.is_set()
 
     result = search(prepared, catalog, options, on_progress)
-    progress = result.progress.to_json()
+    progress = to_json(result.progress)
     beat.progress = progress
     if beat.lost.is_set():
         return "lost"
@@ -147,10 +148,7 @@ def _run(
     if result.design is None or result.evaluation is None:
         closest = None
         if result.closest is not None and result.evaluation is not None:
-            closest = {
-                "design": result.closest.one_line(catalog),
-                "evaluation": result.evaluation.to_json(),
-            }
+            closest = Closest(result.closest.one_line(catalog), result.evaluation)
         queue.finish(
             claimed.id,
             worker,
@@ -174,7 +172,7 @@ def _run(
             catalog,
             task,
             result.evaluation,
-            result.summary(),
+            to_json(result.summary()),
         )
         package = zip_package(directory, Path(tmp) / "package.zip")
         if queue.finish(

@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import Annotated
+
+from pydantic import Field, computed_field
 
 from core.model.reasons import Reason
-
-if TYPE_CHECKING:
-    from core.motion.dynamics import MotionResult
+from core.model.serial import BY_ALIAS, Num9, Pairs
+from core.motion.dynamics import MotionResult
 
 
 @dataclass(frozen=True, slots=True)
@@ -22,24 +22,13 @@ class FrameResult:
     ``self``), when clearances were computed; negative or zero means contact.
     """
 
-    q_rad: tuple[float, ...]
-    position_error_m: float
-    orientation_error_rad: float
+    q_rad: tuple[Num9, ...]
+    position_error_m: Num9
+    orientation_error_rad: Num9
     reached: bool
     collisions: tuple[str, ...] = ()
-    clearance_m: tuple[tuple[str, float], ...] = ()
+    clearance_m: Pairs = ()
     within_limits: bool = True
-
-    def to_json(self) -> dict[str, Any]:
-        return {
-            "q_rad": [round(v, 9) for v in self.q_rad],
-            "position_error_m": _num(self.position_error_m),
-            "orientation_error_rad": _num(self.orientation_error_rad),
-            "reached": self.reached,
-            "collisions": list(self.collisions),
-            "clearance_m": {k: _num(v) for k, v in self.clearance_m},
-            "within_limits": self.within_limits,
-        }
 
 
 @dataclass(frozen=True, slots=True)
@@ -49,48 +38,27 @@ class TrajectoryResult:
     name: str
     frames: tuple[FrameResult, ...]
     times_s: tuple[float, ...] | None
-    max_joint_step_rad: float
-    max_joint_speed_rad_s: tuple[float, ...] | None
-
-    def to_json(self) -> dict[str, Any]:
-        return {
-            "name": self.name,
-            "max_joint_step_rad": _num(self.max_joint_step_rad),
-            "max_joint_speed_rad_s": (
-                None
-                if self.max_joint_speed_rad_s is None
-                else [_num(v) for v in self.max_joint_speed_rad_s]
-            ),
-            "times_s": None if self.times_s is None else list(self.times_s),
-            "frames": [f.to_json() for f in self.frames],
-        }
+    max_joint_step_rad: Num9
+    max_joint_speed_rad_s: tuple[Num9, ...] | None
 
 
 @dataclass(frozen=True, slots=True)
 class JointLoad:
     """The largest static (gravity) torque at one joint over all frames, with payload."""
 
+    __pydantic_config__ = BY_ALIAS
+
     joint: int
-    part_id: str
-    max_torque_nm: float
+    part_id: Annotated[str, Field(alias="part")]
+    max_torque_nm: Num9
     continuous_torque_nm: float
     trajectory: str
     frame: int
 
+    @computed_field  # type: ignore[prop-decorator]
     @property
     def ok(self) -> bool:
         return self.max_torque_nm <= self.continuous_torque_nm
-
-    def to_json(self) -> dict[str, Any]:
-        return {
-            "joint": self.joint,
-            "part": self.part_id,
-            "max_torque_nm": _num(self.max_torque_nm),
-            "continuous_torque_nm": self.continuous_torque_nm,
-            "trajectory": self.trajectory,
-            "frame": self.frame,
-            "ok": self.ok,
-        }
 
 
 @dataclass(frozen=True, slots=True)
@@ -106,29 +74,16 @@ class Evaluation:
     reasons: tuple[Reason, ...]
     trajectories: tuple[TrajectoryResult, ...]
     loads: tuple[JointLoad, ...]
-    ik_error: float
+    ik_error: Num9
     frames_reached: int
     frames_total: int
     design: str = ""
     frames_evaluated: int = 0
-    stats: dict[str, float] = field(default_factory=dict)
+    stats: Annotated[dict[str, float], Field(exclude=True)] = field(default_factory=dict)
     motion: MotionResult | None = None  # when the dynamic checks ran
 
-    def to_json(self) -> dict[str, Any]:
-        return {
-            "ok": self.ok,
-            "design": self.design,
-            "matched_frame": "tcp",
-            "reasons": [r.to_json() for r in self.reasons],
-            "ik_error": _num(self.ik_error),
-            "frames_reached": self.frames_reached,
-            "frames_total": self.frames_total,
-            "frames_evaluated": self.frames_evaluated,
-            "loads": [ld.to_json() for ld in self.loads],
-            "trajectories": [t.to_json() for t in self.trajectories],
-            "motion": None if self.motion is None else self.motion.to_json(),
-        }
-
-
-def _num(value: float) -> float | None:
-    return None if not math.isfinite(value) else round(float(value), 9)
+    @computed_field  # type: ignore[prop-decorator]
+    @property
+    def matched_frame(self) -> str:
+        """The arm's frame matched to the task's frames: its tool point."""
+        return "tcp"

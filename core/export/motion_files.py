@@ -22,14 +22,14 @@ from core.motion.dynamics import MotionResult
 
 def write_motion_csv(path: Path, motion: MotionResult, turns: Sequence[np.ndarray]) -> None:
     """``motion.csv``; ``turns[k]``: the whole-turn shift (rad) of trajectory k's joints."""
-    n = motion.trajectories[0].q_rad.shape[1] if motion.trajectories else 0
+    n = motion.sampled[0].q_rad.shape[1] if motion.sampled else 0
     header = ["trajectory", "t"]
     for what in ("joint", "velocity", "acceleration", "effort"):
         header += [f"{what}_{k + 1}" for k in range(n)]
     with open(path, "w", newline="", encoding="utf-8") as f:
         writer = csv.writer(f, lineterminator="\n")
         writer.writerow(header)
-        for m, shift in zip(motion.trajectories, turns, strict=True):
+        for m, shift in zip(motion.sampled, turns, strict=True):
             q = m.q_rad - shift
             for i, t in enumerate(m.t_s):
                 values = [*q[i], *m.qd_rad_s[i], *m.qdd_rad_s2[i], *m.tau_nm[i]]
@@ -51,7 +51,7 @@ def write_plots(
     fig, axes = plt.subplots(n, 1, figsize=(8, 1.8 * n + 0.6), sharex=True, squeeze=False)
     for k, (ax, actuator) in enumerate(zip(axes[:, 0], actuators, strict=True)):
         offset = 0.0
-        for m in motion.trajectories:
+        for m in motion.sampled:
             t = m.t_s + offset
             ax.plot(t, np.abs(m.tau_nm[:, k]), color="tab:blue", lw=1.2)
             ax.plot(t, actuator.available_torque_nm(m.qd_rad_s[:, k]), color="tab:red", lw=1)

@@ -40,6 +40,7 @@ from core.kinematics.prepared import prepare
 from core.model.catalog import Catalog
 from core.model.design import Design
 from core.model.objective import design_cost
+from core.model.serial import to_json
 from core.model.task import Task
 from core.motion.mjcf import design_to_mjcf
 
@@ -153,14 +154,14 @@ def write_package(
     urdf_path = write_urdf(design, catalog, root, name, base, payload, package=name)
     doc = design_document(design, catalog, task)
     (root / "design.json").write_text(json.dumps(doc, indent=1, ensure_ascii=False) + "\n")
-    report = {"evaluation": evaluation.to_json(), "search": search_summary or {}}
+    report = {"evaluation": to_json(evaluation), "search": search_summary or {}}
     (root / "report.json").write_text(json.dumps(report, indent=1, ensure_ascii=False) + "\n")
     nq = design.dof(catalog)
     with open(root / "trajectory.csv", "w", newline="", encoding="utf-8") as f:
         writer = csv.writer(f, lineterminator="\n")
         writer.writerow(["trajectory", "frame", "t", *[f"joint_{k + 1}" for k in range(nq)]])
         writer.writerows(joint_table(evaluation))
-    if evaluation.motion is not None and evaluation.motion.trajectories:
+    if evaluation.motion is not None and evaluation.motion.sampled:
         write_motion_csv(root / "motion.csv", evaluation.motion, turn_shifts(evaluation))
         actuators = [p.actuator for p in design.parts(catalog) if p.actuator is not None]
         write_plots(root / "plots", evaluation.motion, actuators, task.tolerance.position)

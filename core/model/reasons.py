@@ -5,7 +5,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from enum import StrEnum
-from typing import Any
 
 
 class ReasonCode(StrEnum):
@@ -40,15 +39,3 @@ class Reason:
     frames: tuple[int, ...] = ()
     obstacle: str | None = None
     joint: int | None = None
-
-    def to_json(self) -> dict[str, Any]:
-        out: dict[str, Any] = {"code": str(self.code), "message": self.message}
-        if self.trajectory is not None:
-            out["trajectory"] = self.trajectory
-        if self.frames:
-            out["frames"] = list(self.frames)
-        if self.obstacle is not None:
-            out["obstacle"] = self.obstacle
-        if self.joint is not None:
-            out["joint"] = self.joint
-        return out

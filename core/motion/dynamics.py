@@ -14,11 +14,13 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Annotated
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
+from pydantic import Field, InstanceOf, computed_field
+from pydantic.json_schema import SkipJsonSchema
 
 from core.budget import Budget, check
 from core.kinematics.arm import build_arm
@@ -26,6 +28,7 @@ from core.kinematics.prepared import PreparedTask
 from core.model.design import Design
 from core.model.parts import ActuatorSpec
 from core.model.reasons import Reason, ReasonCode
+from core.model.serial import BY_ALIAS, Num6
 from core.motion.mjcf import design_to_mjcf
 from core.motion.simulate import SimulationOptions, SimulationResult, simulate
 from core.motion.timing import (
@@ -60,81 +63,73 @@ class JointDynamics:
     ``continuous_torque_nm``; ``max_speed_rad_s`` against the no-load speed.
     """
 
-    joint: int
-    part_id: str
-    peak_torque_nm: float
-    peak_time_s: float
-    peak_trajectory: str
-    speed_at_peak_rad_s: float
-    envelope_at_peak_nm: float
-    rms_torque_nm: float
-    continuous_torque_nm: float
-    max_speed_rad_s: float
-    no_load_speed_rad_s: float
-    utilisation: float
+    __pydantic_config__ = BY_ALIAS
 
+    joint: int
+    part_id: Annotated[str, Field(alias="part")]
+    peak_torque_nm: Num6
+    peak_time_s: Num6
+    peak_trajectory: str
+    speed_at_peak_rad_s: Num6
+    envelope_at_peak_nm: Num6
+    rms_torque_nm: Num6
+    continuous_torque_nm: float
+    max_speed_rad_s: Num6
+    no_load_speed_rad_s: float
+    # the most of its limits the joint uses (1: all); not written to JSON
+    utilisation: Annotated[float, Field(exclude=True)] = 0.0
+
+    @computed_field  # type: ignore[prop-decorator]
     @property
     def within_envelope(self) -> bool:
         return self.peak_torque_nm <= self.envelope_at_peak_nm * (1 + TORQUE_SLACK) + 1e-9
 
+    @computed_field  # type: ignore[prop-decorator]
     @property
     def within_rating(self) -> bool:
         return self.rms_torque_nm <= self.continuous_torque_nm
 
-    def to_json(self) -> dict[str, Any]:
-        return {
-            "joint": self.joint,
-            "part": self.part_id,
-            "peak_torque_nm": round(self.peak_torque_nm, 6),
-            "peak_time_s": round(self.peak_time_s, 6),
-            "peak_trajectory": self.peak_trajectory,
-            "speed_at_peak_rad_s": round(self.speed_at_peak_rad_s, 6),
-            "envelope_at_peak_nm": round(self.envelope_at_peak_nm, 6),
-            "rms_torque_nm": round(self.rms_torque_nm, 6),
-            "continuous_torque_nm": self.continuous_torque_nm,
-            "max_speed_rad_s": round(self.max_speed_rad_s, 6),
-            "no_load_speed_rad_s": self.no_load_speed_rad_s,
-            "within_envelope": self.within_envelope,
-            "within_rating": self.within_rating,
-        }
+
+@dataclass(frozen=True, slots=True)
+class TrajectoryTiming:
+    """When one timed trajectory ends (s from its start) and reaches each of its frames."""
+
+    name: str
+    duration_s: Num6
+    frame_times_s: tuple[Num6, ...]
+
+    @staticmethod
+    def of(timed: TimedTrajectory) -> TrajectoryTiming:
+        times = tuple(float(v) for v in timed.frame_times_s)
+        return TrajectoryTiming(timed.name, timed.duration_s, times)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class MotionResult:
     """The timed motion of a design, its joints' figures, its simulated run, and the
     reasons it fails (none: it carries the task at this speed). ``limiting_joint``
-    (1-based) is the joint whose limits the motion uses most."""
+    (1-based) is the joint whose limits the motion uses most. ``trajectories``: each
+    trajectory's duration and frame times; ``sampled``: the sampled motion itself (not
+    written to JSON, so empty in a result read back from it)."""
 
-    trajectories: tuple[TimedTrajectory, ...]
+    trajectories: tuple[TrajectoryTiming, ...]
     joints: tuple[JointDynamics, ...]
     limiting_joint: int | None
     simulation: SimulationResult | None
     reasons: tuple[Reason, ...]
+    sampled: Annotated[
+        tuple[InstanceOf[TimedTrajectory], ...], Field(exclude=True), SkipJsonSchema()
+    ] = ()
 
     @property
     def ok(self) -> bool:
         return not self.reasons
 
+    @computed_field  # type: ignore[prop-decorator]
     @property
     def cycle_time_s(self) -> float:
-        return sum(t.duration_s for t in self.trajectories)
-
-    def to_json(self) -> dict[str, Any]:
-        return {
-            "cycle_time_s": round(self.cycle_time_s, 6),
-            "limiting_joint": self.limiting_joint,
-            "trajectories": [
-                {
-                    "name": t.name,
-                    "duration_s": round(t.duration_s, 6),
-                    "frame_times_s": [round(float(v), 6) for v in t.frame_times_s],
-                }
-                for t in self.trajectories
-            ],
-            "joints": [j.to_json() for j in self.joints],
-            "simulation": None if self.simulation is None else self.simulation.to_json(),
-            "reasons": [r.to_json() for r in self.reasons],
-        }
+        """s: every trajectory in turn."""
+        return round(sum(t.duration_s for t in self.trajectories), 6)
 
 
 def _requests(prepared: PreparedTask) -> list[TimingRequest]:
@@ -357,4 +352,5 @@ def check_motion(
                     frames=(simulation.worst_frame,),
                 )
             )
-    return MotionResult(motions, joints, limiting, simulation, tuple(reasons))
+    timing = tuple(TrajectoryTiming.of(m) for m in motions)
+    return MotionResult(timing, joints, limiting, simulation, tuple(reasons), motions)

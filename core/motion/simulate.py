@@ -17,15 +17,17 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Annotated
 
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
+from pydantic import Field
 from scipy.interpolate import CubicHermiteSpline
 
 from core.budget import Budget, check
 from core.model.parts import ActuatorSpec
+from core.model.serial import Num6, Num9
 from core.model.targets import Targets
 from core.model.transforms import AXES, orientation_error_rad
 from core.motion.timing import TimedTrajectory
@@ -51,27 +53,16 @@ class SimulationOptions:
 class SimulationResult:
     """How closely the simulated arm's ``tcp`` followed the task frames (m, rad)."""
 
-    max_position_error_m: float
-    rms_position_error_m: float
-    max_orientation_error_rad: float
-    rms_orientation_error_rad: float
+    max_position_error_m: Num9
+    rms_position_error_m: Num9
+    max_orientation_error_rad: Num9
+    rms_orientation_error_rad: Num9
     worst_trajectory: str
     worst_frame: int
     within_tolerance: bool
-    simulated_s: float
-    frame_errors_m: tuple[tuple[str, float, float], ...] = ()  # (trajectory, t s, error m)
-
-    def to_json(self) -> dict[str, Any]:
-        return {
-            "max_position_error_m": round(self.max_position_error_m, 9),
-            "rms_position_error_m": round(self.rms_position_error_m, 9),
-            "max_orientation_error_rad": round(self.max_orientation_error_rad, 9),
-            "rms_orientation_error_rad": round(self.rms_orientation_error_rad, 9),
-            "worst_trajectory": self.worst_trajectory,
-            "worst_frame": self.worst_frame,
-            "within_tolerance": self.within_tolerance,
-            "simulated_s": round(self.simulated_s, 6),
-        }
+    simulated_s: Num6
+    # (trajectory, t s, error m), for plots; not written to JSON
+    frame_errors_m: Annotated[tuple[tuple[str, float, float], ...], Field(exclude=True)] = ()
 
 
 def envelope_of(actuators: Sequence[ActuatorSpec]) -> Callable[[Array], Array]:

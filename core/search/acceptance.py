@@ -19,9 +19,10 @@ import dataclasses
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from enum import StrEnum
-from typing import Any
+from typing import Annotated, Literal
 
 import numpy as np
+from pydantic import Field
 
 from core.budget import Budget, check
 from core.evaluation.result import Evaluation
@@ -348,75 +349,130 @@ def accept_complete(
     return Acceptance(Stage.DYNAMICS, rejected, code=first.code)
 
 
-def acceptance_settings(
-    quick: EvaluatorOptions,
-    goal: EvaluatorOptions,
-    thorough_settings: ThoroughSettings | None,
-    relax_lengths: bool = False,
-) -> dict[str, Any]:
-    """The settings of the acceptance test, JSON-ready: what "optimal" is proven among.
+@dataclass(frozen=True, slots=True)
+class QuickTerms:
+    """The quick score every node gets: a frame in ``frame_stride``, from ``starts``
+    starts (the tree parent's solution among them)."""
+
+    frame_stride: int
+    max_frames: Annotated[
+        int | None,
+        Field(description="of a trajectory, on long paths (the binding ones and evenly)"),
+    ]
+    starts: int
+
+
+@dataclass(frozen=True, slots=True)
+class ThoroughTerms:
+    """The thorough score of a completion the quick score missed a frame of
+    (`ThoroughSettings`)."""
+
+    starts: int
+    screen_starts: int
+    branches: int
+    max_joint_step_rad: float
+    recovery_substeps: int
+    relaxed_screen_starts: int  # with link lengths relaxed
+    member_screen_starts: int
+
+
+@dataclass(frozen=True, slots=True)
+class ContactRetry:
+    """An evaluation whose branches all end in contact is run again from ``starts``
+    starts, following up to ``branches`` branches."""
+
+    starts: int
+    branches: int
+
+
+@dataclass(frozen=True, slots=True)
+class GoalTerms:
+    """The goal evaluation of a completion: every ``frame_stride``-th frame (1: all)."""
+
+    frame_stride: int
+    starts: int
+    branches: int
+    recovery_substeps: int
+    collisions: bool
+    max_joint_step_rad: float
+    in_contact_again_from: ContactRetry | None
+
+
+@dataclass(frozen=True, slots=True)
+class AcceptanceTest:
+    """The acceptance test a result's design passed, and "optimal" is proven under.
 
     ``link_lengths``: ``relaxed`` when a design's links of a family were first scored
     with their length free over the family's range (`SearchOptions.relax_lengths`),
     ``each`` when every design was scored as it is."""
-    thorough = None
-    if thorough_settings is not None:
-        thorough = {
-            "starts": thorough_settings.starts,
-            "screen_starts": thorough_settings.screen_starts,
-            "branches": thorough_settings.branches,
-            "max_joint_step_rad": thorough_settings.max_joint_step_rad,
-            "recovery_substeps": thorough_settings.substeps,
-            "relaxed_screen_starts": thorough_settings.relaxed_screen_starts,
-            "member_screen_starts": thorough_settings.member_screen_starts,
-        }
-    return {
-        "quick_score": {
-            "frame_stride": quick.frame_stride,
-            "max_frames": quick.max_sampled_frames,
-            "starts": quick.seeds + 1,  # and the tree parent's solution
-        },
-        "thorough_score": thorough,
-        "goal_evaluation": {
-            "frame_stride": goal.frame_stride,
-            "starts": goal.seeds,
-            "branches": goal.branches,
-            "recovery_substeps": goal.recovery_substeps,
-            "collisions": goal.check_collisions,
-            "in_contact_again_from": {
-                "starts": (again := _in_contact_again(goal)).seeds,
-                "branches": again.branches,
-            },
-            "max_joint_step_rad": goal.max_joint_step_rad,
-        },
-        "variants_ranked": MAX_RANKED,
-        "dynamics": goal.dynamics is not None,
-        "link_lengths": "relaxed" if relax_lengths else "each",
-    }
 
+    quick_score: QuickTerms
+    thorough_score: ThoroughTerms | None
+    goal_evaluation: GoalTerms
+    variants_ranked: int
+    dynamics: bool
+    link_lengths: Literal["relaxed", "each"] = "each"
 
-def describe_acceptance(settings: dict[str, Any]) -> str:
-    """`acceptance_settings` in a line."""
-    quick = settings["quick_score"]
-    goal = settings["goal_evaluation"]
-    cap = f", at most {quick['max_frames']} frames" if quick.get("max_frames") else ""
-    relaxed = ", link lengths relaxed" if settings.get("link_lengths") == "relaxed" else ""
-    parts = [
-        f"quick score (frame stride {quick['frame_stride']}{cap}, {quick['starts']} starts"
-        f"{relaxed})"
-    ]
-    thorough = settings["thorough_score"]
-    if thorough:
+    def describe(self) -> str:
+        """The test in a line."""
+        quick, goal = self.quick_score, self.goal_evaluation
+        cap = f", at most {quick.max_frames} frames" if quick.max_frames else ""
+        relaxed = ", link lengths relaxed" if self.link_lengths == "relaxed" else ""
+        parts = [
+            f"quick score (frame stride {quick.frame_stride}{cap}, {quick.starts} starts{relaxed})"
+        ]
+        if self.thorough_score is not None:
+            thorough = self.thorough_score
+            parts.append(
+                f"or thorough score ({thorough.starts} starts, {thorough.branches} "
+                "branches, recovery)"
+            )
         parts.append(
-            f"or thorough score ({thorough['starts']} starts, {thorough['branches']} branches, "
-            "recovery)"
+            f"goal evaluation (every frame, {goal.starts} starts"
+            + (", collisions" if goal.collisions else "")
+            + ")"
         )
-    parts.append(
-        f"goal evaluation (every frame, {goal['starts']} starts"
-        + (", collisions" if goal["collisions"] else "")
-        + ")"
+        parts.append("variants")
+        if self.dynamics:
+            parts.append("dynamics")
+        return ", ".join(parts)
+
+
+def acceptance_settings(
+    quick: EvaluatorOptions,
+    goal: EvaluatorOptions,
+    thorough: ThoroughSettings | None,
+    relax_lengths: bool = False,
+) -> AcceptanceTest:
+    """The settings of the acceptance test: what "optimal" is proven among."""
+    again = _in_contact_again(goal)
+    return AcceptanceTest(
+        quick_score=QuickTerms(
+            quick.frame_stride,
+            quick.max_sampled_frames,
+            quick.seeds + 1,  # and the tree parent's solution
+        ),
+        thorough_score=None
+        if thorough is None
+        else ThoroughTerms(
+            thorough.starts,
+            thorough.screen_starts,
+            thorough.branches,
+            thorough.max_joint_step_rad,
+            thorough.substeps,
+            thorough.relaxed_screen_starts,
+            thorough.member_screen_starts,
+        ),
+        goal_evaluation=GoalTerms(
+            goal.frame_stride,
+            goal.seeds,
+            goal.branches,
+            goal.recovery_substeps,
+            goal.check_collisions,
+            goal.max_joint_step_rad,
+            ContactRetry(again.seeds, again.branches),
+        ),
+        variants_ranked=MAX_RANKED,
+        dynamics=goal.dynamics is not None,
+        link_lengths="relaxed" if relax_lengths else "each",
     )
-    parts.append("variants")
-    if settings["dynamics"]:
-        parts.append("dynamics")
-    return ", ".join(parts)

@@ -8,7 +8,6 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Any
 
 from core.budget import Budget, OutOfBudget, StopCause
 from core.evaluation.result import Evaluation
@@ -16,6 +15,7 @@ from core.evaluation.solve import EvaluatorOptions, evaluate
 from core.kinematics.batch_ik import Array
 from core.kinematics.prepared import PreparedTask
 from core.model.design import Design
+from core.search.acceptance import AcceptanceTest
 from core.search.result import (
     EndCause,
     SearchProgress,
@@ -61,7 +61,7 @@ class SearchEnd:
     closest: Design | None
     history: tuple[tuple[float, float], ...]
     first_found_s: float | None
-    acceptance: dict[str, Any]
+    acceptance: AcceptanceTest
 
 
 @dataclass(frozen=True, slots=True)

@@ -5,10 +5,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from enum import StrEnum
-from typing import Any
+
+from pydantic import BaseModel, ConfigDict, Field
 
 from core.evaluation.result import Evaluation
 from core.model.design import Design
+from core.model.serial import Num6, Num9
+from core.search.acceptance import AcceptanceTest
 from core.search.costs import COST_TOLERANCE
 
 
@@ -56,26 +59,11 @@ class SearchProgress:
     expanded: int
     generated: int
     evaluations: int
-    lower_bound: float
-    best_cost: float
-    gap: float
-    elapsed_s: float
+    lower_bound: Num9
+    best_cost: Num9
+    gap: Num9
+    elapsed_s: Num6
     best_design: str = ""
-
-    def to_json(self) -> dict[str, Any]:
-        def num(v: float) -> float | None:
-            return None if not math.isfinite(v) else round(v, 9)
-
-        return {
-            "expanded": self.expanded,
-            "generated": self.generated,
-            "evaluations": self.evaluations,
-            "lower_bound": num(self.lower_bound),
-            "best_cost": num(self.best_cost),
-            "gap": num(self.gap),
-            "elapsed_s": round(self.elapsed_s, 3),
-            "best_design": self.best_design,
-        }
 
 
 @dataclass(frozen=True, slots=True)
@@ -116,7 +104,7 @@ class SearchResult:
     first_found_s: float | None = None
     history: tuple[tuple[float, float], ...] = field(default=())  # (elapsed s, best cost)
     beyond_reach: tuple[tuple[str, tuple[int, ...]], ...] = ()  # (trajectory, frames)
-    acceptance: dict[str, Any] = field(default_factory=dict)  # what the design passed
+    acceptance: AcceptanceTest | None = None  # what the design passed
     ended_by: EndCause = EndCause.EXHAUSTED
     # the final evaluation of the design found ran out of time: ``evaluation`` is then
     # the goal evaluation it was accepted by (with its timed motion; without
@@ -139,22 +127,52 @@ class SearchResult:
             head = f"not proven (gap {gap:.4g})" if math.isfinite(gap) else "not proven"
         return f"{head}: {self.ended_by.describe()}"
 
-    def summary(self) -> dict[str, Any]:
-        """The search's figures, JSON-ready (for report.json and the API)."""
-        return {
-            "status": str(self.status),
-            "ended_by": str(self.ended_by),
-            "verdict": self.verdict(),
-            "proven_optimal": self.proven,
-            "final_evaluation_cut": self.final_evaluation_cut,
-            "message": self.message,
-            "cost": None if not math.isfinite(self.cost) else self.cost,
-            "lower_bound": None if not math.isfinite(self.lower_bound) else self.lower_bound,
-            "first_found_s": self.first_found_s,
-            "progress": self.progress.to_json(),
-            "history": [list(h) for h in self.history],
-            "acceptance": self.acceptance,
-        }
+    def summary(self) -> SearchSummary:
+        """The search's figures, as report.json and the job's result record them."""
+        return SearchSummary(
+            status=self.status,
+            ended_by=self.ended_by,
+            verdict=self.verdict(),
+            proven_optimal=self.proven,
+            final_evaluation_cut=self.final_evaluation_cut,
+            message=self.message,
+            cost=self.cost if math.isfinite(self.cost) else None,
+            lower_bound=self.lower_bound if math.isfinite(self.lower_bound) else None,
+            first_found_s=self.first_found_s,
+            progress=self.progress,
+            history=self.history,
+            acceptance=self.acceptance,
+        )
+
+
+class SearchSummary(BaseModel):
+    """A search's figures once it has ended: how and why it ended, its verdict, the
+    cost found and the proven lower bound (objective units; None: none), when the first
+    design came (s), the last progress, the incumbents' history ((s, cost)) and the
+    acceptance test the design passed."""
+
+    model_config = ConfigDict(frozen=True)
+
+    status: SearchStatus
+    ended_by: EndCause = Field(description="why the search ended")
+    verdict: str = Field(
+        description="'proven optimal', 'not proven (gap N)' or 'no design', and why it ended"
+    )
+    proven_optimal: bool = Field(
+        default=False, description="no design the search admits is cheaper (within ε)"
+    )
+    final_evaluation_cut: bool = Field(
+        default=False,
+        description="the design's final evaluation did not fit in the time limit: the "
+        "evaluation shown is the goal evaluation it was accepted by",
+    )
+    message: str
+    cost: float | None = None
+    lower_bound: float | None = None
+    first_found_s: float | None = None
+    progress: SearchProgress | None = None
+    history: tuple[tuple[float, float], ...] = ()
+    acceptance: AcceptanceTest | None = None
 
 
 def found_message(

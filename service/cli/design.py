@@ -12,9 +12,9 @@ from pathlib import Path
 from core.export.package import package_name, write_package
 from core.kinematics.prepared import prepare
 from core.model.catalog import DEFAULT_CATALOG, get_catalog
+from core.model.serial import to_json
 from core.model.task import parse_task
 from core.search import SearchOptions, SearchProgress, search
-from core.search.acceptance import describe_acceptance
 from core.search.costs import COST_TOLERANCE
 from core.search.options import DEFAULT_TIME_LIMIT_S
 from service.cli.common import EXIT_FAILED, EXIT_OK, BadInput, read_json
@@ -108,7 +108,7 @@ def cmd_design(args: argparse.Namespace) -> int:
         shutil.rmtree(out)
     elif out.exists():
         out.unlink()
-    write_package(out, result.design, catalog, task, result.evaluation, result.summary())
+    write_package(out, result.design, catalog, task, result.evaluation, to_json(result.summary()))
     print(f"design   {result.design.one_line(catalog)}")
     print(f"cost     {result.cost:g} ({_objective(task.objective)})")
     gap = (
@@ -116,7 +116,8 @@ def cmd_design(args: argparse.Namespace) -> int:
     )
     print(f"gap      {gap}")
     print(f"verdict  {result.verdict()}")
-    print(f"accepted {describe_acceptance(result.acceptance)}")
+    if result.acceptance is not None:
+        print(f"accepted {result.acceptance.describe()}")
     print(
         f"time     {p.elapsed_s:.1f} s, first design after {result.first_found_s:.2f} s, "
         f"{p.evaluations} evaluations"

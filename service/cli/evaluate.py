@@ -9,6 +9,7 @@ from core.evaluation.solve import evaluate
 from core.kinematics.prepared import prepare
 from core.model.catalog import DEFAULT_CATALOG, get_catalog
 from core.model.design import Design
+from core.model.serial import to_json
 from core.model.task import parse_task
 from service.cli.common import EXIT_FAILED, EXIT_OK, read_json
 from service.cli.report import evaluation_text
@@ -22,7 +23,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     design = Design.from_json(design_json, catalog)
     evaluation = evaluate(design, prepare(task, catalog))
     if args.json:
-        print(json.dumps(evaluation.to_json(), indent=1))
+        print(json.dumps(to_json(evaluation), indent=1))
     else:
         print(evaluation_text(evaluation, task.name))
     return EXIT_OK if evaluation.ok else EXIT_FAILED

@@ -17,10 +17,12 @@ from sqlalchemy.exc import SQLAlchemyError
 
 from core.budget import Budget, OutOfBudget
 from core.errors import FieldProblem
+from core.evaluation.result import Evaluation
 from core.evaluation.solve import evaluate
 from core.kinematics.prepared import prepare
 from core.model.catalog import get_catalog
 from core.model.design import Design
+from core.model.serial import to_json
 from core.model.task import parse_task, task_json_schema
 from jobs.db import sqlite_path
 from service.auth import PrincipalDep
@@ -33,7 +35,7 @@ log = logging.getLogger(__name__)
 router = APIRouter()
 
 
-@router.post("/v1/evaluations", tags=["evaluations"])
+@router.post("/v1/evaluations", tags=["evaluations"], response_model=Evaluation)
 def create_evaluation(
     body: EvaluationRequest, settings: SettingsDep, request: Request, _who: PrincipalDep
 ) -> dict[str, Any]:
@@ -102,7 +104,10 @@ def _evaluate(
     chosen = get_catalog(catalog)
     prepared = prepare(parse_task(task), chosen)
     try:
-        return evaluate(Design.from_json(design, chosen), prepared, budget=budget).to_json()
+        evaluation: dict[str, Any] = to_json(
+            evaluate(Design.from_json(design, chosen), prepared, budget=budget)
+        )
+        return evaluation
     except OutOfBudget:
         return {OVER_TIME: True}
 
