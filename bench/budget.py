@@ -20,8 +20,9 @@ from pathlib import Path
 from typing import Any
 
 from bench.unseen import tasks as unseen_tasks
+from core.defaults import DEFAULT_CATALOG
 from core.kinematics.prepared import prepare
-from core.model.catalog import DEFAULT_CATALOG, get_catalog
+from core.model.catalog import get_catalog
 from core.model.task import parse_task
 from core.search import SearchOptions, SearchProgress, search
 from worker.main import warm_up

@@ -9,11 +9,11 @@ from typing import Any
 
 from pydantic import Field
 
+from core.defaults import DEFAULT_TIME_LIMIT_S
 from core.evaluation.result import Evaluation
 from core.model.schema_types import Strict
 from core.motion.dynamics import MotionResult
 from core.search import SearchOptions
-from core.search.options import DEFAULT_TIME_LIMIT_S
 from core.search.result import SearchResult, SearchSummary
 from jobs.db import TERMINAL, JobStatus  # (the jobs table's status column)
 

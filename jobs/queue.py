@@ -25,6 +25,7 @@ from sqlalchemy.exc import IntegrityError, OperationalError
 from sqlalchemy.orm import QueryableAttribute, defer
 from sqlmodel import Session, col, select
 
+from core.defaults import DEFAULT_LEASE_S, DEFAULT_MAX_ATTEMPTS
 from jobs.contract import JobOptions, JobResult
 from jobs.db import OPEN_TENANT, Job, JobStatus
 from jobs.keys import KeyStore
@@ -32,8 +33,6 @@ from jobs.packages import store_package
 
 log = logging.getLogger(__name__)
 T = TypeVar("T")
-DEFAULT_LEASE_S = 15.0  # how long a claim holds without a heartbeat (s)
-DEFAULT_MAX_ATTEMPTS = 3  # claims of a job before it fails
 
 JOB_COLUMNS = (
     "id, status, catalog, task_json, options_json, task_name, attempts, max_attempts, "

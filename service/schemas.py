@@ -6,7 +6,7 @@ from typing import Any
 
 from pydantic import BaseModel, Field
 
-from core.model.catalog import DEFAULT_CATALOG
+from core.defaults import DEFAULT_CATALOG
 from core.model.schema_types import Strict
 from core.model.task import Task
 from core.search.result import EndCause, SearchProgress

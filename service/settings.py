@@ -1,9 +1,8 @@
 """The service's settings: one `Settings`, read from ``ARMSYNTH_*`` environment variables
 (pydantic-settings), each validated, and an error that names the variable.
 
-The defaults that the API, the workers and the command line share live where their rule
-does: the lease and the attempts with the queue (`jobs.queue`), the search's time
-limit with the search (`core.search.options`).
+The defaults that the API, the workers and the command line share (the lease, the
+attempts, the catalog, the time limit, where `serve` listens) are in `core.defaults`.
 """
 
 from __future__ import annotations
@@ -13,9 +12,9 @@ from typing import Any
 from pydantic import Field, ValidationError, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
+from core.defaults import DEFAULT_LEASE_S, DEFAULT_MAX_ATTEMPTS
 from core.errors import FieldProblem, InvalidInput
 from jobs.db import UnknownDatabase, normalise_url, sqlite_url
-from jobs.queue import DEFAULT_LEASE_S, DEFAULT_MAX_ATTEMPTS
 
 PREFIX = "ARMSYNTH_"
 

@@ -43,12 +43,12 @@ def test_a_layer_does_not_import_the_layers_above_it(package: str) -> None:
     assert offenders == []
 
 
-# the engine's rooms, each importing only those before it (and the roots core.errors and
-# core.budget); export sits beside search, above evaluation
+# the engine's rooms, each importing only those before it (and the roots core.errors,
+# core.budget and core.defaults); export sits beside search, above evaluation
 ROOMS = ("model", "kinematics", "motion", "evaluation", "search")
 BELOW = {room: set(ROOMS[: k + 1]) for k, room in enumerate(ROOMS)}
 BELOW["export"] = {"model", "kinematics", "motion", "evaluation", "export"}
-ROOTS = {"errors", "budget"}
+ROOTS = {"errors", "budget", "defaults"}
 
 
 def _core_rooms(path: Path) -> set[str]:

@@ -15,15 +15,16 @@ from types import FrameType
 import numpy as np
 from sqlalchemy.exc import SQLAlchemyError
 
+from core.defaults import DEFAULT_CATALOG, DEFAULT_LEASE_S
 from core.evaluation.solve import evaluate
 from core.kinematics.arm import ArmContext, build_arm, tcp_pose
 from core.kinematics.prepared import prepare
-from core.model.catalog import DEFAULT_CATALOG, get_catalog
+from core.model.catalog import get_catalog
 from core.model.design import Design
 from core.model.task import parse_task
 from core.model.transforms import Pose
 from jobs.db import make_engine
-from jobs.queue import DEFAULT_LEASE_S, Queue
+from jobs.queue import Queue
 from jobs.wakeup import Wakeups
 from worker.logs import setup_logging
 from worker.runner import run_job

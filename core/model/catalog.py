@@ -30,7 +30,6 @@ from core.model.parts import CUT_SEPARATOR, Mesh, Part, PartKind, can_connect, c
 from core.model.transforms import Matrix
 from parts_catalog import CATALOGS_DIR
 
-DEFAULT_CATALOG = "hebi-x"  # the catalog a task or job uses unless it names one
 FAMILY_TOLERANCE_M = 1e-6  # output translations this close to one line are on it
 CUT_GRID = 5  # lengths across a cut link's range tried besides the one its IK slid to
 _CUT_SUFFIX = re.compile(r"(\d+)mm")

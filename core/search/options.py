@@ -5,12 +5,12 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from enum import StrEnum
 
+from core.defaults import DEFAULT_TIME_LIMIT_S
 from core.errors import FieldProblem, InvalidOptions
 from core.evaluation.solve import EvaluatorOptions
 from core.kinematics.ik import IkOptions
 from core.search.scoring import ThoroughSettings
 
-DEFAULT_TIME_LIMIT_S = 60.0  # a search's time limit unless told (s)
 # a partial design is scored on at most this many frames of a trajectory: on a long path
 # every 4th frame would be hundreds (a complete design is still checked on every frame)
 QUICK_MAX_FRAMES = 24

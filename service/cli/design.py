@@ -9,14 +9,14 @@ import shutil
 import sys
 from pathlib import Path
 
+from core.defaults import DEFAULT_CATALOG, DEFAULT_TIME_LIMIT_S
 from core.export.package import package_name, write_package
 from core.kinematics.prepared import prepare
-from core.model.catalog import DEFAULT_CATALOG, get_catalog
+from core.model.catalog import get_catalog
 from core.model.serial import to_json
 from core.model.task import parse_task
 from core.search import SearchOptions, SearchProgress, search
 from core.search.costs import COST_TOLERANCE
-from core.search.options import DEFAULT_TIME_LIMIT_S
 from service.cli.common import EXIT_FAILED, EXIT_OK, BadInput, read_json
 
 

@@ -5,9 +5,10 @@ from __future__ import annotations
 import argparse
 import json
 
+from core.defaults import DEFAULT_CATALOG
 from core.evaluation.solve import evaluate
 from core.kinematics.prepared import prepare
-from core.model.catalog import DEFAULT_CATALOG, get_catalog
+from core.model.catalog import get_catalog
 from core.model.design import Design
 from core.model.serial import to_json
 from core.model.task import parse_task

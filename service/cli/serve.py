@@ -12,6 +12,7 @@ from types import FrameType
 
 from sqlalchemy.exc import SQLAlchemyError
 
+from core.defaults import DEFAULT_HOST, DEFAULT_PORT
 from service.cli.common import EXIT_OK, BadInput, add_database_options, data_dir_of
 from service.cli.purge import purge
 from worker.main import WorkerOptions, WorkerPool
@@ -137,8 +138,8 @@ def _shown(url: str) -> str:
 
 def add_serve_command(commands: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     serve = commands.add_parser("serve", help="run the API and local workers")
-    serve.add_argument("--host", default="127.0.0.1")
-    serve.add_argument("--port", type=int, default=8000)
+    serve.add_argument("--host", default=DEFAULT_HOST)
+    serve.add_argument("--port", type=int, default=DEFAULT_PORT)
     serve.add_argument("--workers", type=int, default=2, help="local worker processes")
     serve.add_argument(
         "--insecure", action="store_true", help="serve beyond loopback without API keys"

@@ -12,8 +12,7 @@ import urllib.request
 from pathlib import Path
 from typing import Any
 
-from core.model.catalog import DEFAULT_CATALOG
-from core.search.options import DEFAULT_TIME_LIMIT_S
+from core.defaults import DEFAULT_CATALOG, DEFAULT_TIME_LIMIT_S, DEFAULT_URL
 from service.cli.common import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, read_json
 
 
@@ -98,7 +97,7 @@ def cmd_submit(args: argparse.Namespace) -> int:
 def add_submit_command(commands: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     submit = commands.add_parser("submit", help="submit a task to a running service")
     submit.add_argument("task")
-    submit.add_argument("--url", default="http://127.0.0.1:8000")
+    submit.add_argument("--url", default=DEFAULT_URL)
     submit.add_argument("--catalog", default=DEFAULT_CATALOG)
     submit.add_argument("--epsilon", type=float, default=0.0)
     submit.add_argument("--time-limit", type=float, default=DEFAULT_TIME_LIMIT_S)

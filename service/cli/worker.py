@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from jobs.queue import DEFAULT_LEASE_S
+from core.defaults import DEFAULT_LEASE_S
 from service.cli.common import EXIT_FAILED, EXIT_OK, add_database_options, database_url_of
 from service.settings import load_settings
 from worker.main import WorkerOptions, run_workers
