@@ -5,16 +5,18 @@ the worker reads the options and writes the result, the CLI reads them back."""
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from pydantic import Field
 
 from core.defaults import DEFAULT_TIME_LIMIT_S
 from core.evaluation.result import Evaluation
 from core.model.schema_types import Strict
-from core.motion.dynamics import MotionResult
-from core.search import SearchOptions
+from core.motion.results import MotionResult
 from core.search.result import SearchResult, SearchSummary
+
+if TYPE_CHECKING:
+    from core.search.options import SearchOptions
 from jobs.db import TERMINAL, JobStatus  # (the jobs table's status column)
 
 __all__ = ["TERMINAL", "Closest", "JobOptions", "JobResult", "JobStatus"]
@@ -51,6 +53,8 @@ class JobOptions(Strict):
     def search_options(self, time_limit_s: float) -> SearchOptions:
         """The search's options, with ``time_limit_s`` (s: the job's limit less what the
         worker keeps for itself)."""
+        from core.search.options import SearchOptions  # the engine: the worker's, not the API's
+
         return SearchOptions(
             epsilon=self.epsilon,
             time_limit_s=time_limit_s,

@@ -20,7 +20,8 @@ from jobs.db import sqlite_url
 from service.app import create_app
 from service.settings import Settings
 from tests.helpers import ROOT
-from worker.main import WorkerOptions, work
+from worker.main import work
+from worker.pool import WorkerOptions
 
 ARC = json.loads((ROOT / "examples" / "arc-1dof.json").read_text())
 KIT_03 = json.loads((ROOT / "parts_catalog" / "hebi-x" / "kits" / "A-2085-03.json").read_text())

@@ -15,7 +15,7 @@ from core.model.catalog import Catalog
 from core.model.design import Design
 from core.model.serial import from_json, to_json
 from core.model.task import parse_task
-from core.motion.dynamics import MotionResult
+from core.motion.results import MotionResult
 from jobs.contract import JobResult
 from tests.helpers import ROOT, WELD_SEAM_PARTS
 

@@ -21,7 +21,8 @@ from service.app import create_app
 from service.routes.web import WEB
 from service.settings import Settings
 from tests.helpers import ROOT
-from worker.main import WorkerOptions, work
+from worker.main import work
+from worker.pool import WorkerOptions
 
 ARC = json.loads((ROOT / "examples" / "arc-1dof.json").read_text())
 VENDOR = WEB / "vendor"

@@ -1,4 +1,5 @@
-"""The worker loop and its processes: claim, run, record; warm then cold stops."""
+"""The worker loop, in a worker process: warm up, then claim, run and record jobs until
+stopped (warm, then cold); `worker.pool` starts and replaces these processes."""
 
 from __future__ import annotations
 
@@ -9,13 +10,12 @@ import signal
 import socket
 import threading
 import time
-from dataclasses import dataclass
 from types import FrameType
 
 import numpy as np
 from sqlalchemy.exc import SQLAlchemyError
 
-from core.defaults import DEFAULT_CATALOG, DEFAULT_LEASE_S
+from core.defaults import DEFAULT_CATALOG
 from core.evaluation.solve import evaluate
 from core.kinematics.arm import ArmContext, build_arm, tcp_pose
 from core.kinematics.prepared import prepare
@@ -27,22 +27,10 @@ from jobs.db import make_engine
 from jobs.queue import Queue
 from jobs.wakeup import Wakeups
 from worker.logs import setup_logging
+from worker.pool import WorkerOptions
 from worker.runner import run_job
 
 log = logging.getLogger(__name__)
-
-
-@dataclass(frozen=True, slots=True)
-class WorkerOptions:
-    """``lease_s``: how long a claim holds without a heartbeat (s); ``heartbeat_s``: how
-        often it is renewed; ``poll_s``: wait between claims when the queue is empty (on
-    SQLite; on PostgreSQL a new job wakes the worker at once);
-        ``burst``: stop when the queue is empty (for tests and batch runs)."""
-
-    lease_s: float = DEFAULT_LEASE_S
-    heartbeat_s: float = 1.0
-    poll_s: float = 0.05
-    burst: bool = False
 
 
 def work(database_url: str, name: str, stop: threading.Event, options: WorkerOptions) -> int:
@@ -161,118 +149,3 @@ def worker_process(database_url: str, index: int, options: WorkerOptions) -> Non
         watch.start()
     warm_up()
     work(database_url, f"{socket.gethostname()}:{os.getpid()}:{index}", stop, options)
-
-
-class WorkerPool:
-    """``size`` worker processes kept alive: one that dies is replaced (the job it held
-    goes back to the queue when its lease runs out). A crash loop (``max_deaths`` deaths
-    within ``window_s``) makes the pool give up, with `failed` set."""
-
-    def __init__(
-        self,
-        database_url: str,
-        size: int,
-        options: WorkerOptions,
-        max_deaths: int = 5,
-        window_s: float = 60.0,
-    ) -> None:
-        self.database_url, self.size, self.options = database_url, size, options
-        self.max_deaths, self.window_s = max_deaths, window_s
-        self.context = mp.get_context("spawn")
-        self.processes: list[mp.process.BaseProcess | None] = [None] * size
-        self.deaths: list[float] = []
-        self.stopping = False
-        self.failed = False
-        self.respawned = 0
-
-    def _start(self, index: int) -> None:
-        p = self.context.Process(
-            target=worker_process,
-            args=(self.database_url, index, self.options),
-            name=f"armsynth-worker-{index}",
-        )
-        p.start()
-        self.processes[index] = p
-
-    def start(self) -> None:
-        for index in range(self.size):
-            self._start(index)
-
-    def alive(self) -> list[mp.process.BaseProcess]:
-        return [p for p in self.processes if p is not None and p.is_alive()]
-
-    def check(self) -> None:
-        """Replace the processes that died (unless stopping or given up); one that ended
-        by itself (exit 0: a burst run's empty queue) is not replaced."""
-        for index, p in enumerate(self.processes):
-            if p is None or p.is_alive() or p.exitcode == 0 or self.stopping or self.failed:
-                continue
-            now = time.monotonic()
-            self.deaths = [t for t in self.deaths if now - t < self.window_s] + [now]
-            log.warning(
-                "worker process %s died (exit %s)",
-                p.pid,
-                p.exitcode,
-                extra={"action": "worker_died", "exit": p.exitcode},
-            )
-            if len(self.deaths) >= self.max_deaths:
-                self.failed = True
-                log.error(
-                    "workers keep dying: %d deaths in %.0f s, giving up",
-                    len(self.deaths),
-                    self.window_s,
-                    extra={"action": "pool_failed"},
-                )
-                self.stop(cold=True)
-                return
-            self._start(index)
-            self.respawned += 1
-
-    def stop(self, cold: bool = False) -> None:
-        """SIGTERM every worker (a warm stop: jobs handed back), or SIGKILL (cold)."""
-        self.stopping = True
-        for p in self.alive():
-            if p.pid is not None:
-                os.kill(p.pid, signal.SIGKILL if cold else signal.SIGTERM)
-
-    def join(self, timeout_s: float = 30.0) -> None:
-        deadline = time.monotonic() + timeout_s
-        for p in self.processes:
-            if p is not None:
-                p.join(timeout=max(0.0, deadline - time.monotonic()))
-                if p.is_alive():
-                    p.kill()
-                    p.join(timeout=5)
-
-
-def run_workers(
-    database_url: str, concurrency: int, options: WorkerOptions, stop: threading.Event | None = None
-) -> bool:
-    """Run a pool of ``concurrency`` worker processes until stopped (the first SIGTERM or
-    SIGINT: a warm stop; the second: cold). True when stopped as asked, False when the
-    pool gave up (its processes kept dying)."""
-    pool = WorkerPool(database_url, concurrency, options)
-    pool.start()
-    stop = stop or threading.Event()
-    signals = 0
-
-    def handler(signum: int, _frame: FrameType | None) -> None:
-        nonlocal signals
-        signals += 1
-        pool.stop(cold=signals > 1)
-        stop.set()
-
-    if threading.current_thread() is threading.main_thread():
-        signal.signal(signal.SIGTERM, handler)
-        signal.signal(signal.SIGINT, handler)
-    try:
-        while True:
-            if stop.is_set() and not pool.stopping:
-                pool.stop()
-            pool.check()
-            if pool.failed or not pool.alive():
-                break
-            time.sleep(0.2)
-    finally:
-        pool.join()
-    return not pool.failed

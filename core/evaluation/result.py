@@ -9,7 +9,7 @@ from pydantic import Field, computed_field
 
 from core.model.reasons import Reason
 from core.model.serial import BY_ALIAS, Num9, Pairs
-from core.motion.dynamics import MotionResult
+from core.motion.results import MotionResult
 
 
 @dataclass(frozen=True, slots=True)

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from core.model.parts import ActuatorSpec
-from core.motion.dynamics import MotionResult
+from core.motion.results import MotionResult
 
 
 def write_motion_csv(path: Path, motion: MotionResult, turns: Sequence[np.ndarray]) -> None:

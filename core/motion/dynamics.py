@@ -14,13 +14,10 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Annotated
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
-from pydantic import Field, InstanceOf, computed_field
-from pydantic.json_schema import SkipJsonSchema
 
 from core.budget import Budget, check
 from core.kinematics.arm import build_arm
@@ -28,11 +25,15 @@ from core.kinematics.prepared import PreparedTask
 from core.model.design import Design
 from core.model.parts import ActuatorSpec
 from core.model.reasons import Reason, ReasonCode
-from core.model.serial import BY_ALIAS, Num6
 from core.motion.mjcf import design_to_mjcf
-from core.motion.simulate import SimulationOptions, SimulationResult, simulate
-from core.motion.timing import (
+from core.motion.results import (
+    JointDynamics,
+    MotionResult,
     TimedTrajectory,
+    TrajectoryTiming,
+)
+from core.motion.simulate import SimulationOptions, simulate
+from core.motion.timing import (
     TimingOptions,
     TimingRequest,
     slowed,
@@ -40,7 +41,6 @@ from core.motion.timing import (
 )
 
 Array = NDArray[np.float64]
-TORQUE_SLACK = 1e-6  # relative; the timing's limits hold at its grid, samples lie between
 MAX_SLOWDOWN = 50.0  # the most a freely timed motion is slowed to keep RMS torques rated
 SLOWDOWN_STEPS = 12  # bisection steps: the factor to within 0.1 %
 
@@ -51,85 +51,6 @@ class DynamicsOptions:
 
     timing: TimingOptions = field(default_factory=TimingOptions)
     simulation: SimulationOptions | None = field(default_factory=SimulationOptions)
-
-
-@dataclass(frozen=True, slots=True)
-class JointDynamics:
-    """One joint along the timed motion.
-
-    ``peak_torque_nm`` at ``peak_time_s`` of ``peak_trajectory``, where the joint turns
-    at ``speed_at_peak_rad_s`` and the envelope gives ``envelope_at_peak_nm``: the
-    sample that uses the envelope most. ``rms_torque_nm`` over the whole cycle against
-    ``continuous_torque_nm``; ``max_speed_rad_s`` against the no-load speed.
-    """
-
-    __pydantic_config__ = BY_ALIAS
-
-    joint: int
-    part_id: Annotated[str, Field(alias="part")]
-    peak_torque_nm: Num6
-    peak_time_s: Num6
-    peak_trajectory: str
-    speed_at_peak_rad_s: Num6
-    envelope_at_peak_nm: Num6
-    rms_torque_nm: Num6
-    continuous_torque_nm: float
-    max_speed_rad_s: Num6
-    no_load_speed_rad_s: float
-    # the most of its limits the joint uses (1: all); not written to JSON
-    utilisation: Annotated[float, Field(exclude=True)] = 0.0
-
-    @computed_field  # type: ignore[prop-decorator]
-    @property
-    def within_envelope(self) -> bool:
-        return self.peak_torque_nm <= self.envelope_at_peak_nm * (1 + TORQUE_SLACK) + 1e-9
-
-    @computed_field  # type: ignore[prop-decorator]
-    @property
-    def within_rating(self) -> bool:
-        return self.rms_torque_nm <= self.continuous_torque_nm
-
-
-@dataclass(frozen=True, slots=True)
-class TrajectoryTiming:
-    """When one timed trajectory ends (s from its start) and reaches each of its frames."""
-
-    name: str
-    duration_s: Num6
-    frame_times_s: tuple[Num6, ...]
-
-    @staticmethod
-    def of(timed: TimedTrajectory) -> TrajectoryTiming:
-        times = tuple(float(v) for v in timed.frame_times_s)
-        return TrajectoryTiming(timed.name, timed.duration_s, times)
-
-
-@dataclass(frozen=True, slots=True)
-class MotionResult:
-    """The timed motion of a design, its joints' figures, its simulated run, and the
-    reasons it fails (none: it carries the task at this speed). ``limiting_joint``
-    (1-based) is the joint whose limits the motion uses most. ``trajectories``: each
-    trajectory's duration and frame times; ``sampled``: the sampled motion itself (not
-    written to JSON, so empty in a result read back from it)."""
-
-    trajectories: tuple[TrajectoryTiming, ...]
-    joints: tuple[JointDynamics, ...]
-    limiting_joint: int | None
-    simulation: SimulationResult | None
-    reasons: tuple[Reason, ...]
-    sampled: Annotated[
-        tuple[InstanceOf[TimedTrajectory], ...], Field(exclude=True), SkipJsonSchema()
-    ] = ()
-
-    @property
-    def ok(self) -> bool:
-        return not self.reasons
-
-    @computed_field  # type: ignore[prop-decorator]
-    @property
-    def cycle_time_s(self) -> float:
-        """s: every trajectory in turn."""
-        return round(sum(t.duration_s for t in self.trajectories), 6)
 
 
 def _requests(prepared: PreparedTask) -> list[TimingRequest]:

@@ -17,20 +17,17 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Annotated
 
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
-from pydantic import Field
 from scipy.interpolate import CubicHermiteSpline
 
 from core.budget import Budget, check
 from core.model.parts import ActuatorSpec
-from core.model.serial import Num6, Num9
 from core.model.targets import Targets
 from core.model.transforms import AXES, orientation_error_rad
-from core.motion.timing import TimedTrajectory
+from core.motion.results import SimulationResult, TimedTrajectory
 
 Array = NDArray[np.float64]
 BUDGET_STEPS = 200  # simulation steps between two budget checks (a few ms)
@@ -47,22 +44,6 @@ class SimulationOptions:
     max_steps: int = 2000
     bandwidth_hz: float = 8.0
     damping_ratio: float = 1.0
-
-
-@dataclass(frozen=True, slots=True)
-class SimulationResult:
-    """How closely the simulated arm's ``tcp`` followed the task frames (m, rad)."""
-
-    max_position_error_m: Num9
-    rms_position_error_m: Num9
-    max_orientation_error_rad: Num9
-    rms_orientation_error_rad: Num9
-    worst_trajectory: str
-    worst_frame: int
-    within_tolerance: bool
-    simulated_s: Num6
-    # (trajectory, t s, error m), for plots; not written to JSON
-    frame_errors_m: Annotated[tuple[tuple[str, float, float], ...], Field(exclude=True)] = ()
 
 
 def envelope_of(actuators: Sequence[ActuatorSpec]) -> Callable[[Array], Array]:

@@ -42,6 +42,7 @@ from scipy.interpolate import CubicHermiteSpline, CubicSpline, make_lsq_spline
 from core.budget import Budget, check
 from core.model.parts import ActuatorSpec
 from core.model.transforms import AXES, orientation_error_rad
+from core.motion.results import TimedTrajectory
 
 Array = NDArray[np.float64]
 MAX_SLOWDOWNS = 4  # rounds of uniform slow-down after TOPP-RA (each resamples the motion)
@@ -74,27 +75,6 @@ class TimingOptions:
     knot_tolerance_share: float = 0.5
     max_joint_acceleration_rad_s2: float | None = 20.0
     torque_share: float = 0.9
-
-
-@dataclass(frozen=True)
-class TimedTrajectory:
-    """One trajectory's timed motion, sampled every ``dt`` from t = 0.
-
-    ``t_s`` (m,), ``q_rad``, ``qd_rad_s``, ``qdd_rad_s2``, ``tau_nm`` (m, nq);
-    ``frame_times_s``: the time at each of the trajectory's frames.
-    """
-
-    name: str
-    t_s: Array
-    q_rad: Array
-    qd_rad_s: Array
-    qdd_rad_s2: Array
-    tau_nm: Array
-    frame_times_s: Array
-
-    @property
-    def duration_s(self) -> float:
-        return float(self.t_s[-1]) if len(self.t_s) else 0.0
 
 
 @dataclass(frozen=True, slots=True)

@@ -15,8 +15,8 @@ from core.evaluation.solve import EvaluatorOptions, evaluate
 from core.kinematics.batch_ik import Array
 from core.kinematics.prepared import PreparedTask
 from core.model.design import Design
-from core.search.acceptance import AcceptanceTest
 from core.search.result import (
+    AcceptanceTest,
     EndCause,
     SearchProgress,
     SearchResult,

@@ -5,13 +5,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from enum import StrEnum
+from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
 from core.evaluation.result import Evaluation
 from core.model.design import Design
 from core.model.serial import Num6, Num9
-from core.search.acceptance import AcceptanceTest
 from core.search.costs import COST_TOLERANCE
 
 
@@ -46,6 +46,95 @@ class EndCause(StrEnum):
             EndCause.MAX_EXPANSIONS: "the expansion limit was reached",
             EndCause.MAX_NODES: "the node limit was reached",
         }[self]
+
+
+@dataclass(frozen=True, slots=True)
+class QuickTerms:
+    """The quick score every node gets: a frame in ``frame_stride``, from ``starts``
+    starts (the tree parent's solution among them)."""
+
+    frame_stride: int
+    max_frames: Annotated[
+        int | None,
+        Field(description="of a trajectory, on long paths (the binding ones and evenly)"),
+    ]
+    starts: int
+
+
+@dataclass(frozen=True, slots=True)
+class ThoroughTerms:
+    """The thorough score of a completion the quick score missed a frame of
+    (`ThoroughSettings`)."""
+
+    starts: int
+    screen_starts: int
+    branches: int
+    max_joint_step_rad: float
+    recovery_substeps: int
+    relaxed_screen_starts: int  # with link lengths relaxed
+    member_screen_starts: int
+
+
+@dataclass(frozen=True, slots=True)
+class ContactRetry:
+    """An evaluation whose branches all end in contact is run again from ``starts``
+    starts, following up to ``branches`` branches."""
+
+    starts: int
+    branches: int
+
+
+@dataclass(frozen=True, slots=True)
+class GoalTerms:
+    """The goal evaluation of a completion: every ``frame_stride``-th frame (1: all)."""
+
+    frame_stride: int
+    starts: int
+    branches: int
+    recovery_substeps: int
+    collisions: bool
+    max_joint_step_rad: float
+    in_contact_again_from: ContactRetry | None
+
+
+@dataclass(frozen=True, slots=True)
+class AcceptanceTest:
+    """The acceptance test a result's design passed, and "optimal" is proven under.
+
+    ``link_lengths``: ``relaxed`` when a design's links of a family were first scored
+    with their length free over the family's range (`SearchOptions.relax_lengths`),
+    ``each`` when every design was scored as it is."""
+
+    quick_score: QuickTerms
+    thorough_score: ThoroughTerms | None
+    goal_evaluation: GoalTerms
+    variants_ranked: int
+    dynamics: bool
+    link_lengths: Literal["relaxed", "each"] = "each"
+
+    def describe(self) -> str:
+        """The test in a line."""
+        quick, goal = self.quick_score, self.goal_evaluation
+        cap = f", at most {quick.max_frames} frames" if quick.max_frames else ""
+        relaxed = ", link lengths relaxed" if self.link_lengths == "relaxed" else ""
+        parts = [
+            f"quick score (frame stride {quick.frame_stride}{cap}, {quick.starts} starts{relaxed})"
+        ]
+        if self.thorough_score is not None:
+            thorough = self.thorough_score
+            parts.append(
+                f"or thorough score ({thorough.starts} starts, {thorough.branches} "
+                "branches, recovery)"
+            )
+        parts.append(
+            f"goal evaluation (every frame, {goal.starts} starts"
+            + (", collisions" if goal.collisions else "")
+            + ")"
+        )
+        parts.append("variants")
+        if self.dynamics:
+            parts.append("dynamics")
+        return ", ".join(parts)
 
 
 @dataclass(frozen=True, slots=True)

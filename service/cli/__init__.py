@@ -4,49 +4,49 @@ catalog, serve, worker, submit), with the terminal formatting and exit codes bes
 from __future__ import annotations
 
 import argparse
+import importlib
 import logging
 import os
 import sys
 from collections.abc import Sequence
 
 from core.errors import ArmsynthError
-from service.cli.catalog import add_catalog_command
 from service.cli.common import EXIT_OK, report_error
-from service.cli.db import add_db_command
-from service.cli.design import add_design_command
-from service.cli.evaluate import add_evaluate_command
-from service.cli.keys import add_keys_command
-from service.cli.purge import add_purge_command
-from service.cli.serve import add_serve_command
-from service.cli.submit import add_submit_command
-from service.cli.worker import add_worker_command
 from worker.logs import setup_logging
 
+# each command's module and the function that adds its parser: only the module of the
+# command given is imported (`armsynth keys` does not load the engine; `--help` loads all)
+COMMANDS = {
+    "design": "service.cli.design:add_design_command",
+    "evaluate": "service.cli.evaluate:add_evaluate_command",
+    "catalog": "service.cli.catalog:add_catalog_command",
+    "serve": "service.cli.serve:add_serve_command",
+    "worker": "service.cli.worker:add_worker_command",
+    "submit": "service.cli.submit:add_submit_command",
+    "db": "service.cli.db:add_db_command",
+    "keys": "service.cli.keys:add_keys_command",
+    "purge": "service.cli.purge:add_purge_command",
+}
 
-def build_parser() -> argparse.ArgumentParser:
+
+def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
+    """The parser, with the command ``argv`` names (or, when it names none, every one)."""
     parser = argparse.ArgumentParser(
         prog="armsynth", description="Design task-specific robot arms from modular parts."
     )
     commands = parser.add_subparsers(dest="command", required=True)
-    for add in (
-        add_design_command,
-        add_evaluate_command,
-        add_catalog_command,
-        add_serve_command,
-        add_worker_command,
-        add_submit_command,
-        add_db_command,
-        add_keys_command,
-        add_purge_command,
-    ):
-        add(commands)
+    given = list(sys.argv[1:] if argv is None else argv)
+    named = [given[0]] if given and given[0] in COMMANDS else list(COMMANDS)
+    for name in named:
+        module, function = COMMANDS[name].split(":")
+        getattr(importlib.import_module(module), function)(commands)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run one command; return its exit code (0 ok, 1 task not met, 2 bad input)."""
     setup_logging(logging.WARNING)
-    parser = build_parser()
+    parser = build_parser(argv)
     args = parser.parse_args(argv)
     try:
         code: int = args.func(args)

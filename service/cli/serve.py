@@ -15,7 +15,7 @@ from sqlalchemy.exc import SQLAlchemyError
 from core.defaults import DEFAULT_HOST, DEFAULT_PORT
 from service.cli.common import EXIT_OK, BadInput, add_database_options, data_dir_of
 from service.cli.purge import purge
-from worker.main import WorkerOptions, WorkerPool
+from worker.pool import WorkerOptions, WorkerPool
 
 log = logging.getLogger(__name__)
 RESTART_S = 5.0  # the first wait before local workers that kept dying are started again

@@ -7,7 +7,7 @@ import argparse
 from core.defaults import DEFAULT_LEASE_S
 from service.cli.common import EXIT_FAILED, EXIT_OK, add_database_options, database_url_of
 from service.settings import load_settings
-from worker.main import WorkerOptions, run_workers
+from worker.pool import WorkerOptions, run_workers
 
 
 def cmd_worker(args: argparse.Namespace) -> int:

@@ -18,7 +18,6 @@ from sqlalchemy.exc import SQLAlchemyError
 from core.budget import Budget, OutOfBudget
 from core.errors import FieldProblem
 from core.evaluation.result import Evaluation
-from core.evaluation.solve import evaluate
 from core.kinematics.prepared import prepare
 from core.model.catalog import get_catalog
 from core.model.design import Design
@@ -100,6 +99,9 @@ def _evaluate(
 ) -> dict[str, Any]:
     """One evaluation, in a pool process: JSON in, JSON out (``{OVER_TIME: true}`` when
     it would take over ``limit_s``)."""
+    # the evaluator (TOPP-RA, MuJoCo) loads in the pool's processes, not in the API's
+    from core.evaluation.solve import evaluate
+
     budget = Budget.after(limit_s)
     chosen = get_catalog(catalog)
     prepared = prepare(parse_task(task), chosen)
