@@ -149,6 +149,7 @@ def test_design_and_package_are_409_until_the_job_is_done(client: TestClient) ->
     assert client.get(f"{url}/package").status_code == 409
 
 
+@pytest.mark.slow
 def test_a_finished_job_serves_its_design_and_package(client: TestClient, data_dir: Path) -> None:
     """After a worker runs it: the design JSON and a zip with the URDF."""
     url = _submit(client).headers["location"]
@@ -260,6 +261,7 @@ def test_malformed_json_is_a_422(client: TestClient) -> None:
     assert r.status_code == 422 and r.headers["content-type"] == "application/problem+json"
 
 
+@pytest.mark.slow
 def test_an_evaluation_answers_with_the_verdict(client: TestClient) -> None:
     """POST /v1/evaluations of kit A-2085-03 on the arc task: evaluated, not ok."""
     r = client.post("/v1/evaluations", json={"design": KIT_03, "task": ARC})
@@ -267,6 +269,7 @@ def test_an_evaluation_answers_with_the_verdict(client: TestClient) -> None:
     assert r.json()["reasons"][0]["code"] == "wrong_end_effector"
 
 
+@pytest.mark.slow
 def test_an_evaluation_that_passes_carries_the_timed_motion(client: TestClient) -> None:
     """POST /v1/evaluations of one X5-1 with the torch on the arc: ok, with the motion's
     cycle time, joint_1's figures within its ratings and the simulated run."""
@@ -405,6 +408,7 @@ def test_a_locked_database_is_a_503_with_retry_after(client: TestClient, data_di
     assert (r.status_code, r.headers["retry-after"]) == (503, "5")
 
 
+@pytest.mark.slow
 def test_a_submission_that_meets_a_locked_database_is_a_503(
     client: TestClient, data_dir: Path
 ) -> None:

@@ -55,6 +55,7 @@ def test_without_keys_the_server_is_open(client: TestClient) -> None:
     assert r.status_code == 202 and client.get(r.headers["location"]).status_code == 200
 
 
+@pytest.mark.slow
 def test_the_authorization_matrix(client: TestClient, data_dir: Path) -> None:
     """Each job route × no key, a wrong key, another tenant, the owner, an admin."""
     keys = _keys(data_dir)
@@ -112,6 +113,7 @@ def test_an_idempotency_key_is_per_tenant(client: TestClient, data_dir: Path) ->
     assert alice.status_code == 202 and bob.status_code == 422
 
 
+@pytest.mark.slow
 def test_keys_are_printed_once_and_stored_as_hashes(data_dir: Path) -> None:
     """armsynth keys create prints a key that works; the database holds only its hash."""
     r = subprocess.run(
@@ -137,6 +139,7 @@ def test_keys_are_printed_once_and_stored_as_hashes(data_dir: Path) -> None:
     assert key.encode() not in (data_dir / "armsynth.db").read_bytes()
 
 
+@pytest.mark.slow
 def test_serve_beyond_loopback_without_keys_refuses_to_start(data_dir: Path) -> None:
     """--host 0.0.0.0 with no keys: exit 2 naming the way out (keys or --insecure)."""
     r = subprocess.run(

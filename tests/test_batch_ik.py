@@ -163,6 +163,7 @@ def test_at_joint_limits_the_compiled_solver_gives_the_pinocchio_solvers_results
     assert any(mended)
 
 
+@pytest.mark.slow
 def test_a_slide_stopped_at_its_limit_leaves_the_joints_the_rest(hebi: Catalog) -> None:
     """Generated 5-joint designs beside an obstacle whose relaxed node's IK, clipping its
     slides at the family's lengths, missed the first frame from 64 starts: with the

@@ -6,6 +6,8 @@ import json
 import subprocess
 from pathlib import Path
 
+import pytest
+
 from bench import unseen
 from bench.__main__ import BEFORE, EXTRA, SOLVERS, main, report, run_one
 from bench.budget import run_cancelled, run_limited
@@ -71,6 +73,7 @@ def test_a_catalog_with_more_lengths_has_families_of_them_and_keeps_the_kits(
         check_design(kit(name, catalog), catalog)
 
 
+@pytest.mark.slow
 def test_the_catalog_size_benchmark_runs_each_search_on_each_catalog() -> None:
     """kit-3dof: seven rows (3 catalogs × relaxed or not, and the cut links relaxed),
     each proven optimal at the kit's 6 parts, in a table."""
@@ -91,6 +94,7 @@ def test_the_catalog_size_benchmark_runs_each_search_on_each_catalog() -> None:
     assert result["text"].count("| kit-3dof |") == 7
 
 
+@pytest.mark.slow
 def test_side_by_side_runs_both_checkouts_in_turn(tmp_path: Path) -> None:
     """A baseline checkout (a clone of this one) against this one on kit-3dof, twice:
     two runs a side, each proven optimal at 6 parts, and one table row with the ratio."""
@@ -107,6 +111,7 @@ def test_side_by_side_runs_both_checkouts_in_turn(tmp_path: Path) -> None:
     assert f"{ratio:.2f}×" in result["text"]
 
 
+@pytest.mark.slow
 def test_the_budget_benchmark_times_a_proof_and_a_cancel() -> None:
     """bench.budget on two unseen tasks: the long reach is proven (its proof time is its
     end), and a stop asked 3 s into the unreachable seam's 60 s search returns within 2 s."""

@@ -75,6 +75,7 @@ def test_an_unreachable_task_ends_at_its_time_limit_with_the_closest_design(
     assert result.closest is not None and result.evaluation is not None
 
 
+@pytest.mark.slow
 def test_progress_is_reported_at_least_once_a_second_throughout(hebi: Catalog) -> None:
     prepared = prepare(parse_task(far_seam()), hebi)
     times: list[float] = []

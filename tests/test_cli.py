@@ -8,7 +8,11 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
+
 from tests.helpers import ROOT, serve_command
+
+pytestmark = pytest.mark.slow  # each runs the command line, a server or an oracle
 
 KIT_05 = ROOT / "parts_catalog" / "hebi-x" / "kits" / "A-2085-05.json"
 KIT_03 = ROOT / "parts_catalog" / "hebi-x" / "kits" / "A-2085-03.json"

@@ -137,6 +137,7 @@ def test_a_long_duration_is_met_exactly(hebi: Catalog) -> None:
     assert ev.ok and ev.motion.cycle_time_s == pytest.approx(5.0, abs=1e-9)
 
 
+@pytest.mark.slow
 def test_a_cycle_time_no_design_meets_says_the_best_found(hebi: Catalog) -> None:
     """cycle_time_s of 0.05 s: no design; the message gives the closest design's cycle
     time and the joint that limits it."""
@@ -175,6 +176,7 @@ def test_a_too_heavy_payload_names_the_joint_and_the_torque(hebi: Catalog) -> No
     assert f"joint_{torque[0].joint}" in torque[0].message and "N·m" in torque[0].message
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("example", ["arc-1dof", "weld-seam", "window-seal", "pick-place"])
 def test_every_example_runs_within_tolerance_in_simulation(hebi: Catalog, example: str) -> None:
     """The design found for each example has a timed motion within its envelopes and a

@@ -99,7 +99,7 @@ class Service:
                 if _call(f"{self.url}/healthz")[0] == 200:
                     return
             except (urllib.error.URLError, ConnectionError):
-                time.sleep(0.2)
+                time.sleep(0.05)
         raise RuntimeError("the server did not start")
 
     def start_workers(self, concurrency: int) -> subprocess.Popen[bytes]:
@@ -142,7 +142,7 @@ class Service:
             job = self.job(job_id)
             if until(job):
                 return job
-            time.sleep(0.2)
+            time.sleep(0.05)
         raise AssertionError(f"job {job_id} stuck at {self.job(job_id)['status']}")
 
     def events(self) -> list[tuple[str, str, str]]:

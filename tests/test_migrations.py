@@ -9,6 +9,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 from alembic import command
 from sqlalchemy import create_engine, inspect, text
 from sqlmodel import SQLModel
@@ -19,6 +20,8 @@ from jobs.migrate import alembic_config, current, head
 from jobs.packages import read_package
 from jobs.queue import NewJob, Queue
 from tests.helpers import ROOT
+
+pytestmark = pytest.mark.slow  # each runs the command line, a server or an oracle
 
 PREVIOUS_RELEASE = "0002"  # armsynth 0.2: tenants and keys, packages as files
 

@@ -35,6 +35,8 @@ from core.search import SearchOptions, search
 from tests.helpers import ROOT, fk_frames, smooth_motion, task_json
 from tests.oracles.hebi_runner import run_hebi
 
+pytestmark = pytest.mark.slow  # each runs the command line, a server or an oracle
+
 EXAMPLES = ("arc-1dof", "weld-seam", "window-seal", "pick-place")
 WELD = ROOT / "examples" / "weld-seam.json"
 

@@ -54,6 +54,7 @@ def test_a_design_the_quick_score_turned_away_is_admitted(
     assert (before.stage, now.stage, now.precise) == (Stage.SCORE, Stage.ADMITTED, True)
 
 
+@pytest.mark.slow
 def test_the_search_no_longer_proves_a_costlier_design_optimal(hebi: Catalog) -> None:
     """A 3-joint design of 6 parts does the task; with the quick score alone the search
     "proved" an 8-part design optimal; now it returns one of 6, proven."""
@@ -78,6 +79,7 @@ def test_the_result_says_which_acceptance_proved_it(hebi: Catalog) -> None:
     assert to_json(quick_only.summary())["acceptance"]["thorough_score"] is None
 
 
+@pytest.mark.slow
 def test_an_evaluation_in_contact_is_run_again_from_more_starts(
     hebi: Catalog, monkeypatch: pytest.MonkeyPatch
 ) -> None:
@@ -95,6 +97,7 @@ def test_an_evaluation_in_contact_is_run_again_from_more_starts(
     assert (verdict.stage, verdict.precise) == (Stage.ADMITTED, True)
 
 
+@pytest.mark.slow
 def test_recovery_that_loses_a_frame_tries_it_through_twice_as_many_substeps(
     hebi: Catalog, monkeypatch: pytest.MonkeyPatch
 ) -> None:

@@ -147,6 +147,7 @@ def test_a_random_chain_motion_is_recovered_with_no_more_parts(seed: int, hebi: 
     assert result.cost <= len(original) - 1
 
 
+@pytest.mark.slow
 def test_an_obstacle_on_the_simplest_arm_gives_another_valid_arm(hebi: Catalog) -> None:
     """A ball where the simplest arm's elbow passes makes the search pick another arm."""
     from tests.helpers import ROOT

@@ -48,6 +48,7 @@ def served(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[TestClien
         yield c, ids[0], ids[1]
 
 
+@pytest.mark.slow
 def test_a_package_s_files_are_listed_and_served_one_by_one(
     served: tuple[TestClient, str, str],
 ) -> None:
