@@ -40,25 +40,32 @@ def run(samples: int, time_limit_s: float) -> dict[str, Any]:
     }
 
 
+def long_paths_benchmark(runs: int = 1, time_limit_s: float = 90.0) -> dict[str, Any]:
+    """Each size's runs (medians in ``text``, the table)."""
+    rows = {n: [run(n, time_limit_s) for _ in range(runs)] for n in SIZES}
+    lines = [
+        "| poses | first valid | search ends | status | cost | expanded | cycle time |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for n, done in rows.items():
+        first = [r["first_valid_s"] for r in done if r["first_valid_s"] is not None]
+        cycle = [r["cycle_s"] for r in done if r["cycle_s"] is not None]
+        lines.append(
+            f"| {n} | "
+            + (f"{statistics.median(first):.2f} s" if first else "—")
+            + f" | {statistics.median(r['total_s'] for r in done):.1f} s | {done[0]['status']} | "
+            f"{done[0]['cost']:g} | {done[0]['expanded']} | "
+            + (f"{statistics.median(cycle):.2f} s |" if cycle else "— |")
+        )
+    return {"runs": {str(n): r for n, r in rows.items()}, "text": "\n".join(lines)}
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--runs", type=int, default=1)
     parser.add_argument("--time-limit", type=float, default=90.0)
     args = parser.parse_args()
-    rows = {n: [run(n, args.time_limit) for _ in range(args.runs)] for n in SIZES}
-    print(
-        "| poses | first valid | search ends | status | cost | expanded | cycle time |\n"
-        "|---|---|---|---|---|---|---|"
-    )
-    for n, runs in rows.items():
-        first = [r["first_valid_s"] for r in runs if r["first_valid_s"] is not None]
-        cycle = [r["cycle_s"] for r in runs if r["cycle_s"] is not None]
-        print(
-            f"| {n} | {statistics.median(first):.2f} s | "
-            f"{statistics.median(r['total_s'] for r in runs):.1f} s | {runs[0]['status']} | "
-            f"{runs[0]['cost']:g} | {runs[0]['expanded']} | "
-            + (f"{statistics.median(cycle):.2f} s |" if cycle else "— |")
-        )
+    print(long_paths_benchmark(args.runs, args.time_limit)["text"])
     return 0
 
 

@@ -132,7 +132,9 @@ def latency(url: str, runs: int = 5) -> dict[str, Any]:
     return {"median_ms": 1e3 * statistics.median(waits), "max_ms": 1e3 * max(waits)}
 
 
-def main() -> int:
+def service_benchmark() -> dict[str, Any]:
+    """Liveness under 50 concurrent evaluations, memory with 100 open event streams and
+    the queue's latency, on a real server; ``text``: the table."""
     with tempfile.TemporaryDirectory() as tmp:
         server, url = start_server(Path(tmp) / "data", workers=1)
         try:
@@ -142,21 +144,23 @@ def main() -> int:
         finally:
             server.terminate()
             server.wait(timeout=60)
-    print("| figure | value |\n|---|---|")
-    print(f"| /healthz probes during 50 concurrent evaluations | {live['probes']} |")
-    print(f"| /healthz p50 / p99 | {live['p50_ms']:.1f} / {live['p99_ms']:.1f} ms |")
-    print(
+    lines = [
+        "| figure | value |",
+        "|---|---|",
+        f"| /healthz probes during 50 concurrent evaluations | {live['probes']} |",
+        f"| /healthz p50 / p99 | {live['p50_ms']:.1f} / {live['p99_ms']:.1f} ms |",
         f"| evaluations answered 200 / 503 busy / other 5xx | {live['evaluated']} / "
-        f"{live['busy_503']} / {live['server_errors']} |"
-    )
-    print(
+        f"{live['busy_503']} / {live['server_errors']} |",
         f"| server memory, then with {held['streams']} open event streams (5 s) | "
-        f"{held['rss_before_mb']:.0f} MB → {held['rss_after_mb']:.0f} MB |"
-    )
-    print(
+        f"{held['rss_before_mb']:.0f} MB → {held['rss_after_mb']:.0f} MB |",
         f"| queue latency, submit to running, one idle worker (median, max of 5) | "
-        f"{queue['median_ms']:.0f} / {queue['max_ms']:.0f} ms |"
-    )
+        f"{queue['median_ms']:.0f} / {queue['max_ms']:.0f} ms |",
+    ]
+    return {"liveness": live, "streams": held, "latency": queue, "text": "\n".join(lines)}
+
+
+def main() -> int:
+    print(service_benchmark()["text"])
     return 0
 
 

@@ -121,8 +121,9 @@ def measure(url: str, job_id: str, loads: int) -> dict[str, Any]:
     return out
 
 
-def main() -> int:
-    loads = 5
+def web_benchmark(loads: int = 5) -> dict[str, Any]:
+    """Each page's load time in headless Chromium on loopback (``loads`` loads each) and
+    the viewer's frame rate; ``text``: the table."""
     with tempfile.TemporaryDirectory() as tmp:
         server, url = start_server(Path(tmp) / "data", workers=1)
         try:
@@ -130,14 +131,22 @@ def main() -> int:
         finally:
             server.terminate()
             server.wait(timeout=60)
-    print(f"| page (loads of {loads}) | median | max |\n|---|---|---|")
+    lines = [f"| page (loads of {loads}) | median | max |", "|---|---|---|"]
     for name, times in result["pages"].items():
-        print(f"| {name} | {1e3 * statistics.median(times):.0f} ms | {1e3 * max(times):.0f} ms |")
+        lines.append(
+            f"| {name} | {1e3 * statistics.median(times):.0f} ms | {1e3 * max(times):.0f} ms |"
+        )
     fps = result["fps"]
-    print(
-        f"\nviewer, {result['joints']}-joint arm playing: {statistics.median(fps)} frames/s "
-        f"(median of 5 one-second counts: {fps}; WebGL on the CPU: {result['software']})"
+    lines.append(
+        f"\nThe viewer, a {result['joints']}-joint arm playing: {statistics.median(fps)} "
+        f"frames/s (median of 5 one-second counts: {fps}; WebGL on the CPU: "
+        f"{result['software']})."
     )
+    return result | {"text": "\n".join(lines)}
+
+
+def main() -> int:
+    print(web_benchmark()["text"])
     return 0
 
 

@@ -10,9 +10,19 @@ from collections.abc import Callable
 from typing import NamedTuple
 
 from sqlalchemy import Engine
-from sqlmodel import Session, select
+from sqlmodel import Session, col, select
 
 from jobs.db import ApiKey
+
+
+class KeyInfo(NamedTuple):
+    """A key as listed: its id (what `revoke` takes), tenant, admin flag and when it was
+    made (s since the epoch); never the key, which is not stored."""
+
+    id: str
+    tenant: str
+    admin: bool
+    created_at: float
 
 
 class Principal(NamedTuple):
@@ -54,6 +64,26 @@ class KeyStore:
         with Session(self.engine) as session:
             row = session.exec(select(ApiKey).where(ApiKey.key_hash == key_hash(key))).first()
         return None if row is None else Principal(row.tenant, row.admin)
+
+    def list(self) -> list[KeyInfo]:
+        """Every key, oldest first."""
+        with Session(self.engine) as session:
+            rows = session.exec(
+                select(ApiKey).order_by(col(ApiKey.created_at), col(ApiKey.id))
+            ).all()
+        return [KeyInfo(r.id, r.tenant, r.admin, r.created_at) for r in rows]
+
+    def revoke(self, key_id: str) -> KeyInfo | None:
+        """Delete the key ``key_id`` (requests with it get 401 from then on); the key as
+        it was, or None when no key has that id."""
+        with Session(self.engine) as session:
+            row = session.get(ApiKey, key_id)
+            if row is None:
+                return None
+            info = KeyInfo(row.id, row.tenant, row.admin, row.created_at)
+            session.delete(row)
+            session.commit()
+        return info
 
     def any(self) -> bool:
         """Whether any API key exists (without one, a loopback server runs open)."""

@@ -204,6 +204,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.queue = Queue(app.state.engine, settings.lease_s)
     app.state.streams = StreamCount()
     app.state.rate_limit = RateLimit(settings.rate_per_s, settings.rate_burst)
+    # whether a request may act for the open tenant when no API key exists: serve sets it
+    # false when it answers beyond loopback (and was not told --insecure)
+    app.state.open_without_keys = True
     app.state.not_ready = None  # why serve's local workers cannot take jobs now, if so
     app.state.evaluations = EvaluationPool(settings.max_evaluations, settings.max_evaluation_s)
     problems.install(app)

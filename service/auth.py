@@ -1,7 +1,9 @@
 """Who is asking: API keys (``Authorization: Bearer KEY``) and the tenant each acts for.
 
-With no key in the database the server is open: every request acts for the default
-tenant, as an admin (the README's first command, on loopback). Once a key exists, every
+With no key in the database a server on loopback is open: every request acts for the
+default tenant, as an admin (the README's first command). A server that answers beyond
+loopback (unless started --insecure) serves no one without a key, checked on every
+request: revoking the last key closes it, it never opens. Once a key exists, every
 request to the jobs and evaluations needs one: without it 401, with another tenant's job
 404, and an admin key sees every tenant's jobs.
 """
@@ -66,7 +68,7 @@ def principal(
 ) -> Principal:
     """The request's principal, within its tenant's request rate; else a 401 or a 429."""
     authorization = request.headers.get("authorization")
-    who = _identify(queue, authorization)
+    who = _identify(queue, authorization, request.app.state.open_without_keys)
     wait = request.app.state.rate_limit.take(who.tenant)
     if wait > 0:
         raise Problem(
@@ -78,10 +80,21 @@ def principal(
     return who
 
 
-def _identify(queue: QueueDep, authorization: str | None) -> Principal:
+def _identify(queue: QueueDep, authorization: str | None, open_allowed: bool) -> Principal:
+    """The principal of a request with ``authorization`` (its header); without a key in
+    the database every request acts for the open tenant, as an admin, when
+    ``open_allowed`` (a server on loopback, or started --insecure), else none is served."""
     challenge = {"WWW-Authenticate": 'Bearer realm="armsynth"'}
     if authorization is None:
         if not queue.keys.any():
+            if not open_allowed:
+                raise Problem(
+                    503,
+                    "No API keys",
+                    "this server answers beyond loopback and has no API key: it serves no "
+                    "one until one is made (armsynth keys create --tenant NAME)",
+                    headers={"Retry-After": "60"},
+                )
             return Principal(OPEN_TENANT, admin=True)
         raise Problem(
             401,

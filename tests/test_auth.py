@@ -3,9 +3,13 @@
 from __future__ import annotations
 
 import json
+import socket
 import subprocess
 import sys
 import threading
+import time
+import urllib.error
+import urllib.request
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -188,3 +192,101 @@ def test_a_tenant_over_its_request_rate_gets_429_and_another_does_not(tmp_path: 
         third = c.get("/v1/jobs", headers=_as(keys["alice"]))
     assert alice == [200, 200, 429] and bob.status_code == 200
     assert int(third.headers["retry-after"]) >= 1
+
+
+def _cli(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "service.cli", *args],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+
+
+def test_a_revoked_key_gets_401_and_the_others_still_work(
+    client: TestClient, data_dir: Path
+) -> None:
+    keys = _keys(data_dir)
+    store = Queue(make_engine(sqlite_url(data_dir))).keys
+    (alice,) = [k.id for k in store.list() if k.tenant == "alice"]
+    assert store.revoke(alice) is not None
+    statuses = [client.get("/v1/jobs", headers=_as(keys[who])).status_code for who in keys]
+    assert statuses == [401, 200, 200]
+
+
+def test_beyond_loopback_the_last_key_revoked_closes_the_server(
+    client: TestClient, data_dir: Path
+) -> None:
+    """A server answering beyond loopback whose keys are all revoked while it runs: every
+    request without a key is a 503 naming the way out (it was anonymous admin), and
+    /readyz says not ready."""
+    client.app.state.open_without_keys = False  # type: ignore[attr-defined]
+    keys = _keys(data_dir)
+    store = Queue(make_engine(sqlite_url(data_dir))).keys
+    for info in store.list():
+        store.revoke(info.id)
+    answers = [client.get("/v1/jobs"), client.post("/v1/jobs", json={"task": ARC})]
+    ready = client.get("/readyz")
+    assert [r.status_code for r in answers] == [503, 503]
+    assert "keys create" in answers[0].json()["detail"] and ready.status_code == 503
+    assert client.get("/v1/jobs", headers=_as(keys["admin"])).status_code == 401
+
+
+@pytest.mark.slow
+def test_keys_list_shows_ids_and_tenants_and_revoke_deletes_one(data_dir: Path) -> None:
+    created = [_cli("keys", "create", "--tenant", t, "--data-dir", str(data_dir)) for t in "ab"]
+    listed = _cli("keys", "list", "--data-dir", str(data_dir))
+    rows = [line.split() for line in listed.stdout.splitlines()]
+    revoked = _cli("keys", "revoke", rows[0][0], "--data-dir", str(data_dir))
+    again = _cli("keys", "list", "--data-dir", str(data_dir))
+    unknown = _cli("keys", "revoke", "no-such-id", "--data-dir", str(data_dir))
+    assert [r.returncode for r in created] == [0, 0]
+    assert [(r[1], r[2]) for r in rows] == [("a", "tenant"), ("b", "tenant")]
+    assert all(c.stdout.strip() not in listed.stdout for c in created)
+    assert revoked.returncode == 0 and [line.split()[1] for line in again.stdout.splitlines()] == [
+        "b"
+    ]
+    assert unknown.returncode == 2 and "no-such-id" in unknown.stderr
+
+
+@pytest.mark.slow
+def test_a_server_on_all_interfaces_stays_closed_when_its_keys_are_deleted(
+    data_dir: Path,
+) -> None:
+    """serve --host 0.0.0.0 with one key; the key's row deleted while it runs: a request
+    without a key (sent over loopback) is a 503, not the open tenant's 200."""
+    key = _cli("keys", "create", "--tenant", "t", "--data-dir", str(data_dir)).stdout.strip()
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    serve = subprocess.Popen(
+        [sys.executable, "-m", "service.cli", "serve", "--host", "0.0.0.0", "--port",
+         str(port), "--workers", "0", "--data-dir", str(data_dir)],
+        cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    )  # fmt: skip
+
+    def status(headers: dict[str, str]) -> int:
+        request = urllib.request.Request(f"http://127.0.0.1:{port}/v1/jobs", headers=headers)
+        try:
+            with urllib.request.urlopen(request, timeout=10) as r:
+                return int(r.status)
+        except urllib.error.HTTPError as err:
+            return err.code
+
+    try:
+        deadline = time.monotonic() + 60
+        while True:
+            try:
+                before = status(_as(key))
+                break
+            except (urllib.error.URLError, ConnectionError):
+                assert time.monotonic() < deadline, "the server did not start"
+                time.sleep(0.05)
+        with make_engine(sqlite_url(data_dir)).begin() as conn:
+            conn.exec_driver_sql("DELETE FROM api_keys")
+        after = status({})
+    finally:
+        serve.terminate()
+        serve.wait(timeout=30)
+    assert (before, after) == (200, 503)

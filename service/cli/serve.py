@@ -37,7 +37,8 @@ def cmd_serve(args: argparse.Namespace) -> int:
     settings = load_settings(data_dir=data_dir, **given)
     app = create_app(settings)
     loopback = args.host in ("127.0.0.1", "::1", "localhost")
-    if not loopback and not args.insecure and not app.state.queue.keys.any():
+    app.state.open_without_keys = loopback or args.insecure
+    if not app.state.open_without_keys and not app.state.queue.keys.any():
         raise BadInput(
             f"--host {args.host}: serving beyond this machine needs API keys "
             "(armsynth keys create --tenant NAME) or --insecure"

@@ -184,8 +184,9 @@ def readyz(request: Request, engine: EngineDep, settings: SettingsDep) -> dict[s
     """Ready to take jobs: the database takes a write within half a second (SQLite: its
     file is there and its write lock is free; PostgreSQL: it answers a transaction
     that takes a row lock on the jobs table), and, on SQLite, the free disk of the data
-    directory is above the floor; and `armsynth serve`'s local workers have not given up
-    (they are started again after a wait)."""
+    directory is above the floor; `armsynth serve`'s local workers have not given up
+    (they are started again after a wait); and, on a server answering beyond loopback,
+    an API key exists."""
     retry = {"Retry-After": "5"}
     if request.app.state.not_ready:
         raise Problem(503, "Not ready", request.app.state.not_ready, headers=retry)
@@ -219,6 +220,14 @@ def readyz(request: Request, engine: EngineDep, settings: SettingsDep) -> dict[s
             f"the database takes no write (reference {reference} in the server's log)",
             headers=retry,
         ) from None
+    if not request.app.state.open_without_keys and not request.app.state.queue.keys.any():
+        raise Problem(
+            503,
+            "Not ready",
+            "this server answers beyond loopback and has no API key "
+            "(armsynth keys create --tenant NAME)",
+            headers=retry,
+        )
     if database is None:
         return {"status": "ready"}
     free = shutil.disk_usage(database.parent).free
