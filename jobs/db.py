@@ -50,6 +50,8 @@ class Job(SQLModel, table=True):
         Index("ix_jobs_status_created", "status", "created_at"),
         Index("ix_jobs_created", "created_at", "id"),
         Index("ix_jobs_tenant_created", "tenant", "created_at"),
+        # an Idempotency-Key is a tenant's own (NULLs are distinct: jobs without one)
+        Index("ix_jobs_tenant_idempotency", "tenant", "idempotency_key", unique=True),
     )
 
     id: str = Field(primary_key=True)
@@ -59,7 +61,7 @@ class Job(SQLModel, table=True):
     task_json: str
     options_json: str
     task_name: str = ""
-    idempotency_key: str | None = Field(default=None, unique=True)
+    idempotency_key: str | None = None
     request_hash: str | None = None
     created_at: float
     updated_at: float

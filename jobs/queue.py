@@ -265,7 +265,7 @@ class Queue:
                 session.rollback()
                 if new.idempotency_key is None:
                     raise
-                existing = self.get_by_key(new.idempotency_key, None)  # the race's winner
+                existing = self.get_by_key(new.idempotency_key, new.tenant)  # the race's winner
                 assert existing is not None
                 return Enqueued(self._replay(existing, new), True)
             session.refresh(job)
@@ -277,15 +277,16 @@ class Queue:
         if self.backend == "postgresql":
             conn.execute(text(f"NOTIFY {NOTIFY}"))
 
-    def get_by_key(self, key: str, tenant: str | None) -> Job | None:
-        """The job that holds an Idempotency-Key (in ``tenant``; None: any), or None."""
+    def get_by_key(self, key: str, tenant: str) -> Job | None:
+        """The job of ``tenant`` that holds an Idempotency-Key, or None (keys are each
+        tenant's own)."""
         with Session(self.engine) as session:
-            job = session.exec(select(Job).where(Job.idempotency_key == key)).first()
-        return job if job is not None and tenant in (None, job.tenant) else None
+            query = select(Job).where(Job.idempotency_key == key, Job.tenant == tenant)
+            return session.exec(query).first()
 
     @staticmethod
     def _replay(existing: Job, new: NewJob) -> Job:
-        if existing.request_hash != new.request_hash or existing.tenant != new.tenant:
+        if existing.request_hash != new.request_hash:
             raise IdempotencyConflict(existing)
         return existing
 

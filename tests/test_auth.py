@@ -106,7 +106,8 @@ def test_a_401_is_a_problem_with_a_bearer_challenge(client: TestClient, data_dir
 
 
 def test_an_idempotency_key_is_per_tenant(client: TestClient, data_dir: Path) -> None:
-    """Bob reusing Alice's Idempotency-Key does not get her job."""
+    """Bob reusing Alice's Idempotency-Key gets a job of his own (not hers, and not a
+    conflict that would tell him the key is taken); Alice's retry gets hers."""
     keys = _keys(data_dir)
     alice = client.post(
         "/v1/jobs", json={"task": ARC}, headers={**_as(keys["alice"]), "Idempotency-Key": "k"}
@@ -114,7 +115,11 @@ def test_an_idempotency_key_is_per_tenant(client: TestClient, data_dir: Path) ->
     bob = client.post(
         "/v1/jobs", json={"task": ARC}, headers={**_as(keys["bob"]), "Idempotency-Key": "k"}
     )
-    assert alice.status_code == 202 and bob.status_code == 422
+    again = client.post(
+        "/v1/jobs", json={"task": ARC}, headers={**_as(keys["alice"]), "Idempotency-Key": "k"}
+    )
+    assert [r.status_code for r in (alice, bob, again)] == [202, 202, 202]
+    assert again.json()["id"] == alice.json()["id"] != bob.json()["id"]
 
 
 @pytest.mark.slow
