@@ -209,6 +209,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.open_without_keys = True
     app.state.not_ready = None  # why serve's local workers cannot take jobs now, if so
     app.state.evaluations = EvaluationPool(settings.max_evaluations, settings.max_evaluation_s)
+    app.state.readiness = misc.ReadinessProbe()
     problems.install(app)
     everywhere = problem_responses(400, 405, 408, 413, 415, 422, 503)
     app.include_router(jobs.router, responses=everywhere | problem_responses(401, 404, 429))

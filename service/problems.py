@@ -11,7 +11,8 @@ from typing import Any
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
-from sqlalchemy.exc import OperationalError
+from sqlalchemy.exc import DBAPIError, OperationalError
+from sqlalchemy.exc import TimeoutError as SQLAlchemyTimeout
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from core.errors import ArmsynthError, FieldProblem, InvalidInput, UnknownCatalog
@@ -121,6 +122,33 @@ def _allowed(request: Request) -> str:
     return ", ".join(sorted(methods))
 
 
+# SQLSTATE classes and codes of errors that pass: a connection lost (08), a server
+# shutting down or a statement or lock timeout (57P01-57P05, 57014, 55P03), a session
+# the server ended idle in its transaction (25P03), a serialisation failure or deadlock
+# (40001, 40P01)
+TRANSIENT_SQLSTATES = ("08", "57P", "57014", "55P03", "25P03", "40001", "40P01")
+
+
+def transient(exc: Exception) -> bool:
+    """Whether a database error passes if the client retries: the database locked,
+    unreachable or restarting, a pool with no connection free, a session it ended."""
+    if isinstance(exc, SQLAlchemyTimeout | OperationalError):
+        return True
+    if isinstance(exc, DBAPIError):
+        state = str(getattr(exc.orig, "sqlstate", "") or "")
+        return exc.connection_invalidated or state.startswith(TRANSIENT_SQLSTATES)
+    return False
+
+
+def _failed(request: Request) -> JSONResponse:
+    """A 500 for an error nobody foresaw, logged with its traceback (call it while the
+    exception is being handled)."""
+    log.exception("internal error", extra={"action": "internal_error"})
+    return problem_response(
+        500, "Internal error", "the server failed; it is logged", request.url.path
+    )
+
+
 def install(app: FastAPI) -> None:
     """Register the handlers that turn every error into problem+json."""
 
@@ -171,9 +199,12 @@ def install(app: FastAPI) -> None:
             exc.status_code, title, str(exc.detail), request.url.path, headers=headers
         )
 
-    @app.exception_handler(OperationalError)
-    async def _busy(request: Request, exc: OperationalError) -> JSONResponse:
-        log.warning("database busy", extra={"action": "db_busy"})
+    @app.exception_handler(DBAPIError)
+    @app.exception_handler(SQLAlchemyTimeout)
+    async def _busy(request: Request, exc: Exception) -> JSONResponse:
+        if not transient(exc):
+            return _failed(request)
+        log.warning("database busy: %s", type(exc).__name__, extra={"action": "db_busy"})
         return problem_response(
             503,
             "Service busy",
@@ -192,14 +223,8 @@ def install(app: FastAPI) -> None:
                 request.url.path,
                 headers={"Retry-After": "60"},
             )
-        log.exception("internal error", extra={"action": "internal_error"})
-        return problem_response(
-            500, "Internal error", "the server failed; it is logged", request.url.path
-        )
+        return _failed(request)
 
     @app.exception_handler(Exception)
     async def _internal(request: Request, exc: Exception) -> JSONResponse:
-        log.exception("internal error", extra={"action": "internal_error"})
-        return problem_response(
-            500, "Internal error", "the server failed; it is logged", request.url.path
-        )
+        return _failed(request)

@@ -5,7 +5,11 @@ from __future__ import annotations
 import base64
 import io
 import json
+import os
+import signal
+import subprocess
 import threading
+import time
 import zipfile
 from collections.abc import Iterator
 from pathlib import Path
@@ -14,10 +18,13 @@ from typing import Any
 import psycopg
 import pytest
 from fastapi.testclient import TestClient
+from sqlalchemy import create_engine
+from sqlalchemy.exc import DBAPIError
 
 from bench.postgres import TempPostgres
 from jobs.db import sqlite_url
 from service.app import create_app
+from service.problems import transient
 from service.settings import Settings
 from tests.helpers import ROOT
 from worker.main import work
@@ -384,6 +391,67 @@ def test_readiness_on_postgresql_is_a_503_while_the_jobs_table_is_locked(
         "5",
         200,
     )
+
+
+def _server_processes(postgres: TempPostgres) -> list[int]:
+    """The PostgreSQL server's processes: its postmaster and every backend."""
+    postmaster = int((postgres.data / "postmaster.pid").read_text().split()[0])
+    out = subprocess.run(["pgrep", "-P", str(postmaster)], capture_output=True, text=True)
+    return [postmaster, *(int(p) for p in out.stdout.split())]
+
+
+@pytest.mark.slow
+def test_readiness_answers_within_its_budget_while_postgresql_is_frozen(
+    postgres: TempPostgres,
+) -> None:
+    """PostgreSQL stopped (SIGSTOP: its sockets still accept, nothing answers): /readyz
+    is a 503 within its second, three times running (it took the database's whole
+    freeze before), then ready again once the server goes on."""
+    url = postgres.create_database("frozen")
+    settings = Settings(data_dir="unused", database_url=url)
+    with TestClient(create_app(settings), base_url="http://localhost") as c:
+        before = c.get("/readyz").status_code
+        processes = _server_processes(postgres)
+
+        def resume() -> None:
+            for pid in processes:
+                os.kill(pid, signal.SIGCONT)
+
+        for pid in processes:
+            os.kill(pid, signal.SIGSTOP)
+        thaw = threading.Timer(15, resume)  # a probe that waits for the database fails late
+        thaw.start()
+        try:
+            started = time.monotonic()
+            frozen = [c.get("/readyz") for _ in range(3)]
+            took_s = time.monotonic() - started
+        finally:
+            thaw.cancel()
+            resume()
+        deadline = time.monotonic() + 30
+        while (after := c.get("/readyz").status_code) != 200 and time.monotonic() < deadline:
+            time.sleep(0.2)
+        c.app.state.engine.dispose()  # type: ignore[attr-defined]
+    assert (before, [r.status_code for r in frozen], after) == (200, [503] * 3, 200)
+    assert took_s < 3 * 1.5 and all(r.headers["retry-after"] == "5" for r in frozen)
+
+
+def test_a_session_postgresql_ended_idle_in_its_transaction_is_a_transient_error(
+    postgres: TempPostgres,
+) -> None:
+    """The error a request meets when the server ended its session idle in a
+    transaction (SQLSTATE 25P03) answers 503 with Retry-After, not 500."""
+    url = postgres.create_database("idle")
+    engine = create_engine(
+        url, connect_args={"options": "-c idle_in_transaction_session_timeout=200ms"}
+    )
+    with pytest.raises(DBAPIError) as caught, engine.connect() as conn:
+        conn.exec_driver_sql("BEGIN")
+        conn.exec_driver_sql("SELECT 1")
+        time.sleep(0.6)
+        conn.exec_driver_sql("SELECT 1")
+    engine.dispose()
+    assert transient(caught.value)
 
 
 def test_readiness_fails_below_the_free_disk_floor(tmp_path: Path) -> None:

@@ -2,17 +2,19 @@
 
 from __future__ import annotations
 
+import asyncio
 import logging
 import multiprocessing as mp
 import shutil
 import threading
 import uuid
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
 from fastapi import APIRouter, Request
 from fastapi.responses import JSONResponse
+from sqlalchemy import Engine
 from sqlalchemy.exc import SQLAlchemyError
 
 from core.budget import Budget, OutOfBudget
@@ -24,11 +26,13 @@ from core.model.design import Design
 from core.model.serial import to_json
 from core.model.task import parse_task, task_json_schema
 from jobs.db import sqlite_path
+from jobs.keys import KeyStore
 from service.auth import PrincipalDep
 from service.deps import EngineDep, SettingsDep
 from service.problems import Problem
 from service.routes.jobs import api_catalog
 from service.schemas import EvaluationRequest
+from service.settings import Settings
 
 log = logging.getLogger(__name__)
 router = APIRouter()
@@ -175,21 +179,71 @@ async def healthz() -> dict[str, str]:
     return {"status": "ok"}
 
 
+READY_BUDGET_S = 1.0  # the longest /readyz waits for the database's answer
+RETRY = {"Retry-After": "5"}
+
+
+class ReadinessProbe:
+    """The database half of /readyz, run in a thread of its own so that a database that
+    does not answer (a frozen server, a pool whose connections hang) costs a probe its
+    budget, not a timeout; while one check hangs, the next probes answer at once."""
+
+    def __init__(self) -> None:
+        self._pending: Future[None] | None = None
+
+    async def check(self, engine: Engine, settings: Settings, keys: KeyStore | None) -> None:
+        """Return when ready; else raise the `Problem` that says why (``keys``: the key
+        store that must hold a key, on a server answering beyond loopback)."""
+        if self._pending is not None and not self._pending.done():
+            raise Problem(
+                503, "Not ready", "the database has not answered the last check", headers=RETRY
+            )
+        pending: Future[None] = Future()
+
+        def run() -> None:  # a daemon thread: one stuck on a frozen database ends with us
+            try:
+                _database_ready(engine, settings, keys)
+                pending.set_result(None)
+            except BaseException as exc:  # a Problem, or a bug: the probe's answer
+                pending.set_exception(exc)
+
+        pending.set_running_or_notify_cancel()  # a timed-out wait cannot cancel it
+        self._pending = pending
+        threading.Thread(target=run, name="readyz", daemon=True).start()
+        try:
+            await asyncio.wait_for(asyncio.wrap_future(pending), READY_BUDGET_S)
+        except TimeoutError:
+            raise Problem(
+                503,
+                "Not ready",
+                f"the database did not answer within {READY_BUDGET_S:g} s",
+                headers=RETRY,
+            ) from None
+
+
 @router.get(
     "/readyz",
     tags=["health"],
     responses={503: {"description": "not ready: the problem says what, Retry-After when"}},
 )
-def readyz(request: Request, engine: EngineDep, settings: SettingsDep) -> dict[str, str]:
+async def readyz(request: Request, engine: EngineDep, settings: SettingsDep) -> dict[str, str]:
     """Ready to take jobs: the database takes a write within half a second (SQLite: its
     file is there and its write lock is free; PostgreSQL: it answers a transaction
-    that takes a row lock on the jobs table), and, on SQLite, the free disk of the data
-    directory is above the floor; `armsynth serve`'s local workers have not given up
-    (they are started again after a wait); and, on a server answering beyond loopback,
-    an API key exists."""
-    retry = {"Retry-After": "5"}
+    that takes a row lock on the jobs table), answered within a second however the
+    database fails; on SQLite, the free disk of the data directory is above the floor;
+    `armsynth serve`'s local workers have not given up (they are started again after a
+    wait); and, on a server answering beyond loopback, an API key exists."""
     if request.app.state.not_ready:
-        raise Problem(503, "Not ready", request.app.state.not_ready, headers=retry)
+        raise Problem(503, "Not ready", request.app.state.not_ready, headers=RETRY)
+    probe: ReadinessProbe = request.app.state.readiness
+    keys = None if request.app.state.open_without_keys else request.app.state.queue.keys
+    await probe.check(engine, settings, keys)
+    return {"status": "ready"}
+
+
+def _database_ready(engine: Engine, settings: Settings, keys: KeyStore | None) -> None:
+    """The database, key and disk checks of `readyz` (blocking; a `Problem` when not
+    ready)."""
     database = sqlite_path(engine)
     if database is not None and not database.is_file():
         raise Problem(503, "Not ready", f"the database {database} is missing")
@@ -218,18 +272,18 @@ def readyz(request: Request, engine: EngineDep, settings: SettingsDep) -> dict[s
             503,
             "Not ready",
             f"the database takes no write (reference {reference} in the server's log)",
-            headers=retry,
+            headers=RETRY,
         ) from None
-    if not request.app.state.open_without_keys and not request.app.state.queue.keys.any():
+    if keys is not None and not keys.any():
         raise Problem(
             503,
             "Not ready",
             "this server answers beyond loopback and has no API key "
             "(armsynth keys create --tenant NAME)",
-            headers=retry,
+            headers=RETRY,
         )
     if database is None:
-        return {"status": "ready"}
+        return
     free = shutil.disk_usage(database.parent).free
     if free < settings.min_free_disk_bytes:
         raise Problem(
@@ -237,6 +291,5 @@ def readyz(request: Request, engine: EngineDep, settings: SettingsDep) -> dict[s
             "Not ready",
             f"{free} bytes free on the data disk, below the floor of "
             f"{settings.min_free_disk_bytes}",
-            headers=retry,
+            headers=RETRY,
         )
-    return {"status": "ready"}
