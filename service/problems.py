@@ -5,6 +5,7 @@ from __future__ import annotations
 import errno
 import logging
 import re
+import uuid
 from collections.abc import Sequence
 from typing import Any
 
@@ -141,11 +142,19 @@ def transient(exc: Exception) -> bool:
 
 
 def _failed(request: Request) -> JSONResponse:
-    """A 500 for an error nobody foresaw, logged with its traceback (call it while the
-    exception is being handled)."""
-    log.exception("internal error", extra={"action": "internal_error"})
+    """A 500 for an error nobody foresaw: the client gets an opaque reference, the log
+    the traceback under it (call it while the exception is being handled)."""
+    reference = uuid.uuid4().hex[:12]
+    log.exception(
+        "internal error (reference %s)",
+        reference,
+        extra={"action": "internal_error", "reference": reference},
+    )
     return problem_response(
-        500, "Internal error", "the server failed; it is logged", request.url.path
+        500,
+        "Internal error",
+        f"the server failed (reference {reference} in its log)",
+        request.url.path,
     )
 
 

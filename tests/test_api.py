@@ -578,3 +578,22 @@ def test_an_empty_idempotency_key_is_a_422_naming_the_header(client: TestClient)
 def test_every_answer_says_nosniff_errors_included(client: TestClient) -> None:
     answers = [client.get("/healthz"), client.get("/v1/jobs/nope"), client.get("/openapi.json")]
     assert [r.headers["x-content-type-options"] for r in answers] == ["nosniff"] * 3
+
+
+def test_an_unforeseen_error_is_a_500_with_a_reference_found_in_the_log(
+    data_dir: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    """A bug in a route: the client gets a problem+json 500 naming an opaque reference,
+    not the error; the server's log has the traceback under that reference."""
+    app = create_app(Settings(data_dir=str(data_dir)))
+
+    def broken() -> None:
+        raise ZeroDivisionError("a secret detail")
+
+    app.add_api_route("/v1/broken", broken)
+    with TestClient(app, base_url="http://localhost", raise_server_exceptions=False) as c:
+        r = c.get("/v1/broken")
+    reference = r.json()["detail"].split("reference ")[1].split(" ")[0]
+    logged = [rec for rec in caplog.records if getattr(rec, "reference", None) == reference]
+    assert (r.status_code, r.headers["content-type"]) == (500, "application/problem+json")
+    assert "secret" not in r.text and len(logged) == 1 and logged[0].exc_info is not None

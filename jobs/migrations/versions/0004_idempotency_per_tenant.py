@@ -21,9 +21,7 @@ def upgrade() -> None:
     name = UNIQUE_NAME.get(op.get_bind().dialect.name, "uq_jobs_idempotency_key")
     with op.batch_alter_table("jobs", naming_convention=CONVENTION) as jobs:
         jobs.drop_constraint(name, type_="unique")
-        jobs.create_index(
-            "ix_jobs_tenant_idempotency", ["tenant", "idempotency_key"], unique=True
-        )
+        jobs.create_index("ix_jobs_tenant_idempotency", ["tenant", "idempotency_key"], unique=True)
 
 
 def downgrade() -> None:
