@@ -12,8 +12,8 @@ from starlette.middleware.cors import CORSMiddleware
 from jobs.db import make_engine
 from jobs.queue import Queue
 from service import problems
-from service.auth import RateLimit
-from service.problems import problem_responses
+from service.auth import FailedAuthentications, RateLimit, authenticate, client_address
+from service.problems import Problem, problem_responses
 from service.routes import catalogs, examples, jobs, misc, web
 from service.routes.jobs import StreamCount
 from service.routes.misc import EvaluationPool
@@ -77,6 +77,59 @@ class JsonBodies:
                 await refuse(scope, receive, send, 415, "Unsupported media type", detail)
                 return
         await self.app(scope, receive, send)
+
+
+class AuthFirst:
+    """A POST to the API (``/v1/``: every one needs a principal) is authenticated from
+    its headers before its body is read: a request without a valid key is refused (401,
+    429 past its address's failed attempts, 503 on a closed server) having cost the
+    server a key lookup, not the parsing of megabytes; the principal found goes on to
+    the route (`service.auth.principal`) in the request's state."""
+
+    def __init__(self, app: ASGIApp) -> None:
+        self.app = app
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if (
+            scope["type"] != "http"
+            or scope["method"] != "POST"
+            or not scope["path"].startswith("/v1/")
+        ):
+            await self.app(scope, receive, send)
+            return
+        state = scope["app"].state
+        header = dict(scope["headers"]).get(b"authorization")
+        try:
+            who = await asyncio.to_thread(
+                authenticate,
+                state.queue,
+                state.failed_auth,
+                client_address(scope),
+                None if header is None else header.decode("latin-1"),
+                state.open_without_keys,
+            )
+        except Problem as exc:
+            response = problems.problem_response(
+                exc.status, exc.title, exc.detail, scope["path"], headers=exc.headers
+            )
+            await self.discard(receive, state.settings.max_body_bytes)
+            await response(scope, receive, send)
+            return
+        scope.setdefault("state", {})["principal"] = who
+        await self.app(scope, receive, send)
+
+    @staticmethod
+    async def discard(receive: Receive, most: int) -> None:
+        """Read the refused body to its end (up to ``most`` bytes), unparsed, before the
+        refusal: a client still sending would meet a closed connection, not the answer."""
+        seen = 0
+        while seen <= most:
+            message = await receive()
+            if message["type"] != "http.request":
+                return
+            seen += len(message.get("body", b""))
+            if not message.get("more_body", False):
+                return
 
 
 class StandardHeaders:
@@ -204,6 +257,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.queue = Queue(app.state.engine, settings.lease_s)
     app.state.streams = StreamCount()
     app.state.rate_limit = RateLimit(settings.rate_per_s, settings.rate_burst)
+    app.state.failed_auth = FailedAuthentications(
+        settings.failed_auth_per_s, settings.failed_auth_burst
+    )
     # whether a request may act for the open tenant when no API key exists: serve sets it
     # false when it answers beyond loopback (and was not told --insecure)
     app.state.open_without_keys = True
@@ -220,6 +276,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.mount("/web", web.web_files(), name="web")
     app.add_middleware(BodyLimit, limit=settings.max_body_bytes, timeout_s=settings.body_timeout_s)
     app.add_middleware(HeadAsGet)
+    app.add_middleware(AuthFirst)  # inside JsonBodies: a 415 needs no key lookup
     app.add_middleware(JsonBodies)
     origins = [o.strip() for o in settings.cors_origins.split(",") if o.strip()]
     if origins:

@@ -12,13 +12,15 @@ from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Annotated
+from typing import Annotated, Any
 
 from fastapi import Depends, Request
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 
 from jobs.db import OPEN_TENANT
+from jobs.queue import Queue
 from service.deps import QueueDep
 from service.problems import Problem
 
@@ -58,6 +60,62 @@ class RateLimit:
             return (1 - tokens) / self.rate
 
 
+class FailedAuthentications:
+    """Failed authentications per client address, a token bucket each: past ``burst``
+    failures at ``rate_per_s``, the address's requests are a 429 before any key is
+    looked up (guessing keys, or a flood of unauthenticated bodies, costs the server
+    nothing but the refusal)."""
+
+    def __init__(self, rate_per_s: float, burst: float) -> None:
+        self.rate, self.burst = rate_per_s, burst
+        self.buckets: dict[str, tuple[float, float]] = {}  # address: (tokens, at)
+        self.lock = threading.Lock()
+
+    def _tokens(self, address: str, now: float) -> float:
+        tokens, at = self.buckets.get(address, (self.burst, now))
+        return min(self.burst, tokens + (now - at) * self.rate)
+
+    def wait_s(self, address: str) -> float:
+        """0 when ``address`` may try, else the seconds until it may."""
+        now = time.monotonic()
+        with self.lock:
+            tokens = self._tokens(address, now)
+        return 0.0 if tokens >= 1 else (1 - tokens) / self.rate
+
+    def failed(self, address: str) -> None:
+        now = time.monotonic()
+        with self.lock:
+            if len(self.buckets) > 100_000:  # addresses long quiet are full again anyway
+                self.buckets.clear()
+            self.buckets[address] = (max(0.0, self._tokens(address, now) - 1), now)
+
+
+def authenticate(
+    queue: Queue,
+    failures: FailedAuthentications,
+    address: str,
+    authorization: str | None,
+    open_allowed: bool,
+) -> Principal:
+    """Whom a request from ``address`` with ``authorization`` (its header) acts for; a
+    `Problem` when none (401, or 429 past the address's failed attempts, or 503 on a
+    closed server without keys). Blocking: it reads the key store."""
+    wait = failures.wait_s(address)
+    if wait > 0:
+        raise Problem(
+            429,
+            "Too many failed authentications",
+            f"{address} sent too many requests without a valid API key",
+            headers={"Retry-After": str(max(1, round(wait + 0.5)))},
+        )
+    try:
+        return _identify(queue, authorization, open_allowed)
+    except Problem as exc:
+        if exc.status == 401:
+            failures.failed(address)
+        raise
+
+
 BEARER = HTTPBearer(auto_error=False, description="an API key: armsynth keys create")
 
 
@@ -66,9 +124,18 @@ def principal(
     queue: QueueDep,
     credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(BEARER)] = None,
 ) -> Principal:
-    """The request's principal, within its tenant's request rate; else a 401 or a 429."""
-    authorization = request.headers.get("authorization")
-    who = _identify(queue, authorization, request.app.state.open_without_keys)
+    """The request's principal (found before its body was read, for a POST:
+    `service.app.AuthFirst`), within its tenant's request rate; else a 401, a 429 or a
+    503."""
+    who: Principal | None = getattr(request.state, "principal", None)
+    if who is None:
+        who = authenticate(
+            queue,
+            request.app.state.failed_auth,
+            client_address(request.scope),
+            request.headers.get("authorization"),
+            request.app.state.open_without_keys,
+        )
     wait = request.app.state.rate_limit.take(who.tenant)
     if wait > 0:
         raise Problem(
@@ -110,3 +177,9 @@ def _identify(queue: QueueDep, authorization: str | None, open_allowed: bool) ->
 
 
 PrincipalDep = Annotated[Principal, Depends(principal)]
+
+
+def client_address(scope: Mapping[str, Any]) -> str:
+    """The address a request came from (its TCP peer; "unknown" without one)."""
+    client = scope.get("client")
+    return str(client[0]) if client else "unknown"

@@ -39,7 +39,9 @@ class Settings(BaseSettings):
     answers 503. ``events_poll_s``: how often an event stream looks at its job;
     ``max_streams``: event streams open at once (``max_streams_per_tenant`` of one
     tenant's); ``rate_per_s`` and ``rate_burst``: a tenant's requests to the job and
-    evaluation routes (more answer 429); ``max_queued_per_tenant``: a tenant's
+    evaluation routes (more answer 429); ``failed_auth_per_s`` and ``failed_auth_burst``:
+    requests without a valid key from one address (more answer 429 before any lookup);
+    ``max_queued_per_tenant``: a tenant's
     jobs waiting at once (more answer 429 with Retry-After); ``retention_days``: finished
     jobs and their packages are deleted this long after they ended (serve purges hourly;
     ``armsynth purge`` on demand); ``body_timeout_s``: the longest wait for the next
@@ -68,6 +70,8 @@ class Settings(BaseSettings):
     max_streams_per_tenant: int = Field(default=50, ge=1, le=100_000)
     rate_per_s: float = Field(default=20.0, gt=0, le=100_000)
     rate_burst: float = Field(default=60.0, ge=1, le=1_000_000)
+    failed_auth_per_s: float = Field(default=2.0, gt=0, le=100_000)
+    failed_auth_burst: float = Field(default=60.0, ge=1, le=1_000_000)
     retention_days: float = Field(default=30.0, gt=0, le=36_500)
     body_timeout_s: float = Field(default=30.0, gt=0, le=3600)
     allowed_hosts: str = Field(

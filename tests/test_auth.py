@@ -295,3 +295,29 @@ def test_a_server_on_all_interfaces_stays_closed_when_its_keys_are_deleted(
         serve.terminate()
         serve.wait(timeout=30)
     assert (before, after) == (200, 503)
+
+
+def test_a_post_without_a_key_is_refused_before_its_body_is_read(
+    client: TestClient, data_dir: Path
+) -> None:
+    """With keys: a job body that is not even JSON, sent without a key, is a 401 (its
+    body unread), not the 422 its parsing would give; with a key, the 422."""
+    keys = _keys(data_dir)
+    headers = {"Content-Type": "application/json"}
+    anonymous = client.post("/v1/jobs", content=b"{not json", headers=headers)
+    keyed = client.post("/v1/jobs", content=b"{not json", headers={**headers, **_as(keys["bob"])})
+    assert (anonymous.status_code, keyed.status_code) == (401, 422)
+
+
+def test_an_address_past_its_failed_authentications_gets_429_even_with_a_key(
+    data_dir: Path,
+) -> None:
+    """Three failures allowed (then one a second): the fourth request without a valid
+    key is a 429 with Retry-After, and so is the address's next, valid, one."""
+    settings = Settings(data_dir=str(data_dir), failed_auth_burst=3, failed_auth_per_s=0.01)
+    with TestClient(create_app(settings), base_url="http://localhost") as c:
+        keys = _keys(data_dir)
+        wrong = [c.get("/v1/jobs", headers=_as("ak_wrong")) for _ in range(4)]
+        valid = c.get("/v1/jobs", headers=_as(keys["alice"]))
+    assert [r.status_code for r in wrong] == [401, 401, 401, 429]
+    assert valid.status_code == 429 and int(valid.headers["retry-after"]) >= 1

@@ -70,6 +70,8 @@ class Service:
             # the tests send bursts on purpose; the request rate is tested on its own
             "ARMSYNTH_RATE_PER_S": "100000",
             "ARMSYNTH_RATE_BURST": "100000",
+            "ARMSYNTH_FAILED_AUTH_PER_S": "100000",
+            "ARMSYNTH_FAILED_AUTH_BURST": "100000",
             **(env or {}),
         }
         self.server = subprocess.Popen(

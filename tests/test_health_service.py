@@ -2,15 +2,22 @@
 
 from __future__ import annotations
 
+import base64
+import json
 import sqlite3
+import struct
 import threading
 import time
 import urllib.error
 import urllib.request
 from pathlib import Path
 
+import numpy as np
 import pytest
 
+from jobs.db import make_engine
+from jobs.keys import KeyStore
+from tests.helpers import ROOT
 from tests.test_e2e import Service
 
 pytestmark = pytest.mark.slow
@@ -55,3 +62,64 @@ def test_healthz_answers_at_once_while_every_worker_thread_waits_on_the_database
             c.join(timeout=15)
         service.stop()
     assert max(waits) < 0.25
+
+
+def _mesh_task(megabytes: float) -> bytes:
+    """A job body of about ``megabytes`` MB: the weld seam with binary STL obstacles."""
+    triangles = int(megabytes * 1e6 / 2 / 67)  # 50 bytes a triangle, base64: 4/3
+    records = np.zeros(triangles, dtype=[("n", "<f4", 3), ("v", "<f4", (3, 3)), ("a", "<u2")])
+    records["v"] = np.random.default_rng(0).random((triangles, 3, 3))
+    stl = bytes(80) + struct.pack("<I", triangles) + records.tobytes()
+    task = json.loads((ROOT / "examples" / "weld-seam.json").read_text())
+    mesh = {"stl_base64": base64.b64encode(stl).decode()}
+    task["obstacles"] = [
+        *task.get("obstacles", []),
+        *({"name": f"m{k}", "mesh": mesh} for k in range(2)),
+    ]
+    return json.dumps({"task": task}).encode()
+
+
+def test_unauthenticated_bodies_are_refused_unread_while_liveness_answers(
+    tmp_path: Path,
+) -> None:
+    """A server with API keys; 20 clients send 7.8 MB job bodies without a key, over
+    and over: each is a 401 before its body is read, and /healthz answers within
+    0.2 s every time (p99 of 30; it took seconds while the bodies were parsed)."""
+    service = Service(tmp_path / "data")
+    KeyStore(make_engine(service.database_url)).create("cells")
+    body = _mesh_task(7.8)
+    statuses: list[int] = []
+    stop = threading.Event()
+
+    def flood() -> None:
+        while not stop.is_set():
+            request = urllib.request.Request(
+                f"{service.url}/v1/jobs", data=body, headers={"Content-Type": "application/json"}
+            )
+            try:
+                with urllib.request.urlopen(request, timeout=30) as r:
+                    statuses.append(r.status)
+            except urllib.error.HTTPError as err:
+                statuses.append(err.code)
+            except (urllib.error.URLError, ConnectionError, TimeoutError):
+                statuses.append(0)  # the server closed a connection whose body it left
+
+    clients = [threading.Thread(target=flood, daemon=True) for _ in range(20)]
+    waits: list[float] = []
+    try:
+        for c in clients:
+            c.start()
+        time.sleep(1.0)
+        for _ in range(30):
+            started = time.perf_counter()
+            with urllib.request.urlopen(f"{service.url}/healthz", timeout=10) as r:
+                assert r.status == 200
+            waits.append(time.perf_counter() - started)
+            time.sleep(0.1)
+    finally:
+        stop.set()
+        for c in clients:
+            c.join(timeout=30)
+        service.stop()
+    assert statuses and set(statuses) <= {401, 0} and statuses.count(401) >= 20
+    assert max(waits) < 0.2
