@@ -28,9 +28,11 @@ from jobs.queue import Queue
 from jobs.wakeup import Wakeups
 from worker.logs import setup_logging
 from worker.pool import WorkerOptions
-from worker.runner import run_job
+from worker.runner import DISK_FULL_OUTCOME, run_job
 
 log = logging.getLogger(__name__)
+DISK_FULL_FIRST_S = 5.0  # a worker whose job met a full disk waits this long, doubling
+DISK_FULL_MOST_S = 60.0
 
 
 def work(database_url: str, name: str, stop: threading.Event, options: WorkerOptions) -> int:
@@ -44,6 +46,7 @@ def work(database_url: str, name: str, stop: threading.Event, options: WorkerOpt
     done = 0
     log.info("worker %s started", name, extra={"action": "worker_start", "worker": name})
     backoff = options.poll_s
+    full_wait = DISK_FULL_FIRST_S
     while not stop.is_set():
         try:
             claimed = queue.claim(name)
@@ -65,6 +68,11 @@ def work(database_url: str, name: str, stop: threading.Event, options: WorkerOpt
             wakeups.wait(stop)
             continue
         outcome = run_job(claimed, queue, name, stop, options.heartbeat_s)
+        if outcome == DISK_FULL_OUTCOME:  # wait for room: 5 s, doubling to a minute
+            stop.wait(full_wait)
+            full_wait = min(full_wait * 2, DISK_FULL_MOST_S)
+        else:
+            full_wait = DISK_FULL_FIRST_S
         log.info(  # the one end-of-job line, whatever the outcome
             "job %s: %s",
             claimed.id,

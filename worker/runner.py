@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import errno
 import logging
 import math
 import tempfile
@@ -35,6 +36,8 @@ log = logging.getLogger(__name__)
 PACKAGE_BASE_S = 1.0
 PACKAGE_PER_TRIANGLE_S = 1e-4
 LEAST_SEARCH_S = 0.1  # a search always gets this much, however long preparing took
+DISK_FULL = frozenset({errno.ENOSPC, errno.EDQUOT})  # the errors a job waits out
+DISK_FULL_OUTCOME = "handed_back_disk_full"
 
 
 def package_reserve_s(task_triangles: int) -> float:
@@ -86,25 +89,48 @@ def run_job(
     stop: threading.Event,
     heartbeat_s: float = 1.0,
 ) -> str:
-    """Run a claimed job to its end; returns what happened (a status, 'handed_back' or
-    'lost')."""
+    """Run a claimed job to its end; returns what happened (a status, 'handed_back',
+    `DISK_FULL_OUTCOME` or 'lost')."""
     beat = Heartbeat(queue, claimed.id, worker, heartbeat_s)
     beat.start()
     try:
         return _run(claimed, queue, worker, stop, beat)
-    except Exception:  # the one last resort: a bug must end the job, not the worker
-        # the client gets a reference; what went wrong is in the worker's log under it
-        reference = uuid.uuid4().hex[:12]
-        log.exception(
-            "job failed (reference %s)",
-            reference,
-            extra={"action": "job_error", "job": claimed.id},
+    except OSError as exc:
+        if exc.errno not in DISK_FULL:
+            return _failed(claimed, queue, worker)
+        # the disk fills and empties again: the job goes back to the queue, its attempt
+        # not counted, to run once there is room (the worker waits before its next claim)
+        log.warning(
+            "job %s: the disk is full (%s); handed back",
+            claimed.id,
+            exc,
+            extra={"action": "disk_full", "job": claimed.id},
         )
-        error = f"internal error (reference {reference} in the worker's log)"
-        queue.finish(claimed.id, worker, JobStatus.FAILED, error=error)
-        return JobStatus.FAILED
+        if queue.hand_back(claimed.id, worker):
+            return DISK_FULL_OUTCOME
+        # not handed back: its cancel was accepted (it ends cancelled), or the lease lost
+        return (
+            JobStatus.CANCELLED if queue.finish(claimed.id, worker, JobStatus.CANCELLED) else "lost"
+        )
+    except Exception:
+        return _failed(claimed, queue, worker)
     finally:
         beat.done.set()
+
+
+def _failed(claimed: Claimed, queue: Queue, worker: str) -> str:
+    """The one last resort (call it while the exception is handled): a bug must end the
+    job, not the worker."""
+    # the client gets a reference; what went wrong is in the worker's log under it
+    reference = uuid.uuid4().hex[:12]
+    log.exception(
+        "job failed (reference %s)",
+        reference,
+        extra={"action": "job_error", "job": claimed.id},
+    )
+    error = f"internal error (reference {reference} in the worker's log)"
+    queue.finish(claimed.id, worker, JobStatus.FAILED, error=error)
+    return JobStatus.FAILED
 
 
 def _run(
