@@ -158,6 +158,24 @@ def _failed(request: Request) -> JSONResponse:
     )
 
 
+async def _http(request: Request, exc: StarletteHTTPException) -> JSONResponse:
+    """Starlette's and FastAPI's own errors (404, 405, 413, a body it could not read) as
+    problems."""
+    if exc.status_code == 400 and isinstance(exc.__cause__, ValueError):
+        # a body FastAPI could not read as JSON for another reason than its syntax (a
+        # number of more digits than Python converts): the reason, on "body"
+        return _invalid([FieldProblem("body", f"not readable: {exc.__cause__}")], request)
+    title = {404: "Not found", 405: "Method not allowed", 413: "Request too large"}.get(
+        exc.status_code, "Error"
+    )
+    headers = dict(exc.headers) if exc.headers else None
+    if exc.status_code == 405:
+        headers = {**(headers or {}), "Allow": _allowed(request)}
+    return problem_response(
+        exc.status_code, title, str(exc.detail), request.url.path, headers=headers
+    )
+
+
 def install(app: FastAPI) -> None:
     """Register the handlers that turn every error into problem+json."""
 
@@ -196,17 +214,7 @@ def install(app: FastAPI) -> None:
     async def _engine(request: Request, exc: ArmsynthError) -> JSONResponse:
         return problem_response(422, "Invalid request", str(exc), request.url.path)
 
-    @app.exception_handler(StarletteHTTPException)
-    async def _http(request: Request, exc: StarletteHTTPException) -> JSONResponse:
-        title = {404: "Not found", 405: "Method not allowed", 413: "Request too large"}.get(
-            exc.status_code, "Error"
-        )
-        headers = dict(exc.headers) if exc.headers else None
-        if exc.status_code == 405:
-            headers = {**(headers or {}), "Allow": _allowed(request)}
-        return problem_response(
-            exc.status_code, title, str(exc.detail), request.url.path, headers=headers
-        )
+    app.add_exception_handler(StarletteHTTPException, _http)  # type: ignore[arg-type]
 
     @app.exception_handler(DBAPIError)
     @app.exception_handler(SQLAlchemyTimeout)

@@ -117,6 +117,32 @@ CASES += [
     ),
     ("frame is a list", "/v1/jobs", {"task": _set(TASK, FRAME, [0, 0, 0])}, f"task.{FRAME}"),
     ("xyz of two", "/v1/jobs", {"task": _set(TASK, f"{FRAME}.xyz", [0, 0])}, f"task.{FRAME}.xyz.2"),
+    # names go into package.xml, the URDF and CSV files: no control character
+    ("task name with a NUL", "/v1/jobs", {"task": {**TASK, "name": "a\x00b"}}, "task.name"),
+    (
+        "trajectory name with a newline",
+        "/v1/jobs",
+        {"task": _set(TASK, "trajectories.0.name", "seam\nx")},
+        "task.trajectories.0.name",
+    ),
+    (
+        "obstacle name with an escape",
+        "/v1/jobs",
+        {"task": _set(TASK, "obstacles.0.name", "crate\x1b[31m")},
+        "task.obstacles.0.name",
+    ),
+    (
+        "objective weighing a part the catalog lacks",
+        "/v1/jobs",
+        {"task": _set(TASK, "objective", {"X5-1": 2.0, "no-such-part": 2.0})},
+        "task.objective.no-such-part",
+    ),
+    (
+        "a number of 5,000 digits",
+        "/v1/jobs",
+        {"task": _set(TASK, "tolerance.position", Raw("1" + "0" * 5000))},
+        "body",
+    ),
 ]
 
 
@@ -155,7 +181,7 @@ def test_a_hostile_input_is_a_422_naming_its_field(
     """The answer is 422 problem+json with the field named; /healthz still answers 200."""
     status, problem = _post(server.url + route, body)
     named = [e["field"] for e in problem.get("errors", [])]
-    in_task = route == "/v1/jobs" and not field.startswith(("options.", "task."))
+    in_task = route == "/v1/jobs" and not field.startswith(("options.", "task.", "body"))
     expected = f"task.{field}" if in_task else field
     assert (status, expected in named) == (422, True), (status, named)
     with urllib.request.urlopen(server.url + "/healthz", timeout=5) as r:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import coal
@@ -75,7 +76,9 @@ def _obstacles(task: Task) -> tuple[Obstacle, ...]:
 def prepare(task: Task, catalog: Catalog) -> PreparedTask:
     """Prepare ``task`` for evaluations with parts of ``catalog``.
 
-    Raises `InvalidTask` when the end effector is not an end effector of the catalog.
+    Raises `InvalidTask` when the end effector is not an end effector of the catalog,
+    or the objective weighs a part the catalog does not have (a weight that would
+    silently not apply).
     """
     part = catalog.parts.get(task.end_effector)
     if part is None or part.kind != PartKind.END_EFFECTOR:
@@ -89,6 +92,15 @@ def prepare(task: Task, catalog: Catalog) -> PreparedTask:
                 )
             ]
         )
+    if isinstance(task.objective, Mapping):
+        unknown = [k for k in task.objective if k not in catalog.parts]
+        if unknown:
+            raise InvalidTask(
+                [
+                    FieldProblem(f"objective.{key}", f"no part {key!r} in catalog {catalog.name!r}")
+                    for key in unknown
+                ]
+            )
     base = task.base.to_pose().matrix()
     context = ArmContext(
         base_in_world=base,

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from typing import Annotated
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, model_validator
 
 from core.model.transforms import Pose, matrix_to_quat, rpy_to_matrix
 
@@ -25,6 +25,25 @@ Angle = Annotated[
     float, Field(ge=-MAX_ANGLE_RAD, le=MAX_ANGLE_RAD, allow_inf_nan=False, strict=True)
 ]
 Vec3 = tuple[Coordinate, Coordinate, Coordinate]
+
+
+def _printable(name: str) -> str:
+    bad = sorted({f"U+{ord(c):04X}" for c in name if ord(c) < 0x20 or ord(c) == 0x7F})
+    if bad:
+        raise ValueError(f"must not contain a control character (it has {', '.join(bad)})")
+    return name
+
+
+# a name that goes into files (package.xml, URDF, CSV): printable, no control character
+Name = Annotated[
+    str,
+    Field(
+        min_length=1,
+        max_length=100,
+        description="1 to 100 characters, none of them a control character",
+    ),
+    AfterValidator(_printable),
+]
 QUAT_NORM_TOLERANCE = 1e-3
 SHAPES = ("box", "cylinder", "sphere", "mesh")
 

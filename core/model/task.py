@@ -17,6 +17,7 @@ from core.errors import FieldProblem, InvalidTask
 from core.model.schema_types import (
     BoxIn,
     CylinderIn,
+    Name,
     PoseIn,
     SphereIn,
     Strict,
@@ -43,7 +44,7 @@ class FrameIn(PoseIn):
 
 
 class TrajectoryIn(Strict):
-    name: str = Field(default="trajectory", min_length=1, max_length=100)
+    name: Name = "trajectory"
     samples: Annotated[int, Field(strict=True)] | None = Field(
         default=None,
         ge=2,
@@ -121,7 +122,7 @@ class MeshIn(Strict):
 
 
 class ObstacleIn(Strict):
-    name: str = Field(min_length=1, max_length=100)
+    name: Name
     box: BoxIn | None = None
     cylinder: CylinderIn | None = None
     sphere: SphereIn | None = None
@@ -151,7 +152,7 @@ Objective = (
 class Task(Strict):
     """A design task: where the arm stands, what its tool must follow, what is in the way."""
 
-    name: str = Field(default="task", min_length=1, max_length=100)
+    name: Name = "task"
     base: PoseIn = PoseIn()
     end_effector: str = Field(min_length=1)
     trajectories: tuple[TrajectoryIn, ...] = Field(min_length=1, max_length=MAX_TRAJECTORIES)
