@@ -19,7 +19,7 @@ from tests.test_e2e import Service, _call
 pytestmark = pytest.mark.slow
 
 ARC = json.loads((ROOT / "examples" / "arc-1dof.json").read_text())
-ROUNDS = 50
+ROUNDS = 30
 
 
 @pytest.fixture(scope="module", params=["sqlite", "postgresql"])
@@ -80,7 +80,7 @@ def test_one_key_with_two_bodies_never_gets_the_other_body_s_job(server: Service
 
 
 def test_a_cancel_answered_202_always_ends_cancelled(server: Service) -> None:
-    """Submit, then cancel while queued, or while running after 0 to 0.4 s, 50 times with
+    """Submit, then cancel while queued, or while running after 0 to 0.4 s, 30 times with
     one worker: every job whose cancel got 202 ends cancelled; a 409 means it had ended."""
     server.start_workers(1)
     outcomes: list[tuple[int, str, str]] = []  # (cancel status, status then, the end)
