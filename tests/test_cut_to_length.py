@@ -113,9 +113,21 @@ def test_a_cut_outside_the_range_names_the_field(cut: Catalog) -> None:
     ]
 
 
-@pytest.mark.parametrize("part_id", ["link-cut-0@0.3m", "X5-1@300mm", "link-cut-9@300mm"])
+@pytest.mark.parametrize(
+    "part_id",
+    [
+        "link-cut-0@0.3m",
+        "X5-1@300mm",
+        "link-cut-9@300mm",
+        "link-cut-0@0300mm",
+        "link-cut-0@+300mm",
+        "link-cut-0@" + "3" * 4400 + "mm",
+    ],
+)
 def test_a_malformed_cut_is_an_unknown_part(cut: Catalog, part_id: str) -> None:
-    """A length not in whole mm, a cut of a part not cut to length, an unknown link."""
+    """A length not in whole mm, a cut of a part not cut to length, an unknown link, a
+    length written with a leading zero or a sign (each cut has one id: the cache of cuts
+    cannot be grown by spellings) or of thousands of digits."""
     with pytest.raises(UnknownPart):
         cut.part(part_id)
 

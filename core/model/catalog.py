@@ -32,7 +32,9 @@ from parts_catalog import CATALOGS_DIR
 
 FAMILY_TOLERANCE_M = 1e-6  # output translations this close to one line are on it
 CUT_GRID = 5  # lengths across a cut link's range tried besides the one its IK slid to
-_CUT_SUFFIX = re.compile(r"(\d+)mm")
+# a cut link's extension in whole mm, written one way only (no sign, no leading zero, at
+# most 6 digits): each cut has one id, so the cache of cuts is bounded by the ranges
+_CUT_SUFFIX = re.compile(r"([1-9]\d{0,5}|0)mm")
 
 
 def _field_path(loc: tuple[int | str, ...]) -> str:
