@@ -58,14 +58,14 @@ DYNAMICS_TASKS = (
     "pick-place",
 )
 DYNAMICS_QUICK = ("arc-1dof", "kit-3dof", "weld-seam")
-BEFORE = "armsynth ε=0, before the speed pass"
+UNBATCHED = "armsynth ε=0, one design at a time"
 QUICK_ONLY = "armsynth ε=0, quick acceptance only"
 ONE_NODE = "armsynth ε=0, one node a step"
 TWO_CORES = "armsynth ε=0, 2 processes"
 EACH_LENGTH = "armsynth ε=0, each link length"
 # side-by-side baselines of the speed pass, on a few tasks
 EXTRA: dict[str, tuple[dict[str, Any], tuple[str, ...]]] = {
-    BEFORE: (  # children scored one by one by the Pinocchio evaluator, as before
+    UNBATCHED: (  # children scored one by one by the Pinocchio evaluator
         {
             "strategy": "astar",
             "batched_scoring": False,
@@ -270,7 +270,7 @@ def report(
     index = json.loads((HERE / "tasks" / "index.json").read_text())
     summary = {t: {s: summarise(r) for s, r in solvers.items()} for t, solvers in raw.items()}
     speed = {
-        key: _ratio_lines(summary, BEFORE, "armsynth ε=0", key)
+        key: _ratio_lines(summary, UNBATCHED, "armsynth ε=0", key)
         for key in ("first_s", "original_s", "total_s")
     }
     batching = {
@@ -293,15 +293,15 @@ more parts than the one the trajectory was made from. One process unless said.
 """
     if any(speed.values()):
         text += """
-## The speed pass, side by side
+## Batched scoring against one design at a time
 
-The search as before the speed pass (a node's children scored one by one by the
+The search scoring one design at a time (a node's children scored one by one by the
 Pinocchio evaluator from q = 0 and one random start, every chain tracked along the
-trajectory, the scoring IK run to 1% improvement, one node expanded a step) against now
-(the children of 8 nodes scored in one numpy batch, from q = 0 and their parent's
-solution, a chain tracked only once it reaches the first frame, the scoring IK stopped
-below 5% improvement), in the same run (s, median). Both run today's code otherwise
-(goal checks that cannot beat the incumbent are skipped in both):
+trajectory, the scoring IK run to 1% improvement, one node expanded a step) against the
+default (the children of 8 nodes scored in one numpy batch, from q = 0 and their
+parent's solution, a chain tracked only once it reaches the first frame, the scoring IK
+stopped below 5% improvement), in the same run (s, median); the rest of the search is
+the same in both:
 """
         for key, title in (
             ("first_s", "first valid design"),
@@ -310,7 +310,7 @@ below 5% improvement), in the same run (s, median). Both run today's code otherw
         ):
             if speed[key]:
                 text += (
-                    f"\nTime to {title}:\n\n| task | before s | after s | speed-up |\n"
+                    f"\nTime to {title}:\n\n| task | one at a time s | batched s | speed-up |\n"
                     "|---|---|---|---|\n" + "\n".join(speed[key]) + "\n"
                 )
     if any(batching.values()):
@@ -357,9 +357,9 @@ both cores by running two jobs at once (two workers), which does pay.
         text += """
 ## What the thorough score costs the search
 
-The search with today's acceptance test (a completion the quick score turns away is
-scored thoroughly before the bound passes its cost) against the quick score alone, in
-the same run (s, median; the ratio is with / without):
+The search with the default acceptance test (a completion the quick score turns away
+is scored thoroughly before the bound passes its cost) against the quick score alone,
+in the same run (s, median; the ratio is with / without):
 """
         for key, title in (("first_s", "first valid design"), ("total_s", "the whole search")):
             if thorough[key]:

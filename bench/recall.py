@@ -7,9 +7,9 @@ stay clear of itself and above the floor, with some assignment of actuator varia
 carrying its static loads and its timed motion within every joint's envelope and
 rating; with ``obstacles``, a sphere placed near the path at least 3 cm from the arm at
 every frame. `recall_benchmark` runs the acceptance test as the search runs it on each
-case (`core.search.acceptance.acceptance_test`), before (the quick score alone), now
-(with the thorough score and link lengths relaxed), and with each link length scored
-on its own (`SearchOptions.relax_lengths` False), and tallies what it admits and, by
+case (`core.search.acceptance.acceptance_test`): with the quick score alone, the
+default (with the thorough score and link lengths relaxed), and with each link length
+scored on its own (`SearchOptions.relax_lengths` False), and tallies what it admits and, by
 stage and cause, what it turns away; every admitted design is checked again by
 `independent_check` (many starts, every frame, the path's poses, contacts at the frames
 and between them).
@@ -347,13 +347,13 @@ def recall_benchmark(
     obstacles: Sequence[bool] = (False, True),
     catalog_name: str = "hebi-x",
 ) -> dict[str, Any]:
-    """Rows per joint count and obstacle setting, the acceptance test before (the quick
-    score alone), now (with the thorough score) and with lengths relaxed, on the same
-    cases, and a table."""
+    """Rows per joint count and obstacle setting: the acceptance test with the quick score
+    alone, the default (the thorough score too, link lengths relaxed) and each link
+    length its own branch, on the same cases, and a table."""
     catalog = get_catalog(catalog_name)
-    now = SearchOptions()
-    before = dataclasses.replace(now, thorough=None, relax_lengths=False)
-    each = dataclasses.replace(now, relax_lengths=False)
+    default = SearchOptions()
+    quick = dataclasses.replace(default, thorough=None, relax_lengths=False)
+    each = dataclasses.replace(default, relax_lengths=False)
     rows = []
     for with_obstacle in obstacles:
         for n in joints:
@@ -367,8 +367,8 @@ def recall_benchmark(
                     "joints": n,
                     "obstacles": with_obstacle,
                     "feasible": len(cases),
-                    "before": _tally([judge(c, catalog, before) for c in cases], catalog, False),
-                    "now": _tally([judge(c, catalog, now) for c in cases], catalog, True),
+                    "quick": _tally([judge(c, catalog, quick) for c in cases], catalog, False),
+                    "default": _tally([judge(c, catalog, default) for c in cases], catalog, True),
                     "each": _tally([judge(c, catalog, each) for c in cases], catalog, False),
                 }
             )
@@ -380,23 +380,23 @@ def recall_table(rows: list[dict[str, Any]], seeds: Sequence[int], per_seed: int
     lines = [
         f"{per_seed} random designs per seed (seeds {', '.join(str(s) for s in seeds)}), each "
         f"with a task it can do by construction ({FRAMES} frames, 3 mm / 0.05 rad; with "
-        "obstacles, a sphere near the path); the acceptance test as the search runs it, "
-        "before (the quick score alone gates the goal check) and now (a completion the "
-        "quick score turns away is scored thoroughly; link lengths relaxed, the default), and "
-        "now with each link length its own branch (`relax_lengths=False`); precision: "
-        "admitted designs that "
+        "obstacles, a sphere near the path); the acceptance test as the search runs it: with "
+        "the quick score alone gating the goal check, the default (a completion the quick "
+        "score turns away is scored thoroughly; link lengths relaxed), and the default with "
+        "each link length its own branch (`relax_lengths=False`); precision: admitted "
+        "designs that "
         "pass the independent check (many starts, every frame, poses and contacts checked "
         "afresh, halfway between frames too); the last column counts the rejected designs "
         "the evaluator with 64 starts and 8 branches accepts.",
         "",
-        "| joints | obstacle | feasible | admitted before | recall before | admitted now | "
-        "recall now | precision now | turned away now, by stage: cause | ms per design "
-        "before / now | rejected now, accepted by 64 starts | recall, each length | "
+        "| joints | obstacle | feasible | admitted, quick alone | recall, quick alone | "
+        "admitted | recall | precision | turned away, by stage: cause | ms per design, "
+        "quick alone / default | rejected, accepted by 64 starts | recall, each length | "
         "precision, each length |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
-        b, n, x = r["before"], r["now"], r["each"]
+        b, n, x = r["quick"], r["default"], r["each"]
         causes = "; ".join(f"{k} ({v})" for k, v in n["causes"].items()) or "—"
         precision = f"{n['precise']}/{n['admitted']}"
         lines.append(

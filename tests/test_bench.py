@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from bench import unseen
-from bench.__main__ import BEFORE, EXTRA, SOLVERS, main, report, run_one
+from bench.__main__ import EXTRA, SOLVERS, UNBATCHED, main, report, run_one
 from bench.budget import run_cancelled, run_limited
 
 TASKS = Path(__file__).resolve().parents[1] / "bench" / "tasks"
@@ -17,7 +17,7 @@ TASKS = Path(__file__).resolve().parents[1] / "bench" / "tasks"
 
 def _raw() -> dict[str, dict[str, list[dict[str, object]]]]:
     task = json.loads((TASKS / "arc-1dof.json").read_text())
-    solvers = {"armsynth ε=0": SOLVERS["armsynth ε=0"], BEFORE: EXTRA[BEFORE][0]}
+    solvers = {"armsynth ε=0": SOLVERS["armsynth ε=0"], UNBATCHED: EXTRA[UNBATCHED][0]}
     return {
         "arc-1dof": {n: [run_one(task, s, 5.0, 2) for _ in range(2)] for n, s in solvers.items()}
     }
@@ -30,12 +30,13 @@ def test_a_run_records_a_valid_design_and_when_it_came() -> None:
     assert 0 < run["first_s"] <= run["original_s"] <= run["total_s"]
 
 
-def test_the_report_shows_each_solver_and_the_speed_pass_side_by_side() -> None:
-    """One table row per solver (2 of 2 runs found, cost 2, gap 0), then before/after."""
+def test_the_report_shows_each_solver_and_batched_scoring_side_by_side() -> None:
+    """One table row per solver (2 of 2 runs found, cost 2, gap 0), then one design at a
+    time against batched, per time measured."""
     text = report(_raw(), {"text": "(evaluator)\n"}, "a test machine", 2, 5.0, False)
     assert "| arc-1dof | 1 | armsynth ε=0 | 2/2 | 2 | 0 |" in text
-    assert f"| arc-1dof | 1 | {BEFORE} | 2/2 | 2 | 0 |" in text
-    speed = text.split("## The speed pass, side by side")[1]
+    assert f"| arc-1dof | 1 | {UNBATCHED} | 2/2 | 2 | 0 |" in text
+    speed = text.split("## Batched scoring against one design at a time")[1]
     assert speed.count("| arc-1dof |") == 3  # first valid, kit-sized, total
 
 
