@@ -13,6 +13,7 @@ from jobs.db import make_engine
 from jobs.queue import Queue
 from service import problems
 from service.auth import FailedAuthentications, RateLimit, authenticate, client_address
+from service.bodies import document_bodies
 from service.problems import Problem, problem_responses
 from service.routes import catalogs, examples, jobs, misc, web
 from service.routes.jobs import StreamCount
@@ -267,6 +268,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.evaluations = EvaluationPool(settings.max_evaluations, settings.max_evaluation_s)
     app.state.readiness = misc.ReadinessProbe()
     problems.install(app)
+    document_bodies(app)
     everywhere = problem_responses(400, 405, 408, 413, 415, 422, 503)
     app.include_router(jobs.router, responses=everywhere | problem_responses(401, 404, 429))
     app.include_router(catalogs.router, responses=everywhere | problem_responses(404))

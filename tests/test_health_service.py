@@ -123,3 +123,47 @@ def test_unauthenticated_bodies_are_refused_unread_while_liveness_answers(
         service.stop()
     assert statuses and set(statuses) <= {401, 0} and statuses.count(401) >= 20
     assert max(waits) < 0.2
+
+
+def test_authenticated_mesh_jobs_are_parsed_off_the_event_loop(tmp_path: Path) -> None:
+    """10 clients with a key submit jobs with 3.9 MB of meshes, over and over: the
+    bodies are decoded and validated in worker threads, and /healthz answers within
+    0.2 s every time (p99 of 30; the event loop parsed them, 8.3 s at worst)."""
+    service = Service(tmp_path / "data", env={"ARMSYNTH_MAX_QUEUED_PER_TENANT": "100000"})
+    key = KeyStore(make_engine(service.database_url)).create("cells")
+    body = _mesh_task(3.9)
+    statuses: list[int] = []
+    stop = threading.Event()
+
+    def submit() -> None:
+        while not stop.is_set():
+            request = urllib.request.Request(
+                f"{service.url}/v1/jobs",
+                data=body,
+                headers={"Content-Type": "application/json", "Authorization": f"Bearer {key}"},
+            )
+            try:
+                with urllib.request.urlopen(request, timeout=60) as r:
+                    statuses.append(r.status)
+            except urllib.error.HTTPError as err:
+                statuses.append(err.code)
+
+    clients = [threading.Thread(target=submit, daemon=True) for _ in range(10)]
+    waits: list[float] = []
+    try:
+        for c in clients:
+            c.start()
+        time.sleep(1.0)
+        for _ in range(30):
+            started = time.perf_counter()
+            with urllib.request.urlopen(f"{service.url}/healthz", timeout=10) as r:
+                assert r.status == 200
+            waits.append(time.perf_counter() - started)
+            time.sleep(0.1)
+    finally:
+        stop.set()
+        for c in clients:
+            c.join(timeout=60)
+        service.stop()
+    assert statuses and set(statuses) == {202}
+    assert max(waits) < 0.2

@@ -27,7 +27,7 @@ from jobs.db import make_engine
 from jobs.queue import Queue
 from jobs.wakeup import Wakeups
 from worker.logs import setup_logging
-from worker.pool import WorkerOptions
+from worker.pool import ORPHAN_POLL_S, WorkerOptions
 from worker.runner import DISK_FULL_OUTCOME, run_job
 
 log = logging.getLogger(__name__)
@@ -109,7 +109,7 @@ ORPHAN_GRACE_S = 10.0  # a warm stop's time to hand a job back once the parent i
 def _end_with_parent(parent: int, stop: threading.Event) -> None:
     """A worker process outlives no parent (a pool killed with SIGKILL cannot stop it):
     once its parent is gone, a warm stop (the job handed back), then exit."""
-    while not stop.wait(1.0):
+    while not stop.wait(ORPHAN_POLL_S):
         if os.getppid() != parent:
             log.warning(
                 "the worker pool's process is gone: stopping",

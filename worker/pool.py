@@ -32,12 +32,30 @@ class WorkerOptions:
     burst: bool = False
 
 
+ORPHAN_POLL_S = 0.2  # how often a loading worker looks whether its pool is still there
+
+
 def _worker_process(database_url: str, index: int, options: WorkerOptions) -> None:
     """A worker process's entry point (`worker.main.worker_process`), imported here, in
-    the child, so that the pool's own process does not load the engine."""
+    the child, so that the pool's own process does not load the engine. While the engine
+    loads (seconds), a pool that is gone ends the process at once: it holds no job yet."""
+    loaded = threading.Event()
+    parent = mp.parent_process()
+    if parent is not None and parent.pid is not None:
+        watch = threading.Thread(
+            target=_orphaned_while_loading, args=(parent.pid, loaded), daemon=True
+        )
+        watch.start()
     from worker.main import worker_process
 
+    loaded.set()
     worker_process(database_url, index, options)
+
+
+def _orphaned_while_loading(parent: int, loaded: threading.Event) -> None:
+    while not loaded.wait(ORPHAN_POLL_S):
+        if os.getppid() != parent:
+            os._exit(1)
 
 
 class WorkerPool:

@@ -73,34 +73,36 @@ def _obstacles(task: Task) -> tuple[Obstacle, ...]:
     return tuple(out)
 
 
-def prepare(task: Task, catalog: Catalog) -> PreparedTask:
-    """Prepare ``task`` for evaluations with parts of ``catalog``.
-
-    Raises `InvalidTask` when the end effector is not an end effector of the catalog,
-    or the objective weighs a part the catalog does not have (a weight that would
-    silently not apply).
-    """
+def check_task(task: Task, catalog: Catalog) -> None:
+    """What a task asks of the catalog, checked without building anything: its end
+    effector is one of the catalog's, and its objective weighs only parts the catalog
+    has (a weight that would silently not apply). Raises `InvalidTask` naming each."""
+    problems = []
     part = catalog.parts.get(task.end_effector)
     if part is None or part.kind != PartKind.END_EFFECTOR:
         known = ", ".join(p.id for p in catalog.of_kind(PartKind.END_EFFECTOR))
-        raise InvalidTask(
-            [
-                FieldProblem(
-                    "end_effector",
-                    f"{task.end_effector!r} is not an end effector of catalog {catalog.name!r} "
-                    f"(it has: {known})",
-                )
-            ]
+        problems.append(
+            FieldProblem(
+                "end_effector",
+                f"{task.end_effector!r} is not an end effector of catalog {catalog.name!r} "
+                f"(it has: {known})",
+            )
         )
     if isinstance(task.objective, Mapping):
-        unknown = [k for k in task.objective if k not in catalog.parts]
-        if unknown:
-            raise InvalidTask(
-                [
-                    FieldProblem(f"objective.{key}", f"no part {key!r} in catalog {catalog.name!r}")
-                    for key in unknown
-                ]
-            )
+        problems += [
+            FieldProblem(f"objective.{key}", f"no part {key!r} in catalog {catalog.name!r}")
+            for key in task.objective
+            if key not in catalog.parts
+        ]
+    if problems:
+        raise InvalidTask(problems)
+
+
+def prepare(task: Task, catalog: Catalog) -> PreparedTask:
+    """Prepare ``task`` for evaluations with parts of ``catalog`` (`check_task` first:
+    `InvalidTask` naming what the catalog lacks)."""
+    check_task(task, catalog)
+    part = catalog.parts[task.end_effector]
     base = task.base.to_pose().matrix()
     context = ArmContext(
         base_in_world=base,

@@ -13,16 +13,17 @@ from collections.abc import AsyncIterator
 from pathlib import Path
 from typing import Annotated
 
-from fastapi import APIRouter, Header, Query, Request, Response
+from fastapi import APIRouter, Depends, Header, Query, Request, Response
 from fastapi.responses import FileResponse, JSONResponse, StreamingResponse
 
 from core.errors import FieldProblem
-from core.kinematics.prepared import prepare
+from core.kinematics.prepared import check_task
 from core.model.catalog import Catalog, get_catalog, shipped_catalogs
 from jobs.db import TERMINAL, Job, JobStatus
 from jobs.packages import PackageFiles, read_package
 from jobs.queue import IdempotencyConflict, NewJob, Position
 from service.auth import Principal, PrincipalDep
+from service.bodies import parsed_body, request_body
 from service.deps import QueueDep, SettingsDep
 from service.jobs_view import etag, job_out
 from service.problems import Problem
@@ -63,7 +64,7 @@ def _check_job(body: JobCreate, max_frames: int, max_time_limit_s: float) -> Non
         )
     if problems:
         raise Problem(422, "Invalid request", "; ".join(map(str, problems)), problems)
-    prepare(body.task, api_catalog(body.catalog))  # unknown end effector: 422
+    check_task(body.task, api_catalog(body.catalog))  # unknown end effector: 422
 
 
 def _load(queue: QueueDep, job_id: str, who: Principal) -> Job:
@@ -78,9 +79,10 @@ def _load(queue: QueueDep, job_id: str, who: Principal) -> Job:
     status_code=202,
     response_model=JobOut,
     responses={202: {"description": "accepted"}, 422: {"description": "invalid"}},
+    openapi_extra=request_body(JobCreate),
 )
 def create_job(
-    body: JobCreate,
+    body: Annotated[JobCreate, Depends(parsed_body(JobCreate))],
     queue: QueueDep,
     who: PrincipalDep,
     settings: SettingsDep,

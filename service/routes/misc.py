@@ -10,9 +10,9 @@ import threading
 import uuid
 from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
-from typing import Any
+from typing import Annotated, Any
 
-from fastapi import APIRouter, Request
+from fastapi import APIRouter, Depends, Request
 from fastapi.responses import JSONResponse
 from sqlalchemy import Engine
 from sqlalchemy.exc import SQLAlchemyError
@@ -20,7 +20,7 @@ from sqlalchemy.exc import SQLAlchemyError
 from core.budget import Budget, OutOfBudget
 from core.errors import FieldProblem
 from core.evaluation.result import Evaluation
-from core.kinematics.prepared import prepare
+from core.kinematics.prepared import check_task, prepare
 from core.model.catalog import get_catalog
 from core.model.design import Design
 from core.model.serial import to_json
@@ -28,6 +28,7 @@ from core.model.task import parse_task, task_json_schema
 from jobs.db import sqlite_path
 from jobs.keys import KeyStore
 from service.auth import PrincipalDep
+from service.bodies import parsed_body, request_body
 from service.deps import EngineDep, SettingsDep
 from service.problems import Problem
 from service.routes.jobs import api_catalog
@@ -38,9 +39,17 @@ log = logging.getLogger(__name__)
 router = APIRouter()
 
 
-@router.post("/v1/evaluations", tags=["evaluations"], response_model=Evaluation)
+@router.post(
+    "/v1/evaluations",
+    tags=["evaluations"],
+    response_model=Evaluation,
+    openapi_extra=request_body(EvaluationRequest),
+)
 def create_evaluation(
-    body: EvaluationRequest, settings: SettingsDep, request: Request, _who: PrincipalDep
+    body: Annotated[EvaluationRequest, Depends(parsed_body(EvaluationRequest))],
+    settings: SettingsDep,
+    request: Request,
+    _who: PrincipalDep,
 ) -> dict[str, Any]:
     """Evaluate a design made by hand on a task, synchronously (bounded in frames, and
     in how many run at once: past ``max_evaluations``, 503 with Retry-After)."""
@@ -66,7 +75,7 @@ def create_evaluation(
             [FieldProblem("design.parts", "at most 40 parts")],
         )
     Design.from_json(body.design, catalog)  # a bad design: a 422 here, not in the pool
-    prepare(body.task, catalog)
+    check_task(body.task, catalog)
     pool: EvaluationPool = request.app.state.evaluations
     task = body.task.model_dump(mode="json", exclude_none=True)
     try:
