@@ -45,8 +45,10 @@ class Settings(BaseSettings):
     jobs waiting at once (more answer 429 with Retry-After); ``retention_days``: finished
     jobs and their packages are deleted this long after they ended (serve purges hourly;
     ``armsynth purge`` on demand); ``body_timeout_s``: the longest wait for the next
-    part of a request body (then 408); ``allowed_hosts``: the Host headers served
-    (others get 400; add the names a server beyond loopback answers to);
+    part of a request body (then 408); ``header_timeout_s``: the longest a request's
+    headers may take to arrive (then the connection is closed); ``allowed_hosts``: the
+    Host headers served (others get 400; add the names a server beyond loopback answers
+    to);
     ``cors_origins``: cross-origin callers allowed (none by default);
     ``max_evaluations``: synchronous evaluations at once (each takes a core; more
     answer 503 with Retry-After); ``max_evaluation_s``: the longest one may take (then a
@@ -74,6 +76,7 @@ class Settings(BaseSettings):
     failed_auth_burst: float = Field(default=60.0, ge=1, le=1_000_000)
     retention_days: float = Field(default=30.0, gt=0, le=36_500)
     body_timeout_s: float = Field(default=30.0, gt=0, le=3600)
+    header_timeout_s: float = Field(default=10.0, gt=0, le=3600)
     allowed_hosts: str = Field(
         default="localhost,127.0.0.1,::1",
         min_length=1,

@@ -4,6 +4,7 @@ bounded pool (liveness answers meanwhile), event streams are bounded and cheap."
 from __future__ import annotations
 
 import json
+import select
 import socket
 import statistics
 import time
@@ -177,3 +178,45 @@ def test_open_streams_end_when_the_server_stops(server: Service) -> None:
     while sock.recv(65536):  # drains to EOF: the server closed the stream
         pass
     sock.close()
+
+
+def test_a_connection_whose_headers_trickle_in_is_closed_at_the_header_timeout(
+    tmp_path: Path,
+) -> None:
+    """40 clients open connections and send a request's headers a byte a second (a
+    slowloris); with a 2 s header timeout the server closes each within 4 s, while a
+    plain request is answered throughout and a keep-alive connection's second request
+    is answered too."""
+    service = Service(tmp_path / "data", env={"ARMSYNTH_HEADER_TIMEOUT_S": "2"})
+    host, port = "127.0.0.1", service.port
+    slow = [socket.create_connection((host, port), timeout=10) for _ in range(40)]
+    closed_at: list[float] = []
+    started = time.monotonic()
+    try:
+        request = b"GET /healthz HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Slow: " + b"a" * 60
+        for k in range(len(request)):
+            readable, _, _ = select.select(slow, [], [], 0)
+            for s in readable:  # readable with nothing to read: the server closed it
+                if not s.recv(4096):
+                    closed_at.append(time.monotonic() - started)
+                    slow.remove(s)
+                    s.close()
+            for s in slow:
+                s.sendall(request[k : k + 1])
+            if not slow or time.monotonic() - started > 8:
+                break
+            with urllib.request.urlopen(f"{service.url}/healthz", timeout=5) as r:
+                assert r.status == 200
+            time.sleep(1.0)
+        with socket.create_connection((host, port), timeout=10) as kept:
+            for _ in range(2):
+                kept.sendall(b"GET /healthz HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n")
+                answer = b""
+                while not answer.endswith(b'{"status":"ok"}'):
+                    answer += kept.recv(4096)
+                assert answer.startswith(b"HTTP/1.1 200")
+    finally:
+        for s in slow:
+            s.close()
+        service.stop()
+    assert len(closed_at) == 40 and max(closed_at) < 4.5

@@ -29,6 +29,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
     import uvicorn
 
     from service.app import create_app
+    from service.protocol import headers_in_time
     from service.settings import load_settings
 
     data_dir = data_dir_of(args)
@@ -102,6 +103,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
             port=args.port,
             log_level="warning",
             timeout_graceful_shutdown=5,
+            http=headers_in_time(settings.header_timeout_s),
         )
     )
 
