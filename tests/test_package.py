@@ -268,6 +268,20 @@ def test_hebis_sdk_opens_the_hrdf_and_agrees_with_the_urdf(
         )
 
 
+@pytest.mark.parametrize("example", EXAMPLES)
+def test_hebis_base_frame_is_the_urdfs_base_link(packages: dict[str, Path], example: str) -> None:
+    """The HRDF places HEBI's base frame where the URDF has base_link (the task's base
+    pose), so a HEBI user who sets the arm at the task's base pose is not off by the
+    base plate's thickness."""
+    package = packages[example]
+    model, data = _urdf_model(package)
+    pin.framesForwardKinematics(model, data, pin.neutral(model))
+    hrdf = (package / "hrdf" / f"{package.name}.hrdf").read_text()
+    (result,) = run_hebi([{"hrdf": hrdf, "q": []}])["models"]
+    base_link = data.oMf[model.getFrameId("base_link")].homogeneous
+    np.testing.assert_allclose(result["base_frame"], base_link, atol=1e-9)
+
+
 def test_a_design_with_a_non_hebi_part_has_no_hrdf_and_says_why(
     tiny: Catalog, tmp_path: Path
 ) -> None:

@@ -4,7 +4,9 @@ A design has an HRDF when every part after the base is a HEBI element (its catal
 entry carries ``hrdf``), except the end effector: one without a HEBI type is written as
 a ``Custom`` end effector with its mass, centre of mass, inertia and tool point. The
 base is not an HRDF element: the robot's base frame (``rot``/``trans`` of ``<robot>``)
-is the base's output face in the task's world, where the first actuator mounts. A
+is the base part's frame in the task's world (the URDF's ``base_link``, the task's base
+pose), and a massless first ``<rigid-body>`` carries it to the base's output face, where
+the first actuator mounts: HEBI's base frame and the URDF's ``base_link`` are one. A
 mounting orientation other than zero becomes a massless ``<rigid-body>`` that turns the
 next element about z, exactly as `core.kinematics.chain.mounted` does.
 
@@ -140,13 +142,16 @@ def design_to_hrdf(design: Design, catalog: Catalog, base_in_world: Matrix | Non
     base = parts[0]
     assert base.output is not None
     world_base = np.eye(4) if base_in_world is None else np.asarray(base_in_world)
-    robot_base = world_base @ pose_matrix(base.output.pose)
+    face = pose_matrix(base.output.pose)  # where the first actuator mounts, in the base
     lines = [
         '<?xml version="1.0" encoding="UTF-8"?>',
         f"<!-- {_ascii(design.one_line(catalog))} (written by armsynth) -->",
         f"<robot{_attributes(version=HRDF_VERSION)}"
-        f"{_attributes(rot=_rotation(robot_base), trans=_vector(robot_base[:3, 3]))}>",
+        f"{_attributes(rot=_rotation(world_base), trans=_vector(world_base[:3, 3]))}>",
     ]
+    if not np.allclose(face, np.eye(4), atol=1e-12):
+        mount = _attributes(output_rot=_rotation(face), output_trans=_vector(face[:3, 3]))
+        lines.append(f'  <rigid-body mass="0"{mount}/>')  # the base, still: no mass
     joint = 0
     for index in range(1, len(parts)):
         orientation = design.chain[index].orientation_deg

@@ -31,7 +31,8 @@ def _describe(path: str, name: str, dof: int) -> str:
         "(`mujoco.MjModel.from_xml_path`): motor actuators limited at the peak torque, "
         "sites `tool0`, `tcp` and `target_<trajectory>_<k>`",
         f"hrdf/{name}.hrdf": "the arm for HEBI's SDK and Arm API "
-        "(`hebi.robot_model.import_from_hrdf`); its end-effector frame is `tcp`",
+        "(`hebi.robot_model.import_from_hrdf`); its base frame is the URDF's `base_link` "
+        "(the task's base pose), its end-effector frame `tcp`",
         "launch/display.launch.py": f"`ros2 launch {name} display.launch.py`: the arm in RViz "
         "with joint sliders",
         "rviz/display.rviz": "the RViz configuration the launch file opens",

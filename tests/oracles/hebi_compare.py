@@ -158,13 +158,22 @@ def kit_differences(catalog: Catalog) -> list[Difference]:
     for (name, design), model in zip(kits.items(), result["models"], strict=True):
         if model["error"]:
             raise AssertionError(f"HEBI's SDK refuses kit {name}: {model['error']}")
-        masses = [p.inertial.mass_kg for p in design.parts(catalog)[1:]]
+        base = design.parts(catalog)[0]
+        assert base.output is not None
+        # the HRDF's first element is the base's mount (massless, its output the base's
+        # output face: HEBI's base frame is the base part's own, as the URDF's base_link)
+        face = pose_matrix(base.output.pose)
+        mount = 0 if np.allclose(face, np.eye(4), atol=1e-12) else 1
+        masses = [0.0] * mount + [p.inertial.mass_kg for p in design.parts(catalog)[1:]]
         out.append(
             Difference(name, "masses", float(np.max(np.abs(np.array(model["masses"]) - masses))))
         )
         frame_gap = tcp_gap = com_gap = torque_gap = 0.0
         for q, frames in zip(qs_of[name], model["frames"], strict=True):
             ours = _armsynth_frames(design, catalog, q)
+            if mount:
+                frame_gap = max(frame_gap, _frame_gap(frames["output"][0], face))
+                frames = {**frames, "output": frames["output"][1:], "com": frames["com"][1:]}
             for theirs, mine in zip(frames["output"], ours["outputs"], strict=True):
                 frame_gap = max(frame_gap, _frame_gap(theirs, mine))
             tcp_gap = max(tcp_gap, _frame_gap(frames["EndEffector"][0], ours["outputs"][-1]))

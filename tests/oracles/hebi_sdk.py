@@ -38,6 +38,7 @@ def _model(spec: dict[str, Any]) -> dict[str, Any]:
         "masses": [float(m) for m in model.masses],
         "max_efforts": [float(v) for v in model.max_efforts],
         "max_speeds": [float(v) for v in model.max_speeds],
+        "base_frame": np.asarray(model.base_frame).tolist(),
         "frames": [],
     }
     gravity = np.asarray(spec.get("gravity", [0.0, 0.0, -9.81]), dtype=np.float64)
