@@ -269,6 +269,22 @@ def test_hebis_sdk_opens_the_hrdf_and_agrees_with_the_urdf(
 
 
 @pytest.mark.parametrize("example", EXAMPLES)
+def test_hebis_gravity_compensation_carries_the_payload_as_the_urdf_does(
+    packages: dict[str, Path], example: str
+) -> None:
+    """At every trajectory.csv row, HEBI's gravity torques for the HRDF equal
+    Pinocchio's for the URDF, payload link included (1e-6 N·m)."""
+    package = packages[example]
+    model, data = _urdf_model(package)
+    rows = [_q(row, model.nq) for row in _rows(package)]
+    hrdf = (package / "hrdf" / f"{package.name}.hrdf").read_text()
+    (result,) = run_hebi([{"hrdf": hrdf, "q": [q.tolist() for q in rows]}])["models"]
+    for q, frames in zip(rows, result["frames"], strict=True):
+        ours = pin.computeGeneralizedGravity(model, data, q)
+        np.testing.assert_allclose(frames["gravity_torques"], ours, atol=1e-6)
+
+
+@pytest.mark.parametrize("example", EXAMPLES)
 def test_hebis_base_frame_is_the_urdfs_base_link(packages: dict[str, Path], example: str) -> None:
     """The HRDF places HEBI's base frame where the URDF has base_link (the task's base
     pose), so a HEBI user who sets the arm at the task's base pose is not off by the

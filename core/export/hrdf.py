@@ -129,11 +129,28 @@ def hrdf_element(part: Part, joint: int = 0) -> str:
     return f"  <{h.element}{_attributes(type=h.type)}/>"
 
 
-def design_to_hrdf(design: Design, catalog: Catalog, base_in_world: Matrix | None = None) -> str:
+def _payload_element(end_effector: Part, mass_kg: float, com_in_tcp_m: Sequence[float]) -> str:
+    """The payload as a massive, still rigid body at the end effector's input (the last
+    actuator's output): its centre of mass where the task puts it, in the tcp frame."""
+    assert end_effector.tool_pose is not None
+    tcp = pose_matrix(end_effector.tool_pose)  # in the end effector's input frame
+    com = tcp[:3, :3] @ np.asarray(com_in_tcp_m, dtype=float) + tcp[:3, 3]
+    return f"  <rigid-body{_attributes(mass=_number(mass_kg), com_trans=_vector(com))}/>"
+
+
+def design_to_hrdf(
+    design: Design,
+    catalog: Catalog,
+    base_in_world: Matrix | None = None,
+    payload: tuple[float, Sequence[float]] | None = None,
+) -> str:
     """The HRDF text of a design whose parts are HEBI elements (see the module).
 
     ``base_in_world``: the base part's frame in the world (4x4; identity by default).
-    Raises `NotHebi` naming the first part that is not a HEBI element.
+    ``payload``: (mass kg, centre of mass m in the tcp frame), written as a rigid body
+    at the last actuator's output, before the end effector, so that HEBI's gravity
+    compensation carries it. Raises `NotHebi` naming the first part that is not a HEBI
+    element.
     """
     problem = hrdf_problem(design, catalog)
     if problem is not None:
@@ -160,6 +177,8 @@ def design_to_hrdf(design: Design, catalog: Catalog, base_in_world: Matrix | Non
             lines.append(f'  <rigid-body mass="0" output_rot="{turn}"/>')
         if parts[index].is_actuator:
             joint += 1
+        if parts[index].kind == PartKind.END_EFFECTOR and payload is not None and payload[0] > 0:
+            lines.append(_payload_element(parts[index], *payload))
         lines.append(hrdf_element(parts[index], joint))
     lines.append("</robot>")
     return "\n".join(lines) + "\n"

@@ -171,7 +171,7 @@ def write_package(
     no_hrdf = hrdf_problem(design, catalog)
     if no_hrdf is None:
         (root / "hrdf").mkdir(exist_ok=True)
-        hrdf = design_to_hrdf(design, catalog, base)
+        hrdf = design_to_hrdf(design, catalog, base, payload)
         (root / "hrdf" / f"{name}.hrdf").write_text(hrdf, encoding="ascii")
     (root / "launch").mkdir(exist_ok=True)
     (root / "launch" / "display.launch.py").write_text(launch_file(name, urdf_path.name))
