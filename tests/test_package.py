@@ -407,6 +407,16 @@ def test_armsynth_design_writes_the_package_at_out_and_exits_0(tmp_path: Path) -
     assert (tmp_path / "urdf" / "arc_1dof_arm.urdf").is_file()
 
 
+def test_armsynth_design_says_when_out_is_not_named_as_the_package(tmp_path: Path) -> None:
+    """--out mydir: a note names the package and how package:// URIs resolve; --out
+    named as the package: no note."""
+    other = _armsynth("design", ARC, "--out", str(tmp_path / "mydir"), "--time-limit", "30")
+    named = _armsynth("design", ARC, "--out", str(tmp_path / "arc_1dof_arm"), "--time-limit", "30")
+    assert (other.returncode, named.returncode) == (0, 0)
+    assert "note: the package is named 'arc_1dof_arm', its folder 'mydir'" in other.stderr
+    assert "note:" not in named.stderr
+
+
 def test_armsynth_design_exits_2_on_a_bad_epsilon() -> None:
     """A negative epsilon is a bad input, said plainly."""
     result = _armsynth("design", str(WELD), "--epsilon", "-1")

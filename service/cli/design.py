@@ -91,6 +91,15 @@ def cmd_design(args: argparse.Namespace) -> int:
     in_use = out.exists() and (not out.is_dir() or any(out.iterdir()))
     if in_use and not args.force:
         raise BadInput(f"--out: {out} exists and is not empty (--force writes over it)")
+    name = package_name(task)
+    if out.name != name:
+        print(
+            f"note: the package is named {name!r}, its folder {out.name!r}: its URDF's "
+            f"package://{name}/ mesh URIs resolve where the folder is named as the package "
+            "(Pinocchio finds them with the folder's parent in package_dirs; ROS once it "
+            "is built and installed)",
+            file=sys.stderr,
+        )
     prepared = prepare(task, catalog)
     bar = ProgressBar(args.time_limit)
     try:
