@@ -33,7 +33,7 @@ from core.model.task import Task, parse_task
 from core.motion.mjcf import convex_pieces
 from core.search import SearchOptions, search
 from tests.helpers import ROOT, fk_frames, smooth_motion, task_json
-from tests.oracles.hebi_runner import run_hebi
+from tests.oracles.hebi_runner import hebi_python, run_hebi
 
 pytestmark = pytest.mark.slow  # each runs the command line, a server or an oracle
 
@@ -85,8 +85,8 @@ def _urdf_model(package: Path) -> tuple[pin.Model, pin.Data]:
 
 
 def test_the_package_has_every_file(package: Path) -> None:
-    """A HEBI design's package: manifest, CMake, URDF, mesh, MJCF, HRDF, launch, RViz,
-    design, trajectory, report and README, and nothing else."""
+    """A HEBI design's package: manifest, CMake, URDF, mesh, MJCF, HRDF, HEBI's Arm API
+    files, launch, RViz, design, trajectory, report and README, and nothing else."""
     names = {p.relative_to(package).as_posix() for p in package.rglob("*") if p.is_file()}
     assert names == {
         "package.xml",
@@ -95,6 +95,9 @@ def test_the_package_has_every_file(package: Path) -> None:
         "meshes/welding_torch_0.stl",
         "mjcf/weld_seam_arm.xml",
         "hrdf/weld_seam_arm.hrdf",
+        "hebi/arm.cfg.yaml",
+        "hebi/waypoints.csv",
+        "hebi/run_arm.py",
         "launch/display.launch.py",
         "rviz/display.rviz",
         "design.json",
@@ -282,6 +285,30 @@ def test_hebis_gravity_compensation_carries_the_payload_as_the_urdf_does(
     for q, frames in zip(rows, result["frames"], strict=True):
         ours = pin.computeGeneralizedGravity(model, data, q)
         np.testing.assert_allclose(frames["gravity_torques"], ours, atol=1e-6)
+
+
+@pytest.mark.parametrize("example", EXAMPLES)
+def test_hebis_arm_api_plans_the_waypoints_in_the_motion_s_time(
+    packages: dict[str, Path], example: str
+) -> None:
+    """hebi/run_arm.py --dry-run, in hebi-py's environment: HEBI's config loader reads
+    arm.cfg.yaml, its HRDF loads, its goals take the waypoints, and its trajectory solver
+    plans each trajectory in the timed motion's duration (to the files' rounding)."""
+    package = packages[example]
+    report = json.loads((package / "report.json").read_text())
+    durations = {t["name"]: t["duration_s"] for t in report["evaluation"]["motion"]["trajectories"]}
+    run = subprocess.run(
+        [str(hebi_python()), str(package / "hebi" / "run_arm.py"), "--dry-run"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert run.returncode == 0, run.stderr
+    # (the SDK prints notices of optional modules it lacks on stdout too)
+    planned = dict(re.findall(r"^(.+): \d+ waypoints, ([\d.]+) s$", run.stdout, re.MULTILINE))
+    assert planned.keys() == durations.keys()
+    for name, seconds in planned.items():
+        assert float(seconds) == pytest.approx(durations[name], abs=2e-6)  # both rounded
 
 
 @pytest.mark.parametrize("example", EXAMPLES)

@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from core.evaluation.result import Evaluation
+from core.export.hebi_arm import RUN_ARM, arm_config, write_waypoints
 from core.export.hrdf import design_to_hrdf, hrdf_problem
 from core.export.motion_files import write_motion_csv, write_plots
 from core.export.package_readme import readme
@@ -173,6 +174,11 @@ def write_package(
         (root / "hrdf").mkdir(exist_ok=True)
         hrdf = design_to_hrdf(design, catalog, base, payload)
         (root / "hrdf" / f"{name}.hrdf").write_text(hrdf, encoding="ascii")
+        if evaluation.motion is not None and evaluation.motion.sampled:
+            (root / "hebi").mkdir(exist_ok=True)
+            (root / "hebi" / "arm.cfg.yaml").write_text(arm_config(name, nq))
+            write_waypoints(root / "hebi" / "waypoints.csv", evaluation, turn_shifts(evaluation))
+            (root / "hebi" / "run_arm.py").write_text(RUN_ARM)
     (root / "launch").mkdir(exist_ok=True)
     (root / "launch" / "display.launch.py").write_text(launch_file(name, urdf_path.name))
     (root / "rviz").mkdir(exist_ok=True)

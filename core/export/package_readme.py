@@ -33,6 +33,12 @@ def _describe(path: str, name: str, dof: int) -> str:
         f"hrdf/{name}.hrdf": "the arm for HEBI's SDK and Arm API "
         "(`hebi.robot_model.import_from_hrdf`); its base frame is the URDF's `base_link` "
         "(the task's base pose), its end-effector frame `tcp`",
+        "hebi/arm.cfg.yaml": "HEBI's Arm API config (`hebi.config.load_config`): the HRDF, "
+        "the modules' family and names (set them to yours) and, to add, your kit's gains",
+        "hebi/waypoints.csv": "each trajectory's frames as HEBI waypoints: `duration_s` since "
+        "the previous frame, joints (rad), velocities (rad/s), accelerations (rad/s²)",
+        "hebi/run_arm.py": "`python hebi/run_arm.py` plays the motion on the arm of "
+        "`arm.cfg.yaml` with HEBI's Arm API (`--dry-run`: plans it, no arm)",
         "launch/display.launch.py": f"`ros2 launch {name} display.launch.py`: the arm in RViz "
         "with joint sliders",
         "rviz/display.rviz": "the RViz configuration the launch file opens",

@@ -8,7 +8,7 @@ import re
 from xml.sax.saxutils import escape
 
 ROS_NAME = re.compile(r"^[a-z][a-z0-9]*(_[a-z0-9]+)*$")  # REP-144 package names
-INSTALLED_FOLDERS = ("urdf", "meshes", "launch", "rviz", "mjcf", "hrdf", "plots")
+INSTALLED_FOLDERS = ("urdf", "meshes", "launch", "rviz", "mjcf", "hrdf", "hebi", "plots")
 
 
 def ros_package_name(text: str) -> str:
