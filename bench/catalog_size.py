@@ -60,8 +60,18 @@ def _search(catalog_dir: str, task_name: str, relax: bool, time_limit_s: float) 
         "cost": result.cost,
         "gap": result.progress.gap,
         "generated": result.progress.generated,
-        "peak_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+        "peak_mib": _peak_mib(),
     }
+
+
+def _peak_mib() -> float:
+    """This process's peak resident memory (MiB): its own address space's high-water
+    mark (VmHWM). Not getrusage's ru_maxrss, which on Linux keeps the high-water mark of
+    the parent the process was forked from, across the exec of a spawned process."""
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith("VmHWM:"):
+            return int(line.split()[1]) / 1024  # kB
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # (no procfs)
 
 
 def _in_own_process(*args: Any) -> dict[str, Any]:
