@@ -18,6 +18,7 @@ from fastapi import FastAPI, Request
 from fastapi.concurrency import run_in_threadpool
 from fastapi.exceptions import RequestValidationError
 from pydantic import BaseModel, ValidationError
+from starlette.requests import ClientDisconnect
 
 from core.errors import FieldProblem
 from service.problems import Problem
@@ -58,7 +59,10 @@ def parsed_body(model: type[Model]) -> Callable[[Request], Awaitable[Model]]:
     DOCUMENTED.append(model)
 
     async def body(request: Request) -> Model:
-        raw = await request.body()
+        try:
+            raw = await request.body()
+        except ClientDisconnect:  # gone, or cut off by `service.app.BodyLimit` (408/413)
+            raise Problem(400, "Bad request", "the request body did not arrive") from None
         return await run_in_threadpool(_decode, model, raw)
 
     return body
