@@ -12,7 +12,7 @@ from starlette.middleware.cors import CORSMiddleware
 from jobs.db import make_engine
 from jobs.queue import Queue
 from service import problems
-from service.auth import FailedAuthentications, RateLimit, authenticate, client_address
+from service.auth import RateLimit, authenticate, client_address
 from service.bodies import document_bodies
 from service.problems import Problem, problem_responses
 from service.routes import catalogs, examples, jobs, misc, web
@@ -258,9 +258,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.queue = Queue(app.state.engine, settings.lease_s)
     app.state.streams = StreamCount()
     app.state.rate_limit = RateLimit(settings.rate_per_s, settings.rate_burst)
-    app.state.failed_auth = FailedAuthentications(
-        settings.failed_auth_per_s, settings.failed_auth_burst
-    )
+    # failed authentications per client address (`service.auth.authenticate`)
+    app.state.failed_auth = RateLimit(settings.failed_auth_per_s, settings.failed_auth_burst)
     # whether a request may act for the open tenant when no API key exists: serve sets it
     # false when it answers beyond loopback (and was not told --insecure)
     app.state.open_without_keys = True

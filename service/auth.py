@@ -39,60 +39,50 @@ class Principal:
 
 
 class RateLimit:
-    """A token bucket per tenant: ``rate_per_s`` requests a second, bursts of ``burst``
-    (per API process; a request past it answers 429 with Retry-After)."""
+    """A token bucket per key (a tenant, a client address): ``rate_per_s`` tokens a
+    second, bursts of ``burst`` (per API process). `take` spends a token if there is one
+    (a request past it answers 429 with Retry-After); `wait_s` only looks and `spend`
+    spends one regardless (failed authentications, counted after the fact)."""
+
+    MOST_KEYS = 100_000  # keys long quiet are full again anyway: forgotten past this
 
     def __init__(self, rate_per_s: float, burst: float) -> None:
         self.rate, self.burst = rate_per_s, burst
-        self.buckets: dict[str, tuple[float, float]] = {}  # tenant: (tokens, at)
+        self.buckets: dict[str, tuple[float, float]] = {}  # key: (tokens, at)
         self.lock = threading.Lock()
 
-    def take(self, tenant: str) -> float:
-        """0 when the request may go, else the seconds until it may."""
-        now = time.monotonic()
-        with self.lock:
-            tokens, at = self.buckets.get(tenant, (self.burst, now))
-            tokens = min(self.burst, tokens + (now - at) * self.rate)
-            if tokens >= 1:
-                self.buckets[tenant] = (tokens - 1, now)
-                return 0.0
-            self.buckets[tenant] = (tokens, now)
-            return (1 - tokens) / self.rate
-
-
-class FailedAuthentications:
-    """Failed authentications per client address, a token bucket each: past ``burst``
-    failures at ``rate_per_s``, the address's requests are a 429 before any key is
-    looked up (guessing keys, or a flood of unauthenticated bodies, costs the server
-    nothing but the refusal)."""
-
-    def __init__(self, rate_per_s: float, burst: float) -> None:
-        self.rate, self.burst = rate_per_s, burst
-        self.buckets: dict[str, tuple[float, float]] = {}  # address: (tokens, at)
-        self.lock = threading.Lock()
-
-    def _tokens(self, address: str, now: float) -> float:
-        tokens, at = self.buckets.get(address, (self.burst, now))
+    def _tokens(self, key: str, now: float) -> float:
+        tokens, at = self.buckets.get(key, (self.burst, now))
         return min(self.burst, tokens + (now - at) * self.rate)
 
-    def wait_s(self, address: str) -> float:
-        """0 when ``address`` may try, else the seconds until it may."""
+    def _set(self, key: str, tokens: float, now: float) -> None:
+        if len(self.buckets) > self.MOST_KEYS and key not in self.buckets:
+            self.buckets.clear()
+        self.buckets[key] = (tokens, now)
+
+    def take(self, key: str) -> float:
+        """0 when the request may go (a token spent), else the seconds until it may."""
         now = time.monotonic()
         with self.lock:
-            tokens = self._tokens(address, now)
+            tokens = self._tokens(key, now)
+            self._set(key, tokens - 1 if tokens >= 1 else tokens, now)
         return 0.0 if tokens >= 1 else (1 - tokens) / self.rate
 
-    def failed(self, address: str) -> None:
+    def wait_s(self, key: str) -> float:
+        """0 when ``key`` has a token, else the seconds until it has (nothing spent)."""
+        with self.lock:
+            tokens = self._tokens(key, time.monotonic())
+        return 0.0 if tokens >= 1 else (1 - tokens) / self.rate
+
+    def spend(self, key: str) -> None:
         now = time.monotonic()
         with self.lock:
-            if len(self.buckets) > 100_000:  # addresses long quiet are full again anyway
-                self.buckets.clear()
-            self.buckets[address] = (max(0.0, self._tokens(address, now) - 1), now)
+            self._set(key, max(0.0, self._tokens(key, now) - 1), now)
 
 
 def authenticate(
     queue: Queue,
-    failures: FailedAuthentications,
+    failures: RateLimit,
     address: str,
     authorization: str | None,
     open_allowed: bool,
@@ -112,7 +102,7 @@ def authenticate(
         return _identify(queue, authorization, open_allowed)
     except Problem as exc:
         if exc.status == 401:
-            failures.failed(address)
+            failures.spend(address)
         raise
 
 
