@@ -8,6 +8,7 @@ import itertools
 import json
 import math
 import shutil
+import subprocess
 import sys
 from pathlib import Path
 from typing import Any
@@ -203,3 +204,15 @@ def serve_command(data_dir: Path, port: int, workers: int, *extra: str) -> list[
         str(data_dir),
         *extra,
     ]
+
+
+def armsynth(*args: str) -> subprocess.CompletedProcess[str]:
+    """Run the armsynth command line from the checkout (output captured, text)."""
+    return subprocess.run(
+        [sys.executable, "-m", "service.cli", *args],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=120,
+        check=False,
+    )

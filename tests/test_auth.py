@@ -21,7 +21,7 @@ from jobs.db import make_engine, sqlite_url
 from jobs.queue import Queue
 from service.app import create_app
 from service.settings import Settings
-from tests.helpers import ROOT
+from tests.helpers import ROOT, armsynth
 from worker.main import work
 from worker.pool import WorkerOptions
 
@@ -199,16 +199,6 @@ def test_a_tenant_over_its_request_rate_gets_429_and_another_does_not(tmp_path: 
     assert int(third.headers["retry-after"]) >= 1
 
 
-def _cli(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "service.cli", *args],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=60,
-    )
-
-
 def test_a_revoked_key_gets_401_and_the_others_still_work(
     client: TestClient, data_dir: Path
 ) -> None:
@@ -240,12 +230,12 @@ def test_beyond_loopback_the_last_key_revoked_closes_the_server(
 
 @pytest.mark.slow
 def test_keys_list_shows_ids_and_tenants_and_revoke_deletes_one(data_dir: Path) -> None:
-    created = [_cli("keys", "create", "--tenant", t, "--data-dir", str(data_dir)) for t in "ab"]
-    listed = _cli("keys", "list", "--data-dir", str(data_dir))
+    created = [armsynth("keys", "create", "--tenant", t, "--data-dir", str(data_dir)) for t in "ab"]
+    listed = armsynth("keys", "list", "--data-dir", str(data_dir))
     rows = [line.split() for line in listed.stdout.splitlines()]
-    revoked = _cli("keys", "revoke", rows[0][0], "--data-dir", str(data_dir))
-    again = _cli("keys", "list", "--data-dir", str(data_dir))
-    unknown = _cli("keys", "revoke", "no-such-id", "--data-dir", str(data_dir))
+    revoked = armsynth("keys", "revoke", rows[0][0], "--data-dir", str(data_dir))
+    again = armsynth("keys", "list", "--data-dir", str(data_dir))
+    unknown = armsynth("keys", "revoke", "no-such-id", "--data-dir", str(data_dir))
     assert [r.returncode for r in created] == [0, 0]
     assert [(r[1], r[2]) for r in rows] == [("a", "tenant"), ("b", "tenant")]
     assert all(c.stdout.strip() not in listed.stdout for c in created)
@@ -261,7 +251,7 @@ def test_a_server_on_all_interfaces_stays_closed_when_its_keys_are_deleted(
 ) -> None:
     """serve --host 0.0.0.0 with one key; the key's row deleted while it runs: a request
     without a key (sent over loopback) is a 503, not the open tenant's 200."""
-    key = _cli("keys", "create", "--tenant", "t", "--data-dir", str(data_dir)).stdout.strip()
+    key = armsynth("keys", "create", "--tenant", "t", "--data-dir", str(data_dir)).stdout.strip()
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]

@@ -79,36 +79,35 @@ def _mesh_task(megabytes: float) -> bytes:
     return json.dumps({"task": task}).encode()
 
 
-def test_unauthenticated_bodies_are_refused_unread_while_liveness_answers(
-    tmp_path: Path,
-) -> None:
-    """A server with API keys; 20 clients send 7.8 MB job bodies without a key, over
-    and over: each is a 401 before its body is read, and /healthz answers within
-    0.2 s every time (p99 of 30; it took seconds while the bodies were parsed)."""
-    service = Service(tmp_path / "data")
-    KeyStore(make_engine(service.database_url)).create("cells")
-    body = _mesh_task(7.8)
+def _liveness_under_flood(
+    service: Service, body: bytes, headers: dict[str, str], clients: int
+) -> tuple[list[int], list[float]]:
+    """``clients`` threads post ``body`` to /v1/jobs over and over while /healthz is asked
+    30 times, 0.1 s apart: the posts' statuses (0: the connection failed) and the
+    probes' waits (s). Stops the service."""
     statuses: list[int] = []
     stop = threading.Event()
 
-    def flood() -> None:
+    def post() -> None:
         while not stop.is_set():
             request = urllib.request.Request(
-                f"{service.url}/v1/jobs", data=body, headers={"Content-Type": "application/json"}
+                f"{service.url}/v1/jobs",
+                data=body,
+                headers={"Content-Type": "application/json", **headers},
             )
             try:
-                with urllib.request.urlopen(request, timeout=30) as r:
+                with urllib.request.urlopen(request, timeout=60) as r:
                     statuses.append(r.status)
             except urllib.error.HTTPError as err:
                 statuses.append(err.code)
             except (urllib.error.URLError, ConnectionError, TimeoutError):
-                statuses.append(0)  # the server closed a connection whose body it left
+                statuses.append(0)
 
-    clients = [threading.Thread(target=flood, daemon=True) for _ in range(20)]
+    threads = [threading.Thread(target=post, daemon=True) for _ in range(clients)]
     waits: list[float] = []
     try:
-        for c in clients:
-            c.start()
+        for t in threads:
+            t.start()
         time.sleep(1.0)
         for _ in range(30):
             started = time.perf_counter()
@@ -118,9 +117,21 @@ def test_unauthenticated_bodies_are_refused_unread_while_liveness_answers(
             time.sleep(0.1)
     finally:
         stop.set()
-        for c in clients:
-            c.join(timeout=30)
+        for t in threads:
+            t.join(timeout=60)
         service.stop()
+    return statuses, waits
+
+
+def test_unauthenticated_bodies_are_refused_unread_while_liveness_answers(
+    tmp_path: Path,
+) -> None:
+    """A server with API keys; 20 clients send 7.8 MB job bodies without a key, over
+    and over: each is a 401 before its body is read, and /healthz answers within
+    0.2 s every time (p99 of 30; it took seconds while the bodies were parsed)."""
+    service = Service(tmp_path / "data")
+    KeyStore(make_engine(service.database_url)).create("cells")
+    statuses, waits = _liveness_under_flood(service, _mesh_task(7.8), {}, 20)
     assert statuses and set(statuses) <= {401, 0} and statuses.count(401) >= 20
     assert max(waits) < 0.2
 
@@ -131,39 +142,7 @@ def test_authenticated_mesh_jobs_are_parsed_off_the_event_loop(tmp_path: Path) -
     0.2 s every time (p99 of 30; the event loop parsed them, 8.3 s at worst)."""
     service = Service(tmp_path / "data", env={"ARMSYNTH_MAX_QUEUED_PER_TENANT": "100000"})
     key = KeyStore(make_engine(service.database_url)).create("cells")
-    body = _mesh_task(3.9)
-    statuses: list[int] = []
-    stop = threading.Event()
-
-    def submit() -> None:
-        while not stop.is_set():
-            request = urllib.request.Request(
-                f"{service.url}/v1/jobs",
-                data=body,
-                headers={"Content-Type": "application/json", "Authorization": f"Bearer {key}"},
-            )
-            try:
-                with urllib.request.urlopen(request, timeout=60) as r:
-                    statuses.append(r.status)
-            except urllib.error.HTTPError as err:
-                statuses.append(err.code)
-
-    clients = [threading.Thread(target=submit, daemon=True) for _ in range(10)]
-    waits: list[float] = []
-    try:
-        for c in clients:
-            c.start()
-        time.sleep(1.0)
-        for _ in range(30):
-            started = time.perf_counter()
-            with urllib.request.urlopen(f"{service.url}/healthz", timeout=10) as r:
-                assert r.status == 200
-            waits.append(time.perf_counter() - started)
-            time.sleep(0.1)
-    finally:
-        stop.set()
-        for c in clients:
-            c.join(timeout=60)
-        service.stop()
+    headers = {"Authorization": f"Bearer {key}"}
+    statuses, waits = _liveness_under_flood(service, _mesh_task(3.9), headers, 10)
     assert statuses and set(statuses) == {202}
     assert max(waits) < 0.2

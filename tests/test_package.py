@@ -8,7 +8,6 @@ import json
 import py_compile
 import re
 import subprocess
-import sys
 import zipfile
 from pathlib import Path
 
@@ -32,7 +31,7 @@ from core.model.targets import resolve_task
 from core.model.task import Task, parse_task
 from core.motion.mjcf import convex_pieces
 from core.search import SearchOptions, search
-from tests.helpers import ROOT, fk_frames, smooth_motion, task_json
+from tests.helpers import ROOT, armsynth, fk_frames, smooth_motion, task_json
 from tests.oracles.hebi_runner import hebi_python, run_hebi
 
 pytestmark = pytest.mark.slow  # each runs the command line, a server or an oracle
@@ -374,18 +373,6 @@ def test_the_zip_holds_the_package_folder(package: Path, tmp_path: Path) -> None
     assert "weld_seam_arm/trajectory.csv" in names
 
 
-def _armsynth(*args: str) -> subprocess.CompletedProcess[str]:
-    """Run the armsynth command line from the checkout."""
-    return subprocess.run(
-        [sys.executable, "-m", "service.cli", *args],
-        capture_output=True,
-        text=True,
-        cwd=ROOT,
-        timeout=120,
-        check=False,
-    )
-
-
 ARC = str(ROOT / "examples" / "arc-1dof.json")
 
 
@@ -417,17 +404,17 @@ def test_the_report_says_the_tcp_is_matched(package: Path) -> None:
 def test_armsynth_design_refuses_a_non_empty_out_without_force(tmp_path: Path) -> None:
     """--out naming a non-empty directory: exit 2 and nothing touched; --force replaces it."""
     (tmp_path / "keep.txt").write_text("mine")
-    refused = _armsynth("design", ARC, "--out", str(tmp_path), "--time-limit", "30")
+    refused = armsynth("design", ARC, "--out", str(tmp_path), "--time-limit", "30")
     assert refused.returncode == 2 and "--out" in refused.stderr
     assert [p.name for p in tmp_path.iterdir()] == ["keep.txt"]
-    forced = _armsynth("design", ARC, "--out", str(tmp_path), "--time-limit", "30", "--force")
+    forced = armsynth("design", ARC, "--out", str(tmp_path), "--time-limit", "30", "--force")
     assert forced.returncode == 0, forced.stderr
     assert not (tmp_path / "keep.txt").exists() and (tmp_path / "package.xml").is_file()
 
 
 def test_armsynth_design_writes_the_package_at_out_and_exits_0(tmp_path: Path) -> None:
     """armsynth design on the arc example: exit 0, one-line design, package at --out."""
-    result = _armsynth("design", ARC, "--out", str(tmp_path), "--time-limit", "30")
+    result = armsynth("design", ARC, "--out", str(tmp_path), "--time-limit", "30")
     assert result.returncode == 0, result.stderr
     assert "base-plate > X5-1 > welding-torch" in result.stdout
     assert re.search(r"search ended after \d+\.\d s: proven optimal at cost 2\n$", result.stderr)
@@ -437,8 +424,8 @@ def test_armsynth_design_writes_the_package_at_out_and_exits_0(tmp_path: Path) -
 def test_armsynth_design_says_when_out_is_not_named_as_the_package(tmp_path: Path) -> None:
     """--out mydir: a note names the package and how package:// URIs resolve; --out
     named as the package: no note."""
-    other = _armsynth("design", ARC, "--out", str(tmp_path / "mydir"), "--time-limit", "30")
-    named = _armsynth("design", ARC, "--out", str(tmp_path / "arc_1dof_arm"), "--time-limit", "30")
+    other = armsynth("design", ARC, "--out", str(tmp_path / "mydir"), "--time-limit", "30")
+    named = armsynth("design", ARC, "--out", str(tmp_path / "arc_1dof_arm"), "--time-limit", "30")
     assert (other.returncode, named.returncode) == (0, 0)
     assert "note: the package is named 'arc_1dof_arm', its folder 'mydir'" in other.stderr
     assert "note:" not in named.stderr
@@ -446,7 +433,7 @@ def test_armsynth_design_says_when_out_is_not_named_as_the_package(tmp_path: Pat
 
 def test_armsynth_design_exits_2_on_a_bad_epsilon() -> None:
     """A negative epsilon is a bad input, said plainly."""
-    result = _armsynth("design", str(WELD), "--epsilon", "-1")
+    result = armsynth("design", str(WELD), "--epsilon", "-1")
     assert result.returncode == 2 and "epsilon" in result.stderr
 
 
@@ -456,7 +443,7 @@ def test_armsynth_design_exits_1_when_no_design_is_found(tmp_path: Path) -> None
     task["trajectories"][0]["frames"][4] = {"xyz": [10.0, 0.0, 0.3]}
     path = tmp_path / "far.json"
     path.write_text(json.dumps(task))
-    result = _armsynth("design", str(path), "--out", str(tmp_path / "far"), "--time-limit", "20")
+    result = armsynth("design", str(path), "--out", str(tmp_path / "far"), "--time-limit", "20")
     assert result.returncode == 1
     assert "frames 4 of 'boss-weld' are beyond the reach" in result.stdout
     assert re.search(r"search ended after \d+\.\d s: no design found\n$", result.stderr)
