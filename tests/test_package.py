@@ -30,6 +30,7 @@ from core.model.stl import box_triangles, parse_stl
 from core.model.targets import resolve_task
 from core.model.task import Task, parse_task
 from core.motion.mjcf import convex_pieces
+from core.motion.simulate import SimulationOptions
 from core.search import SearchOptions, search
 from tests.helpers import ROOT, armsynth, fk_frames, smooth_motion, task_json
 from tests.oracles.hebi_runner import hebi_python, run_hebi
@@ -95,6 +96,7 @@ def test_the_package_has_every_file(package: Path) -> None:
         "mjcf/weld_seam_arm.xml",
         "hrdf/weld_seam_arm.hrdf",
         "hebi/arm.cfg.yaml",
+        "hebi/gains.xml",
         "hebi/waypoints.csv",
         "hebi/run_arm.py",
         "launch/display.launch.py",
@@ -308,6 +310,103 @@ def test_hebis_arm_api_plans_the_waypoints_in_the_motion_s_time(
     assert planned.keys() == durations.keys()
     for name, seconds in planned.items():
         assert float(seconds) == pytest.approx(durations[name], abs=2e-6)  # both rounded
+
+
+def _csv(path: Path) -> list[dict[str, str]]:
+    with path.open(newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def _columns(row: dict[str, str], what: str, n: int) -> np.ndarray:
+    return np.array([float(row[f"{what}_{k + 1}"]) for k in range(n)])
+
+
+@pytest.fixture(scope="module")
+def imitation_runs(packages: dict[str, Path], tmp_path_factory: pytest.TempPathFactory) -> dict:
+    """Each example's hebi/run_arm.py --imitation: HEBI's Arm API (config, HRDF, gains,
+    compensation plugins) playing the motion on the SDK's imitation group."""
+    out = {}
+    for example, package in packages.items():
+        log = tmp_path_factory.mktemp(f"imitation-{example}") / "commands.csv"
+        run = subprocess.run(
+            [str(hebi_python()), str(package / "hebi" / "run_arm.py"), "--imitation", str(log)],
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
+        assert run.returncode == 0, run.stderr
+        out[example] = _csv(log)
+    return out
+
+
+@pytest.mark.parametrize("example", EXAMPLES)
+def test_hebis_arm_api_commands_every_waypoint_on_an_imitation_group(
+    packages: dict[str, Path], imitation_runs: dict, example: str
+) -> None:
+    """At each waypoint's time the Arm API commands the waypoint's joints and velocities
+    (HEBI's commands are float32: 1e-6 rad, 1e-5 rad/s)."""
+    package = packages[example]
+    waypoints = _csv(package / "hebi" / "waypoints.csv")
+    commands = imitation_runs[example]
+    n = sum(1 for key in waypoints[0] if key.startswith("joint_"))
+    assert [(c["trajectory"], c["frame"]) for c in commands] == [
+        (w["trajectory"], w["frame"]) for w in waypoints
+    ]
+    for command, waypoint in zip(commands, waypoints, strict=True):
+        np.testing.assert_allclose(
+            _columns(command, "position", n), _columns(waypoint, "joint", n), atol=1e-6
+        )
+        velocity = _columns(waypoint, "velocity", n) if waypoint["frame"] != "0" else 0
+        np.testing.assert_allclose(_columns(command, "velocity", n), velocity, atol=1e-5)
+
+
+@pytest.mark.parametrize("example", EXAMPLES)
+def test_hebis_gravity_compensation_with_the_payload_is_pinocchios(
+    packages: dict[str, Path], imitation_runs: dict, example: str
+) -> None:
+    """Where each trajectory starts, at rest, the Arm API's effort (its gravity and
+    dynamics compensation, payload included) is Pinocchio's gravity torque on the URDF
+    (float32 efforts: 2e-5 N·m)."""
+    package = packages[example]
+    model, data = _urdf_model(package)
+    starts = [c for c in imitation_runs[example] if c["frame"] == "0"]
+    assert starts
+    for command in starts:
+        q = _columns(command, "position", model.nq)
+        gravity = pin.computeGeneralizedGravity(model, data, q)
+        np.testing.assert_allclose(_columns(command, "effort", model.nq), gravity, atol=2e-5)
+
+
+def test_hebis_sdk_reads_the_gains_the_simulated_run_closed(package: Path) -> None:
+    """hebi/gains.xml, read by hebi-py: control strategy 4 and, at the home pose, the
+    simulated run's position gains (kp = m·ω², kd = 2ζ·m·ω with m from MuJoCo's mass
+    matrix of the package's MJCF), the output at the peak torques."""
+    script = (
+        "import json, sys, hebi\n"
+        "c = hebi.GroupCommand(int(sys.argv[2])); c.read_gains(sys.argv[1])\n"
+        "print(json.dumps({k: getattr(c, k).tolist() for k in ('control_strategy',"
+        " 'position_kp', 'position_kd', 'position_max_output')}))\n"
+    )
+    model = mujoco.MjModel.from_xml_path(str(package / "mjcf" / f"{package.name}.xml"))
+    run = subprocess.run(
+        [str(hebi_python()), "-c", script, str(package / "hebi" / "gains.xml"), str(model.nu)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert run.returncode == 0, run.stderr
+    gains = json.loads(run.stdout.splitlines()[-1])
+    data = mujoco.MjData(model)
+    data.qpos[:] = _q(_rows(package)[0], model.nq)
+    mujoco.mj_forward(model, data)
+    mass = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, mass)
+    m = 1 / np.diag(np.linalg.inv(mass))
+    omega = 2 * np.pi * SimulationOptions().bandwidth_hz
+    assert gains["control_strategy"] == [4] * model.nu
+    np.testing.assert_allclose(gains["position_kp"], m * omega**2, rtol=1e-5)
+    np.testing.assert_allclose(gains["position_kd"], 2 * m * omega, rtol=1e-5)
+    np.testing.assert_allclose(gains["position_max_output"], model.actuator_forcerange[:, 1])
 
 
 @pytest.mark.parametrize("example", EXAMPLES)

@@ -1,12 +1,19 @@
 """The package's files for HEBI's Arm API: ``hebi/arm.cfg.yaml`` (HEBI's config format,
-`hebi.config.load_config`: the HRDF, the modules' family and names), ``hebi/waypoints.csv``
+`hebi.config.load_config`: the HRDF, the modules' family and names, the gains, gravity
+and dynamics compensation), ``hebi/gains.xml`` (HEBI's gains format), ``hebi/waypoints.csv``
 (each trajectory's frames as waypoints with the time since the previous one, the form
 HEBI's goals take, and the timed motion's velocities and accelerations there) and
 ``hebi/run_arm.py``, which plays them on an arm (``--dry-run``: plans them with HEBI's
-trajectory solver, no arm needed).
+trajectory solver; ``--imitation``: plays them through HEBI's Arm API on the SDK's
+imitation group; neither needs an arm).
 
-Gains are not written: HEBI ships tuned gains for each actuator and kit, and an arm's
-owner starts from those (the config's ``gains`` key takes the file)."""
+The gains are the outer loop the simulated run closes (`core.motion.simulate.feedback_gains`
+at the home pose) in HEBI's control strategy 4, where the position loop's output is an
+effort: ``kp`` in N·m/rad, ``kd`` in N·m·s/rad, the output limited to the actuator's peak
+torque, the velocity target to its no-load speed, the effort target to its peak. The
+inner velocity and effort loops are not written, so each module keeps its own (HEBI
+tunes them per actuator at the factory); a kit's gains file from HEBI can replace this
+one in the config."""
 
 from __future__ import annotations
 
@@ -16,9 +23,13 @@ from pathlib import Path
 import numpy as np
 
 from core.evaluation.result import Evaluation
+from core.model.parts import ActuatorSpec
 from core.motion.results import TimedTrajectory
 
 FAMILY = "armsynth"  # the modules' family the config names: set it to your arm's
+
+
+COMPENSATION_RAMP_S = 1.0  # gravity and dynamics compensation ramp in over this (s)
 
 
 def arm_config(name: str, dof: int) -> str:
@@ -27,14 +38,65 @@ def arm_config(name: str, dof: int) -> str:
     return (
         "# HEBI Arm API config (hebi.config.load_config / hebi.arm.create_from_config),\n"
         "# written by armsynth. Set families and names to your modules' (Scope shows\n"
-        "# them), and add `gains: <your kit's gains.xml>`: HEBI ships tuned gains.\n"
-        "version: 1.0\n"
+        "# them). gains.xml holds the position loop armsynth simulated; a kit's gains\n"
+        "# file from HEBI can replace it.\n"
+        "version: 1.1\n"
         f"families: [{FAMILY}]\n"
         f"names: [{names}]\n"
         f"hrdf: ../hrdf/{name}.hrdf\n"
+        "gains:\n"
+        "  default: gains.xml\n"
+        "feedback_frequency: 100\n"
+        "command_lifetime: 0.25\n"
+        "plugins:\n"
+        "  - type: GravityCompensationEffort\n"
+        "    name: gravComp\n"
+        "    enabled: true\n"
+        f"    ramp_time: {COMPENSATION_RAMP_S}\n"
+        "  - type: DynamicsCompensationEffort\n"
+        "    name: dynamicsComp\n"
+        "    enabled: true\n"
+        f"    ramp_time: {COMPENSATION_RAMP_S}\n"
         "user_data:\n"
         "  waypoints: waypoints.csv\n"
     )
+
+
+def gains_xml(kp_nm_rad: np.ndarray, kd_nm_s_rad: np.ndarray, actuators: list[ActuatorSpec]) -> str:
+    """``gains.xml``: HEBI's group gains of the position loop (see the module)."""
+
+    def row(values: list[float] | np.ndarray) -> str:
+        return " ".join(f"{float(v):.6g}" for v in values)
+
+    n = len(actuators)
+    peak = [a.peak_torque_nm for a in actuators]
+    speed = [a.max_speed_rad_s for a in actuators]
+    return f"""<?xml version="1.0" encoding="UTF-8" standalone="no"?>
+<!-- HEBI group gains written by armsynth: control strategy 4, the position loop the
+     simulated run closed (kp N*m/rad, kd N*m*s/rad) at the home pose, limited to each
+     actuator's peak torque and no-load speed. The velocity and effort loops' gains are
+     left to the modules' own. -->
+<group_gains>
+  <control_strategy>{row([4] * n)}</control_strategy>
+  <position>
+    <kp>{row(kp_nm_rad)}</kp>
+    <ki>{row([0] * n)}</ki>
+    <kd>{row(kd_nm_s_rad)}</kd>
+    <feed_forward>{row([0] * n)}</feed_forward>
+    <min_output>{row([-p for p in peak])}</min_output>
+    <max_output>{row(peak)}</max_output>
+    <d_on_error>{row([1] * n)}</d_on_error>
+  </position>
+  <velocity>
+    <min_target>{row([-s for s in speed])}</min_target>
+    <max_target>{row(speed)}</max_target>
+  </velocity>
+  <effort>
+    <min_target>{row([-p for p in peak])}</min_target>
+    <max_target>{row(peak)}</max_target>
+  </effort>
+</group_gains>
+"""
 
 
 def _at(motion: TimedTrajectory, times_s: np.ndarray, values: np.ndarray) -> np.ndarray:
@@ -73,8 +135,15 @@ def write_waypoints(path: Path, evaluation: Evaluation, turns: list[np.ndarray])
 
 RUN_ARM = '''"""Play this package's motion on a HEBI arm (written by armsynth).
 
-    python run_arm.py             # the arm of arm.cfg.yaml: each trajectory in turn
-    python run_arm.py --dry-run   # plan the waypoints with HEBI's solver, no arm
+    python run_arm.py                     # the arm of arm.cfg.yaml: each trajectory in turn
+    python run_arm.py --dry-run           # plan the waypoints with HEBI's solver, no arm
+    python run_arm.py --imitation OUT.csv # HEBI's Arm API on the SDK's imitation group
+                                          # (no arm): its commands at each waypoint
+
+The imitation run builds the arm of arm.cfg.yaml (HRDF, gains, compensation plugins) on
+an imitation group, which echoes commands as feedback, and plays the motion on a clock
+of its own (one tick per feedback period); OUT.csv gets the commanded position,
+velocity and effort at every waypoint.
 
 Each trajectory starts with a move to its first waypoint (--approach s), then follows its
 waypoints with the durations in waypoints.csv. Moves between trajectories are not
@@ -90,6 +159,7 @@ import hebi.arm
 import hebi.config
 import hebi.robot_model
 import hebi.trajectory
+import hebi.util
 import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -125,13 +195,111 @@ def play(arm, goal):
         arm.send()
 
 
+class Clock:
+    """The imitation run's time: one feedback period a tick, landing exactly on the
+    times in ``marks`` (the waypoints') when a tick would pass one."""
+
+    def __init__(self, period):
+        self.period, self.now, self.marks = period, 0.0, []
+
+    def __call__(self):
+        after = self.now + self.period
+        if self.marks and self.marks[0] < after - 1e-12:
+            after = self.marks.pop(0)
+        self.now = after
+        return after
+
+
+def world_gravity_compensation():
+    """HEBI's gravity compensation with the world's gravity (-z, 9.81 m/s²) where it
+    reads the base module's IMU: an imitation group has no IMU. The HRDF's base frame is
+    the task's base pose in the world, so world gravity is what the IMU would give."""
+    from hebi.arm import GravCompEffortPlugin
+
+    class WorldGravityCompensation(GravCompEffortPlugin):
+        def update(self, arm, dt):
+            super(GravCompEffortPlugin, self).update(arm, dt)  # the ramp in
+            arm.robot_model.get_grav_comp_efforts(
+                arm.last_feedback.position,
+                np.array([0.0, 0.0, -9.81]),
+                jacobians=arm._com_jacobians,
+                output=self._grav_efforts,
+            )
+            arm.pending_command.effort += self._grav_efforts * self._enabled_ratio
+            return True
+
+    return WorldGravityCompensation
+
+
+def imitate(config, waypoints, approach_s, out_path):
+    """Play the motion through HEBI's Arm API on an imitation group (see the module)."""
+    from hebi.arm import DynamicCompEffortPlugin
+
+    model = hebi.robot_model.import_from_hrdf(config.hrdf)
+    n = model.dof_count
+    group = hebi.util.create_imitation_group(n)
+    start = hebi.GroupCommand(n)
+    start.position = next(iter(waypoints.values()))[1][0]
+    group.send_command(start)  # the imitation group now reports the first waypoint
+    clock = Clock(1.0 / float(config.feedback_frequency or 100.0))
+    kinds = {"GravityCompensationEffort": world_gravity_compensation()}
+    kinds["DynamicsCompensationEffort"] = DynamicCompEffortPlugin
+    plugins = [
+        kinds[p["type"]](
+            name=p.get("name", p["type"]), enabled=True, ramp_time=float(p.get("ramp_time", 0))
+        )
+        for p in config.plugins or []
+        if p["type"] in kinds and p.get("enabled", True)
+    ]
+    arm = hebi.arm.Arm(clock, group, model, plugins=plugins)
+    if config.gains and "default" in config.gains:
+        assert arm.load_gains(config.gains["default"]), "the gains were not taken"
+    header = ["trajectory", "frame", "t"]
+    for what in ("position", "velocity", "effort"):
+        header += [f"{what}_{k + 1}" for k in range(n)]
+    with open(out_path, "w", newline="") as f:
+        writer = csv.writer(f, lineterminator="\\n")
+        writer.writerow(header)
+        for name, (durations, q, qd, qdd) in waypoints.items():
+            approach = hebi.arm.Goal(n)
+            approach.add_waypoint(t=approach_s, position=q[0])
+            play(arm, approach)
+            arm.update()  # the approach's last command, sent: the arm is at q[0], at rest
+            arm.send()
+            goal = goal_of(durations, q, qd, qdd)
+            arm.set_goal(goal)
+            t0 = arm.trajectory.start_time
+            due = [t0 + t for t in np.cumsum(durations)]
+            clock.marks = list(due)
+            frame = 0
+
+            def record():
+                nonlocal frame
+                while frame < len(due) and abs(clock.now - due[frame]) < 1e-9:
+                    c = arm.pending_command
+                    values = [*c.position, *c.velocity, *c.effort]
+                    writer.writerow([name, frame, f"{clock.now - t0:.9f}", *map(repr, values)])
+                    frame += 1
+
+            record()  # the first waypoint is where the goal starts
+            while not arm.at_goal:
+                arm.update()
+                record()
+                arm.send()
+            print(f"{name}: {frame} of {len(due)} waypoints played")
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--dry-run", action="store_true", help="plan only, no arm")
+    parser.add_argument("--imitation", metavar="OUT.csv", help="on HEBI's imitation group")
     parser.add_argument("--approach", type=float, default=3.0, help="s to each first waypoint")
     args = parser.parse_args()
     config = hebi.config.load_config(os.path.join(HERE, "arm.cfg.yaml"))
     waypoints = plans(os.path.join(HERE, config.user_data["waypoints"]))
+    if args.imitation:
+        imitate(config, waypoints, args.approach, args.imitation)
+        return
     if args.dry_run:
         model = hebi.robot_model.import_from_hrdf(config.hrdf)
         for name, (durations, q, qd, qdd) in waypoints.items():

@@ -22,9 +22,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pinocchio as pin
 
 from core.evaluation.result import Evaluation
-from core.export.hebi_arm import RUN_ARM, arm_config, write_waypoints
+from core.export.hebi_arm import RUN_ARM, arm_config, gains_xml, write_waypoints
 from core.export.hrdf import design_to_hrdf, hrdf_problem
 from core.export.motion_files import write_motion_csv, write_plots
 from core.export.package_readme import readme
@@ -37,13 +38,15 @@ from core.export.ros import (
     rviz_config,
 )
 from core.export.urdf import write_urdf
-from core.kinematics.prepared import prepare
+from core.kinematics.arm import build_arm
+from core.kinematics.prepared import PreparedTask, prepare
 from core.model.catalog import Catalog
 from core.model.design import Design
 from core.model.objective import design_cost
 from core.model.serial import to_json
 from core.model.task import Task
 from core.motion.mjcf import design_to_mjcf
+from core.motion.simulate import feedback_gains
 
 
 def bill_of_materials(design: Design, catalog: Catalog) -> list[dict[str, Any]]:
@@ -112,6 +115,25 @@ def turn_shifts(evaluation: Evaluation) -> list[np.ndarray]:
     return shifts
 
 
+def home_q_rad(evaluation: Evaluation) -> np.ndarray:
+    """The package's home pose: the first trajectory's first frame (as ``trajectory.csv``
+    gives it, whole turns taken off), where the motion starts."""
+    first = evaluation.trajectories[0]
+    home: np.ndarray = np.asarray(first.frames[0].q_rad, dtype=float) - turn_shifts(evaluation)[0]
+    return home
+
+
+def home_gains(
+    design: Design, catalog: Catalog, prepared: PreparedTask, q_rad: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The simulated run's position gains (`feedback_gains`) at the pose ``q_rad``."""
+    arm = build_arm(list(zip(design.parts(catalog), design.chain, strict=True)), prepared.context)
+    data = arm.model.createData()
+    mass_matrix = pin.crba(arm.model, data, q_rad)
+    mass_matrix = np.triu(mass_matrix) + np.triu(mass_matrix, 1).T
+    return feedback_gains(mass_matrix)
+
+
 def joint_table(evaluation: Evaluation) -> list[list[Any]]:
     """Rows of ``trajectory.csv``, joints shifted by `turn_shifts`; ``t`` is the user's
     time, else the frame's time in the timed motion, else empty."""
@@ -162,12 +184,13 @@ def write_package(
         writer = csv.writer(f, lineterminator="\n")
         writer.writerow(["trajectory", "frame", "t", *[f"joint_{k + 1}" for k in range(nq)]])
         writer.writerows(joint_table(evaluation))
+    actuators = [p.actuator for p in design.parts(catalog) if p.actuator is not None]
+    prepared = prepare(task, catalog)
     if evaluation.motion is not None and evaluation.motion.sampled:
         write_motion_csv(root / "motion.csv", evaluation.motion, turn_shifts(evaluation))
-        actuators = [p.actuator for p in design.parts(catalog) if p.actuator is not None]
         write_plots(root / "plots", evaluation.motion, actuators, task.tolerance.position)
     (root / "mjcf").mkdir(exist_ok=True)
-    mjcf = design_to_mjcf(design, catalog, prepare(task, catalog), name)
+    mjcf = design_to_mjcf(design, catalog, prepared, name)
     (root / "mjcf" / f"{name}.xml").write_text(mjcf, encoding="utf-8")
     no_hrdf = hrdf_problem(design, catalog)
     if no_hrdf is None:
@@ -177,6 +200,8 @@ def write_package(
         if evaluation.motion is not None and evaluation.motion.sampled:
             (root / "hebi").mkdir(exist_ok=True)
             (root / "hebi" / "arm.cfg.yaml").write_text(arm_config(name, nq))
+            kp, kd = home_gains(design, catalog, prepared, home_q_rad(evaluation))
+            (root / "hebi" / "gains.xml").write_text(gains_xml(kp, kd, actuators))
             write_waypoints(root / "hebi" / "waypoints.csv", evaluation, turn_shifts(evaluation))
             (root / "hebi" / "run_arm.py").write_text(RUN_ARM)
     (root / "launch").mkdir(exist_ok=True)

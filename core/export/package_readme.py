@@ -34,11 +34,18 @@ def _describe(path: str, name: str, dof: int) -> str:
         "(`hebi.robot_model.import_from_hrdf`); its base frame is the URDF's `base_link` "
         "(the task's base pose), its end-effector frame `tcp`",
         "hebi/arm.cfg.yaml": "HEBI's Arm API config (`hebi.config.load_config`): the HRDF, "
-        "the modules' family and names (set them to yours) and, to add, your kit's gains",
+        "the modules' family and names (set them to yours), the gains, gravity and "
+        "dynamics compensation",
+        "hebi/gains.xml": "HEBI's gains (control strategy 4): the position loop the "
+        "simulated run closed (kp N·m/rad, kd N·m·s/rad at the home pose), limited to each "
+        "actuator's peak torque and no-load speed; the velocity and effort loops stay the "
+        "modules' own",
         "hebi/waypoints.csv": "each trajectory's frames as HEBI waypoints: `duration_s` since "
         "the previous frame, joints (rad), velocities (rad/s), accelerations (rad/s²)",
         "hebi/run_arm.py": "`python hebi/run_arm.py` plays the motion on the arm of "
-        "`arm.cfg.yaml` with HEBI's Arm API (`--dry-run`: plans it, no arm)",
+        "`arm.cfg.yaml` with HEBI's Arm API (`--dry-run`: plans it; `--imitation OUT.csv`: "
+        "plays it on the SDK's imitation group and writes its commands at each waypoint; "
+        "neither needs an arm)",
         "launch/display.launch.py": f"`ros2 launch {name} display.launch.py`: the arm in RViz "
         "with joint sliders",
         "rviz/display.rviz": "the RViz configuration the launch file opens",

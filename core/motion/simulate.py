@@ -46,6 +46,18 @@ class SimulationOptions:
     damping_ratio: float = 1.0
 
 
+def feedback_gains(
+    mass_matrix: Array, options: SimulationOptions | None = None
+) -> tuple[Array, Array]:
+    """The position feedback's gains (kp N·m/rad, kd N·m·s/rad per joint) for the arm
+    with joint-space inertia ``mass_matrix`` (kg·m²): ``kp = m·ω²``, ``kd = 2ζ·m·ω`` with
+    ``m = 1 / (M⁻¹)ⱼⱼ``, the inertia each joint moves with the others free."""
+    options = options or SimulationOptions()
+    omega = 2 * math.pi * options.bandwidth_hz
+    m = 1.0 / np.diag(np.linalg.inv(mass_matrix))
+    return m * omega**2, 2 * options.damping_ratio * m * omega
+
+
 def envelope_of(actuators: Sequence[ActuatorSpec]) -> Callable[[Array], Array]:
     """A function of joint speeds (rad/s, one per joint) giving each joint's available
     torque (N·m): vectorised for the straight-line envelopes."""
@@ -80,7 +92,6 @@ def simulate(
     data = mujoco.MjData(model)
     site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "tcp")
     axis = AXES.get(tolerance[2] or "")
-    omega = 2 * math.pi * options.bandwidth_hz
     envelope = envelope_of(actuators)
     position_errors: list[float] = []
     orientation_errors: list[float] = []
@@ -93,8 +104,7 @@ def simulate(
         mujoco.mj_forward(model, data)
         inertia = np.zeros((model.nv, model.nv))
         mujoco.mj_fullM(model, data, inertia)
-        m = 1.0 / np.diag(np.linalg.inv(inertia))  # each joint's inertia, the others free
-        kp, kd = m * omega**2, 2 * options.damping_ratio * m * omega
+        kp, kd = feedback_gains(inertia, options)
         duration = float(motion.frame_times_s[-1]) if len(motion.frame_times_s) else 0.0
         steps = math.ceil(duration / step_s - 1e-9)
         t_sim = np.arange(steps + 1) * step_s
