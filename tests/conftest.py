@@ -7,8 +7,12 @@ from pathlib import Path
 import pytest
 
 from bench.postgres import TempPostgres
+from core.export.package import package_name, write_package
 from core.model.catalog import Catalog, get_catalog
+from core.model.serial import to_json
+from core.search import SearchOptions, search
 from jobs.db import make_engine, sqlite_url
+from tests.helpers import PACKAGE_EXAMPLES, example_task
 from tests.test_e2e import Service
 
 TEMPLATE = "armsynth_template"
@@ -23,6 +27,32 @@ def hebi() -> Catalog:
 @pytest.fixture(scope="session")
 def tiny() -> Catalog:
     return get_catalog("tiny")
+
+
+@pytest.fixture(scope="session")
+def packages(tmp_path_factory: pytest.TempPathFactory, hebi: Catalog) -> dict[str, Path]:
+    """Every package example's package, for the best design an 8 s search finds (made
+    once: the package tests and the ROS 2 tests read them)."""
+    out = {}
+    for example in PACKAGE_EXAMPLES:
+        task = example_task(example)
+        result = search(task, hebi, SearchOptions(time_limit_s=8))
+        assert result.design is not None and result.evaluation is not None, example
+        out[example] = write_package(
+            tmp_path_factory.mktemp(example) / package_name(task),
+            result.design,
+            hebi,
+            task,
+            result.evaluation,
+            to_json(result.summary()),
+        )
+    return out
+
+
+@pytest.fixture(scope="session")
+def package(packages: dict[str, Path]) -> Path:
+    """The weld seam's package."""
+    return packages["weld-seam"]
 
 
 @pytest.fixture

@@ -23,7 +23,7 @@ from core.model.catalog import Catalog, Connection, load_catalog
 from core.model.design import Design, check_design
 from core.model.objective import part_cost
 from core.model.parts import PartKind
-from core.model.task import parse_task
+from core.model.task import Task, parse_task
 from core.model.transforms import IDENTITY, Pose
 from core.search import SearchOptions
 from core.search.acceptance import acceptance_test
@@ -31,6 +31,14 @@ from parts_catalog import CATALOGS_DIR
 
 ROOT = Path(__file__).resolve().parent.parent
 KITS = ("A-2085-03", "A-2085-04", "A-2085-05", "A-2085-06")
+PACKAGE_EXAMPLES = ("arc-1dof", "weld-seam", "window-seal", "pick-place")  # examples/*.json
+
+
+def example_task(example: str) -> Task:
+    """The task of ``examples/<example>.json``."""
+    return parse_task(json.loads((ROOT / "examples" / f"{example}.json").read_text()))
+
+
 # a design that does the weld-seam example (a 4-joint arm with the torch)
 WELD_SEAM_PARTS = (
     "base-plate",

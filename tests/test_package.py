@@ -19,55 +19,33 @@ import yourdfpy
 from catkin_pkg.package import parse_package
 
 from core.evaluation.solve import evaluate
-from core.export.package import package_name, write_package, zip_package
+from core.export.package import write_package, zip_package
 from core.export.ros import ROS_NAME, ros_package_name
 from core.kinematics.arm import build_arm, colliding_pairs
 from core.kinematics.prepared import prepare
-from core.model.catalog import Catalog, get_catalog
+from core.model.catalog import Catalog
 from core.model.design import Design
-from core.model.serial import to_json
 from core.model.stl import box_triangles, parse_stl
 from core.model.targets import resolve_task
-from core.model.task import Task, parse_task
+from core.model.task import parse_task
 from core.motion.mjcf import convex_pieces
 from core.motion.simulate import SimulationOptions
-from core.search import SearchOptions, search
-from tests.helpers import ROOT, armsynth, fk_frames, smooth_motion, task_json
+from tests.helpers import (
+    PACKAGE_EXAMPLES,
+    ROOT,
+    armsynth,
+    example_task,
+    fk_frames,
+    smooth_motion,
+    task_json,
+)
 from tests.oracles.hebi_runner import hebi_python, run_hebi
 
 pytestmark = pytest.mark.slow  # each runs the command line, a server or an oracle
 
-EXAMPLES = ("arc-1dof", "weld-seam", "window-seal", "pick-place")
+EXAMPLES = PACKAGE_EXAMPLES
 WELD = ROOT / "examples" / "weld-seam.json"
-
-
-def _task(example: str) -> Task:
-    return parse_task(json.loads((ROOT / "examples" / f"{example}.json").read_text()))
-
-
-@pytest.fixture(scope="module")
-def packages(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
-    """Every example's package, for the best design an 8 s search finds."""
-    hebi = get_catalog("hebi-x")
-    out = {}
-    for example in EXAMPLES:
-        task = _task(example)
-        result = search(task, hebi, SearchOptions(time_limit_s=8))
-        assert result.design is not None and result.evaluation is not None, example
-        out[example] = write_package(
-            tmp_path_factory.mktemp(example) / package_name(task),
-            result.design,
-            hebi,
-            task,
-            result.evaluation,
-            to_json(result.summary()),
-        )
-    return out
-
-
-@pytest.fixture(scope="module")
-def package(packages: dict[str, Path]) -> Path:
-    return packages["weld-seam"]
+_task = example_task
 
 
 def _rows(package: Path) -> list[dict[str, str]]:
@@ -85,13 +63,28 @@ def _urdf_model(package: Path) -> tuple[pin.Model, pin.Data]:
 
 
 def test_the_package_has_every_file(package: Path) -> None:
-    """A HEBI design's package: manifest, CMake, URDF, mesh, MJCF, HRDF, HEBI's Arm API
-    files, launch, RViz, design, trajectory, report and README, and nothing else."""
+    """A HEBI design's package: manifest, CMake, URDF and its xacro, mesh, ros2_control
+    and MoveIt, MJCF, HRDF, HEBI's Arm API files, launch, RViz, the package's test,
+    design, trajectory, report and README, and nothing else."""
     names = {p.relative_to(package).as_posix() for p in package.rglob("*") if p.is_file()}
     assert names == {
         "package.xml",
         "CMakeLists.txt",
         "urdf/weld_seam_arm.urdf",
+        "urdf/weld_seam_arm_macro.xacro",
+        "urdf/weld_seam_arm.urdf.xacro",
+        "config/weld_seam_arm.urdf.xacro",
+        "config/weld_seam_arm.ros2_control.xacro",
+        "config/weld_seam_arm.srdf",
+        "config/initial_positions.yaml",
+        "config/ros2_controllers.yaml",
+        "config/moveit_controllers.yaml",
+        "config/joint_limits.yaml",
+        "config/kinematics.yaml",
+        "launch/demo.launch.py",
+        "launch/moveit.rviz",
+        ".setup_assistant",
+        "test/test_package.py",
         "meshes/welding_torch_0.stl",
         "mjcf/weld_seam_arm.xml",
         "hrdf/weld_seam_arm.hrdf",
@@ -441,7 +434,7 @@ def test_a_design_with_a_non_hebi_part_has_no_hrdf_and_says_why(
 @pytest.mark.parametrize("example", EXAMPLES)
 def test_the_ros_package_is_valid(packages: dict[str, Path], example: str) -> None:
     """catkin_pkg parses and validates package.xml (format 3, ament_cmake); CMakeLists
-    installs exactly the package's folders; the launch file compiles."""
+    installs exactly the package's folders but its test; the launch files compile."""
     package = packages[example]
     manifest = parse_package(str(package))
     manifest.validate()
@@ -450,9 +443,10 @@ def test_the_ros_package_is_valid(packages: dict[str, Path], example: str) -> No
     cmake = (package / "CMakeLists.txt").read_text()
     installed = re.search(r"install\(DIRECTORY ([^\n]+)", cmake)
     assert installed is not None
-    folders = sorted(p.name for p in package.iterdir() if p.is_dir())
+    folders = sorted(p.name for p in package.iterdir() if p.is_dir() and p.name != "test")
     assert sorted(installed.group(1).split()) == folders
-    py_compile.compile(str(package / "launch" / "display.launch.py"), doraise=True)
+    for launch in ("display", "demo"):
+        py_compile.compile(str(package / "launch" / f"{launch}.launch.py"), doraise=True)
 
 
 @pytest.mark.parametrize(

@@ -28,6 +28,7 @@ from core.evaluation.result import Evaluation
 from core.export.hebi_arm import RUN_ARM, arm_config, gains_xml, write_waypoints
 from core.export.hrdf import design_to_hrdf, hrdf_problem
 from core.export.motion_files import write_motion_csv, write_plots
+from core.export.moveit import RosJoint, disabled_pairs, moveit_files
 from core.export.package_readme import readme
 from core.export.ros import (
     INSTALLED_FOLDERS,
@@ -37,7 +38,10 @@ from core.export.ros import (
     ros_package_name,
     rviz_config,
 )
+from core.export.ros_test import PACKAGE_TEST
+from core.export.urdf import CONTINUOUS_URDF_LIMIT_RAD as CONTINUOUS
 from core.export.urdf import write_urdf
+from core.export.xacro import macro_xacro, robot_xacro
 from core.kinematics.arm import build_arm
 from core.kinematics.prepared import PreparedTask, prepare
 from core.model.catalog import Catalog
@@ -47,6 +51,7 @@ from core.model.serial import to_json
 from core.model.task import Task
 from core.motion.mjcf import design_to_mjcf
 from core.motion.simulate import feedback_gains
+from core.motion.timing import TimingOptions
 
 
 def bill_of_materials(design: Design, catalog: Catalog) -> list[dict[str, Any]]:
@@ -204,6 +209,7 @@ def write_package(
             (root / "hebi" / "gains.xml").write_text(gains_xml(kp, kd, actuators))
             write_waypoints(root / "hebi" / "waypoints.csv", evaluation, turn_shifts(evaluation))
             (root / "hebi" / "run_arm.py").write_text(RUN_ARM)
+    _write_ros2(root, name, urdf_path, design, catalog, prepared, home_q_rad(evaluation))
     (root / "launch").mkdir(exist_ok=True)
     (root / "launch" / "display.launch.py").write_text(launch_file(name, urdf_path.name))
     (root / "rviz").mkdir(exist_ok=True)
@@ -216,6 +222,43 @@ def write_package(
     files = sorted([*_files(root), "README.md"])
     (root / "README.md").write_text(readme(name, doc, evaluation, files, why_no_hrdf))
     return root
+
+
+def _write_ros2(
+    root: Path,
+    name: str,
+    urdf_path: Path,
+    design: Design,
+    catalog: Catalog,
+    prepared: PreparedTask,
+    home_rad: np.ndarray,
+) -> None:
+    """The xacro macro and top-level xacro of the URDF, the package's test, and the
+    ros2_control and MoveIt configuration (`core.export.moveit`)."""
+    urdf_xml = urdf_path.read_text(encoding="utf-8")
+    files = {
+        f"urdf/{name}_macro.xacro": macro_xacro(urdf_xml, name),
+        f"urdf/{name}.urdf.xacro": robot_xacro(urdf_xml, name, (f"{name}_macro.xacro",)),
+        "test/test_package.py": PACKAGE_TEST,
+    }
+    parts = design.parts(catalog)
+    actuators = [p.actuator for p in parts if p.actuator is not None]
+    joints = [
+        RosJoint(
+            name=f"joint_{k + 1}",
+            lower_rad=a.position_limits_rad[0] if a.position_limits_rad else -CONTINUOUS,
+            upper_rad=a.position_limits_rad[1] if a.position_limits_rad else CONTINUOUS,
+            max_speed_rad_s=a.max_speed_rad_s,
+            home_rad=float(home_rad[k]),
+        )
+        for k, a in enumerate(actuators)
+    ]
+    arm = build_arm(list(zip(parts, design.chain, strict=True)), prepared.context)
+    acceleration = TimingOptions().max_joint_acceleration_rad_s2
+    files |= moveit_files(urdf_xml, name, joints, disabled_pairs(parts, arm), acceleration)
+    for path, text in files.items():
+        (root / path).parent.mkdir(parents=True, exist_ok=True)
+        (root / path).write_text(text, encoding="utf-8")
 
 
 def _files(root: Path) -> list[str]:

@@ -48,6 +48,32 @@ def _describe(path: str, name: str, dof: int) -> str:
         "neither needs an arm)",
         "launch/display.launch.py": f"`ros2 launch {name} display.launch.py`: the arm in RViz "
         "with joint sliders",
+        "launch/demo.launch.py": f"`ros2 launch {name} demo.launch.py`: MoveIt's demo (as its "
+        "setup assistant writes it): move_group, RViz, ros2_control on mock hardware",
+        "launch/moveit.rviz": "the RViz configuration of the MoveIt demo",
+        ".setup_assistant": "where MoveIt's setup assistant finds this configuration",
+        f"urdf/{name}_macro.xacro": f"the xacro macro `{name}` (params `prefix`, `parent`, "
+        "an `origin` block): the URDF's arm, every name prefixed, to place in your own "
+        "description",
+        f"urdf/{name}.urdf.xacro": "the macro on `world` at the task's base pose "
+        "(`xacro ... prefix:=left_`); with no prefix it expands to the URDF",
+        f"config/{name}.urdf.xacro": "the arm with its ros2_control description (what MoveIt's "
+        "demo loads)",
+        f"config/{name}.ros2_control.xacro": "ros2_control on `mock_components/GenericSystem`: "
+        "position command, position and velocity state per joint, from the home pose",
+        "config/initial_positions.yaml": "the home pose (the motion's first frame), where the "
+        "mock hardware starts",
+        "config/ros2_controllers.yaml": "the controller manager's `arm_controller` (joint "
+        "trajectory controller) and joint state broadcaster",
+        "config/moveit_controllers.yaml": "MoveIt executes its plans through `arm_controller`",
+        "config/joint_limits.yaml": "MoveIt's limits: each actuator's no-load speed and the "
+        "acceleration the motion was timed with",
+        "config/kinematics.yaml": "KDL for the group `arm`"
+        + (" (the position only: the arm has fewer than 6 joints)" if dof < 6 else ""),
+        f"config/{name}.srdf": "MoveIt's semantic description: the group `arm` (base_link to "
+        "tcp), the state `home`, and the link pairs armsynth's collision check skips",
+        "test/test_package.py": "the package's test (`colcon test`): check_urdf, the xacro "
+        "files against the URDF, the SRDF and config against the URDF",
         "rviz/display.rviz": "the RViz configuration the launch file opens",
         "motion.csv": "the timed motion on an even grid: `trajectory, t, joint_1..n` (rad), "
         "`velocity_1..n` (rad/s), `acceleration_1..n` (rad/s²), `effort_1..n` (N·m)",
@@ -113,7 +139,11 @@ Pinocchio (the folder that holds this package's folder, named `{name}`, resolves
 
 yourdfpy: `yourdfpy.URDF.load("{name}/{urdf}")`. MuJoCo:
 `mujoco.MjModel.from_xml_path("{name}/mjcf/{name}.xml")`. ROS 2: put the package in a
-workspace's `src/`, `colcon build`, then `ros2 launch {name} display.launch.py`.
+workspace's `src/`, `colcon build` (and `colcon test`), then
+`ros2 launch {name} display.launch.py` to look at it, or
+`ros2 launch {name} demo.launch.py` to plan and move it with MoveIt on ros2_control's
+mock hardware (`config/`: swap `mock_components/GenericSystem` for your hardware's
+plugin in `config/{name}.ros2_control.xacro`).
 
 ## Bill of materials ({doc["currency"]}, placeholder prices)
 

@@ -8,7 +8,18 @@ import re
 from xml.sax.saxutils import escape
 
 ROS_NAME = re.compile(r"^[a-z][a-z0-9]*(_[a-z0-9]+)*$")  # REP-144 package names
-INSTALLED_FOLDERS = ("urdf", "meshes", "launch", "rviz", "mjcf", "hrdf", "hebi", "plots")
+INSTALLED_FOLDERS = (
+    "urdf",
+    "meshes",
+    "config",
+    "launch",
+    "rviz",
+    "mjcf",
+    "hrdf",
+    "hebi",
+    "plots",
+)
+PACKAGE_TESTS = ("urdf", "xacro", "moveit")  # test/test_package.py's, run by colcon test
 
 
 def ros_package_name(text: str) -> str:
@@ -19,11 +30,28 @@ def ros_package_name(text: str) -> str:
     return name if name[0].isalpha() else f"arm_{name}"
 
 
+RUNS = (
+    "robot_state_publisher",
+    "joint_state_publisher_gui",
+    "rviz2",
+    "xacro",
+    "urdf",
+    "controller_manager",
+    "joint_state_broadcaster",
+    "joint_trajectory_controller",
+    "moveit_configs_utils",
+    "moveit_ros_move_group",
+    "moveit_kinematics",
+    "moveit_planners",
+    "moveit_simple_controller_manager",
+    "moveit_ros_visualization",
+)
+
+
 def package_xml(name: str, description: str) -> str:
     """``package.xml`` (format 3) of an ament_cmake package that needs only the
-    packages its launch file runs."""
-    runs = ("robot_state_publisher", "joint_state_publisher_gui", "rviz2", "xacro", "urdf")
-    depends = "\n".join(f"  <exec_depend>{d}</exec_depend>" for d in runs)
+    packages its launch files run, and ament_cmake_test for its test."""
+    depends = "\n".join(f"  <exec_depend>{d}</exec_depend>" for d in RUNS)
     return f"""<?xml version="1.0"?>
 <?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
 <package format="3">
@@ -34,6 +62,8 @@ def package_xml(name: str, description: str) -> str:
   <license>Apache-2.0</license>
   <buildtool_depend>ament_cmake</buildtool_depend>
 {depends}
+  <test_depend>ament_cmake_test</test_depend>
+  <test_depend>liburdfdom-tools</test_depend>
   <export>
     <build_type>ament_cmake</build_type>
   </export>
@@ -42,8 +72,15 @@ def package_xml(name: str, description: str) -> str:
 
 
 def cmake_lists(name: str, folders: tuple[str, ...]) -> str:
-    """An ament_cmake ``CMakeLists.txt`` installing ``folders`` into the package share."""
+    """An ament_cmake ``CMakeLists.txt`` installing ``folders`` (and MoveIt's
+    ``.setup_assistant``) into the package share, with the package's tests
+    (`PACKAGE_TESTS`, each a CTest test with a JUnit result for ``colcon test-result``)."""
     listed = " ".join(folders)
+    tests = "\n".join(
+        f"""  ament_add_test({t} GENERATE_RESULT_FOR_RETURN_CODE_ZERO
+    COMMAND ${{Python3_EXECUTABLE}} ${{CMAKE_CURRENT_SOURCE_DIR}}/test/test_package.py {t})"""
+        for t in PACKAGE_TESTS
+    )
     return f"""cmake_minimum_required(VERSION 3.8)
 project({name} NONE)
 
@@ -51,6 +88,13 @@ find_package(ament_cmake REQUIRED)
 
 install(DIRECTORY {listed}
   DESTINATION share/${{PROJECT_NAME}})
+install(FILES .setup_assistant DESTINATION share/${{PROJECT_NAME}})
+
+if(BUILD_TESTING)
+  find_package(ament_cmake_test REQUIRED)
+  find_package(Python3 REQUIRED COMPONENTS Interpreter)
+{tests}
+endif()
 
 ament_package()
 """

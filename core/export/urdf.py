@@ -53,6 +53,16 @@ def safe_name(text: str) -> str:
     return re.sub(r"[^A-Za-z0-9_]+", "_", text).strip("_")
 
 
+def part_link_name(index: int, part: Part) -> str:
+    """The URDF link of the ``index``-th part of a design: ``base_link``, ``end_effector``
+    or ``part_<index>_<part id>``."""
+    if index == 0:
+        return "base_link"
+    if part.kind == PartKind.END_EFFECTOR:
+        return "end_effector"
+    return f"part_{index:02d}_{safe_name(part.id)}"
+
+
 def _geometry(geom: Geometry, mesh_names: dict[str, str], package: str) -> yourdfpy.Geometry:
     shape = geom.shape
     if isinstance(shape, Box):
@@ -135,7 +145,7 @@ def design_to_urdf(
     ]
     parent = "base_link"
     # frame of the next part in the parent link's frame; a part gets a link of its own
-    links.append(_link("base_link", parts[0], np.eye(4), mesh_names, package))
+    links.append(_link(part_link_name(0, parts[0]), parts[0], np.eye(4), mesh_names, package))
     assert parts[0].output is not None
     next_in_parent = parts[0].output.pose.matrix()
     links.append(yourdfpy.Link(name="base"))
@@ -151,7 +161,7 @@ def design_to_urdf(
             joints.append(_fixed(f"{parent}_to_flange", parent, "flange", flange_in_parent))
             links.append(yourdfpy.Link(name="tool0"))
             joints.append(_fixed("flange_to_tool0", "flange", "tool0", TOOL0_IN_FLANGE))
-            links.append(_link("end_effector", part, np.eye(4), mesh_names, package))
+            links.append(_link(part_link_name(index, part), part, np.eye(4), mesh_names, package))
             joints.append(_fixed("tool0_to_end_effector", "tool0", "end_effector", np.eye(4)))
             links.append(yourdfpy.Link(name="tcp"))
             joints.append(_fixed("tool0_to_tcp", "tool0", "tcp", part.tool_pose.matrix()))
@@ -169,7 +179,7 @@ def design_to_urdf(
                 com_pose[:3, 3] = com
                 joints.append(_fixed("tcp_to_payload", "tcp", "payload", com_pose))
             break
-        link_name = f"part_{index:02d}_{safe_name(part.id)}"
+        link_name = part_link_name(index, part)
         links.append(_link(link_name, part, np.eye(4), mesh_names, package))
         joints.append(_fixed(f"{parent}_to_{link_name}", parent, link_name, part_in_parent))
         if part.actuator is not None:
