@@ -35,6 +35,21 @@ X_ACTUATORS: dict[str, tuple[float, float, float, float, float]] = {
     "X8-9": (0.480, 23.0, 9.0, 39.0, 4700.0),
     "X8-16": (0.500, 44.0, 16.0, 20.0, 5100.0),
 }
+# gearbox reductions, as HEBI publishes them (docs.hebi.us, the X-series spec sheets)
+X_GEAR_RATIO = {
+    "X5-1": 272.22,
+    "X5-4": 762.22,
+    "X5-9": 1742.22,
+    "X8-3": 272.22,
+    "X8-9": 762.22,
+    "X8-16": 1462.22,
+}
+# rotor inertia at the motor (kg·m²): NOT published by HEBI. An estimate of the order of
+# magnitude, from the motor each series must have: at the motor an X5 gives about
+# 2.5 N·m / 272 ≈ 9 mN·m at about 2,560 rad/s no-load, an X8 about 8 N·m / 272 ≈ 29 mN·m at
+# 3,100 rad/s, the class of 16-20 mm and 22-25 mm brushless motors, whose rotors are
+# about 0.2 and 0.8 g·cm². The armature (rotor · ratio²) is this times the ratio squared.
+X_ROTOR_INERTIA_KGM2 = {"X5": 2e-8, "X8": 8e-8}
 X_OUTPUT_OFFSET_M = {"X5": 0.03105, "X8": 0.0451}
 X_COM_M = {"X5": (-0.0142, -0.0031, 0.0165), "X8": (-0.0145, -0.0031, 0.0242)}
 X_INERTIA = {
@@ -134,6 +149,8 @@ def hebi_actuators() -> list[Json]:
                     "peak_torque_nm": peak,
                     "continuous_torque_nm": cont,
                     "max_speed_rad_s": round(rpm * 2 * math.pi / 60, 12),
+                    "gear_ratio": X_GEAR_RATIO[model],
+                    "rotor_inertia_kgm2": X_ROTOR_INERTIA_KGM2[size],
                 },
                 "hrdf": {"element": "actuator", "type": model},
             }

@@ -281,7 +281,7 @@ def test_the_package_gives_the_length_to_cut(cut: Catalog, tmp_path: Path) -> No
     (urdf,) = (written / "urdf").glob("*.urdf")
     checked = subprocess.run(["check_urdf", str(urdf)], capture_output=True, text=True)
     assert checked.returncode == 0, checked.stderr
-    (mjcf,) = (written / "mjcf").glob("*.xml")
+    (mjcf,) = (p for p in (written / "mjcf").glob("*.xml") if p.name != "scene.xml")
     assert mujoco.MjModel.from_xml_path(str(mjcf)).nq == 3
     (hrdf,) = (written / "hrdf").glob("*.hrdf")
     assert 'extension="0.237"' in hrdf.read_text()

@@ -87,6 +87,7 @@ def test_the_package_has_every_file(package: Path) -> None:
         "test/test_package.py",
         "meshes/welding_torch_0.stl",
         "mjcf/weld_seam_arm.xml",
+        "mjcf/scene.xml",
         "hrdf/weld_seam_arm.hrdf",
         "hebi/arm.cfg.yaml",
         "hebi/gains.xml",
@@ -190,13 +191,16 @@ def test_mujoco_opens_the_mjcf_and_agrees_with_the_urdf(
     packages: dict[str, Path], example: str
 ) -> None:
     """MuJoCo loads mjcf/ unmodified; its tcp site at every trajectory.csv row equals the
-    URDF's tcp (1e-6 m); no contact at those rows; one motor per joint at peak torque."""
+    URDF's tcp (1e-6 m); no contact at those rows; per joint a position actuator and a
+    motor (disabled at load), both limited at the peak torque."""
     package = packages[example]
     mj = mujoco.MjModel.from_xml_path(str(package / "mjcf" / f"{package.name}.xml"))
     md = mujoco.MjData(mj)
     model, data = _urdf_model(package)
-    assert mj.nu == mj.njnt == model.nq
-    np.testing.assert_allclose(mj.actuator_ctrlrange[:, 1], model.effortLimit, rtol=1e-12)
+    assert mj.njnt == model.nq and mj.nu == 2 * model.nq
+    np.testing.assert_allclose(mj.actuator_forcerange[:, 1], [*model.effortLimit] * 2, rtol=1e-12)
+    assert list(mj.actuator_group) == [0] * model.nq + [1] * model.nq
+    assert mj.opt.disableactuator == 1 << 1  # the motors' group
     site = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_SITE, "tcp")
     tcp = model.getFrameId("tcp")
     for row in _rows(package):
@@ -211,16 +215,18 @@ def test_mujoco_opens_the_mjcf_and_agrees_with_the_urdf(
 def test_mujoco_finds_the_contacts_the_evaluator_finds(
     packages: dict[str, Path], hebi: Catalog
 ) -> None:
-    """At 100 random joint values of the window-seal arm, MuJoCo reports a contact
-    exactly when coal does (arm against itself, the table and the frame mesh)."""
+    """At 100 random joint values of the window-seal arm in mjcf/scene.xml, MuJoCo reports
+    a contact exactly when coal does (arm against itself, the table and the frame mesh;
+    the scene's floor, which the evaluator does not have, left out)."""
     package = packages["window-seal"]
     design = Design.from_json(json.loads((package / "design.json").read_text())["design"], hebi)
     arm = build_arm(
         list(zip(design.parts(hebi), design.chain, strict=True)),
         prepare(_task("window-seal"), hebi).context,
     )
-    mj = mujoco.MjModel.from_xml_path(str(package / "mjcf" / f"{package.name}.xml"))
+    mj = mujoco.MjModel.from_xml_path(str(package / "mjcf" / "scene.xml"))
     md = mujoco.MjData(mj)
+    floor = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_GEOM, "floor")
     rng = np.random.default_rng(5)
     coal_says, mujoco_says = [], []
     for _ in range(100):
@@ -228,7 +234,8 @@ def test_mujoco_finds_the_contacts_the_evaluator_finds(
         md.qpos[:] = q
         mujoco.mj_forward(mj, md)
         coal_says.append(bool(colliding_pairs(arm, q)))
-        mujoco_says.append(any(c.dist < 0 for c in md.contact[: md.ncon]))
+        touching = [c for c in md.contact[: md.ncon] if c.dist < 0]
+        mujoco_says.append(any(floor not in (c.geom1, c.geom2) for c in touching))
     assert mujoco_says == coal_says
     assert 10 < sum(coal_says) < 90  # both kinds of configuration were tried
 
@@ -373,7 +380,8 @@ def test_hebis_gravity_compensation_with_the_payload_is_pinocchios(
 def test_hebis_sdk_reads_the_gains_the_simulated_run_closed(package: Path) -> None:
     """hebi/gains.xml, read by hebi-py: control strategy 4 and, at the home pose, the
     simulated run's position gains (kp = m·ω², kd = 2ζ·m·ω with m from MuJoCo's mass
-    matrix of the package's MJCF), the output at the peak torques."""
+    matrix of the package's MJCF, its armature taken off), the output at the peak
+    torques."""
     script = (
         "import json, sys, hebi\n"
         "c = hebi.GroupCommand(int(sys.argv[2])); c.read_gains(sys.argv[1])\n"
@@ -382,7 +390,7 @@ def test_hebis_sdk_reads_the_gains_the_simulated_run_closed(package: Path) -> No
     )
     model = mujoco.MjModel.from_xml_path(str(package / "mjcf" / f"{package.name}.xml"))
     run = subprocess.run(
-        [str(hebi_python()), "-c", script, str(package / "hebi" / "gains.xml"), str(model.nu)],
+        [str(hebi_python()), "-c", script, str(package / "hebi" / "gains.xml"), str(model.njnt)],
         capture_output=True,
         text=True,
         timeout=60,
@@ -394,12 +402,13 @@ def test_hebis_sdk_reads_the_gains_the_simulated_run_closed(package: Path) -> No
     mujoco.mj_forward(model, data)
     mass = np.zeros((model.nv, model.nv))
     mujoco.mj_fullM(model, data, mass)
+    mass -= np.diag(model.dof_armature)  # the simulated run's model has no rotor inertia
     m = 1 / np.diag(np.linalg.inv(mass))
     omega = 2 * np.pi * SimulationOptions().bandwidth_hz
-    assert gains["control_strategy"] == [4] * model.nu
+    assert gains["control_strategy"] == [4] * model.njnt
     np.testing.assert_allclose(gains["position_kp"], m * omega**2, rtol=1e-5)
     np.testing.assert_allclose(gains["position_kd"], 2 * m * omega, rtol=1e-5)
-    np.testing.assert_allclose(gains["position_max_output"], model.actuator_forcerange[:, 1])
+    np.testing.assert_allclose(gains["position_max_output"], model.jnt_actfrcrange[:, 1])
 
 
 @pytest.mark.parametrize("example", EXAMPLES)

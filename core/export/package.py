@@ -40,7 +40,7 @@ from core.export.ros import (
 )
 from core.export.ros_test import PACKAGE_TEST
 from core.export.urdf import CONTINUOUS_URDF_LIMIT_RAD as CONTINUOUS
-from core.export.urdf import write_urdf
+from core.export.urdf import mesh_file_names, write_urdf
 from core.export.xacro import macro_xacro, robot_xacro
 from core.kinematics.arm import build_arm
 from core.kinematics.prepared import PreparedTask, prepare
@@ -49,7 +49,7 @@ from core.model.design import Design
 from core.model.objective import design_cost
 from core.model.serial import to_json
 from core.model.task import Task
-from core.motion.mjcf import design_to_mjcf
+from core.motion.mjcf import Drive, MjcfOptions, design_to_mjcf, scene_mjcf
 from core.motion.simulate import feedback_gains
 from core.motion.timing import TimingOptions
 
@@ -194,9 +194,16 @@ def write_package(
     if evaluation.motion is not None and evaluation.motion.sampled:
         write_motion_csv(root / "motion.csv", evaluation.motion, turn_shifts(evaluation))
         write_plots(root / "plots", evaluation.motion, actuators, task.tolerance.position)
+    home = home_q_rad(evaluation)
+    kp, kd = home_gains(design, catalog, prepared, home)
+    meshes = mesh_file_names(design.parts(catalog))
+    drive = Drive(tuple(kp), tuple(kd), tuple(float(v) for v in home))
+    mesh_files = tuple((path, f"../meshes/{file}") for path, file in meshes.items())
+    mjcf = design_to_mjcf(design, catalog, prepared, name, MjcfOptions(drive, mesh_files))
     (root / "mjcf").mkdir(exist_ok=True)
-    mjcf = design_to_mjcf(design, catalog, prepared, name)
     (root / "mjcf" / f"{name}.xml").write_text(mjcf, encoding="utf-8")
+    scene = scene_mjcf(prepared, name, f"{name}.xml")
+    (root / "mjcf" / "scene.xml").write_text(scene, encoding="utf-8")
     no_hrdf = hrdf_problem(design, catalog)
     if no_hrdf is None:
         (root / "hrdf").mkdir(exist_ok=True)
@@ -205,11 +212,10 @@ def write_package(
         if evaluation.motion is not None and evaluation.motion.sampled:
             (root / "hebi").mkdir(exist_ok=True)
             (root / "hebi" / "arm.cfg.yaml").write_text(arm_config(name, nq))
-            kp, kd = home_gains(design, catalog, prepared, home_q_rad(evaluation))
             (root / "hebi" / "gains.xml").write_text(gains_xml(kp, kd, actuators))
             write_waypoints(root / "hebi" / "waypoints.csv", evaluation, turn_shifts(evaluation))
             (root / "hebi" / "run_arm.py").write_text(RUN_ARM)
-    _write_ros2(root, name, urdf_path, design, catalog, prepared, home_q_rad(evaluation))
+    _write_ros2(root, name, urdf_path, design, catalog, prepared, home)
     (root / "launch").mkdir(exist_ok=True)
     (root / "launch" / "display.launch.py").write_text(launch_file(name, urdf_path.name))
     (root / "rviz").mkdir(exist_ok=True)

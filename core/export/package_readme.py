@@ -27,9 +27,15 @@ def _describe(path: str, name: str, dof: int) -> str:
         f"urdf/{name}.urdf": "the arm: links `world` (the task's frame), `base_link`, "
         f"`base`, joints `joint_1`..`joint_{dof}`, `flange` (x out), `tool0` (z out), "
         "`end_effector`, `tcp` (the tool point)",
-        f"mjcf/{name}.xml": "the arm, its obstacles and the task frames for MuJoCo "
-        "(`mujoco.MjModel.from_xml_path`): motor actuators limited at the peak torque, "
-        "sites `tool0`, `tcp` and `target_<trajectory>_<k>`",
+        f"mjcf/{name}.xml": "the arm for MuJoCo (`mujoco.MjModel.from_xml_path`): a default "
+        "class per actuator model with its armature (estimated rotor inertia · gear "
+        "ratio²) and damping (the torque-speed line's slope), position actuators `joint_<k>` "
+        "with the simulated run's gains, motors `joint_<k>_torque` in actuator group 1, "
+        "disabled at load (`model.opt.disableactuator = 1` drives by torque instead), "
+        "gravity compensated through the actuators (`model.body_gravcomp[:] = 0` for the "
+        "bare arm), the keyframe `home`, sites `tool0` and `tcp`",
+        "mjcf/scene.xml": "the arm in its cell: a floor, a light, the task's obstacles and "
+        "frames (sites `target_<trajectory>_<k>`)",
         f"hrdf/{name}.hrdf": "the arm for HEBI's SDK and Arm API "
         "(`hebi.robot_model.import_from_hrdf`); its base frame is the URDF's `base_link` "
         "(the task's base pose), its end-effector frame `tcp`",
@@ -138,7 +144,9 @@ Pinocchio (the folder that holds this package's folder, named `{name}`, resolves
                                      package_dirs=["."])
 
 yourdfpy: `yourdfpy.URDF.load("{name}/{urdf}")`. MuJoCo:
-`mujoco.MjModel.from_xml_path("{name}/mjcf/{name}.xml")`. ROS 2: put the package in a
+`mujoco.MjModel.from_xml_path("{name}/mjcf/scene.xml")` (the arm alone:
+`mjcf/{name}.xml`); MuJoCo also opens the URDF, whose `<mujoco>` element tells it the
+mesh folder. ROS 2: put the package in a
 workspace's `src/`, `colcon build` (and `colcon test`), then
 `ros2 launch {name} display.launch.py` to look at it, or
 `ros2 launch {name} demo.launch.py` to plan and move it with MoveIt on ros2_control's

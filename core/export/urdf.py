@@ -53,6 +53,22 @@ def safe_name(text: str) -> str:
     return re.sub(r"[^A-Za-z0-9_]+", "_", text).strip("_")
 
 
+def mesh_file_names(parts: Sequence[Part]) -> dict[str, str]:
+    """The file in ``meshes/`` of each mesh the parts use (mesh path -> file name)."""
+    names: dict[str, str] = {}
+    for part in parts:
+        for geom in part.geometry:
+            if isinstance(geom.shape, Mesh) and geom.shape.path not in names:
+                names[geom.shape.path] = f"{safe_name(part.id)}_{len(names)}.stl"
+    return names
+
+
+MUJOCO_EXTENSION = (
+    '  <mujoco>\n    <compiler meshdir="../meshes" strippath="true" discardvisual="true"/>\n'
+    "  </mujoco>\n"
+)  # MuJoCo's URDF extension: where it finds the meshes (it ignores package://)
+
+
 def part_link_name(index: int, part: Part) -> str:
     """The URDF link of the ``index``-th part of a design: ``base_link``, ``end_effector``
     or ``part_<index>_<part id>``."""
@@ -129,11 +145,7 @@ def design_to_urdf(
     """
     parts = design.parts(catalog)
     package = package or safe_name(name)
-    mesh_names: dict[str, str] = {}
-    for part in parts:
-        for geom in part.geometry:
-            if isinstance(geom.shape, Mesh) and geom.shape.path not in mesh_names:
-                mesh_names[geom.shape.path] = f"{safe_name(part.id)}_{len(mesh_names)}.stl"
+    mesh_names = mesh_file_names(parts)
     links = [yourdfpy.Link(name="world")]
     joints = [
         _fixed(
@@ -248,4 +260,7 @@ def write_urdf(
             shutil.copyfile(source, root / "meshes" / target)
     path = root / "urdf" / f"{safe_name(name) or 'arm'}.urdf"
     urdf.write_xml_file(str(path))
+    declaration, robot, rest = path.read_text(encoding="utf-8").split("\n", 2)
+    assert robot.startswith("<robot ")
+    path.write_text(f"{declaration}\n{robot}\n{MUJOCO_EXTENSION}{rest}", encoding="utf-8")
     return path

@@ -26,8 +26,8 @@ def macro_xacro(urdf_xml: str, name: str) -> str:
     root = ET.Element("robot", {"xmlns:xacro": XACRO_NS})
     macro = ET.SubElement(root, "xacro:macro", {"name": name, "params": "prefix parent *origin"})
     for element in robot:
-        if element.tag == "link" and element.get("name") == "world":
-            continue
+        if element.tag == "mujoco" or (element.tag == "link" and element.get("name") == "world"):
+            continue  # (MuJoCo's extension: its mesh folder is the plain URDF's)
         copy = ET.fromstring(ET.tostring(element))
         if copy.tag == "joint" and copy.get("name") == WORLD_JOINT:
             joint = ET.SubElement(macro, "joint", {"name": _prefixed(WORLD_JOINT), "type": "fixed"})

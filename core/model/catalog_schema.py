@@ -99,6 +99,14 @@ class ActuatorFields(Strict):
         description="a published torque-speed curve: (speed rad/s, torque N·m) points, "
         "speeds increasing; without one, peak torque falls linearly to 0 at max speed",
     )
+    gear_ratio: Positive | None = Field(
+        default=None, description="the gearbox's reduction (motor turns per output turn)"
+    )
+    rotor_inertia_kgm2: NonNegative | None = Field(
+        default=None,
+        description="the motor rotor's inertia about its axis, at the motor (kg·m²); with "
+        "gear_ratio it gives the armature (rotor inertia · ratio²) of the MuJoCo model",
+    )
 
     @model_validator(mode="after")
     def _ordered(self) -> ActuatorFields:
@@ -237,6 +245,8 @@ def to_part(spec: PartSpec, directory: str) -> Part:
             a.max_speed_rad_s,
             a.position_limits_rad,
             tuple((float(w), float(t)) for w, t in a.torque_speed_nm),
+            a.gear_ratio,
+            a.rotor_inertia_kgm2,
         )
     return Part(
         id=spec.id,

@@ -105,7 +105,9 @@ class ActuatorSpec:
     ``max_speed_rad_s`` is the no-load speed. The torque-speed envelope: the torque the
     actuator can give at a speed, from ``torque_speed_nm`` ((speed rad/s, torque N·m)
     points, interpolated) when the catalog has a published curve, else the straight line
-    from the peak torque at stall to zero at the no-load speed.
+    from the peak torque at stall to zero at the no-load speed. ``gear_ratio`` and
+    ``rotor_inertia_kg_m2`` (the motor's rotor, at the motor) give the armature; None:
+    unknown (no armature).
     """
 
     joint_pose: Pose
@@ -114,6 +116,21 @@ class ActuatorSpec:
     max_speed_rad_s: float
     position_limits_rad: tuple[float, float] | None = None
     torque_speed_nm: tuple[tuple[float, float], ...] = ()
+    gear_ratio: float | None = None
+    rotor_inertia_kg_m2: float | None = None
+
+    @property
+    def armature_kg_m2(self) -> float:
+        """The rotor's inertia seen at the output: rotor inertia · gear ratio² (kg·m²)."""
+        if self.gear_ratio is None or self.rotor_inertia_kg_m2 is None:
+            return 0.0
+        return self.rotor_inertia_kg_m2 * self.gear_ratio**2
+
+    @property
+    def damping_nm_s_rad(self) -> float:
+        """The envelope's slope from stall to no-load (N·m·s/rad): a joint with this
+        damping, pushed at the stall torque, settles at the no-load speed."""
+        return float(self.available_torque_nm(0.0)) / self.max_speed_rad_s
 
     def available_torque_nm(self, speed_rad_s: float | NDArray[np.float64]) -> NDArray[np.float64]:
         """The envelope: the torque (N·m) available at a joint speed (rad/s, either sign)."""

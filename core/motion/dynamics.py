@@ -252,7 +252,7 @@ def check_motion(
     if not reasons and options.simulation is not None and arm.nq:
         tol = prepared.task.tolerance
         simulation = simulate(
-            design_to_mjcf(design, catalog, prepared, "arm", obstacles=False),
+            design_to_mjcf(design, catalog, prepared, "arm"),
             motions,
             prepared.targets,
             specs,
