@@ -13,11 +13,12 @@ command -v ip >/dev/null 2>&1 || missing+=(iproute2)
 command -v pgrep >/dev/null 2>&1 || missing+=(procps)
 # the web app's tests drive Debian's Chromium headless (Playwright, executable_path)
 [ -x /usr/bin/chromium ] || missing+=(chromium)
-# every example's package is built and tested by Debian's colcon and ament_cmake
+# every example's package is built and tested by Debian's colcon and ament_cmake, and
+# found by ament_index_python
 command -v colcon >/dev/null 2>&1 || missing+=(colcon)
-dpkg -s python3-colcon-ros python3-colcon-cmake python3-colcon-test-result ament-cmake \
-    >/dev/null 2>&1 || missing+=(python3-colcon-ros python3-colcon-cmake \
-    python3-colcon-test-result ament-cmake)
+ros=(python3-colcon-ros python3-colcon-cmake python3-colcon-test-result ament-cmake
+    python3-ament-index)
+dpkg -s "${ros[@]}" >/dev/null 2>&1 || missing+=("${ros[@]}")
 if [ ${#missing[@]} -gt 0 ]; then
     apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${missing[@]}"
 fi

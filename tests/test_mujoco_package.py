@@ -272,3 +272,30 @@ def test_the_catalog_gives_every_hebi_actuator_a_gear_ratio_and_rotor_estimate()
         "X8-16": 1462.22,
     }
     assert all(p.actuator.rotor_inertia_kg_m2 for p in hebi if p.actuator is not None)
+
+
+def test_a_non_convex_mesh_is_drawn_from_its_file_and_collided_as_prisms(
+    packages: dict[str, Path],
+) -> None:
+    """The weld seam's torch neck (not convex): one geom drawing meshes/welding_torch_0.stl
+    in group 2 without contacts, its collision prisms in group 3, all on one body."""
+    package = packages["weld-seam"]
+    model = _arm(package)
+    (name,) = [
+        model.geom(g).name for g in range(model.ngeom) if model.geom(g).name.endswith("_visual")
+    ]
+    assert "welding-torch" in name
+    visual = model.geom(name)
+    assert (visual.contype[0], visual.conaffinity[0], visual.group[0]) == (0, 0, 2)
+    drawn = model.mesh(visual.dataid[0])
+    assert Path(model.paths[model.mesh_pathadr[drawn.id] :].split(b"\0")[0].decode()).name == (
+        "welding_torch_0.stl"
+    )
+    prisms = [
+        g
+        for g in range(model.ngeom)
+        if model.geom(g).name.startswith(name.removesuffix("visual")) and g != visual.id
+    ]
+    assert len(prisms) > 100
+    assert {int(model.geom_group[g]) for g in prisms} == {3}
+    assert {int(model.geom_bodyid[g]) for g in [*prisms, visual.id]} == {visual.bodyid[0]}

@@ -95,6 +95,34 @@ def test_colcon_installs_every_package_into_the_ament_index(
             assert (installed / path).exists(), (package.name, path)
 
 
+def test_ament_index_python_finds_each_installed_package(
+    workspace: Path, packages: dict[str, Path]
+) -> None:
+    """Debian's python with ament_index_python, on the workspace's install prefixes (what
+    sourcing install/setup.sh sets), finds each package's share directory, whose URDF is
+    the package's."""
+    prefixes = ":".join(str(workspace / "install" / p.name) for p in packages.values())
+    for package in packages.values():
+        done = subprocess.run(
+            [
+                "/usr/bin/python3",
+                "-c",
+                "import sys; from ament_index_python.packages import "
+                "get_package_share_directory as share; print(share(sys.argv[1]))",
+                package.name,
+            ],
+            env={**_ros_env(workspace), "AMENT_PREFIX_PATH": prefixes},
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
+        assert done.returncode == 0, done.stderr
+        share = Path(done.stdout.strip())
+        assert share == workspace / "install" / package.name / "share" / package.name
+        installed = (share / "urdf" / f"{package.name}.urdf").read_text()
+        assert installed == _urdf(package).read_text()
+
+
 def test_colcon_test_runs_each_package_s_three_tests_and_all_pass(
     workspace: Path, packages: dict[str, Path]
 ) -> None:

@@ -30,7 +30,9 @@ exactly parts two or more apart on different bodies; between a parent and a chil
 (which MuJoCo filters) the evaluator's pairs are explicit ``<pair>`` elements. Meshes
 MuJoCo can use as they are (convex: it collides a mesh's hull) are read from the
 package's files when given, else inlined as vertex lists; a mesh that is not convex is
-written as one thin prism per triangle (what coal collides is that surface too).
+collided as one thin prism per triangle (what coal collides is that surface too) and,
+when its file is given, drawn from the file (a geom in group 2 without contacts, the
+prisms in group 3).
 
 `scene_mjcf` is ``mjcf/scene.xml``: the arm included, a floor, a light, the task's
 obstacles (static world geoms) and every task frame (sites ``target_<trajectory>_<k>``).
@@ -65,6 +67,10 @@ RGBA = {
     PartKind.END_EFFECTOR: "0.2 0.3 0.8 1",
 }
 OBSTACLE_RGBA = "0.55 0.45 0.3 0.6"
+# a non-convex mesh read from a file: the file drawn (group 2, no contacts), its prisms
+# collided (group 3, hidden by default), as Menagerie's models split visual and collision
+VISUAL = {"contype": "0", "conaffinity": "0", "group": "2"}
+COLLISION = {"group": "3"}
 MOTOR_GROUP = 1  # the package's motors' actuator group, disabled at load
 
 
@@ -152,16 +158,19 @@ class _Writer:
         if isinstance(shape, Mesh):
             with open(shape.path, "rb") as f:
                 triangles = parse_stl(f.read()) * shape.scale
-            if shape.path in self.mesh_files and is_convex(triangles):
+            if shape.path in self.mesh_files:
                 mesh = f"{self.mesh_prefix}_{self.meshes}"
                 self.meshes += 1
                 scale = _text((shape.scale,) * 3)
                 attributes = {"name": mesh, "file": self.mesh_files[shape.path], "scale": scale}
                 ET.SubElement(self.asset, "mesh", attributes)
-                ET.SubElement(
-                    parent, "geom", {"name": name, "type": "mesh", "mesh": mesh, **common}
-                )
-                return [name]
+                if is_convex(triangles):  # MuJoCo collides the file's hull: the mesh itself
+                    geom = {"name": name, "type": "mesh", "mesh": mesh, **common}
+                    ET.SubElement(parent, "geom", geom)
+                    return [name]
+                visual = {"name": f"{name}_visual", "type": "mesh", "mesh": mesh, **VISUAL}
+                ET.SubElement(parent, "geom", {**visual, **common})  # drawn, not collided
+                common = {**common, **COLLISION}
         else:
             triangles = shape
         names = []
