@@ -165,8 +165,8 @@ class _Writer:
                 attributes = {"name": mesh, "file": self.mesh_files[shape.path], "scale": scale}
                 ET.SubElement(self.asset, "mesh", attributes)
                 if is_convex(triangles):  # MuJoCo collides the file's hull: the mesh itself
-                    geom = {"name": name, "type": "mesh", "mesh": mesh, **common}
-                    ET.SubElement(parent, "geom", geom)
+                    whole = {"name": name, "type": "mesh", "mesh": mesh, **common}
+                    ET.SubElement(parent, "geom", whole)
                     return [name]
                 visual = {"name": f"{name}_visual", "type": "mesh", "mesh": mesh, **VISUAL}
                 ET.SubElement(parent, "geom", {**visual, **common})  # drawn, not collided
