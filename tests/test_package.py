@@ -21,7 +21,7 @@ from catkin_pkg.package import parse_package
 from core.evaluation.solve import evaluate
 from core.export.package import write_package, zip_package
 from core.export.ros import ROS_NAME, ros_package_name
-from core.kinematics.arm import build_arm, colliding_pairs
+from core.kinematics.arm import ArmModel, build_arm, colliding_pairs
 from core.kinematics.prepared import prepare
 from core.model.catalog import Catalog
 from core.model.design import Design
@@ -212,32 +212,60 @@ def test_mujoco_opens_the_mjcf_and_agrees_with_the_urdf(
         assert [c.dist for c in md.contact[: md.ncon] if c.dist < 0] == []
 
 
-def test_mujoco_finds_the_contacts_the_evaluator_finds(
-    packages: dict[str, Path], hebi: Catalog
-) -> None:
-    """At 100 random joint values of the window-seal arm in mjcf/scene.xml, MuJoCo reports
-    a contact exactly when coal does (arm against itself, the table and the frame mesh;
-    the scene's floor, which the evaluator does not have, left out)."""
-    package = packages["window-seal"]
-    design = Design.from_json(json.loads((package / "design.json").read_text())["design"], hebi)
-    arm = build_arm(
-        list(zip(design.parts(hebi), design.chain, strict=True)),
-        prepare(_task("window-seal"), hebi).context,
-    )
-    mj = mujoco.MjModel.from_xml_path(str(package / "mjcf" / "scene.xml"))
+def _touching(name: str) -> str:
+    """What a geom belongs to: a part's chain index (``p<index>_...``) or an obstacle."""
+    if name.startswith("obstacle_"):
+        return "obstacle"
+    return name[1:].split("_", 1)[0]
+
+
+def _contacts_in_configurations(arm: ArmModel, mj: mujoco.MjModel, count: int) -> int:
+    """Assert that at ``count`` random joint values MuJoCo's contacts are coal's, pair for
+    pair (part against part, part against the obstacles; a floor left out); how many of
+    the configurations were in contact."""
+    objects = arm.geometry.geometryObjects
+
+    def owner(g: int) -> str:
+        name = objects[g].name
+        return "obstacle" if name.startswith("obstacle:") else name.split(":")[0]
+
     md = mujoco.MjData(mj)
     floor = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_GEOM, "floor")
     rng = np.random.default_rng(5)
-    coal_says, mujoco_says = [], []
-    for _ in range(100):
+    touching = 0
+    for _ in range(count):
         q = rng.uniform(-np.pi, np.pi, arm.nq)
         md.qpos[:] = q
         mujoco.mj_forward(mj, md)
-        coal_says.append(bool(colliding_pairs(arm, q)))
-        touching = [c for c in md.contact[: md.ncon] if c.dist < 0]
-        mujoco_says.append(any(floor not in (c.geom1, c.geom2) for c in touching))
-    assert mujoco_says == coal_says
-    assert 10 < sum(coal_says) < 90  # both kinds of configuration were tried
+        coal_says = set()
+        for k in colliding_pairs(arm, q):
+            pair = arm.geometry.collisionPairs[k]
+            coal_says.add(frozenset((owner(pair.first), owner(pair.second))))
+        mujoco_says = {
+            frozenset((_touching(mj.geom(c.geom1).name), _touching(mj.geom(c.geom2).name)))
+            for c in md.contact[: md.ncon]
+            if c.dist < 0 and floor not in (c.geom1, c.geom2)
+        }
+        assert mujoco_says == coal_says, q
+        touching += bool(coal_says)
+    return touching
+
+
+@pytest.mark.parametrize("example", EXAMPLES)
+def test_mujoco_finds_the_contacts_the_evaluator_finds(
+    packages: dict[str, Path], hebi: Catalog, example: str
+) -> None:
+    """At 100 random joint values of each example's arm in mjcf/scene.xml, MuJoCo's
+    contacts are coal's, pair for pair."""
+    package = packages[example]
+    design = Design.from_json(json.loads((package / "design.json").read_text())["design"], hebi)
+    arm = build_arm(
+        list(zip(design.parts(hebi), design.chain, strict=True)),
+        prepare(_task(example), hebi).context,
+    )
+    mj = mujoco.MjModel.from_xml_path(str(package / "mjcf" / "scene.xml"))
+    touching = _contacts_in_configurations(arm, mj, 100)
+    assert touching > 5 or arm.nq == 1  # configurations in contact were tried
 
 
 def test_a_non_convex_mesh_becomes_a_prism_per_triangle() -> None:

@@ -226,7 +226,8 @@ def write_package(
     (root / "package.xml").write_text(package_xml(name, description))
     why_no_hrdf = None if no_hrdf is None else str(no_hrdf)
     files = sorted([*_files(root), "README.md"])
-    (root / "README.md").write_text(readme(name, doc, evaluation, files, why_no_hrdf))
+    notes = tuple(n["message"] for n in (search_summary or {}).get("notes", ()))
+    (root / "README.md").write_text(readme(name, doc, evaluation, files, why_no_hrdf, notes))
     return root
 
 

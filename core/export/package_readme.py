@@ -99,8 +99,10 @@ def readme(
     evaluation: Evaluation,
     files: list[str],
     why_no_hrdf: str | None,
+    notes: tuple[str, ...] = (),
 ) -> str:
-    """The README text; ``files`` are the package's files (relative, POSIX)."""
+    """The README text; ``files`` are the package's files (relative, POSIX); ``notes``
+    the search's notes on the design (`core.evaluation.notes`)."""
     dof = doc["dof"]
     urdf = f"urdf/{name}.urdf"
     verdict = "does the task" if evaluation.ok else "does NOT do the task: see report.json"
@@ -123,12 +125,15 @@ def readme(
         if why_no_hrdf
         else ""
     )
+    noted = (
+        "\n## Notes on the design\n\n" + "\n".join(f"- {n}" for n in notes) + "\n" if notes else ""
+    )
     return f"""# {name}
 
 An arm designed by armsynth for task `{doc["name"]}`: {dof} joints, {verdict}.
 
     {doc["one_line"]}
-
+{noted}
 ## Files
 
 {listed}

@@ -27,7 +27,9 @@ Collisions are exactly the evaluator's, with MuJoCo's default contact bits on ev
 (so an object a user adds collides with the arm and the obstacles): MuJoCo already
 collides the geoms of bodies that are neither the same nor parent and child, which are
 exactly parts two or more apart on different bodies; between a parent and a child body
-(which MuJoCo filters) the evaluator's pairs are explicit ``<pair>`` elements. Meshes
+(which MuJoCo filters, and ``<exclude>`` for ``base_link`` and ``link_1``: MuJoCo does not
+filter a parent welded to the world) the evaluator's pairs are explicit ``<pair>``
+elements. Meshes
 MuJoCo can use as they are (convex: it collides a mesh's hull) are read from the
 package's files when given, else inlined as vertex lists; a mesh that is not convex is
 collided as one thin prism per triangle (what coal collides is that surface too) and,
@@ -300,6 +302,8 @@ def _contact_pairs(root: ET.Element, arm: ArmModel, geom_names: list[list[str]])
     """The evaluator's pairs between a parent and a child body, as ``<pair>`` elements
     (MuJoCo's contact bits collide the others: see the module)."""
     contact = ET.SubElement(root, "contact")
+    if arm.model.njoints > 1:  # MuJoCo does not filter a static parent (base_link's) body
+        ET.SubElement(contact, "exclude", {"body1": "base_link", "body2": "link_1"})
     objects, parents = arm.geometry.geometryObjects, arm.model.parents
     for k in arm.self_pairs:
         pair = arm.geometry.collisionPairs[k]

@@ -10,6 +10,7 @@ import math
 from dataclasses import dataclass
 
 from core.budget import Budget, OutOfBudget, StopCause
+from core.evaluation.notes import DesignNote, design_notes
 from core.evaluation.result import Evaluation
 from core.evaluation.solve import EvaluatorOptions, evaluate
 from core.kinematics.batch_ik import Array
@@ -113,6 +114,10 @@ def _found(end: SearchEnd, best: Incumbent, how: Finishing) -> SearchResult:
     if status is None:
         status = SearchStatus.FOUND
     catalog = how.prepared.catalog
+    notes: tuple[DesignNote, ...] = ()
+    if evaluation is not None:
+        task = how.prepared.task
+        notes = design_notes(best.design, catalog, evaluation, how.prepared.context, task.objective)
     message = found_message(
         best.design.one_line(catalog),
         best.cost,
@@ -135,6 +140,7 @@ def _found(end: SearchEnd, best: Incumbent, how: Finishing) -> SearchResult:
         acceptance=end.acceptance,
         ended_by=ended,
         final_evaluation_cut=cut,
+        notes=notes,
     )
 
 

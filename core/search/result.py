@@ -9,6 +9,7 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from core.evaluation.notes import DesignNote
 from core.evaluation.result import Evaluation
 from core.model.design import Design
 from core.model.serial import Num6, Num9
@@ -199,6 +200,7 @@ class SearchResult:
     # the goal evaluation it was accepted by (with its timed motion; without
     # clearances and static loads)
     final_evaluation_cut: bool = False
+    notes: tuple[DesignNote, ...] = ()  # on the design found (`core.evaluation.notes`)
 
     @property
     def proven(self) -> bool:
@@ -231,6 +233,7 @@ class SearchResult:
             progress=self.progress,
             history=self.history,
             acceptance=self.acceptance,
+            notes=self.notes,
         )
 
 
@@ -262,6 +265,11 @@ class SearchSummary(BaseModel):
     progress: SearchProgress | None = None
     history: tuple[tuple[float, float], ...] = ()
     acceptance: AcceptanceTest | None = None
+    notes: tuple[DesignNote, ...] = Field(
+        default=(),
+        description="what the design's cost does not show: joints that never move, links "
+        "folded back, the least clearance to each obstacle, the count objective's ties",
+    )
 
 
 def found_message(

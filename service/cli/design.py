@@ -132,6 +132,8 @@ def cmd_design(args: argparse.Namespace) -> int:
         f"{p.evaluations} evaluations"
     )
     print(f"package  {out}")
+    for note in result.notes:
+        print(f"note     {note.message}")
     return EXIT_OK
 
 

@@ -91,6 +91,8 @@ def cmd_submit(args: argparse.Namespace) -> int:
     target = out / f"{job['task_name']}-{job['id'][:8]}.zip"
     target.write_bytes(raw)
     print(f"package  {target}")
+    for note in result.get("notes") or ():
+        print(f"note     {note['message']}")
     return EXIT_OK
 
 

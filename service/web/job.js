@@ -178,11 +178,14 @@ async function ended(job, box, base, series, chart) {
   const scrub = el("input", { type: "range", id: "scrub", min: 0, max: duration, step: "any", value: 0 });
   const clock = el("span", { id: "clock", class: "muted" }, `0.00 / ${duration.toFixed(2)} s`);
   const reasons = packageReport.evaluation.reasons || [];
+  const notes = job.result?.notes || [];
   box.append(...[
     el("p", {}, el("b", {}, design.one_line), el("span", { class: "muted" }, ` · ${design.dof} joints · cost ${fmt(design.cost)} · ${design.total_price} ${design.currency}`)),
     view,
     el("div", { class: "player" }, play, scrub, clock),
     reasons.length ? el("ul", { class: "bad", id: "reasons" }, ...reasons.map((r) => el("li", {}, r.message))) : null,
+    notes.length ? el("h3", {}, "Notes on the design") : null,
+    notes.length ? el("ul", { id: "design-notes" }, ...notes.map((n) => el("li", { "data-kind": n.kind }, n.message))) : null,
   ].filter(Boolean));
   const viewer = new Viewer(view);
   viewer.setObstacles(task.obstacles);
