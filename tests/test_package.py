@@ -543,10 +543,16 @@ def test_armsynth_design_refuses_a_non_empty_out_without_force(tmp_path: Path) -
 
 
 def test_armsynth_design_writes_the_package_at_out_and_exits_0(tmp_path: Path) -> None:
-    """armsynth design on the arc example: exit 0, one-line design, package at --out."""
+    """armsynth design on the arc example: exit 0, one-line design, package at --out,
+    and the design's notes last, as the package README has them."""
     result = armsynth("design", ARC, "--out", str(tmp_path), "--time-limit", "30")
     assert result.returncode == 0, result.stderr
     assert "base-plate > X5-1 > welding-torch" in result.stdout
+    printed = re.findall(r"^note     (.+)$", result.stdout, re.MULTILINE)
+    readme = (tmp_path / "README.md").read_text()
+    assert printed and printed == re.findall(
+        r"^- (.+)$", readme.split("## Notes on the design")[1].split("##")[0], re.MULTILINE
+    )
     assert re.search(r"search ended after \d+\.\d s: proven optimal at cost 2\n$", result.stderr)
     assert (tmp_path / "urdf" / "arc_1dof_arm.urdf").is_file()
 

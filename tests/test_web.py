@@ -137,8 +137,8 @@ def test_a_task_designed_from_primitives_runs_and_its_arm_is_seen_doing_it(
 ) -> None:
     """Designer → an arc of 8 frames from the form → submit → the job page follows it to
     succeeded → the viewer has loaded every joint of the package's URDF, and at a chosen
-    time its tool point is the package's forward kinematics there (within 1 mm); the zip
-    downloads."""
+    time its tool point is the package's forward kinematics there (within 1 mm); the
+    page lists the result's design notes; the zip downloads."""
     page = web.page
     page.goto(f"{server.url}/#/designer")
     page.wait_for_selector("#submit:not([disabled])")
@@ -187,6 +187,11 @@ def test_a_task_designed_from_primitives_runs_and_its_arm_is_seen_doing_it(
     expected = data.oMf[model.getFrameId("tcp")].translation
     shown = np.array(web.js(f"window.armsynth.viewer.tcpAt({t})"))
     web.shot("job-finished")  # the arm drawn at that time
+    shown_notes = web.js(
+        "[...document.querySelectorAll('#design-notes li')].map((li) => li.textContent)"
+    )
+    with urllib.request.urlopen(f"{server.url}/v1/jobs/{job_id}") as answer:
+        notes = [n["message"] for n in json.load(answer)["result"]["notes"]]
     with page.expect_download() as download:
         page.click("#downloads button:first-child")
     saved = tmp_path / "download.zip"
@@ -194,6 +199,7 @@ def test_a_task_designed_from_primitives_runs_and_its_arm_is_seen_doing_it(
     assert seen[-1] == "succeeded" and "running" in seen
     assert sorted(joints) == sorted(model.names[1:])
     assert float(np.linalg.norm(shown - expected)) < 1e-3
+    assert shown_notes == notes and any("part count ties" in n for n in notes)
     assert zipfile.ZipFile(saved).namelist() == archive.namelist()
     assert _clean(web) == ([], [])
 
