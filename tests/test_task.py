@@ -130,6 +130,7 @@ def test_the_json_schema_describes_every_top_level_field() -> None:
         "payload",
         "objective",
         "cycle_time_s",
+        "clearance_m",
     }
     assert set(schema["required"]) == {"end_effector", "trajectories"}
 

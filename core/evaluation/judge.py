@@ -32,6 +32,12 @@ def frames_where(
     return tuple(i for fr, i in zip(frames, indices, strict=True) if test(fr))  # type: ignore[operator]
 
 
+def _hits(arm: ArmModel) -> str:
+    """How the arm meets an obstacle: it hits it, or with a clearance comes too close."""
+    margin = float(arm.pair_margin_m.max()) if len(arm.pair_margin_m) else 0.0
+    return f"comes within {margin * 1000:g} mm of" if margin > 0 else "hits"
+
+
 def trajectory_result(targets: Targets, branch: Branch, arm: ArmModel) -> TrajectoryResult:
     qs = np.array([f.q_rad for f in branch.frames]).reshape(len(branch.frames), arm.nq)
     steps = np.abs(np.diff(qs, axis=0)) if len(qs) > 1 and arm.nq else np.zeros((0, arm.nq))
@@ -91,7 +97,8 @@ def trajectory_reasons(
             reasons.append(
                 Reason(
                     ReasonCode.COLLISION,
-                    f"the arm hits obstacle {hit!r} in {name!r} (frames {frame_ranges(where)})",
+                    f"the arm {_hits(arm)} obstacle {hit!r} in {name!r} "
+                    f"(frames {frame_ranges(where)})",
                     trajectory=name,
                     frames=where,
                     obstacle=hit,

@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 
 from core.kinematics.chain import walk
 from core.model.catalog import Connection
-from core.model.parts import Box, Cylinder, Geometry, Mesh, Part, Sphere
+from core.model.parts import Box, Cylinder, Geometry, Mesh, Part, PartKind, Sphere
 from core.model.stl import parse_stl
 from core.model.transforms import Matrix, pose_matrix
 
@@ -74,12 +74,16 @@ class ArmContext:
     """What a task adds to a design: the base pose, the payload, the obstacles.
 
     ``base_in_world``: 4x4. ``payload_mass_kg`` at ``payload_com_m`` (tool frame, m).
+    ``clearance_m``: the arm's moving parts but the end effector (which works at the
+    obstacles) closer than this to an obstacle are in contact with it; the end effector
+    and the parts fixed to the base are in contact when they touch.
     """
 
     base_in_world: Matrix = field(default_factory=lambda: np.eye(4))
     payload_mass_kg: float = 0.0
     payload_com_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
     obstacles: tuple[Obstacle, ...] = ()
+    clearance_m: float = 0.0
 
 
 @dataclass(slots=True)
@@ -109,6 +113,7 @@ class ArmModel:
     sphere_joint: NDArray[np.int64]
     sphere_center_m: NDArray[np.float64]
     sphere_radius_m: NDArray[np.float64]
+    pair_margin_m: NDArray[np.float64]  # per collision pair: the distance that counts as contact
     pair_first: NDArray[np.int64]
     pair_second: NDArray[np.int64]
     point_frames: tuple[int, ...] = ()
@@ -281,11 +286,26 @@ def build_arm(
     centers, radii, joints = _bounding_spheres(geometry)
     lower_a = np.array(tree.lower, dtype=np.float64)
     upper_a = np.array(tree.upper, dtype=np.float64)
+    geometry_data = pin.GeometryData(geometry)
+    margins = np.zeros(len(geometry.collisionPairs))
+    if context.clearance_m > 0:  # coal reports a contact below the margin
+        # the parts that move but the end effector (which works at the obstacles; the parts
+        # fixed to the base stand where the task put them)
+        kept = {
+            placed.index
+            for placed in tree.placements
+            if placed.joint > 0 and placed.part.kind != PartKind.END_EFFECTOR
+        }
+        for k in obstacle_pairs:
+            if geometry_parts[geometry.collisionPairs[k].first] not in kept:
+                continue
+            geometry_data.collisionRequests[k].security_margin = context.clearance_m
+            margins[k] = context.clearance_m
     return ArmModel(
         model=tree.model,
         data=tree.model.createData(),
         geometry=geometry,
-        geometry_data=pin.GeometryData(geometry),
+        geometry_data=geometry_data,
         tcp_frame=tree.tcp_frame,
         tool0_frame=tree.tool0_frame,
         joint_parts=tuple(tree.joint_parts),
@@ -301,6 +321,7 @@ def build_arm(
         sphere_radius_m=np.array(radii, dtype=np.float64),
         pair_first=np.array([p.first for p in geometry.collisionPairs], dtype=np.int64),
         pair_second=np.array([p.second for p in geometry.collisionPairs], dtype=np.int64),
+        pair_margin_m=margins,
         point_frames=tuple(tree.point_frames),
     )
 
@@ -397,7 +418,8 @@ def least_distances(
 
 
 def colliding_pairs(arm: ArmModel, q: NDArray[np.float64]) -> list[int]:
-    """Indices of the collision pairs in contact at ``q`` (rad).
+    """Indices of the collision pairs in contact at ``q`` (rad): the arm against itself
+    touching, against an obstacle closer than the task's clearance (`ArmContext`).
 
     Bounding spheres rule out most pairs in numpy; coal checks the rest exactly.
     """
@@ -405,7 +427,7 @@ def colliding_pairs(arm: ArmModel, q: NDArray[np.float64]) -> list[int]:
     if not len(arm.pair_first):
         return []
     gap = _sphere_gaps(arm, q)
-    candidates = np.flatnonzero(gap <= 0.0)
+    candidates = np.flatnonzero(gap <= arm.pair_margin_m)
     if not len(candidates):
         return []
     pin.updateGeometryPlacements(model, data, arm.geometry, arm.geometry_data)

@@ -109,5 +109,6 @@ def prepare(task: Task, catalog: Catalog) -> PreparedTask:
         payload_mass_kg=task.payload.mass,
         payload_com_m=task.payload.com,
         obstacles=_obstacles(task),
+        clearance_m=task.clearance_m or 0.0,
     )
     return PreparedTask(task, catalog, resolve_task(task), context, part)

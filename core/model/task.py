@@ -149,6 +149,9 @@ Objective = (
 )
 
 
+MAX_CLEARANCE_M = 0.5  # a clearance above this is a typo for millimetres
+
+
 class Task(Strict):
     """A design task: where the arm stands, what its tool must follow, what is in the way."""
 
@@ -163,6 +166,14 @@ class Task(Strict):
     cycle_time_s: (
         Annotated[float, Field(gt=0, le=MAX_DURATION_S, allow_inf_nan=False, strict=True)] | None
     ) = Field(default=None, description="the most time all trajectories together may take (s)")
+    clearance_m: Annotated[float, Field(ge=0.0, le=MAX_CLEARANCE_M, allow_inf_nan=False)] | None = (
+        Field(
+            default=None,
+            description="the least distance (m) the arm's moving parts keep from every obstacle "
+            "at every frame (the end effector, which works at them, and the parts fixed to the "
+            "base must only not touch them); none or 0: the arm may touch them",
+        )
+    )
 
     @model_validator(mode="after")
     def _unique_names(self) -> Task:
