@@ -507,13 +507,16 @@ ARC = str(ROOT / "examples" / "arc-1dof.json")
 
 
 def test_motion_csv_is_the_timed_motion_and_trajectory_csv_has_its_times(package: Path) -> None:
-    """motion.csv has q, velocity, acceleration and effort per joint on an even grid from
-    t = 0; trajectory.csv's t are the frames' times in that motion."""
+    """motion.csv has q, velocity, acceleration, effort and the envelope at that speed
+    per joint on an even grid from t = 0; trajectory.csv's t are the frames' times in that
+    motion."""
     with (package / "motion.csv").open(newline="") as f:
         rows = list(csv.DictReader(f))
     n = sum(1 for k in rows[0] if k.startswith("joint_"))
     assert list(rows[0]) == ["trajectory", "t"] + [
-        f"{w}_{k + 1}" for w in ("joint", "velocity", "acceleration", "effort") for k in range(n)
+        f"{w}_{k + 1}"
+        for w in ("joint", "velocity", "acceleration", "effort", "envelope")
+        for k in range(n)
     ]
     t = np.array([float(r["t"]) for r in rows])
     assert t[0] == 0.0 and np.allclose(np.diff(t)[:-1], np.diff(t)[0], atol=1e-6)
@@ -523,6 +526,23 @@ def test_motion_csv_is_the_timed_motion_and_trajectory_csv_has_its_times(package
     given = [f.t for f in task.trajectories[0].frames]
     assert [float(r["t"]) for r in _rows(package)] == pytest.approx(frame_times)
     assert frame_times[0] == 0.0 and frame_times[-1] == pytest.approx(given[-1])
+
+
+def test_motion_csv_s_envelope_is_each_actuator_s_at_that_speed(
+    package: Path, hebi: Catalog
+) -> None:
+    """envelope_k at each sample is joint k's actuator's available torque at velocity_k,
+    and the effort stays within it."""
+    design = Design.from_json(json.loads((package / "design.json").read_text())["design"], hebi)
+    actuators = [p.actuator for p in design.parts(hebi) if p.actuator is not None]
+    with (package / "motion.csv").open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    for k, actuator in enumerate(actuators, start=1):
+        speed = np.array([float(r[f"velocity_{k}"]) for r in rows])
+        envelope = np.array([float(r[f"envelope_{k}"]) for r in rows])
+        effort = np.array([float(r[f"effort_{k}"]) for r in rows])
+        np.testing.assert_allclose(envelope, actuator.available_torque_nm(speed), rtol=1e-8)
+        assert np.all(np.abs(effort) <= envelope * (1 + 1e-6))
 
 
 def test_the_report_says_the_tcp_is_matched(package: Path) -> None:

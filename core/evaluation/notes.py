@@ -71,8 +71,8 @@ def design_notes(
         notes.append(
             DesignNote(
                 NoteKind.OBJECTIVE_TIE,
-                'The part count ties every arm with as many parts: `"objective": "price"` '
-                'or `"mass"` picks the cheapest or lightest of them.',
+                'The part count ties every arm with as many parts: the objective "price" or '
+                '"mass" picks the cheapest or lightest of them.',
             )
         )
     return tuple(notes)

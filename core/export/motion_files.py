@@ -1,8 +1,9 @@
 """The timed motion in a package: ``motion.csv`` and the pictures a reviewer looks at.
 
 ``motion.csv``: ``trajectory, t, joint_1..n`` (rad), ``velocity_1..n`` (rad/s),
-``acceleration_1..n`` (rad/s²), ``effort_1..n`` (N·m), on each trajectory's even grid
-from t = 0, joint values shifted by the same whole turns as ``trajectory.csv``.
+``acceleration_1..n`` (rad/s²), ``effort_1..n`` (N·m), ``envelope_1..n`` (N·m: the torque
+the actuator can give at that speed), on each trajectory's even grid from t = 0, joint
+values shifted by the same whole turns as ``trajectory.csv``.
 ``plots/torque.png``: each joint's torque over time against its torque-speed envelope
 at the speed it turns; ``plots/tcp_error.png``: the simulated tcp's error at each frame
 against the position tolerance.
@@ -20,19 +21,28 @@ from core.model.parts import ActuatorSpec
 from core.motion.results import MotionResult
 
 
-def write_motion_csv(path: Path, motion: MotionResult, turns: Sequence[np.ndarray]) -> None:
-    """``motion.csv``; ``turns[k]``: the whole-turn shift (rad) of trajectory k's joints."""
+def write_motion_csv(
+    path: Path,
+    motion: MotionResult,
+    turns: Sequence[np.ndarray],
+    actuators: Sequence[ActuatorSpec],
+) -> None:
+    """``motion.csv``; ``turns[k]``: the whole-turn shift (rad) of trajectory k's joints;
+    ``actuators``: the joints' actuators, in order (their envelopes)."""
     n = motion.sampled[0].q_rad.shape[1] if motion.sampled else 0
     header = ["trajectory", "t"]
-    for what in ("joint", "velocity", "acceleration", "effort"):
+    for what in ("joint", "velocity", "acceleration", "effort", "envelope"):
         header += [f"{what}_{k + 1}" for k in range(n)]
     with open(path, "w", newline="", encoding="utf-8") as f:
         writer = csv.writer(f, lineterminator="\n")
         writer.writerow(header)
         for m, shift in zip(motion.sampled, turns, strict=True):
             q = m.q_rad - shift
+            envelope = np.stack(
+                [a.available_torque_nm(m.qd_rad_s[:, k]) for k, a in enumerate(actuators)], axis=1
+            )
             for i, t in enumerate(m.t_s):
-                values = [*q[i], *m.qd_rad_s[i], *m.qdd_rad_s2[i], *m.tau_nm[i]]
+                values = [*q[i], *m.qd_rad_s[i], *m.qdd_rad_s2[i], *m.tau_nm[i], *envelope[i]]
                 writer.writerow([m.name, f"{t:.6f}", *[f"{v:.9g}" for v in values]])
 
 

@@ -192,7 +192,7 @@ def write_package(
     actuators = [p.actuator for p in design.parts(catalog) if p.actuator is not None]
     prepared = prepare(task, catalog)
     if evaluation.motion is not None and evaluation.motion.sampled:
-        write_motion_csv(root / "motion.csv", evaluation.motion, turn_shifts(evaluation))
+        write_motion_csv(root / "motion.csv", evaluation.motion, turn_shifts(evaluation), actuators)
         write_plots(root / "plots", evaluation.motion, actuators, task.tolerance.position)
     home = home_q_rad(evaluation)
     kp, kd = home_gains(design, catalog, prepared, home)

@@ -82,7 +82,8 @@ def _describe(path: str, name: str, dof: int) -> str:
         "files against the URDF, the SRDF and config against the URDF",
         "rviz/display.rviz": "the RViz configuration the launch file opens",
         "motion.csv": "the timed motion on an even grid: `trajectory, t, joint_1..n` (rad), "
-        "`velocity_1..n` (rad/s), `acceleration_1..n` (rad/s²), `effort_1..n` (N·m)",
+        "`velocity_1..n` (rad/s), `acceleration_1..n` (rad/s²), `effort_1..n` (N·m), "
+        "`envelope_1..n` (N·m: what the actuator can give at that speed)",
         "plots/torque.png": "each joint's torque over time against its torque-speed envelope",
         "plots/tcp_error.png": "the simulated run's tcp error at each frame against the tolerance",
     }
