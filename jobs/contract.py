@@ -65,10 +65,12 @@ class JobOptions(Strict):
 
 @dataclass(frozen=True, slots=True)
 class Closest:
-    """Without a design: the closest partial design (in one line) and its evaluation."""
+    """Without a design: the closest partial design (in one line), its evaluation and
+    its URDF (the arm as far as it goes, for a viewer; None in records from before)."""
 
     design: str
     evaluation: Evaluation
+    urdf: str | None = None
 
 
 class JobResult(SearchSummary):

@@ -17,6 +17,7 @@ from sqlalchemy.exc import SQLAlchemyError
 
 from core.errors import ArmsynthError
 from core.export.package import design_document, package_name, write_package, zip_package
+from core.export.urdf import partial_urdf
 from core.kinematics.prepared import prepare
 from core.model.catalog import get_catalog
 from core.model.serial import to_json
@@ -174,7 +175,11 @@ def _run(
     if result.design is None or result.evaluation is None:
         closest = None
         if result.closest is not None and result.evaluation is not None:
-            closest = Closest(result.closest.one_line(catalog), result.evaluation)
+            closest = Closest(
+                result.closest.one_line(catalog),
+                result.evaluation,
+                partial_urdf(result.closest, catalog, task.base.to_pose().matrix()),
+            )
         queue.finish(
             claimed.id,
             worker,

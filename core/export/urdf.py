@@ -236,6 +236,14 @@ def design_to_urdf(
     return urdf, mesh_names
 
 
+def partial_urdf(design: Design, catalog: Catalog, base_in_world: Matrix | None = None) -> str:
+    """The URDF text of a design as far as it goes (the closest partial design of a
+    search that found none), on ``world`` at ``base_in_world``, for a viewer."""
+    urdf, _ = design_to_urdf(design, catalog, "closest", base_in_world)
+    xml: bytes = urdf.write_xml_string()  # (lxml's bytes, with the XML declaration)
+    return xml.decode("utf-8")
+
+
 def write_urdf(
     design: Design,
     catalog: Catalog,
