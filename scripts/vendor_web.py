@@ -32,18 +32,33 @@ ENTRIES = [
     ("three", "examples/jsm/loaders/STLLoader.js"),
     ("urdf-loader", "src/URDFLoader.js"),
     ("uplot", "dist/uPlot.esm.js"),
+    ("@cfworker/json-schema", "dist/esm/index.js"),
 ]
-# copied as they are: a stylesheet, and Swagger UI's bundle (a classic script, for /docs)
+# copied as they are: a stylesheet, Swagger UI's bundle (a classic script, for /docs) and
+# ReDoc's standalone bundle (for /redoc; its React and styled-components are inside)
 ASSETS = [
     ("uplot", "dist/uPlot.min.css"),
     ("swagger-ui-dist", "swagger-ui-bundle.js"),
     ("swagger-ui-dist", "swagger-ui.css"),
     ("swagger-ui-dist", "NOTICE"),  # (the Apache licence asks that it travel with it)
+    ("redoc", "bundles/redoc.standalone.js"),
+    ("redoc", "bundles/redoc.standalone.js.LICENSE.txt"),  # its bundled packages' notices
 ]
+# ReDoc's sidebar shows Redocly's logo from its CDN: the vendored bundle draws an empty
+# inline SVG instead (nothing is fetched from elsewhere; the "API docs by Redocly" link stays)
+PATCHES = {
+    ("redoc", "bundles/redoc.standalone.js"): (
+        (
+            b"https://cdn.redoc.ly/redoc/logo-mini.svg",
+            b"data:image/svg+xml,%3Csvg xmlns='http://www.w3.org/2000/svg'/%3E",
+        ),
+    ),
+}
 LICENCES = {  # urdf-loader ships none: see below
     "three": "LICENSE",
     "uplot": "LICENSE",
     "swagger-ui-dist": "LICENSE",
+    "redoc": "LICENSE",
 }
 BARE = {"three": ("three", "build/three.module.js")}
 IMPORT = re.compile(r"""((?:import|export)\s[^'"]*?\sfrom\s*|import\s*)(['"])([^'"]+)\2""")
@@ -88,10 +103,20 @@ def vendor(modules: Path) -> dict[str, str]:
 
         _write(Path(package, path), IMPORT.sub(rewrite, source).encode(), written)
     for package, path in ASSETS:
-        _write(Path(package, path), (modules / package / path).read_bytes(), written)
+        data = (modules / package / path).read_bytes()
+        for old, new in PATCHES.get((package, path), ()):
+            if old not in data:
+                raise SystemExit(f"{package}/{path}: {old!r} is gone: check the patch")
+            data = data.replace(old, new)
+        _write(Path(package, path), data, written)
     for package, name in LICENCES.items():
         _write(Path(package, "LICENSE"), (modules / package / name).read_bytes(), written)
     _write(Path("urdf-loader", "LICENSE"), _urdf_loader_licence(modules), written)
+    _write(
+        Path("@cfworker/json-schema", "LICENSE"),
+        _mit_licence(modules, "@cfworker/json-schema"),
+        written,
+    )
     return written
 
 
@@ -108,6 +133,37 @@ def _urdf_loader_licence(modules: Path) -> bytes:
     author = author.get("name", "") if isinstance(author, dict) else author
     head = f"urdf-loader {meta['version']} by {author}, licensed under the Apache License 2.0:\n\n"
     return head.encode() + APACHE_2.read_bytes()
+
+
+MIT = """Permission is hereby granted, free of charge, to any person obtaining a copy of
+this software and associated documentation files (the "Software"), to deal in the
+Software without restriction, including without limitation the rights to use, copy,
+modify, merge, publish, distribute, sublicense, and/or sell copies of the Software, and
+to permit persons to whom the Software is furnished to do so, subject to the following
+conditions:
+
+The above copyright notice and this permission notice shall be included in all copies
+or substantial portions of the Software.
+
+THE SOFTWARE IS PROVIDED "AS IS", WITHOUT WARRANTY OF ANY KIND, EXPRESS OR IMPLIED,
+INCLUDING BUT NOT LIMITED TO THE WARRANTIES OF MERCHANTABILITY, FITNESS FOR A
+PARTICULAR PURPOSE AND NONINFRINGEMENT. IN NO EVENT SHALL THE AUTHORS OR COPYRIGHT
+HOLDERS BE LIABLE FOR ANY CLAIM, DAMAGES OR OTHER LIABILITY, WHETHER IN AN ACTION OF
+CONTRACT, TORT OR OTHERWISE, ARISING FROM, OUT OF OR IN CONNECTION WITH THE SOFTWARE OR
+THE USE OR OTHER DEALINGS IN THE SOFTWARE.
+"""
+
+
+def _mit_licence(modules: Path, package: str) -> bytes:
+    """A package whose npm tarball ships no licence file but names MIT: the MIT licence's
+    text after a line naming the package and its author (from its package.json)."""
+    meta = json.loads((modules / package / "package.json").read_text())
+    if meta["license"] != "MIT":
+        raise SystemExit(f"{package}'s licence is now {meta['license']}: check it")
+    author = meta.get("author", "")
+    author = author.get("name", "") if isinstance(author, dict) else author
+    head = f"{package} {meta['version']}: MIT License\n\nCopyright (c) {author}\n\n"
+    return head.encode() + MIT.encode()
 
 
 def _write(relative: Path, data: bytes, written: dict[str, str]) -> None:

@@ -15,7 +15,7 @@ from service import problems
 from service.auth import RateLimit, authenticate, client_address
 from service.bodies import document_bodies
 from service.problems import Problem, problem_responses
-from service.routes import catalogs, examples, jobs, misc, web
+from service.routes import catalogs, examples, jobs, misc, tasks, web
 from service.routes.jobs import StreamCount
 from service.routes.misc import EvaluationPool
 from service.settings import Settings, load_settings
@@ -270,6 +270,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     document_bodies(app)
     everywhere = problem_responses(400, 405, 408, 413, 415, 422, 503)
     app.include_router(jobs.router, responses=everywhere | problem_responses(401, 404, 429))
+    app.include_router(tasks.router, responses=everywhere | problem_responses(401, 429))
     app.include_router(catalogs.router, responses=everywhere | problem_responses(404))
     app.include_router(misc.router, responses=everywhere | problem_responses(401, 429))
     app.include_router(examples.router, responses=everywhere | problem_responses(404))

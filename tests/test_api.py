@@ -597,3 +597,44 @@ def test_an_unforeseen_error_is_a_500_with_a_reference_found_in_the_log(
     logged = [rec for rec in caplog.records if getattr(rec, "reference", None) == reference]
     assert (r.status_code, r.headers["content-type"]) == (500, "application/problem+json")
     assert "secret" not in r.text and len(logged) == 1 and logged[0].exc_info is not None
+
+
+def test_a_task_validates_as_a_job_would_and_nothing_is_queued(client: TestClient) -> None:
+    """POST /v1/tasks/validate: 200 with the frame count for a body POST /v1/jobs takes,
+    and no job is queued by it."""
+    r = client.post("/v1/tasks/validate", json={"task": ARC, "options": {"time_limit": 20}})
+    frames = sum(len(t["frames"]) for t in ARC["trajectories"])
+    assert (r.status_code, r.json()) == (
+        200,
+        {
+            "valid": True,
+            "catalog": "hebi-x",
+            "trajectories": len(ARC["trajectories"]),
+            "frames": frames,
+        },
+    )
+    assert client.get("/v1/jobs").json()["items"] == []
+
+
+@pytest.mark.parametrize(
+    ("change", "field"),
+    [
+        ({"options": {"time_limit": 10_000}}, "options.time_limit"),  # above the server's limit
+        (
+            {"task": {**ARC, "end_effector": "no-such-tool"}},
+            "task.end_effector",
+        ),  # not in the catalog
+        ({"task": {**ARC, "clearance_m": -0.01}}, "task.clearance_m"),
+        ({"catalog": "no-such-catalog"}, "catalog"),
+    ],
+)
+def test_a_task_that_would_be_refused_is_a_422_naming_its_field(
+    client: TestClient, change: dict[str, Any], field: str
+) -> None:
+    """The dry run refuses what the submission would, with the same problem."""
+    body = {"task": ARC, "options": {"time_limit": 20}, **change}
+    checked = client.post("/v1/tasks/validate", json=body)
+    submitted = client.post("/v1/jobs", json=body)
+    assert checked.status_code == submitted.status_code == 422
+    assert _fields(checked) == _fields(submitted) == [field]
+    assert checked.json()["errors"] == submitted.json()["errors"]

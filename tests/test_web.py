@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import io
 import json
+import re
 import subprocess
 import sys
 import time
@@ -71,6 +72,9 @@ class Watched:
     def shot(self, name: str) -> None:
         SHOTS.mkdir(parents=True, exist_ok=True)
         self.page.screenshot(path=str(SHOTS / f"{name}.png"), full_page=True)
+        # (Chromium leaves a page taller than its viewport scrolled after a full-page
+        # shot, and moves it back at the next pointer press: a click would miss)
+        self.page.evaluate("() => window.scrollTo(0, 0)")
 
     def js(self, expression: str) -> Any:
         return self.page.evaluate(f"() => ({expression})")
@@ -86,7 +90,7 @@ class Watched:
 
 
 def _watch(browser: Browser, origin: str) -> Iterator[Watched]:
-    context = browser.new_context(viewport={"width": 1400, "height": 1000}, accept_downloads=True)
+    context = browser.new_context(viewport={"width": 1400, "height": 900}, accept_downloads=True)
     page = context.new_page()
     w = Watched(page, origin)
     page.on("console", lambda m: w.errors.append(m.text) if m.type == "error" else None)
@@ -112,6 +116,16 @@ def _clean(w: Watched) -> tuple[list[str], list[str]]:
 
 def _fill(w: Watched, path: str, value: float | str) -> None:
     w.page.fill(f"[data-path='{path}']", str(value))
+
+
+def _submit(w: Watched) -> None:
+    """Submit the designer's task once the server has answered for its latest state (its
+    problems shown beside the inputs move the button until then)."""
+    w.wait(
+        "window.armsynth.designer.errors().length === 0 && window.armsynth.designer.settled()"
+        " && window.armsynth.designer.serverErrors().length === 0"
+    )
+    w.page.click("#submit")
 
 
 def _package(url: str) -> zipfile.ZipFile:
@@ -161,7 +175,7 @@ def test_a_task_designed_from_primitives_runs_and_its_arm_is_seen_doing_it(
     )
     assert [len(t["frames"]) for t in task["trajectories"]] == [8]
     web.shot("designer")
-    page.click("#submit")
+    _submit(web)
     page.wait_for_url("**/#/jobs/*")
     job_id = page.url.rsplit("/", 1)[1]
     seen = _statuses_until(web, lambda s: s in ("succeeded", "failed", "cancelled"))
@@ -186,6 +200,15 @@ def test_a_task_designed_from_primitives_runs_and_its_arm_is_seen_doing_it(
     pin.framesForwardKinematics(model, data, q)
     expected = data.oMf[model.getFrameId("tcp")].translation
     shown = np.array(web.js(f"window.armsynth.viewer.tcpAt({t})"))
+    web.js("window.scrollTo(0, 0)")
+    view_bottom = web.js("document.querySelector('#arm-view').getBoundingClientRect().bottom")
+    beside = web.js("document.querySelector('#key-figures').getBoundingClientRect().top")
+    aligned = web.js(
+        "[...document.querySelectorAll('#bom th, #joint-loads th')].every((th, _, all) => {"
+        " const table = th.closest('table'); const col = th.cellIndex;"
+        " const cell = table.tBodies[0].rows[0].cells[col];"
+        " return getComputedStyle(th).textAlign === getComputedStyle(cell).textAlign; })"
+    )
     web.shot("job-finished")  # the arm drawn at that time
     shown_notes = web.js(
         "[...document.querySelectorAll('#design-notes li')].map((li) => li.textContent)"
@@ -200,6 +223,8 @@ def test_a_task_designed_from_primitives_runs_and_its_arm_is_seen_doing_it(
     assert sorted(joints) == sorted(model.names[1:])
     assert float(np.linalg.norm(shown - expected)) < 1e-3
     assert shown_notes == notes and any("part count ties" in n for n in notes)
+    assert view_bottom <= 900 and beside < view_bottom  # the arm and its figures first
+    assert aligned  # each header sits over its column's values
     assert zipfile.ZipFile(saved).namelist() == archive.namelist()
     assert _clean(web) == ([], [])
 
@@ -242,7 +267,7 @@ def test_a_running_job_is_cancelled_from_its_page_and_listed_so(
     web.wait("window.armsynth.designer.task().name === 'window-seal'")
     _fill(web, "options.time_limit", 120)
     page.wait_for_selector("#submit:not([disabled])")
-    page.click("#submit")
+    _submit(web)
     page.wait_for_url("**/#/jobs/*")
     job_id = page.url.rsplit("/", 1)[1]
     _statuses_until(web, lambda s: s == "running")
@@ -268,7 +293,8 @@ def test_a_job_without_a_design_shows_its_closest_one_and_the_frames_it_misses(
     web: Watched, server: Service
 ) -> None:
     """A line 3 m away, 8 s to search: the job fails; its page says why it ended, names the
-    closest partial design and lists each of the line's 5 frames as missed."""
+    closest partial design and lists the line's 5 frames as missed, as one range (all
+    out of reach), the view above the fold with the closest arm drawn in it."""
     page = web.page
     page.goto(f"{server.url}/#/designer")
     page.wait_for_selector("#submit:not([disabled])")
@@ -280,15 +306,22 @@ def test_a_job_without_a_design_shows_its_closest_one_and_the_frames_it_misses(
     }.items():
         _fill(web, path, value)
     web.wait("window.armsynth.designer.errors().length === 0")
-    page.click("#submit")
+    _submit(web)
     page.wait_for_url("**/#/jobs/*")
     seen = _statuses_until(web, lambda s: s in ("succeeded", "failed", "cancelled"))
     page.wait_for_selector("#missed")
-    missed = web.js("document.querySelectorAll('#missed tbody tr').length")
+    missed = web.js(
+        "[...document.querySelectorAll('#missed tbody tr')].map((r) => r.cells[1].textContent)"
+    )
     closest = page.inner_text("#closest")
     verdict = page.inner_text("#result-verdict")
+    arm = web.wait("window.armsynth.closest && window.armsynth.closest")
+    view_bottom = web.js("document.querySelector('#arm-view').getBoundingClientRect().bottom")
     web.shot("job-failed")
-    assert (seen[-1], missed, closest.startswith("base-plate")) == ("failed", 5, True)
+    assert (seen[-1], missed, closest.startswith("base-plate")) == ("failed", ["0–4"], True)
+    assert view_bottom <= web.js("window.innerHeight")
+    # the closest arm drawn, one joint per actuator of its design (HEBI's X-series)
+    assert arm == {"shown": True, "joints": len(re.findall(r"\bX\d-\d+\b", closest))}
     assert verdict == "no design: the time limit ran out"
     assert _clean(web) == ([], [])
 
@@ -356,7 +389,7 @@ def test_with_api_keys_the_app_asks_for_one_and_works_with_it(
         page.wait_for_selector("#jobs-table")
         page.goto(f"{server.url}/#/designer")
         page.wait_for_selector("#submit:not([disabled])")
-        page.click("#submit")
+        _submit(web)
         page.wait_for_url("**/#/jobs/*")
         queued = page.inner_text("#job-status")
         page.click("#cancel")
@@ -382,3 +415,97 @@ def test_the_api_docs_load_offline_from_vendored_files(web: Watched, server: Ser
     web.shot("docs")
     assert count >= 10 and "/v1/jobs" in paths
     assert _clean(web) == ([], [])
+
+
+def test_the_api_reference_loads_offline_from_vendored_files(web: Watched, server: Service) -> None:
+    """/redoc: ReDoc from this origin only, under the app's policy, renders every path of
+    the OpenAPI (POST /v1/jobs among them) with no error logged."""
+    page = web.page
+    page.goto(f"{server.url}/redoc")
+    web.wait("document.querySelectorAll('[data-section-id^=\"operation/\"]').length > 10")
+    with urllib.request.urlopen(f"{server.url}/openapi.json") as answer:
+        spec = json.load(answer)
+    operations = sum(len(methods) for methods in spec["paths"].values())
+    shown = web.js("document.querySelectorAll('[data-section-id^=\"operation/\"]').length")
+    titles = web.js("document.body.innerText")
+    web.shot("redoc")
+    assert shown == operations
+    assert "/v1/jobs" in titles
+    assert _clean(web) == ([], [])
+
+
+def _grid_share(web: Watched) -> float:
+    """The share of the preview's lower half drawn darker than its background (the floor
+    grid's lines: nothing else is drawn there in a new task)."""
+    from PIL import Image
+
+    png = web.page.locator("#preview canvas").screenshot()
+    image = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=float)
+    lower = image[image.shape[0] // 2 :]
+    background = np.array([0xF4, 0xF6, 0xF8])
+    return float(np.mean(np.linalg.norm(lower - background, axis=2) > 12))
+
+
+def test_the_preview_frames_a_new_task_and_each_new_element_and_shows_the_floor(
+    web: Watched, server: Service
+) -> None:
+    """New: everything drawn is in view, over a floor grid seen in the preview's lower
+    half; a box added and then moved 2 m away is framed again at that first edit; after
+    zooming out, Fit view frames it all again."""
+    page = web.page
+    page.goto(f"{server.url}/#/designer")
+    page.wait_for_selector("#submit:not([disabled])")
+    page.click("#new-task")
+    fresh = web.wait("window.armsynth.designer.framed() === 1 && window.armsynth.designer.framed()")
+    grid = _grid_share(web)
+    page.click("[data-add-obstacle='box']")
+    _fill(web, "obstacles.0.pose.xyz.0", 2.0)
+    moved = web.wait("window.armsynth.designer.framed() === 1 && window.armsynth.designer.framed()")
+    for _ in range(12):
+        page.mouse.move(*_centre(page, "#preview"))
+        page.mouse.wheel(0, -800)  # zoom in, far past what is drawn
+    time.sleep(0.3)
+    zoomed = web.js("window.armsynth.designer.framed()")
+    page.click("#fit-view")
+    fitted = web.wait(
+        "window.armsynth.designer.framed() === 1 && window.armsynth.designer.framed()"
+    )
+    web.shot("designer-framed")
+    assert (fresh, moved, fitted) == (1, 1, 1) and zoomed < 1
+    assert grid > 0.02
+    assert _clean(web) == ([], [])
+
+
+def _centre(page: Page, selector: str) -> tuple[float, float]:
+    box = page.locator(selector).bounding_box()
+    assert box is not None
+    return box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+
+
+def test_the_servers_own_problem_shows_beside_its_input_and_holds_the_submission(
+    web: Watched, server: Service
+) -> None:
+    """A time limit the browser's check lets through but the server refuses (above its
+    limit): POST /v1/tasks/validate's problem is shown beside the time limit and the
+    submit button is disabled; a clearance typed in goes into the task."""
+    page = web.page
+    page.goto(f"{server.url}/#/designer")
+    page.wait_for_selector("#submit:not([disabled])")
+    _fill(web, "clearance_m", 0.02)
+    web.wait("window.armsynth.designer.settled()")
+    task = web.js("window.armsynth.designer.task()")
+    _fill(web, "options.time_limit", 1_000_000)
+    beside = web.wait(
+        "window.armsynth.designer.settled() && "
+        "document.querySelector(\"[data-field='options.time_limit'] .error\").textContent"
+    )
+    blocked = page.is_disabled("#submit")
+    web.shot("designer-server-error")
+    _fill(web, "options.time_limit", 30)
+    web.wait("window.armsynth.designer.settled()")
+    cleared = page.inner_text("[data-field='options.time_limit'] .error")
+    errors, foreign = _clean(web)
+    assert task["clearance_m"] == 0.02
+    assert beside == "Input should be less than or equal to 86400"  # the server's words
+    assert blocked and cleared == ""
+    assert foreign == [] and all("422" in e for e in errors)  # the refused dry runs, logged

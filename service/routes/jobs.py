@@ -45,7 +45,9 @@ def total_frames(body: JobCreate) -> int:
     return sum(t.samples or len(t.frames) for t in body.task.trajectories)
 
 
-def _check_job(body: JobCreate, max_frames: int, max_time_limit_s: float) -> None:
+def check_job(body: JobCreate, max_frames: int, max_time_limit_s: float) -> None:
+    """What a job's body must pass beyond its schema (each problem a 422 naming its
+    field): the frame and time limits, and the task against its catalog."""
     problems = []
     frames = total_frames(body)
     if frames > max_frames:
@@ -100,7 +102,7 @@ def create_job(
     canonical = json.dumps(body.model_dump(mode="json"), sort_keys=True)
     digest = hashlib.sha256(canonical.encode()).hexdigest()
     if idempotency_key is None or queue.get_by_key(idempotency_key, who.tenant) is None:
-        _check_job(body, settings.max_job_frames, settings.max_time_limit_s)
+        check_job(body, settings.max_job_frames, settings.max_time_limit_s)
         waiting = queue.queued_count(who.tenant)
         if waiting >= settings.max_queued_per_tenant:
             raise Problem(

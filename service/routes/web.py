@@ -19,6 +19,8 @@ POLICY = (
     "base-uri 'self'; frame-ancestors 'none'; form-action 'self'"
 )
 HEADERS = {"Content-Security-Policy": POLICY}  # (nosniff and no-referrer: on every answer)
+# ReDoc runs its search in a worker it makes from a blob: (local; nothing else changes)
+REDOC_HEADERS = {"Content-Security-Policy": POLICY + "; worker-src 'self' blob:"}
 
 router = APIRouter(include_in_schema=False)
 
@@ -34,6 +36,12 @@ def docs() -> FileResponse:
     """The interactive API documentation: Swagger UI, vendored (nothing from elsewhere),
     under the same policy as the web app."""
     return FileResponse(WEB / "docs.html", media_type="text/html", headers=HEADERS)
+
+
+@router.get("/redoc")
+def redoc() -> FileResponse:
+    """The API reference: ReDoc, vendored, under the same policy as the web app."""
+    return FileResponse(WEB / "redoc.html", media_type="text/html", headers=REDOC_HEADERS)
 
 
 class WebFiles(StaticFiles):

@@ -40,6 +40,7 @@ function defaultState() {
     payload: { mass: 0, com: [0, 0, 0] },
     objective: "count",
     cycle_time_s: null,
+    clearance_m: 0,
     options: { time_limit: 60, epsilon: 0 },
   };
 }
@@ -99,6 +100,7 @@ function toTask(state) {
     objective: state.objective,
   };
   if (state.cycle_time_s !== null && state.cycle_time_s !== undefined) task.cycle_time_s = state.cycle_time_s;
+  if (state.clearance_m !== 0) task.clearance_m = state.clearance_m;
   return { task, problems };
 }
 
@@ -148,6 +150,7 @@ function fromTask(task, keep) {
   state.payload = { mass: 0, com: [0, 0, 0], ...(task.payload || {}) };
   state.objective = task.objective ?? "count";
   state.cycle_time_s = task.cycle_time_s ?? null;
+  state.clearance_m = task.clearance_m ?? 0;
   return state;
 }
 
@@ -159,13 +162,18 @@ export async function render(main) {
   let state = defaultState();
   let errors = [];
   let editingJson = false;
+  // the preview re-frames everything drawn at the next preview (New, a load) and, after a
+  // new trajectory or obstacle, once more at its first edit (its size is set then)
   let firstPreview = true;
+  let fitAtNextEdit = false;
+  const reframe = (again = false) => { firstPreview = true; fitAtNextEdit = again; };
 
   const form = el("div", { class: "stack", id: "task-form" });
   const json = el("textarea", { class: "json", id: "task-json", spellcheck: "false", "data-path": "" });
   const jsonErrors = el("ul", { class: "error", id: "json-errors" });
   const view = el("div", { class: "viewer", id: "preview" });
   const submit = el("button", { id: "submit", type: "button" }, "Submit job");
+  const fitButton = el("button", { type: "button", class: "quiet fit", id: "fit-view", title: "Frame everything drawn" }, "Fit view");
   const exampleButtons = examples.map((x) =>
     el("button", { type: "button", class: "quiet", "data-example": x.name, onclick: () => loadExample(x.name) }, x.name));
   const fileInput = el("input", { type: "file", accept: ".json,application/json", hidden: true });
@@ -175,22 +183,24 @@ export async function render(main) {
       el("span", { class: "muted" }, " · "),
       el("button", { type: "button", class: "quiet", onclick: () => fileInput.click() }, "Load JSON…"),
       el("button", { type: "button", class: "quiet", id: "save-json", onclick: saveJson }, "Save JSON"),
-      el("button", { type: "button", class: "quiet", onclick: () => { state = defaultState(); build(); } }, "New"),
+      el("button", { type: "button", class: "quiet", id: "new-task", onclick: () => { state = defaultState(); reframe(); build(); } }, "New"),
       fileInput),
     el("div", { class: "columns" },
       form,
       el("div", { class: "stack" },
-        view,
+        el("div", { class: "preview" }, view, fitButton),
         el("div", {}, el("h3", {}, "Task as JSON ", el("span", { class: "muted" }, "(editable)")), json, jsonErrors),
       )),
   );
   const viewer = new Viewer(view);
+  fitButton.addEventListener("click", () => viewer.fit());
 
   fileInput.addEventListener("change", async () => {
     const file = fileInput.files[0];
     if (!file) return;
     try {
       state = fromTask(JSON.parse(await file.text()), state);
+      reframe();
       build();
     } catch (error) {
       notify(`${file.name} is not a task: ${error.message}`);
@@ -218,7 +228,7 @@ export async function render(main) {
 
   async function loadExample(name) {
     state = fromTask(await get(`/v1/examples/${name}`), state);
-    firstPreview = true;
+    reframe();
     build();
   }
 
@@ -238,6 +248,7 @@ export async function render(main) {
     input.value = v === null || v === undefined ? "" : String(v);
     input.addEventListener("input", () => {
       set(input.value.trim() === "" ? null : Number(input.value));
+      if (fitAtNextEdit) reframe();
       refresh();
     });
     return input;
@@ -353,6 +364,7 @@ export async function render(main) {
       let binary = "";
       for (let k = 0; k < data.length; k += 0x8000) binary += String.fromCharCode(...data.subarray(k, k + 0x8000));
       state.obstacles.push({ name: file.name.replace(/\.stl$/i, ""), kind: "mesh", stl_base64: btoa(binary), scale: 1, pose: { xyz: [0, 0, 0], rpy: [0, 0, 0] } });
+      reframe();
       build();
     });
     const objective = typeof state.objective === "string" ? state.objective : "custom";
@@ -370,7 +382,7 @@ export async function render(main) {
         ...state.trajectories.map(trajectoryItem),
         el("div", { class: "toolbar" }, ...Object.entries(PRIMITIVES).map(([kind, p]) =>
           el("button", { type: "button", class: "quiet", "data-add": kind,
-            onclick: () => { state.trajectories.push(newTrajectory(kind, state.trajectories.length)); build(); } }, `Add ${p.label.toLowerCase()}`))),
+            onclick: () => { state.trajectories.push(newTrajectory(kind, state.trajectories.length)); reframe(true); build(); } }, `Add ${p.label.toLowerCase()}`))),
         el("span", { class: "error" })),
       el("fieldset", {}, el("legend", {}, "Tolerances and timing"),
         el("div", { class: "row" },
@@ -385,8 +397,11 @@ export async function render(main) {
       el("fieldset", { "data-field": "obstacles" }, el("legend", {}, "Obstacles"),
         ...state.obstacles.map(obstacleItem),
         el("div", { class: "toolbar" }, ...Object.keys(SHAPES).map((kind) => el("button", { type: "button", class: "quiet", "data-add-obstacle": kind,
-          onclick: () => { state.obstacles.push({ name: `${kind}-${state.obstacles.length + 1}`, kind, shape: structuredClone(SHAPES[kind]), pose: { xyz: [0.3, 0.3, 0.1], rpy: [0, 0, 0] } }); build(); } }, `Add ${kind}`)),
-          el("button", { type: "button", class: "quiet", onclick: () => stl.click() }, "Add STL…"), stl)),
+          onclick: () => { state.obstacles.push({ name: `${kind}-${state.obstacles.length + 1}`, kind, shape: structuredClone(SHAPES[kind]), pose: { xyz: [0.3, 0.3, 0.1], rpy: [0, 0, 0] } }); reframe(true); build(); } }, `Add ${kind}`)),
+          el("button", { type: "button", class: "quiet", onclick: () => stl.click() }, "Add STL…"), stl),
+        el("div", { class: "row" },
+          field("clearance (m): the least distance from the moving arm but its tool to any obstacle",
+            num("clearance_m", () => state.clearance_m, (v) => { state.clearance_m = v ?? 0; }), "clearance_m"))),
       el("fieldset", {}, el("legend", {}, "Payload"),
         el("div", { class: "row" },
           field("mass (kg)", num("payload.mass", () => state.payload.mass, (v) => { state.payload.mass = v; })),
@@ -438,13 +453,45 @@ export async function render(main) {
     return task;
   }
 
+  // the server's own check of what the form would submit (POST /v1/tasks/validate): its
+  // 422s placed beside their inputs as the browser's are; the latest answer only
+  let serverTimer = null;
+  let asked = 0;
+  let answered = 0;
+  let serverErrors = [];
+  function askServer() {
+    clearTimeout(serverTimer);
+    const mine = ++asked;
+    const body = { task: toTask(state).task, catalog: state.catalog, options: structuredClone(state.options) };
+    serverTimer = setTimeout(async () => {
+      let found = [];
+      try {
+        await post("/v1/tasks/validate", body);
+      } catch (error) {
+        if (error instanceof ApiError && error.errors.length) {
+          found = error.errors.map((e) => ({ field: e.field.replace(/^task\./, ""), problem: e.problem }));
+        } // (else offline, or refused for another reason: the browser's check stands)
+      }
+      if (mine !== asked) return; // a newer question is out
+      answered = mine;
+      if (errors.length) return;
+      serverErrors = found;
+      placeErrors(serverErrors);
+      if (serverErrors.length) showJsonErrors(serverErrors.filter((e) => !e.field.startsWith("options")));
+      submit.disabled = serverErrors.length > 0;
+    }, 350);
+  }
+
   let previewTimer = null;
   function refresh(rewriteJson = true) {
     const task = check();
+    serverErrors = [];
     placeErrors(errors);
     showJsonErrors(errors.filter((e) => !e.field.startsWith("options")));
     if (rewriteJson && !editingJson) json.value = pretty(task);
     submit.disabled = errors.length > 0;
+    if (!errors.length) askServer();
+    else { clearTimeout(serverTimer); answered = ++asked; } // the browser's own problems first
     clearTimeout(previewTimer);
     previewTimer = setTimeout(() => preview(task), 60);
   }
@@ -454,7 +501,7 @@ export async function render(main) {
     viewer.setBase(task.base);
     viewer.setFrames("targets", frames, { size: 0.025 });
     viewer.setObstacles((task.obstacles || []).filter(drawable));
-    if (firstPreview && frames.length) {
+    if (firstPreview && (frames.length || (task.obstacles || []).length)) {
       viewer.fit();
       firstPreview = false;
     }
@@ -476,10 +523,21 @@ export async function render(main) {
     }
   });
 
-  window.armsynth = { ...(window.armsynth || {}), designer: { task: () => toTask(state).task, errors: () => errors } };
+  window.armsynth = {
+    ...(window.armsynth || {}),
+    designer: {
+      task: () => toTask(state).task,
+      errors: () => errors,
+      serverErrors: () => serverErrors,
+      settled: () => answered === asked, // the server's answer to the latest form is in
+      // how much of what is drawn the camera sees: the share of its bounding box's corners in view
+      framed: () => viewer.framed(),
+    },
+  };
   await build();
   return () => {
     clearTimeout(previewTimer);
+    clearTimeout(serverTimer);
     viewer.dispose();
   };
 }

@@ -16,17 +16,28 @@ import { el } from "./dom.js";
 
 const fmt = (v, digits = 4) => (v === null || v === undefined ? "—" : Number(v.toPrecision(digits)).toString());
 
-// motion.csv (or trajectory.csv) → {times: [s, one timeline], q: [[rad]], effort: [[N·m]], joints}
+// axis labels with as many decimals as the ticks' spacing needs (no 0.714, 0.714, …)
+export function ticks(_, splits) {
+  const step = splits.length > 1 ? Math.abs(splits[1] - splits[0]) : 1;
+  let decimals = 0; // the fewest that write the step exactly (0.25: 2)
+  while (decimals < 6 && Math.abs(step * 10 ** decimals - Math.round(step * 10 ** decimals)) > 1e-6 * 10 ** decimals) decimals += 1;
+  return splits.map((v) => v.toFixed(decimals));
+}
+
+// motion.csv (or trajectory.csv) → {times: [s, one timeline], q: [[rad]], effort: [[N·m]],
+// envelope: [[N·m]] (what each actuator can give at that speed), joints}
 export function parseMotion(csv) {
   const lines = csv.trim().split("\n");
   const header = lines[0].split(",");
   const joints = header.filter((h) => h.startsWith("joint_"));
   const jointAt = joints.map((h) => header.indexOf(h));
   const effortAt = header.map((h, i) => (h.startsWith("effort_") ? i : -1)).filter((i) => i >= 0);
+  const envelopeAt = header.map((h, i) => (h.startsWith("envelope_") ? i : -1)).filter((i) => i >= 0);
   const tAt = header.indexOf("t");
   const times = [];
   const q = [];
   const effort = [];
+  const envelope = [];
   let offset = 0;
   let last = null;
   let previousName = null;
@@ -41,8 +52,9 @@ export function parseMotion(csv) {
     times.push(t);
     q.push(jointAt.map((i) => Number(cells[i])));
     effort.push(effortAt.map((i) => Number(cells[i])));
+    envelope.push(envelopeAt.map((i) => Number(cells[i])));
   });
-  return { times, q, effort, joints: joints.map((h) => h) };
+  return { times, q, effort, envelope, joints: joints.map((h) => h) };
 }
 
 // joint values at time t: linear between the samples around it
@@ -80,10 +92,12 @@ export async function render(main, { id }) {
   const elapsedBar = el("progress", { id: "elapsed", max: job.options.time_limit ?? 60, value: 0 });
   const chartBox = el("div", { class: "chart", id: "progress-chart" });
   const result = el("div", { id: "result" });
+  const hero = el("div", { id: "hero" }); // the arm and its key figures, once the job has ended
   main.append(
     el("div", { class: "toolbar" }, title, status, cancel, el("span", { class: "muted" }, `job ${id} · created ${when(job.created_at)}`)),
+    hero, el("h3", {}, "The search"),
     figures, el("div", { class: "muted" }, "elapsed of the time limit"), elapsedBar,
-    el("h3", {}, "Best cost and proven lower bound"), chartBox, result,
+    el("h4", {}, "Best cost and proven lower bound"), chartBox, result,
   );
   cancel.addEventListener("click", async () => {
     cancel.disabled = true;
@@ -95,12 +109,15 @@ export async function render(main, { id }) {
   });
 
   const series = { t: [], best: [], bound: [] };
+  const stepped = uPlot.paths.stepped({ align: 1 });
   const chart = new uPlot({
     width: Math.max(chartBox.clientWidth, 400), height: 200,
     scales: { x: { time: false } },
-    axes: [{ label: "elapsed (s)" }, { label: "cost" }],
-    series: [{ label: "s" }, { label: "best cost", stroke: "#1c64d1", width: 2 },
-      { label: "lower bound", stroke: "#e8590c", width: 2, dash: [6, 4] }],
+    legend: { live: false },
+    axes: [{ label: "elapsed (s)", values: ticks }, { label: "cost", values: ticks }],
+    series: [{ label: "s" },
+      { label: "best cost", stroke: "#1c64d1", width: 2, paths: stepped, spanGaps: true, points: { show: false } },
+      { label: "lower bound", stroke: "#e8590c", width: 2, paths: stepped, spanGaps: true, points: { show: false } }],
   }, [[], [], []], chartBox);
   cleanups.push(() => chart.destroy());
 
@@ -141,12 +158,14 @@ export async function render(main, { id }) {
     if (abort.signal.aborted) return () => cleanups.forEach((c) => c());
     show(await get(base));
   }
-  const viewerCleanup = await ended(job, result, base, series, chart);
+  const viewerCleanup = await ended(job, result, hero, base, series, chart);
   if (viewerCleanup) cleanups.push(viewerCleanup);
   return () => cleanups.forEach((c) => c());
 }
 
-async function ended(job, box, base, series, chart) {
+const figure = (label, value, id) => el("div", { class: "figure", id }, el("b", {}, String(value)), el("span", {}, label));
+
+async function ended(job, box, hero, base, series, chart) {
   const viewerCleanups = [];
   const [task, report] = await Promise.all([get(`${base}/task`), get(`${base}/report`)]);
   if (report.history && report.history.length) { // the whole run's best cost, from the start
@@ -159,9 +178,9 @@ async function ended(job, box, base, series, chart) {
   }
   const message = el("p", { id: "result-message" }, job.result?.message || report.message || job.error || "");
   const verdict = job.verdict ? el("p", { id: "result-verdict", class: "verdict" }, job.verdict) : null;
-  box.append(el("h3", {}, job.status === "succeeded" ? "The design" : "How it ended"), verdict, message);
   const targets = task.trajectories.flatMap((t) => t.frames);
-  if (job.status !== "succeeded") return missed(job, box, task, report, targets);
+  if (job.status !== "succeeded") return missed(job, box, hero, task, report, targets, verdict, message);
+  box.append(el("h4", {}, "How the search ended"), message);
 
   const [design, files, motionCsv] = await Promise.all([
     get(`${base}/design`), get(`${base}/package/files`),
@@ -179,14 +198,21 @@ async function ended(job, box, base, series, chart) {
   const clock = el("span", { id: "clock", class: "muted" }, `0.00 / ${duration.toFixed(2)} s`);
   const reasons = packageReport.evaluation.reasons || [];
   const notes = job.result?.notes || [];
-  box.append(...[
-    el("p", {}, el("b", {}, design.one_line), el("span", { class: "muted" }, ` · ${design.dof} joints · cost ${fmt(design.cost)} · ${design.total_price} ${design.currency}`)),
-    view,
-    el("div", { class: "player" }, play, scrub, clock),
+  const cycle = job.result?.motion?.cycle_time_s;
+  const side = el("div", { class: "stack", id: "key-figures" }, ...[
+    el("p", { id: "design-line" }, el("b", {}, design.one_line)),
+    verdict,
+    el("div", { class: "figures" },
+      figure("cost", fmt(design.cost), "figure-cost"), figure("joints", design.dof, "figure-joints"),
+      figure(`price (${design.currency}, placeholder)`, design.total_price, "figure-price"),
+      figure("cycle time (s)", fmt(cycle), "figure-cycle")),
     reasons.length ? el("ul", { class: "bad", id: "reasons" }, ...reasons.map((r) => el("li", {}, r.message))) : null,
-    notes.length ? el("h3", {}, "Notes on the design") : null,
+    notes.length ? el("h4", {}, "Notes on the design") : null,
     notes.length ? el("ul", { id: "design-notes" }, ...notes.map((n) => el("li", { "data-kind": n.kind }, n.message))) : null,
   ].filter(Boolean));
+  hero.className = "hero";
+  hero.replaceChildren(el("div", {}, view, el("div", { class: "player" }, play, scrub, clock)), side);
+  document.querySelector("#figures .figure.wide")?.remove(); // the design is named above
   const viewer = new Viewer(view);
   viewer.setObstacles(task.obstacles);
   viewer.setBase(task.base);
@@ -247,39 +273,56 @@ async function ended(job, box, base, series, chart) {
   });
 
   // the bill of materials, the dynamics, the downloads
+  // headers over numbers are right-aligned as the numbers are (`numeric`: those columns)
+  const header = (names, numeric) => el("thead", {}, el("tr", {}, ...names.map((h, i) => el("th", numeric.includes(i) ? { class: "num" } : {}, h))));
   const bom = el("table", { id: "bom" },
-    el("thead", {}, el("tr", {}, ...["part", "name", "kind", "count", "unit price", "price"].map((h) => el("th", {}, h)))),
+    header(["part", "name", "kind", "count", "unit price", "price"], [3, 4, 5]),
     el("tbody", {}, ...design.bill_of_materials.map((b) => el("tr", {},
       el("td", {}, b.part), el("td", {}, b.name), el("td", {}, b.kind), el("td", { class: "num" }, b.count),
       el("td", { class: "num" }, b.unit_price), el("td", { class: "num" }, b.price))),
     el("tr", {}, el("td", { colspan: 5 }, el("b", {}, "total")), el("td", { class: "num" }, el("b", {}, `${design.total_price} ${design.currency}`)))));
-  box.append(el("h3", {}, "Bill of materials"), bom);
+  box.append(el("h3", {}, "Bill of materials"), bom,
+    el("p", { class: "muted", id: "bom-caveat" }, "Prices are the catalog's placeholders, not quotes: set your own in your catalog."));
   const m = job.result?.motion;
   if (m) {
     box.append(el("h3", {}, `Joint torques (cycle ${fmt(m.cycle_time_s)} s)`),
       el("table", { id: "joint-loads" },
-        el("thead", {}, el("tr", {}, ...["joint", "part", "peak N·m", "envelope at peak", "RMS N·m", "rating", "top speed rad/s", "within"].map((h) => el("th", {}, h)))),
+        header(["joint", "part", "peak N·m", "envelope at peak", "RMS N·m", "rating", "top speed rad/s", "within"], [2, 3, 4, 5, 6]),
         el("tbody", {}, ...m.joints.map((j) => el("tr", {},
           el("td", {}, j.joint), el("td", {}, j.part), el("td", { class: "num" }, fmt(j.peak_torque_nm)),
           el("td", { class: "num" }, fmt(j.envelope_at_peak_nm)), el("td", { class: "num" }, fmt(j.rms_torque_nm)),
           el("td", { class: "num" }, fmt(j.continuous_torque_nm)), el("td", { class: "num" }, fmt(j.max_speed_rad_s)),
           el("td", { class: j.within_envelope && j.within_rating ? "good" : "bad" }, j.within_envelope && j.within_rating ? "yes" : "no"))))));
     if (motion.effort[0]?.length) {
-      const torqueBox = el("div", { class: "chart", id: "torque-chart" });
-      box.append(torqueBox);
-      const palette = ["#1c64d1", "#e8590c", "#2b8a3e", "#ae3ec9", "#c92a2a", "#0c8599", "#5c940d"];
-      const plot = new uPlot({
-        width: Math.max(torqueBox.clientWidth, 400), height: 220, scales: { x: { time: false } },
-        axes: [{ label: "t (s)" }, { label: "torque (N·m)" }],
-        series: [{ label: "t" }, ...motion.effort[0].map((_, j) => ({ label: `joint ${j + 1}`, stroke: palette[j % palette.length] }))],
-      }, [motion.times, ...motion.effort[0].map((_, j) => motion.effort.map((row) => row[j]))], torqueBox);
-      viewerCleanups.push(() => plot.destroy());
+      // as plots/torque.png: per joint |torque|, the envelope at that speed, the rating
+      const torqueBox = el("div", { id: "torque-chart" });
+      box.append(el("p", { class: "muted" }, "|torque| (blue) against the envelope at that speed (red) and the continuous rating (dashed)"), torqueBox);
+      motion.effort[0].forEach((_, j) => {
+        const rating = m.joints[j]?.continuous_torque_nm ?? null;
+        const cell = el("div", { class: "chart small", "data-joint": j + 1 });
+        torqueBox.append(cell);
+        const plot = new uPlot({
+          width: Math.max(torqueBox.clientWidth, 400), height: 140, scales: { x: { time: false } },
+          legend: { live: false },
+          axes: [{ values: ticks }, { label: `joint_${j + 1} N·m`, values: ticks }],
+          series: [{ label: "t" },
+            { label: "|torque|", stroke: "#1c64d1", width: 1.5 },
+            { label: "envelope", stroke: "#c92a2a", width: 1 },
+            { label: "rating", stroke: "#868e96", width: 1, dash: [5, 4] }],
+        }, [motion.times, motion.effort.map((row) => Math.abs(row[j])),
+          motion.envelope.map((row) => (row.length ? row[j] : null)), motion.times.map(() => rating)], cell);
+        viewerCleanups.push(() => plot.destroy());
+      });
     }
   }
   const stem = (job.task_name || "arm").replace(/[^A-Za-z0-9._-]+/g, "_");
   const downloads = [["package (zip)", `${base}/package`, `${stem}-${job.id.slice(0, 8)}.zip`]];
   for (const f of files.files) {
-    if (/^(urdf\/.*\.urdf|hrdf\/.*\.hrdf|mjcf\/.*\.xml)$/.test(f)) downloads.push([f.split("/")[0].toUpperCase(), `${base}/package/files/${f}`, f.split("/").pop()]);
+    if (/^(urdf\/.*\.urdf|hrdf\/.*\.hrdf|mjcf\/.*\.xml)$/.test(f)) {
+      const [kind, name] = f.split("/");
+      const label = kind === "mjcf" ? `MJCF ${name === "scene.xml" ? "scene" : "arm"}` : kind.toUpperCase();
+      downloads.push([label, `${base}/package/files/${f}`, name]);
+    }
   }
   box.append(el("h3", {}, "Downloads"), el("div", { class: "toolbar", id: "downloads" }, ...downloads.map(([label, path, name]) =>
     el("button", { type: "button", class: "quiet", "data-download": path, onclick: () => download(path, name).catch((e) => notify(e.message)) }, label))));
@@ -306,39 +349,95 @@ async function ended(job, box, base, series, chart) {
   return cleanup;
 }
 
-function missed(job, box, task, report, targets) {
+// a frame's failure in words, and its kind (frames of one kind in a row are one range)
+function failure(f) {
+  if (!f.reached) return ["off", `${(f.position_error_m * 1000).toFixed(1)} mm, ${f.orientation_error_rad.toFixed(3)} rad off`];
+  if (f.collisions.length) return ["contact", `contact: ${f.collisions.join(", ")}`];
+  return ["limit", "beyond a joint limit"];
+}
+
+// per trajectory, runs of consecutive frames failing the same way: {name, first, last, kind, worst}
+export function missedRanges(trajectories) {
+  const ranges = [];
+  for (const t of trajectories) {
+    let run = null;
+    t.frames.forEach((f, i) => {
+      const bad = !f.reached || f.collisions.length || !f.within_limits;
+      const [kind, why] = bad ? failure(f) : [null, null];
+      if (run && (!bad || kind !== run.kind || i !== run.last + 1)) { ranges.push(run); run = null; }
+      if (!bad) return;
+      const size = kind === "off" ? f.position_error_m : 0;
+      if (!run) run = { name: t.name, first: i, last: i, kind, worst: why, size };
+      else {
+        run.last = i;
+        if (size > run.size) { run.size = size; run.worst = why; }
+      }
+    });
+    if (run) ranges.push(run);
+  }
+  return ranges;
+}
+
+async function missed(job, box, hero, task, report, targets, verdict, message) {
   const closest = report.closest;
-  const view = el("div", { class: "viewer", id: "arm-view" });
+  const view = el("div", { class: "viewer tall", id: "arm-view" });
   const failed = new Set();
-  const rows = [];
+  // the verdict, then the closest design and what it misses (the message says the same
+  // in one sentence: shown when there is no closest design to show instead)
+  const side = el("div", { class: "stack", id: "key-figures" }, verdict, closest ? null : message);
   if (closest) {
     let k = 0;
     for (const t of closest.evaluation.trajectories || []) {
-      t.frames.forEach((f, i) => {
-        if (!f.reached || f.collisions.length || !f.within_limits) {
-          failed.add(k);
-          const why = !f.reached ? `${(f.position_error_m * 1000).toFixed(1)} mm, ${f.orientation_error_rad.toFixed(3)} rad off`
-            : f.collisions.length ? `contact: ${f.collisions.join(", ")}` : "beyond a joint limit";
-          rows.push(el("tr", {}, el("td", {}, t.name), el("td", { class: "num" }, i), el("td", { class: "bad" }, why)));
-        }
+      t.frames.forEach((f) => {
+        if (!f.reached || f.collisions.length || !f.within_limits) failed.add(k);
         k += 1;
       });
     }
-    box.append(el("p", {}, "Closest partial design: ", el("b", { id: "closest" }, closest.design)),
-      el("ul", { class: "bad" }, ...(closest.evaluation.reasons || []).map((r) => el("li", {}, r.message))));
+    const ranges = missedRanges(closest.evaluation.trajectories || []);
+    side.append(el("p", {}, "Closest partial design: ", el("b", { id: "closest" }, closest.design)),
+      el("ul", { class: "bad" }, ...(closest.evaluation.reasons || []).filter((r) => r.code !== "incomplete").map((r) => el("li", {}, r.message))));
+    if (ranges.length) {
+      side.append(el("h4", {}, `Frames it misses (${failed.size} of ${k}, red in the view)`),
+        el("table", { id: "missed" },
+          el("thead", {}, el("tr", {}, el("th", {}, "trajectory"), el("th", { class: "num" }, "frames"), el("th", {}, "why (the worst)"))),
+          el("tbody", {}, ...ranges.map((r) => el("tr", {}, el("td", {}, r.name),
+            el("td", { class: "num" }, r.first === r.last ? String(r.first) : `${r.first}–${r.last}`),
+            el("td", { class: "bad" }, r.worst))))));
+    }
   } else {
-    box.append(el("p", { class: "muted" }, "No partial design was scored before the job ended."));
+    side.append(el("p", { class: "muted", id: "no-closest" }, job.status === "cancelled"
+      ? "It was cancelled before a partial design was scored."
+      : "No partial design was scored before the job ended."));
   }
-  box.append(view);
-  if (rows.length) {
-    box.append(el("h3", {}, `Frames it misses (${rows.length})`),
-      el("table", { id: "missed" }, el("thead", {}, el("tr", {}, el("th", {}, "trajectory"), el("th", { class: "num" }, "frame"), el("th", {}, "why"))),
-        el("tbody", {}, ...rows)));
-  }
+  // the closest arm as far as it goes, posed at one frame at a time (a slider)
+  const frames = (closest?.evaluation.trajectories || []).flatMap((t) => t.frames.map((f, i) => ({ name: t.name, i, f })));
+  const step = el("input", { type: "range", id: "closest-frame", min: 0, max: Math.max(frames.length - 1, 0), step: 1, value: 0 });
+  const shown = el("span", { class: "muted", id: "closest-frame-label" });
+  document.querySelector("#figures .figure.wide")?.remove(); // the design is named above
+  hero.className = "hero";
+  hero.replaceChildren(el("div", {}, view, closest?.urdf && frames.length ? el("div", { class: "player" }, el("span", {}, "frame"), step, shown) : null), side);
   const viewer = new Viewer(view);
   viewer.setObstacles(task.obstacles);
   viewer.setBase(task.base);
   viewer.setFrames("targets", targets, { size: 0.025, failed });
+  let robot = null;
+  if (closest?.urdf && frames.length) {
+    robot = await viewer.loadRobot(closest.urdf, `/v1/jobs/${job.id}/package/files`);
+    const names = Object.values(robot.joints).filter((j) => j.jointType !== "fixed").map((j) => j.name)
+      .sort((a, b) => Number(a.split("_")[1]) - Number(b.split("_")[1]));
+    const pose = (k) => {
+      const { name, i, f } = frames[k];
+      names.forEach((joint, j) => robot.setJointValue(joint, f.q_rad[j] ?? 0));
+      robot.updateMatrixWorld(true);
+      shown.textContent = `${name} ${i}${failed.has(k) ? " (missed)" : ""}`;
+    };
+    step.addEventListener("input", () => pose(Number(step.value)));
+    pose(0);
+  }
   viewer.fit();
+  window.armsynth = {
+    ...(window.armsynth || {}),
+    closest: { shown: Boolean(robot), joints: robot ? Object.values(robot.joints).filter((j) => j.jointType !== "fixed").length : 0 },
+  };
   return () => viewer.dispose();
 }

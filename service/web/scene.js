@@ -11,6 +11,26 @@ import { poseMatrix } from "./poses.js";
 const AXES = [new THREE.Color(0xd33c3c), new THREE.Color(0x2f9e44), new THREE.Color(0x2f6fd3)];
 const FAILED = new THREE.Color(0xff1f1f);
 
+// Lines every `step` m over [-half, half]² in the xy plane, cut into `step`-long pieces: a
+// line that reaches behind the camera is dropped whole by some software renderers
+// (SwiftShader), which left only the far floor drawn, as a band at the top of the view.
+function floorGrid(half, step, color) {
+  const n = Math.round((2 * half) / step);
+  const points = [];
+  for (let i = 0; i <= n; i += 1) {
+    const a = -half + i * step;
+    for (let k = 0; k < n; k += 1) {
+      const b = -half + k * step;
+      points.push(a, b, 0, a, b + step, 0, b, a, 0, b + step, a, 0);
+    }
+  }
+  const geometry = new THREE.BufferGeometry();
+  geometry.setAttribute("position", new THREE.Float32BufferAttribute(points, 3));
+  const grid = new THREE.LineSegments(geometry, new THREE.LineBasicMaterial({ color }));
+  grid.name = "floor";
+  return grid;
+}
+
 export class Viewer {
   constructor(container) {
     this.container = container;
@@ -31,9 +51,8 @@ export class Viewer {
     const sun = new THREE.DirectionalLight(0xffffff, 1.6);
     sun.position.set(2, -3, 4);
     this.scene.add(sun);
-    const grid = new THREE.GridHelper(4, 40, 0xb8bec7, 0xdde1e6);
-    grid.rotation.x = Math.PI / 2; // the floor is the world's xy plane
-    this.scene.add(grid);
+    // the floor (the world's xy plane): 10 cm lines, each metre darker
+    this.scene.add(floorGrid(3, 0.1, 0xb4bcc5), floorGrid(3, 1, 0x6c7680));
     this.scene.add(triads([new THREE.Matrix4()], 0.15));
     this.layers = {};
     this.onFrame = null;
@@ -120,17 +139,35 @@ export class Viewer {
     this.set("base", triads([poseMatrix(pose || {})], 0.12));
   }
 
+  // The share (0 to 1) of the corners of everything drawn's bounding box that the camera sees.
+  framed() {
+    const box = new THREE.Box3();
+    for (const object of Object.values(this.layers)) if (object) box.expandByObject(object);
+    if (box.isEmpty()) return 1;
+    this.camera.updateMatrixWorld();
+    let seen = 0;
+    for (let k = 0; k < 8; k += 1) {
+      const corner = new THREE.Vector3(k & 1 ? box.max.x : box.min.x, k & 2 ? box.max.y : box.min.y, k & 4 ? box.max.z : box.min.z);
+      const p = corner.project(this.camera);
+      if (Math.abs(p.x) <= 1 && Math.abs(p.y) <= 1 && p.z <= 1) seen += 1;
+    }
+    return seen / 8;
+  }
+
   // Point the camera at everything drawn.
   fit() {
     const box = new THREE.Box3();
     for (const object of Object.values(this.layers)) if (object) box.expandByObject(object);
     if (box.isEmpty()) return;
-    const centre = box.getCenter(new THREE.Vector3());
-    const size = Math.max(box.getSize(new THREE.Vector3()).length(), 0.3);
-    this.controls.target.copy(centre);
-    this.camera.position.copy(centre).add(new THREE.Vector3(0.75, -0.65, 0.5).multiplyScalar(size));
-    this.camera.near = size / 200;
-    this.camera.far = size * 50;
+    // far enough that the box's bounding sphere fits the narrower of the two view angles
+    const sphere = box.getBoundingSphere(new THREE.Sphere());
+    const vertical = (this.camera.fov * Math.PI) / 180;
+    const horizontal = 2 * Math.atan(Math.tan(vertical / 2) * this.camera.aspect);
+    const distance = (1.05 * Math.max(sphere.radius, 0.15)) / Math.sin(Math.min(vertical, horizontal) / 2);
+    this.controls.target.copy(sphere.center);
+    this.camera.position.copy(sphere.center).add(new THREE.Vector3(0.75, -0.65, 0.5).normalize().multiplyScalar(distance));
+    this.camera.near = distance / 100;
+    this.camera.far = Math.max(distance * 20, 30); // the floor grid too
     this.camera.updateProjectionMatrix();
   }
 
