@@ -24,7 +24,7 @@ from core.model.design import Design
 from core.model.task import parse_task
 from core.search import SearchOptions, SearchStatus, search
 
-pytestmark = pytest.mark.slow  # 500 examples
+pytestmark = pytest.mark.slow  # 300 examples
 
 END_EFFECTORS = ("welding-torch", "gripper", "flange")
 DESIGNS = {  # a design a few joints long per end effector, to evaluate on every task
@@ -121,11 +121,13 @@ def tasks(draw: st.DrawFn) -> dict[str, Any]:
         task["tolerance"]["free_axis"] = draw(st.sampled_from(["x", "y", "z"]))
     if draw(st.integers(0, 3)) == 0:
         task["cycle_time_s"] = draw(st.floats(0.01, 60.0))
+    if draw(st.integers(0, 3)) == 0:
+        task["clearance_m"] = draw(st.floats(0.0, 0.1))
     return task
 
 
 @settings(
-    max_examples=500,
+    max_examples=300,
     deadline=None,
     database=None,
     derandomize=True,

@@ -19,7 +19,7 @@ from tests.test_e2e import Service, _call
 pytestmark = pytest.mark.slow
 
 ARC = json.loads((ROOT / "examples" / "arc-1dof.json").read_text())
-ROUNDS = 30
+ROUNDS = 20  # (each cancel offset, 0.1 s × k mod 5, twice per queued or running)
 
 
 @pytest.fixture(scope="module", params=["sqlite", "postgresql"])
