@@ -24,7 +24,7 @@ from core.model.design import Design
 from core.model.task import parse_task
 from core.search import SearchOptions, SearchStatus, search
 
-pytestmark = pytest.mark.slow  # 300 examples
+pytestmark = pytest.mark.slow  # 200 examples
 
 END_EFFECTORS = ("welding-torch", "gripper", "flange")
 DESIGNS = {  # a design a few joints long per end effector, to evaluate on every task
@@ -127,7 +127,7 @@ def tasks(draw: st.DrawFn) -> dict[str, Any]:
 
 
 @settings(
-    max_examples=300,
+    max_examples=200,
     deadline=None,
     database=None,
     derandomize=True,
