@@ -120,3 +120,11 @@ def test_submit_wait_prints_the_verdict_and_saves_the_package_by_task_name(
     assert "None" not in done.stdout
     assert "verdict  proven optimal: the proof closed" in done.stdout.splitlines()
     assert [p.name for p in (tmp_path / "out").iterdir()] == [f"arc-1dof-{job_id[:8]}.zip"]
+    _, job = _call(f"{service.url}/v1/jobs/{job_id}")
+    notes = [n["message"] for n in job["result"]["notes"]]
+    printed = [
+        line.removeprefix("note     ")
+        for line in done.stdout.splitlines()
+        if line.startswith("note     ")
+    ]
+    assert notes and printed == notes  # the design's notes, as the API has them

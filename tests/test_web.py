@@ -260,7 +260,9 @@ def test_a_running_job_is_cancelled_from_its_page_and_listed_so(
     web: Watched, server: Service
 ) -> None:
     """The window example from the designer's example button, submitted, cancelled while
-    it runs: the page shows cancelled, and the jobs page filtered by 'cancelled' lists it."""
+    it runs: the page shows cancelled and says one thing of it (no closest design scored,
+    none shown: no "closest:" sentence, no partial arm), and the jobs page filtered by
+    'cancelled' lists it."""
     page = web.page
     page.goto(f"{server.url}/#/designer")
     page.click("[data-example='window-seal']")
@@ -274,6 +276,10 @@ def test_a_running_job_is_cancelled_from_its_page_and_listed_so(
     web.shot("job-running")
     page.click("#cancel")
     seen = _statuses_until(web, lambda s: s in ("succeeded", "failed", "cancelled"), timeout_s=20)
+    said = web.wait(
+        "document.querySelector('#key-figures') && document.querySelector('#key-figures').innerText"
+    )
+    web.shot("job-cancelled")
     page.goto(f"{server.url}/#/jobs")
     page.wait_for_selector(f"tr[data-job='{job_id}']")
     page.select_option("#status-filter", "cancelled")
@@ -286,6 +292,9 @@ def test_a_running_job_is_cancelled_from_its_page_and_listed_so(
     )
     web.shot("jobs")
     assert seen[-1] == "cancelled" and job_id in listed
+    assert "no design: it was cancelled" in said
+    assert "It was cancelled: no partial design was scored, so there is none to show." in said
+    assert "closest:" not in said and "#closest" not in said
     assert _clean(web) == ([], [])
 
 

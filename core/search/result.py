@@ -306,11 +306,9 @@ def not_found_message(
             f"; frames {shown} of {name!r} are beyond the reach of any design of "
             f"at most {max_parts} parts"
         )
-    if closest is not None:
-        why = (
-            "; ".join(r.message for r in closest_evaluation.reasons if r.code != "incomplete")
-            if closest_evaluation
-            else ""
-        )
+    if closest is not None and closest_evaluation is not None:
+        why = "; ".join(r.message for r in closest_evaluation.reasons if r.code != "incomplete")
         message += f"; closest: {closest}: {why}"
+    elif closest is not None:  # (cancelled: no time was taken to score it)
+        message += f"; the closest design so far, {closest}, was not scored"
     return message

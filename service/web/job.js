@@ -406,7 +406,7 @@ async function missed(job, box, hero, task, report, targets, verdict, message) {
     }
   } else {
     side.append(el("p", { class: "muted", id: "no-closest" }, job.status === "cancelled"
-      ? "It was cancelled before a partial design was scored."
+      ? "It was cancelled: no partial design was scored, so there is none to show."
       : "No partial design was scored before the job ended."));
   }
   // the closest arm as far as it goes, posed at one frame at a time (a slider)
