@@ -260,9 +260,9 @@ def test_a_running_job_is_cancelled_from_its_page_and_listed_so(
     web: Watched, server: Service
 ) -> None:
     """The window example from the designer's example button, submitted, cancelled while
-    it runs: the page shows cancelled and says one thing of it (no closest design scored,
-    none shown: no "closest:" sentence, no partial arm), and the jobs page filtered by
-    'cancelled' lists it."""
+    it runs: the page shows cancelled and says one thing of it (what it had found, not
+    packaged, or that nothing was scored; never a "closest:" it does not show), and the
+    jobs page filtered by 'cancelled' lists it."""
     page = web.page
     page.goto(f"{server.url}/#/designer")
     page.click("[data-example='window-seal']")
@@ -292,9 +292,12 @@ def test_a_running_job_is_cancelled_from_its_page_and_listed_so(
     )
     web.shot("jobs")
     assert seen[-1] == "cancelled" and job_id in listed
-    assert "no design: it was cancelled" in said
-    assert "It was cancelled: no partial design was scored, so there is none to show." in said
-    assert "closest:" not in said and "#closest" not in said
+    if said.startswith("no design"):  # cancelled before a design was found
+        assert "It was cancelled before a partial design was scored" in said
+    else:  # after one: the page says it was found and is not packaged
+        assert said.startswith("not proven (gap ") and "it was cancelled" in said
+        assert "the design it had found is not packaged" in said
+    assert "closest:" not in said
     assert _clean(web) == ([], [])
 
 

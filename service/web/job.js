@@ -405,9 +405,11 @@ async function missed(job, box, hero, task, report, targets, verdict, message) {
             el("td", { class: "bad" }, r.worst))))));
     }
   } else {
-    side.append(el("p", { class: "muted", id: "no-closest" }, job.status === "cancelled"
-      ? "It was cancelled: no partial design was scored, so there is none to show."
-      : "No partial design was scored before the job ended."));
+    const found = report.cost !== null && report.cost !== undefined; // (the job record has no result when cancelled)
+    side.append(el("p", { class: "muted", id: "no-closest" }, job.status !== "cancelled"
+      ? "No partial design was scored before the job ended."
+      : found ? "It was cancelled: the design it had found is not packaged (a cancelled job keeps no package)."
+        : "It was cancelled before a partial design was scored: there is none to show."));
   }
   // the closest arm as far as it goes, posed at one frame at a time (a slider)
   const frames = (closest?.evaluation.trajectories || []).flatMap((t) => t.frames.map((f, i) => ({ name: t.name, i, f })));
