@@ -112,26 +112,29 @@ def vendor(modules: Path) -> dict[str, str]:
     for package, name in LICENCES.items():
         _write(Path(package, "LICENSE"), (modules / package / name).read_bytes(), written)
     _write(Path("urdf-loader", "LICENSE"), _urdf_loader_licence(modules), written)
-    _write(
-        Path("@cfworker/json-schema", "LICENSE"),
-        _mit_licence(modules, "@cfworker/json-schema"),
-        written,
-    )
+    _write(Path("@cfworker/json-schema", "LICENSE"), _cfworker_licence(modules), written)
     return written
 
 
 APACHE_2 = Path("/usr/share/common-licenses/Apache-2.0")  # Debian's copy of the text
 
 
+def _declared(
+    modules: Path, package: str, licence: str, author_if_unnamed: str = ""
+) -> tuple[str, str]:
+    """The version and author of a package whose npm tarball ships no licence file, from
+    its package.json, which must still name ``licence``."""
+    meta = json.loads((modules / package / "package.json").read_text())
+    if meta["license"] != licence:
+        raise SystemExit(f"{package}'s licence is now {meta['license']}: check it")
+    author = meta.get("author", author_if_unnamed)
+    return meta["version"], author.get("name", "") if isinstance(author, dict) else author
+
+
 def _urdf_loader_licence(modules: Path) -> bytes:
-    """urdf-loader's npm package ships no licence file: its package.json names
-    Apache-2.0, whose text (Debian's copy) follows a line naming the package."""
-    meta = json.loads((modules / "urdf-loader" / "package.json").read_text())
-    if meta["license"] != "Apache-2.0":
-        raise SystemExit(f"urdf-loader's licence is now {meta['license']}: check it")
-    author = meta.get("author", "Garrett Johnson")
-    author = author.get("name", "") if isinstance(author, dict) else author
-    head = f"urdf-loader {meta['version']} by {author}, licensed under the Apache License 2.0:\n\n"
+    """urdf-loader names Apache-2.0: its text (Debian's copy) after a line naming it."""
+    version, author = _declared(modules, "urdf-loader", "Apache-2.0", "Garrett Johnson")
+    head = f"urdf-loader {version} by {author}, licensed under the Apache License 2.0:\n\n"
     return head.encode() + APACHE_2.read_bytes()
 
 
@@ -154,15 +157,10 @@ THE USE OR OTHER DEALINGS IN THE SOFTWARE.
 """
 
 
-def _mit_licence(modules: Path, package: str) -> bytes:
-    """A package whose npm tarball ships no licence file but names MIT: the MIT licence's
-    text after a line naming the package and its author (from its package.json)."""
-    meta = json.loads((modules / package / "package.json").read_text())
-    if meta["license"] != "MIT":
-        raise SystemExit(f"{package}'s licence is now {meta['license']}: check it")
-    author = meta.get("author", "")
-    author = author.get("name", "") if isinstance(author, dict) else author
-    head = f"{package} {meta['version']}: MIT License\n\nCopyright (c) {author}\n\n"
+def _cfworker_licence(modules: Path) -> bytes:
+    """@cfworker/json-schema names MIT: its text after a line naming it and its author."""
+    version, author = _declared(modules, "@cfworker/json-schema", "MIT")
+    head = f"@cfworker/json-schema {version}: MIT License\n\nCopyright (c) {author}\n\n"
     return head.encode() + MIT.encode()
 
 

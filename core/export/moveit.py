@@ -22,6 +22,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+from core.export.ros import rviz_document
 from core.export.urdf import part_link_name
 from core.export.xacro import robot_xacro
 from core.kinematics.arm import ArmModel
@@ -273,17 +274,8 @@ def generate_launch_description():
 
 def moveit_rviz() -> str:
     """``launch/moveit.rviz``: RViz with MoveIt's motion planning display."""
-    return f"""Panels:
-  - Class: rviz_common/Displays
-    Name: Displays
-Visualization Manager:
-  Class: ""
-  Displays:
-    - Class: rviz_default_plugins/Grid
-      Name: Grid
-      Enabled: true
-      Reference Frame: world
-    - Class: moveit_rviz_plugin/MotionPlanning
+    return rviz_document(
+        f"""    - Class: moveit_rviz_plugin/MotionPlanning
       Name: MotionPlanning
       Enabled: true
       Robot Description: robot_description
@@ -291,13 +283,8 @@ Visualization Manager:
         Planning Group: {GROUP}
         Interactive Marker Size: 0.1
       Planning Scene Topic: /monitored_planning_scene
-  Global Options:
-    Fixed Frame: world
-  Views:
-    Current:
-      Class: rviz_default_plugins/Orbit
-      Distance: 1.5
 """
+    )
 
 
 def setup_assistant(name: str) -> str:

@@ -132,7 +132,8 @@ def home_gains(
     design: Design, catalog: Catalog, prepared: PreparedTask, q_rad: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
     """The simulated run's position gains (`feedback_gains`) at the pose ``q_rad``."""
-    arm = build_arm(list(zip(design.parts(catalog), design.chain, strict=True)), prepared.context)
+    chain = list(zip(design.parts(catalog), design.chain, strict=True))
+    arm = build_arm(chain, prepared.context, with_geometry=False)  # (the masses only)
     data = arm.model.createData()
     mass_matrix = pin.crba(arm.model, data, q_rad)
     mass_matrix = np.triu(mass_matrix) + np.triu(mass_matrix, 1).T

@@ -134,9 +134,10 @@ def generate_launch_description():
 '''
 
 
-def rviz_config() -> str:
-    """``rviz/display.rviz``: the robot model, its TF frames, fixed frame ``world``."""
-    return """Panels:
+def rviz_document(displays: str, view: str = "") -> str:
+    """An RViz configuration: a grid on ``world``, then ``displays`` (YAML items at the
+    displays' indent), fixed frame ``world``, an orbit view (``view``: more of its keys)."""
+    return f"""Panels:
   - Class: rviz_common/Displays
     Name: Displays
 Visualization Manager:
@@ -146,7 +147,18 @@ Visualization Manager:
       Name: Grid
       Enabled: true
       Reference Frame: world
-    - Class: rviz_default_plugins/RobotModel
+{displays}  Global Options:
+    Fixed Frame: world
+  Views:
+    Current:
+      Class: rviz_default_plugins/Orbit
+      Distance: 1.5
+{view}"""
+
+
+def rviz_config() -> str:
+    """``rviz/display.rviz``: the robot model, its TF frames, fixed frame ``world``."""
+    displays = """    - Class: rviz_default_plugins/RobotModel
       Name: RobotModel
       Enabled: true
       Description Source: Topic
@@ -157,14 +169,10 @@ Visualization Manager:
       Enabled: true
       Show Names: true
       Marker Scale: 0.2
-  Global Options:
-    Fixed Frame: world
-  Views:
-    Current:
-      Class: rviz_default_plugins/Orbit
-      Distance: 1.5
-      Focal Point:
+"""
+    view = """      Focal Point:
         X: 0.2
         Y: 0
         Z: 0.2
 """
+    return rviz_document(displays, view)

@@ -167,6 +167,7 @@ const figure = (label, value, id) => el("div", { class: "figure", id }, el("b", 
 
 async function ended(job, box, hero, base, series, chart) {
   const viewerCleanups = [];
+  document.querySelector("#figures .figure.wide")?.remove(); // the hero names the design
   const [task, report] = await Promise.all([get(`${base}/task`), get(`${base}/report`)]);
   if (report.history && report.history.length) { // the whole run's best cost, from the start
     const known = new Set(series.t);
@@ -212,7 +213,6 @@ async function ended(job, box, hero, base, series, chart) {
   ].filter(Boolean));
   hero.className = "hero";
   hero.replaceChildren(el("div", {}, view, el("div", { class: "player" }, play, scrub, clock)), side);
-  document.querySelector("#figures .figure.wide")?.remove(); // the design is named above
   const viewer = new Viewer(view);
   viewer.setObstacles(task.obstacles);
   viewer.setBase(task.base);
@@ -415,7 +415,6 @@ async function missed(job, box, hero, task, report, targets, verdict, message) {
   const frames = (closest?.evaluation.trajectories || []).flatMap((t) => t.frames.map((f, i) => ({ name: t.name, i, f })));
   const step = el("input", { type: "range", id: "closest-frame", min: 0, max: Math.max(frames.length - 1, 0), step: 1, value: 0 });
   const shown = el("span", { class: "muted", id: "closest-frame-label" });
-  document.querySelector("#figures .figure.wide")?.remove(); // the design is named above
   hero.className = "hero";
   hero.replaceChildren(el("div", {}, view, closest?.urdf && frames.length ? el("div", { class: "player" }, el("span", {}, "frame"), step, shown) : null), side);
   const viewer = new Viewer(view);
