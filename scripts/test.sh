@@ -29,4 +29,12 @@ python3 -m venv .venv-hebi
 .venv-hebi/bin/python -m pip install -q -c tests/oracles/hebi-constraints.txt hebi-py
 .venv/bin/ruff check .
 .venv/bin/mypy
-.venv/bin/python -m pytest "$@"
+if [ $# -gt 0 ]; then
+    exec .venv/bin/python -m pytest "$@"
+fi
+# the suite on both cores, then the tests that bound a wall-clock latency, alone (both
+# phases run, and either failing fails the command)
+status=0
+.venv/bin/python -m pytest -n 2 --dist loadgroup -m "not serial" || status=$?
+.venv/bin/python -m pytest -m serial || status=$?
+exit "$status"

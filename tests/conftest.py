@@ -19,6 +19,14 @@ TEMPLATE = "armsynth_template"
 _databases = itertools.count()
 
 
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Under pytest-xdist, the tests that read the package examples run on one worker, so
+    their searches (the session fixture ``packages``) run once."""
+    for item in items:
+        if "packages" in getattr(item, "fixturenames", ()):
+            item.add_marker(pytest.mark.xdist_group("packages"))
+
+
 @pytest.fixture(scope="session")
 def hebi() -> Catalog:
     return get_catalog("hebi-x")

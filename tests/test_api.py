@@ -401,6 +401,7 @@ def _server_processes(postgres: TempPostgres) -> list[int]:
 
 
 @pytest.mark.slow
+@pytest.mark.serial
 def test_readiness_answers_within_its_budget_while_postgresql_is_frozen(
     postgres: TempPostgres,
 ) -> None:

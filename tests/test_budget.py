@@ -19,6 +19,8 @@ from core.search import SearchOptions, SearchProgress, search
 from core.search.result import EndCause, SearchStatus
 from tests.helpers import ROOT, WELD_SEAM_PARTS
 
+pytestmark = pytest.mark.serial  # latency bounds: run alone
+
 WELD_DESIGN = Design.of(list(WELD_SEAM_PARTS))
 
 

@@ -16,7 +16,7 @@ from bench.unseen import enclosure_reach, far_seam
 from tests.helpers import ROOT
 from tests.test_e2e import Service, _call, _ended
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.serial]  # latency bounds: run alone
 
 
 def _seconds(iso: str) -> float:

@@ -201,6 +201,7 @@ def test_a_job_runs_to_a_package_that_does_the_task(service: Service, tmp_path: 
         assert np.arccos(np.clip(tool[:3, 2] @ target[:3, 2], -1, 1)) <= task.tolerance.orientation
 
 
+@pytest.mark.serial
 def test_a_cancelled_running_job_ends_cancelled_and_the_worker_goes_on(service: Service) -> None:
     """Cancel a long running job: cancelled within 3 s; the same worker runs the next job."""
     service.start_workers(1)
@@ -288,6 +289,7 @@ def test_a_fuzz_run_finds_no_server_error_and_every_answer_as_documented(
     assert result.returncode == 0, result.stdout[-3000:]
 
 
+@pytest.mark.serial
 def test_the_first_sigterm_hands_the_job_back_the_second_stops_at_once(service: Service) -> None:
     """SIGTERM to a busy worker: its job is queued again and it exits; twice: it exits now."""
     warm = service.start_workers(1)

@@ -20,7 +20,7 @@ from jobs.keys import KeyStore
 from tests.helpers import ROOT
 from tests.test_e2e import Service
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.serial]  # latency bounds: run alone
 
 
 def test_healthz_answers_at_once_while_every_worker_thread_waits_on_the_database(

@@ -18,7 +18,7 @@ import pytest
 from tests.helpers import ROOT
 from tests.test_e2e import Service, _call
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.serial]  # latency bounds: run alone
 
 KIT = json.loads((ROOT / "parts_catalog" / "hebi-x" / "kits" / "A-2085-04.json").read_text())
 WINDOW = json.loads((ROOT / "examples" / "window-seal.json").read_text())

@@ -269,6 +269,7 @@ def test_concurrent_claims_take_each_job_exactly_once(queue: Queue, clock: Clock
     assert sorted(claimed) == sorted(jobs)
 
 
+@pytest.mark.serial
 def test_an_idle_worker_is_woken_by_a_new_job_on_postgresql_and_polls_on_sqlite(
     database_url: str,
 ) -> None:
