@@ -65,9 +65,18 @@ class ChainPrefix:
     sliding: tuple[bool, ...] = ()
 
     @staticmethod
-    def start(base_in_world: Matrix) -> ChainPrefix:
-        """The empty chain at the base pose (world)."""
-        return ChainPrefix((), (), (), np.array(base_in_world, dtype=np.float64))
+    def start(base_in_world: Matrix, yaw_rad: tuple[float, float] | None = None) -> ChainPrefix:
+        """The empty chain at the base pose (world). ``yaw_rad``: the base turns about
+        the world z through its origin within these limits (rad), a joint of its own
+        before the chain's (a base placed within a region: `core.model.placement`)."""
+        base = np.array(base_in_world, dtype=np.float64)
+        if yaw_rad is None:
+            return ChainPrefix((), (), (), base)
+        upright = np.eye(4)
+        upright[:3, 3] = base[:3, 3]
+        turned = np.eye(4)
+        turned[:3, :3] = base[:3, :3]
+        return ChainPrefix((upright,), (yaw_rad[0],), (yaw_rad[1],), turned, True, (False,))
 
     def _joint(
         self, joint_in_body: Matrix, limits: tuple[float, float], slides: bool, after: Matrix
@@ -121,13 +130,15 @@ def chain_transforms(
     parts: Sequence[tuple[Part, Connection]],
     base_in_world: Matrix,
     sliding: Mapping[str, LinkFamily] | None = None,
+    base_yaw_rad: tuple[float, float] | None = None,
 ) -> ChainArrays:
     """Fixed transforms A_0..A_n (n+1, 4, 4) of a chain ending in a tool, and its limits.
 
     The last part must carry a tool point (an end effector, real or virtual). A part
     whose id ``sliding`` maps to a family slides over that family's lengths.
+    ``base_yaw_rad``: the base's yaw is a joint within these limits (`ChainPrefix.start`).
     """
-    prefix = ChainPrefix.start(base_in_world)
+    prefix = ChainPrefix.start(base_in_world, base_yaw_rad)
     for part, connection in parts[:-1]:
         prefix = prefix.then(part, connection, (sliding or {}).get(part.id))
     return prefix.tool(parts[-1][0], parts[-1][1].orientation_deg)
@@ -206,7 +217,11 @@ class BatchIk:
         position_tolerance_m: float,
         orientation_tolerance_rad: float,
         free_axis: str | None,
+        base_slack_m: tuple[float, float, float] = (0.0, 0.0, 0.0),
     ) -> None:
+        """``base_slack_m``: how far (m) the base may move either way along each world
+        axis; position error up to that much per axis costs nothing (a relaxation of a
+        base placed in a box: every frame may use its own offset)."""
         self.fixed = chains.fixed
         self.sliding = chains.sliding
         self.lower = chains.lower_rad
@@ -216,6 +231,7 @@ class BatchIk:
         self.tol_p = position_tolerance_m
         self.tol_o = orientation_tolerance_rad
         self.axis = AXES[free_axis] if free_axis else None
+        self.slack = np.array(base_slack_m, dtype=np.float64)
 
     def solve(
         self, rows: NDArray[np.intp], target: Array, q_start: Array, max_iterations: int
@@ -238,6 +254,7 @@ class BatchIk:
             opt.min_improvement,
             opt.max_step_rad,
             -1 if self.axis is None else self.axis,
+            self.slack,
         )
         return BatchSolve(q, p_err, o_err, iterations)
 

@@ -130,6 +130,30 @@ def _errors(
 
 
 @njit(cache=True)
+def _dead_zone(e: Array, slack: Array, dead: Flags) -> float:
+    """Shrink the position error (``e``'s first 3, world axes) by ``slack`` (m) per axis
+    towards 0, marking in ``dead`` the axes it reaches 0 on; returns its new length (m).
+    A base that may move by up to ``slack`` along each axis takes up that much error."""
+    total = 0.0
+    for i in range(3):
+        left = abs(e[i]) - slack[i]
+        dead[i] = left <= 0.0
+        e[i] = 0.0 if dead[i] else (left if e[i] > 0.0 else -left)
+        total += e[i] * e[i]
+    return math.sqrt(total)
+
+
+@njit(cache=True)
+def _drop_rows(jac: Array, dead: Flags) -> None:
+    """Zero the Jacobian's position rows on the axes `_dead_zone` took to 0 (moving the
+    tool there changes no error)."""
+    for i in range(3):
+        if dead[i]:
+            for k in range(jac.shape[1]):
+                jac[i, k] = 0.0
+
+
+@njit(cache=True)
 def _solve_spd(h: Array, g: Array, out: Array, low: Array, y: Array) -> None:
     """``out`` = h⁻¹ g for a symmetric positive definite ``h`` (Cholesky); ``low``
     (n, n) and ``y`` (n,) are scratch space."""
@@ -294,12 +318,14 @@ def solve_rows(
     min_improvement: float,
     max_step: float,
     axis: int,
+    slack: Array,
 ) -> tuple[Array, Array, Array, int]:
     """LM for each row: chains ``fixed`` (B, n+1, 4, 4) with joint kinds ``sliding``
     (B, n: true for a prismatic joint) and limits (B, n) to targets
     (B, 4, 4) from ``q_start`` (B, n). Returns the best joint values, their position and
     orientation errors, and the most iterations a row took. ``axis``: the free tool axis
-    (0, 1, 2) or -1."""
+    (0, 1, 2) or -1. ``slack`` (3,): m of position error along each world axis that
+    costs nothing (a base free to move that far either way; `_dead_zone`)."""
     count, n = q_start.shape
     best_q = q_start.copy()
     best_p = np.full(count, np.inf)
@@ -321,6 +347,8 @@ def solve_rows(
     rest = np.empty(6)
     held = np.zeros(n, dtype=np.bool_)
     free = np.zeros(n, dtype=np.bool_)  # no joint held: the plain LM step
+    dead = np.zeros(3, dtype=np.bool_)
+    slackened = slack[0] > 0.0 or slack[1] > 0.0 or slack[2] > 0.0
     most = 0
     for b in range(count):
         for i in range(n):
@@ -331,6 +359,8 @@ def solve_rows(
         for iterations in range(1, max_iterations + 1):
             _forward(fixed[b], sliding[b], q, tool, axes, origins, work)
             p_err, o_err = _errors(tool, target[b], axis, e, rel, v)
+            if slackened:
+                p_err = _dead_zone(e, slack, dead)
             weighted = p_err + weight * o_err
             if weighted < best_w:
                 best_w = weighted
@@ -345,6 +375,8 @@ def solve_rows(
             if stop or n == 0:
                 break
             _jacobian(tool, axes, origins, sliding[b], weight, axis, jac)
+            if slackened:
+                _drop_rows(jac, dead)
             for i in range(3, 6):
                 e[i] *= weight
             ee = 0.0
@@ -400,6 +432,7 @@ def compile_kernels() -> None:
             0.01,
             0.6,
             axis,
+            np.zeros(3),
         )
 
 

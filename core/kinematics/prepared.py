@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping
 from dataclasses import dataclass
 
@@ -13,6 +14,7 @@ from core.errors import FieldProblem, InvalidTask
 from core.kinematics.arm import ArmContext, Obstacle, coal_shape, mesh_obstacle
 from core.model.catalog import Catalog
 from core.model.parts import Box, Cylinder, Part, PartKind, Shape, Sphere
+from core.model.placement import BasePlacement, BaseRegion, base_matrix, placed_task
 from core.model.targets import Targets, resolve_task
 from core.model.task import ObstacleIn, Task
 
@@ -24,7 +26,9 @@ class PreparedTask:
     """Everything an evaluation needs from a task, computed once.
 
     ``end_effector``: the task's real end effector part (also the virtual end
-    effector's tool point and geometry).
+    effector's tool point and geometry). ``region``: where the base may stand when the
+    task gives a region (`core.model.placement`); ``placement``: where it stands in
+    ``context`` (the region's centre at its least yaw, until `placed`).
     """
 
     task: Task
@@ -32,6 +36,40 @@ class PreparedTask:
     targets: tuple[Targets, ...]
     context: ArmContext
     end_effector: Part
+    region: BaseRegion | None = None
+    placement: BasePlacement | None = None
+
+    @property
+    def base_free(self) -> bool:
+        """Whether the search chooses the base's position or yaw."""
+        return self.region is not None and self.region.free
+
+    @property
+    def base_slack_m(self) -> tuple[float, float, float]:
+        """How far (m) the base may move either way along each world axis (0 when fixed)."""
+        return self.region.half_m if self.region is not None else (0.0, 0.0, 0.0)
+
+    @property
+    def base_yaw_rad(self) -> tuple[float, float] | None:
+        """The base's yaw limits (rad) when the search chooses it, else None."""
+        if self.region is None or not self.region.yaw_free:
+            return None
+        return self.region.yaw_rad
+
+    def placed(self, placement: BasePlacement) -> PreparedTask:
+        """This task with its base fixed at ``placement`` (its region's targets and
+        obstacles kept: only the base moves)."""
+        base = base_matrix(self.task.base, placement)
+        context = dataclasses.replace(self.context, base_in_world=base)
+        return PreparedTask(
+            placed_task(self.task, placement),
+            self.catalog,
+            self.targets,
+            context,
+            self.end_effector,
+            None,
+            placement,
+        )
 
     @property
     def frame_count(self) -> int:
@@ -103,7 +141,9 @@ def prepare(task: Task, catalog: Catalog) -> PreparedTask:
     `InvalidTask` naming what the catalog lacks)."""
     check_task(task, catalog)
     part = catalog.parts[task.end_effector]
-    base = task.base.to_pose().matrix()
+    region = BaseRegion.of(task)
+    placement = region.nominal if region is not None else None
+    base = base_matrix(task.base, placement or BasePlacement())
     context = ArmContext(
         base_in_world=base,
         payload_mass_kg=task.payload.mass,
@@ -111,4 +151,4 @@ def prepare(task: Task, catalog: Catalog) -> PreparedTask:
         obstacles=_obstacles(task),
         clearance_m=task.clearance_m or 0.0,
     )
-    return PreparedTask(task, catalog, resolve_task(task), context, part)
+    return PreparedTask(task, catalog, resolve_task(task), context, part, region, placement)

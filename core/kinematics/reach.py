@@ -34,10 +34,13 @@ def within_reach(
     chains: ChainArrays,
     frames_in_world: Array,
     tolerance: tuple[float, float, str | None],
+    base_slack_m: tuple[float, float, float] = (0.0, 0.0, 0.0),
 ) -> NDArray[np.bool_]:
     """(B, F): whether each of B stacked chains may reach each of F frames ((F, 4, 4),
     world) within ``tolerance`` (position m, orientation rad, free axis or None); False
-    only where it provably cannot (see the module)."""
+    only where it provably cannot (see the module). ``base_slack_m``: how far (m) the
+    base may move either way along each world axis (the chain then stands anywhere in
+    that box: the distance is to the box of o_1's positions)."""
     fixed = chains.fixed
     count, n = fixed.shape[0], fixed.shape[1] - 1
     if n == 0:
@@ -52,9 +55,11 @@ def within_reach(
     o_1 = fixed[:, 0, :3, 3]
     p = frames_in_world[:, :3, 3]  # (F, 3)
     rotations = frames_in_world[:, :3, :3]  # (F, 3, 3)
+    slack = np.asarray(base_slack_m, dtype=np.float64)
     if free_axis is None:
         wrist = p[None] - np.einsum("fij,bj->bfi", rotations, v)  # (B, F, 3)
-        distance = np.linalg.norm(wrist - o_1[:, None], axis=2)
+        apart = np.maximum(np.abs(wrist - o_1[:, None]) - slack, 0.0)
+        distance = np.linalg.norm(apart, axis=2)
     else:
         a = np.zeros(3)
         a[AXIS_INDEX[free_axis]] = 1.0
@@ -66,6 +71,7 @@ def within_reach(
         height = np.einsum("bfi,fi->bf", w, normal)
         across = np.linalg.norm(w - height[..., None] * normal[None], axis=2)
         distance = np.sqrt(height**2 + (across - radius[:, None]) ** 2)
+        distance = np.maximum(distance - np.linalg.norm(slack), 0.0)  # to the box's corner
     reach = links + position_m + orientation_rad * np.linalg.norm(v, axis=1) + SLACK_M
     ok = distance <= reach[:, None]
     ok[chains.sliding[:, n - 1]] = True

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import base64
 import binascii
+import math
 from collections.abc import Mapping
 from typing import Annotated, Any, Literal
 
@@ -150,13 +151,57 @@ Objective = (
 
 
 MAX_CLEARANCE_M = 0.5  # a clearance above this is a typo for millimetres
+MAX_REGION_M = 10.0  # a base region's edge (m): a cell, not a hall
+MAX_REGION_STEP_M = 1.0
+RegionEdge = Annotated[float, Field(ge=0, le=MAX_REGION_M, allow_inf_nan=False, strict=True)]
+RegionYaw = Annotated[
+    float, Field(ge=-2 * math.pi, le=2 * math.pi, allow_inf_nan=False, strict=True)
+]
+
+
+class RegionIn(Strict):
+    """Where the base may stand: a box of positions of its origin centred on the base's
+    ``xyz`` (edges along the world axes), and a range of yaw about the world z added to
+    its orientation."""
+
+    size_m: tuple[RegionEdge, RegionEdge, RegionEdge] = Field(
+        default=(0.0, 0.0, 0.0), description="the box's edge lengths along world x, y, z (m)"
+    )
+    yaw_rad: tuple[RegionYaw, RegionYaw] = Field(
+        default=(0.0, 0.0),
+        description="the least and most yaw (rad) about the world z added to the base's "
+        "orientation",
+    )
+    step_m: (
+        Annotated[float, Field(gt=0, le=MAX_REGION_STEP_M, allow_inf_nan=False, strict=True)] | None
+    ) = Field(
+        default=None,
+        description="the grid (m) the chosen position snaps to, counted from the box's "
+        "centre along each axis; none: any position in the box",
+    )
+
+    @model_validator(mode="after")
+    def _yaw_range(self) -> RegionIn:
+        lo, hi = self.yaw_rad
+        if lo > hi:
+            raise ValueError(f"yaw_rad is [least, most]: {lo} > {hi}")
+        if hi - lo > 2 * math.pi:
+            raise ValueError(f"yaw_rad spans {hi - lo:.6g} rad, more than a turn (2π)")
+        return self
+
+
+class BaseIn(PoseIn):
+    """Where the arm stands: a pose, and optionally a region around it that the search
+    places the base in (`RegionIn`)."""
+
+    region: RegionIn | None = None
 
 
 class Task(Strict):
     """A design task: where the arm stands, what its tool must follow, what is in the way."""
 
     name: Name = "task"
-    base: PoseIn = PoseIn()
+    base: BaseIn = BaseIn()
     end_effector: str = Field(min_length=1)
     trajectories: tuple[TrajectoryIn, ...] = Field(min_length=1, max_length=MAX_TRAJECTORIES)
     tolerance: ToleranceIn = ToleranceIn()

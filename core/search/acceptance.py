@@ -25,10 +25,18 @@ import numpy as np
 from core.budget import Budget, check
 from core.evaluation.result import Evaluation
 from core.evaluation.solve import EvaluatorOptions, evaluate
-from core.kinematics.batch_ik import Array, ChainArrays, chain_transforms, stack_chains
+from core.kinematics.batch_ik import (
+    Array,
+    BatchIk,
+    ChainArrays,
+    chain_transforms,
+    forward,
+    stack_chains,
+)
 from core.kinematics.prepared import PreparedTask
 from core.model.catalog import Catalog, Connection, LinkFamily
 from core.model.design import Design
+from core.model.placement import BasePlacement, BaseRegion, base_matrices
 from core.model.reasons import ReasonCode
 from core.motion.dynamics import check_motion
 from core.search.result import AcceptanceTest, ContactRetry, GoalTerms, QuickTerms, ThoroughTerms
@@ -52,6 +60,13 @@ RETRIED_BRANCHES = 4  # branches tried one by one when the kept one fails past t
 CONTACT_RETRY_STARTS = 64
 CONTACT_RETRY_BRANCHES = 16
 _CONTACT = (ReasonCode.COLLISION, ReasonCode.SELF_COLLISION)
+# a free base: a grid this small is quick-scored whole, and of the placements whose quick
+# score passes this many are goal-evaluated (`placements`)
+MAX_PLACEMENTS = 27
+MAX_EVALUATED_PLACEMENTS = 4
+PLACEMENT_ROUNDS = 4  # of the pattern search over placements
+PLACEMENT_SEEDS = 3  # starts per frame of the relaxed solve the pattern search starts from
+RELAXED_FRAMES = 64  # at most, of that solve
 
 
 class Stage(StrEnum):
@@ -77,6 +92,8 @@ class Acceptance:
     # when admitted: the goal evaluation it passed, of the concrete design, with its
     # timed motion (no clearances or static loads: the goal options compute neither)
     evaluation: Evaluation | None = None
+    # where the base stands (a task with a base region; None: the task's base pose)
+    placement: BasePlacement | None = None
 
     @property
     def admitted(self) -> bool:
@@ -111,6 +128,7 @@ def score_settings(prepared: PreparedTask, options: EvaluatorOptions) -> ScoreSe
         options.frame_stride,
         options.max_sampled_frames,
         base_xyz(prepared),
+        prepared.base_slack_m,
     )
 
 
@@ -150,7 +168,9 @@ def _chain(
     parts = list(zip(design.parts(catalog), design.chain, strict=True))
     if not design.is_complete(catalog):
         parts.append((prepared.end_effector, Connection(prepared.end_effector.id)))
-    return stack_chains([chain_transforms(parts, prepared.context.base_in_world, sliding)])
+    return stack_chains(
+        [chain_transforms(parts, prepared.context.base_in_world, sliding, prepared.base_yaw_rad)]
+    )
 
 
 def quick_score(
@@ -304,7 +324,12 @@ def accept_complete(
     checking ``budget`` (`core.budget.OutOfBudget` leaves the test unfinished).
 
     Returns the concrete design and its cost, or ``design=None`` with the reason.
+
+    A task whose base the search places (`PreparedTask.base_free`) is tested with the
+    base fixed at each of its `placements` in turn; the first admitted stands.
     """
+    if prepared.base_free:
+        return _accept_placed(design, prepared, goal, cost_of, starts, budget)
     kinematic = dataclasses.replace(goal, dynamics=None)
     ev = evaluate(design, prepared, kinematic, starts, budget)
     if goal.check_collisions and not ev.ok and any(r.code in _CONTACT for r in ev.reasons):
@@ -346,6 +371,145 @@ def accept_complete(
         rejected_cycle_s=cycle,
     )
     return Acceptance(Stage.DYNAMICS, rejected, code=first.code)
+
+
+def _accept_placed(
+    design: Design,
+    prepared: PreparedTask,
+    goal: EvaluatorOptions,
+    cost_of: Callable[[str], float],
+    starts: Sequence[Sequence[Array]],
+    budget: Budget | None,
+) -> Acceptance:
+    yaw = prepared.base_yaw_rad is not None  # the starts lead with the base's yaw then
+    own = [[q[1:] if yaw else q for q in t] for t in starts]
+    answer: Acceptance | None = None
+    for placement in placements(design, prepared, goal, starts, budget):
+        check(budget)
+        placed = prepared.placed(placement)
+        result = accept_complete(design, placed, goal, cost_of, own, budget)
+        result = dataclasses.replace(result, placement=placement)
+        if result.admitted:
+            return result
+        answer = answer or result
+    return answer or _turned_away("quick score at every base placement tried")
+
+
+def placements(
+    design: Design,
+    prepared: PreparedTask,
+    options: EvaluatorOptions,
+    starts: Sequence[Sequence[Array]] = (),
+    budget: Budget | None = None,
+) -> list[BasePlacement]:
+    """Where a complete design's base may stand: the placements in the region at which
+    its quick score with the base fixed reaches every sampled frame, least error first
+    (at most `MAX_EVALUATED_PLACEMENTS`).
+
+    They are looked for by a pattern search on the quick score, one batch a round,
+    from where the relaxed IK puts the base (`_relaxed_placement`) and the region's
+    centre (and, on a grid of at most `MAX_PLACEMENTS` points, every point): each round
+    scores the placements one scale away along each free coordinate (the position axes
+    with extent, the yaw when it is free) and moves to the best placement scored so far
+    (most frames reached, then least error); the scale starts at half the region and is
+    a third of the last each round (`PLACEMENT_ROUNDS`; on a grid never under its step).
+    """
+    region = prepared.region
+    assert region is not None
+    settings = dataclasses.replace(score_settings(prepared, options), base_slack_m=(0.0, 0.0, 0.0))
+    parts = list(zip(design.parts(prepared.catalog), design.chain, strict=True))
+    at_origin = stack_chains([chain_transforms(parts, np.eye(4))])  # A_0 is then the base's
+    first = _relaxed_placement(design, prepared, options, starts)
+    half = np.array([*region.half_m, (region.yaw_rad[1] - region.yaw_rad[0]) / 2])
+    floor = np.array([region.step_m or 0.0] * 3 + [0.0])
+    directions = np.array(
+        np.meshgrid(*[(-1, 0, 1) if h > 0.0 else (0,) for h in half], indexing="ij")
+    ).reshape(4, -1).T
+    scale = half / 2
+    seen: dict[tuple[float, ...], QuickScore] = {}
+    centre = np.array([*first.offset_m, first.yaw_rad])
+    tried = [centre[None], np.array([[0.0, 0.0, 0.0, first.yaw_rad]])]
+    if (region.grid_size() or MAX_PLACEMENTS + 1) <= MAX_PLACEMENTS:
+        grid = _grid(region)
+        tried.append(np.column_stack([grid, np.full(len(grid), first.yaw_rad)]))
+    for _ in range(PLACEMENT_ROUNDS):
+        check(budget)
+        tried.append(centre + directions * np.maximum(scale, floor))
+        rows = region.snap_rows(np.concatenate(tried))
+        fresh = np.array([r for r in dict.fromkeys(map(tuple, rows)) if r not in seen])
+        if len(fresh):
+            chains = _placed(at_origin, base_matrices(prepared.task.base, fresh))
+            scores = score_arrays(chains, settings, budget=budget)
+            seen.update(zip(map(tuple, fresh), scores, strict=True))
+        best = min(seen, key=lambda p: (-seen[p].frames_reached, seen[p].ik_error))
+        centre = np.array(best)
+        scale = scale / 3
+        tried = []
+    passing = sorted((p for p in seen if seen[p].all_reached), key=lambda p: seen[p].ik_error)
+    return [region.placement(np.array(p)) for p in passing[:MAX_EVALUATED_PLACEMENTS]]
+
+
+def _placed(at_origin: ChainArrays, bases: Array) -> ChainArrays:
+    """One chain (built with its base at the origin) stacked once per base frame
+    ((P, 4, 4), world): each copy's first fixed transform carried by its base."""
+    fixed = np.repeat(at_origin.fixed, len(bases), axis=0)
+    fixed[:, 0] = bases @ fixed[:, 0]
+    count = len(bases)
+    return ChainArrays(
+        fixed,
+        np.repeat(at_origin.lower_rad, count, axis=0),
+        np.repeat(at_origin.upper_rad, count, axis=0),
+        np.repeat(at_origin.sliding, count, axis=0),
+    )
+
+
+def _relaxed_placement(
+    design: Design,
+    prepared: PreparedTask,
+    options: EvaluatorOptions,
+    starts: Sequence[Sequence[Array]],
+) -> BasePlacement:
+    """Where the relaxed IK puts the base: each sampled frame (at most
+    `RELAXED_FRAMES`) solved with the base free in its region, from q = 0, the first of
+    ``starts`` and random starts, says how far the base would move (the position error
+    its region took up, and its yaw joint); the median over the frames it reached (all,
+    when none), snapped into the region."""
+    region = prepared.region
+    assert region is not None
+    settings = score_settings(prepared, options)
+    chains = _chain(design, prepared)
+    n = chains.lower_rad.shape[1]
+    frames = np.concatenate([t.tool_in_world[settings.frames(t)] for t in prepared.targets])
+    keep = np.unique(np.linspace(0, len(frames) - 1, RELAXED_FRAMES).round().astype(int))
+    frames = frames[keep]
+    rng = np.random.default_rng(options.seed)
+    given = [np.zeros(n), *(q for t in starts for q in t[:1])]
+    seeds = np.concatenate([given, rng.uniform(-np.pi, np.pi, (PLACEMENT_SEEDS - 1, n))])
+    q0 = np.clip(np.repeat(seeds, len(frames), axis=0), chains.lower_rad, chains.upper_rad)
+    rows = np.zeros(len(q0), dtype=np.intp)
+    targets = np.tile(frames, (len(seeds), 1, 1))
+    solver = BatchIk(chains, options.ik, *settings.tolerance, settings.base_slack_m)
+    sol = solver.solve(rows, targets, q0, options.ik.first_frame_iterations)
+    w = options.ik.orientation_weight_m_per_rad
+    weighted = sol.position_error_m + w * sol.orientation_error_rad
+    pick = np.argmin(weighted.reshape(len(seeds), len(frames)), axis=0) * len(frames)
+    pick += np.arange(len(frames))
+    tools, _, _ = forward(chains.rows(rows[pick]), sol.q_rad[pick])
+    half = np.asarray(region.half_m)
+    moved = np.clip(frames[:, :3, 3] - tools[:, :3, 3], -half, half)  # (F, 3)
+    reached = (sol.position_error_m[pick] <= solver.tol_p) & (
+        sol.orientation_error_rad[pick] <= solver.tol_o
+    )
+    use = reached if reached.any() else np.ones(len(frames), dtype=bool)
+    yaw = float(np.median(sol.q_rad[pick][use, 0])) if region.yaw_free else region.yaw_rad[0]
+    return region.snap(np.median(moved[use], axis=0), yaw)
+
+
+def _grid(region: BaseRegion) -> Array:
+    """Every position of the region's grid, (P, 3) m."""
+    axes = [region.axis_values(a) or (0.0,) for a in range(3)]
+    grid: Array = np.array(np.meshgrid(*axes, indexing="ij")).reshape(3, -1).T
+    return grid
 
 
 def acceptance_settings(

@@ -16,6 +16,7 @@ from core.evaluation.solve import EvaluatorOptions, evaluate
 from core.kinematics.batch_ik import Array
 from core.kinematics.prepared import PreparedTask
 from core.model.design import Design
+from core.model.placement import BasePlacement, PlacedBase
 from core.search.result import (
     AcceptanceTest,
     EndCause,
@@ -45,6 +46,7 @@ class Incumbent:
     starts: tuple[tuple[Array, ...], ...] = ()
     evaluation: Evaluation | None = None
     accepted_in_s: float = 0.0
+    placement: BasePlacement | None = None  # where its base stands (a base region's task)
 
 
 @dataclass(frozen=True, slots=True)
@@ -103,9 +105,10 @@ def _found(end: SearchEnd, best: Incumbent, how: Finishing) -> SearchResult:
     status, ended = end.status, end.ended
     # cancelled, or out of time: the evaluation it was accepted by stands
     evaluation, cut = best.evaluation, False
+    prepared = how.prepared if best.placement is None else how.prepared.placed(best.placement)
     if status != SearchStatus.CANCELLED:
         try:
-            evaluation = evaluate(best.design, how.prepared, how.final, best.starts, how.budget)
+            evaluation = evaluate(best.design, prepared, how.final, best.starts, how.budget)
         except OutOfBudget as exc:
             if exc.cause == StopCause.STOPPED:
                 status, ended = SearchStatus.CANCELLED, EndCause.CANCELLED
@@ -116,8 +119,8 @@ def _found(end: SearchEnd, best: Incumbent, how: Finishing) -> SearchResult:
     catalog = how.prepared.catalog
     notes: tuple[DesignNote, ...] = ()
     if evaluation is not None:
-        task = how.prepared.task
-        notes = design_notes(best.design, catalog, evaluation, how.prepared.context, task.objective)
+        task = prepared.task
+        notes = design_notes(best.design, catalog, evaluation, prepared.context, task.objective)
     message = found_message(
         best.design.one_line(catalog),
         best.cost,
@@ -141,6 +144,8 @@ def _found(end: SearchEnd, best: Incumbent, how: Finishing) -> SearchResult:
         ended_by=ended,
         final_evaluation_cut=cut,
         notes=notes,
+        placement=best.placement,
+        base=None if best.placement is None else PlacedBase.of(how.prepared.task, best.placement),
     )
 
 

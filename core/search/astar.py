@@ -156,16 +156,8 @@ class _Search:
         # their children
         self.first_q: dict[int, tuple[np.ndarray, ...]] = {}
         points = np.concatenate([t.tool_in_world[:, :3, 3] for t in prepared.targets])
-        self.farthest_m = {  # from each base's output to the farthest target
-            base.id: float(
-                np.linalg.norm(
-                    points
-                    - self.tree.base_point(
-                        Design((Connection(base.id),)), prepared.context.base_in_world
-                    ),
-                    axis=1,
-                ).max()
-            )
+        self.farthest_m = {  # from each base's output to the farthest target, at least
+            base.id: float(self.tree.distances_m(base.id, prepared, points).max())
             for base in self.catalog.of_kind(PartKind.BASE)
         }
 
@@ -266,6 +258,7 @@ class _Search:
                 acceptance.starts,
                 acceptance.evaluation,
                 time.perf_counter() - checked_from,
+                acceptance.placement,
             )
             self.budget.deadline_s = self.search_deadline_s()
             self.history.append((now, choice.cost))
@@ -292,7 +285,7 @@ class _Search:
     def prefix(self, design: Design, relaxed: bool = True) -> ChainPrefix:
         """The design's kinematics, part by part (cheap: only expanded nodes need it);
         ``relaxed``: its link families slide (the tree's nodes are so scored)."""
-        chain = ChainPrefix.start(self.prepared.context.base_in_world)
+        chain = ChainPrefix.start(self.prepared.context.base_in_world, self.prepared.base_yaw_rad)
         for conn in design.chain:
             family = self.tree.family(conn.part_id) if relaxed else None
             chain = chain.then(self.catalog.part(conn.part_id), conn, family)

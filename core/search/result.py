@@ -12,7 +12,9 @@ from pydantic import BaseModel, ConfigDict, Field
 from core.evaluation.notes import DesignNote
 from core.evaluation.result import Evaluation
 from core.model.design import Design
+from core.model.placement import BasePlacement, PlacedBase, placed_task
 from core.model.serial import Num6, Num9
+from core.model.task import Task
 from core.search.costs import COST_TOLERANCE
 
 
@@ -201,6 +203,14 @@ class SearchResult:
     # clearances and static loads)
     final_evaluation_cut: bool = False
     notes: tuple[DesignNote, ...] = ()  # on the design found (`core.evaluation.notes`)
+    # where the base stands, for a task with a base region (None: its base pose)
+    placement: BasePlacement | None = None
+    base: PlacedBase | None = None
+
+    def placed(self, task: Task) -> Task:
+        """``task`` with its base where the design found stands (`placed_task`): the
+        task its package is written for."""
+        return task if self.placement is None else placed_task(task, self.placement)
 
     @property
     def proven(self) -> bool:
@@ -234,6 +244,7 @@ class SearchResult:
             history=self.history,
             acceptance=self.acceptance,
             notes=self.notes,
+            base=self.base,
         )
 
 
@@ -269,6 +280,11 @@ class SearchSummary(BaseModel):
         default=(),
         description="what the design's cost does not show: joints that never move, links "
         "folded back, the least clearance to each obstacle, the count objective's ties",
+    )
+    base: PlacedBase | None = Field(
+        default=None,
+        description="where the search stood the base (a task with a base region; none: "
+        "the task's base pose)",
     )
 
 

@@ -66,6 +66,9 @@ class ScoreSettings:
     frame_stride: int = 4
     max_frames: int | None = None  # per trajectory, on long paths (`sampled_frames`)
     base_xyz_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    # how far (m) the base may move either way along each world axis: position error up
+    # to that much costs nothing (`core.kinematics.batch_ik.BatchIk`)
+    base_slack_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def frames(self, targets: Targets) -> list[int]:
         """The frames of a trajectory this scoring samples."""
@@ -93,7 +96,7 @@ def score_arrays(
     options = settings.options
     fixed, lower, upper = chains.fixed, chains.lower_rad, chains.upper_rad
     n = fixed.shape[1] - 1
-    solver = BatchIk(chains, options, *settings.tolerance)
+    solver = BatchIk(chains, options, *settings.tolerance, settings.base_slack_m)
     w = options.orientation_weight_m_per_rad
     count = len(fixed)
     error_sum = np.zeros(count)
@@ -289,7 +292,7 @@ def thorough_arrays(
     fixed, lower, upper = stacked.fixed, stacked.lower_rad, stacked.upper_rad
     n = fixed.shape[1] - 1
     count = len(fixed)
-    solver = BatchIk(stacked, options, *settings.tolerance)
+    solver = BatchIk(stacked, options, *settings.tolerance, settings.base_slack_m)
     # the same starts for every chain (scaled to its limits), so that a chain's result
     # does not depend on the batch it is scored in
     unit = _spread_starts(n, thorough.starts - 1, settings.seed)
@@ -305,7 +308,10 @@ def thorough_arrays(
         frames = settings.frames(targets)
         # chains that provably cannot reach a sampled frame are not solved at all
         reach = within_reach(
-            stacked.rows(chains), targets.tool_in_world[frames], settings.tolerance
+            stacked.rows(chains),
+            targets.tool_in_world[frames],
+            settings.tolerance,
+            settings.base_slack_m,
         )
         hopeless = ~reach.all(axis=1)
         missed[chains[hopeless]] = True

@@ -178,16 +178,34 @@ class DesignTree:
         point = base_in_world @ base.output_in_part().matrix()
         return np.asarray(point[:3, 3])
 
+    def distances_m(self, base_id: str, prepared: PreparedTask, points: np.ndarray) -> np.ndarray:
+        """The least distance (m) from base ``base_id``'s output to each of ``points``
+        ((P, 3), world) wherever the task lets the base stand: from the box of its
+        positions, less the most its yaw range can swing the output about the base's
+        vertical (the triangle inequality: never more than the distance from any
+        placement)."""
+        context = prepared.context
+        point = self.base_point(Design((Connection(base_id),)), context.base_in_world)
+        slack = np.asarray(prepared.base_slack_m)
+        distance = np.linalg.norm(np.maximum(np.abs(points - point) - slack, 0.0), axis=1)
+        yaw = prepared.base_yaw_rad
+        if yaw is not None:
+            radius = float(np.linalg.norm((point - context.base_in_world[:3, 3])[:2]))
+            swing = 2.0 * radius * math.sin(min(math.pi, yaw[1] - yaw[0]) / 2.0)
+            distance = np.maximum(distance - swing, 0.0)
+        return np.asarray(distance)
+
     def beyond_reach(self, prepared: PreparedTask) -> tuple[tuple[str, tuple[int, ...]], ...]:
-        """Frames no design within ``max_parts`` can reach (tool included)."""
+        """Frames no design within ``max_parts`` can reach (tool included) from anywhere
+        the base may stand."""
         longest = max((self._length_m[p] for p in self.members), default=0.0)
         tool = part_length_m(self.end_effector)
         out = []
         for base in self.catalog.of_kind(PartKind.BASE):
-            point = self.base_point(Design((Connection(base.id),)), prepared.context.base_in_world)
             reach = part_length_m(base) + tool + longest * (self.limits.max_parts - 2)
             for targets in prepared.targets:
-                far = np.linalg.norm(targets.tool_in_world[:, :3, 3] - point, axis=1) > reach
+                points = targets.tool_in_world[:, :3, 3]
+                far = self.distances_m(base.id, prepared, points) > reach
                 if far.any():
                     out.append((targets.name, tuple(int(i) for i in np.flatnonzero(far))))
         return tuple(out)

@@ -1,0 +1,202 @@
+"""Base placement: the search chooses where the base stands within the task's region."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import pytest
+
+from core.errors import InvalidTask
+from core.evaluation.solve import evaluate
+from core.kinematics.batch_ik import BatchIk, chain_transforms, forward, stack_chains
+from core.kinematics.ik import IkOptions
+from core.kinematics.prepared import prepare
+from core.model.catalog import Catalog, Connection
+from core.model.design import Design
+from core.model.placement import BasePlacement, BaseRegion, base_matrix, placed_task
+from core.model.task import parse_task
+from core.model.transforms import Pose
+from core.search import SearchOptions, SearchStatus, search
+from core.search.tree import DesignTree, TreeLimits
+from tests.helpers import brute_force_cost, fk_frames, smooth_motion, task_json
+
+TINY_3R = ["tbase", "J1", "elbow", "J1", "rod-200", "J1", "tip"]
+SMALL = SearchOptions(max_dof=3, max_parts=9, time_limit_s=120)
+# the motion is made with the base at the world origin; the task's base stands 0.3 m away
+TRUE_BASE = (0.0, 0.0, 0.0)
+NOMINAL = [0.3, 0.0, 0.0]
+
+
+def _frames(tiny: Catalog, base: Pose | None = None) -> list[dict[str, Any]]:
+    qs = smooth_motion(np.array([0.3, 0.8, -0.6]), np.array([0.4, 0.3, 0.5]), 12)
+    return fk_frames(Design.of(TINY_3R), tiny, qs, base or Pose())
+
+
+def _task(tiny: Catalog, base: dict[str, Any], frames: list[dict[str, Any]] | None = None) -> Any:
+    return parse_task(task_json("tip", frames or _frames(tiny), base=base))
+
+
+def _inside(region: BaseRegion, placement: BasePlacement) -> bool:
+    lo, hi = region.yaw_rad
+    return all(
+        abs(o) <= h + 1e-12 for o, h in zip(placement.offset_m, region.half_m, strict=True)
+    ) and (lo <= placement.yaw_rad <= hi)
+
+
+def test_frames_out_of_reach_from_the_region_s_centre_are_done_from_its_edge(
+    tiny: Catalog,
+) -> None:
+    """From the centre every frame is out of reach; with the base free in the region the
+    search finds a design whose base is inside it, and that design, evaluated anew with
+    its base fixed there, does every frame."""
+    fixed = search(prepare(_task(tiny, {"xyz": NOMINAL}), tiny), tiny, SMALL)
+    task = _task(tiny, {"xyz": NOMINAL, "region": {"size_m": [0.6, 0.6, 0.0]}})
+    result = search(prepare(task, tiny), tiny, SMALL)
+    assert fixed.status == SearchStatus.NOT_FOUND
+    assert result.status == SearchStatus.OPTIMAL and result.design is not None
+    assert result.placement is not None
+    region = BaseRegion.of(task)
+    assert region is not None and _inside(region, result.placement)
+    again = evaluate(result.design, prepare(placed_task(task, result.placement), tiny))
+    assert again.ok and again.frames_reached == 12
+
+
+def test_the_chosen_base_snaps_to_the_region_s_grid(tiny: Catalog) -> None:
+    """With ``step_m`` every coordinate of the chosen offset is a multiple of the step."""
+    region = {"size_m": [0.6, 0.6, 0.0], "step_m": 0.15}
+    result = search(prepare(_task(tiny, {"xyz": NOMINAL, "region": region}), tiny), tiny, SMALL)
+    assert result.placement is not None
+    steps = np.array(result.placement.offset_m) / 0.15
+    assert np.allclose(steps, np.round(steps), atol=1e-6)
+
+
+def test_a_region_of_one_pose_gives_the_fixed_pose_s_result_and_proof(tiny: Catalog) -> None:
+    """A region with no extent and one yaw: the same design, cost, bound and counts as
+    the base pose alone."""
+    base = {"xyz": list(TRUE_BASE)}
+    point = {**base, "region": {"size_m": [0.0, 0.0, 0.0], "yaw_rad": [0.0, 0.0]}}
+    fixed = search(prepare(_task(tiny, base), tiny), tiny, SMALL)
+    same = search(prepare(_task(tiny, point), tiny), tiny, SMALL)
+    assert fixed.status == same.status == SearchStatus.OPTIMAL
+    assert (same.design, same.cost, same.lower_bound) == (
+        fixed.design,
+        fixed.cost,
+        fixed.lower_bound,
+    )
+    assert (same.progress.expanded, same.progress.generated, same.progress.evaluations) == (
+        fixed.progress.expanded,
+        fixed.progress.generated,
+        fixed.progress.evaluations,
+    )
+
+
+def test_the_search_s_optimum_equals_brute_force_over_the_region_s_grid(tiny: Catalog) -> None:
+    """On ``tiny``, the least cost brute force admits at any of the grid's base
+    positions is the search's optimum, and the search's base is a grid point."""
+    task = _task(tiny, {"xyz": NOMINAL, "region": {"size_m": [0.6, 0.6, 0.0], "step_m": 0.3}})
+    prepared = prepare(task, tiny)
+    region = prepared.region
+    assert region is not None
+    grid = [
+        BasePlacement((x, y, 0.0))
+        for x in region.axis_values(0) or ()
+        for y in region.axis_values(1) or ()
+    ]
+    costs = {p: brute_force_cost(prepared.placed(p), SMALL) for p in grid}
+    result = search(prepared, tiny, SMALL)
+    assert len(grid) == 9 and math.isfinite(min(costs.values()))
+    assert result.status == SearchStatus.OPTIMAL
+    assert result.cost == pytest.approx(min(costs.values()))
+    assert result.placement is not None and result.placement in grid
+
+
+def test_a_yaw_range_lets_the_search_turn_the_base(tiny: Catalog) -> None:
+    """Frames made with the base turned by 0.6 rad about z: a base at yaw 0 with the yaw
+    free in [0, 1] rad gets a design whose chosen yaw is within the range and whose
+    evaluation at it passes."""
+    frames = _frames(tiny, Pose.from_xyz_rpy((0.0, 0.0, 0.0), (0.0, 0.0, 0.6)))
+    task = _task(tiny, {"xyz": [0.0, 0.0, 0.0], "region": {"yaw_rad": [0.0, 1.0]}}, frames)
+    result = search(prepare(task, tiny), tiny, SMALL)
+    assert result.design is not None and result.placement is not None
+    assert 0.0 <= result.placement.yaw_rad <= 1.0
+    assert evaluate(result.design, prepare(placed_task(task, result.placement), tiny)).ok
+
+
+def test_the_reach_bound_never_exceeds_the_distance_from_any_placement(tiny: Catalog) -> None:
+    """The distance the tree's reach bound uses, from the region, is at most the distance
+    from the base output at 200 random placements in the region (yaw included)."""
+    task = _task(
+        tiny,
+        {"xyz": NOMINAL, "rpy": [0.0, 0.0, 0.4], "region": {"size_m": [0.4, 0.2, 0.1],
+                                                            "yaw_rad": [-0.5, 1.0]}},
+    )  # fmt: skip
+    prepared = prepare(task, tiny)
+    tree = DesignTree(tiny, tiny.part("tip"), TreeLimits(3, 9, 2))
+    points = np.concatenate([t.tool_in_world[:, :3, 3] for t in prepared.targets])
+    bound = tree.distances_m("tbase", prepared, points)
+    rng = np.random.default_rng(0)
+    base = Design((Connection("tbase"),))
+    for _ in range(200):
+        placement = BasePlacement(
+            tuple(rng.uniform(-1, 1, 3) * [0.2, 0.1, 0.05]), float(rng.uniform(-0.5, 1.0))
+        )
+        output = tree.base_point(base, base_matrix(task.base, placement))
+        assert (bound <= np.linalg.norm(points - output, axis=1) + 1e-12).all()
+
+
+def test_the_relaxed_ik_takes_up_position_error_within_the_slack_per_axis(
+    tiny: Catalog,
+) -> None:
+    """A chain without joints (its tool fixed) and a target 0.1 m along x and 0.03 m
+    along y from its tool: with 0.05 m of slack on each axis the error left is 0.05 m
+    (x only); with (0.1, 0.03, 0) it is 0."""
+    rigid = Design.of(["tbase", "tip"])
+    chain = stack_chains(
+        [chain_transforms(list(zip(rigid.parts(tiny), rigid.chain, strict=True)), np.eye(4))]
+    )
+    tools, _, _ = forward(chain, np.zeros((1, 0)))
+    target = tools.copy()
+    target[0, :2, 3] += (0.1, 0.03)
+    errors = []
+    for slack in ((0.05, 0.05, 0.05), (0.1, 0.03, 0.0)):
+        solver = BatchIk(chain, IkOptions(), 1e-4, 1e-3, None, slack)
+        sol = solver.solve(np.zeros(1, dtype=np.intp), target, np.zeros((1, 0)), 10)
+        errors.append(float(sol.position_error_m[0]))
+    assert errors == pytest.approx([0.05, 0.0], abs=1e-12)
+
+
+def test_a_placed_task_s_base_is_the_region_s_centre_moved_and_turned() -> None:
+    """The placed base: xyz plus the offset, the yaw about world z before the base's own
+    orientation; the region is gone."""
+    task = parse_task(
+        task_json("tip", [{"xyz": [0.3, 0, 0.2]}],
+                  base={"xyz": [1.0, 2.0, 0.5], "rpy": [0.1, 0.0, 0.2],
+                        "region": {"size_m": [0.4, 0.4, 0.0], "yaw_rad": [-1, 1]}})
+    )  # fmt: skip
+    placed = placed_task(task, BasePlacement((0.1, -0.2, 0.0), 0.3))
+    expected = base_matrix(task.base, BasePlacement((0.1, -0.2, 0.0), 0.3))
+    assert placed.base.region is None
+    assert np.allclose(placed.base.to_pose().matrix(), expected, atol=1e-9)
+    assert np.allclose(expected[:3, 3], [1.1, 1.8, 0.5])
+
+
+@pytest.mark.parametrize(
+    ("region", "field", "words"),
+    [
+        ({"yaw_rad": [1.0, 0.5]}, "base.region", "yaw_rad is [least, most]"),
+        ({"yaw_rad": [-4.0, 4.0]}, "base.region", "more than a turn"),
+        ({"size_m": [-0.1, 0.0, 0.0]}, "base.region.size_m.0", "greater than or equal to 0"),
+        ({"size_m": [0.1, 0.1, 0.1], "step_m": 0}, "base.region.step_m", "greater than 0"),
+        ({"size": [0.1, 0.1, 0.1]}, "base.region.size", "Extra inputs"),
+    ],
+)
+def test_a_bad_region_is_refused_naming_its_field(
+    region: dict[str, Any], field: str, words: str
+) -> None:
+    """Each bad region is an `InvalidTask` naming the field and the problem."""
+    with pytest.raises(InvalidTask) as caught:
+        parse_task(task_json("tip", [{"xyz": [0.3, 0, 0.2]}], base={"region": region}))
+    (problem,) = caught.value.problems
+    assert problem.field == field and words in problem.problem
