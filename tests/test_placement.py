@@ -2,25 +2,34 @@
 
 from __future__ import annotations
 
+import json
 import math
+import xml.etree.ElementTree as ET
+from pathlib import Path
 from typing import Any
 
+import mujoco
 import numpy as np
+import pinocchio as pin
 import pytest
+import yourdfpy
 
 from core.errors import InvalidTask
 from core.evaluation.solve import evaluate
+from core.export.package import package_name, write_package
 from core.kinematics.batch_ik import BatchIk, chain_transforms, forward, stack_chains
 from core.kinematics.ik import IkOptions
 from core.kinematics.prepared import prepare
 from core.model.catalog import Catalog, Connection
 from core.model.design import Design
 from core.model.placement import BasePlacement, BaseRegion, base_matrix, placed_task
-from core.model.task import parse_task
+from core.model.serial import to_json
+from core.model.task import BaseIn, parse_task
 from core.model.transforms import Pose
 from core.search import SearchOptions, SearchStatus, search
 from core.search.tree import DesignTree, TreeLimits
-from tests.helpers import brute_force_cost, fk_frames, smooth_motion, task_json
+from tests.helpers import ROOT, brute_force_cost, fk_frames, smooth_motion, task_json
+from tests.test_e2e import Service, _call
 
 TINY_3R = ["tbase", "J1", "elbow", "J1", "rod-200", "J1", "tip"]
 SMALL = SearchOptions(max_dof=3, max_parts=9, time_limit_s=120)
@@ -200,3 +209,76 @@ def test_a_bad_region_is_refused_naming_its_field(
         parse_task(task_json("tip", [{"xyz": [0.3, 0, 0.2]}], base={"region": region}))
     (problem,) = caught.value.problems
     assert problem.field == field and words in problem.problem
+
+
+@pytest.fixture(scope="module")
+def placed_package(tmp_path_factory: pytest.TempPathFactory, hebi: Catalog) -> tuple[Any, Path]:
+    """The 4-joint kit motion with its base free in a 0.4 m box (4 cm grid): the
+    search's result and its package."""
+    task = json.loads((ROOT / "bench" / "tasks" / "kit-4dof.json").read_text())
+    task["base"] = {"xyz": [0.0, 0.0, 0.0], "region": {"size_m": [0.4, 0.4, 0.4], "step_m": 0.04}}
+    parsed = parse_task(task)
+    result = search(parsed, hebi, SearchOptions(time_limit_s=60))
+    assert result.design is not None and result.evaluation is not None
+    root = write_package(
+        tmp_path_factory.mktemp("placed") / package_name(parsed),
+        result.design,
+        hebi,
+        parsed,
+        result.evaluation,
+        to_json(result.summary()),
+        result.placement,
+    )
+    return result, root
+
+
+@pytest.mark.slow
+def test_the_package_of_a_placed_base_stands_the_arm_there(placed_package: Any) -> None:
+    """design.json's base is the placed pose and says the offset; the URDF's world joint,
+    the HRDF's robot frame and MuJoCo's first joint (against the URDF's, in Pinocchio)
+    put the base there; the README says where it stands."""
+    result, root = placed_package
+    frame = base_matrix(BaseIn(), result.placement)
+    doc = json.loads((root / "design.json").read_text())
+    urdf = yourdfpy.URDF.load(str(root / "urdf" / f"{root.name}.urdf"), load_meshes=False)
+    world = next(j for j in urdf.robot.joints if j.parent == "world")
+    hrdf = ET.parse(root / "hrdf" / f"{root.name}.hrdf").getroot()
+    model = pin.buildModelFromUrdf(str(root / "urdf" / f"{root.name}.urdf"))
+    data = model.createData()
+    pin.forwardKinematics(model, data, pin.neutral(model))
+    mj = mujoco.MjModel.from_xml_path(str(root / "mjcf" / f"{root.name}.xml"))
+    mjd = mujoco.MjData(mj)
+    mujoco.mj_forward(mj, mjd)
+    assert doc["base"]["xyz"] == pytest.approx(list(result.placement.offset_m), abs=1e-9)
+    assert doc["base_placement"]["offset_m"] == list(result.placement.offset_m)
+    assert np.allclose(world.origin, frame, atol=1e-9)
+    assert [float(v) for v in hrdf.get("trans", "").split()] == pytest.approx(
+        list(result.placement.offset_m), abs=1e-9
+    )
+    assert np.allclose(mjd.xanchor[0], data.oMi[1].translation, atol=1e-9)
+    assert result.base.message in (root / "README.md").read_text()
+    assert max(abs(o) for o in result.placement.offset_m) > 0  # (it moved)
+
+
+@pytest.mark.slow
+def test_a_job_with_a_base_region_records_where_the_base_stands(
+    service: Service, tiny: Catalog
+) -> None:
+    """Through the API and a real worker: the job's result says where the search stood
+    the base (the region's edge, on its 0.1 m grid), and its design document stands it
+    there and keeps the region."""
+    service.start_workers(1)
+    region = {"size_m": [0.6, 0.6, 0.0], "step_m": 0.1}
+    task = task_json("tip", _frames(tiny), base={"xyz": NOMINAL, "region": region})
+    status, job = _call(
+        f"{service.url}/v1/jobs", "POST", {"task": task, "catalog": "tiny", "options": {}}
+    )
+    assert status == 202, job
+    done = service.wait(job["id"], lambda j: j["status"] in ("succeeded", "failed"))
+    _, design = _call(f"{service.url}/v1/jobs/{job['id']}/design")
+    base = done["result"]["base"]
+    assert done["status"] == "succeeded"
+    assert (base["offset_m"], base["xyz"]) == ([-0.3, 0.0, 0.0], [0.0, 0.0, 0.0])
+    assert base["message"].startswith("the base stands at (0, 0, 0) m")
+    assert design["base"]["xyz"] == [0.0, 0.0, 0.0]
+    assert design["base_placement"]["region"] == {**region, "yaw_rad": [0.0, 0.0]}

@@ -521,3 +521,38 @@ def test_the_servers_own_problem_shows_beside_its_input_and_holds_the_submission
     assert beside == "Input should be less than or equal to 86400"  # the server's words
     assert blocked and cleared == ""
     assert foreign == [] and all("422" in e for e in errors)  # the refused dry runs, logged
+
+
+def test_the_designer_shows_the_base_region_and_edits_it(web: Watched, server: Service) -> None:
+    """Turning the base region on puts it in the task and draws its box; its size and
+    yaw typed in change both the task and the drawing; a yaw range backwards is refused
+    beside the region (the server's words) and holds the submission; turning it off
+    takes it out of the task and the drawing."""
+    page = web.page
+    page.goto(f"{server.url}/#/designer")
+    page.wait_for_selector("#submit:not([disabled])")
+    page.check("[data-path='base.region']")
+    web.wait("window.armsynth.designer.region() !== null")
+    first = web.js("window.armsynth.designer.task().base.region")
+    _fill(web, "base.region.size_m.0", 0.6)
+    _fill(web, "base.region.yaw_rad.1", 0.5)
+    _fill(web, "base.region.step_m", 0.05)
+    drawn = web.wait(
+        "(r => r.yaw_rad && r.size_m[0] === 0.6 && r)(window.armsynth.designer.region())"
+    )
+    task = web.js("window.armsynth.designer.task()")
+    web.shot("designer-base-region")
+    _fill(web, "base.region.yaw_rad.0", 1.0)
+    beside = web.wait(
+        "window.armsynth.designer.settled() && "
+        "document.querySelector(\"[data-field='base.region'] .error\").textContent"
+    )
+    blocked = page.is_disabled("#submit")
+    page.uncheck("[data-path='base.region']")
+    web.wait("window.armsynth.designer.region() === null && window.armsynth.designer.settled()")
+    after = web.js("window.armsynth.designer.task().base")
+    assert first == {"size_m": [0.4, 0.4, 0], "yaw_rad": [0, 0]}
+    assert drawn == {"size_m": [0.6, 0.4, 0], "yaw_rad": [0, 0.5]}
+    assert task["base"]["region"] == {"size_m": [0.6, 0.4, 0], "yaw_rad": [0, 0.5], "step_m": 0.05}
+    assert beside == "yaw_rad is [least, most]: 1.0 > 0.5" and blocked
+    assert "region" not in after

@@ -189,7 +189,7 @@ def _run(
             progress=progress,
         )
         return JobStatus.FAILED
-    doc = design_document(result.design, catalog, task)
+    doc = design_document(result.design, catalog, task, result.placement)
     outcome = JobResult.of(
         result,
         design=result.design.one_line(catalog),
@@ -204,6 +204,7 @@ def _run(
             task,
             result.evaluation,
             to_json(result.summary()),
+            result.placement,
         )
         package = zip_package(directory, Path(tmp) / "package.zip")
         if queue.finish(

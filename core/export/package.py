@@ -47,6 +47,7 @@ from core.kinematics.prepared import PreparedTask, prepare
 from core.model.catalog import Catalog
 from core.model.design import Design
 from core.model.objective import design_cost
+from core.model.placement import BasePlacement, PlacedBase, placed_task
 from core.model.serial import to_json
 from core.model.task import Task
 from core.motion.mjcf import Drive, MjcfOptions, design_to_mjcf, scene_mjcf
@@ -75,9 +76,14 @@ def bill_of_materials(design: Design, catalog: Catalog) -> list[dict[str, Any]]:
     return rows
 
 
-def design_document(design: Design, catalog: Catalog, task: Task) -> dict[str, Any]:
-    """The ``design.json`` of a package."""
+def design_document(
+    design: Design, catalog: Catalog, task: Task, placement: BasePlacement | None = None
+) -> dict[str, Any]:
+    """The ``design.json`` of a package. ``placement``: where the search stood the base
+    of a task with a base region; ``base`` is then that pose, and ``base_placement``
+    says how far it is from the task's base pose, in which region."""
     bom = bill_of_materials(design, catalog)
+    placed = task if placement is None else placed_task(task, placement)
     parts = []
     for index, (part, conn) in enumerate(zip(design.parts(catalog), design.chain, strict=True)):
         entry: dict[str, Any] = {
@@ -100,12 +106,27 @@ def design_document(design: Design, catalog: Catalog, task: Task) -> dict[str, A
         "dof": design.dof(catalog),
         "parts": parts,
         "design": design.to_json(),
-        "base": task.base.model_dump(exclude_none=True),
+        "base": placed.base.model_dump(exclude_none=True),
+        **_base_placement(task, placement),
         "bill_of_materials": bom,
         "total_price": round(sum(r["price"] for r in bom), 2),
         "currency": catalog.currency,
         "objective": objective,
         "cost": design_cost(design.parts(catalog), objective),
+    }
+
+
+def _base_placement(task: Task, placement: BasePlacement | None) -> dict[str, Any]:
+    if placement is None or task.base.region is None:
+        return {}
+    return {
+        "base_placement": {
+            "offset_m": list(placement.offset_m),
+            "yaw_rad": placement.yaw_rad,
+            "region": task.base.region.model_dump(exclude_none=True),
+            "task_base": task.base.model_dump(exclude_none=True, exclude={"region"}),
+            "message": PlacedBase.of(task, placement).message,
+        }
     }
 
 
@@ -169,19 +190,24 @@ def write_package(
     task: Task,
     evaluation: Evaluation,
     search_summary: dict[str, Any] | None = None,
+    placement: BasePlacement | None = None,
 ) -> Path:
     """Write the package into ``directory`` (created, or an existing empty directory).
 
     The ROS package is named after the task (`package_name`), whatever the directory's
-    name; mesh URIs are ``package://<that name>/meshes/...``.
+    name; mesh URIs are ``package://<that name>/meshes/...``. ``placement``: where the
+    search stood the base of a task with a base region (`SearchResult.placement`);
+    every file places the arm there.
     """
     root = Path(directory)
     root.mkdir(parents=True, exist_ok=True)
+    doc = design_document(design, catalog, task, placement)
+    if placement is not None:
+        task = placed_task(task, placement)
     name = package_name(task)
     base = task.base.to_pose().matrix()
     payload = (task.payload.mass, task.payload.com) if task.payload.mass > 0 else None
     urdf_path = write_urdf(design, catalog, root, name, base, payload, package=name)
-    doc = design_document(design, catalog, task)
     (root / "design.json").write_text(json.dumps(doc, indent=1, ensure_ascii=False) + "\n")
     report = {"evaluation": to_json(evaluation), "search": search_summary or {}}
     (root / "report.json").write_text(json.dumps(report, indent=1, ensure_ascii=False) + "\n")

@@ -94,6 +94,17 @@ def _describe(path: str, name: str, dof: int) -> str:
     return "a file of the package"
 
 
+def _stands(doc: dict[str, Any]) -> str:
+    """Where the search stood the base, for a task with a base region ('' otherwise)."""
+    placement = doc.get("base_placement")
+    if placement is None:
+        return ""
+    return (
+        f"\nThe search chose where {placement['message']} (`design.json`: `base` and "
+        "`base_placement`). Every file places the arm there.\n"
+    )
+
+
 def readme(
     name: str,
     doc: dict[str, Any],
@@ -129,12 +140,13 @@ def readme(
     noted = (
         "\n## Notes on the design\n\n" + "\n".join(f"- {n}" for n in notes) + "\n" if notes else ""
     )
+    stands = _stands(doc)
     return f"""# {name}
 
 An arm designed by armsynth for task `{doc["name"]}`: {dof} joints, {verdict}.
 
     {doc["one_line"]}
-{noted}
+{stands}{noted}
 ## Files
 
 {listed}

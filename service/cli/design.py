@@ -117,13 +117,23 @@ def cmd_design(args: argparse.Namespace) -> int:
         shutil.rmtree(out)
     elif out.exists():
         out.unlink()
-    write_package(out, result.design, catalog, task, result.evaluation, to_json(result.summary()))
+    write_package(
+        out,
+        result.design,
+        catalog,
+        task,
+        result.evaluation,
+        to_json(result.summary()),
+        result.placement,
+    )
     print(f"design   {result.design.one_line(catalog)}")
     print(f"cost     {result.cost:g} ({_objective(task.objective)})")
     gap = (
         "0 (proven optimal)" if p.gap <= 1e-9 else f"{p.gap:.4g} (lower bound {p.lower_bound:.4g})"
     )
     print(f"gap      {gap}")
+    if result.base is not None:
+        print(f"base     {result.base.message}")
     print(f"verdict  {result.verdict()}")
     if result.acceptance is not None:
         print(f"accepted {result.acceptance.describe()}")

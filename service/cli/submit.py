@@ -84,7 +84,10 @@ def cmd_submit(args: argparse.Namespace) -> int:
         print(f"  {job.get('error') or ''}")
         return EXIT_FAILED
     result = job["result"]
-    print(f"design   {result['design']}\ncost     {_figure(result['cost'])}\nverdict  {verdict}")
+    print(f"design   {result['design']}\ncost     {_figure(result['cost'])}")
+    if result.get("base"):
+        print(f"base     {result['base']['message']}")
+    print(f"verdict  {verdict}")
     status, _, raw = _request(f"{base}{location}/package")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

@@ -280,6 +280,32 @@ export async function render(main) {
     return known;
   }
 
+  // the base's region (`base.region`): off, or a box of positions, a yaw range and a grid
+  function regionFields() {
+    const on = el("input", { type: "checkbox", "data-path": "base.region", checked: Boolean(state.base.region) });
+    on.addEventListener("change", () => {
+      if (on.checked) state.base.region = { size_m: [0.4, 0.4, 0], yaw_rad: [0, 0] };
+      else delete state.base.region;
+      reframe(true);
+      build();
+    });
+    const rows = [field("the search places the base within a region", on, "base.region")];
+    const region = state.base.region;
+    if (region) {
+      region.size_m = region.size_m || [0, 0, 0];
+      region.yaw_rad = region.yaw_rad || [0, 0];
+      rows.push(
+        field("region size xyz (m)", vec("base.region.size_m", region.size_m), "base.region.size_m"),
+        field("yaw from, to (rad)", vec("base.region.yaw_rad", region.yaw_rad), "base.region.yaw_rad"),
+        field("grid step (m, empty: none)", num("base.region.step_m", () => region.step_m, (v) => {
+          if (v === null) delete region.step_m;
+          else region.step_m = v;
+        }), "base.region.step_m"),
+      );
+    }
+    return el("div", { class: "row" }, ...rows);
+  }
+
   function poseFields(path, pose) {
     const rows = [field("position xyz (m)", vec(`${path}.xyz`, pose.xyz), `${path}.xyz`)];
     if (pose.quat_xyzw) {
@@ -377,7 +403,7 @@ export async function render(main) {
           field("objective", objective === "custom"
             ? el("span", { class: "muted" }, "part weights (from JSON)")
             : select("objective", [["count", "fewest parts"], ["price", "lowest price"], ["mass", "lightest"]], objective, (v) => { state.objective = v; }), "objective"))),
-      el("fieldset", {}, el("legend", {}, "Base"), poseFields("base", state.base)),
+      el("fieldset", {}, el("legend", {}, "Base"), poseFields("base", state.base), regionFields()),
       el("fieldset", { "data-field": "trajectories" }, el("legend", {}, "Trajectories"),
         ...state.trajectories.map(trajectoryItem),
         el("div", { class: "toolbar" }, ...Object.entries(PRIMITIVES).map(([kind, p]) =>
@@ -532,6 +558,8 @@ export async function render(main) {
       settled: () => answered === asked, // the server's answer to the latest form is in
       // how much of what is drawn the camera sees: the share of its bounding box's corners in view
       framed: () => viewer.framed(),
+      // the base region the preview draws ({size_m, yaw_rad}), or null
+      region: () => viewer.region(),
     },
   };
   await build();

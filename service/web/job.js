@@ -207,6 +207,7 @@ async function ended(job, box, hero, base, series, chart) {
       figure("cost", fmt(design.cost), "figure-cost"), figure("joints", design.dof, "figure-joints"),
       figure(`price (${design.currency}, placeholder)`, design.total_price, "figure-price"),
       figure("cycle time (s)", fmt(cycle), "figure-cycle")),
+    job.result?.base ? el("p", { id: "base-placement" }, `Placed by the search: ${job.result.base.message}.`) : null,
     reasons.length ? el("ul", { class: "bad", id: "reasons" }, ...reasons.map((r) => el("li", {}, r.message))) : null,
     notes.length ? el("h4", {}, "Notes on the design") : null,
     notes.length ? el("ul", { id: "design-notes" }, ...notes.map((n) => el("li", { "data-kind": n.kind }, n.message))) : null,

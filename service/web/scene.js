@@ -137,6 +137,53 @@ export class Viewer {
 
   setBase(pose) {
     this.set("base", triads([poseMatrix(pose || {})], 0.12));
+    this.setRegion(pose);
+  }
+
+  // A base region (`base.region`): the box of the base origin's positions around its xyz
+  // (edges along the world axes) and, for a yaw range, an arc from its least to its most.
+  setRegion(base) {
+    const region = base && base.region;
+    if (!region) {
+      this.set("region", null);
+      return;
+    }
+    const group = new THREE.Group();
+    group.name = "base region";
+    const centre = new THREE.Vector3(...(base.xyz || [0, 0, 0]));
+    const [hx, hy, hz] = (region.size_m || [0, 0, 0]).map((s) => (Number.isFinite(s) ? s / 2 : 0));
+    const corners = [];
+    for (let k = 0; k < 8; k += 1) {
+      corners.push(new THREE.Vector3(k & 1 ? hx : -hx, k & 2 ? hy : -hy, k & 4 ? hz : -hz).add(centre));
+    }
+    const edges = [[0, 1], [2, 3], [4, 5], [6, 7], [0, 2], [1, 3], [4, 6], [5, 7], [0, 4], [1, 5], [2, 6], [3, 7]];
+    const geometry = new THREE.BufferGeometry().setFromPoints(edges.flatMap(([a, b]) => [corners[a], corners[b]]));
+    const box = new THREE.LineSegments(geometry, new THREE.LineBasicMaterial({ color: 0x1c7ed6 }));
+    box.name = "region box";
+    box.userData.size = [2 * hx, 2 * hy, 2 * hz];
+    group.add(box);
+    const [lo, hi] = region.yaw_rad || [0, 0];
+    if (Number.isFinite(lo) && Number.isFinite(hi) && hi > lo) {
+      const heading = new THREE.Euler().setFromRotationMatrix(poseMatrix(base)).z;
+      const points = Array.from({ length: 33 }, (_, i) => {
+        const a = heading + lo + ((hi - lo) * i) / 32;
+        return new THREE.Vector3(0.18 * Math.cos(a), 0.18 * Math.sin(a), 0).add(centre);
+      });
+      const arc = polyline([centre, ...points, centre], 0x1c7ed6);
+      arc.name = "region yaw";
+      arc.userData.yaw = [lo, hi];
+      group.add(arc);
+    }
+    this.set("region", group);
+  }
+
+  // What the preview draws of the base region: the box's size (m) and the yaw range (rad).
+  region() {
+    const group = this.layers.region;
+    if (!group) return null;
+    const box = group.getObjectByName("region box");
+    const arc = group.getObjectByName("region yaw");
+    return { size_m: box.userData.size, yaw_rad: arc ? arc.userData.yaw : null };
   }
 
   // The share (0 to 1) of the corners of everything drawn's bounding box that the camera sees.
