@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import xml.etree.ElementTree as ET
@@ -28,7 +29,7 @@ from core.model.task import BaseIn, parse_task
 from core.model.transforms import Pose
 from core.search import SearchOptions, SearchStatus, search
 from core.search.tree import DesignTree, TreeLimits
-from tests.helpers import ROOT, brute_force_cost, fk_frames, smooth_motion, task_json
+from tests.helpers import ROOT, accepted_cost, brute_force_cost, fk_frames, smooth_motion, task_json
 from tests.test_e2e import Service, _call
 
 TINY_3R = ["tbase", "J1", "elbow", "J1", "rod-200", "J1", "tip"]
@@ -282,3 +283,57 @@ def test_a_job_with_a_base_region_records_where_the_base_stands(
     assert base["message"].startswith("the base stands at (0, 0, 0) m")
     assert design["base"]["xyz"] == [0.0, 0.0, 0.0]
     assert design["base_placement"]["region"] == {**region, "yaw_rad": [0.0, 0.0]}
+
+
+@pytest.mark.parametrize("nominal_x", [0.03, -0.02])
+def test_preferring_the_centre_picks_the_admitted_grid_point_nearest_it(
+    tiny: Catalog, nominal_x: float
+) -> None:
+    """A region along x on a 1 cm grid, the centre preferred: the search's base is the
+    grid point nearest the centre among those its design is admitted at (each checked
+    by the acceptance test with the base fixed there; a 2 cm position tolerance makes
+    several of them do)."""
+    region = {"size_m": [0.1, 0.0, 0.0], "step_m": 0.01, "prefer": "centre"}
+    base = {"xyz": [nominal_x, 0.0, 0.0], "region": region}
+    task = parse_task(task_json("tip", _frames(tiny), base=base, tolerance={"position": 0.02}))
+    prepared = prepare(task, tiny)
+    result = search(prepared, tiny, SMALL)
+    assert result.design is not None and result.placement is not None
+    grid = [BasePlacement((x, 0.0, 0.0)) for x in prepared.region.axis_values(0) or ()]  # type: ignore[union-attr]
+    admitted = [
+        p for p in grid if math.isfinite(accepted_cost(result.design, prepared.placed(p), SMALL))
+    ]
+    nearest = min(admitted, key=lambda p: abs(p.offset_m[0]))
+    assert len(admitted) >= 2
+    assert result.placement == nearest
+
+
+def _least_clearance(design: Design, prepared: Any, options: SearchOptions) -> float:
+    """The least clearance (m) of the design's goal evaluation to an obstacle."""
+    ev = evaluate(design, prepared, dataclasses.replace(options.goal, clearance=True))
+    return min(
+        d for t in ev.trajectories for f in t.frames for name, d in f.clearance_m if name != "self"
+    )
+
+
+def test_preferring_clearance_moves_the_base_away_from_an_obstacle(tiny: Catalog) -> None:
+    """A post behind the region: with clearance preferred the design is the same, and
+    its base stands where its least clearance to the post is larger than where the
+    search stands it otherwise."""
+    post = {"name": "post", "box": {"size": [0.04, 0.3, 0.6]}, "pose": {"xyz": [-0.15, 0, 0.3]}}
+    chosen = []
+    for prefer in ({}, {"prefer": "clearance"}):
+        region = {"size_m": [0.1, 0.0, 0.0], "step_m": 0.01, **prefer}
+        base = {"xyz": [0.03, 0.0, 0.0], "region": region}
+        task = parse_task(
+            task_json("tip", _frames(tiny), base=base, tolerance={"position": 0.02},
+                      obstacles=[post])
+        )  # fmt: skip
+        prepared = prepare(task, tiny)
+        result = search(prepared, tiny, SMALL)
+        assert result.design is not None and result.placement is not None
+        least = _least_clearance(result.design, prepared.placed(result.placement), SMALL)
+        chosen.append((result.design, result.cost, least))
+    (plain, plain_cost, plain_m), (far, far_cost, far_m) = chosen
+    assert (far, far_cost) == (plain, plain_cost)
+    assert far_m > plain_m + 0.005

@@ -17,8 +17,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from core.model.task import BaseIn, Task
 from core.model.transforms import Matrix, matrix_to_rpy
 
-ROUND_M = 1e-6  # a chosen position is kept to the micrometre (and a yaw to the µrad)
-ROUND_RAD = 1e-6
+ROUND_DIGITS = 6  # a chosen position is kept to the micrometre (and a yaw to the µrad)
 
 
 @dataclass(frozen=True, slots=True)
@@ -38,6 +37,7 @@ class BaseRegion:
     half_m: tuple[float, float, float]
     yaw_rad: tuple[float, float]
     step_m: float | None = None
+    prefer: str | None = None  # "centre", "clearance" or None (`RegionIn.prefer`)
 
     @staticmethod
     def of(task: Task) -> BaseRegion | None:
@@ -47,7 +47,7 @@ class BaseRegion:
             return None
         sx, sy, sz = (float(v) / 2 for v in region.size_m)
         lo, hi = (float(v) for v in region.yaw_rad)
-        return BaseRegion((sx, sy, sz), (lo, hi), region.step_m)
+        return BaseRegion((sx, sy, sz), (lo, hi), region.step_m, region.prefer)
 
     @property
     def yaw_free(self) -> bool:
@@ -84,7 +84,7 @@ class BaseRegion:
 
     def snap(self, offset_m: np.ndarray, yaw_rad: float) -> BasePlacement:
         """The nearest placement within the region to an offset (m) and yaw (rad): on
-        the grid when it has one, rounded (`ROUND_M`, `ROUND_RAD`)."""
+        the grid when it has one, rounded (`ROUND_DIGITS`)."""
         ((x, y, z, yaw),) = self.snap_rows(np.array([[*offset_m[:3], yaw_rad]]))
         return BasePlacement((float(x), float(y), float(z)), float(yaw))
 
@@ -96,8 +96,8 @@ class BaseRegion:
             most = np.floor(half / self.step_m + 1e-9) * self.step_m
             xyz = np.clip(np.round(xyz / self.step_m) * self.step_m, -most, most)
         lo, hi = self.yaw_rad
-        yaw = np.clip(np.round(np.clip(rows[:, 3], lo, hi) / ROUND_RAD) * ROUND_RAD, lo, hi)
-        return np.column_stack([np.round(xyz / ROUND_M) * ROUND_M, yaw]) + 0.0
+        yaw = np.clip(np.round(np.clip(rows[:, 3], lo, hi), ROUND_DIGITS), lo, hi)
+        return np.column_stack([np.round(xyz, ROUND_DIGITS), yaw]) + 0.0
 
     def placement(self, row: np.ndarray) -> BasePlacement:
         """The placement of one snapped row (`snap_rows`)."""

@@ -179,6 +179,12 @@ class RegionIn(Strict):
         description="the grid (m) the chosen position snaps to, counted from the box's "
         "centre along each axis; none: any position in the box",
     )
+    prefer: Literal["centre", "clearance"] | None = Field(
+        default=None,
+        description="among the base positions the design found does the task from, the one "
+        "nearest the region's centre, or the one farthest from the obstacles (a tie-breaker: "
+        "the objective still decides the design); none: the first found",
+    )
 
     @model_validator(mode="after")
     def _yaw_range(self) -> RegionIn:

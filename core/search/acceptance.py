@@ -16,13 +16,15 @@ durations and cycle time, and tracks the frames within tolerance in simulation
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable, Sequence
+import math
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from enum import StrEnum
 
 import numpy as np
 
 from core.budget import Budget, check
+from core.evaluation.notes import SELF
 from core.evaluation.result import Evaluation
 from core.evaluation.solve import EvaluatorOptions, evaluate
 from core.kinematics.batch_ik import (
@@ -39,7 +41,14 @@ from core.model.design import Design
 from core.model.placement import BasePlacement, BaseRegion, base_matrices
 from core.model.reasons import ReasonCode
 from core.motion.dynamics import check_motion
-from core.search.result import AcceptanceTest, ContactRetry, GoalTerms, QuickTerms, ThoroughTerms
+from core.search.result import (
+    AcceptanceTest,
+    ContactRetry,
+    GoalTerms,
+    PlacementTerms,
+    QuickTerms,
+    ThoroughTerms,
+)
 from core.search.scoring import (
     QuickScore,
     ScoreSettings,
@@ -67,6 +76,7 @@ MAX_EVALUATED_PLACEMENTS = 4
 PLACEMENT_ROUNDS = 4  # of the pattern search over placements
 PLACEMENT_SEEDS = 3  # starts per frame of the relaxed solve the pattern search starts from
 RELAXED_FRAMES = 64  # at most, of that solve
+PREFER_STEPS = 8  # placements on the line to the region's centre the tie-breaker scores
 
 
 class Stage(StrEnum):
@@ -390,9 +400,89 @@ def _accept_placed(
         result = accept_complete(design, placed, goal, cost_of, own, budget)
         result = dataclasses.replace(result, placement=placement)
         if result.admitted:
+            if prepared.region is not None and prepared.region.prefer is not None:
+                return _preferred(design, prepared, goal, cost_of, own, budget, result)
             return result
         answer = answer or result
     return answer or _turned_away("quick score at every base placement tried")
+
+
+def _preferred(
+    design: Design,
+    prepared: PreparedTask,
+    goal: EvaluatorOptions,
+    cost_of: Callable[[str], float],
+    starts: Sequence[Sequence[Array]],
+    budget: Budget | None,
+    admitted: Acceptance,
+) -> Acceptance:
+    """The region's tie-breaker (`RegionIn.prefer`) among placements the design is
+    admitted at: on the line from the admitted placement to the region's centre
+    (`PREFER_STEPS` points, quick-scored in one batch) and the design's other passing
+    placements, the admitted one nearest the centre (tried nearest first), or farthest
+    from the obstacles (the least clearance of its goal evaluation, clearances on)."""
+    region = prepared.region
+    assert region is not None and admitted.placement is not None
+    here = np.array([*admitted.placement.offset_m, admitted.placement.yaw_rad])
+    centre = np.array([0.0, 0.0, 0.0, sum(region.yaw_rad) / 2])
+    line = centre + np.linspace(0.0, 1.0, PREFER_STEPS, endpoint=False)[:, None] * (here - centre)
+    scores = quick_at(design, prepared, goal, line, budget=budget)
+    others = [np.array(p) for p, s in scores.items() if s.all_reached]
+    if region.prefer == "clearance":
+        others += [
+            np.array([*p.offset_m, p.yaw_rad])
+            for p in placements(design, prepared, goal, starts, budget)
+        ]
+    half = np.maximum(
+        np.array([*region.half_m, (region.yaw_rad[1] - region.yaw_rad[0]) / 2]), 1e-12
+    )
+    nearness = {tuple(p): float(np.linalg.norm((p - centre) / half)) for p in others}
+    best, best_key = admitted, _preference(region.prefer, admitted, prepared, design, goal, here)
+    for row in sorted(nearness, key=nearness.__getitem__):
+        if region.prefer == "centre" and nearness[row] >= best_key:
+            break
+        check(budget)
+        placement = region.placement(np.array(row))
+        if placement == admitted.placement:
+            continue
+        result = accept_complete(design, prepared.placed(placement), goal, cost_of, starts, budget)
+        if not result.admitted:
+            continue
+        result = dataclasses.replace(result, placement=placement)
+        key = _preference(region.prefer, result, prepared, design, goal, np.array(row))
+        if key < best_key:
+            best, best_key = result, key
+            if region.prefer == "centre":
+                break
+    return best
+
+
+def _preference(
+    prefer: str | None,
+    result: Acceptance,
+    prepared: PreparedTask,
+    design: Design,
+    goal: EvaluatorOptions,
+    row: Array,
+) -> float:
+    """What the tie-breaker minimises: the distance from the region's centre (in half
+    extents), or the least clearance to an obstacle, negated."""
+    region = prepared.region
+    assert region is not None and result.placement is not None
+    if prefer == "centre":
+        half = np.array([*region.half_m, (region.yaw_rad[1] - region.yaw_rad[0]) / 2])
+        centre = np.array([0.0, 0.0, 0.0, sum(region.yaw_rad) / 2])
+        return float(np.linalg.norm((row - centre) / np.maximum(half, 1e-12)))
+    options = dataclasses.replace(goal, clearance=True, dynamics=None)
+    ev = evaluate(design, prepared.placed(result.placement), options)
+    distances = [
+        d
+        for trajectory in ev.trajectories
+        for frame in trajectory.frames
+        for name, d in frame.clearance_m
+        if name != SELF
+    ]
+    return -min(distances, default=math.inf)
 
 
 def placements(
@@ -416,15 +506,14 @@ def placements(
     """
     region = prepared.region
     assert region is not None
-    settings = dataclasses.replace(score_settings(prepared, options), base_slack_m=(0.0, 0.0, 0.0))
-    parts = list(zip(design.parts(prepared.catalog), design.chain, strict=True))
-    at_origin = stack_chains([chain_transforms(parts, np.eye(4))])  # A_0 is then the base's
     first = _relaxed_placement(design, prepared, options, starts)
     half = np.array([*region.half_m, (region.yaw_rad[1] - region.yaw_rad[0]) / 2])
     floor = np.array([region.step_m or 0.0] * 3 + [0.0])
-    directions = np.array(
-        np.meshgrid(*[(-1, 0, 1) if h > 0.0 else (0,) for h in half], indexing="ij")
-    ).reshape(4, -1).T
+    directions = (
+        np.array(np.meshgrid(*[(-1, 0, 1) if h > 0.0 else (0,) for h in half], indexing="ij"))
+        .reshape(4, -1)
+        .T
+    )
     scale = half / 2
     seen: dict[tuple[float, ...], QuickScore] = {}
     centre = np.array([*first.offset_m, first.yaw_rad])
@@ -435,18 +524,37 @@ def placements(
     for _ in range(PLACEMENT_ROUNDS):
         check(budget)
         tried.append(centre + directions * np.maximum(scale, floor))
-        rows = region.snap_rows(np.concatenate(tried))
-        fresh = np.array([r for r in dict.fromkeys(map(tuple, rows)) if r not in seen])
-        if len(fresh):
-            chains = _placed(at_origin, base_matrices(prepared.task.base, fresh))
-            scores = score_arrays(chains, settings, budget=budget)
-            seen.update(zip(map(tuple, fresh), scores, strict=True))
+        seen.update(quick_at(design, prepared, options, np.concatenate(tried), seen, budget))
         best = min(seen, key=lambda p: (-seen[p].frames_reached, seen[p].ik_error))
         centre = np.array(best)
         scale = scale / 3
         tried = []
     passing = sorted((p for p in seen if seen[p].all_reached), key=lambda p: seen[p].ik_error)
     return [region.placement(np.array(p)) for p in passing[:MAX_EVALUATED_PLACEMENTS]]
+
+
+def quick_at(
+    design: Design,
+    prepared: PreparedTask,
+    options: EvaluatorOptions,
+    rows: Array,
+    known: Mapping[tuple[float, ...], QuickScore] | None = None,
+    budget: Budget | None = None,
+) -> dict[tuple[float, ...], QuickScore]:
+    """The design's quick scores with its base fixed at each placement of ``rows`` ((P,
+    4): offset m, yaw rad; snapped into the region first), in one batch, by snapped row;
+    rows ``known`` already are not scored again."""
+    region = prepared.region
+    assert region is not None
+    settings = dataclasses.replace(score_settings(prepared, options), base_slack_m=(0.0, 0.0, 0.0))
+    snapped = region.snap_rows(rows)
+    fresh = [r for r in dict.fromkeys(map(tuple, snapped)) if r not in (known or {})]
+    if not fresh:
+        return {}
+    parts = list(zip(design.parts(prepared.catalog), design.chain, strict=True))
+    at_origin = stack_chains([chain_transforms(parts, np.eye(4))])  # A_0 is then the base's
+    chains = _placed(at_origin, base_matrices(prepared.task.base, np.array(fresh)))
+    return dict(zip(fresh, score_arrays(chains, settings, budget=budget), strict=True))
 
 
 def _placed(at_origin: ChainArrays, bases: Array) -> ChainArrays:
@@ -517,8 +625,10 @@ def acceptance_settings(
     goal: EvaluatorOptions,
     thorough: ThoroughSettings | None,
     relax_lengths: bool = False,
+    region: BaseRegion | None = None,
 ) -> AcceptanceTest:
-    """The settings of the acceptance test: what "optimal" is proven among."""
+    """The settings of the acceptance test: what "optimal" is proven among; ``region``:
+    the task's base region when the search places the base."""
     again = _in_contact_again(goal)
     return AcceptanceTest(
         quick_score=QuickTerms(
@@ -549,4 +659,13 @@ def acceptance_settings(
         variants_ranked=MAX_RANKED,
         dynamics=goal.dynamics is not None,
         link_lengths="relaxed" if relax_lengths else "each",
+        base_placement=None
+        if region is None or not region.free
+        else PlacementTerms(
+            PLACEMENT_ROUNDS,
+            RELAXED_FRAMES,
+            MAX_PLACEMENTS,
+            MAX_EVALUATED_PLACEMENTS,
+            region.prefer,
+        ),
     )

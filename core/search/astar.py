@@ -122,7 +122,11 @@ class _Search:
         )
         # lengths are relaxed where the tree has families to relax
         self.acceptance = acceptance_settings(
-            self.quick_options, self.goal, options.thorough, bool(self.tree.families)
+            self.quick_options,
+            self.goal,
+            options.thorough,
+            bool(self.tree.families),
+            prepared.region,
         )
         self.costs: CostModel = build_cost_model(
             self.catalog, self.objective, self.ee, self.tree.members, self.tree.lengths()

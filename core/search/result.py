@@ -79,6 +79,22 @@ class ThoroughTerms:
 
 
 @dataclass(frozen=True, slots=True)
+class PlacementTerms:
+    """Where the goal check of a task with a base region looks for the base
+    (`core.search.acceptance.placements`): a pattern search of ``rounds`` rounds on the
+    quick score with the base fixed, from the relaxed IK's placement (at most
+    ``relaxed_frames`` frames) and the centre; a grid of at most ``whole_grid`` points is
+    scored whole; the ``evaluated`` best placements the quick score passes are
+    goal-evaluated; ``prefer`` the tie-breaker."""
+
+    rounds: int
+    relaxed_frames: int
+    whole_grid: int
+    evaluated: int
+    prefer: str | None = None
+
+
+@dataclass(frozen=True, slots=True)
 class ContactRetry:
     """An evaluation whose branches all end in contact is run again from ``starts``
     starts, following up to ``branches`` branches."""
@@ -114,6 +130,7 @@ class AcceptanceTest:
     variants_ranked: int
     dynamics: bool
     link_lengths: Literal["relaxed", "each"] = "each"
+    base_placement: PlacementTerms | None = None  # a task with a base region
 
     def describe(self) -> str:
         """The test in a line."""
@@ -137,6 +154,13 @@ class AcceptanceTest:
         parts.append("variants")
         if self.dynamics:
             parts.append("dynamics")
+        placed = self.base_placement
+        if placed is not None:
+            parts.append(
+                f"at the base placements a {placed.rounds}-round pattern search on the quick score "
+                f"finds (grids of up to {placed.whole_grid} points whole), the best "
+                f"{placed.evaluated} evaluated"
+            )
         return ", ".join(parts)
 
 
