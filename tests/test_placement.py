@@ -337,3 +337,25 @@ def test_preferring_clearance_moves_the_base_away_from_an_obstacle(tiny: Catalog
     (plain, plain_cost, plain_m), (far, far_cost, far_m) = chosen
     assert (far, far_cost) == (plain, plain_cost)
     assert far_m > plain_m + 0.005
+
+
+def test_a_base_rests_on_the_table_under_its_region_but_never_stands_in_an_obstacle(
+    tiny: Catalog,
+) -> None:
+    """The region-edge task over a table (its top at the base's height): the base rests
+    on it and the design is found at the region's edge; with a block 8 mm high under
+    that spot (below the arm's first joint, inside the base plate) no design is."""
+    table = {"name": "table", "box": {"size": [1.5, 1.5, 0.04]}, "pose": {"xyz": [0, 0, -0.02]}}
+    block = {"name": "block", "box": {"size": [0.1, 0.1, 0.008]}, "pose": {"xyz": [0, 0, 0.004]}}
+    base = {"xyz": NOMINAL, "region": {"size_m": [0.6, 0.6, 0.0], "step_m": 0.1}}
+    results, tasks = [], []
+    for obstacles in ([table], [table, block]):
+        tasks.append(prepare(parse_task(task_json("tip", _frames(tiny), base=base,
+                                                  obstacles=obstacles)), tiny))  # fmt: skip
+        results.append(search(tasks[-1], tiny, SMALL))
+    on_table, blocked = results
+    edge = BasePlacement((-0.3, 0.0, 0.0))
+    assert on_table.placement == edge and on_table.design is not None
+    # the arm itself clears the block there: only its base stands in it
+    assert evaluate(on_table.design, tasks[1].placed(edge)).ok
+    assert blocked.design is None and blocked.status == SearchStatus.NOT_FOUND

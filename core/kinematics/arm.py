@@ -64,6 +64,29 @@ class Obstacle:
     pose_in_world: Matrix
 
 
+BASE_SINK_M = 1e-3  # how deep a base may rest in the surface it stands on (m)
+
+
+def base_sunk_into(base: Part, base_in_world: Matrix, obstacles: Sequence[Obstacle]) -> list[str]:
+    """The obstacles the base part at ``base_in_world`` (4x4, world) goes into deeper
+    than `BASE_SINK_M`: a base stands on a surface (touching it), never in it or in
+    anything else. (The evaluator checks every other part against the obstacles; the
+    base's own contacts matter only where the search places it.)"""
+    request = coal.CollisionRequest()
+    request.security_margin = -BASE_SINK_M
+    out = []
+    for obstacle in obstacles:
+        there = coal.Transform3s(obstacle.pose_in_world[:3, :3], obstacle.pose_in_world[:3, 3])
+        for geom in base.geometry:
+            frame = base_in_world @ pose_matrix(geom.pose)
+            here = coal.Transform3s(frame[:3, :3], frame[:3, 3])
+            result = coal.CollisionResult()
+            if coal.collide(coal_shape(geom.shape), here, obstacle.shape, there, request, result):
+                out.append(obstacle.name)
+                break
+    return out
+
+
 def mesh_obstacle(name: str, triangles: NDArray[np.float64], pose_in_world: Matrix) -> Obstacle:
     """An obstacle of triangles (n, 3, 3) in metres."""
     return Obstacle(name, _triangles_to_bvh(triangles), pose_in_world)

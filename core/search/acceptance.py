@@ -27,6 +27,7 @@ from core.budget import Budget, check
 from core.evaluation.notes import SELF
 from core.evaluation.result import Evaluation
 from core.evaluation.solve import EvaluatorOptions, evaluate
+from core.kinematics.arm import base_sunk_into
 from core.kinematics.batch_ik import (
     Array,
     BatchIk,
@@ -404,7 +405,9 @@ def _accept_placed(
                 return _preferred(design, prepared, goal, cost_of, own, budget, result)
             return result
         answer = answer or result
-    return answer or _turned_away("quick score at every base placement tried")
+    return answer or _turned_away(
+        "quick score at every base placement tried (or the base in an obstacle there)"
+    )
 
 
 def _preferred(
@@ -427,7 +430,11 @@ def _preferred(
     centre = np.array([0.0, 0.0, 0.0, sum(region.yaw_rad) / 2])
     line = centre + np.linspace(0.0, 1.0, PREFER_STEPS, endpoint=False)[:, None] * (here - centre)
     scores = quick_at(design, prepared, goal, line, budget=budget)
-    others = [np.array(p) for p, s in scores.items() if s.all_reached]
+    others = [
+        np.array(p)
+        for p, s in scores.items()
+        if s.all_reached and base_stands(design, prepared, region.placement(np.array(p)))
+    ]
     if region.prefer == "clearance":
         others += [
             np.array([*p.offset_m, p.yaw_rad])
@@ -530,7 +537,20 @@ def placements(
         scale = scale / 3
         tried = []
     passing = sorted((p for p in seen if seen[p].all_reached), key=lambda p: seen[p].ik_error)
-    return [region.placement(np.array(p)) for p in passing[:MAX_EVALUATED_PLACEMENTS]]
+    out: list[BasePlacement] = []
+    for row in passing:
+        placement = region.placement(np.array(row))
+        if len(out) < MAX_EVALUATED_PLACEMENTS and base_stands(design, prepared, placement):
+            out.append(placement)
+    return out
+
+
+def base_stands(design: Design, prepared: PreparedTask, placement: BasePlacement) -> bool:
+    """Whether the design's base may stand at ``placement``: it goes into no obstacle
+    (`core.kinematics.arm.base_sunk_into`; it may rest on the surface under it)."""
+    base = prepared.catalog.part(design.chain[0].part_id)
+    frame = base_matrices(prepared.task.base, np.array([[*placement.offset_m, placement.yaw_rad]]))
+    return not base_sunk_into(base, frame[0], prepared.context.obstacles)
 
 
 def quick_at(
