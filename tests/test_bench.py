@@ -6,9 +6,10 @@ import json
 import subprocess
 from pathlib import Path
 
+import numpy as np
 import pytest
 
-from bench import unseen
+from bench import placement, unseen
 from bench.__main__ import EXTRA, SOLVERS, UNBATCHED, main, report, run_one
 from bench.budget import run_cancelled, run_limited
 
@@ -120,3 +121,17 @@ def test_the_budget_benchmark_times_a_proof_and_a_cancel() -> None:
     latency = run_cancelled(unseen.far_seam())
     assert (proven["ended_by"], proven["proof_s"]) == ("proof", proven["ended_s"])
     assert latency <= 2.0
+
+
+@pytest.mark.slow
+def test_the_placement_benchmark_runs_a_task_with_its_base_free() -> None:
+    """bench.placement's 4-joint kit motion, its 0.4 m box moved 0.15 m off, on a 1 cm
+    grid: proven, and the base chosen inside the box, on the grid."""
+    task = json.loads((TASKS / "kit-4dof.json").read_text())
+    row = placement.run(
+        placement.variant(task, placement.REGIONS["box, 1 cm grid"], placement.SHIFT_M), 60
+    )
+    steps = np.array(row["offset_m"]) / 0.01
+    assert row["ended_by"] == "proof" and row["proof_s"] is not None
+    assert max(abs(v) for v in row["offset_m"]) <= 0.2 + 1e-9
+    assert np.allclose(steps, np.round(steps), atol=1e-6)
