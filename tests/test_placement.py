@@ -257,7 +257,10 @@ def test_the_package_of_a_placed_base_stands_the_arm_there(placed_package: Any) 
         list(result.placement.offset_m), abs=1e-9
     )
     assert np.allclose(mjd.xanchor[0], data.oMi[1].translation, atol=1e-9)
-    assert result.base.message in (root / "README.md").read_text()
+    readme = (root / "README.md").read_text()
+    x, y, z = result.placement.offset_m
+    assert result.base.message in readme
+    assert f"Mount the base at ({x:.6g}, {y:.6g}, {z:.6g}) m, rpy (0, 0, 0) rad" in readme
     assert max(abs(o) for o in result.placement.offset_m) > 0  # (it moved)
 
 

@@ -105,6 +105,18 @@ def _stands(doc: dict[str, Any]) -> str:
     )
 
 
+def _mounting(doc: dict[str, Any]) -> str:
+    """Where to bolt the base, under the bill of materials ('' for a task's own base)."""
+    if "base_placement" not in doc:
+        return ""
+    (x, y, z), rpy = doc["base"]["xyz"], doc["base"]["rpy"]
+    return (
+        f"\nMount the base at ({x:.6g}, {y:.6g}, {z:.6g}) m, rpy "
+        f"({', '.join(f'{a:.6g}' for a in rpy)}) rad in the task's frame (chosen by the search "
+        "within the task's base region).\n"
+    )
+
+
 def readme(
     name: str,
     doc: dict[str, Any],
@@ -178,4 +190,4 @@ plugin in `config/{name}.ros2_control.xacro`).
 {bom}
 
 Total: {doc["total_price"]:g} {doc["currency"]}.
-"""
+{_mounting(doc)}"""
