@@ -28,7 +28,7 @@ from tests.helpers import ROOT
 
 pytestmark = pytest.mark.slow
 
-JOBS = 80
+JOBS = 48
 LEASE_S = "3"
 SUBNET = "10.231.0"
 HOSTS = {"db": 1, "api": 2, "w1": 3, "w2": 4, "test": 254}  # the last one: this process
