@@ -29,6 +29,7 @@ from bench.catalog_size import catalog_size_benchmark
 from bench.dynamics import dynamics_benchmark
 from bench.evaluator import evaluator_benchmark
 from bench.long_paths import long_paths_benchmark
+from bench.placement import placement_benchmark
 from bench.queue import queue_benchmark
 from bench.queue import table as queue_table
 from bench.recall import recall_benchmark
@@ -393,6 +394,13 @@ in the same run (s, median; the ratio is with / without):
 # in results.json
 PRODUCT_SECTIONS = (
     (
+        "Where the base stands",
+        "`python -m bench.placement`: kit motions with the base fixed and free in a box of "
+        "0.4 m edges (alone, on a 1 cm grid, with a yaw range, the centre preferred), the "
+        "box centred where the motion was made and 0.15 m off it along x, y and z",
+        "placement",
+    ),
+    (
         "Long paths",
         "`python -m bench.long_paths`: the window outline (`examples/window-seal`, its "
         "frame a mesh obstacle, the tool axis free) resampled to 62, 230 and 918 poses, "
@@ -526,6 +534,7 @@ def main(argv: list[str] | None = None) -> int:
         product["queue"] = {"rows": rows, "text": queue_table(rows)}
         product["service"] = service_benchmark()
         product["web"] = web_benchmark()
+        product["placement"] = placement_benchmark(runs, 60.0)
         print(product_sections(product), flush=True)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
