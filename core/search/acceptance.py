@@ -506,8 +506,10 @@ def placements(
     They are looked for by a pattern search on the quick score, one batch a round,
     from where the relaxed IK puts the base (`_relaxed_placement`) and the region's
     centre (and, on a grid of at most `MAX_PLACEMENTS` points, every point): each round
-    scores the placements one scale away along each free coordinate (the position axes
-    with extent, the yaw when it is free) and moves to the best placement scored so far
+    scores the placements one scale away, either way, along one free coordinate at a
+    time (the position axes with extent, the yaw when it is free: a compass search, 7
+    placements a round in 3-D where every diagonal is 27, and as good on the bench) and
+    moves to the best placement scored so far
     (most frames reached, then least error); the scale starts at half the region and is
     a third of the last each round (`PLACEMENT_ROUNDS`; on a grid never under its step).
     """
@@ -516,11 +518,10 @@ def placements(
     first = _relaxed_placement(design, prepared, options, starts)
     half = np.array([*region.half_m, (region.yaw_rad[1] - region.yaw_rad[0]) / 2])
     floor = np.array([region.step_m or 0.0] * 3 + [0.0])
-    directions = (
-        np.array(np.meshgrid(*[(-1, 0, 1) if h > 0.0 else (0,) for h in half], indexing="ij"))
-        .reshape(4, -1)
-        .T
-    )
+    free = np.flatnonzero(half > 0.0)
+    directions = np.zeros((1 + 2 * len(free), 4))  # stay, or one step along one coordinate
+    for k, axis in enumerate(free):
+        directions[1 + 2 * k, axis], directions[2 + 2 * k, axis] = -1.0, 1.0
     scale = half / 2
     seen: dict[tuple[float, ...], QuickScore] = {}
     centre = np.array([*first.offset_m, first.yaw_rad])
