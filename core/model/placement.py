@@ -28,6 +28,11 @@ class BasePlacement:
     offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
     yaw_rad: float = 0.0
 
+    @property
+    def row(self) -> np.ndarray:
+        """The placement as a row (4,): offset x, y, z (m), yaw (rad)."""
+        return np.array([*self.offset_m, self.yaw_rad])
+
 
 @dataclass(frozen=True, slots=True)
 class BaseRegion:
@@ -63,6 +68,25 @@ class BaseRegion:
     def free(self) -> bool:
         """Whether the search has anything to choose (a region of one pose has not)."""
         return self.moves or self.yaw_free
+
+    @property
+    def extent_row(self) -> np.ndarray:
+        """How far a placement may be from the centre, as a row (4,): half the box's
+        edges (m) and half the yaw range (rad)."""
+        return np.array([*self.half_m, (self.yaw_rad[1] - self.yaw_rad[0]) / 2])
+
+    @property
+    def centre_row(self) -> np.ndarray:
+        """The region's centre as a placement row (4,): the box's centre, the middle of
+        the yaw range."""
+        return np.array([0.0, 0.0, 0.0, sum(self.yaw_rad) / 2])
+
+    def off_centre(self, row: np.ndarray) -> float:
+        """How far a placement row is from the region's centre, in half extents along
+        each free coordinate."""
+        extent = self.extent_row
+        free = extent > 0.0
+        return float(np.linalg.norm((row - self.centre_row)[free] / extent[free]))
 
     @property
     def nominal(self) -> BasePlacement:
@@ -106,8 +130,7 @@ class BaseRegion:
 
 def base_matrix(base: BaseIn, placement: BasePlacement) -> Matrix:
     """The base frame (4x4, world) of ``base`` placed at ``placement``."""
-    row = np.array([[*placement.offset_m, placement.yaw_rad]])
-    out: Matrix = base_matrices(base, row)[0]
+    out: Matrix = base_matrices(base, placement.row[None])[0]
     return out
 
 

@@ -426,8 +426,7 @@ def _preferred(
     from the obstacles (the least clearance of its goal evaluation, clearances on)."""
     region = prepared.region
     assert region is not None and admitted.placement is not None
-    here = np.array([*admitted.placement.offset_m, admitted.placement.yaw_rad])
-    centre = np.array([0.0, 0.0, 0.0, sum(region.yaw_rad) / 2])
+    here, centre = admitted.placement.row, region.centre_row
     line = centre + np.linspace(0.0, 1.0, PREFER_STEPS, endpoint=False)[:, None] * (here - centre)
     scores = quick_at(design, prepared, goal, line, budget=budget)
     others = [
@@ -436,14 +435,8 @@ def _preferred(
         if s.all_reached and base_stands(design, prepared, region.placement(np.array(p)))
     ]
     if region.prefer == "clearance":
-        others += [
-            np.array([*p.offset_m, p.yaw_rad])
-            for p in placements(design, prepared, goal, starts, budget)
-        ]
-    half = np.maximum(
-        np.array([*region.half_m, (region.yaw_rad[1] - region.yaw_rad[0]) / 2]), 1e-12
-    )
-    nearness = {tuple(p): float(np.linalg.norm((p - centre) / half)) for p in others}
+        others += [p.row for p in placements(design, prepared, goal, starts, budget)]
+    nearness = {tuple(p): region.off_centre(p) for p in others}
     best, best_key = admitted, _preference(region.prefer, admitted, prepared, design, goal, here)
     for row in sorted(nearness, key=nearness.__getitem__):
         if region.prefer == "centre" and nearness[row] >= best_key:
@@ -477,9 +470,7 @@ def _preference(
     region = prepared.region
     assert region is not None and result.placement is not None
     if prefer == "centre":
-        half = np.array([*region.half_m, (region.yaw_rad[1] - region.yaw_rad[0]) / 2])
-        centre = np.array([0.0, 0.0, 0.0, sum(region.yaw_rad) / 2])
-        return float(np.linalg.norm((row - centre) / np.maximum(half, 1e-12)))
+        return region.off_centre(row)
     options = dataclasses.replace(goal, clearance=True, dynamics=None)
     ev = evaluate(design, prepared.placed(result.placement), options)
     distances = [
@@ -516,7 +507,7 @@ def placements(
     region = prepared.region
     assert region is not None
     first = _relaxed_placement(design, prepared, options, starts)
-    half = np.array([*region.half_m, (region.yaw_rad[1] - region.yaw_rad[0]) / 2])
+    half = region.extent_row
     floor = np.array([region.step_m or 0.0] * 3 + [0.0])
     free = np.flatnonzero(half > 0.0)
     directions = np.zeros((1 + 2 * len(free), 4))  # stay, or one step along one coordinate
@@ -524,7 +515,7 @@ def placements(
         directions[1 + 2 * k, axis], directions[2 + 2 * k, axis] = -1.0, 1.0
     scale = half / 2
     seen: dict[tuple[float, ...], QuickScore] = {}
-    centre = np.array([*first.offset_m, first.yaw_rad])
+    centre = first.row
     tried = [centre[None], np.array([[0.0, 0.0, 0.0, first.yaw_rad]])]
     if (region.grid_size() or MAX_PLACEMENTS + 1) <= MAX_PLACEMENTS:
         grid = _grid(region)
@@ -550,7 +541,7 @@ def base_stands(design: Design, prepared: PreparedTask, placement: BasePlacement
     """Whether the design's base may stand at ``placement``: it goes into no obstacle
     (`core.kinematics.arm.base_sunk_into`; it may rest on the surface under it)."""
     base = prepared.catalog.part(design.chain[0].part_id)
-    frame = base_matrices(prepared.task.base, np.array([[*placement.offset_m, placement.yaw_rad]]))
+    frame = base_matrices(prepared.task.base, placement.row[None])
     return not base_sunk_into(base, frame[0], prepared.context.obstacles)
 
 
