@@ -14,6 +14,7 @@ from core.search import SearchOptions, search
 from jobs.db import make_engine, sqlite_url
 from tests.helpers import PACKAGE_EXAMPLES, example_task
 from tests.test_e2e import Service
+from worker.main import warm_up
 
 TEMPLATE = "armsynth_template"
 _databases = itertools.count()
@@ -40,7 +41,10 @@ def tiny() -> Catalog:
 @pytest.fixture(scope="session")
 def packages(tmp_path_factory: pytest.TempPathFactory, hebi: Catalog) -> dict[str, Path]:
     """Every package example's package, for the best design an 8 s search finds (made
-    once: the package tests and the ROS 2 tests read them)."""
+    once: the package tests and the ROS 2 tests read them). The engine is warmed up
+    first, as a worker does, so that a cold numba cache is not compiled in the first
+    search's time."""
+    warm_up()
     out = {}
     for example in PACKAGE_EXAMPLES:
         task = example_task(example)

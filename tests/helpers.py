@@ -91,6 +91,16 @@ def fk_frames(
     return frames
 
 
+TINY_3R = ["tbase", "J1", "elbow", "J1", "rod-200", "J1", "tip"]
+
+
+def tiny_3r_frames(tiny: Catalog, base: Pose | None = None) -> list[dict[str, Any]]:
+    """12 frames of a smooth motion of the tiny 3-joint arm `TINY_3R` with its base at
+    ``base`` (the world origin by default)."""
+    qs = smooth_motion(np.array([0.3, 0.8, -0.6]), np.array([0.4, 0.3, 0.5]), 12)
+    return fk_frames(Design.of(TINY_3R), tiny, qs, base or IDENTITY)
+
+
 def task_json(end_effector: str, frames: list[dict[str, Any]], **extra: Any) -> dict[str, Any]:
     """A one-trajectory task around ``frames``."""
     task: dict[str, Any] = {

@@ -29,19 +29,16 @@ from core.model.task import BaseIn, parse_task
 from core.model.transforms import Pose
 from core.search import SearchOptions, SearchStatus, search
 from core.search.tree import DesignTree, TreeLimits
-from tests.helpers import ROOT, accepted_cost, brute_force_cost, fk_frames, smooth_motion, task_json
+from tests.helpers import ROOT, accepted_cost, brute_force_cost, task_json, tiny_3r_frames
 from tests.test_e2e import Service, _call
 
-TINY_3R = ["tbase", "J1", "elbow", "J1", "rod-200", "J1", "tip"]
 SMALL = SearchOptions(max_dof=3, max_parts=9, time_limit_s=120)
 # the motion is made with the base at the world origin; the task's base stands 0.3 m away
 TRUE_BASE = (0.0, 0.0, 0.0)
 NOMINAL = [0.3, 0.0, 0.0]
 
 
-def _frames(tiny: Catalog, base: Pose | None = None) -> list[dict[str, Any]]:
-    qs = smooth_motion(np.array([0.3, 0.8, -0.6]), np.array([0.4, 0.3, 0.5]), 12)
-    return fk_frames(Design.of(TINY_3R), tiny, qs, base or Pose())
+_frames = tiny_3r_frames
 
 
 def _task(tiny: Catalog, base: dict[str, Any], frames: list[dict[str, Any]] | None = None) -> Any:

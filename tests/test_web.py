@@ -23,7 +23,8 @@ import pinocchio as pin
 import pytest
 from playwright.sync_api import Browser, Page, sync_playwright
 
-from tests.helpers import ROOT
+from core.model.catalog import Catalog
+from tests.helpers import ROOT, task_json, tiny_3r_frames
 from tests.test_e2e import Service
 
 pytestmark = pytest.mark.slow
@@ -556,3 +557,30 @@ def test_the_designer_shows_the_base_region_and_edits_it(web: Watched, server: S
     assert task["base"]["region"] == {"size_m": [0.6, 0.4, 0], "yaw_rad": [0, 0.5], "step_m": 0.05}
     assert beside == "yaw_rad is [least, most]: 1.0 > 0.5" and blocked
     assert "region" not in after
+
+
+def test_a_job_whose_base_the_search_placed_says_where_on_its_page(
+    web: Watched, server: Service, tiny: Catalog
+) -> None:
+    """A job on ``tiny`` whose frames are done only from its base region's edge: its page
+    says where the search stood the base, in the result's words, and draws the region."""
+    region = {"size_m": [0.6, 0.6, 0.0], "step_m": 0.1}
+    task = task_json("tip", tiny_3r_frames(tiny), base={"xyz": [0.3, 0.0, 0.0], "region": region})
+    body = json.dumps({"task": task, "catalog": "tiny", "options": {"time_limit": 60}}).encode()
+    request = urllib.request.Request(
+        f"{server.url}/v1/jobs", data=body, headers={"Content-Type": "application/json"}
+    )
+    with urllib.request.urlopen(request, timeout=30) as r:
+        job = json.loads(r.read())
+    page = web.page
+    page.goto(f"{server.url}/#/jobs/{job['id']}")
+    _statuses_until(web, lambda s: s in ("succeeded", "failed", "cancelled"))
+    said = page.inner_text("#base-placement", timeout=60_000)
+    drawn = web.wait("window.armsynth.viewer && window.armsynth.viewer.region()")
+    web.shot("job-base-placed")
+    assert said == (
+        "Placed by the search: the base stands at (0, 0, 0) m, yaw 0 rad: (-0.3, 0, 0) m "
+        "from its region's centre."
+    )
+    assert drawn == {"size_m": [0.6, 0.6, 0], "yaw_rad": None}
+    assert _clean(web) == ([], [])

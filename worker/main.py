@@ -18,6 +18,7 @@ from sqlalchemy.exc import SQLAlchemyError
 from core.defaults import DEFAULT_CATALOG
 from core.evaluation.solve import evaluate
 from core.kinematics.arm import ArmContext, build_arm, tcp_pose
+from core.kinematics.lm_kernel import compile_kernels
 from core.kinematics.prepared import prepare
 from core.model.catalog import get_catalog
 from core.model.design import Design
@@ -121,11 +122,13 @@ def _end_with_parent(parent: int, stop: threading.Event) -> None:
 
 
 def warm_up() -> float:
-    """Evaluate a one-joint design on a two-frame task, dynamics and simulated run
-    included, so that the libraries' first-call costs (about 0.4 s of imports inside
-    TOPP-RA, SciPy and MuJoCo) are paid before a job's clock starts. Returns the time
-    it took (s)."""
+    """Compile (or load from numba's cache) the IK kernels, then evaluate a one-joint
+    design on a two-frame task, dynamics and simulated run included, so that the
+    libraries' first-call costs (about 0.4 s of imports inside TOPP-RA, SciPy and
+    MuJoCo; the kernels' compilation, seconds, where no cache has them yet) are paid
+    before a job's clock starts. Returns the time it took (s)."""
     started = time.perf_counter()
+    compile_kernels()
     catalog = get_catalog(DEFAULT_CATALOG)
     design = Design.of(["base-plate", "X5-1", "flange"])
     arm = build_arm(list(zip(design.parts(catalog), design.chain, strict=True)), ArmContext())

@@ -341,6 +341,7 @@ async function ended(job, box, hero, base, series, chart) {
       fps: () => viewer.fps,
       software: viewer.software,
       play: () => { if (!playing) play.click(); },
+      region: () => viewer.region(), // the base region drawn ({size_m, yaw_rad}), or null
     },
   };
   const cleanup = () => {
