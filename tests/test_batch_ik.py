@@ -171,7 +171,7 @@ def test_a_slide_stopped_at_its_limit_leaves_the_joints_the_rest(hebi: Catalog) 
     from bench.recall import feasible_cases, judge
     from core.search.acceptance import Stage
 
-    cases = [feasible_cases(hebi, 5, seed, 40, True)[i] for seed, i in ((0, 7), (1, 27))]
+    cases = [feasible_cases(hebi, 5, seed, i + 1, True)[i] for seed, i in ((0, 7), (1, 27))]
     verdicts = [judge(c, hebi, SearchOptions(relax_lengths=True)) for c in cases]
     assert [(v.stage, v.precise) for v in verdicts] == [(Stage.ADMITTED, True)] * 2
 

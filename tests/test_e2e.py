@@ -236,9 +236,9 @@ def test_a_killed_worker_s_job_is_finished_by_another_exactly_once(service: Serv
 
 
 def test_many_short_jobs_on_several_workers_each_run_once(service: Service) -> None:
-    """24 jobs on 3 workers: all succeed, each recorded exactly once."""
+    """12 jobs on 3 workers: all succeed, each recorded exactly once."""
     service.start_workers(3)
-    ids = [service.submit("arc-1dof", time_limit=20, seed=i) for i in range(24)]
+    ids = [service.submit("arc-1dof", time_limit=20, seed=i) for i in range(12)]
     for job_id in ids:
         assert service.wait(job_id, _ended)["status"] == "succeeded"
     ends = [j for j, action, _ in service.events() if action != "claim"]

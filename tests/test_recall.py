@@ -87,7 +87,7 @@ def test_an_evaluation_in_contact_is_run_again_from_more_starts(
     thorough score's branches and its own starts hits the ball (turned away in contact
     when the retry adds no starts); from 64 starts a branch runs clear, and the design
     is admitted and checks out."""
-    case = feasible_cases(hebi, 6, 0, 40, True)[27]
+    case = feasible_cases(hebi, 6, 0, 28, True)[27]  # (made in order: the 28th of any count)
     with monkeypatch.context() as m:
         m.setattr(acceptance, "CONTACT_RETRY_STARTS", 0)
         m.setattr(acceptance, "CONTACT_RETRY_BRANCHES", 0)
@@ -112,7 +112,7 @@ def test_recovery_that_loses_a_frame_tries_it_through_twice_as_many_substeps(
         return ok, q
 
     monkeypatch.setattr(scoring, "_to_frame", watched)
-    case = feasible_cases(hebi, 6, 1, 100)[42]
+    case = feasible_cases(hebi, 6, 1, 43)[42]  # (made in order: the 43rd of any count)
     verdict = judge(case, hebi)
     assert (verdict.stage, verdict.precise) == (Stage.ADMITTED, True)
     assert 2 in held
