@@ -58,7 +58,9 @@ def within_reach(
     slack = np.asarray(base_slack_m, dtype=np.float64)
     if free_axis is None:
         wrist = p[None] - np.einsum("fij,bj->bfi", rotations, v)  # (B, F, 3)
-        apart = np.maximum(np.abs(wrist - o_1[:, None]) - slack, 0.0)
+        apart = wrist - o_1[:, None]
+        if slack.any():  # (the box's per-axis distance; a fixed base skips it)
+            apart = np.maximum(np.abs(apart) - slack, 0.0)
         distance = np.linalg.norm(apart, axis=2)
     else:
         a = np.zeros(3)

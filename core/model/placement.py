@@ -97,8 +97,13 @@ class BaseRegion:
         """The grid's offsets (m) along one world axis, or None without a grid."""
         if self.step_m is None:
             return None
-        steps = math.floor(self.half_m[axis] / self.step_m + 1e-9)
+        steps = int(self._grid_steps()[axis])
         return tuple(round(k * self.step_m, 9) for k in range(-steps, steps + 1))
+
+    def _grid_steps(self) -> np.ndarray:
+        """How many grid steps fit in each half edge (3,); the grid must have a step."""
+        assert self.step_m is not None
+        return np.floor(np.asarray(self.half_m) / self.step_m + 1e-9)
 
     def grid_size(self) -> int | None:
         """How many positions the grid has (None without a grid)."""
@@ -117,7 +122,7 @@ class BaseRegion:
         half = np.asarray(self.half_m)
         xyz = np.clip(rows[:, :3], -half, half)
         if self.step_m is not None:
-            most = np.floor(half / self.step_m + 1e-9) * self.step_m
+            most = self._grid_steps() * self.step_m
             xyz = np.clip(np.round(xyz / self.step_m) * self.step_m, -most, most)
         lo, hi = self.yaw_rad
         yaw = np.clip(np.round(np.clip(rows[:, 3], lo, hi), ROUND_DIGITS), lo, hi)

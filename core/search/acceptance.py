@@ -41,6 +41,7 @@ from core.model.catalog import Catalog, Connection, LinkFamily
 from core.model.design import Design
 from core.model.placement import BasePlacement, BaseRegion, base_matrices
 from core.model.reasons import ReasonCode
+from core.model.task import BaseIn
 from core.motion.dynamics import check_motion
 from core.search.result import (
     AcceptanceTest,
@@ -394,20 +395,34 @@ def _accept_placed(
 ) -> Acceptance:
     yaw = prepared.base_yaw_rad is not None  # the starts lead with the base's yaw then
     own = [[q[1:] if yaw else q for q in t] for t in starts]
+    passing = placements(design, prepared, goal, starts, budget)
     answer: Acceptance | None = None
-    for placement in placements(design, prepared, goal, starts, budget):
+    for placement in passing:
         check(budget)
-        placed = prepared.placed(placement)
-        result = accept_complete(design, placed, goal, cost_of, own, budget)
-        result = dataclasses.replace(result, placement=placement)
+        result = _accept_at(placement, design, prepared, goal, cost_of, own, budget)
         if result.admitted:
             if prepared.region is not None and prepared.region.prefer is not None:
-                return _preferred(design, prepared, goal, cost_of, own, budget, result)
+                return _preferred(design, prepared, goal, cost_of, own, budget, result, passing)
             return result
         answer = answer or result
     return answer or _turned_away(
         "quick score at every base placement tried (or the base in an obstacle there)"
     )
+
+
+def _accept_at(
+    placement: BasePlacement,
+    design: Design,
+    prepared: PreparedTask,
+    goal: EvaluatorOptions,
+    cost_of: Callable[[str], float],
+    starts: Sequence[Sequence[Array]],
+    budget: Budget | None,
+) -> Acceptance:
+    """Stages (2) to (4) with the base fixed at ``placement`` (``starts`` without the
+    base's yaw), the answer saying where it stood."""
+    result = accept_complete(design, prepared.placed(placement), goal, cost_of, starts, budget)
+    return dataclasses.replace(result, placement=placement)
 
 
 def _preferred(
@@ -418,24 +433,26 @@ def _preferred(
     starts: Sequence[Sequence[Array]],
     budget: Budget | None,
     admitted: Acceptance,
+    passing: Sequence[BasePlacement],
 ) -> Acceptance:
     """The region's tie-breaker (`RegionIn.prefer`) among placements the design is
     admitted at: on the line from the admitted placement to the region's centre
-    (`PREFER_STEPS` points, quick-scored in one batch) and the design's other passing
-    placements, the admitted one nearest the centre (tried nearest first), or farthest
-    from the obstacles (the least clearance of its goal evaluation, clearances on)."""
+    (`PREFER_STEPS` points, quick-scored in one batch) and, for clearance, the design's
+    other ``passing`` placements (`placements`), the admitted one nearest the centre
+    (tried nearest first), or farthest from the obstacles (the least clearance of its
+    goal evaluation, clearances on)."""
     region = prepared.region
     assert region is not None and admitted.placement is not None
     here, centre = admitted.placement.row, region.centre_row
     line = centre + np.linspace(0.0, 1.0, PREFER_STEPS, endpoint=False)[:, None] * (here - centre)
-    scores = quick_at(design, prepared, goal, line, budget=budget)
+    scores = _FixedBase.of(design, prepared, goal).scores(line, budget=budget)
     others = [
         np.array(p)
         for p, s in scores.items()
         if s.all_reached and base_stands(design, prepared, region.placement(np.array(p)))
     ]
     if region.prefer == "clearance":
-        others += [p.row for p in placements(design, prepared, goal, starts, budget)]
+        others += [p.row for p in passing]
     nearness = {tuple(p): region.off_centre(p) for p in others}
     best, best_key = admitted, _preference(region.prefer, admitted, prepared, design, goal, here)
     for row in sorted(nearness, key=nearness.__getitem__):
@@ -445,10 +462,9 @@ def _preferred(
         placement = region.placement(np.array(row))
         if placement == admitted.placement:
             continue
-        result = accept_complete(design, prepared.placed(placement), goal, cost_of, starts, budget)
+        result = _accept_at(placement, design, prepared, goal, cost_of, starts, budget)
         if not result.admitted:
             continue
-        result = dataclasses.replace(result, placement=placement)
         key = _preference(region.prefer, result, prepared, design, goal, np.array(row))
         if key < best_key:
             best, best_key = result, key
@@ -514,6 +530,7 @@ def placements(
     for k, axis in enumerate(free):
         directions[1 + 2 * k, axis], directions[2 + 2 * k, axis] = -1.0, 1.0
     scale = half / 2
+    fixed_base = _FixedBase.of(design, prepared, options)
     seen: dict[tuple[float, ...], QuickScore] = {}
     centre = first.row
     tried = [centre[None], np.array([[0.0, 0.0, 0.0, first.yaw_rad]])]
@@ -523,7 +540,7 @@ def placements(
     for _ in range(PLACEMENT_ROUNDS):
         check(budget)
         tried.append(centre + directions * np.maximum(scale, floor))
-        seen.update(quick_at(design, prepared, options, np.concatenate(tried), seen, budget))
+        seen.update(fixed_base.scores(np.concatenate(tried), seen, budget))
         best = min(seen, key=lambda p: (-seen[p].frames_reached, seen[p].ik_error))
         centre = np.array(best)
         scale = scale / 3
@@ -545,28 +562,44 @@ def base_stands(design: Design, prepared: PreparedTask, placement: BasePlacement
     return not base_sunk_into(base, frame[0], prepared.context.obstacles)
 
 
-def quick_at(
-    design: Design,
-    prepared: PreparedTask,
-    options: EvaluatorOptions,
-    rows: Array,
-    known: Mapping[tuple[float, ...], QuickScore] | None = None,
-    budget: Budget | None = None,
-) -> dict[tuple[float, ...], QuickScore]:
-    """The design's quick scores with its base fixed at each placement of ``rows`` ((P,
-    4): offset m, yaw rad; snapped into the region first), in one batch, by snapped row;
-    rows ``known`` already are not scored again."""
-    region = prepared.region
-    assert region is not None
-    settings = dataclasses.replace(score_settings(prepared, options), base_slack_m=(0.0, 0.0, 0.0))
-    snapped = region.snap_rows(rows)
-    fresh = [r for r in dict.fromkeys(map(tuple, snapped)) if r not in (known or {})]
-    if not fresh:
-        return {}
-    parts = list(zip(design.parts(prepared.catalog), design.chain, strict=True))
-    at_origin = stack_chains([chain_transforms(parts, np.eye(4))])  # A_0 is then the base's
-    chains = _placed(at_origin, base_matrices(prepared.task.base, np.array(fresh)))
-    return dict(zip(fresh, score_arrays(chains, settings, budget=budget), strict=True))
+@dataclass(frozen=True, slots=True)
+class _FixedBase:
+    """A complete design's quick score with its base fixed, at any placements: its chain
+    built once with the base at the origin (A_0 then carries the base), the quick
+    score's settings without the region's slack."""
+
+    region: BaseRegion
+    base: BaseIn
+    at_origin: ChainArrays
+    settings: ScoreSettings
+
+    @staticmethod
+    def of(design: Design, prepared: PreparedTask, options: EvaluatorOptions) -> _FixedBase:
+        assert prepared.region is not None
+        parts = list(zip(design.parts(prepared.catalog), design.chain, strict=True))
+        settings = score_settings(prepared, options)
+        return _FixedBase(
+            prepared.region,
+            prepared.task.base,
+            stack_chains([chain_transforms(parts, np.eye(4))]),
+            dataclasses.replace(settings, base_slack_m=(0.0, 0.0, 0.0)),
+        )
+
+    def scores(
+        self,
+        rows: Array,
+        known: Mapping[tuple[float, ...], QuickScore] | None = None,
+        budget: Budget | None = None,
+    ) -> dict[tuple[float, ...], QuickScore]:
+        """The quick scores at each placement of ``rows`` ((P, 4): offset m, yaw rad;
+        snapped into the region first), in one batch, by snapped row; rows ``known``
+        already are not scored again."""
+        snapped = self.region.snap_rows(rows)
+        fresh = [r for r in dict.fromkeys(map(tuple, snapped)) if r not in (known or {})]
+        if not fresh:
+            return {}
+        chains = _placed(self.at_origin, base_matrices(self.base, np.array(fresh)))
+        return dict(zip(fresh, score_arrays(chains, self.settings, budget=budget), strict=True))
 
 
 def _placed(at_origin: ChainArrays, bases: Array) -> ChainArrays:

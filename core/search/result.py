@@ -12,9 +12,8 @@ from pydantic import BaseModel, ConfigDict, Field
 from core.evaluation.notes import DesignNote
 from core.evaluation.result import Evaluation
 from core.model.design import Design
-from core.model.placement import BasePlacement, PlacedBase, placed_task
+from core.model.placement import BasePlacement, PlacedBase
 from core.model.serial import Num6, Num9
-from core.model.task import Task
 from core.search.costs import COST_TOLERANCE
 
 
@@ -230,11 +229,6 @@ class SearchResult:
     # where the base stands, for a task with a base region (None: its base pose)
     placement: BasePlacement | None = None
     base: PlacedBase | None = None
-
-    def placed(self, task: Task) -> Task:
-        """``task`` with its base where the design found stands (`placed_task`): the
-        task its package is written for."""
-        return task if self.placement is None else placed_task(task, self.placement)
 
     @property
     def proven(self) -> bool:
