@@ -79,6 +79,15 @@ class Budget:
         if now >= self.deadline_s:
             raise OutOfBudget(StopCause.TIME_LIMIT)
 
+    def exhausted(self) -> bool:
+        """Whether `check` would raise now (for code that cannot raise through, such as a
+        planner's termination callback; a stop asked is remembered for the next check)."""
+        try:
+            self.check()
+        except OutOfBudget:
+            return True
+        return False
+
 
 def check(budget: Budget | None) -> None:
     """`Budget.check` for an optional budget."""

@@ -131,6 +131,8 @@ def test_the_json_schema_describes_every_top_level_field() -> None:
         "objective",
         "cycle_time_s",
         "clearance_m",
+        "order",
+        "home",
     }
     assert set(schema["required"]) == {"end_effector", "trajectories"}
 

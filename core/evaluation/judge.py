@@ -9,10 +9,10 @@ import numpy as np
 import pinocchio as pin
 
 from core.evaluation.result import FrameResult, JointLoad, TrajectoryResult
-from core.kinematics.arm import ArmModel
+from core.kinematics.arm import ArmModel, load_torques_nm
 from core.model.parts import Part
 from core.model.reasons import Reason, ReasonCode
-from core.model.targets import Targets
+from core.model.targets import Targets, ToolLoad
 
 
 @dataclass(slots=True)
@@ -156,13 +156,23 @@ def trajectory_reasons(
 
 
 def static_loads(
-    arm: ArmModel, chosen: Sequence[tuple[Targets, Branch]], parts: Sequence[Part]
+    arm: ArmModel,
+    chosen: Sequence[tuple[Targets, Branch]],
+    parts: Sequence[Part],
+    on_tool: Sequence[ToolLoad | None] = (),
 ) -> tuple[JointLoad, ...]:
+    """Each joint's largest static torque over the chosen frames: gravity with the
+    payload, and the process's load on the tool (``on_tool[k]`` along trajectory k)."""
     best = np.zeros(arm.nq)
     where: list[tuple[str, int]] = [("", 0)] * arm.nq
-    for targets, branch in chosen:
+    for number, (targets, branch) in enumerate(chosen):
+        load = on_tool[number] if number < len(on_tool) else None
         for fr, i in zip(branch.frames, branch.indices, strict=True):
-            tau = np.abs(pin.computeGeneralizedGravity(arm.model, arm.data, np.array(fr.q_rad)))
+            q = np.array(fr.q_rad)
+            held = pin.computeGeneralizedGravity(arm.model, arm.data, q)
+            if load is not None:
+                held = held + load_torques_nm(arm.model, arm.data, arm.tcp_frame, q, load)
+            tau = np.abs(held)
             for j in np.flatnonzero(tau > best).tolist():
                 best[j] = tau[j]
                 where[j] = (targets.name, i)

@@ -9,7 +9,7 @@ from pydantic import Field, computed_field
 
 from core.model.reasons import Reason
 from core.model.serial import BY_ALIAS, Num9, Pairs
-from core.motion.results import MotionResult
+from core.motion.results import CyclePlan, MotionResult
 
 
 @dataclass(frozen=True, slots=True)
@@ -81,6 +81,7 @@ class Evaluation:
     frames_evaluated: int = 0
     stats: Annotated[dict[str, float], Field(exclude=True)] = field(default_factory=dict)
     motion: MotionResult | None = None  # when the dynamic checks ran
+    cycle: CyclePlan | None = None  # a task with a cycle: its order and transitions
 
     @computed_field  # type: ignore[prop-decorator]
     @property

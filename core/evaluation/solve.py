@@ -21,6 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from core.budget import Budget, check
+from core.evaluation.cycle import Stop, home_stop, plan_cycle
 from core.evaluation.judge import Branch, static_loads, trajectory_reasons, trajectory_result
 from core.evaluation.result import Evaluation, FrameResult, TrajectoryResult
 from core.kinematics.arm import ArmModel, build_arm, colliding_pairs, least_distances
@@ -31,9 +32,11 @@ from core.model.catalog import Connection
 from core.model.design import Design
 from core.model.parts import Part
 from core.model.reasons import Reason, ReasonCode
-from core.model.targets import Targets, between, sampled_frames
+from core.model.targets import Targets, ToolLoad, between, sampled_frames
 from core.model.transforms import wrap_rad
 from core.motion.dynamics import DynamicsOptions, check_motion
+from core.motion.planning import PathChecker, PlanningOptions
+from core.motion.results import CyclePlan
 
 
 @dataclass(frozen=True, slots=True)
@@ -51,7 +54,9 @@ class EvaluatorOptions:
     ``recovery_substeps``: when a frame fails from the previous frame's solution, it is
     solved again through that many poses interpolated between the two targets, each
     warm-started from the last (the arm's own continuous branch, where the direct step
-    was too long for the solver); 1 turns recovery off.
+    was too long for the solver); 1 turns recovery off. ``planning``: how the transitions
+    of a task with a cycle are planned (`core.motion.planning`); ``cycle_branches``: the
+    passing branches of a trajectory weighed for the cycle (`core.evaluation.cycle`).
     """
 
     ik: IkOptions = field(default_factory=IkOptions)
@@ -69,6 +74,8 @@ class EvaluatorOptions:
     distinct_solution_rad: float = 0.2
     recovery_substeps: int = 4
     dynamics: DynamicsOptions | None = field(default_factory=DynamicsOptions)
+    planning: PlanningOptions = field(default_factory=PlanningOptions)
+    cycle_branches: int = 4
 
 
 class _Run:
@@ -219,7 +226,9 @@ class _Run:
         step = max(abs(a - b) for a, b in zip(fr.q_rad, previous.q_rad, strict=True))
         return step <= self.options.max_joint_step_rad
 
-    def trajectory(self, targets: Targets, trajectory: int) -> Branch:
+    def trajectory(self, targets: Targets, trajectory: int, want: int = 1) -> list[Branch]:
+        """Up to ``want`` passing branches of the trajectory (of distinct first-frame
+        solutions, in the order found); when none passes, the best failing one alone."""
         opt = self.options
         first = targets.tool_in_world[0]
         solutions: list[NDArray[np.float64]] = []
@@ -228,13 +237,14 @@ class _Run:
         # are followed only when no other branch passes (to report the best failure)
         in_contact: list[tuple[NDArray[np.float64], FrameResult]] = []
         # every given start's branch is followed, then up to ``branches`` of the seeds'
+        passing: list[Branch] = []
         given = self.starts[trajectory] if trajectory < len(self.starts) else ()
-        branches = opt.branches + len(given)
+        branches = max(opt.branches, want) + len(given)
         for start in self.first_frame_starts(trajectory):
             check(self.budget)
             if self.arm.nq == 0:
                 p, o = self.errors.errors(start, first)
-                return self.follow(targets, start, self.frame(start, p, o))
+                return [self.follow(targets, start, self.frame(start, p, o))]
             result = self.solver.solve(first, start, opt.ik.first_frame_iterations)
             self.iterations += result.iterations
             p, o = result.position_error_m, result.orientation_error_rad
@@ -255,10 +265,14 @@ class _Run:
                     break
                 continue
             branch = self.follow(targets, result.q_rad, first_frame)
+            if branch.failed == 0:
+                passing.append(branch)
             if best is None or (branch.failed, branch.error) < (best.failed, best.error):
                 best = branch
-            if best.failed == 0 or len(solutions) >= branches:
+            if len(passing) >= want or len(solutions) >= branches:
                 break
+        if passing:
+            return passing
         if best is None or best.failed:
             for q, first_frame in in_contact:
                 check(self.budget)
@@ -266,7 +280,7 @@ class _Run:
                 if best is None or (branch.failed, branch.error) < (best.failed, best.error):
                     best = branch
         assert best is not None
-        return best
+        return [best]
 
 
 def evaluate(
@@ -326,11 +340,22 @@ def evaluate(
                 f"the design ends in {parts[-1].id}, the task needs {prepared.end_effector.id}",
             )
         )
+    task = prepared.task
+    cyclic = complete and task.has_cycle and arm.nq > 0
+    candidates = [
+        run.trajectory(targets, number, options.cycle_branches if cyclic else 1)
+        for number, targets in enumerate(prepared.targets)
+    ]
+    cycle = None
+    if cyclic and not reasons and all(c[0].failed == 0 for c in candidates):
+        cycle, kept, why = _cycle(run, candidates, budget)
+        if why is not None:
+            reasons.append(why)
+        candidates = [[c[k]] for c, k in zip(candidates, kept, strict=True)]
     trajectories: list[TrajectoryResult] = []
     chosen: list[tuple[Targets, Branch]] = []
     error_sum, evaluated, reached_total = 0.0, 0, 0
-    for number, targets in enumerate(prepared.targets):
-        branch = run.trajectory(targets, number)
+    for targets, (branch, *_) in zip(prepared.targets, candidates, strict=True):
         if options.clearance:
             measured = []
             for f in branch.frames:
@@ -355,7 +380,8 @@ def evaluate(
                 options.check_speed,
             )
         )
-    loads = static_loads(arm, chosen, all_parts) if options.check_torque and arm.nq else ()
+    on_tool = [ToolLoad.of(t) for t in task.trajectories]
+    loads = static_loads(arm, chosen, all_parts, on_tool) if options.check_torque and arm.nq else ()
     for load in loads:
         if not load.ok:
             reasons.append(
@@ -372,7 +398,7 @@ def evaluate(
     motion = None
     if options.dynamics is not None and complete and not reasons:
         paths = [np.array([f.q_rad for f in t.frames]).reshape(-1, arm.nq) for t in trajectories]
-        motion = check_motion(design, prepared, paths, options.dynamics, budget)
+        motion = check_motion(design, prepared, paths, options.dynamics, budget, cycle)
         reasons.extend(motion.reasons)
     finished = time.perf_counter()
     return Evaluation(
@@ -392,4 +418,63 @@ def evaluate(
             "branches_followed": float(run.branches),
         },
         motion=motion,
+        cycle=cycle,
     )
+
+
+def _cycle(
+    run: _Run, candidates: list[list[Branch]], budget: Budget | None
+) -> tuple[CyclePlan | None, list[int], Reason | None]:
+    """The task's cycle through the passing branches (`core.evaluation.cycle`), the home
+    solved or checked first; when it fails with a single branch of a trajectory of many
+    frames, such trajectories get more branches and it is planned again."""
+    prepared, arm, options = run.prepared, run.arm, run.options
+    task = prepared.task
+    checker = PathChecker(arm, options.planning)
+    home = None
+    if task.home is not None:
+        if task.home.joints is not None:
+            q = np.array(task.home.joints, dtype=np.float64)
+            if len(q) != arm.nq:
+                text = f"the home gives {len(q)} joint values, the design has {arm.nq} joints"
+                return None, [0] * len(candidates), Reason(ReasonCode.HOME, text)
+            if not checker.valid(q):
+                hits = ", ".join(run.contacts(q)) or "its joint limits"
+                text = f"the home joint values are not clear ({hits})"
+                return None, [0] * len(candidates), Reason(ReasonCode.HOME, text)
+            home = home_stop([q])
+        else:
+            found = run.trajectory(prepared.home_targets, len(candidates), options.cycle_branches)
+            if found[0].failed:
+                fr = found[0].frames[0]
+                text = (
+                    f"the home pose is not reached: {fr.position_error_m * 1000:.1f} mm, "
+                    f"{fr.orientation_error_rad:.3f} rad"
+                    + (f", in contact with {', '.join(fr.collisions)}" if fr.collisions else "")
+                )
+                return None, [0] * len(candidates), Reason(ReasonCode.HOME, text)
+            home = home_stop([np.array(b.frames[0].q_rad) for b in found])
+
+    def stops() -> list[Stop]:
+        return [
+            Stop(
+                targets.name,
+                tuple(np.array(b.frames[0].q_rad) for b in found),
+                tuple(np.array(b.frames[-1].q_rad) for b in found),
+            )
+            for targets, found in zip(prepared.targets, candidates, strict=True)
+        ]
+
+    any_order = task.order == "any"
+    plan, kept, why = plan_cycle(checker, stops(), home, any_order, budget)
+    few = [
+        k
+        for k, (targets, found) in enumerate(zip(prepared.targets, candidates, strict=True))
+        if len(targets) > 1 and len(found) < options.cycle_branches
+    ]
+    if plan is None and few and why is not None and why.code == ReasonCode.NO_TRANSITION:
+        for k in few:
+            more = run.trajectory(prepared.targets[k], k, options.cycle_branches)
+            candidates[k] = more if more[0].failed == 0 else candidates[k]
+        plan, kept, why = plan_cycle(checker, stops(), home, any_order, budget)
+    return plan, kept, why

@@ -18,6 +18,7 @@ one in the config."""
 from __future__ import annotations
 
 import csv
+import math
 from pathlib import Path
 
 import numpy as np
@@ -30,6 +31,7 @@ FAMILY = "armsynth"  # the modules' family the config names: set it to your arm'
 
 
 COMPENSATION_RAMP_S = 1.0  # gravity and dynamics compensation ramp in over this (s)
+TRANSITION_WAYPOINT_S = 0.1  # a transition's waypoints are at most this far apart (s)
 
 
 def arm_config(name: str, dof: int) -> str:
@@ -107,12 +109,14 @@ def _at(motion: TimedTrajectory, times_s: np.ndarray, values: np.ndarray) -> np.
 
 
 def write_waypoints(path: Path, evaluation: Evaluation, turns: list[np.ndarray]) -> None:
-    """``waypoints.csv``: per trajectory, each frame's joint values (shifted by whole
-    turns as ``trajectory.csv``), the time since the trajectory's previous frame
-    (``duration_s``; 0 at its first frame, where the arm goes first) and the timed
-    motion's velocities and accelerations there."""
+    """``waypoints.csv``: the cycle's segments in order (each trajectory, transition and
+    dwell); per trajectory each frame's joint values (shifted by whole turns as
+    ``trajectory.csv``), the time since the previous frame (``duration_s``; 0 at its first
+    frame) and the timed motion's velocities and accelerations there; a transition's
+    waypoints every `TRANSITION_WAYPOINT_S` or less, a dwell's at its two ends."""
     assert evaluation.motion is not None
     sampled = evaluation.motion.sampled
+    shifts = {m.name: shift for m, shift in zip(sampled, turns, strict=True)}
     n = sampled[0].q_rad.shape[1] if sampled else 0
     header = ["trajectory", "frame", "duration_s"]
     for what in ("joint", "velocity", "acceleration"):
@@ -120,9 +124,13 @@ def write_waypoints(path: Path, evaluation: Evaluation, turns: list[np.ndarray])
     with open(path, "w", newline="", encoding="utf-8") as f:
         writer = csv.writer(f, lineterminator="\n")
         writer.writerow(header)
-        for motion, shift in zip(sampled, turns, strict=True):
-            times = np.asarray(motion.frame_times_s, dtype=float)
-            q = _at(motion, times, motion.q_rad) - shift
+        for motion in evaluation.motion.cycle or sampled:
+            if motion.name in shifts:
+                times = np.asarray(motion.frame_times_s, dtype=float)
+            else:
+                count = max(2, math.ceil(motion.duration_s / TRANSITION_WAYPOINT_S) + 1)
+                times = np.linspace(0.0, motion.duration_s, count)
+            q = _at(motion, times, motion.q_rad) - shifts.get(motion.name, turns[0])
             qd = _at(motion, times, motion.qd_rad_s)
             qdd = _at(motion, times, motion.qdd_rad_s2)
             durations = np.diff(times, prepend=times[0])
@@ -145,9 +153,10 @@ an imitation group, which echoes commands as feedback, and plays the motion on a
 of its own (one tick per feedback period); OUT.csv gets the commanded position,
 velocity and effort at every waypoint.
 
-Each trajectory starts with a move to its first waypoint (--approach s), then follows its
-waypoints with the durations in waypoints.csv. Moves between trajectories are not
-planned around obstacles: keep the cell clear, or add your own."""
+The arm first moves to the first waypoint (--approach s), then plays the cycle's
+segments in order with the durations in waypoints.csv: its trajectories, the transitions
+between them (planned around the task's obstacles) and its dwells, each starting where
+the last one ended."""
 
 import argparse
 import csv
@@ -163,6 +172,7 @@ import hebi.util
 import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
+HOLD_S = 0.01  # a one-waypoint segment (a reach goal) is held this long
 
 
 def plans(path):
@@ -185,6 +195,9 @@ def goal_of(durations, q, qd, qdd):
     goal = hebi.arm.Goal(q.shape[1])
     for k in range(1, len(durations)):
         goal.add_waypoint(t=durations[k], position=q[k], velocity=qd[k], acceleration=qdd[k])
+    if len(durations) == 1:  # a reach goal: held there for a moment
+        still = np.zeros(q.shape[1])
+        goal.add_waypoint(t=HOLD_S, position=q[0], velocity=still, acceleration=still)
     return goal
 
 
@@ -260,12 +273,13 @@ def imitate(config, waypoints, approach_s, out_path):
     with open(out_path, "w", newline="") as f:
         writer = csv.writer(f, lineterminator="\\n")
         writer.writerow(header)
-        for name, (durations, q, qd, qdd) in waypoints.items():
-            approach = hebi.arm.Goal(n)
-            approach.add_waypoint(t=approach_s, position=q[0])
-            play(arm, approach)
-            arm.update()  # the approach's last command, sent: the arm is at q[0], at rest
-            arm.send()
+        for number, (name, (durations, q, qd, qdd)) in enumerate(waypoints.items()):
+            if number == 0:  # later segments start where the last one ended
+                approach = hebi.arm.Goal(n)
+                approach.add_waypoint(t=approach_s, position=q[0])
+                play(arm, approach)
+                arm.update()  # the approach's last command, sent: the arm is at q[0], at rest
+                arm.send()
             goal = goal_of(durations, q, qd, qdd)
             arm.set_goal(goal)
             t0 = arm.trajectory.start_time
@@ -312,11 +326,12 @@ def main():
     lookup = hebi.Lookup()
     time.sleep(2.0)  # modules announce themselves
     arm = hebi.arm.create_from_config(config, lookup)
-    for name, (durations, q, qd, qdd) in waypoints.items():
-        print(f"{name}: to its first waypoint, then {len(durations) - 1} more")
-        approach = hebi.arm.Goal(arm.size)
-        approach.add_waypoint(t=args.approach, position=q[0])
-        play(arm, approach)
+    for number, (name, (durations, q, qd, qdd)) in enumerate(waypoints.items()):
+        print(f"{name}: {len(durations)} waypoints")
+        if number == 0:  # later segments start where the last one ended
+            approach = hebi.arm.Goal(arm.size)
+            approach.add_waypoint(t=args.approach, position=q[0])
+            play(arm, approach)
         play(arm, goal_of(durations, q, qd, qdd))
 
 

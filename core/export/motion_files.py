@@ -2,8 +2,10 @@
 
 ``motion.csv``: ``trajectory, t, joint_1..n`` (rad), ``velocity_1..n`` (rad/s),
 ``acceleration_1..n`` (rad/s²), ``effort_1..n`` (N·m), ``envelope_1..n`` (N·m: the torque
-the actuator can give at that speed), on each trajectory's even grid from t = 0, joint
-values shifted by the same whole turns as ``trajectory.csv``.
+the actuator can give at that speed): every sample of the cycle in order, each segment
+on its own even grid from t = 0 and named in the ``trajectory`` column (a trajectory by
+its name, a transition ``transition:<from>-><to>``, a dwell ``dwell:<trajectory>``),
+joint values shifted by the same whole turns as ``trajectory.csv``.
 ``plots/torque.png``: each joint's torque over time against its torque-speed envelope
 at the speed it turns; ``plots/tcp_error.png``: the simulated tcp's error at each frame
 against the position tolerance.
@@ -27,17 +29,19 @@ def write_motion_csv(
     turns: Sequence[np.ndarray],
     actuators: Sequence[ActuatorSpec],
 ) -> None:
-    """``motion.csv``; ``turns[k]``: the whole-turn shift (rad) of trajectory k's joints;
+    """``motion.csv``; ``turns[k]``: the whole-turn shift (rad) of trajectory k's joints
+    (a cycle's transitions and dwells take the first's: a cycle has one shift);
     ``actuators``: the joints' actuators, in order (their envelopes)."""
     n = motion.sampled[0].q_rad.shape[1] if motion.sampled else 0
+    shifts = {m.name: shift for m, shift in zip(motion.sampled, turns, strict=True)}
     header = ["trajectory", "t"]
     for what in ("joint", "velocity", "acceleration", "effort", "envelope"):
         header += [f"{what}_{k + 1}" for k in range(n)]
     with open(path, "w", newline="", encoding="utf-8") as f:
         writer = csv.writer(f, lineterminator="\n")
         writer.writerow(header)
-        for m, shift in zip(motion.sampled, turns, strict=True):
-            q = m.q_rad - shift
+        for m in motion.cycle or motion.sampled:
+            q = m.q_rad - shifts.get(m.name, turns[0])
             envelope = np.stack(
                 [a.available_torque_nm(m.qd_rad_s[:, k]) for k, a in enumerate(actuators)], axis=1
             )
@@ -61,7 +65,7 @@ def write_plots(
     fig, axes = plt.subplots(n, 1, figsize=(8, 1.8 * n + 0.6), sharex=True, squeeze=False)
     for k, (ax, actuator) in enumerate(zip(axes[:, 0], actuators, strict=True)):
         offset = 0.0
-        for m in motion.sampled:
+        for m in motion.cycle or motion.sampled:
             t = m.t_s + offset
             ax.plot(t, np.abs(m.tau_nm[:, k]), color="tab:blue", lw=1.2)
             ax.plot(t, actuator.available_torque_nm(m.qd_rad_s[:, k]), color="tab:red", lw=1)
@@ -69,7 +73,7 @@ def write_plots(
         ax.axhline(actuator.continuous_torque_nm, color="tab:gray", ls="--", lw=0.8)
         ax.set_ylabel(f"joint_{k + 1}\nN·m")
     axes[0, 0].set_title("|torque| (blue), envelope at that speed (red), continuous (dashed)")
-    axes[-1, 0].set_xlabel("t (s), trajectories one after another")
+    axes[-1, 0].set_xlabel("t (s), the cycle's segments one after another")
     fig.tight_layout()
     written.append(directory / "torque.png")
     fig.savefig(written[-1], dpi=90)

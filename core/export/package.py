@@ -132,8 +132,20 @@ def _base_placement(task: Task, placement: BasePlacement | None) -> dict[str, An
 
 def turn_shifts(evaluation: Evaluation) -> list[np.ndarray]:
     """Per trajectory, the whole turns (rad) subtracted from its joints so that they start
-    within (-π, π] (the URDF's limits are ±2π)."""
+    within (-π, π] (the URDF's limits are ±2π). A cycle moves continuously from one
+    trajectory to the next: all of its trajectories take the shift of where it starts."""
     shifts = []
+    cycle = evaluation.cycle
+    if cycle is not None:
+        start = (
+            np.array(cycle.home_rad)
+            if cycle.home_rad is not None
+            else np.array(
+                next(t for t in evaluation.trajectories if t.name == cycle.order[0]).frames[0].q_rad
+            )
+        )
+        shift = np.round(start / (2 * math.pi)) * 2 * math.pi
+        return [shift for _ in evaluation.trajectories]
     for trajectory in evaluation.trajectories:
         qs = np.array([f.q_rad for f in trajectory.frames])
         first = qs[0] if qs.size else np.zeros(0)
@@ -142,9 +154,15 @@ def turn_shifts(evaluation: Evaluation) -> list[np.ndarray]:
 
 
 def home_q_rad(evaluation: Evaluation) -> np.ndarray:
-    """The package's home pose: the first trajectory's first frame (as ``trajectory.csv``
-    gives it, whole turns taken off), where the motion starts."""
+    """The package's home pose, where the motion starts: the task's home, else the first
+    trajectory's first frame (as ``trajectory.csv`` gives it, whole turns taken off)."""
+    cycle = evaluation.cycle
+    if cycle is not None and cycle.home_rad is not None:
+        home_at: np.ndarray = np.array(cycle.home_rad) - turn_shifts(evaluation)[0]
+        return home_at
     first = evaluation.trajectories[0]
+    if cycle is not None:
+        first = next(t for t in evaluation.trajectories if t.name == cycle.order[0])
     home: np.ndarray = np.asarray(first.frames[0].q_rad, dtype=float) - turn_shifts(evaluation)[0]
     return home
 

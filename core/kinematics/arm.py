@@ -21,6 +21,7 @@ from core.kinematics.chain import walk
 from core.model.catalog import Connection
 from core.model.parts import Box, Cylinder, Geometry, Mesh, Part, PartKind, Sphere
 from core.model.stl import parse_stl
+from core.model.targets import ToolLoad
 from core.model.transforms import Matrix, pose_matrix
 
 CONTINUOUS_LIMIT_RAD = 1e9  # stands for "no limit" in Pinocchio's bounds
@@ -464,6 +465,16 @@ def _add_geometry(
     placement = _se3(part_in_joint @ pose_matrix(geom.pose))
     obj = pin.GeometryObject(name, joint, placement, coal_shape(geom.shape))
     geometry.addGeometryObject(obj)
+
+
+def load_torques_nm(
+    model: pin.Model, data: pin.Data, tcp_frame: int, q: NDArray[np.float64], load: ToolLoad
+) -> NDArray[np.float64]:
+    """The joint torques (N·m) that hold the process's ``load`` on the tool at ``q``:
+    ``-Jᵀ w``, with the tool point's Jacobian in the load's axes (its own or the world's)."""
+    frame = pin.LOCAL_WORLD_ALIGNED if load.in_world else pin.LOCAL
+    jacobian = pin.computeFrameJacobian(model, data, q, tcp_frame, frame)
+    return np.asarray(-jacobian.T @ load.wrench)
 
 
 def tcp_pose(arm: ArmModel, q: NDArray[np.float64]) -> Matrix:

@@ -72,6 +72,14 @@ class PreparedTask:
         )
 
     @property
+    def home_targets(self) -> Targets:
+        """The task's home pose as a one-frame trajectory named ``home`` (a task whose home
+        is a pose)."""
+        home = self.task.home
+        assert home is not None and home.pose is not None
+        return Targets("home", home.pose.to_pose().matrix()[None], None)
+
+    @property
     def frame_count(self) -> int:
         return sum(len(t) for t in self.targets)
 

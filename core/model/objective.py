@@ -9,8 +9,17 @@ from core.model.parts import Part, PartKind
 from core.model.task import Objective
 
 
+def by_cycle_time(objective: Objective) -> bool:
+    """Whether the objective breaks ties of its parts' cost by the cycle time
+    (``["count", "cycle_time"]``: fewest parts, then the fastest cycle)."""
+    return isinstance(objective, tuple)
+
+
 def part_cost(part: Part, objective: Objective) -> float:
-    """The cost of one part under an objective (the base is free)."""
+    """The cost of one part under an objective (the base is free); a lexicographic
+    objective's parts cost what its first term says."""
+    if isinstance(objective, tuple):
+        objective = objective[0]
     if part.kind == PartKind.BASE:
         return 0.0
     if objective == "count":

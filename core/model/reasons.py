@@ -23,6 +23,8 @@ class ReasonCode(StrEnum):
     OVER_RMS = "over_rms"
     TOO_SLOW = "too_slow"
     TRACKING = "tracking"
+    NO_TRANSITION = "no_transition"
+    HOME = "home"
 
 
 @dataclass(frozen=True, slots=True)

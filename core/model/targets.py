@@ -29,6 +29,29 @@ class Targets:
         return len(self.tool_in_world)
 
 
+@dataclass(frozen=True, slots=True)
+class ToolLoad:
+    """The load a process puts on the tool at its tool point: ``force_n`` (N) and
+    ``torque_nm`` (N·m) along the tool point's axes, or the world's when ``in_world``."""
+
+    force_n: tuple[float, float, float]
+    torque_nm: tuple[float, float, float]
+    in_world: bool
+
+    @staticmethod
+    def of(trajectory: TrajectoryIn) -> ToolLoad | None:
+        """The trajectory's ``wrench`` as a load, or None."""
+        w = trajectory.wrench
+        if w is None:
+            return None
+        return ToolLoad(w.force_n, w.torque_nm, w.frame == "world")
+
+    @property
+    def wrench(self) -> NDArray[np.float64]:
+        """(6,): force then torque."""
+        return np.array([*self.force_n, *self.torque_nm], dtype=np.float64)
+
+
 def _slerp(q0: NDArray[np.float64], q1: NDArray[np.float64], u: float) -> NDArray[np.float64]:
     dot = float(np.dot(q0, q1))
     if dot < 0:

@@ -44,6 +44,50 @@ class FrameIn(PoseIn):
     )
 
 
+MAX_FORCE_N = 10_000.0
+MAX_TORQUE_NM = 1_000.0
+Force = Annotated[float, Field(ge=-MAX_FORCE_N, le=MAX_FORCE_N, allow_inf_nan=False, strict=True)]
+Moment = Annotated[
+    float, Field(ge=-MAX_TORQUE_NM, le=MAX_TORQUE_NM, allow_inf_nan=False, strict=True)
+]
+MAX_HOME_JOINTS = 32
+JointValue = Annotated[
+    float, Field(ge=-4 * math.pi, le=4 * math.pi, allow_inf_nan=False, strict=True)
+]
+
+
+class WrenchIn(Strict):
+    """The load a process puts on the tool (drilling, polishing), held along its
+    trajectory and its dwell: a force (N) and a torque (N·m) acting on the tool at its
+    tool point, along the axes of ``frame`` (the tool point's own, or the world's)."""
+
+    force_n: tuple[Force, Force, Force] = Field(
+        default=(0.0, 0.0, 0.0), description="N, on the tool at its tool point"
+    )
+    torque_nm: tuple[Moment, Moment, Moment] = Field(
+        default=(0.0, 0.0, 0.0), description="N·m, on the tool about its tool point"
+    )
+    frame: Literal["tcp", "world"] = Field(
+        default="tcp", description="the axes the force and torque are given along"
+    )
+
+
+class HomeIn(Strict):
+    """Where the cycle starts and ends: joint values (rad, one per joint of the design)
+    or a tool pose (reached by IK, any branch)."""
+
+    joints: tuple[JointValue, ...] | None = Field(
+        default=None, min_length=1, max_length=MAX_HOME_JOINTS, description="rad, joint 1 first"
+    )
+    pose: PoseIn | None = Field(default=None, description="the tool point's pose in the world")
+
+    @model_validator(mode="after")
+    def _one(self) -> HomeIn:
+        if (self.joints is None) == (self.pose is None):
+            raise ValueError("give one of joints or pose")
+        return self
+
+
 class TrajectoryIn(Strict):
     name: Name = "trajectory"
     samples: Annotated[int, Field(strict=True)] | None = Field(
@@ -66,6 +110,12 @@ class TrajectoryIn(Strict):
     max_tcp_acceleration_m_s2: (
         Annotated[float, Field(gt=0, le=100, allow_inf_nan=False, strict=True)] | None
     ) = Field(default=None, description="the tool point's top acceleration (m/s²)")
+    dwell_s: (
+        Annotated[float, Field(ge=0, le=MAX_DURATION_S, allow_inf_nan=False, strict=True)] | None
+    ) = Field(default=None, description="time (s) held still at the last frame")
+    wrench: WrenchIn | None = Field(
+        default=None, description="the load the process puts on the tool along the trajectory"
+    )
 
     @model_validator(mode="after")
     def _times(self) -> TrajectoryIn:
@@ -141,8 +191,10 @@ class PayloadIn(Strict):
     com: Vec3 = Field(default=(0.0, 0.0, 0.0), description="m, in the tool frame")
 
 
+PartObjective = Literal["count", "price", "mass"]
 Objective = (
-    Literal["count", "price", "mass"]
+    PartObjective
+    | tuple[PartObjective, Literal["cycle_time"]]
     | dict[
         str,
         Annotated[float, Field(ge=0, le=MAX_OBJECTIVE_WEIGHT, allow_inf_nan=False, strict=True)],
@@ -216,7 +268,21 @@ class Task(Strict):
     objective: Objective = "count"
     cycle_time_s: (
         Annotated[float, Field(gt=0, le=MAX_DURATION_S, allow_inf_nan=False, strict=True)] | None
-    ) = Field(default=None, description="the most time all trajectories together may take (s)")
+    ) = Field(
+        default=None,
+        description="the most time the whole cycle may take (s): its trajectories, the "
+        "transitions between them and its dwells",
+    )
+    order: Literal["as_listed", "any"] = Field(
+        default="as_listed",
+        description="the order the trajectories are done in: as listed, or any (the planner "
+        "picks the shortest)",
+    )
+    home: HomeIn | None = Field(
+        default=None,
+        description="where the cycle starts and ends; none: it starts at the first "
+        "trajectory and ends at the last",
+    )
     clearance_m: Annotated[float, Field(ge=0.0, le=MAX_CLEARANCE_M, allow_inf_nan=False)] | None = (
         Field(
             default=None,
@@ -237,7 +303,14 @@ class Task(Strict):
                 if n in seen:
                     raise ValueError(f"{what} names must be unique: {n!r} appears twice")
                 seen.add(n)
+        if self.home is not None and "home" in seen:
+            raise ValueError("a task with a home must not name a trajectory 'home'")
         return self
+
+    @property
+    def has_cycle(self) -> bool:
+        """Whether the arm moves between trajectories (more than one, or a home)."""
+        return len(self.trajectories) > 1 or self.home is not None
 
 
 def _problems(exc: ValidationError) -> list[FieldProblem]:

@@ -20,15 +20,20 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from core.budget import Budget, check
-from core.kinematics.arm import build_arm
+from core.kinematics.arm import ArmModel, build_arm
 from core.kinematics.prepared import PreparedTask
 from core.model.design import Design
 from core.model.parts import ActuatorSpec
 from core.model.reasons import Reason, ReasonCode
+from core.model.targets import ToolLoad
 from core.motion.mjcf import design_to_mjcf
+from core.motion.planning import PathChecker, PlanningOptions, subdivide
 from core.motion.results import (
+    HOME,
+    CyclePlan,
     JointDynamics,
     MotionResult,
+    SegmentTiming,
     TimedTrajectory,
     TrajectoryTiming,
 )
@@ -36,6 +41,7 @@ from core.motion.simulate import SimulationOptions, simulate
 from core.motion.timing import (
     TimingOptions,
     TimingRequest,
+    held,
     slowed,
     time_trajectory,
 )
@@ -43,6 +49,7 @@ from core.motion.timing import (
 Array = NDArray[np.float64]
 MAX_SLOWDOWN = 50.0  # the most a freely timed motion is slowed to keep RMS torques rated
 SLOWDOWN_STEPS = 12  # bisection steps: the factor to within 0.1 %
+TRANSITION_KNOT_RAD = 0.25  # a transition's spline runs through its corners and points this close
 
 
 @dataclass(frozen=True, slots=True)
@@ -66,9 +73,63 @@ def _requests(prepared: PreparedTask) -> list[TimingRequest]:
                 spec.max_tcp_acceleration_m_s2,
                 targets.tool_in_world,
                 (tol.position, tol.orientation, tol.free_axis),
+                ToolLoad.of(spec),
             )
         )
     return out
+
+
+def joined(name: str, pieces: Sequence[TimedTrajectory]) -> TimedTrajectory:
+    """Motions that each start where the last one ended, at rest, as one (t from 0)."""
+    t = [pieces[0].t_s]
+    offset = pieces[0].duration_s
+    for piece in pieces[1:]:
+        t.append(piece.t_s[1:] + offset)
+        offset += piece.duration_s
+
+    def stack(values: list[Array]) -> Array:
+        return np.concatenate([values[0], *[v[1:] for v in values[1:]]])
+
+    return TimedTrajectory(
+        name,
+        np.concatenate(t),
+        stack([p.q_rad for p in pieces]),
+        stack([p.qd_rad_s for p in pieces]),
+        stack([p.qdd_rad_s2 for p in pieces]),
+        stack([p.tau_nm for p in pieces]),
+        np.array([0.0, offset]),
+        pieces[0].load,
+    )
+
+
+def time_transition(
+    arm: ArmModel,
+    actuators: Sequence[ActuatorSpec],
+    corners_rad: Array,
+    name: str,
+    checker: PathChecker,
+    options: DynamicsOptions,
+    budget: Budget | None = None,
+) -> tuple[TimedTrajectory, bool]:
+    """A planned transition timed as the trajectories are (TOPP-RA, the same limits; a
+    spline through its corners, subdivided at `TRANSITION_KNOT_RAD`), and whether the
+    timed motion is clear when checked densely (`PathChecker.first_contact`). When the
+    spline rounds a corner into contact, the arm stops at every corner instead: each
+    straight piece timed on its own, which runs exactly on the checked path."""
+
+    def timed(corners: Array) -> TimedTrajectory:
+        path = subdivide(corners, TRANSITION_KNOT_RAD)
+        request = TimingRequest(name)
+        return time_trajectory(
+            arm.model, arm.tcp_frame, actuators, path, request, options.timing, budget
+        )
+
+    smooth = timed(corners_rad)
+    if checker.first_contact(smooth.q_rad, budget) is None:
+        return smooth, True
+    pieces = [timed(corners_rad[i : i + 2]) for i in range(len(corners_rad) - 1)]
+    stopping = joined(name, pieces)
+    return stopping, checker.first_contact(stopping.q_rad, budget) is None
 
 
 def joint_figures(
@@ -125,10 +186,13 @@ def joint_figures(
 
 def _reasons(
     prepared: PreparedTask,
+    trajectories: Sequence[TimedTrajectory],
     motions: Sequence[TimedTrajectory],
     joints: Sequence[JointDynamics],
     limiting: int | None,
 ) -> list[Reason]:
+    """What the motion breaks: ``trajectories`` in the task's order, ``motions`` the whole
+    cycle."""
     reasons = []
     for j in joints:
         if not j.within_envelope:
@@ -154,7 +218,7 @@ def _reasons(
     limiter = (
         f"joint_{limiting} {joints[limiting - 1].part_id}" if limiting is not None else "no joint"
     )
-    for spec, m in zip(prepared.task.trajectories, motions, strict=True):
+    for spec, m in zip(prepared.task.trajectories, trajectories, strict=True):
         if spec.duration_s is not None and m.duration_s > spec.duration_s * (1 + 1e-9):
             reasons.append(
                 Reason(
@@ -165,7 +229,7 @@ def _reasons(
                     joint=limiting,
                 )
             )
-    cycle = sum(m.duration_s for m in motions)
+    cycle = sum(m.duration_s for m in motions)  # the whole cycle
     allowed = prepared.task.cycle_time_s
     if allowed is not None and cycle > allowed * (1 + 1e-9):
         reasons.append(
@@ -224,41 +288,90 @@ def check_motion(
     joint_paths: Sequence[Array],
     options: DynamicsOptions | None = None,
     budget: Budget | None = None,
+    cycle: CyclePlan | None = None,
 ) -> MotionResult:
     """Time, load and simulate a complete design along its joint paths (one (frames, nq)
-    array per trajectory, the IK solutions the evaluator found). ``budget`` is checked
-    all along (`core.budget`): `OutOfBudget` leaves the check unfinished."""
+    array per trajectory, the IK solutions the evaluator found) and, for a task with a
+    cycle, along the transitions the evaluator planned (``cycle``), with the dwells.
+    ``budget`` is checked all along (`core.budget`): `OutOfBudget` leaves the check
+    unfinished."""
     options = options or DynamicsOptions()
     catalog = prepared.catalog
     parts = design.parts(catalog)
+    moves = cycle is not None and bool(cycle.transitions)
     arm = build_arm(
-        list(zip(parts, design.chain, strict=True)), prepared.context, with_geometry=False
+        list(zip(parts, design.chain, strict=True)), prepared.context, with_geometry=moves
     )
     actuators = [parts[i].actuator for i in arm.joint_parts]
     assert all(a is not None for a in actuators)
     specs: list[ActuatorSpec] = [a for a in actuators if a is not None]
     part_ids = [parts[i].id for i in arm.joint_parts]
     requests = _requests(prepared)
-    motions = tuple(
-        time_trajectory(arm.model, arm.tcp_frame, specs, path, request, options.timing, budget)
+    timed = {
+        request.name: time_trajectory(
+            arm.model, arm.tcp_frame, specs, path, request, options.timing, budget
+        )
         for path, request in zip(joint_paths, requests, strict=True)
+    }
+    free = {r.name: r.times_s is None and r.duration_s is None for r in requests}
+    reasons: list[Reason] = []
+    if cycle is not None:
+        checker = PathChecker(arm, PlanningOptions())
+        for t in cycle.transitions:
+            corners = np.array(t.waypoints_rad, dtype=np.float64)
+            if t.start in timed:  # from where the timed motion ends, to where the next starts
+                corners[0] = timed[t.start].q_rad[-1]
+            if t.end in timed:
+                corners[-1] = timed[t.end].q_rad[0]
+            motion, clear = time_transition(arm, specs, corners, t.name, checker, options, budget)
+            timed[t.name] = motion
+            free[t.name] = True
+            if not clear:
+                reasons.append(
+                    Reason(
+                        ReasonCode.NO_TRANSITION,
+                        f"the timed {t.name!r} is not clear of contact, even stopping at "
+                        "each corner of its planned path",
+                        trajectory=t.end if t.end != HOME else t.start,
+                    )
+                )
+    order = _segment_order(prepared, cycle)
+    for kind, name in order:
+        if kind == "dwell":
+            spec = next(s for s in prepared.task.trajectories if s.name == name.split(":", 1)[1])
+            last = timed[spec.name].q_rad[-1]
+            load = ToolLoad.of(spec)
+            timed[name] = held(arm.model, name, last, spec.dwell_s or 0.0, load, options.timing)
+            free[name] = False
+    names = [name for _, name in order]
+    slowed_all = _sustainable(
+        arm.model,
+        tuple(timed[n] for n in names),
+        [free[n] for n in names],
+        specs,
+        part_ids,
+        options,
+        budget,
     )
-    free = [r.times_s is None and r.duration_s is None for r in requests]
-    motions = _sustainable(arm.model, motions, free, specs, part_ids, options, budget)
+    segments = dict(zip(names, slowed_all, strict=True))
+    motions = tuple(segments[n] for n in names)
+    trajectories = tuple(segments[r.name] for r in requests)
     joints = joint_figures(motions, specs, part_ids)
     limiting = max(joints, key=lambda j: j.utilisation).joint if joints else None
-    reasons = _reasons(prepared, motions, joints, limiting)
+    reasons += _reasons(prepared, trajectories, motions, joints, limiting)
     simulation = None
     if not reasons and options.simulation is not None and arm.nq:
         tol = prepared.task.tolerance
+        by_name = {t.name: t for t in prepared.targets}
         simulation = simulate(
             design_to_mjcf(design, catalog, prepared, "arm"),
             motions,
-            prepared.targets,
+            [by_name.get(n) for n in names],
             specs,
             (tol.position, tol.orientation, tol.free_axis),
             options.simulation,
             budget,
+            continuous=cycle is not None or len(trajectories) == 1,
         )
         if not simulation.within_tolerance:
             reasons.append(
@@ -273,5 +386,26 @@ def check_motion(
                     frames=(simulation.worst_frame,),
                 )
             )
-    timing = tuple(TrajectoryTiming.of(m) for m in motions)
-    return MotionResult(timing, joints, limiting, simulation, tuple(reasons), motions)
+    timing = tuple(TrajectoryTiming.of(m) for m in trajectories)
+    starts = np.concatenate([[0.0], np.cumsum([m.duration_s for m in motions])])
+    spans = tuple(
+        SegmentTiming(kind, m.name, float(start), m.duration_s)
+        for (kind, _), m, start in zip(order, motions, starts, strict=False)
+    )
+    return MotionResult(
+        timing, joints, limiting, simulation, tuple(reasons), spans, trajectories, motions
+    )
+
+
+def _segment_order(prepared: PreparedTask, cycle: CyclePlan | None) -> list[tuple[str, str]]:
+    """The cycle's segments in order, (kind, name): transitions and trajectories as the
+    plan has them (the task's order without one), each trajectory's dwell after it."""
+    plain = [("trajectory", t.name) for t in prepared.task.trajectories]
+    order = cycle.segments() if cycle is not None else plain
+    dwell = {t.name: t.dwell_s for t in prepared.task.trajectories if t.dwell_s}
+    out = []
+    for kind, name in order:
+        out.append((kind, name))
+        if kind == "trajectory" and name in dwell:
+            out.append(("dwell", f"dwell:{name}"))
+    return out

@@ -1,7 +1,9 @@
 """A simulated run of a timed motion in MuJoCo, with a controller like HEBI's.
 
-The package's MJCF (`core.motion.mjcf`) is simulated with gravity and the payload on, one
-trajectory at a time from rest at its first sample. Each joint's command is HEBI's
+The package's MJCF (`core.motion.mjcf`) is simulated with gravity and the payload on,
+along the whole cycle: its trajectories, transitions and dwells one after another, from
+rest at the first sample, the process's loads pushing on the tool where the task gives
+them. Each joint's command is HEBI's
 scheme: the feed-forward torque of the timed motion (inverse dynamics) plus position
 and velocity feedback, limited by the actuator's torque-speed envelope at the joint's
 current speed. Feedback gains come from each joint's inertia at the start
@@ -25,7 +27,7 @@ from scipy.interpolate import CubicHermiteSpline
 
 from core.budget import Budget, check
 from core.model.parts import ActuatorSpec
-from core.model.targets import Targets
+from core.model.targets import Targets, ToolLoad
 from core.model.transforms import AXES, orientation_error_rad
 from core.motion.results import SimulationResult, TimedTrajectory
 
@@ -70,22 +72,38 @@ def envelope_of(actuators: Sequence[ActuatorSpec]) -> Callable[[Array], Array]:
     return lambda speeds: peak * np.clip(1.0 - np.abs(speeds) / no_load, 0.0, 1.0)
 
 
+def _push(model: mujoco.MjModel, data: mujoco.MjData, site: int, body: int, load: ToolLoad) -> None:
+    """The load on the tool at the tcp site, as generalised forces (``qfrc_applied``)."""
+    rotation = data.site_xmat[site].reshape(3, 3)
+    force, torque = np.array(load.force_n), np.array(load.torque_nm)
+    if not load.in_world:
+        force, torque = rotation @ force, rotation @ torque
+    data.qfrc_applied[:] = 0.0
+    point = data.site_xpos[site].copy()
+    mujoco.mj_applyFT(model, data, force, torque, point, body, data.qfrc_applied)
+
+
 def simulate(
     mjcf_xml: str,
     motions: Sequence[TimedTrajectory],
-    targets: Sequence[Targets],
+    targets: Sequence[Targets | None],
     actuators: Sequence[ActuatorSpec],
     tolerance: tuple[float, float, str | None],
     options: SimulationOptions | None = None,
     budget: Budget | None = None,
+    continuous: bool = True,
 ) -> SimulationResult:
-    """Simulate every trajectory's timed motion and measure the tcp against its frames.
+    """Simulate the timed motions one after another and measure the tcp against the
+    frames of each that has ``targets`` (None: a transition or a dwell, not measured).
 
+    ``continuous``: each motion starts where the last one ended (a cycle), the
+    simulated state carried over; else each starts afresh at its first sample. A motion
+    with a ``load`` has it pushing on the tool all along (and its feed-forward holds it).
     ``tolerance``: (position m, orientation rad, free axis or None) of the task.
     ``budget`` is checked every `BUDGET_STEPS` steps (`core.budget`).
     """
     options = options or SimulationOptions()
-    longest = max((float(m.frame_times_s[-1]) for m in motions if len(m.frame_times_s)), default=0)
+    longest = max((m.duration_s for m in motions), default=0.0)
     step_s = min(options.max_timestep_s, max(options.timestep_s, longest / options.max_steps))
     model = mujoco.MjModel.from_xml_string(mjcf_xml)
     model.opt.timestep = step_s
@@ -98,14 +116,17 @@ def simulate(
     worst = ("", 0, -1.0)
     simulated = 0.0
     per_frame: list[tuple[str, float, float]] = []
-    for motion, target in zip(motions, targets, strict=True):
-        mujoco.mj_resetData(model, data)
-        data.qpos[:] = motion.q_rad[0]
-        mujoco.mj_forward(model, data)
+    tool_body = int(model.site_bodyid[site])
+    for number, (motion, target) in enumerate(zip(motions, targets, strict=True)):
+        if number == 0 or not continuous:
+            mujoco.mj_resetData(model, data)
+            data.qpos[:] = motion.q_rad[0]
+            mujoco.mj_forward(model, data)
         inertia = np.zeros((model.nv, model.nv))
         mujoco.mj_fullM(model, data, inertia)
         kp, kd = feedback_gains(inertia, options)
-        duration = float(motion.frame_times_s[-1]) if len(motion.frame_times_s) else 0.0
+        duration = motion.duration_s
+        frame_times = motion.frame_times_s if target is not None else np.zeros(0)
         steps = math.ceil(duration / step_s - 1e-9)
         t_sim = np.arange(steps + 1) * step_s
         if len(motion.t_s) > 1:
@@ -124,18 +145,17 @@ def simulate(
             now = step * step_s
             after_p = data.site_xpos[site].copy()
             after_r = data.site_xmat[site].reshape(3, 3).copy()
-            while (
-                pending < len(motion.frame_times_s) and motion.frame_times_s[pending] <= now + 1e-12
-            ):
-                u = 1.0 - (now - motion.frame_times_s[pending]) / step_s if step else 1.0
+            while pending < len(frame_times) and frame_times[pending] <= now + 1e-12:
+                u = 1.0 - (now - frame_times[pending]) / step_s if step else 1.0
                 position = before_p + min(max(u, 0.0), 1.0) * (after_p - before_p)
                 rotation = after_r if u >= 0.5 else before_r
+                assert target is not None
                 frame = target.tool_in_world[pending]
                 p_err = float(np.linalg.norm(position - frame[:3, 3]))
                 o_err = orientation_error_rad(rotation, frame, axis)
                 position_errors.append(p_err)
                 orientation_errors.append(o_err)
-                per_frame.append((motion.name, float(motion.frame_times_s[pending]), p_err))
+                per_frame.append((motion.name, float(frame_times[pending]), p_err))
                 if p_err / tolerance[0] > worst[2]:
                     worst = (motion.name, pending, p_err / tolerance[0])
                 pending += 1
@@ -147,9 +167,12 @@ def simulate(
             command = ff[step] + kp * (q_ref[step] - data.qpos) + kd * (qd_ref[step] - data.qvel)
             limit = envelope(data.qvel)
             data.ctrl[:] = np.clip(command, -limit, limit)
+            if motion.load is not None:  # the process pushes on the tool
+                _push(model, data, site, tool_body, motion.load)
             mujoco.mj_step(model, data)
             mujoco.mj_kinematics(model, data)  # the sites at the new state, not the old one
         simulated += steps * step_s
+        data.qfrc_applied[:] = 0.0
     p = np.array(position_errors) if position_errors else np.zeros(1)
     o = np.array(orientation_errors) if orientation_errors else np.zeros(1)
     return SimulationResult(

@@ -40,13 +40,16 @@ from numpy.typing import NDArray
 from scipy.interpolate import CubicHermiteSpline, CubicSpline, make_lsq_spline
 
 from core.budget import Budget, check
+from core.kinematics.arm import load_torques_nm
 from core.model.parts import ActuatorSpec
+from core.model.targets import ToolLoad
 from core.model.transforms import AXES, orientation_error_rad
 from core.motion.results import TimedTrajectory
 
 Array = NDArray[np.float64]
 MAX_SLOWDOWNS = 4  # rounds of uniform slow-down after TOPP-RA (each resamples the motion)
 
+OnTool = tuple[int, ToolLoad] | None  # (the tool point's frame, the load on it)
 STILL_RAD = 1e-6  # a joint path whose joints all move less than this holds still (rad)
 
 
@@ -90,6 +93,7 @@ class TimingRequest:
     # spline may leave out frames only while it passes every one within tolerance
     targets_in_world: Array | None = None
     tolerance: tuple[float, float, str | None] | None = None
+    load: ToolLoad | None = None  # the process's load on the tool all along
 
 
 class _Path:
@@ -178,9 +182,14 @@ def _within(
     return orientation_error_rad(tool.rotation, target, axis) <= tol_o
 
 
-def _inverse_dynamics(model: pin.Model, data: pin.Data) -> Callable[[Array, Array, Array], Array]:
+def _inverse_dynamics(
+    model: pin.Model, data: pin.Data, on_tool: OnTool
+) -> Callable[[Array, Array, Array], Array]:
     def rnea(q: Array, qd: Array, qdd: Array) -> Array:
-        return np.array(pin.rnea(model, data, q, qd, qdd))
+        tau = np.array(pin.rnea(model, data, q, qd, qdd))
+        if on_tool is not None:
+            tau += load_torques_nm(model, data, on_tool[0], q, on_tool[1])
+        return tau
 
     return rnea
 
@@ -237,14 +246,15 @@ def _overshoot(
     qd: Array,
     qdd: Array,
     options: TimingOptions,
+    on_tool: OnTool = None,
 ) -> float:
     """How much slower the sampled motion must run so that every sample, not only
     TOPP-RA's grid points, keeps its speed, acceleration and envelope limits (≥ 1)."""
     ratio = 1.0
     if options.max_joint_acceleration_rad_s2 is not None:
         ratio = max(ratio, float(np.abs(qdd).max()) / options.max_joint_acceleration_rad_s2)
-    tau = _torques(model, data, q, qd, qdd)
-    gravity = _torques(model, data, q, np.zeros_like(qd), np.zeros_like(qdd))
+    tau = _torques(model, data, q, qd, qdd, on_tool)
+    gravity = _torques(model, data, q, np.zeros_like(qd), np.zeros_like(qdd), on_tool)
     for k, actuator in enumerate(actuators):
         available = actuator.available_torque_nm(qd[:, k])
         spare = available - np.abs(gravity[:, k])  # what the motion's own torque may use
@@ -308,16 +318,17 @@ def time_trajectory(
     checked before each TOPP-RA pass and each slow-down (`core.budget`)."""
     options = options or TimingOptions()
     data = model.createData()
+    on_tool = None if request.load is None else (tcp_frame, request.load)
     waypoints = np.asarray(waypoints_rad, dtype=np.float64).reshape(len(waypoints_rad), -1)
     nq = waypoints.shape[1]
     if len(waypoints) < 2 or nq == 0 or float(np.ptp(waypoints, axis=0).max()) <= STILL_RAD:
-        return _hold(model, data, request.name, waypoints)  # (a path that does not move)
+        return _hold(model, data, request.name, waypoints, on_tool)  # (a path that does not move)
     if request.times_s is not None:
-        return _user_timed(model, data, request.name, waypoints, request.times_s, options)
+        return _user_timed(model, data, request.name, waypoints, request.times_s, options, on_tool)
     path = _smooth_path(model, data, tcp_frame, waypoints, request, options)
     grid, frames = path.grid(options.grid_per_segment, options.min_grid, options.max_grid)
     no_load = np.array([a.max_speed_rad_s for a in actuators])
-    rnea = _inverse_dynamics(model, data)
+    rnea = _inverse_dynamics(model, data, on_tool)
     best: tuple[float, Array] | None = None
     for share in options.speed_shares:
         check(budget)
@@ -358,7 +369,7 @@ def time_trajectory(
     t, q, qd, qdd, frame_times = _parametrise(path, grid, frames, sd, options)
     for _ in range(MAX_SLOWDOWNS):  # each slow-down resamples: check the new samples too
         check(budget)
-        factor: float = _overshoot(model, data, actuators, q, qd, qdd, options)
+        factor: float = _overshoot(model, data, actuators, q, qd, qdd, options, on_tool)
         if request.max_tcp_speed_m_s is not None:  # exact at the grid points only
             top_speed = _tcp_speed(model, data, tcp_frame, q, qd)
             factor = max(factor, top_speed / request.max_tcp_speed_m_s * (1 + 1e-6))
@@ -371,8 +382,8 @@ def time_trajectory(
             break
         t, qd, qdd, frame_times = _stretch(t, qd, qdd, frame_times, factor)
         t, q, qd, qdd = _resample(t, q, qd, qdd, _step(float(t[-1]), options))
-    tau = _torques(model, data, q, qd, qdd)
-    return TimedTrajectory(request.name, t, q, qd, qdd, tau, frame_times)
+    tau = _torques(model, data, q, qd, qdd, on_tool)
+    return TimedTrajectory(request.name, t, q, qd, qdd, tau, frame_times, request.load)
 
 
 def slowed(
@@ -385,8 +396,8 @@ def slowed(
         motion.t_s, motion.qd_rad_s, motion.qdd_rad_s2, motion.frame_times_s, factor
     )
     t, q, qd, qdd = _resample(t, motion.q_rad, qd, qdd, _step(float(t[-1]), options))
-    tau = _torques(model, model.createData(), q, qd, qdd)
-    return TimedTrajectory(motion.name, t, q, qd, qdd, tau, frame_times)
+    tau = _torques(model, model.createData(), q, qd, qdd, _on_tool(model, motion.load))
+    return TimedTrajectory(motion.name, t, q, qd, qdd, tau, frame_times, motion.load)
 
 
 def _resample(
@@ -400,16 +411,50 @@ def _resample(
     return even, spline(even), spline(even, 1), accel
 
 
-def _torques(model: pin.Model, data: pin.Data, q: Array, qd: Array, qdd: Array) -> Array:
-    return np.array([pin.rnea(model, data, q[i], qd[i], qdd[i]) for i in range(len(q))])
+def _torques(
+    model: pin.Model, data: pin.Data, q: Array, qd: Array, qdd: Array, on_tool: OnTool = None
+) -> Array:
+    tau = np.array([pin.rnea(model, data, q[i], qd[i], qdd[i]) for i in range(len(q))])
+    if on_tool is not None and len(q) and q.shape[1]:
+        frame, load = on_tool
+        tau += np.array([load_torques_nm(model, data, frame, qi, load) for qi in q])
+    return tau
 
 
-def _hold(model: pin.Model, data: pin.Data, name: str, waypoints: Array) -> TimedTrajectory:
+def _on_tool(model: pin.Model, load: ToolLoad | None) -> OnTool:
+    """The load on the model's tool point (its ``tcp`` frame), if any."""
+    return None if load is None else (model.getFrameId("tcp"), load)
+
+
+def held(
+    model: pin.Model,
+    name: str,
+    q_rad: Array,
+    duration_s: float,
+    load: ToolLoad | None,
+    options: TimingOptions | None = None,
+) -> TimedTrajectory:
+    """The arm held still at ``q_rad`` for ``duration_s`` (a dwell), sampled on the
+    timing's grid, its torques those of gravity, the payload and ``load``."""
+    options = options or TimingOptions()
+    step = _step(duration_s, options)
+    t = np.arange(0.0, duration_s, step)
+    t = np.append(t, duration_s) if len(t) == 0 or t[-1] < duration_s - 1e-12 else t
+    q = np.repeat(np.asarray(q_rad, dtype=np.float64)[None], len(t), axis=0)
+    zero = np.zeros_like(q)
+    tau = _torques(model, model.createData(), q, zero, zero, _on_tool(model, load))
+    return TimedTrajectory(name, t, q, zero, zero, tau, np.zeros(0), load)
+
+
+def _hold(
+    model: pin.Model, data: pin.Data, name: str, waypoints: Array, on_tool: OnTool
+) -> TimedTrajectory:
     """A one-frame trajectory: the arm holds still there (t = 0 only)."""
     q = waypoints[:1]
     zero = np.zeros_like(q)
-    tau = _torques(model, data, q, zero, zero) if q.shape[1] else zero
-    return TimedTrajectory(name, np.zeros(1), q, zero, zero, tau, np.zeros(len(waypoints)))
+    tau = _torques(model, data, q, zero, zero, on_tool) if q.shape[1] else zero
+    load = on_tool[1] if on_tool else None
+    return TimedTrajectory(name, np.zeros(1), q, zero, zero, tau, np.zeros(len(waypoints)), load)
 
 
 def _user_timed(
@@ -419,6 +464,7 @@ def _user_timed(
     waypoints: Array,
     times_s: Array,
     options: TimingOptions,
+    on_tool: OnTool,
 ) -> TimedTrajectory:
     """The spline through the frames at the user's times (t from 0), at rest at both ends."""
     times = np.asarray(times_s, dtype=np.float64) - float(times_s[0])
@@ -426,4 +472,5 @@ def _user_timed(
     t = np.arange(0.0, times[-1], _step(float(times[-1]), options))
     t = np.append(t, times[-1]) if t[-1] < times[-1] - 1e-12 else t
     q, qd, qdd = spline(t), spline(t, 1), spline(t, 2)
-    return TimedTrajectory(name, t, q, qd, qdd, _torques(model, data, q, qd, qdd), times)
+    tau = _torques(model, data, q, qd, qdd, on_tool)
+    return TimedTrajectory(name, t, q, qd, qdd, tau, times, on_tool[1] if on_tool else None)

@@ -364,7 +364,7 @@ def accept_complete(
     failures = []
     for candidate, cost in choice.ranked:
         check(budget)
-        motion = check_motion(candidate, prepared, paths, goal.dynamics, budget)
+        motion = check_motion(candidate, prepared, paths, goal.dynamics, budget, ev.cycle)
         if motion.ok:
             admitted = VariantChoice(candidate, cost, choice.max_torque_nm)
             passed = dataclasses.replace(

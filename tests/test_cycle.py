@@ -1,0 +1,303 @@
+"""The whole cycle: reach goals, order, dwell, home, process loads and the transitions
+planned between trajectories (real OMPL, toppra and MuJoCo)."""
+
+from __future__ import annotations
+
+import csv
+import itertools
+import math
+from pathlib import Path
+from typing import Any
+
+import coal
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from core.evaluation.solve import EvaluatorOptions, evaluate
+from core.export.package import write_package
+from core.kinematics.arm import ArmContext, build_arm, tcp_pose
+from core.kinematics.prepared import prepare
+from core.model.catalog import Catalog
+from core.model.design import Design
+from core.model.reasons import ReasonCode
+from core.model.task import Task, parse_task
+from core.motion.planning import PlanningOptions
+from tests.helpers import fk_frames, kit
+
+# the 4-joint kit, its tool swept from one side to the other by joint 1
+QA = np.array([-1.2, 0.9, 1.6, 0.0])
+QB = np.array([1.2, 0.9, 1.6, 0.0])
+ONE_JOINT = ("tbase", "J1", "rod-200", "tip")  # joint limits ±2.8 rad: no way round
+
+
+def _arm(design: Design, catalog: Catalog) -> Any:
+    return build_arm(list(zip(design.parts(catalog), design.chain, strict=True)), ArmContext())
+
+
+def _goal(frame: dict[str, Any], name: str, **extra: Any) -> dict[str, Any]:
+    return {"name": name, "frames": [frame], **extra}
+
+
+def _wall_task(hebi: Catalog, **extra: Any) -> tuple[Design, Task]:
+    """Two reach goals of the 4-joint kit; a post where its tool passes halfway."""
+    design = kit("A-2085-04", hebi)
+    fa, fb = fk_frames(design, hebi, [QA, QB])
+    middle = tcp_pose(_arm(design, hebi), (QA + QB) / 2)[:3, 3]
+    post = {
+        "name": "post",
+        "box": {"size": [0.05, 0.05, 0.25]},
+        "pose": {"xyz": [float(middle[0]), float(middle[1]), float(middle[2]) - 0.05]},
+    }
+    task = {
+        "name": "wall",
+        "end_effector": design.chain[-1].part_id,
+        "trajectories": [_goal(fa, "a"), _goal(fb, "b")],
+        "obstacles": [post],
+        **extra,
+    }
+    return design, parse_task(task)
+
+
+def _motion_rows(path: Path) -> tuple[list[str], np.ndarray, np.ndarray]:
+    """motion.csv: each row's segment name, its t and its joint values."""
+    with path.open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    n = sum(1 for key in rows[0] if key.startswith("joint_"))
+    q = np.array([[float(r[f"joint_{k + 1}"]) for k in range(n)] for r in rows])
+    return [r["trajectory"] for r in rows], np.array([float(r["t"]) for r in rows]), q
+
+
+class _UrdfReplay:
+    """An independent contact check: the package's URDF loaded by Pinocchio with its
+    collision geometry, against the task's box obstacles in coal, configuration by
+    configuration (no code of the evaluator's)."""
+
+    def __init__(self, package: Path, task: Task) -> None:
+        urdf = next((package / "urdf").glob("*.urdf"))
+        self.model = pin.buildModelFromUrdf(str(urdf))
+        self.geometry = pin.buildGeomFromUrdf(
+            self.model, str(urdf), pin.COLLISION, package_dirs=[str(package.parent)]
+        )
+        self.data = self.model.createData()
+        self.geometry_data = self.geometry.createData()
+        self.boxes = []
+        for obstacle in task.obstacles:
+            assert obstacle.box is not None
+            shape = coal.Box(*obstacle.box.size)
+            place = coal.Transform3s(np.eye(3), np.array(obstacle.pose.xyz))
+            self.boxes.append((shape, place))
+
+    def hits(self, q: np.ndarray) -> bool:
+        pin.updateGeometryPlacements(
+            self.model, self.data, self.geometry, self.geometry_data, np.asarray(q)
+        )
+        for k, placement in enumerate(self.geometry_data.oMg):
+            geometry = self.geometry.geometryObjects[k].geometry
+            mine = coal.Transform3s(placement.rotation, placement.translation)
+            for shape, place in self.boxes:
+                result = coal.CollisionResult()
+                if coal.collide(geometry, mine, shape, place, coal.CollisionRequest(), result):
+                    return True
+        return False
+
+    def tcp(self, q: np.ndarray) -> np.ndarray:
+        pin.framesForwardKinematics(self.model, self.data, np.asarray(q))
+        return np.array(self.data.oMf[self.model.getFrameId("tcp")].translation)
+
+
+def _dense(replay: _UrdfReplay, q: np.ndarray) -> list[np.ndarray]:
+    """The joint path through ``q`` (rows) with at most 0.05 rad of any joint and 1 cm of
+    tool travel between two configurations."""
+    out = [q[0]]
+    for a, b in itertools.pairwise(q):
+        n = max(1, math.ceil(float(np.abs(b - a).max()) / 0.05))
+        travel = float(np.linalg.norm(replay.tcp(b) - replay.tcp(a)))
+        n = max(n, math.ceil(travel / 0.01))
+        out.extend(a + (b - a) * (k / n) for k in range(1, n + 1))
+    return out
+
+
+@pytest.fixture(scope="module")
+def wall_package(hebi: Catalog, tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Task]:
+    design, task = _wall_task(hebi)
+    evaluation = evaluate(design, prepare(task, hebi))
+    assert evaluation.ok, [r.message for r in evaluation.reasons]
+    root = tmp_path_factory.mktemp("wall") / "wall"
+    return write_package(root, design, hebi, task, evaluation), task
+
+
+def test_the_straight_joint_path_between_the_goals_passes_through_the_post(
+    wall_package: tuple[Path, Task],
+) -> None:
+    """(What the planner is needed for.) The straight joint path from a to b hits the
+    post, by the independent check."""
+    package, task = wall_package
+    replay = _UrdfReplay(package, task)
+    assert any(replay.hits(q) for q in _dense(replay, np.stack([QA, QB])))
+
+
+def test_a_planned_transition_in_motion_csv_is_clear_of_the_post_when_replayed_densely(
+    wall_package: tuple[Path, Task],
+) -> None:
+    """motion.csv's transition a->b, replayed at ≤ 0.05 rad and ≤ 1 cm steps on the
+    package's URDF, never touches the post."""
+    package, task = wall_package
+    names, _, q = _motion_rows(package / "motion.csv")
+    moving = q[[n == "transition:a->b" for n in names]]
+    replay = _UrdfReplay(package, task)
+    assert len(moving) > 10
+    assert [k for k, qk in enumerate(_dense(replay, moving)) if replay.hits(qk)] == []
+
+
+def test_motion_csv_carries_the_cycle_in_order_from_goal_to_goal(
+    wall_package: tuple[Path, Task],
+) -> None:
+    """The rows run a, then the transition, then b; the transition starts at a's joint
+    values and ends at b's (to 1e-6 rad)."""
+    package, _ = wall_package
+    names, _, q = _motion_rows(package / "motion.csv")
+    assert list(dict.fromkeys(names)) == ["a", "transition:a->b", "b"]
+    moving = q[[n == "transition:a->b" for n in names]]
+    np.testing.assert_allclose(moving[0], q[names.index("a")], atol=1e-6)
+    np.testing.assert_allclose(moving[-1], q[names.index("b")], atol=1e-6)
+
+
+def test_the_cycle_time_is_the_transitions_and_the_report_gives_each_segment(
+    hebi: Catalog,
+) -> None:
+    """Two reach goals take no time; the cycle is the transition's duration, and the
+    motion's segments say so."""
+    design, task = _wall_task(hebi)
+    evaluation = evaluate(design, prepare(task, hebi))
+    motion = evaluation.motion
+    assert motion is not None
+    kinds = [(s.kind, s.name) for s in motion.segments]
+    assert kinds == [
+        ("trajectory", "a"),
+        ("transition", "transition:a->b"),
+        ("trajectory", "b"),
+    ]
+    assert motion.cycle_time_s == pytest.approx(motion.segments[1].duration_s, abs=1e-6)
+    assert motion.cycle_time_s > 0.5
+
+
+def test_a_dwell_adds_exactly_its_time_to_the_cycle(hebi: Catalog) -> None:
+    """dwell_s = 1.25 on goal a: a segment dwell:a of 1.25 s, and the cycle longer by it."""
+    design, task = _wall_task(hebi)
+    dwelt = parse_task(
+        {
+            **task.model_dump(exclude_none=True),
+            "trajectories": [
+                {**task.trajectories[0].model_dump(exclude_none=True), "dwell_s": 1.25},
+                task.trajectories[1].model_dump(exclude_none=True),
+            ],
+        }
+    )
+    plain = evaluate(design, prepare(task, hebi)).motion
+    held = evaluate(design, prepare(dwelt, hebi)).motion
+    assert plain is not None and held is not None
+    dwell = [s for s in held.segments if s.kind == "dwell"]
+    assert [(s.name, s.duration_s) for s in dwell] == [("dwell:a", 1.25)]
+    assert held.cycle_time_s - plain.cycle_time_s == pytest.approx(1.25, abs=1e-6)
+
+
+def test_order_any_visits_every_goal_once_on_a_shorter_cycle_than_as_listed(
+    hebi: Catalog,
+) -> None:
+    """Three goals listed far-near-far: with order any each is visited once, and the
+    joint moves are no longer than in the listed order."""
+    design = kit("A-2085-04", hebi)
+    qs = [QA, QB, np.array([-0.9, 0.9, 1.6, 0.0])]
+    frames = fk_frames(design, hebi, qs)
+    goals = [_goal(f, name) for f, name in zip(frames, "abc", strict=True)]
+    base = {"name": "three", "end_effector": design.chain[-1].part_id, "trajectories": goals}
+    listed = evaluate(design, prepare(parse_task(base), hebi))
+    chosen = evaluate(design, prepare(parse_task({**base, "order": "any"}), hebi))
+    assert listed.cycle is not None and chosen.cycle is not None
+    assert sorted(chosen.cycle.order) == ["a", "b", "c"]
+    assert listed.motion is not None and chosen.motion is not None
+    assert chosen.motion.cycle_time_s < listed.motion.cycle_time_s
+
+
+def test_a_home_pose_starts_and_ends_the_cycle(hebi: Catalog, tmp_path: Path) -> None:
+    """With a home pose, the cycle goes home -> a -> b -> home: motion.csv starts and ends
+    at the home's joint values."""
+    design, task = _wall_task(hebi)
+    (home,) = fk_frames(design, hebi, [np.array([0.0, 1.2, 2.0, 0.3])])
+    homed = parse_task(
+        {**task.model_dump(exclude_none=True), "home": {"pose": home}, "obstacles": []}
+    )
+    evaluation = evaluate(design, prepare(homed, hebi))
+    assert evaluation.ok, [r.message for r in evaluation.reasons]
+    assert evaluation.cycle is not None and evaluation.cycle.home_rad is not None
+    package = write_package(tmp_path / "homed", design, hebi, homed, evaluation)
+    names, _, q = _motion_rows(package / "motion.csv")
+    assert names[0] == "transition:home->a" and names[-1] == "transition:b->home"
+    np.testing.assert_allclose(q[0], q[-1], atol=1e-6)
+    replay = _UrdfReplay(package, homed)
+    np.testing.assert_allclose(replay.tcp(q[0]), home["xyz"], atol=2e-3)
+
+
+def test_home_joints_of_another_count_fail_naming_both_counts(hebi: Catalog) -> None:
+    """A 6-value home for the 4-joint arm: the reason says 6 and 4."""
+    design, task = _wall_task(hebi, home={"joints": [0.0] * 6})
+    evaluation = evaluate(design, prepare(task, hebi))
+    assert [(r.code, r.message) for r in evaluation.reasons] == [
+        (ReasonCode.HOME, "the home gives 6 joint values, the design has 4 joints")
+    ]
+
+
+def test_goals_no_transition_joins_fail_with_a_reason_naming_both(tiny: Catalog) -> None:
+    """A one-joint arm (limits ±2.8 rad) with a wall between its goals: no way round, and
+    the reason names a and b."""
+    design = Design.of(list(ONE_JOINT))
+    fa, fb = fk_frames(design, tiny, [np.array([-1.0]), np.array([1.0])])
+    wall = {"name": "wall", "box": {"size": [0.05, 0.02, 0.3]}, "pose": {"xyz": [0.15, 0, 0.05]}}
+    task = parse_task(
+        {
+            "end_effector": "tip",
+            "trajectories": [_goal(fa, "a"), _goal(fb, "b")],
+            "obstacles": [wall],
+        }
+    )
+    options = EvaluatorOptions(planning=PlanningOptions(time_limit_s=0.2, attempts=1))
+    evaluation = evaluate(design, prepare(task, tiny), options)
+    assert [r.code for r in evaluation.reasons] == [ReasonCode.NO_TRANSITION]
+    assert "from 'a' to 'b'" in evaluation.reasons[0].message
+
+
+def test_a_push_on_the_tool_adds_minus_j_transpose_f_to_every_joint(tiny: Catalog) -> None:
+    """A 40 N push along the world's x on a timed path of the 3-joint arm: each joint's
+    torque grows by -(axis × lever)·f, computed by hand from the joint axes and the tool
+    point, at every sample (to 1e-6 N·m)."""
+    design = Design.of(["tbase", "J1", "elbow", "J1", "rod-200", "J1", "tip"])
+    qs = [np.array([0.2, 0.6 + 0.1 * k, -0.4]) for k in range(5)]
+    frames = fk_frames(design, tiny, qs, times=[0.5 * k for k in range(5)])
+    push = {"force_n": [40.0, 0.0, 0.0], "frame": "world"}
+    plain = {"end_effector": "tip", "trajectories": [{"name": "drill", "frames": frames}]}
+    pushed = {
+        "end_effector": "tip",
+        "trajectories": [{"name": "drill", "frames": frames, "wrench": push}],
+    }
+    options = EvaluatorOptions(check_torque=False)
+    without = evaluate(design, prepare(parse_task(plain), tiny), options).motion
+    with_push = evaluate(design, prepare(parse_task(pushed), tiny), options).motion
+    assert without is not None and with_push is not None
+    (a,), (b,) = without.sampled, with_push.sampled
+    np.testing.assert_allclose(a.q_rad, b.q_rad, atol=1e-12)
+    arm = _arm(design, tiny)
+    force = np.array([40.0, 0.0, 0.0])
+    for q, extra in zip(b.q_rad, b.tau_nm - a.tau_nm, strict=True):
+        pin.forwardKinematics(arm.model, arm.data, q)
+        tool = tcp_pose(arm, q)[:3, 3]
+        hand = []
+        for joint in range(1, arm.model.njoints):
+            placement = arm.data.oMi[joint]
+            axis = placement.rotation[:, 2]  # the actuators turn about their z
+            lever = tool - placement.translation
+            hand.append(-float(np.dot(np.cross(axis, lever), force)))
+        np.testing.assert_allclose(extra, hand, atol=1e-6)
+    assert max(j.peak_torque_nm for j in with_push.joints) > max(
+        j.peak_torque_nm for j in without.joints
+    )
