@@ -23,6 +23,7 @@ from core.model.design import Design
 from core.model.reasons import ReasonCode
 from core.model.task import Task, parse_task
 from core.motion.planning import PlanningOptions
+from core.search import SearchOptions, search
 from tests.helpers import fk_frames, kit
 
 # the 4-joint kit, its tool swept from one side to the other by joint 1
@@ -301,3 +302,27 @@ def test_a_push_on_the_tool_adds_minus_j_transpose_f_to_every_joint(tiny: Catalo
     assert max(j.peak_torque_nm for j in with_push.joints) > max(
         j.peak_torque_nm for j in without.joints
     )
+
+
+def test_count_then_cycle_time_returns_the_faster_of_equal_count_designs(tiny: Catalog) -> None:
+    """Two reach goals a half turn apart either side: "count" stops at its first arm of
+    the fewest parts; ["count", "cycle_time"] returns one of as many parts whose cycle is
+    faster, and says how many it weighed."""
+    fa, fb = fk_frames(Design.of(list(ONE_JOINT)), tiny, [np.array([-2.0]), np.array([2.0])])
+    goals = [_goal(fa, "a"), _goal(fb, "b")]
+    options = SearchOptions(time_limit_s=20, tie_break_s=2.0)
+    results = [
+        search(
+            parse_task({"end_effector": "tip", "objective": objective, "trajectories": goals}),
+            tiny,
+            options,
+        )
+        for objective in ("count", ["count", "cycle_time"])
+    ]
+    (plain, timed) = results
+    assert plain.evaluation is not None and plain.evaluation.motion is not None
+    assert timed.evaluation is not None and timed.evaluation.motion is not None
+    assert timed.cost == plain.cost
+    assert timed.evaluation.motion.cycle_time_s < plain.evaluation.motion.cycle_time_s - 0.05
+    assert timed.ties is not None and timed.ties.checked > 1
+    assert f"is the fastest of {timed.ties.checked} designs of that cost" in timed.message

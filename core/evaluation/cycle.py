@@ -10,13 +10,15 @@ by dynamic programming over the sequence, for the least sum of the moves' length
 (each move's largest joint change: the slowest joint sets a move's time). The moves the
 choice needs are then planned (`core.motion.planning`); a move no planner run joins is
 barred, the choice made again, until every move of a choice is planned or none is left
-(`MAX_REPLANS`): then the cycle fails, naming the two trajectories whose move failed.
+(`MAX_REPLANS`, or ``cycle_limit_s`` of planning): then the cycle fails, naming the two
+trajectories whose move failed.
 """
 
 from __future__ import annotations
 
 import itertools
 import math
+import time
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
@@ -143,8 +145,11 @@ def plan_cycle(
     planned: dict[Key, TransitionPath | None] = {}
     barred: set[Key] = set()
     failed: Key | None = None
+    began = time.perf_counter()
     for _ in range(MAX_REPLANS + 1):
         check(budget)
+        if failed is not None and time.perf_counter() - began > checker.options.cycle_limit_s:
+            break
         chosen = _choose(sequence, barred, home is not None)
         if chosen is None:
             break

@@ -40,13 +40,15 @@ ou.setLogLevel(ou.LOG_NONE)
 class PlanningOptions:
     """Settings of transition planning: ``time_limit_s`` for each planner run,
     ``simplify_s`` for its simplification, ``attempts`` runs per transition (each checked
-    densely), the dense check's steps (see the module), and ``seed``, OMPL's random seed
+    densely), ``cycle_limit_s`` for all the transitions of a cycle (and its choices made
+    again), the dense check's steps (see the module), and ``seed``, OMPL's random seed
     set before each run (so that a transition is planned the same way each time: OMPL's
     samplers draw their seeds from it)."""
 
     time_limit_s: float = 2.0
     simplify_s: float = 0.3
     attempts: int = 3
+    cycle_limit_s: float = 20.0
     seed: int = 1
     max_joint_step_rad: float = 0.05
     max_tcp_step_m: float = 0.01

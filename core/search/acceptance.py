@@ -39,10 +39,13 @@ from core.kinematics.batch_ik import (
 from core.kinematics.prepared import PreparedTask
 from core.model.catalog import Catalog, Connection, LinkFamily
 from core.model.design import Design
+from core.model.objective import by_cycle_time
 from core.model.placement import BasePlacement, BaseRegion, base_matrices
 from core.model.reasons import ReasonCode
 from core.model.task import BaseIn
 from core.motion.dynamics import check_motion
+from core.motion.results import MotionResult
+from core.search.costs import COST_TOLERANCE
 from core.search.result import (
     AcceptanceTest,
     ContactRetry,
@@ -120,6 +123,9 @@ class Acceptance:
         return self.stage in (Stage.EVALUATION, Stage.VARIANTS) or (
             self.stage == Stage.DYNAMICS and self.code == ReasonCode.TRACKING
         )
+
+
+TIED_VARIANTS = 6  # variant assignments of the same cost timed, ties broken by the cycle
 
 
 def base_xyz(prepared: PreparedTask) -> tuple[float, float, float]:
@@ -362,16 +368,27 @@ def accept_complete(
         passed = dataclasses.replace(ev, design=choice.design.one_line(prepared.catalog))
         return Acceptance(Stage.ADMITTED, choice, given, evaluation=passed)
     failures = []
+    quickest: tuple[float, Design, float, MotionResult] | None = None
+    by_cycle = by_cycle_time(prepared.task.objective)
+    tried = 0
     for candidate, cost in choice.ranked:
+        if quickest is not None and (not by_cycle or cost > quickest[2] + COST_TOLERANCE):
+            break  # (with ties broken by the cycle: the variants of the same cost are timed)
+        if quickest is not None and tried >= TIED_VARIANTS:
+            break
+        tried += 1
         check(budget)
         motion = check_motion(candidate, prepared, paths, goal.dynamics, budget, ev.cycle)
         if motion.ok:
-            admitted = VariantChoice(candidate, cost, choice.max_torque_nm)
-            passed = dataclasses.replace(
-                ev, design=candidate.one_line(prepared.catalog), motion=motion
-            )
-            return Acceptance(Stage.ADMITTED, admitted, given, evaluation=passed)
+            if quickest is None or motion.cycle_time_s < quickest[0]:
+                quickest = (motion.cycle_time_s, candidate, cost, motion)
+            continue
         failures.append((motion.cycle_time_s, candidate, motion.reasons[0]))
+    if quickest is not None:
+        _, chosen, cost, motion = quickest
+        admitted = VariantChoice(chosen, cost, choice.max_torque_nm)
+        passed = dataclasses.replace(ev, design=chosen.one_line(prepared.catalog), motion=motion)
+        return Acceptance(Stage.ADMITTED, admitted, given, evaluation=passed)
     cycle, fastest, _ = min(failures, key=lambda f: f[0])
     first = failures[0][2]
     rejected = VariantChoice(

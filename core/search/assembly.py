@@ -19,6 +19,7 @@ from core.model.design import Design
 from core.model.placement import BasePlacement, PlacedBase
 from core.search.result import (
     AcceptanceTest,
+    CycleTies,
     EndCause,
     SearchProgress,
     SearchResult,
@@ -65,6 +66,7 @@ class SearchEnd:
     history: tuple[tuple[float, float], ...]
     first_found_s: float | None
     acceptance: AcceptanceTest
+    ties: CycleTies | None = None  # an objective breaking ties by the cycle time
 
 
 @dataclass(frozen=True, slots=True)
@@ -129,6 +131,10 @@ def _found(end: SearchEnd, best: Incumbent, how: Finishing) -> SearchResult:
         how.epsilon,
         ended,
     )
+    if cut:
+        message += CUT_NOTE
+    if end.ties is not None and evaluation is not None and evaluation.motion is not None:
+        message += " " + end.ties.sentence(evaluation.motion.cycle_time_s)
     return SearchResult(
         status=status,
         design=best.design,
@@ -136,7 +142,7 @@ def _found(end: SearchEnd, best: Incumbent, how: Finishing) -> SearchResult:
         lower_bound=end.progress.lower_bound,
         evaluation=evaluation,
         closest=None,
-        message=message + (CUT_NOTE if cut else ""),
+        message=message,
         progress=end.progress,
         first_found_s=end.first_found_s,
         history=end.history,
@@ -146,6 +152,7 @@ def _found(end: SearchEnd, best: Incumbent, how: Finishing) -> SearchResult:
         notes=notes,
         placement=best.placement,
         base=None if best.placement is None else PlacedBase.of(how.prepared.task, best.placement),
+        ties=end.ties,
     )
 
 

@@ -22,18 +22,19 @@ import logging
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from core.budget import Budget, OutOfBudget, StopCause
 from core.errors import FieldProblem, InvalidOptions
+from core.evaluation.result import Evaluation
 from core.evaluation.solve import evaluate
 from core.kinematics.batch_ik import Array, ChainArrays, ChainPrefix, stack_chains
 from core.kinematics.prepared import PreparedTask, prepare
 from core.model.catalog import Catalog, Connection
 from core.model.design import Design
-from core.model.objective import part_cost
+from core.model.objective import by_cycle_time, part_cost
 from core.model.parts import PartKind
 from core.model.task import Task
 from core.search.acceptance import (
@@ -49,6 +50,7 @@ from core.search.members import MEMBER_BATCH, MemberRanking
 from core.search.options import SearchOptions, Strategy
 from core.search.parallel import ParallelScorer
 from core.search.result import (
+    CycleTies,
     EndCause,
     SearchNode,
     SearchProgress,
@@ -90,6 +92,28 @@ FINAL_RESERVE_SHARE = 0.03
 FINAL_RESERVE_FLOOR_S = 0.2
 FINAL_RESERVE_FACTOR = 2.0
 FINAL_RESERVE_MOST = 0.5
+
+
+@dataclass(slots=True)
+class _Ties:
+    """The search of designs of the incumbent's cost for a faster cycle: how many were
+    admitted, since when (s) the cost is proven (the designs of that cost met before
+    wait till then), and whether `tie_break_s` stopped it."""
+
+    checked: int = 0
+    since_s: float | None = None
+    stopped: bool = False
+    # completions of the incumbent's cost met before it was proven, checked after
+    deferred: list[tuple[Design, float, tuple[Array, ...], tuple[tuple[Array, ...], ...]]] = field(
+        default_factory=list
+    )
+
+
+def cycle_time_s(evaluation: Evaluation | None) -> float:
+    """The timed cycle of an evaluation (s; infinite without a timed motion)."""
+    if evaluation is None or evaluation.motion is None:
+        return math.inf
+    return evaluation.motion.cycle_time_s
 
 
 class _Search:
@@ -148,6 +172,8 @@ class _Search:
         self.best: Incumbent | None = None
         self.first_found_s: float | None = None
         self.history: list[tuple[float, float]] = []
+        self.by_cycle = by_cycle_time(prepared.task.objective)
+        self.ties = _Ties()
         self.closest: int | None = None
         self.last_report = -math.inf
         # the one deadline and stop flag every long loop checks (`core.budget`); the
@@ -190,6 +216,21 @@ class _Search:
         """The incumbent's cost (objective units); infinite before the first design."""
         return self.best.cost if self.best else math.inf
 
+    def cheaper(self, cost: float) -> bool:
+        """Whether ``cost`` is below the incumbent's (or there is none)."""
+        return self.best is None or cost < self.best.cost - COST_TOLERANCE
+
+    def cutoff(self) -> float:
+        """What a node's bound or a completion's cost must stay below to be worth
+        pursuing: below the incumbent's cost, or, when the objective breaks ties by the
+        cycle time (``["count", "cycle_time"]``), up to it (a design of equal cost may
+        have a faster cycle)."""
+        if self.best is None:
+            return math.inf
+        if self.by_cycle:
+            return self.best.cost + COST_TOLERANCE
+        return self.best.cost - COST_TOLERANCE
+
     def lower_bound(self) -> float:
         return min(self.best_cost(), self.lowest_open_f())
 
@@ -228,6 +269,22 @@ class _Search:
         variants on the branch the evaluator kept is due for a thorough score (its quick
         score's first-frame solutions ``first_q_rad`` warm-start it). ``passed_branches``: the
         branches a thorough score passed, tried instead."""
+        if (
+            self.by_cycle
+            and self.best is not None
+            and not self.cheaper(cost)
+            and self.ties.since_s is None
+        ):  # a tie before the cost is proven: weighed once it is
+            self.ties.deferred.append((complete, cost, first_q_rad, passed_branches))
+            return
+        since = self.ties.since_s
+        if (
+            since is not None
+            and not self.cheaper(cost)
+            and self.elapsed() - since >= self.options.tie_break_s
+        ):
+            self.ties.stopped = True  # the ties' time is spent
+            return
         self.evaluations += 1
         checked_from = time.perf_counter()
 
@@ -254,7 +311,27 @@ class _Search:
             ):
                 self.fastest_rejected = (choice.rejected, choice.rejected_cycle_s)
             return
-        if self.best is None or choice.cost < self.best.cost - COST_TOLERANCE:
+        if self.best is not None and self.by_cycle and not self.cheaper(choice.cost):
+            # the same cost (a costlier one is never checked): the faster cycle stands
+            self.ties.checked += 1
+            faster = cycle_time_s(acceptance.evaluation) < cycle_time_s(self.best.evaluation)
+            if faster:
+                self.best = dataclasses.replace(
+                    self.best,
+                    design=choice.design,
+                    starts=acceptance.starts,
+                    evaluation=acceptance.evaluation,
+                    placement=acceptance.placement,
+                )
+                log.info(
+                    "faster cycle %s %.3f s",
+                    choice.design.one_line(self.catalog),
+                    cycle_time_s(acceptance.evaluation),
+                    extra={"action": "incumbent", "cost": choice.cost},
+                )
+            return
+        if self.cheaper(choice.cost):
+            self.ties.checked = 1
             now = self.elapsed()
             self.best = Incumbent(
                 choice.design,
@@ -305,17 +382,17 @@ class _Search:
         if not tool.sliding.any():
             self.goal_check(design.append(Connection(self.ee.id)), cost, first_q_rad)
             return
-        members = self.members.rank(design, cost, tool, first_q_rad, self.best_cost())
+        members = self.members.rank(design, cost, tool, first_q_rad, self.cutoff() + COST_TOLERANCE)
         warm = tuple(q[~tool.sliding] for q in first_q_rad)
         for start in range(0, len(members.costs), MEMBER_BATCH):
-            if self.best is not None and members.costs[start] >= self.best.cost - COST_TOLERANCE:
+            if members.costs[start] >= self.cutoff():
                 return
             self.budget.check()
             designs, chunk = members.chunk(start, start + MEMBER_BATCH)
             scores = self.quick_stacked(chunk, [warm] * len(designs))
             for k, score in enumerate(scores):
                 member, member_cost = designs[k], float(members.costs[start + k])
-                if self.best is not None and member_cost >= self.best.cost - COST_TOLERANCE:
+                if member_cost >= self.cutoff():
                     return
                 if score.all_reached:
                     complete = member.append(Connection(self.ee.id))
@@ -329,7 +406,9 @@ class _Search:
         first-frame solutions of its branches that passed, per trajectory; the first
         warm-starts them, else its quick score's solution)."""
         first = member_starts(starts, due.first_q_rad)
-        members = self.members.rank(due.design, due.cost, due.tool, first, self.best_cost())
+        members = self.members.rank(
+            due.design, due.cost, due.tool, first, self.cutoff() + COST_TOLERANCE
+        )
         warm = tuple(q[~due.tool.sliding] for q in first)
         for start in range(0, len(members.costs), MEMBER_BATCH):
             self.budget.check()
@@ -390,9 +469,7 @@ class _Search:
         )
         completion = g + c.end_effector_cost
         if (
-            direct
-            and len(design) + 1 <= self.options.max_parts
-            and (self.best is None or completion < self.best.cost - COST_TOLERANCE)
+            direct and len(design) + 1 <= self.options.max_parts and completion < self.cutoff()
         ):  # a completion no cheaper than the incumbent cannot improve on it
             relaxed = bool(tool.sliding.any())
             if score.all_reached or (relaxed and score.first_frames_reached and h_reach == 0.0):
@@ -428,7 +505,7 @@ class _Search:
         if len(design) + max(parts_struct, parts_reach + 1) > self.options.max_parts:
             self.frontier.close(index)
             return
-        if not math.isfinite(node.f) or (self.best and node.f >= self.best.cost - COST_TOLERANCE):
+        if not math.isfinite(node.f) or node.f >= self.cutoff():
             self.frontier.close(index)
             return
         key = (
@@ -492,7 +569,7 @@ class _Search:
         thorough = self.options.thorough
         if thorough is None or not self.due or self.greedy:
             return False  # (the greedy dive looks for a first design; this is proof work)
-        best = self.best_cost()
+        best = self.cutoff() + COST_TOLERANCE
         if self.due.lowest_cost() >= best - COST_TOLERANCE:
             self.due.clear()  # none of them can improve on the incumbent
         # due once every open node's bound is above its cost (ties go to the nodes: they
@@ -507,7 +584,7 @@ class _Search:
         families = bool(self.tree.families)
         passed = score_thorough(batch, self.settings, thorough, families, self.budget)
         for due, starts in passed:
-            if self.best is not None and due.cost >= self.best.cost - COST_TOLERANCE:
+            if due.cost >= self.cutoff():
                 continue
             if due.relaxed:
                 self.due_members(due, starts)
@@ -551,11 +628,32 @@ class _Search:
             if index is None:
                 break
             self.frontier.close(index)
-            if self.best is not None and self.nodes[index].f >= self.best.cost - COST_TOLERANCE:
+            if self.nodes[index].f >= self.cutoff():
                 del self.first_q[index]
                 continue
             picked.append(index)
         return picked
+
+    def ties_settled(self, lower: float) -> bool:
+        """Once the incumbent's cost is proven: whether the search of designs of that cost
+        for a faster cycle is over (no open node of that cost left, or `tie_break_s`
+        spent on it); always, unless the objective breaks ties by the cycle time."""
+        best = self.best
+        assert best is not None
+        if not self.by_cycle:
+            return True
+        now = self.elapsed()
+        ties = self.ties
+        if ties.since_s is None:
+            ties.since_s = now
+            ties.deferred = [d for d in ties.deferred if d[1] <= best.cost + COST_TOLERANCE]
+        if now - ties.since_s >= self.options.tie_break_s:
+            ties.stopped = bool(ties.deferred) or lower <= best.cost + COST_TOLERANCE
+            return True
+        if ties.deferred:
+            self.goal_check(*ties.deferred.pop(0))
+            return False
+        return lower > best.cost + COST_TOLERANCE
 
     def end_greedy(self) -> None:
         self.greedy = False
@@ -590,6 +688,9 @@ class _Search:
             tuple(self.history),
             self.first_found_s,
             self.acceptance,
+            CycleTies(self.ties.checked, ended == EndCause.PROOF and not self.ties.stopped)
+            if self.by_cycle and self.best is not None
+            else None,
         )
         how = Finishing(
             self.prepared,
@@ -626,6 +727,7 @@ class _Search:
             if (
                 self.best is not None
                 and self.best.cost <= lower * (1 + opt.epsilon) + COST_TOLERANCE
+                and self.ties_settled(lower)
             ):
                 return SearchStatus.OPTIMAL, EndCause.PROOF
             if self.best is not None and self.strategy in (Strategy.WEIGHTED, Strategy.GREEDY):
@@ -642,6 +744,8 @@ class _Search:
                 if self.due and self.score_due():
                     continue
                 if self.best:
+                    if not self.ties_settled(math.inf):
+                        continue
                     return SearchStatus.OPTIMAL, EndCause.PROOF
                 return SearchStatus.NOT_FOUND, EndCause.EXHAUSTED
             self.expand(batch)

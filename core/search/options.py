@@ -9,6 +9,7 @@ from core.defaults import DEFAULT_TIME_LIMIT_S
 from core.errors import FieldProblem, InvalidOptions
 from core.evaluation.solve import EvaluatorOptions
 from core.kinematics.ik import IkOptions
+from core.motion.planning import PlanningOptions
 from core.search.scoring import ThoroughSettings
 
 # a partial design is scored on at most this many frames of a trajectory: on a long path
@@ -41,7 +42,12 @@ def _quick_evaluator() -> EvaluatorOptions:
 
 
 def _goal_evaluator() -> EvaluatorOptions:
-    return EvaluatorOptions(clearance=False, check_torque=False, stop_at_first_failure=True)
+    # a goal check plans a cycle's transitions briefly: a design whose moves take longer
+    # to find is not admitted (the evaluation of a design alone plans them longer)
+    planning = PlanningOptions(time_limit_s=0.5, attempts=2, cycle_limit_s=3.0)
+    return EvaluatorOptions(
+        clearance=False, check_torque=False, stop_at_first_failure=True, planning=planning
+    )
 
 
 @dataclass(frozen=True, slots=True)
@@ -104,6 +110,10 @@ class SearchOptions:
     a wider space; the acceptance test's recall is measured against scoring each length
     on its own (False; `python -m bench.recall`). Needs ``batched_scoring``.
     ``progress_interval_s``: least time between two progress reports.
+    ``tie_break_s``: under an objective that breaks ties by the cycle time
+    (``["count", "cycle_time"]``), how long the search goes on, once the first term is
+    proven, checking designs of the optimal cost for a faster cycle (it stops sooner
+    when none is left).
     """
 
     epsilon: float = 0.0
@@ -127,6 +137,7 @@ class SearchOptions:
     thorough: ThoroughSettings | None = field(default_factory=ThoroughSettings)
     progress_interval_s: float = 0.25
     relax_lengths: bool = True
+    tie_break_s: float = 10.0
 
     def __post_init__(self) -> None:
         problems = []

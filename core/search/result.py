@@ -195,6 +195,28 @@ class SearchNode:
     frames_evaluated: int
 
 
+@dataclass(frozen=True, slots=True)
+class CycleTies:
+    """Under ``["count", "cycle_time"]`` (or price or mass first): how many designs of
+    the optimal cost the search admitted, of which the result's cycle is the fastest, and
+    whether every design of that cost in the tree was reached (``complete``), or the
+    search of them stopped at `SearchOptions.tie_break_s`."""
+
+    checked: int
+    complete: bool
+
+    def sentence(self, cycle_s: float) -> str:
+        which = (
+            "every design of that cost the tree has was checked"
+            if self.complete
+            else "the search of designs of that cost stopped at its time (tie_break_s)"
+        )
+        return (
+            f"Its cycle ({cycle_s:.2f} s) is the fastest of {self.checked} design"
+            f"{'s' if self.checked != 1 else ''} of that cost the search admitted: {which}."
+        )
+
+
 @dataclass(frozen=True, kw_only=True)
 class SearchResult:
     """The end of a search.
@@ -229,6 +251,7 @@ class SearchResult:
     # where the base stands, for a task with a base region (None: its base pose)
     placement: BasePlacement | None = None
     base: PlacedBase | None = None
+    ties: CycleTies | None = None  # an objective that breaks ties by the cycle time
 
     @property
     def proven(self) -> bool:
@@ -263,6 +286,7 @@ class SearchResult:
             acceptance=self.acceptance,
             notes=self.notes,
             base=self.base,
+            cycle_ties=self.ties,
         )
 
 
@@ -303,6 +327,12 @@ class SearchSummary(BaseModel):
         default=None,
         description="where the search stood the base (a task with a base region; none: "
         "the task's base pose)",
+    )
+    cycle_ties: CycleTies | None = Field(
+        default=None,
+        description="an objective that breaks ties by the cycle time: how many designs of "
+        "the optimal cost were admitted (the result's cycle is the fastest of them) and "
+        "whether every one in the tree was reached",
     )
 
 
