@@ -4,6 +4,11 @@
 - ``weld-seam``: a straight fillet seam along the top edge of a box fixture on a table.
 - ``window-seal``: seal around a window opening, the frame (a mesh) as the obstacle.
 - ``pick-place``: carry a part over an arc from one fixture to another, full orientation.
+- ``machine-tending``: a cycle from a home pose: reach into a machine's enclosure (a
+  mesh, open towards the arm) to its chuck, wait there, place the part on a fixture beside
+  the machine, return home.
+- ``two-seam-weld``: two fillet seams either side of a tall fixture; the move from the
+  first seam to the second must get over it.
 """
 
 from __future__ import annotations
@@ -158,11 +163,110 @@ def pick_place() -> dict[str, object]:
     }
 
 
+def enclosure_stl(size: tuple[float, float, float], wall: float) -> bytes:
+    """A machine's enclosure centred on the origin: a box of outer ``size`` (m) whose walls
+    are ``wall`` thick, open on its -x face (towards the arm), as STL."""
+    sx, sy, sz = size
+    parts = []
+    for box, centre in (
+        ((sx, sy, wall), (0, 0, -sz / 2 + wall / 2)),  # floor
+        ((sx, sy, wall), (0, 0, sz / 2 - wall / 2)),  # roof
+        ((wall, sy, sz), (sx / 2 - wall / 2, 0, 0)),  # back
+        ((sx, wall, sz), (0, -sy / 2 + wall / 2, 0)),  # sides
+        ((sx, wall, sz), (0, sy / 2 - wall / 2, 0)),
+    ):
+        parts.append(box_triangles(box) + np.array(centre))
+    return write_stl(np.concatenate(parts))
+
+
+def machine_tending() -> dict[str, object]:
+    centre = np.array([0.5, 0.0, 0.25])  # the enclosure, its open face at x = 0.35
+    mesh = enclosure_stl((0.3, 0.36, 0.3), 0.02)
+    into = rot_y(math.pi / 2)  # gripper pointing +x, into the machine
+    down = rot_x(math.pi)  # gripper pointing down at the fixture
+    chuck = centre + np.array([0.02, 0.0, 0.0])
+    approach = centre + np.array([-0.2, 0.0, 0.0])  # in front of the opening
+    return {
+        "name": "machine-tending",
+        "base": {"xyz": [0, 0, 0]},
+        "end_effector": "gripper",
+        "home": {"pose": {"xyz": [0.25, 0.0, 0.3], "quat_xyzw": _quat(down)}},
+        "trajectories": [
+            {
+                "name": "load",
+                "samples": 12,
+                "frames": [
+                    {"xyz": _xyz(approach), "quat_xyzw": _quat(into)},
+                    {"xyz": _xyz(chuck), "quat_xyzw": _quat(into)},
+                ],
+                "dwell_s": 2.0,
+            },
+            {
+                "name": "place",
+                "frames": [{"xyz": [0.05, 0.38, 0.13], "quat_xyzw": _quat(down)}],
+                "dwell_s": 0.5,
+            },
+        ],
+        "tolerance": {"position": 0.003, "orientation": 0.05, "free_axis": "z"},
+        "obstacles": [
+            {
+                "name": "machine",
+                "mesh": {"stl_base64": base64.b64encode(mesh).decode()},
+                "pose": {"xyz": _xyz(centre)},
+            },
+            {"name": "floor", "box": {"size": [1.4, 1.4, 0.04]}, "pose": {"xyz": [0.2, 0, -0.02]}},
+            {
+                "name": "fixture",
+                "box": {"size": [0.12, 0.12, 0.06]},
+                "pose": {"xyz": [0.05, 0.38, 0.03]},
+            },
+        ],
+        "payload": {"mass": 0.3, "com": [0, 0, 0.02]},
+        "objective": "count",
+    }
+
+
+def two_seam_weld() -> dict[str, object]:
+    down = rot_x(math.pi)  # torch axis pointing down at the seams
+
+    def seam(name: str, x: float) -> dict[str, object]:
+        start, end = np.array([x, -0.1, 0.04]), np.array([x, 0.1, 0.04])
+        return {
+            "name": name,
+            "samples": 15,
+            "frames": [
+                {"xyz": _xyz(start), "quat_xyzw": _quat(down)},
+                {"xyz": _xyz(end), "quat_xyzw": _quat(down)},
+            ],
+            "max_tcp_speed_m_s": 0.05,
+        }
+
+    return {
+        "name": "two-seam-weld",
+        "base": {"xyz": [0, 0, 0]},
+        "end_effector": "welding-torch",
+        "trajectories": [seam("seam-near", 0.3), seam("seam-far", 0.5)],
+        "tolerance": {"position": 0.002, "orientation": 0.05, "free_axis": "z"},
+        "obstacles": [
+            {"name": "table", "box": {"size": [1.2, 1.2, 0.04]}, "pose": {"xyz": [0.3, 0, -0.02]}},
+            {
+                "name": "fixture",
+                "box": {"size": [0.08, 0.3, 0.18]},
+                "pose": {"xyz": [0.4, 0, 0.09]},
+            },
+        ],
+        "payload": {"mass": 0.0},
+        "objective": "count",
+    }
+
+
 EXAMPLES = {
     "arc-1dof": arc_1dof,
     "weld-seam": weld_seam,
     "window-seal": window_seal,
     "pick-place": pick_place,
+    "machine-tending": machine_tending,
+    "two-seam-weld": two_seam_weld,
 }
 
 

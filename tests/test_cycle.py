@@ -5,7 +5,11 @@ from __future__ import annotations
 
 import csv
 import itertools
+import json
 import math
+import os
+import subprocess
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -13,6 +17,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 import pytest
+from fastapi.testclient import TestClient
 
 from core.evaluation.solve import EvaluatorOptions, evaluate
 from core.export.package import write_package
@@ -24,7 +29,9 @@ from core.model.reasons import ReasonCode
 from core.model.task import Task, parse_task
 from core.motion.planning import PlanningOptions
 from core.search import SearchOptions, search
-from tests.helpers import fk_frames, kit
+from service.app import create_app
+from service.settings import Settings
+from tests.helpers import ROOT, example_task, fk_frames, kit
 
 # the 4-joint kit, its tool swept from one side to the other by joint 1
 QA = np.array([-1.2, 0.9, 1.6, 0.0])
@@ -326,3 +333,85 @@ def test_count_then_cycle_time_returns_the_faster_of_equal_count_designs(tiny: C
     assert timed.evaluation.motion.cycle_time_s < plain.evaluation.motion.cycle_time_s - 0.05
     assert timed.ties is not None and timed.ties.checked > 1
     assert f"is the fastest of {timed.ties.checked} designs of that cost" in timed.message
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("example", "segments"),
+    [
+        (
+            "machine-tending",
+            [
+                "transition:home->load",
+                "load",
+                "dwell:load",
+                "transition:load->place",
+                "place",
+                "dwell:place",
+                "transition:place->home",
+            ],
+        ),
+        ("two-seam-weld", ["seam-near", "transition:seam-near->seam-far", "seam-far"]),
+    ],
+)
+def test_a_cycle_example_gives_a_design_whose_whole_cycle_runs_in_simulation(
+    hebi: Catalog, example: str, segments: list[str]
+) -> None:
+    """The search finds a design for each cycle example; its motion is the whole cycle in
+    order, within every envelope, and the simulated run of all of it keeps the tcp within
+    tolerance at every frame."""
+    task = example_task(example)
+    result = search(task, hebi, SearchOptions(time_limit_s=15))
+    assert result.evaluation is not None and result.evaluation.ok, result.message
+    motion = result.evaluation.motion
+    assert motion is not None and motion.simulation is not None
+    assert [s.name for s in motion.segments] == segments
+    assert all(j.within_envelope and j.within_rating for j in motion.joints)
+    assert motion.simulation.within_tolerance
+    assert motion.simulation.simulated_s == pytest.approx(motion.cycle_time_s, abs=0.05)
+
+
+def test_an_evaluation_through_the_api_plans_and_times_the_cycle(
+    hebi: Catalog, tmp_path: Path
+) -> None:
+    """POST /v1/evaluations of the kit on the two goals and the post: ok, the cycle's
+    order and planned transition, and each segment's duration, in the response."""
+    design, task = _wall_task(hebi)
+    settings = Settings(data_dir=str(tmp_path / "data"))
+    body = {"design": {"parts": [c.part_id for c in design.chain]}, "task": task.model_dump()}
+    with TestClient(create_app(settings), base_url="http://localhost") as client:
+        r = client.post("/v1/evaluations", json=json.loads(json.dumps(body)))
+    assert r.status_code == 200 and r.json()["ok"] is True, r.text
+    cycle, motion = r.json()["cycle"], r.json()["motion"]
+    assert cycle["order"] == ["a", "b"]
+    assert [(t["start"], t["end"], t["planned"]) for t in cycle["transitions"]] == [
+        ("a", "b", True)
+    ]
+    assert [s["name"] for s in motion["segments"]] == ["a", "transition:a->b", "b"]
+    assert motion["cycle_time_s"] == pytest.approx(
+        sum(s["duration_s"] for s in motion["segments"]), abs=1e-5
+    )
+
+
+@pytest.mark.slow
+def test_armsynth_evaluate_reports_each_segment_of_the_cycle(hebi: Catalog, tmp_path: Path) -> None:
+    """The command line's evaluate on the same: exit 0, a line per segment."""
+    design, task = _wall_task(hebi)
+    (tmp_path / "task.json").write_text(task.model_dump_json(exclude_none=True))
+    (tmp_path / "design.json").write_text(json.dumps({"parts": [c.part_id for c in design.chain]}))
+    run = subprocess.run(
+        [sys.executable, "-m", "service.cli", "evaluate", "design.json", "task.json"],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        timeout=120,
+        check=False,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )
+    assert run.returncode == 0, run.stderr
+    lines = [
+        line.split()[-1]
+        for line in run.stdout.splitlines()
+        if line.startswith("  ") and " s  " in line
+    ]
+    assert lines == ["a", "transition:a->b", "b"]

@@ -24,7 +24,8 @@ import pytest
 from playwright.sync_api import Browser, Page, sync_playwright
 
 from core.model.catalog import Catalog
-from tests.helpers import ROOT, task_json, tiny_3r_frames
+from core.model.design import Design
+from tests.helpers import ROOT, fk_frames, task_json, tiny_3r_frames
 from tests.test_e2e import Service
 
 pytestmark = pytest.mark.slow
@@ -583,4 +584,72 @@ def test_a_job_whose_base_the_search_placed_says_where_on_its_page(
         "from its region's centre."
     )
     assert drawn == {"size_m": [0.6, 0.6, 0], "yaw_rad": None}
+    assert _clean(web) == ([], [])
+
+
+def test_the_designer_says_the_cycle_reach_goals_dwell_order_home_and_a_load(
+    web: Watched, server: Service
+) -> None:
+    """Two reach goals added, a dwell on the first, a push on the second, order any and a
+    home pose: the task has them all (each goal one frame), and the server takes it."""
+    page = web.page
+    page.goto(f"{server.url}/#/designer")
+    page.wait_for_selector("#submit:not([disabled])")
+    page.click("[data-add='goal']")
+    page.click("[data-add='goal']")
+    _fill(web, "trajectories.1.at.1", 0.1)
+    _fill(web, "trajectories.1.dwell_s", 1.5)
+    page.check("[data-path='trajectories.2.wrench']")
+    _fill(web, "trajectories.2.wrench.force_n.2", 40)
+    page.select_option("[data-path='order']", "any")
+    page.select_option("[data-path='home.mode']", "pose")
+    _fill(web, "home.pose.xyz.2", 0.35)
+    web.wait(
+        "window.armsynth.designer.settled() && window.armsynth.designer.errors().length === 0"
+        " && window.armsynth.designer.serverErrors().length === 0"
+    )
+    task = web.js("window.armsynth.designer.task()")
+    web.shot("designer-cycle")
+    goals = task["trajectories"][1:]
+    assert [len(t["frames"]) for t in goals] == [1, 1]
+    assert goals[0]["frames"][0]["xyz"] == [0.3, 0.1, 0.15] and goals[0]["dwell_s"] == 1.5
+    assert goals[1]["wrench"] == {"force_n": [0, 0, 40], "torque_nm": [0, 0, 0], "frame": "tcp"}
+    assert task["order"] == "any"
+    assert task["home"]["pose"]["xyz"] == [0.25, 0, 0.35]
+    assert _clean(web)[1] == []
+
+
+def test_a_cycle_job_s_page_lists_its_segments_and_plays_the_whole_cycle(
+    web: Watched, server: Service, tiny: Catalog
+) -> None:
+    """A job of two reach goals with a dwell on tiny: its page lists the cycle's
+    segments in order, and the viewer's timeline is the whole cycle."""
+    design = Design.of(["tbase", "J1", "rod-200", "tip"])
+    fa, fb = fk_frames(design, tiny, [np.array([-1.0]), np.array([1.0])])
+    task = {
+        "end_effector": "tip",
+        "trajectories": [
+            {"name": "a", "frames": [fa], "dwell_s": 1.0},
+            {"name": "b", "frames": [fb]},
+        ],
+    }
+    body = json.dumps({"task": task, "catalog": "tiny", "options": {"time_limit": 60}}).encode()
+    request = urllib.request.Request(
+        f"{server.url}/v1/jobs", data=body, headers={"Content-Type": "application/json"}
+    )
+    with urllib.request.urlopen(request, timeout=30) as r:
+        job = json.loads(r.read())
+    page = web.page
+    page.goto(f"{server.url}/#/jobs/{job['id']}")
+    _statuses_until(web, lambda s: s in ("succeeded", "failed", "cancelled"))
+    page.wait_for_selector("#cycle-segments", timeout=60_000)
+    rows = page.eval_on_selector_all(
+        "#cycle-segments tbody tr", "rows => rows.map(r => r.children[0].textContent)"
+    )
+    played = web.wait("window.armsynth.viewer && window.armsynth.viewer.duration")
+    with urllib.request.urlopen(f"{server.url}/v1/jobs/{job['id']}", timeout=30) as r:
+        cycle = json.loads(r.read())["result"]["motion"]["cycle_time_s"]
+    web.shot("job-cycle")
+    assert rows == ["a", "dwell:a", "transition:a->b", "b"]
+    assert played == pytest.approx(cycle, abs=0.02)
     assert _clean(web) == ([], [])

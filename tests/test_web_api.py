@@ -99,7 +99,11 @@ def test_a_file_the_package_does_not_have_is_a_404(served: tuple[TestClient, str
 def test_a_job_s_task_is_served_as_stored(served: tuple[TestClient, str, str]) -> None:
     """The submitted task with its defaults filled in."""
     client, done, _ = served
-    defaults = {"obstacles": [], "payload": {"mass": 0.0, "com": [0.0, 0.0, 0.0]}}
+    defaults = {
+        "obstacles": [],
+        "payload": {"mass": 0.0, "com": [0.0, 0.0, 0.0]},
+        "order": "as_listed",
+    }
     assert client.get(f"/v1/jobs/{done}/task").json() == ARC | defaults
 
 
@@ -119,7 +123,14 @@ def test_a_failed_job_s_report_names_its_closest_design_and_the_frames_it_misses
 def test_the_examples_are_listed_and_served(served: tuple[TestClient, str, str]) -> None:
     client, _, _ = served
     names = [x["name"] for x in client.get("/v1/examples").json()]
-    assert names == ["arc-1dof", "pick-place", "weld-seam", "window-seal"]
+    assert names == [
+        "arc-1dof",
+        "machine-tending",
+        "pick-place",
+        "two-seam-weld",
+        "weld-seam",
+        "window-seal",
+    ]
     assert client.get("/v1/examples/arc-1dof").json() == ARC
     assert client.get("/v1/examples/nope").status_code == 404
 

@@ -49,6 +49,10 @@ def evaluation_text(ev: Evaluation, task_name: str) -> str:
     if motion is not None and motion.trajectories:
         limiting = f", limited by joint_{motion.limiting_joint}" if motion.limiting_joint else ""
         lines.append(f"cycle    {motion.cycle_time_s:.2f} s{limiting}")
+        if len(motion.segments) > 1:
+            lines.extend(
+                f"  {s.start_s:7.2f} s  {s.duration_s:6.2f} s  {s.name}" for s in motion.segments
+            )
         lines.append("dynamics (N·m, rad/s): peak / envelope there, RMS / continuous, top speed")
         lines.extend(
             f"  joint_{j.joint} {j.part_id}: {j.peak_torque_nm:.2f} / {j.envelope_at_peak_nm:.2f} "

@@ -11,6 +11,7 @@ import { el } from "./dom.js";
 
 
 const PRIMITIVES = {
+  goal: { label: "Reach goal", params: { at: [0.3, 0, 0.15], normal: [0, 0, 1] }, n: 1 },
   line: { label: "Line", params: { a: [0.3, -0.1, 0.1], b: [0.3, 0.1, 0.1], normal: [0, 0, 1] }, n: 8 },
   arc: {
     label: "Arc or circle",
@@ -41,9 +42,21 @@ function defaultState() {
     objective: "count",
     cycle_time_s: null,
     clearance_m: 0,
+    order: "as_listed",
+    home: { mode: "none", pose: { xyz: [0.25, 0, 0.3], rpy: [Math.PI, 0, 0] }, joints: "" },
     options: { time_limit: 60, epsilon: 0 },
   };
 }
+
+// a reach goal: one frame at `at`, the tool along -normal
+function goal({ at, normal }) {
+  return line({ a: at, b: [at[0] + 0.01, at[1], at[2]], normal, n: 2 }).slice(0, 1);
+}
+
+// the designer's lexicographic objectives: fewest parts (or price, mass), then cycle time
+const OBJECTIVES = [["count", "fewest parts"], ["price", "lowest price"], ["mass", "lightest"],
+  ["count,cycle_time", "fewest parts, then the fastest cycle"],
+  ["price,cycle_time", "lowest price, then the fastest cycle"]];
 
 function newTrajectory(kind, index) {
   const p = PRIMITIVES[kind];
@@ -53,6 +66,8 @@ function newTrajectory(kind, index) {
     n: p.n,
     params: structuredClone(p.params),
     timing: { mode: "none", value: 5 },
+    dwell_s: null,
+    wrench: null,
   };
 }
 
@@ -69,6 +84,7 @@ function toTask(state) {
     let frames = [];
     try {
       if (t.kind === "frames") frames = t.frames;
+      else if (t.kind === "goal") frames = goal(t.params);
       else if (t.kind === "line") frames = line({ ...t.params, n: t.n });
       else if (t.kind === "arc") frames = arc({ ...t.params, n: t.n });
       else frames = outline({ ...t.params, n: t.n });
@@ -84,6 +100,8 @@ function toTask(state) {
     if (t.timing.mode === "timed") out.frames = timed(frames, t.timing.value);
     if (t.timing.mode === "duration") out.duration_s = t.timing.value;
     if (t.timing.mode === "speed") out.max_tcp_speed_m_s = t.timing.value;
+    if (t.dwell_s !== null && t.dwell_s !== undefined) out.dwell_s = t.dwell_s;
+    if (t.wrench) out.wrench = t.wrench;
     return out;
   });
   const task = {
@@ -97,10 +115,17 @@ function toTask(state) {
       return { name: o.name, [o.kind]: shape, pose: o.pose };
     }),
     payload: state.payload,
-    objective: state.objective,
+    objective: typeof state.objective === "string" && state.objective.includes(",")
+      ? state.objective.split(",") : state.objective,
   };
   if (state.cycle_time_s !== null && state.cycle_time_s !== undefined) task.cycle_time_s = state.cycle_time_s;
   if (state.clearance_m !== 0) task.clearance_m = state.clearance_m;
+  if (state.order !== "as_listed") task.order = state.order;
+  if (state.home.mode === "pose") task.home = { pose: state.home.pose };
+  if (state.home.mode === "joints") {
+    const joints = state.home.joints.split(",").map((v) => v.trim()).filter((v) => v !== "").map(Number);
+    task.home = { joints };
+  }
   return { task, problems };
 }
 
@@ -137,7 +162,8 @@ function fromTask(task, keep) {
     const timing = t.duration_s ? { mode: "duration", value: t.duration_s }
       : t.max_tcp_speed_m_s ? { mode: "speed", value: t.max_tcp_speed_m_s }
       : { mode: "none", value: 5 };
-    return { kind: "frames", name: t.name ?? `trajectory-${i + 1}`, frames, samples: t.samples, timing, n: frames.length };
+    return { kind: "frames", name: t.name ?? `trajectory-${i + 1}`, frames, samples: t.samples, timing, n: frames.length,
+      dwell_s: t.dwell_s ?? null, wrench: t.wrench ?? null };
   });
   state.tolerance = { position: 0.002, orientation: 0.035, free_axis: null, ...(task.tolerance || {}) };
   state.obstacles = (task.obstacles || []).map((o) => {
@@ -148,9 +174,12 @@ function fromTask(task, keep) {
     return { name: o.name, kind: kind || "box", shape: o[kind] || structuredClone(SHAPES.box), pose };
   });
   state.payload = { mass: 0, com: [0, 0, 0], ...(task.payload || {}) };
-  state.objective = task.objective ?? "count";
+  state.objective = Array.isArray(task.objective) ? task.objective.join(",") : task.objective ?? "count";
   state.cycle_time_s = task.cycle_time_s ?? null;
   state.clearance_m = task.clearance_m ?? 0;
+  state.order = task.order ?? "as_listed";
+  if (task.home?.pose) state.home = { ...state.home, mode: "pose", pose: { xyz: [0, 0, 0], ...task.home.pose } };
+  else if (task.home?.joints) state.home = { ...state.home, mode: "joints", joints: task.home.joints.join(", ") };
   return state;
 }
 
@@ -326,8 +355,12 @@ export async function render(main) {
       body.push(el("p", { class: "muted" }, `${t.frames.length} frames (from JSON; edit them there)`));
     } else {
       const p = t.params;
-      body.push(field("frames", num(`${path}.n`, () => t.n, (v) => { t.n = v; }, { min: 1, step: 1 }), `${path}.frames`));
-      if (t.kind === "line") {
+      if (t.kind !== "goal") {
+        body.push(field("frames", num(`${path}.n`, () => t.n, (v) => { t.n = v; }, { min: 1, step: 1 }), `${path}.frames`));
+      }
+      if (t.kind === "goal") {
+        body.push(field("at (m)", vec(`${path}.at`, p.at)));
+      } else if (t.kind === "line") {
         body.push(field("from A (m)", vec(`${path}.a`, p.a)), field("to B (m)", vec(`${path}.b`, p.b)));
       } else if (t.kind === "arc") {
         body.push(field("centre (m)", vec(`${path}.center`, p.center)),
@@ -350,13 +383,27 @@ export async function render(main) {
         ["speed", "tool speed at most (m/s)"], ["timed", "timed frames over (s)"]], t.timing.mode,
       (v) => { t.timing.mode = v; build(); })),
       t.timing.mode === "none" ? null : field("value", timingValue,
-        t.timing.mode === "duration" ? `${path}.duration_s` : t.timing.mode === "speed" ? `${path}.max_tcp_speed_m_s` : `${path}.frames`));
+        t.timing.mode === "duration" ? `${path}.duration_s` : t.timing.mode === "speed" ? `${path}.max_tcp_speed_m_s` : `${path}.frames`),
+      field("dwell at the end (s)", num(`${path}.dwell_s`, () => t.dwell_s, (v) => { t.dwell_s = v; }), `${path}.dwell_s`));
+    const pushing = el("input", { type: "checkbox", "data-path": `${path}.wrench`, checked: Boolean(t.wrench) });
+    pushing.addEventListener("change", () => {
+      t.wrench = pushing.checked ? { force_n: [0, 0, 0], torque_nm: [0, 0, 0], frame: "tcp" } : null;
+      build();
+    });
+    const load = el("div", { class: "row" }, field("process load on the tool", pushing, `${path}.wrench`),
+      ...(t.wrench ? [
+        field("force (N)", vec(`${path}.wrench.force_n`, t.wrench.force_n), `${path}.wrench.force_n`),
+        field("torque (N·m)", vec(`${path}.wrench.torque_nm`, t.wrench.torque_nm), `${path}.wrench.torque_nm`),
+        field("along the axes of", select(`${path}.wrench.frame`, [["tcp", "the tool point"], ["world", "the world"]],
+          t.wrench.frame, (v) => { t.wrench.frame = v; refresh(); }), `${path}.wrench.frame`),
+      ] : []));
     return el("div", { class: "item", "data-field": path },
       remove,
       el("div", { class: "row" }, el("b", {}, PRIMITIVES[t.kind]?.label ?? "Frames"),
         textField("name", `${path}.name`, t, "name")),
       el("div", { class: "row" }, ...body),
       timing,
+      load,
       el("span", { class: "error" }));
   }
 
@@ -394,6 +441,14 @@ export async function render(main) {
       build();
     });
     const objective = typeof state.objective === "string" ? state.objective : "custom";
+    const homeFields = [field("home", select("home.mode", [["none", "none: start at the first trajectory"],
+      ["pose", "a tool pose"], ["joints", "joint values"]], state.home.mode, (v) => { state.home.mode = v; build(); }), "home")];
+    if (state.home.mode === "pose") homeFields.push(poseFields("home.pose", state.home.pose));
+    if (state.home.mode === "joints") {
+      const joints = el("input", { type: "text", "data-path": "home.joints", value: state.home.joints, placeholder: "0, 0.5, 1.2, 0" });
+      joints.addEventListener("input", () => { state.home.joints = joints.value; refresh(); });
+      homeFields.push(field("joint values (rad, joint 1 first)", joints, "home.joints"));
+    }
     form.replaceChildren(
       el("fieldset", {}, el("legend", {}, "Task"),
         el("div", { class: "row" },
@@ -402,14 +457,19 @@ export async function render(main) {
           field("end effector", select("end_effector", options, state.end_effector, (v) => { state.end_effector = v; }), "end_effector"),
           field("objective", objective === "custom"
             ? el("span", { class: "muted" }, "part weights (from JSON)")
-            : select("objective", [["count", "fewest parts"], ["price", "lowest price"], ["mass", "lightest"]], objective, (v) => { state.objective = v; }), "objective"))),
+            : select("objective", OBJECTIVES, objective, (v) => { state.objective = v; }), "objective"))),
       el("fieldset", {}, el("legend", {}, "Base"), poseFields("base", state.base), regionFields()),
       el("fieldset", { "data-field": "trajectories" }, el("legend", {}, "Trajectories"),
         ...state.trajectories.map(trajectoryItem),
         el("div", { class: "toolbar" }, ...Object.entries(PRIMITIVES).map(([kind, p]) =>
           el("button", { type: "button", class: "quiet", "data-add": kind,
             onclick: () => { state.trajectories.push(newTrajectory(kind, state.trajectories.length)); reframe(true); build(); } }, `Add ${p.label.toLowerCase()}`))),
+        el("div", { class: "row" },
+          field("order", select("order", [["as_listed", "as listed"], ["any", "any (the planner picks the shortest)"]],
+            state.order, (v) => { state.order = v; refresh(); }), "order")),
         el("span", { class: "error" })),
+      el("fieldset", { "data-field": "home" }, el("legend", {}, "Home (where the cycle starts and ends)"),
+        el("div", { class: "row" }, ...homeFields), el("span", { class: "error" })),
       el("fieldset", {}, el("legend", {}, "Tolerances and timing"),
         el("div", { class: "row" },
           field("position (m)", num("tolerance.position", () => state.tolerance.position, (v) => { state.tolerance.position = v; })),

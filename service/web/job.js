@@ -294,6 +294,15 @@ async function ended(job, box, hero, base, series, chart) {
           el("td", { class: "num" }, fmt(j.envelope_at_peak_nm)), el("td", { class: "num" }, fmt(j.rms_torque_nm)),
           el("td", { class: "num" }, fmt(j.continuous_torque_nm)), el("td", { class: "num" }, fmt(j.max_speed_rad_s)),
           el("td", { class: j.within_envelope && j.within_rating ? "good" : "bad" }, j.within_envelope && j.within_rating ? "yes" : "no"))))));
+    if ((m.segments || []).length > 1) {
+      // the cycle in order: trajectories, the transitions planned between them, dwells
+      box.append(el("h3", {}, "The cycle"),
+        el("table", { id: "cycle-segments" },
+          header(["segment", "kind", "from s", "takes s"], [2, 3]),
+          el("tbody", {}, ...m.segments.map((s) => el("tr", {},
+            el("td", {}, s.name), el("td", {}, s.kind),
+            el("td", { class: "num" }, fmt(s.start_s)), el("td", { class: "num" }, fmt(s.duration_s)))))));
+    }
     if (motion.effort[0]?.length) {
       // as plots/torque.png: per joint |torque|, the envelope at that speed, the rating
       const torqueBox = el("div", { id: "torque-chart" });
