@@ -14,7 +14,6 @@ import json
 import math
 import os
 import platform
-import statistics
 import sys
 import time
 from pathlib import Path
@@ -26,8 +25,10 @@ import pinocchio as pin
 from bench.budget import budget_benchmark
 from bench.catalog_size import TASKS as SIZE_TASKS
 from bench.catalog_size import catalog_size_benchmark
+from bench.cycle import cycle_benchmark
 from bench.dynamics import dynamics_benchmark
 from bench.evaluator import evaluator_benchmark
+from bench.figures import median_of_all
 from bench.long_paths import long_paths_benchmark
 from bench.placement import placement_benchmark
 from bench.queue import queue_benchmark
@@ -135,11 +136,6 @@ def run_one(
     }
 
 
-def _median(values: list[float | None]) -> float | None:
-    known = [v for v in values if v is not None]
-    return statistics.median(known) if len(known) == len(values) and known else None
-
-
 def _spread(values: list[float | None]) -> str:
     known = [v for v in values if v is not None]
     if len(known) < 2:
@@ -167,7 +163,7 @@ def summarise(runs: list[dict[str, Any]]) -> dict[str, Any]:
         "evaluations",
         "evals_per_s",
     ):
-        out[key] = _median([r[key] for r in runs])
+        out[key] = median_of_all([r[key] for r in runs])
     for key in ("first_s", "original_s", "total_s"):
         out[key + "_spread"] = _spread([r[key] for r in runs])
     out["design"] = runs[0]["design"]
@@ -394,6 +390,13 @@ in the same run (s, median; the ratio is with / without):
 # in results.json
 PRODUCT_SECTIONS = (
     (
+        "Whole cycles",
+        "`python -m bench.cycle`: the two cycle examples, the bench's three reach goals in an "
+        "enclosure mesh as listed, in any order and from a home, and the 918-pose window "
+        "under count and count-then-cycle-time, searched (30 s limit)",
+        "cycle",
+    ),
+    (
         "Where the base stands",
         "`python -m bench.placement`: kit motions with the base fixed and free in a box of "
         "0.4 m edges (alone, on a 1 cm grid, with a yaw range, the centre preferred), the "
@@ -535,6 +538,7 @@ def main(argv: list[str] | None = None) -> int:
         product["service"] = service_benchmark()
         product["web"] = web_benchmark()
         product["placement"] = placement_benchmark(runs, 60.0)
+        product["cycle"] = cycle_benchmark(runs, 30.0)
         print(product_sections(product), flush=True)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

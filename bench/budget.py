@@ -19,6 +19,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from bench.figures import median_of_all, seconds
 from bench.unseen import tasks as unseen_tasks
 from core.defaults import DEFAULT_CATALOG
 from core.kinematics.prepared import prepare
@@ -81,15 +82,6 @@ def run_cancelled(task: dict[str, Any]) -> float:
     return time.perf_counter() - asked_at[0]
 
 
-def _median(values: list[float | None]) -> float | None:
-    known = [v for v in values if v is not None]
-    return statistics.median(known) if len(known) == len(values) and known else None
-
-
-def _s(value: float | None) -> str:
-    return "—" if value is None else f"{value:.2f} s"
-
-
 def budget_benchmark(runs: int, limit_s: float) -> dict[str, Any]:
     """Both tables, as text and figures."""
     warm_up()
@@ -109,11 +101,11 @@ def budget_benchmark(runs: int, limit_s: float) -> dict[str, Any]:
     for name, results in rows.items():
         ended_by = sorted({r["ended_by"] for r in results})
         lines.append(
-            f"| {name} | {_s(_median([r['first_s'] for r in results]))} "
-            f"| {_s(_median([r['proof_s'] for r in results]))} "
-            f"| {_s(_median([r['ended_s'] for r in results]))} | {', '.join(ended_by)} "
-            f"| {_median([r['cost'] for r in results]) or '—'} "
-            f"| {_s(max(r['report_gap_s'] for r in results))} |"
+            f"| {name} | {seconds(median_of_all([r['first_s'] for r in results]))} "
+            f"| {seconds(median_of_all([r['proof_s'] for r in results]))} "
+            f"| {seconds(median_of_all([r['ended_s'] for r in results]))} | {', '.join(ended_by)} "
+            f"| {median_of_all([r['cost'] for r in results]) or '—'} "
+            f"| {seconds(max(r['report_gap_s'] for r in results))} |"
         )
     lines += [
         "",

@@ -16,11 +16,11 @@ from __future__ import annotations
 import argparse
 import copy
 import json
-import statistics
 import time
 from pathlib import Path
 from typing import Any
 
+from bench.figures import median_of_all, seconds
 from bench.unseen import enclosure_reach, window_918
 from core.defaults import DEFAULT_CATALOG
 from core.kinematics.prepared import prepare
@@ -84,15 +84,6 @@ def run(task: dict[str, Any], limit_s: float) -> dict[str, Any]:
     }
 
 
-def _median(values: list[float | None]) -> float | None:
-    known = [v for v in values if v is not None]
-    return statistics.median(known) if len(known) == len(values) and known else None
-
-
-def _s(value: float | None) -> str:
-    return "—" if value is None else f"{value:.2f} s"
-
-
 def cycle_benchmark(runs: int, limit_s: float, names: list[str] | None = None) -> dict[str, Any]:
     """The table, as text and figures."""
     warm_up()
@@ -113,15 +104,15 @@ def cycle_benchmark(runs: int, limit_s: float, names: list[str] | None = None) -
     ]
     for name, results in rows.items():
         last = results[-1]
-        share = _median([r["transition_share"] for r in results])
+        share = median_of_all([r["transition_share"] for r in results])
         lines.append(
-            f"| {name} | {_s(_median([r['first_s'] for r in results]))} "
-            f"| {_s(_median([r['proof_s'] for r in results]))} "
-            f"| {_median([r['cost'] for r in results]) or '—'} "
-            f"| {_s(_median([r['cycle_s'] for r in results]))} "
+            f"| {name} | {seconds(median_of_all([r['first_s'] for r in results]))} "
+            f"| {seconds(median_of_all([r['proof_s'] for r in results]))} "
+            f"| {median_of_all([r['cost'] for r in results]) or '—'} "
+            f"| {seconds(median_of_all([r['cycle_s'] for r in results]))} "
             f"| {'—' if share is None else f'{share:.0%}'} "
             f"| {last['planned']} / {last['straight']} "
-            f"| {_s(_median([r['planning_s'] for r in results]))} "
+            f"| {seconds(median_of_all([r['planning_s'] for r in results]))} "
             f"| {', '.join(sorted({r['ended_by'] for r in results}))} "
             f"| {sum(r['ok'] for r in results)}/{len(results)} |"
         )

@@ -14,11 +14,11 @@ from __future__ import annotations
 import argparse
 import copy
 import json
-import statistics
 import time
 from pathlib import Path
 from typing import Any
 
+from bench.figures import median_of_all, seconds
 from core.defaults import DEFAULT_CATALOG
 from core.kinematics.prepared import prepare
 from core.model.catalog import get_catalog
@@ -67,15 +67,6 @@ def run(task: dict[str, Any], limit_s: float) -> dict[str, Any]:
     }
 
 
-def _median(values: list[float | None]) -> float | None:
-    known = [v for v in values if v is not None]
-    return statistics.median(known) if len(known) == len(values) and known else None
-
-
-def _s(value: float | None) -> str:
-    return "—" if value is None else f"{value:.2f} s"
-
-
 def _where(row: dict[str, Any]) -> str:
     if row["offset_m"] is None:
         return "—"
@@ -108,17 +99,17 @@ def placement_benchmark(
     for key, results in rows.items():
         name, moved, _ = key.split(" | ")
         fixed = rows[f"{name} | {moved} | fixed"]
-        first = _median([r["first_s"] for r in results])
-        proof = _median([r["proof_s"] for r in results])
-        first0 = _median([r["first_s"] for r in fixed])
-        proof0 = _median([r["proof_s"] for r in fixed])
+        first = median_of_all([r["first_s"] for r in results])
+        proof = median_of_all([r["proof_s"] for r in results])
+        first0 = median_of_all([r["first_s"] for r in fixed])
+        proof0 = median_of_all([r["proof_s"] for r in fixed])
         ratio = [
             f"{a / b:.1f}×" if a is not None and b else "—"
             for a, b in ((first, first0), (proof, proof0))
         ]
         lines.append(
-            f"| {key} | {_s(first)} | {_s(proof)} | {ratio[0]} | {ratio[1]} "
-            f"| {_median([r['cost'] for r in results]) or '—'} "
+            f"| {key} | {seconds(first)} | {seconds(proof)} | {ratio[0]} | {ratio[1]} "
+            f"| {median_of_all([r['cost'] for r in results]) or '—'} "
             f"| {', '.join(sorted({r['ended_by'] for r in results}))} | {_where(results[-1])} |"
         )
     return {"runs": rows, "text": "\n".join(lines) + "\n"}

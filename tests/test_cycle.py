@@ -19,6 +19,7 @@ import pinocchio as pin
 import pytest
 from fastapi.testclient import TestClient
 
+from core.budget import Budget, OutOfBudget, StopCause
 from core.evaluation.solve import EvaluatorOptions, evaluate
 from core.export.package import write_package
 from core.kinematics.arm import ArmContext, build_arm, tcp_pose
@@ -27,7 +28,7 @@ from core.model.catalog import Catalog
 from core.model.design import Design
 from core.model.reasons import ReasonCode
 from core.model.task import Task, parse_task
-from core.motion.planning import PlanningOptions
+from core.motion.planning import PathChecker, PlanningOptions, plan_transition
 from core.search import SearchOptions, search
 from service.app import create_app
 from service.settings import Settings
@@ -37,6 +38,12 @@ from tests.helpers import ROOT, example_task, fk_frames, kit
 QA = np.array([-1.2, 0.9, 1.6, 0.0])
 QB = np.array([1.2, 0.9, 1.6, 0.0])
 ONE_JOINT = ("tbase", "J1", "rod-200", "tip")  # joint limits ±2.8 rad: no way round
+# a wall where its rod points at q = 0: nothing joins q < 0 to q > 0
+ONE_JOINT_WALL = {
+    "name": "wall",
+    "box": {"size": [0.05, 0.02, 0.3]},
+    "pose": {"xyz": [0.15, 0, 0.05]},
+}
 
 
 def _arm(design: Design, catalog: Catalog) -> Any:
@@ -261,12 +268,11 @@ def test_goals_no_transition_joins_fail_with_a_reason_naming_both(tiny: Catalog)
     the reason names a and b."""
     design = Design.of(list(ONE_JOINT))
     fa, fb = fk_frames(design, tiny, [np.array([-1.0]), np.array([1.0])])
-    wall = {"name": "wall", "box": {"size": [0.05, 0.02, 0.3]}, "pose": {"xyz": [0.15, 0, 0.05]}}
     task = parse_task(
         {
             "end_effector": "tip",
             "trajectories": [_goal(fa, "a"), _goal(fb, "b")],
-            "obstacles": [wall],
+            "obstacles": [ONE_JOINT_WALL],
         }
     )
     options = EvaluatorOptions(planning=PlanningOptions(time_limit_s=0.2, attempts=1))
@@ -415,3 +421,22 @@ def test_armsynth_evaluate_reports_each_segment_of_the_cycle(hebi: Catalog, tmp_
         if line.startswith("  ") and " s  " in line
     ]
     assert lines == ["a", "transition:a->b", "b"]
+
+
+def test_a_stop_asked_while_planning_ends_the_planner_at_once(tiny: Catalog) -> None:
+    """The one-joint arm's impossible move, planned with a budget whose poll asks to stop
+    after 20 validity checks: OutOfBudget (stopped) is raised long before the planner's
+    own 2 s, within a few hundred more checks."""
+    design = Design.of(list(ONE_JOINT))
+    (frame,) = fk_frames(design, tiny, [np.array([-1.0])])
+    task = parse_task(
+        {"end_effector": "tip", "trajectories": [_goal(frame, "a")], "obstacles": [ONE_JOINT_WALL]}
+    )
+    prepared = prepare(task, tiny)
+    arm = build_arm(list(zip(design.parts(tiny), design.chain, strict=True)), prepared.context)
+    checker = PathChecker(arm, PlanningOptions())
+    budget = Budget(poll=lambda: checker.checks > 20, poll_interval_s=0.0)
+    with pytest.raises(OutOfBudget) as stopped:
+        plan_transition(checker, np.array([-1.0]), np.array([1.0]), budget)
+    assert stopped.value.cause == StopCause.STOPPED
+    assert checker.checks < 500

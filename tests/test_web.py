@@ -120,6 +120,20 @@ def _fill(w: Watched, path: str, value: float | str) -> None:
     w.page.fill(f"[data-path='{path}']", str(value))
 
 
+def _job_page_done(w: Watched, server: Service, task: dict[str, Any], catalog: str) -> Any:
+    """Submit a job of ``task`` on ``catalog`` through the API, open its page and wait for
+    it to end there; the job as the API answered."""
+    body = json.dumps({"task": task, "catalog": catalog, "options": {"time_limit": 60}})
+    request = urllib.request.Request(
+        f"{server.url}/v1/jobs", data=body.encode(), headers={"Content-Type": "application/json"}
+    )
+    with urllib.request.urlopen(request, timeout=30) as r:
+        job = json.loads(r.read())
+    w.page.goto(f"{server.url}/#/jobs/{job['id']}")
+    _statuses_until(w, lambda s: s in ("succeeded", "failed", "cancelled"))
+    return job
+
+
 def _submit(w: Watched) -> None:
     """Submit the designer's task once the server has answered for its latest state (its
     problems shown beside the inputs move the button until then)."""
@@ -567,15 +581,8 @@ def test_a_job_whose_base_the_search_placed_says_where_on_its_page(
     says where the search stood the base, in the result's words, and draws the region."""
     region = {"size_m": [0.6, 0.6, 0.0], "step_m": 0.1}
     task = task_json("tip", tiny_3r_frames(tiny), base={"xyz": [0.3, 0.0, 0.0], "region": region})
-    body = json.dumps({"task": task, "catalog": "tiny", "options": {"time_limit": 60}}).encode()
-    request = urllib.request.Request(
-        f"{server.url}/v1/jobs", data=body, headers={"Content-Type": "application/json"}
-    )
-    with urllib.request.urlopen(request, timeout=30) as r:
-        job = json.loads(r.read())
+    _job_page_done(web, server, task, "tiny")
     page = web.page
-    page.goto(f"{server.url}/#/jobs/{job['id']}")
-    _statuses_until(web, lambda s: s in ("succeeded", "failed", "cancelled"))
     said = page.inner_text("#base-placement", timeout=60_000)
     drawn = web.wait("window.armsynth.viewer && window.armsynth.viewer.region()")
     web.shot("job-base-placed")
@@ -633,15 +640,8 @@ def test_a_cycle_job_s_page_lists_its_segments_and_plays_the_whole_cycle(
             {"name": "b", "frames": [fb]},
         ],
     }
-    body = json.dumps({"task": task, "catalog": "tiny", "options": {"time_limit": 60}}).encode()
-    request = urllib.request.Request(
-        f"{server.url}/v1/jobs", data=body, headers={"Content-Type": "application/json"}
-    )
-    with urllib.request.urlopen(request, timeout=30) as r:
-        job = json.loads(r.read())
+    job = _job_page_done(web, server, task, "tiny")
     page = web.page
-    page.goto(f"{server.url}/#/jobs/{job['id']}")
-    _statuses_until(web, lambda s: s in ("succeeded", "failed", "cancelled"))
     page.wait_for_selector("#cycle-segments", timeout=60_000)
     rows = page.eval_on_selector_all(
         "#cycle-segments tbody tr", "rows => rows.map(r => r.children[0].textContent)"

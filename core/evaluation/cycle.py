@@ -3,19 +3,21 @@ each, and the transitions planned between them (and from and to the home).
 
 Each trajectory comes with one or more passing branches (distinct first-frame
 solutions, followed), the home with its joint values or the IK solutions of its pose.
-The order is the task's, or with ``order: any`` the one whose straight joint moves
-between trajectories are shortest (every order for up to `EXHAUSTIVE_ORDER`
-trajectories, else nearest first). Given the order, the branches are chosen together,
-by dynamic programming over the sequence, for the least sum of the moves' lengths
-(each move's largest joint change: the slowest joint sets a move's time). The moves the
-choice needs are then planned (`core.motion.planning`); a move no planner run joins is
-barred, the choice made again, until every move of a choice is planned or none is left
-(`MAX_REPLANS`, or ``cycle_limit_s`` of planning): then the cycle fails, naming the two
-trajectories whose move failed.
+The order is the task's; with ``order: any`` the `ORDERS_WEIGHED` orders whose
+straight joint moves between trajectories are shortest (of every order for up to
+`EXHAUSTIVE_ORDER` trajectories, else of nearest-first orders from each start) are each
+planned, and the one whose planned moves are shortest is kept. Given an order, the
+branches are chosen together, by dynamic programming over the sequence, for the least
+sum of the moves' lengths (each move's largest joint change: the slowest joint sets a
+move's time). The moves the choice needs are then planned (`core.motion.planning`); a
+move no planner run joins is barred (in every order), the choice made again, until
+every move of a choice is planned or none is left (`MAX_REPLANS`, or ``cycle_limit_s``
+of planning): then the cycle fails, naming the two trajectories whose move failed.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 import time
@@ -32,6 +34,7 @@ from core.motion.results import HOME, CyclePlan, Transition
 
 Array = NDArray[np.float64]
 EXHAUSTIVE_ORDER = 7  # up to this many trajectories, every order is weighed
+ORDERS_WEIGHED = 3  # orders of shortest straight moves planned, the shortest planned kept
 MAX_REPLANS = 8  # choices made again after a failed move
 
 
@@ -50,11 +53,13 @@ def move_cost(a: Array, b: Array) -> float:
     return float(np.abs(b - a).max()) if len(a) else 0.0
 
 
-def _order(stops: Sequence[Stop], home: Stop | None, any_order: bool) -> list[int]:
-    """The trajectories' order (indices into ``stops``)."""
+def _orders(stops: Sequence[Stop], home: Stop | None, any_order: bool) -> list[list[int]]:
+    """The trajectories' orders to weigh (indices into ``stops``): the task's, or with
+    ``any_order`` the `ORDERS_WEIGHED` of shortest straight moves (every order for up to
+    `EXHAUSTIVE_ORDER` trajectories, else nearest first from each start)."""
     n = len(stops)
     if not any_order or n <= 1:
-        return list(range(n))
+        return [list(range(n))]
 
     def cost(order: Iterable[int]) -> float:
         sequence = list(order)
@@ -67,26 +72,23 @@ def _order(stops: Sequence[Stop], home: Stop | None, any_order: bool) -> list[in
         return total
 
     if n <= EXHAUSTIVE_ORDER:
-        return list(min(itertools.permutations(range(n)), key=cost))
-    best: list[int] | None = None
-    for first in range(n):  # nearest first, from each start
-        sequence, left = [first], set(range(n)) - {first}
-        while left:
-            here = stops[sequence[-1]].lasts[0]
-            sequence.append(min(left, key=lambda k: move_cost(here, stops[k].firsts[0])))
-            left.discard(sequence[-1])
-        if best is None or cost(sequence) < cost(best):
-            best = sequence
-    assert best is not None
-    return best
+        candidates = [list(p) for p in itertools.permutations(range(n))]
+    else:
+        candidates = []
+        for first in range(n):  # nearest first, from each start
+            sequence, left = [first], set(range(n)) - {first}
+            while left:
+                here = stops[sequence[-1]].lasts[0]
+                sequence.append(min(left, key=lambda k: move_cost(here, stops[k].firsts[0])))
+                left.discard(sequence[-1])
+            candidates.append(sequence)
+    return sorted(candidates, key=cost)[:ORDERS_WEIGHED]
 
 
-Key = tuple[int, int, int, int]  # (stop from, branch, stop to, branch) in the sequence
+Move = tuple[str, int, str, int]  # (stop from, its branch, stop to, its branch)
 
 
-def _choose(
-    sequence: Sequence[Stop], barred: set[Key], closed: bool
-) -> tuple[list[int], float] | None:
+def _choose(sequence: Sequence[Stop], barred: set[Move], closed: bool) -> list[int] | None:
     """Branch per stop of ``sequence`` minimising the moves' lengths, no barred move
     used; ``closed``: the first and last stops are the home, which must be the same
     joint values. None when every choice uses a barred move."""
@@ -98,16 +100,15 @@ def _choose(
         back: list[list[int]] = []
         for i in range(1, len(sequence)):
             stop, before = sequence[i], sequence[i - 1]
-            options = range(len(stop.firsts))
             row, links = [], []
-            for b in options:
+            for b in range(len(stop.firsts)):
                 if closed and i == len(sequence) - 1 and b != fixed:
                     row.append(math.inf)
                     links.append(0)
                     continue
                 scores = [
                     cost[a] + move_cost(before.lasts[a], stop.firsts[b])
-                    if (i - 1, a, i, b) not in barred
+                    if (before.name, a, stop.name, b) not in barred
                     else math.inf
                     for a in range(len(before.lasts))
                 ]
@@ -125,7 +126,78 @@ def _choose(
         choice.reverse()
         if best is None or cost[end] < best[1]:
             best = (choice, cost[end])
-    return best
+    return None if best is None else best[0]
+
+
+class _Planner:
+    """The moves planned so far (by stops and branches, for every order weighed), those
+    barred, and the last that failed."""
+
+    def __init__(self, checker: PathChecker, budget: Budget | None) -> None:
+        self.checker = checker
+        self.budget = budget
+        self.planned: dict[Move, TransitionPath | None] = {}
+        self.barred: set[Move] = set()
+        self.failed: Move | None = None
+        self.began = time.perf_counter()
+
+    def move(
+        self, sequence: Sequence[Stop], choice: Sequence[int], i: int
+    ) -> TransitionPath | None:
+        before, stop = sequence[i - 1], sequence[i]
+        key = (before.name, choice[i - 1], stop.name, choice[i])
+        if key not in self.planned:
+            a, b = before.lasts[choice[i - 1]], stop.firsts[choice[i]]
+            self.planned[key] = plan_transition(self.checker, a, b, self.budget)
+        path = self.planned[key]
+        if path is None:
+            self.barred.add(key)
+            self.failed = key
+        return path
+
+    def out_of_time(self) -> bool:
+        spent = time.perf_counter() - self.began
+        return self.failed is not None and spent > self.checker.options.cycle_limit_s
+
+    def cycle(
+        self, sequence: Sequence[Stop], closed: bool
+    ) -> tuple[list[int], list[Transition]] | None:
+        """The branches and moves of ``sequence``: chosen, planned, barred and chosen
+        again until every move is planned (see the module), or None."""
+        for _ in range(MAX_REPLANS + 1):
+            check(self.budget)
+            if self.out_of_time():
+                return None
+            choice = _choose(sequence, self.barred, closed)
+            if choice is None:
+                return None
+            moves = []
+            for i in range(1, len(sequence)):
+                path = self.move(sequence, choice, i)
+                if path is None:
+                    break
+                moves.append(
+                    Transition(
+                        sequence[i - 1].name,
+                        sequence[i].name,
+                        tuple(tuple(float(v) for v in q) for q in path.waypoints_rad),
+                        path.planned,
+                        path.planning_s,
+                    )
+                )
+            else:
+                return choice, moves
+        return None
+
+
+def _joint_length(transitions: Sequence[Transition]) -> float:
+    """The moves' length for comparing cycles: each corner-to-corner piece's largest joint
+    change, summed (rad)."""
+    total = 0.0
+    for t in transitions:
+        corners = np.array(t.waypoints_rad)
+        total += float(np.abs(np.diff(corners, axis=0)).max(axis=1).sum())
+    return total
 
 
 def plan_cycle(
@@ -137,63 +209,32 @@ def plan_cycle(
 ) -> tuple[CyclePlan | None, list[int], Reason | None]:
     """The cycle through ``stops`` (the task's trajectories, in the task's order) and the
     branch kept at each (indices into their branches, in the task's order); or no plan
-    and the reason (see the module)."""
-    order = _order(stops, home, any_order)
-    sequence = [stops[k] for k in order]
-    if home is not None:
-        sequence = [home, *sequence, home]
-    planned: dict[Key, TransitionPath | None] = {}
-    barred: set[Key] = set()
-    failed: Key | None = None
-    began = time.perf_counter()
-    for _ in range(MAX_REPLANS + 1):
-        check(budget)
-        if failed is not None and time.perf_counter() - began > checker.options.cycle_limit_s:
-            break
-        chosen = _choose(sequence, barred, home is not None)
-        if chosen is None:
-            break
-        choice, _ = chosen
-        moves = []
-        ok = True
-        for i in range(1, len(sequence)):
-            key = (i - 1, choice[i - 1], i, choice[i])
-            if key not in planned:
-                a = sequence[i - 1].lasts[choice[i - 1]]
-                b = sequence[i].firsts[choice[i]]
-                planned[key] = plan_transition(checker, a, b, budget)
-            path = planned[key]
-            if path is None:
-                barred.add(key)
-                failed = key
-                ok = False
-                break
-            moves.append((sequence[i - 1].name, sequence[i].name, path))
-        if not ok:
-            continue
-        transitions = tuple(
-            Transition(
-                a,
-                b,
-                tuple(tuple(float(v) for v in q) for q in path.waypoints_rad),
-                path.planned,
-                path.planning_s,
-            )
-            for a, b, path in moves
-        )
-        home_rad = None
+    and the reason (see the module). With ``any_order`` the orders weighed are each
+    planned, and the one whose planned moves are shortest kept."""
+    planner = _Planner(checker, budget)
+    best: tuple[float, CyclePlan, list[int]] | None = None
+    for order in _orders(stops, home, any_order):
+        sequence = [stops[k] for k in order]
         if home is not None:
-            home_rad = tuple(float(v) for v in home.lasts[choice[0]])
-        branches = [0] * len(stops)
+            sequence = [home, *sequence, home]
+        found = planner.cycle(sequence, home is not None)
+        if found is None:
+            continue
+        choice, transitions = found
         offset = 1 if home is not None else 0
+        branches = [0] * len(stops)
         for position, k in enumerate(order):
             branches[k] = choice[position + offset]
-        total = sum(p.planning_s for p in planned.values() if p is not None)
-        plan = CyclePlan(tuple(stops[k].name for k in order), home_rad, transitions, total)
-        return plan, branches, None
-    if failed is None:  # (a sequence of one stop has no moves: never here)
-        failed = (0, 0, 1, 0)
-    start, end = sequence[failed[0]].name, sequence[failed[2]].name
+        home_rad = None if home is None else tuple(float(v) for v in home.lasts[choice[0]])
+        length = _joint_length(transitions)
+        if best is None or length < best[0]:
+            names = tuple(stops[k].name for k in order)
+            best = (length, CyclePlan(names, home_rad, tuple(transitions), 0.0), branches)
+    if best is not None:
+        spent = sum(p.planning_s for p in planner.planned.values() if p is not None)
+        _, plan, branches = best
+        return dataclasses.replace(plan, planning_s=spent), branches, None
+    start, _, end, _ = planner.failed or (stops[0].name, 0, stops[-1].name, 0)
     reason = Reason(
         ReasonCode.NO_TRANSITION,
         f"no collision-free transition from {start!r} to {end!r} was found (straight, then "

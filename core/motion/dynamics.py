@@ -36,6 +36,7 @@ from core.motion.results import (
     SegmentTiming,
     TimedTrajectory,
     TrajectoryTiming,
+    dwell_name,
 )
 from core.motion.simulate import SimulationOptions, simulate
 from core.motion.timing import (
@@ -314,35 +315,8 @@ def check_motion(
         for path, request in zip(joint_paths, requests, strict=True)
     }
     free = {r.name: r.times_s is None and r.duration_s is None for r in requests}
-    reasons: list[Reason] = []
-    if cycle is not None:
-        checker = PathChecker(arm, PlanningOptions())
-        for t in cycle.transitions:
-            corners = np.array(t.waypoints_rad, dtype=np.float64)
-            if t.start in timed:  # from where the timed motion ends, to where the next starts
-                corners[0] = timed[t.start].q_rad[-1]
-            if t.end in timed:
-                corners[-1] = timed[t.end].q_rad[0]
-            motion, clear = time_transition(arm, specs, corners, t.name, checker, options, budget)
-            timed[t.name] = motion
-            free[t.name] = True
-            if not clear:
-                reasons.append(
-                    Reason(
-                        ReasonCode.NO_TRANSITION,
-                        f"the timed {t.name!r} is not clear of contact, even stopping at "
-                        "each corner of its planned path",
-                        trajectory=t.end if t.end != HOME else t.start,
-                    )
-                )
+    reasons = _moves_and_dwells(arm, specs, prepared, cycle, timed, free, options, budget)
     order = _segment_order(prepared, cycle)
-    for kind, name in order:
-        if kind == "dwell":
-            spec = next(s for s in prepared.task.trajectories if s.name == name.split(":", 1)[1])
-            last = timed[spec.name].q_rad[-1]
-            load = ToolLoad.of(spec)
-            timed[name] = held(arm.model, name, last, spec.dwell_s or 0.0, load, options.timing)
-            free[name] = False
     names = [name for _, name in order]
     slowed_all = _sustainable(
         arm.model,
@@ -397,6 +371,49 @@ def check_motion(
     )
 
 
+def _moves_and_dwells(
+    arm: ArmModel,
+    actuators: Sequence[ActuatorSpec],
+    prepared: PreparedTask,
+    cycle: CyclePlan | None,
+    timed: dict[str, TimedTrajectory],
+    free: dict[str, bool],
+    options: DynamicsOptions,
+    budget: Budget | None,
+) -> list[Reason]:
+    """Add the cycle's transitions (timed, from where the timed trajectory before ends to
+    where the one after starts, and checked again) and the dwells to ``timed`` (by name),
+    with whether each is freely timed to ``free``; the reasons a timed transition fails."""
+    reasons = []
+    checker = PathChecker(arm, PlanningOptions())  # (the dense check's steps are the rule)
+    for t in cycle.transitions if cycle is not None else ():
+        corners = np.array(t.waypoints_rad, dtype=np.float64)
+        if t.start in timed:
+            corners[0] = timed[t.start].q_rad[-1]
+        if t.end in timed:
+            corners[-1] = timed[t.end].q_rad[0]
+        motion, clear = time_transition(arm, actuators, corners, t.name, checker, options, budget)
+        timed[t.name], free[t.name] = motion, True
+        if not clear:
+            reasons.append(
+                Reason(
+                    ReasonCode.NO_TRANSITION,
+                    f"the timed {t.name!r} is not clear of contact, even stopping at each "
+                    "corner of its planned path",
+                    trajectory=t.end if t.end != HOME else t.start,
+                )
+            )
+    for spec in prepared.task.trajectories:
+        if spec.dwell_s:
+            name = dwell_name(spec.name)
+            last = timed[spec.name].q_rad[-1]
+            timed[name] = held(
+                arm.model, name, last, spec.dwell_s, ToolLoad.of(spec), options.timing
+            )
+            free[name] = False
+    return reasons
+
+
 def _segment_order(prepared: PreparedTask, cycle: CyclePlan | None) -> list[tuple[str, str]]:
     """The cycle's segments in order, (kind, name): transitions and trajectories as the
     plan has them (the task's order without one), each trajectory's dwell after it."""
@@ -407,5 +424,5 @@ def _segment_order(prepared: PreparedTask, cycle: CyclePlan | None) -> list[tupl
     for kind, name in order:
         out.append((kind, name))
         if kind == "trajectory" and name in dwell:
-            out.append(("dwell", f"dwell:{name}"))
+            out.append(("dwell", dwell_name(name)))
     return out

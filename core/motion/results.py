@@ -22,6 +22,11 @@ TORQUE_SLACK = 1e-6  # relative; the timing's limits hold at its grid, samples l
 HOME = "home"  # the name of a task's home in the cycle
 
 
+def dwell_name(trajectory: str) -> str:
+    """The name of the dwell at the end of ``trajectory`` in the cycle."""
+    return f"dwell:{trajectory}"
+
+
 @dataclass(frozen=True)
 class TimedTrajectory:
     """One trajectory's timed motion, sampled every ``dt`` from t = 0.
