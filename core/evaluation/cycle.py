@@ -4,15 +4,16 @@ each, and the transitions planned between them (and from and to the home).
 Each trajectory comes with one or more passing branches (distinct first-frame
 solutions, followed), the home with its joint values or the IK solutions of its pose.
 The order is the task's; with ``order: any`` the `ORDERS_WEIGHED` orders whose
-straight joint moves between trajectories are shortest (of every order for up to
+straight joint moves between trajectories are quickest (of every order for up to
 `EXHAUSTIVE_ORDER` trajectories, else of nearest-first orders from each start) are each
-planned, and the one whose planned moves are shortest is kept. Given an order, the
-branches are chosen together, by dynamic programming over the sequence, for the least
-sum of the moves' lengths (each move's largest joint change: the slowest joint sets a
-move's time). The moves the choice needs are then planned (`core.motion.planning`); a
-move no planner run joins is barred (in every order), the choice made again, until
-every move of a choice is planned or none is left (`MAX_REPLANS`, or ``cycle_limit_s``
-of planning): then the cycle fails, naming the two trajectories whose move failed.
+planned (and the task's own), and the one whose planned moves are quickest is kept.
+Given an order, the branches are chosen together, by dynamic programming over the
+sequence, for the least sum of the moves' times (each move's longest joint change at
+that joint's top speed: the slowest joint sets a move's time). The moves the choice
+needs are then planned (`core.motion.planning`); a move no planner run joins is barred
+(in every order), the choice made again, until every move of a choice is planned or
+none is left (`MAX_REPLANS`, or ``cycle_limit_s`` of planning): then the cycle fails,
+naming the two trajectories whose move failed.
 """
 
 from __future__ import annotations
@@ -48,27 +49,34 @@ class Stop:
     lasts: tuple[Array, ...]
 
 
-def move_cost(a: Array, b: Array) -> float:
-    """A move's length for choosing: its largest joint change (rad)."""
-    return float(np.abs(b - a).max()) if len(a) else 0.0
+def move_cost(a: Array, b: Array, speeds_rad_s: Array) -> float:
+    """A straight move's time for choosing (s, unit acceleration aside): the longest any
+    joint takes at its top speed."""
+    return float((np.abs(b - a) / speeds_rad_s).max()) if len(a) else 0.0
 
 
-def _orders(stops: Sequence[Stop], home: Stop | None, any_order: bool) -> list[list[int]]:
-    """The trajectories' orders to weigh (indices into ``stops``): the task's, or with
-    ``any_order`` the `ORDERS_WEIGHED` of shortest straight moves (every order for up to
-    `EXHAUSTIVE_ORDER` trajectories, else nearest first from each start)."""
+def _orders(
+    stops: Sequence[Stop], home: Stop | None, any_order: bool, speeds_rad_s: Array
+) -> list[list[int]]:
+    """The trajectories' orders to weigh (indices into ``stops``): the task's, and with
+    ``any_order`` the `ORDERS_WEIGHED` of quickest straight moves (of every order for up
+    to `EXHAUSTIVE_ORDER` trajectories, else nearest first from each start)."""
     n = len(stops)
+    listed = list(range(n))
     if not any_order or n <= 1:
-        return [list(range(n))]
+        return [listed]
+
+    def move(a: Array, b: Array) -> float:
+        return move_cost(a, b, speeds_rad_s)
 
     def cost(order: Iterable[int]) -> float:
         sequence = list(order)
         total = 0.0
         if home is not None:
-            total += move_cost(home.lasts[0], stops[sequence[0]].firsts[0])
-            total += move_cost(stops[sequence[-1]].lasts[0], home.firsts[0])
+            total += move(home.lasts[0], stops[sequence[0]].firsts[0])
+            total += move(stops[sequence[-1]].lasts[0], home.firsts[0])
         for a, b in itertools.pairwise(sequence):
-            total += move_cost(stops[a].lasts[0], stops[b].firsts[0])
+            total += move(stops[a].lasts[0], stops[b].firsts[0])
         return total
 
     if n <= EXHAUSTIVE_ORDER:
@@ -79,17 +87,20 @@ def _orders(stops: Sequence[Stop], home: Stop | None, any_order: bool) -> list[l
             sequence, left = [first], set(range(n)) - {first}
             while left:
                 here = stops[sequence[-1]].lasts[0]
-                sequence.append(min(left, key=lambda k: move_cost(here, stops[k].firsts[0])))
+                sequence.append(min(left, key=lambda k: move(here, stops[k].firsts[0])))
                 left.discard(sequence[-1])
             candidates.append(sequence)
-    return sorted(candidates, key=cost)[:ORDERS_WEIGHED]
+    weighed = sorted(candidates, key=cost)[:ORDERS_WEIGHED]
+    return weighed if listed in weighed else [*weighed, listed]
 
 
 Move = tuple[str, int, str, int]  # (stop from, its branch, stop to, its branch)
 
 
-def _choose(sequence: Sequence[Stop], barred: set[Move], closed: bool) -> list[int] | None:
-    """Branch per stop of ``sequence`` minimising the moves' lengths, no barred move
+def _choose(
+    sequence: Sequence[Stop], barred: set[Move], closed: bool, speeds_rad_s: Array
+) -> list[int] | None:
+    """Branch per stop of ``sequence`` minimising the moves' times, no barred move
     used; ``closed``: the first and last stops are the home, which must be the same
     joint values. None when every choice uses a barred move."""
     starts = range(len(sequence[0].lasts)) if closed else [None]
@@ -107,7 +118,7 @@ def _choose(sequence: Sequence[Stop], barred: set[Move], closed: bool) -> list[i
                     links.append(0)
                     continue
                 scores = [
-                    cost[a] + move_cost(before.lasts[a], stop.firsts[b])
+                    cost[a] + move_cost(before.lasts[a], stop.firsts[b], speeds_rad_s)
                     if (before.name, a, stop.name, b) not in barred
                     else math.inf
                     for a in range(len(before.lasts))
@@ -133,8 +144,9 @@ class _Planner:
     """The moves planned so far (by stops and branches, for every order weighed), those
     barred, and the last that failed."""
 
-    def __init__(self, checker: PathChecker, budget: Budget | None) -> None:
+    def __init__(self, checker: PathChecker, speeds_rad_s: Array, budget: Budget | None) -> None:
         self.checker = checker
+        self.speeds_rad_s = speeds_rad_s
         self.budget = budget
         self.planned: dict[Move, TransitionPath | None] = {}
         self.barred: set[Move] = set()
@@ -168,7 +180,7 @@ class _Planner:
             check(self.budget)
             if self.out_of_time():
                 return None
-            choice = _choose(sequence, self.barred, closed)
+            choice = _choose(sequence, self.barred, closed, self.speeds_rad_s)
             if choice is None:
                 return None
             moves = []
@@ -190,14 +202,14 @@ class _Planner:
         return None
 
 
-def _joint_length(transitions: Sequence[Transition]) -> float:
-    """The moves' length for comparing cycles: each corner-to-corner piece's largest joint
-    change, summed (rad)."""
-    total = 0.0
-    for t in transitions:
-        corners = np.array(t.waypoints_rad)
-        total += float(np.abs(np.diff(corners, axis=0)).max(axis=1).sum())
-    return total
+def _moves_time(transitions: Sequence[Transition], speeds_rad_s: Array) -> float:
+    """The planned moves' time for comparing cycles (s): each corner-to-corner piece as
+    `move_cost` has a straight move, summed."""
+    return sum(
+        move_cost(np.array(a), np.array(b), speeds_rad_s)
+        for t in transitions
+        for a, b in itertools.pairwise(t.waypoints_rad)
+    )
 
 
 def plan_cycle(
@@ -205,15 +217,17 @@ def plan_cycle(
     stops: Sequence[Stop],
     home: Stop | None,
     any_order: bool,
+    speeds_rad_s: Array,
     budget: Budget | None = None,
 ) -> tuple[CyclePlan | None, list[int], Reason | None]:
     """The cycle through ``stops`` (the task's trajectories, in the task's order) and the
     branch kept at each (indices into their branches, in the task's order); or no plan
-    and the reason (see the module). With ``any_order`` the orders weighed are each
-    planned, and the one whose planned moves are shortest kept."""
-    planner = _Planner(checker, budget)
+    and the reason (see the module). ``speeds_rad_s``: each joint's top speed, which
+    weighs the moves. With ``any_order`` the orders weighed are each planned, and the one
+    whose planned moves are quickest kept."""
+    planner = _Planner(checker, speeds_rad_s, budget)
     best: tuple[float, CyclePlan, list[int]] | None = None
-    for order in _orders(stops, home, any_order):
+    for order in _orders(stops, home, any_order, speeds_rad_s):
         sequence = [stops[k] for k in order]
         if home is not None:
             sequence = [home, *sequence, home]
@@ -226,7 +240,7 @@ def plan_cycle(
         for position, k in enumerate(order):
             branches[k] = choice[position + offset]
         home_rad = None if home is None else tuple(float(v) for v in home.lasts[choice[0]])
-        length = _joint_length(transitions)
+        length = _moves_time(transitions, speeds_rad_s)
         if best is None or length < best[0]:
             names = tuple(stops[k].name for k in order)
             best = (length, CyclePlan(names, home_rad, tuple(transitions), 0.0), branches)

@@ -466,7 +466,13 @@ def _cycle(
         ]
 
     any_order = task.order == "any"
-    plan, kept, why = plan_cycle(checker, stops(), home, any_order, budget)
+    speeds = np.array(
+        [
+            part.actuator.max_speed_rad_s if part.actuator is not None else 1.0
+            for part in (run.parts[i] for i in arm.joint_parts)
+        ]
+    )
+    plan, kept, why = plan_cycle(checker, stops(), home, any_order, speeds, budget)
     few = [
         k
         for k, (targets, found) in enumerate(zip(prepared.targets, candidates, strict=True))
@@ -476,5 +482,5 @@ def _cycle(
         for k in few:
             more = run.trajectory(prepared.targets[k], k, options.cycle_branches)
             candidates[k] = more if more[0].failed == 0 else candidates[k]
-        plan, kept, why = plan_cycle(checker, stops(), home, any_order, budget)
+        plan, kept, why = plan_cycle(checker, stops(), home, any_order, speeds, budget)
     return plan, kept, why

@@ -53,6 +53,7 @@ from core.search.result import (
     PlacementTerms,
     QuickTerms,
     ThoroughTerms,
+    TransitionTerms,
 )
 from core.search.scoring import (
     QuickScore,
@@ -688,9 +689,11 @@ def acceptance_settings(
     thorough: ThoroughSettings | None,
     relax_lengths: bool = False,
     region: BaseRegion | None = None,
+    cycle: bool = False,
 ) -> AcceptanceTest:
     """The settings of the acceptance test: what "optimal" is proven among; ``region``:
-    the task's base region when the search places the base."""
+    the task's base region when the search places the base; ``cycle``: whether the task
+    has transitions to plan (`core.model.task.Task.has_cycle`)."""
     again = _in_contact_again(goal)
     return AcceptanceTest(
         quick_score=QuickTerms(
@@ -730,4 +733,12 @@ def acceptance_settings(
             MAX_EVALUATED_PLACEMENTS,
             region.prefer,
         ),
+        transitions=TransitionTerms(
+            goal.planning.time_limit_s,
+            goal.planning.attempts,
+            goal.planning.cycle_limit_s,
+            goal.cycle_branches,
+        )
+        if cycle
+        else None,
     )

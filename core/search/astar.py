@@ -151,6 +151,7 @@ class _Search:
             options.thorough,
             bool(self.tree.families),
             prepared.region,
+            prepared.task.has_cycle,
         )
         self.costs: CostModel = build_cost_model(
             self.catalog, self.objective, self.ee, self.tree.members, self.tree.lengths()

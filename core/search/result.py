@@ -116,6 +116,18 @@ class GoalTerms:
 
 
 @dataclass(frozen=True, slots=True)
+class TransitionTerms:
+    """A cycle's transitions in the goal check: ``time_limit_s`` a planner run,
+    ``attempts`` runs a move, ``cycle_limit_s`` for the whole cycle, ``branches`` passing
+    branches weighed per reach goal (`core.motion.planning`, `core.evaluation.cycle`)."""
+
+    time_limit_s: float
+    attempts: int
+    cycle_limit_s: float
+    branches: int
+
+
+@dataclass(frozen=True, slots=True)
 class AcceptanceTest:
     """The acceptance test a result's design passed, and "optimal" is proven under.
 
@@ -130,6 +142,7 @@ class AcceptanceTest:
     dynamics: bool
     link_lengths: Literal["relaxed", "each"] = "each"
     base_placement: PlacementTerms | None = None  # a task with a base region
+    transitions: TransitionTerms | None = None  # a task with a cycle
 
     def describe(self) -> str:
         """The test in a line."""
@@ -150,6 +163,13 @@ class AcceptanceTest:
             + (", collisions" if goal.collisions else "")
             + ")"
         )
+        moves = self.transitions
+        if moves is not None:
+            parts.append(
+                f"transitions planned (RRT-Connect, {moves.time_limit_s:g} s a run, "
+                f"{moves.attempts} runs a move, {moves.cycle_limit_s:g} s a cycle, "
+                f"{moves.branches} branches a reach goal)"
+            )
         parts.append("variants")
         if self.dynamics:
             parts.append("dynamics")

@@ -134,6 +134,12 @@ def cmd_design(args: argparse.Namespace) -> int:
     print(f"gap      {gap}")
     if result.base is not None:
         print(f"base     {result.base.message}")
+    motion = result.evaluation.motion
+    if motion is not None and len(motion.segments) > 1:
+        segments = ", ".join(f"{s.name} {s.duration_s:.2f} s" for s in motion.segments)
+        print(f"cycle    {motion.cycle_time_s:.2f} s: {segments}")
+    if result.ties is not None:
+        print(f"ties     {result.ties.sentence(motion.cycle_time_s if motion else 0.0)}")
     print(f"verdict  {result.verdict()}")
     if result.acceptance is not None:
         print(f"accepted {result.acceptance.describe()}")
@@ -148,7 +154,11 @@ def cmd_design(args: argparse.Namespace) -> int:
 
 
 def _objective(objective: object) -> str:
-    return objective if isinstance(objective, str) else "weights " + json.dumps(objective)
+    if isinstance(objective, str):
+        return objective
+    if isinstance(objective, tuple | list):
+        return ", then ".join(str(term) for term in objective)
+    return "weights " + json.dumps(objective)
 
 
 def add_design_command(commands: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:

@@ -87,6 +87,10 @@ def cmd_submit(args: argparse.Namespace) -> int:
     print(f"design   {result['design']}\ncost     {_figure(result['cost'])}")
     if result.get("base"):
         print(f"base     {result['base']['message']}")
+    segments = (result.get("motion") or {}).get("segments") or []
+    if len(segments) > 1:
+        listed = ", ".join(f"{s['name']} {s['duration_s']:.2f} s" for s in segments)
+        print(f"cycle    {result['motion']['cycle_time_s']:.2f} s: {listed}")
     print(f"verdict  {verdict}")
     status, _, raw = _request(f"{base}{location}/package")
     out = Path(args.out)
