@@ -30,7 +30,7 @@ from core.search import SearchOptions, search
 from worker.main import warm_up
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
-HOME_POSE = {"xyz": [0.2, 0.0, 0.35], "quat_xyzw": [1.0, 0.0, 0.0, 0.0]}
+HOME_POSE = {"xyz": [0.1, 0.3, 0.4], "quat_xyzw": [1.0, 0.0, 0.0, 0.0]}  # beside the enclosure
 
 
 def _example(name: str) -> dict[str, Any]:

@@ -80,6 +80,15 @@ class PreparedTask:
         return Targets("home", home.pose.to_pose().matrix()[None], None)
 
     @property
+    def reach_targets(self) -> tuple[Targets, ...]:
+        """What a design must reach: the trajectories' targets, then the home pose (a
+        task whose home is a pose), which the search scores designs on as well."""
+        home = self.task.home
+        if home is None or home.pose is None:
+            return self.targets
+        return (*self.targets, self.home_targets)
+
+    @property
     def frame_count(self) -> int:
         return sum(len(t) for t in self.targets)
 

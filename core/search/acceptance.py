@@ -139,7 +139,7 @@ def score_settings(prepared: PreparedTask, options: EvaluatorOptions) -> ScoreSe
     """What the batched scorer needs of a task, with the quick evaluator's settings."""
     tol = prepared.task.tolerance
     return ScoreSettings(
-        prepared.targets,
+        prepared.reach_targets,
         options.ik,
         (tol.position, tol.orientation, tol.free_axis),
         options.seeds,
@@ -364,7 +364,9 @@ def accept_complete(
     if choice.design is None:
         return Acceptance(Stage.VARIANTS, choice)
     # the path's own first frames lead a later evaluation (the result's, a check) to it
-    given = tuple((path[0], *b) for path, b in zip(paths, starts or [()] * len(paths), strict=True))
+    # (the scores' starts may end with the home's: the trajectories' lead)
+    own = list(starts)[: len(paths)] or [()] * len(paths)
+    given = tuple((path[0], *b) for path, b in zip(paths, own, strict=True))
     if goal.dynamics is None:
         passed = dataclasses.replace(ev, design=choice.design.one_line(prepared.catalog))
         return Acceptance(Stage.ADMITTED, choice, given, evaluation=passed)
@@ -650,7 +652,7 @@ def _relaxed_placement(
     settings = score_settings(prepared, options)
     chains = _chain(design, prepared)
     n = chains.lower_rad.shape[1]
-    frames = np.concatenate([t.tool_in_world[settings.frames(t)] for t in prepared.targets])
+    frames = np.concatenate([t.tool_in_world[settings.frames(t)] for t in settings.trajectories])
     keep = np.unique(np.linspace(0, len(frames) - 1, RELAXED_FRAMES).round().astype(int))
     frames = frames[keep]
     rng = np.random.default_rng(options.seed)

@@ -18,6 +18,8 @@ at the first frames: the order of expansions, not the bounds, is what batching c
 from __future__ import annotations
 
 import dataclasses
+import heapq
+import itertools
 import logging
 import math
 import time
@@ -29,13 +31,14 @@ import numpy as np
 from core.budget import Budget, OutOfBudget, StopCause
 from core.errors import FieldProblem, InvalidOptions
 from core.evaluation.result import Evaluation
-from core.evaluation.solve import evaluate
+from core.evaluation.solve import EvaluatorOptions, evaluate
 from core.kinematics.batch_ik import Array, ChainArrays, ChainPrefix, stack_chains
 from core.kinematics.prepared import PreparedTask, prepare
 from core.model.catalog import Catalog, Connection
 from core.model.design import Design
 from core.model.objective import by_cycle_time, part_cost
 from core.model.parts import PartKind
+from core.model.reasons import ReasonCode
 from core.model.task import Task
 from core.search.acceptance import (
     accept_complete,
@@ -175,6 +178,13 @@ class _Search:
         self.history: list[tuple[float, float]] = []
         self.by_cycle = by_cycle_time(prepared.task.objective)
         self.ties = _Ties()
+        # completions the goal check's brief planning turned away, cheapest first
+        self.moves_due: list[
+            tuple[float, int, Design, tuple[Array, ...], tuple[tuple[Array, ...], ...]]
+        ] = []
+        self.moves_count = itertools.count()
+        full = EvaluatorOptions().planning  # an evaluation's own planning
+        self.goal_full = dataclasses.replace(self.goal, planning=full)
         self.closest: int | None = None
         self.last_report = -math.inf
         # the one deadline and stop flag every long loop checks (`core.budget`); the
@@ -186,7 +196,7 @@ class _Search:
         # open nodes' solutions (rad) at each trajectory's first frame, to warm-start
         # their children
         self.first_q: dict[int, tuple[np.ndarray, ...]] = {}
-        points = np.concatenate([t.tool_in_world[:, :3, 3] for t in prepared.targets])
+        points = np.concatenate([t.tool_in_world[:, :3, 3] for t in prepared.reach_targets])
         self.farthest_m = {  # from each base's output to the farthest target, at least
             base.id: float(self.tree.distances_m(base.id, prepared, points).max())
             for base in self.catalog.of_kind(PartKind.BASE)
@@ -265,11 +275,14 @@ class _Search:
         cost: float,
         first_q_rad: tuple[Array, ...],
         passed_branches: tuple[tuple[Array, ...], ...] = (),
+        moves_again: bool = False,
     ) -> None:
         """Accept or reject a completion of cost ``cost``; one that fails its evaluation or
         variants on the branch the evaluator kept is due for a thorough score (its quick
         score's first-frame solutions ``first_q_rad`` warm-start it). ``passed_branches``: the
-        branches a thorough score passed, tried instead."""
+        branches a thorough score passed, tried instead. One whose only fault is a
+        transition the goal check's brief planning did not find is due for a check with
+        the evaluator's full planning (``moves_again``) before a bound passes its cost."""
         if (
             self.by_cycle
             and self.best is not None
@@ -292,18 +305,20 @@ class _Search:
         def cost_of(part_id: str) -> float:
             return part_cost(self.catalog.part(part_id), self.objective)
 
+        goal = self.goal_full if moves_again else self.goal
         if passed_branches:
             acceptance = accept_thorough(
-                complete, self.prepared, self.goal, cost_of, passed_branches, self.budget
+                complete, self.prepared, goal, cost_of, passed_branches, self.budget
             )
         else:
-            acceptance = accept_complete(
-                complete, self.prepared, self.goal, cost_of, (), self.budget
-            )
+            acceptance = accept_complete(complete, self.prepared, goal, cost_of, (), self.budget)
             if acceptance.retry_thorough and self.options.thorough is not None:
                 design = Design(complete.chain[:-1])
                 tool = self.prefix(design, relaxed=False).tool(self.ee)
                 self.make_due(design, cost, first_q_rad, tool)
+        if acceptance.code == ReasonCode.NO_TRANSITION and not moves_again:
+            item = (cost, next(self.moves_count), complete, first_q_rad, passed_branches)
+            heapq.heappush(self.moves_due, item)
         choice = acceptance.choice
         if choice.design is None:
             log.debug("variants", extra={"action": "variants_infeasible", "why": choice.reason})
@@ -635,6 +650,18 @@ class _Search:
             picked.append(index)
         return picked
 
+    def moves_again(self, lower: float) -> bool:
+        """Check again, with the full planning, the cheapest completion the brief planning
+        turned away once every open bound is up to its cost (it can still improve on the
+        incumbent); whether one was checked."""
+        while self.moves_due and self.moves_due[0][0] >= self.cutoff():
+            heapq.heappop(self.moves_due)  # no cheaper than the incumbent
+        if not self.moves_due or self.moves_due[0][0] > lower + COST_TOLERANCE:
+            return False
+        cost, _, complete, first_q, branches = heapq.heappop(self.moves_due)
+        self.goal_check(complete, cost, first_q, branches, moves_again=True)
+        return True
+
     def ties_settled(self, lower: float) -> bool:
         """Once the incumbent's cost is proven: whether the search of designs of that cost
         for a faster cycle is over (no open node of that cost left, or `tie_break_s`
@@ -725,6 +752,8 @@ class _Search:
             # past the bound go on meanwhile (finding designs), the proof waits for both
             self.score_due()
             lower = self.lowest_open_f()
+            if self.moves_again(lower):
+                continue
             if (
                 self.best is not None
                 and self.best.cost <= lower * (1 + opt.epsilon) + COST_TOLERANCE
@@ -743,6 +772,8 @@ class _Search:
                     self.end_greedy()
                     continue
                 if self.due and self.score_due():
+                    continue
+                if self.moves_again(math.inf):
                     continue
                 if self.best:
                     if not self.ties_settled(math.inf):

@@ -203,7 +203,7 @@ class DesignTree:
         out = []
         for base in self.catalog.of_kind(PartKind.BASE):
             reach = part_length_m(base) + tool + longest * (self.limits.max_parts - 2)
-            for targets in prepared.targets:
+            for targets in prepared.reach_targets:
                 points = targets.tool_in_world[:, :3, 3]
                 far = self.distances_m(base.id, prepared, points) > reach
                 if far.any():
