@@ -33,6 +33,7 @@ from core.search import SearchOptions, search
 from service.app import create_app
 from service.settings import Settings
 from tests.helpers import ROOT, example_task, fk_frames, kit
+from tests.oracles.hebi_runner import hebi_python
 
 # the 4-joint kit, its tool swept from one side to the other by joint 1
 QA = np.array([-1.2, 0.9, 1.6, 0.0])
@@ -440,3 +441,41 @@ def test_a_stop_asked_while_planning_ends_the_planner_at_once(tiny: Catalog) -> 
         plan_transition(checker, np.array([-1.0]), np.array([1.0]), budget)
     assert stopped.value.cause == StopCause.STOPPED
     assert checker.checks < 500
+
+
+@pytest.mark.slow
+def test_hebis_arm_api_plays_the_whole_cycle_on_an_imitation_group(
+    wall_package: tuple[Path, Task], tmp_path: Path
+) -> None:
+    """The package's run_arm.py on HEBI's imitation group: every segment of the cycle
+    (the goals and the planned transition) in order, each waypoint commanded at its
+    joint values (float32: 1e-6 rad)."""
+    package, _ = wall_package
+    log = tmp_path / "commands.csv"
+    run = subprocess.run(
+        [str(hebi_python()), str(package / "hebi" / "run_arm.py"), "--imitation", str(log)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+    assert run.returncode == 0, run.stderr
+    with (package / "hebi" / "waypoints.csv").open(newline="") as f:
+        waypoints = list(csv.DictReader(f))
+    with log.open(newline="") as f:
+        commands = list(csv.DictReader(f))
+    assert list(dict.fromkeys(w["trajectory"] for w in waypoints)) == [
+        "a",
+        "transition:a->b",
+        "b",
+    ]
+    assert [(c["trajectory"], c["frame"]) for c in commands] == [
+        (w["trajectory"], w["frame"]) for w in waypoints
+    ]
+    n = sum(1 for key in waypoints[0] if key.startswith("joint_"))
+    for command, waypoint in zip(commands, waypoints, strict=True):
+        np.testing.assert_allclose(
+            [float(command[f"position_{k + 1}"]) for k in range(n)],
+            [float(waypoint[f"joint_{k + 1}"]) for k in range(n)],
+            atol=1e-6,
+        )

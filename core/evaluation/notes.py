@@ -64,7 +64,13 @@ def design_notes(
     ]
     notes: list[DesignNote] = []
     if frames:
-        notes += _still_joints(design, catalog, [q for _, _, q in frames])
+        # a joint still at every frame may still move between them: the cycle's moves count
+        moves = [
+            np.asarray(q, dtype=float)
+            for t in (evaluation.cycle.transitions if evaluation.cycle is not None else ())
+            for q in t.waypoints_rad
+        ]
+        notes += _still_joints(design, catalog, [q for _, _, q in frames] + moves, bool(moves))
         notes += _folded_links(design, catalog, context, [q for _, _, q in frames])
     notes += _clearances(evaluation)
     if objective == "count":
@@ -78,7 +84,9 @@ def design_notes(
     return tuple(notes)
 
 
-def _still_joints(design: Design, catalog: Catalog, qs: list[np.ndarray]) -> list[DesignNote]:
+def _still_joints(
+    design: Design, catalog: Catalog, qs: list[np.ndarray], moves: bool = False
+) -> list[DesignNote]:
     values = np.stack(qs)
     actuators = [p for p in design.parts(catalog) if p.actuator is not None]
     notes = []
@@ -89,8 +97,9 @@ def _still_joints(design: Design, catalog: Catalog, qs: list[np.ndarray]) -> lis
             notes.append(
                 DesignNote(
                     NoteKind.STILL_JOINT,
-                    f"joint_{j + 1} ({actuators[j].id}) stays at {at:.3f} rad on every frame: "
-                    "a fixed bracket could take its actuator's place.",
+                    f"joint_{j + 1} ({actuators[j].id}) stays at {at:.3f} rad on every frame"
+                    + (" and every move between them" if moves else "")
+                    + ": a fixed bracket could take its actuator's place.",
                     joint=j + 1,
                     value=at,
                 )
