@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from bench import placement, unseen
+from bench import cycle, placement, unseen
 from bench.__main__ import EXTRA, SOLVERS, UNBATCHED, main, report, run_one
 from bench.budget import run_cancelled, run_limited
 
@@ -135,3 +135,13 @@ def test_the_placement_benchmark_runs_a_task_with_its_base_free() -> None:
     assert row["ended_by"] == "proof" and row["proof_s"] is not None
     assert max(abs(v) for v in row["offset_m"]) <= 0.2 + 1e-9
     assert np.allclose(steps, np.round(steps), atol=1e-6)
+
+
+@pytest.mark.slow
+def test_the_cycle_benchmark_runs_the_two_seam_weld() -> None:
+    """bench.cycle's two-seam weld: proven, valid, its move over the fixture planned (not
+    straight), and the transition's share of the cycle between 0 and 1."""
+    row = cycle.run(cycle.tasks()["two-seam-weld"], 30.0)
+    assert (row["ended_by"], row["ok"]) == ("proof", True)
+    assert (row["planned"], row["straight"]) == (1, 0)
+    assert 0 < row["transition_share"] < 1
