@@ -422,6 +422,33 @@ def evaluate(
     )
 
 
+def _home(run: _Run, checker: PathChecker, index: int) -> Stop | Reason:
+    """The task's home as a stop of the cycle (its joint values, or its pose's IK
+    solutions, solved as trajectory ``index`` of the starts), or why the design cannot
+    use it."""
+    home = run.prepared.task.home
+    assert home is not None
+    if home.joints is not None:
+        q = np.array(home.joints, dtype=np.float64)
+        if len(q) != run.arm.nq:
+            text = f"the home gives {len(q)} joint values, the design has {run.arm.nq} joints"
+            return Reason(ReasonCode.HOME, text)
+        if not checker.valid(q):
+            hits = ", ".join(run.contacts(q)) or "its joint limits"
+            return Reason(ReasonCode.HOME, f"the home joint values are not clear ({hits})")
+        return home_stop([q])
+    found = run.trajectory(run.prepared.home_targets, index, run.options.cycle_branches)
+    if found[0].failed:
+        fr = found[0].frames[0]
+        contact = f", in contact with {', '.join(fr.collisions)}" if fr.collisions else ""
+        text = (
+            f"the home pose is not reached: {fr.position_error_m * 1000:.1f} mm, "
+            f"{fr.orientation_error_rad:.3f} rad{contact}"
+        )
+        return Reason(ReasonCode.HOME, text)
+    return home_stop([np.array(b.frames[0].q_rad) for b in found])
+
+
 def _cycle(
     run: _Run, candidates: list[list[Branch]], budget: Budget | None
 ) -> tuple[CyclePlan | None, list[int], Reason | None]:
@@ -431,29 +458,9 @@ def _cycle(
     prepared, arm, options = run.prepared, run.arm, run.options
     task = prepared.task
     checker = PathChecker(arm, options.planning)
-    home = None
-    if task.home is not None:
-        if task.home.joints is not None:
-            q = np.array(task.home.joints, dtype=np.float64)
-            if len(q) != arm.nq:
-                text = f"the home gives {len(q)} joint values, the design has {arm.nq} joints"
-                return None, [0] * len(candidates), Reason(ReasonCode.HOME, text)
-            if not checker.valid(q):
-                hits = ", ".join(run.contacts(q)) or "its joint limits"
-                text = f"the home joint values are not clear ({hits})"
-                return None, [0] * len(candidates), Reason(ReasonCode.HOME, text)
-            home = home_stop([q])
-        else:
-            found = run.trajectory(prepared.home_targets, len(candidates), options.cycle_branches)
-            if found[0].failed:
-                fr = found[0].frames[0]
-                text = (
-                    f"the home pose is not reached: {fr.position_error_m * 1000:.1f} mm, "
-                    f"{fr.orientation_error_rad:.3f} rad"
-                    + (f", in contact with {', '.join(fr.collisions)}" if fr.collisions else "")
-                )
-                return None, [0] * len(candidates), Reason(ReasonCode.HOME, text)
-            home = home_stop([np.array(b.frames[0].q_rad) for b in found])
+    home = _home(run, checker, len(candidates)) if task.home is not None else None
+    if isinstance(home, Reason):
+        return None, [0] * len(candidates), home
 
     def stops() -> list[Stop]:
         return [
