@@ -120,3 +120,38 @@ def test_lower_bounds_reported_mid_expansion_never_pass_the_optimum(hebi: Catalo
     result = search(prepared, hebi, SearchOptions(progress_interval_s=0.0), watch)
     assert result.status == SearchStatus.OPTIMAL
     assert max(bounds) <= result.cost + 1e-9
+
+
+def test_a_closest_design_out_of_time_is_still_checked_at_every_frame_of_a_short_task(
+    hebi: Catalog,
+) -> None:
+    """The closest design's final evaluation does not fit (the deadline has passed): the
+    evaluation it falls back on still has every one of the task's 5 frames (a frame in
+    four would say 2 of them, and the page would show the missed ones wrongly)."""
+    from core.search.assembly import Finishing, closest_evaluation
+    from core.search.tree import DesignTree, TreeLimits
+
+    task = parse_task(
+        {
+            "end_effector": "welding-torch",
+            "trajectories": [
+                {
+                    "name": "far",
+                    "samples": 5,
+                    "frames": [{"xyz": [3, 0, 0.1]}, {"xyz": [3, 0.2, 0.1]}],
+                }
+            ],
+        }
+    )
+    prepared = prepare(task, hebi)
+    options = SearchOptions()
+    tree = DesignTree(
+        hebi, prepared.end_effector, TreeLimits(options.max_dof, options.max_parts, 2)
+    )
+    how = Finishing(
+        prepared, options.goal, options.quick, 0.0, 16, tree, Budget(time.perf_counter() - 1)
+    )
+    closest = Design.of(["base-plate", "X5-4", "link-325-0"])
+    evaluation = closest_evaluation(closest, how)
+    assert evaluation is not None
+    assert [len(t.frames) for t in evaluation.trajectories] == [5]

@@ -29,6 +29,7 @@ from core.search.result import (
 )
 from core.search.tree import DesignTree
 
+EVERY_FRAME_UP_TO = 48  # a closest design out of time is still checked at every frame up to this
 CUT_NOTE = (
     "; its final evaluation did not fit in the time limit: the evaluation shown is the "
     "one it was accepted by (no clearances or static loads)"
@@ -193,12 +194,16 @@ def _not_found(end: SearchEnd, how: Finishing) -> SearchResult:
 
 def closest_evaluation(closest: Design, how: Finishing) -> Evaluation | None:
     """The closest design's evaluation with the final options, or (when that does not
-    fit in the time left) with the quick score's (a frame in four, at most
-    `core.search.options.QUICK_MAX_FRAMES` of a trajectory, one start); None when a
-    stop was asked."""
+    fit in the time left) with the quick score's (one start; a frame in four, at most
+    `core.search.options.QUICK_MAX_FRAMES` of a trajectory, but every frame of a task
+    of at most `EVERY_FRAME_UP_TO` frames, so that the frames it misses are all said);
+    None when a stop was asked."""
     try:
         return evaluate(closest, how.prepared, how.final, budget=how.budget)
     except OutOfBudget as exc:
         if exc.cause == StopCause.STOPPED:
             return None
-    return evaluate(closest, how.prepared, how.quick)
+    quick = how.quick
+    if how.prepared.frame_count <= EVERY_FRAME_UP_TO:
+        quick = dataclasses.replace(quick, frame_stride=1)
+    return evaluate(closest, how.prepared, quick)
