@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from core.evaluation.result import Evaluation
+from core.export.motion_files import segments
 from core.model.parts import ActuatorSpec
 from core.motion.results import TimedTrajectory
 
@@ -116,7 +117,6 @@ def write_waypoints(path: Path, evaluation: Evaluation, turns: list[np.ndarray])
     waypoints every `TRANSITION_WAYPOINT_S` or less, a dwell's at its two ends."""
     assert evaluation.motion is not None
     sampled = evaluation.motion.sampled
-    shifts = {m.name: shift for m, shift in zip(sampled, turns, strict=True)}
     n = sampled[0].q_rad.shape[1] if sampled else 0
     header = ["trajectory", "frame", "duration_s"]
     for what in ("joint", "velocity", "acceleration"):
@@ -124,13 +124,13 @@ def write_waypoints(path: Path, evaluation: Evaluation, turns: list[np.ndarray])
     with open(path, "w", newline="", encoding="utf-8") as f:
         writer = csv.writer(f, lineterminator="\n")
         writer.writerow(header)
-        for motion in evaluation.motion.cycle or sampled:
-            if motion.name in shifts:
+        for motion, shift, trajectory in segments(evaluation.motion, turns):
+            if trajectory:
                 times = np.asarray(motion.frame_times_s, dtype=float)
             else:
                 count = max(2, math.ceil(motion.duration_s / TRANSITION_WAYPOINT_S) + 1)
                 times = np.linspace(0.0, motion.duration_s, count)
-            q = _at(motion, times, motion.q_rad) - shifts.get(motion.name, turns[0])
+            q = _at(motion, times, motion.q_rad) - shift
             qd = _at(motion, times, motion.qd_rad_s)
             qdd = _at(motion, times, motion.qdd_rad_s2)
             durations = np.diff(times, prepend=times[0])

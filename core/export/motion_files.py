@@ -20,7 +20,20 @@ from pathlib import Path
 import numpy as np
 
 from core.model.parts import ActuatorSpec
-from core.motion.results import MotionResult
+from core.motion.results import MotionResult, TimedTrajectory
+
+
+def segments(
+    motion: MotionResult, turns: Sequence[np.ndarray]
+) -> list[tuple[TimedTrajectory, np.ndarray, bool]]:
+    """The motion's segments in the cycle's order (the trajectories alone without a
+    cycle), each with the whole-turn shift (rad) of its joints and whether it is one of
+    the task's trajectories: ``turns[k]`` is trajectory k's, and a transition or a dwell
+    takes the first's (a cycle moves continuously: it has one shift)."""
+    shifts = {m.name: shift for m, shift in zip(motion.sampled, turns, strict=True)}
+    return [
+        (m, shifts.get(m.name, turns[0]), m.name in shifts) for m in motion.cycle or motion.sampled
+    ]
 
 
 def write_motion_csv(
@@ -33,15 +46,14 @@ def write_motion_csv(
     (a cycle's transitions and dwells take the first's: a cycle has one shift);
     ``actuators``: the joints' actuators, in order (their envelopes)."""
     n = motion.sampled[0].q_rad.shape[1] if motion.sampled else 0
-    shifts = {m.name: shift for m, shift in zip(motion.sampled, turns, strict=True)}
     header = ["trajectory", "t"]
     for what in ("joint", "velocity", "acceleration", "effort", "envelope"):
         header += [f"{what}_{k + 1}" for k in range(n)]
     with open(path, "w", newline="", encoding="utf-8") as f:
         writer = csv.writer(f, lineterminator="\n")
         writer.writerow(header)
-        for m in motion.cycle or motion.sampled:
-            q = m.q_rad - shifts.get(m.name, turns[0])
+        for m, shift, _ in segments(motion, turns):
+            q = m.q_rad - shift
             envelope = np.stack(
                 [a.available_torque_nm(m.qd_rad_s[:, k]) for k, a in enumerate(actuators)], axis=1
             )

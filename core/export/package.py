@@ -135,16 +135,8 @@ def turn_shifts(evaluation: Evaluation) -> list[np.ndarray]:
     within (-π, π] (the URDF's limits are ±2π). A cycle moves continuously from one
     trajectory to the next: all of its trajectories take the shift of where it starts."""
     shifts = []
-    cycle = evaluation.cycle
-    if cycle is not None:
-        start = (
-            np.array(cycle.home_rad)
-            if cycle.home_rad is not None
-            else np.array(
-                next(t for t in evaluation.trajectories if t.name == cycle.order[0]).frames[0].q_rad
-            )
-        )
-        shift = np.round(start / (2 * math.pi)) * 2 * math.pi
+    if evaluation.cycle is not None:
+        shift = np.round(_start_q_rad(evaluation) / (2 * math.pi)) * 2 * math.pi
         return [shift for _ in evaluation.trajectories]
     for trajectory in evaluation.trajectories:
         qs = np.array([f.q_rad for f in trajectory.frames])
@@ -156,15 +148,20 @@ def turn_shifts(evaluation: Evaluation) -> list[np.ndarray]:
 def home_q_rad(evaluation: Evaluation) -> np.ndarray:
     """The package's home pose, where the motion starts: the task's home, else the first
     trajectory's first frame (as ``trajectory.csv`` gives it, whole turns taken off)."""
+    home: np.ndarray = _start_q_rad(evaluation) - turn_shifts(evaluation)[0]
+    return home
+
+
+def _start_q_rad(evaluation: Evaluation) -> np.ndarray:
+    """Where the motion starts (rad, no turns taken off): the cycle's home, else the first
+    frame of the trajectory it does first."""
     cycle = evaluation.cycle
     if cycle is not None and cycle.home_rad is not None:
-        home_at: np.ndarray = np.array(cycle.home_rad) - turn_shifts(evaluation)[0]
-        return home_at
+        return np.array(cycle.home_rad)
     first = evaluation.trajectories[0]
     if cycle is not None:
         first = next(t for t in evaluation.trajectories if t.name == cycle.order[0])
-    home: np.ndarray = np.asarray(first.frames[0].q_rad, dtype=float) - turn_shifts(evaluation)[0]
-    return home
+    return np.asarray(first.frames[0].q_rad, dtype=float)
 
 
 def home_gains(

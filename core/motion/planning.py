@@ -14,21 +14,19 @@ missed, the planner runs again at half that resolution, up to ``attempts`` runs.
 
 from __future__ import annotations
 
-import gc
 import itertools
 import math
 import time
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 from numpy.typing import NDArray
 from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
 
 from core.budget import Budget, check
-from core.kinematics.arm import ArmModel, colliding_pairs
+from core.kinematics.arm import ArmModel, colliding_pairs, tcp_pose
 
 Array = NDArray[np.float64]
 LIMIT_SLACK_RAD = 1e-9
@@ -64,11 +62,6 @@ class TransitionPath:
     planned: bool
     planning_s: float
 
-    @property
-    def length_rad(self) -> float:
-        """The path's length in joint space (rad, Euclidean)."""
-        return float(np.linalg.norm(np.diff(self.waypoints_rad, axis=0), axis=1).sum())
-
 
 class PathChecker:
     """Whether joint values, and joint paths checked densely, are clear of contact and
@@ -78,19 +71,14 @@ class PathChecker:
         self.arm = arm
         self.options = options
         self.checks = 0
+        self.lower_rad = np.where(arm.limited, arm.lower_rad - LIMIT_SLACK_RAD, -np.inf)
+        self.upper_rad = np.where(arm.limited, arm.upper_rad + LIMIT_SLACK_RAD, np.inf)
 
     def valid(self, q: Array) -> bool:
-        arm = self.arm
         self.checks += 1
-        lower = np.where(arm.limited, arm.lower_rad - LIMIT_SLACK_RAD, -np.inf)
-        upper = np.where(arm.limited, arm.upper_rad + LIMIT_SLACK_RAD, np.inf)
-        if np.any(q < lower) or np.any(q > upper):
+        if np.any(q < self.lower_rad) or np.any(q > self.upper_rad):
             return False
-        return not colliding_pairs(arm, q)
-
-    def tcp_m(self, q: Array) -> Array:
-        pin.framesForwardKinematics(self.arm.model, self.arm.data, q)
-        return np.array(self.arm.data.oMf[self.arm.tcp_frame].translation)
+        return not colliding_pairs(self.arm, q)
 
     def dense(self, waypoints: Array) -> Array:
         """The path through ``waypoints`` subdivided (linearly in joint space) so that no
@@ -99,7 +87,7 @@ class PathChecker:
         opt = self.options
         path = subdivide(waypoints, opt.max_joint_step_rad)
         for _ in range(6):  # the tool's chord shrinks with the joint step: a few rounds do
-            tcp = np.array([self.tcp_m(q) for q in path])
+            tcp = np.array([tcp_pose(self.arm, q)[:3, 3] for q in path])
             steps = np.linalg.norm(np.diff(tcp, axis=0), axis=1)
             if not len(steps) or float(steps.max()) <= opt.max_tcp_step_m:
                 break
@@ -195,9 +183,6 @@ def _run_planner(
             [[path.getState(i)[k] for k in range(nq)] for i in range(path.getStateCount())]
         )
         corners[0], corners[-1] = q_from, q_to
-        del path
-    del setup, info, done, start, goal, space, bounds
-    gc.collect()  # OMPL's objects hold the validity callback: free them now
     return corners
 
 

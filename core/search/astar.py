@@ -41,6 +41,7 @@ from core.model.parts import PartKind
 from core.model.reasons import ReasonCode
 from core.model.task import Task
 from core.search.acceptance import (
+    Acceptance,
     accept_complete,
     accept_thorough,
     acceptance_settings,
@@ -283,21 +284,7 @@ class _Search:
         branches a thorough score passed, tried instead. One whose only fault is a
         transition the goal check's brief planning did not find is due for a check with
         the evaluator's full planning (``moves_again``) before a bound passes its cost."""
-        if (
-            self.by_cycle
-            and self.best is not None
-            and not self.cheaper(cost)
-            and self.ties.since_s is None
-        ):  # a tie before the cost is proven: weighed once it is
-            self.ties.deferred.append((complete, cost, first_q_rad, passed_branches))
-            return
-        since = self.ties.since_s
-        if (
-            since is not None
-            and not self.cheaper(cost)
-            and self.elapsed() - since >= self.options.tie_break_s
-        ):
-            self.ties.stopped = True  # the ties' time is spent
+        if self.tie_put_off(complete, cost, first_q_rad, passed_branches):
             return
         self.evaluations += 1
         checked_from = time.perf_counter()
@@ -328,23 +315,7 @@ class _Search:
                 self.fastest_rejected = (choice.rejected, choice.rejected_cycle_s)
             return
         if self.best is not None and self.by_cycle and not self.cheaper(choice.cost):
-            # the same cost (a costlier one is never checked): the faster cycle stands
-            self.ties.checked += 1
-            faster = cycle_time_s(acceptance.evaluation) < cycle_time_s(self.best.evaluation)
-            if faster:
-                self.best = dataclasses.replace(
-                    self.best,
-                    design=choice.design,
-                    starts=acceptance.starts,
-                    evaluation=acceptance.evaluation,
-                    placement=acceptance.placement,
-                )
-                log.info(
-                    "faster cycle %s %.3f s",
-                    choice.design.one_line(self.catalog),
-                    cycle_time_s(acceptance.evaluation),
-                    extra={"action": "incumbent", "cost": choice.cost},
-                )
+            self.weigh_tie(choice.design, acceptance)
             return
         if self.cheaper(choice.cost):
             self.ties.checked = 1
@@ -366,6 +337,47 @@ class _Search:
                 choice.design.one_line(self.catalog),
                 choice.cost,
                 extra={"action": "incumbent", "cost": choice.cost},
+            )
+
+    def tie_put_off(
+        self,
+        complete: Design,
+        cost: float,
+        first_q_rad: tuple[Array, ...],
+        passed_branches: tuple[tuple[Array, ...], ...],
+    ) -> bool:
+        """Whether the goal check of a completion of the incumbent's cost (ties broken by
+        the cycle time) waits, the cost not proven yet, or is skipped, the ties' time
+        (`SearchOptions.tie_break_s`) spent."""
+        if not self.by_cycle or self.best is None or self.cheaper(cost):
+            return False
+        since = self.ties.since_s
+        if since is None:  # weighed once the cost is proven
+            self.ties.deferred.append((complete, cost, first_q_rad, passed_branches))
+            return True
+        if self.elapsed() - since >= self.options.tie_break_s:
+            self.ties.stopped = True
+            return True
+        return False
+
+    def weigh_tie(self, design: Design, acceptance: Acceptance) -> None:
+        """An admitted design of the incumbent's cost (a costlier one is never checked):
+        the faster cycle stands."""
+        assert self.best is not None
+        self.ties.checked += 1
+        if cycle_time_s(acceptance.evaluation) < cycle_time_s(self.best.evaluation):
+            self.best = dataclasses.replace(
+                self.best,
+                design=design,
+                starts=acceptance.starts,
+                evaluation=acceptance.evaluation,
+                placement=acceptance.placement,
+            )
+            log.info(
+                "faster cycle %s %.3f s",
+                design.one_line(self.catalog),
+                cycle_time_s(acceptance.evaluation),
+                extra={"action": "incumbent", "cost": self.best.cost},
             )
 
     def make_due(

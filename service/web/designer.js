@@ -4,7 +4,7 @@
 
 import { ApiError, get, post } from "./api.js";
 import { notify } from "./app.js";
-import { arc, line, outline, timed } from "./poses.js";
+import { arc, line, outline, timed, toolFrame } from "./poses.js";
 import { Viewer } from "./scene.js";
 import { validate } from "./schema.js";
 import { el } from "./dom.js";
@@ -48,9 +48,9 @@ function defaultState() {
   };
 }
 
-// a reach goal: one frame at `at`, the tool along -normal
+// a reach goal: one frame at `at`, the tool along -normal (its x along the world's x)
 function goal({ at, normal }) {
-  return line({ a: at, b: [at[0] + 0.01, at[1], at[2]], normal, n: 2 }).slice(0, 1);
+  return [toolFrame(at, normal.map((v) => -v), [1, 0, 0])];
 }
 
 // the designer's lexicographic objectives: fewest parts (or price, mass), then cycle time
