@@ -479,3 +479,20 @@ def test_hebis_arm_api_plays_the_whole_cycle_on_an_imitation_group(
             [float(waypoint[f"joint_{k + 1}"]) for k in range(n)],
             atol=1e-6,
         )
+
+
+def test_a_given_start_that_already_meets_the_tolerance_is_kept_as_it_is(
+    hebi: Catalog,
+) -> None:
+    """Goal a's solution moved 1.8 mm off (still within the 2 mm tolerance), given as the
+    start: the evaluation keeps it exactly (a search's result is evaluated again from the
+    branches its goal check passed on, and must find the same ones)."""
+    design, task = _wall_task(hebi)
+    prepared = prepare(task, hebi)
+    arm = _arm(design, hebi)
+    jacobian = pin.computeFrameJacobian(
+        arm.model, arm.data, QA, arm.tcp_frame, pin.LOCAL_WORLD_ALIGNED
+    )[:3]
+    off = QA + np.linalg.pinv(jacobian) @ np.array([0.0018, 0.0, 0.0])
+    evaluation = evaluate(design, prepared, starts=[[off], []])
+    assert evaluation.trajectories[0].frames[0].q_rad == tuple(float(v) for v in off)

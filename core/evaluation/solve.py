@@ -218,6 +218,19 @@ class _Run:
         assert result is not None
         return result
 
+    def _first_frame(
+        self, first: NDArray[np.float64], start: NDArray[np.float64], given: bool
+    ) -> IkResult:
+        """The first frame solved from ``start``; a ``given`` start that is already a
+        solution is kept as it is (the solver would move it on towards no error at all,
+        maybe into a contact the branch it came from avoids: the result's evaluation would
+        then not find the branch its goal check passed on)."""
+        if given:
+            p, o = self.errors.errors(start, first)
+            if p <= self.tol_p and o <= self.tol_o:
+                return IkResult(start, p, o, 0)
+        return self.solver.solve(first, start, self.options.ik.first_frame_iterations)
+
     def _frame_ok(self, fr: FrameResult, previous: FrameResult | None) -> bool:
         if not fr.reached or fr.collisions or not fr.within_limits:
             return False
@@ -240,12 +253,12 @@ class _Run:
         passing: list[Branch] = []
         given = self.starts[trajectory] if trajectory < len(self.starts) else ()
         branches = max(opt.branches, want) + len(given)
-        for start in self.first_frame_starts(trajectory):
+        for number, start in enumerate(self.first_frame_starts(trajectory)):
             check(self.budget)
             if self.arm.nq == 0:
                 p, o = self.errors.errors(start, first)
                 return [self.follow(targets, start, self.frame(start, p, o))]
-            result = self.solver.solve(first, start, opt.ik.first_frame_iterations)
+            result = self._first_frame(first, start, number < len(given))
             self.iterations += result.iterations
             p, o = result.position_error_m, result.orientation_error_rad
             if p <= self.tol_p and o <= self.tol_o:

@@ -367,6 +367,8 @@ def accept_complete(
     # (the scores' starts may end with the home's: the trajectories' lead)
     own = list(starts)[: len(paths)] or [()] * len(paths)
     given = tuple((path[0], *b) for path, b in zip(paths, own, strict=True))
+    if ev.cycle is not None and ev.cycle.home_rad is not None:  # the home's, after them
+        given = (*given, (np.array(ev.cycle.home_rad),))
     if goal.dynamics is None:
         passed = dataclasses.replace(ev, design=choice.design.one_line(prepared.catalog))
         return Acceptance(Stage.ADMITTED, choice, given, evaluation=passed)
