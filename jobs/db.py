@@ -1,5 +1,6 @@
 """The database: its engine (SQLite, the embedded default, or PostgreSQL, chosen by the
-URL) and its tables: jobs, their event log, API keys, finished packages.
+URL) and its tables: jobs, their event log, API keys, finished packages, tenants'
+catalogs.
 
 The jobs table is the queue and the source of truth. Its status machine:
 
@@ -58,6 +59,7 @@ class Job(SQLModel, table=True):
     tenant: str = Field(default=OPEN_TENANT, sa_column_kwargs={"server_default": OPEN_TENANT})
     status: str = Field(default=JobStatus.QUEUED)  # a JobStatus value
     catalog: str
+    catalog_version: str | None = None  # the content version it runs on (None: before)
     task_json: str
     options_json: str
     task_name: str = ""
@@ -92,6 +94,25 @@ class ApiKey(SQLModel, table=True):
     tenant: str
     admin: bool = False
     created_at: float
+
+
+class StoredCatalog(SQLModel, table=True):
+    """A version of a tenant's catalog: its zip (`core.model.catalog_archive`), named by
+    its content version, immutable; what the listings show of it beside."""
+
+    __tablename__ = "catalog_versions"
+    __table_args__ = (Index("ix_catalog_versions_tenant_name", "tenant", "name", "created_at"),)
+
+    tenant: str = Field(primary_key=True)
+    name: str = Field(primary_key=True)
+    version: str = Field(primary_key=True)
+    description: str = ""
+    currency: str = "USD"
+    extends: str | None = None
+    part_count: int
+    size_bytes: int
+    created_at: float
+    data: bytes
 
 
 class JobEvent(SQLModel, table=True):

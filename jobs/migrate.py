@@ -54,7 +54,8 @@ def upgrade(engine: Engine) -> str:
     return revision
 
 
-COPIED_TABLES = ("api_keys", "jobs", "job_events", "package_chunks")  # in this order
+# in this order
+COPIED_TABLES = ("api_keys", "jobs", "job_events", "package_chunks", "catalog_versions")
 
 
 class CopyRefused(Exception):
@@ -64,7 +65,8 @@ class CopyRefused(Exception):
 
 def copy_database(source: Engine, target: Engine, batch: int = 500) -> dict[str, int]:
     """Copy every row of ``source`` into ``target`` (both at `head`: `jobs.db.make_engine`
-    makes them so), in one transaction on the target: keys, jobs, events, packages; a
+    makes them so), in one transaction on the target: keys, jobs, events, packages,
+    tenants' catalogs; a
     package that an earlier release kept as a file goes into the database. Returns the
     rows copied per table. Refused (`CopyRefused`) when the target has jobs or keys, or
     a job of the source is running (stop its server and workers first)."""

@@ -26,6 +26,7 @@ from sqlalchemy.orm import QueryableAttribute, defer
 from sqlmodel import Session, col, select
 
 from core.defaults import DEFAULT_LEASE_S, DEFAULT_MAX_ATTEMPTS
+from jobs.catalogs import CatalogStore
 from jobs.contract import JobOptions, JobResult
 from jobs.db import OPEN_TENANT, Job, JobStatus
 from jobs.keys import KeyStore
@@ -35,8 +36,8 @@ log = logging.getLogger(__name__)
 T = TypeVar("T")
 
 JOB_COLUMNS = (
-    "id, status, catalog, task_json, options_json, task_name, attempts, max_attempts, "
-    "lease_owner, lease_expires_at, cancel_requested, created_at, version"
+    "id, tenant, status, catalog, catalog_version, task_json, options_json, task_name, "
+    "attempts, max_attempts, lease_owner, lease_expires_at, cancel_requested, created_at, version"
 )
 
 REAP_CANCELLED = text("""
@@ -175,17 +176,21 @@ class NewJob:
     request_hash: str
     max_attempts: int = DEFAULT_MAX_ATTEMPTS
     tenant: str = OPEN_TENANT
+    catalog_version: str | None = None
 
 
 @dataclass(frozen=True, slots=True)
 class Claimed:
-    """A job a worker holds: its inputs and attempt number."""
+    """A job a worker holds: its inputs and attempt number, its tenant and the version
+    of its catalog (None: a job from before versions were recorded)."""
 
     id: str
     catalog: str
     task: dict[str, Any]
     options: JobOptions
     attempt: int
+    tenant: str = OPEN_TENANT
+    catalog_version: str | None = None
 
 
 def new_job_id() -> str:
@@ -196,7 +201,8 @@ def new_job_id() -> str:
 class Queue:
     """The named queries, bound to an engine, a lease length (s) and a clock (a function
     giving the time in s since the epoch; tests pass one they advance by hand). ``keys``:
-    the database's API keys (`jobs.keys`)."""
+    the database's API keys (`jobs.keys`); ``catalogs``: its tenants' catalogs
+    (`jobs.catalogs`, unpacked into the default cache directory)."""
 
     def __init__(
         self,
@@ -211,6 +217,7 @@ class Queue:
         self.clock = clock
         self.retry_s = retry_s
         self.keys = KeyStore(engine, clock)
+        self.catalogs = CatalogStore(engine)
 
     def _retrying(self, what: str, attempt: Callable[[], T]) -> T:
         """``attempt`` (one transaction), again with backoff while the database answers
@@ -245,6 +252,7 @@ class Queue:
         job = Job(
             id=new_job_id(),
             catalog=new.catalog,
+            catalog_version=new.catalog_version,
             task_json=new.task_json,
             options_json=new.options_json,
             task_name=new.task_name,
@@ -374,6 +382,8 @@ class Queue:
             json.loads(m["task_json"]),
             JobOptions.model_validate_json(m["options_json"]),
             int(m["attempts"]),
+            m["tenant"],
+            m["catalog_version"],
         )
 
     def heartbeat(

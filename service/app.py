@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import asyncio
 from collections.abc import Awaitable, Callable, MutableMapping, Sequence
+from pathlib import Path
 from typing import Any
 
 from fastapi import FastAPI
 from starlette.middleware.cors import CORSMiddleware
 
+from jobs.catalogs import CatalogStore
 from jobs.db import make_engine
 from jobs.queue import Queue
 from service import problems
@@ -62,15 +64,19 @@ class AllowedHosts:
         await self.app(scope, receive, send)
 
 
+UPLOADS = frozenset({"/v1/catalogs"})  # POSTs of other media (zips), with bounds of their own
+
+
 class JsonBodies:
     """A POST whose Content-Type is not JSON (``application/json`` or ``…+json``) is a
-    415 problem, before its body is read; a POST without one is read as JSON."""
+    415 problem, before its body is read; a POST without one is read as JSON. An upload
+    route (`UPLOADS`) checks its own media."""
 
     def __init__(self, app: ASGIApp) -> None:
         self.app = app
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
-        if scope["type"] == "http" and scope["method"] == "POST":
+        if scope["type"] == "http" and scope["method"] == "POST" and scope["path"] not in UPLOADS:
             given = dict(scope["headers"]).get(b"content-type", b"").decode("latin-1")
             media = given.split(";", 1)[0].strip().lower()
             if media and media != "application/json" and not media.endswith("+json"):
@@ -187,20 +193,29 @@ class HeadAsGet:
 
 
 class BodyLimit:
-    """Answers 413 (problem+json) when a request body passes ``limit`` bytes, and 408
-    when its next part does not come within ``timeout_s`` (a client that declares a
-    body and stops sending is not waited on forever)."""
+    """Answers 413 (problem+json) when a request body passes ``limit`` bytes (the
+    routes of ``limits`` have their own), and 408 when its next part does not come
+    within ``timeout_s`` (a client that declares a body and stops sending is not waited
+    on forever)."""
 
-    def __init__(self, app: ASGIApp, limit: int, timeout_s: float = 30.0) -> None:
-        self.app, self.limit, self.timeout_s = app, limit, timeout_s
+    def __init__(
+        self,
+        app: ASGIApp,
+        limit: int,
+        timeout_s: float = 30.0,
+        limits: dict[str, int] | None = None,
+    ) -> None:
+        self.app, self.default, self.timeout_s = app, limit, timeout_s
+        self.limits = limits or {}
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         if scope["type"] != "http":
             await self.app(scope, receive, send)
             return
+        limit = self.limits.get(scope["path"], self.default)
         declared = dict(scope.get("headers", [])).get(b"content-length")
-        too_large = f"the request body is over {self.limit} bytes"
-        if declared is not None and declared.isdigit() and int(declared) > self.limit:
+        too_large = f"the request body is over {limit} bytes"
+        if declared is not None and declared.isdigit() and int(declared) > limit:
             await refuse(scope, receive, send, 413, "Request too large", too_large)
             return
         seen = 0
@@ -221,7 +236,7 @@ class BodyLimit:
             body_done = message["type"] != "http.request" or not message.get("more_body")
             if message["type"] == "http.request":
                 seen += len(message.get("body", b""))
-                if seen > self.limit:
+                if seen > limit:
                     too_big = True
                     return {"type": "http.disconnect"}
             return message
@@ -256,6 +271,12 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.settings = settings
     app.state.engine = make_engine(settings.database())
     app.state.queue = Queue(app.state.engine, settings.lease_s)
+    app.state.catalogs = CatalogStore(
+        app.state.engine,
+        Path(settings.data_dir) / "catalogs",
+        settings.catalog_limits(),
+        settings.catalog_quota(),
+    )
     app.state.streams = StreamCount()
     app.state.rate_limit = RateLimit(settings.rate_per_s, settings.rate_burst)
     # failed authentications per client address (`service.auth.authenticate`)
@@ -271,12 +292,17 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     everywhere = problem_responses(400, 405, 408, 413, 415, 422, 503)
     app.include_router(jobs.router, responses=everywhere | problem_responses(401, 404, 429))
     app.include_router(tasks.router, responses=everywhere | problem_responses(401, 429))
-    app.include_router(catalogs.router, responses=everywhere | problem_responses(404))
+    app.include_router(catalogs.router, responses=everywhere | problem_responses(401, 404, 429))
     app.include_router(misc.router, responses=everywhere | problem_responses(401, 429))
     app.include_router(examples.router, responses=everywhere | problem_responses(404))
     app.include_router(web.router)
     app.mount("/web", web.web_files(), name="web")
-    app.add_middleware(BodyLimit, limit=settings.max_body_bytes, timeout_s=settings.body_timeout_s)
+    app.add_middleware(
+        BodyLimit,
+        limit=settings.max_body_bytes,
+        timeout_s=settings.body_timeout_s,
+        limits={"/v1/catalogs": settings.max_catalog_bytes},
+    )
     app.add_middleware(HeadAsGet)
     app.add_middleware(AuthFirst)  # inside JsonBodies: a 415 needs no key lookup
     app.add_middleware(JsonBodies)
@@ -285,7 +311,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         app.add_middleware(
             CORSMiddleware,
             allow_origins=origins,
-            allow_methods=["GET", "POST"],
+            allow_methods=["GET", "POST", "DELETE"],
             allow_headers=["Authorization", "Content-Type", "Idempotency-Key", "If-None-Match"],
             expose_headers=["ETag", "Location", "Retry-After"],
         )

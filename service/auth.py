@@ -169,6 +169,23 @@ def _identify(queue: QueueDep, authorization: str | None, open_allowed: bool) ->
 PrincipalDep = Annotated[Principal, Depends(principal)]
 
 
+def reader(
+    request: Request,
+    queue: QueueDep,
+    credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(BEARER)] = None,
+) -> Principal | None:
+    """Who reads the catalogs: `principal` when the request has a key (or the server
+    runs open), else None, who sees the shipped catalogs only (they are public)."""
+    if request.headers.get("authorization") is None and (
+        queue.keys.any() or not request.app.state.open_without_keys
+    ):
+        return None
+    return principal(request, queue, credentials)
+
+
+ReaderDep = Annotated[Principal | None, Depends(reader)]
+
+
 def client_address(scope: Mapping[str, Any]) -> str:
     """The address a request came from (its TCP peer; "unknown" without one)."""
     client = scope.get("client")

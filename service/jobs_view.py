@@ -28,6 +28,7 @@ def job_out(job: Job) -> JobOut:
         status=JobStatus(job.status),
         task_name=job.task_name,
         catalog=job.catalog,
+        catalog_version=job.catalog_version,
         options=JobOptions.model_validate(json.loads(job.options_json)),
         created_at=iso(job.created_at) or "",
         started_at=iso(job.started_at),

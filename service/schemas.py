@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, Field
 
@@ -12,10 +12,28 @@ from core.model.task import Task
 from core.search.result import EndCause, SearchProgress
 from jobs.contract import JobOptions, JobResult, JobStatus
 
+VERSION_PATTERN = r"^[0-9a-f]{16}$"  # a catalog's content version
+
+
+class CatalogRef(Strict):
+    """A catalog at a version: a shipped one's must be the version it ships at."""
+
+    name: str = Field(min_length=1, max_length=200)
+    version: str | None = Field(
+        default=None, pattern=VERSION_PATTERN, description="16 hex digits; none: the newest"
+    )
+
+
+CatalogField = Field(
+    default=DEFAULT_CATALOG,
+    description="a shipped catalog's name or one of yours (its newest version), or "
+    '{"name", "version"}',
+)
+
 
 class JobCreate(Strict):
     task: Task
-    catalog: str = Field(default=DEFAULT_CATALOG, min_length=1, max_length=200)
+    catalog: Annotated[str, Field(min_length=1, max_length=200)] | CatalogRef = CatalogField
     options: JobOptions = JobOptions()
 
 
@@ -24,6 +42,9 @@ class JobOut(BaseModel):
     status: JobStatus
     task_name: str
     catalog: str
+    catalog_version: str | None = Field(
+        default=None, description="the version of the catalog the job runs on"
+    )
     options: JobOptions
     created_at: str
     started_at: str | None
@@ -86,6 +107,12 @@ class CatalogOut(BaseModel):
     description: str
     currency: str
     part_count: int
+    version: str = Field(description="the content version (16 hex digits)")
+    source: Literal["shipped", "tenant"] = Field(description="shipped, or one of yours")
+    extends: str | None = Field(default=None, description="the shipped catalog it extends")
+    created_at: str | None = Field(default=None, description="when this version was pushed")
+    size_bytes: int | None = Field(default=None, description="the size of its zip")
+    versions: int = Field(default=1, description="how many versions the catalog has")
 
 
 class CatalogDetail(CatalogOut):
@@ -103,4 +130,4 @@ class KitOut(BaseModel):
 class EvaluationRequest(Strict):
     design: dict[str, Any] = Field(description='{"parts": [{"part": id}, ...]}')
     task: Task
-    catalog: str = Field(default=DEFAULT_CATALOG, min_length=1, max_length=200)
+    catalog: Annotated[str, Field(min_length=1, max_length=200)] | CatalogRef = CatalogField

@@ -14,6 +14,8 @@ from pydantic_settings import BaseSettings, SettingsConfigDict
 
 from core.defaults import DEFAULT_LEASE_S, DEFAULT_MAX_ATTEMPTS
 from core.errors import FieldProblem, InvalidInput
+from core.model.catalog_archive import ArchiveLimits
+from jobs.catalogs import CatalogQuota
 from jobs.db import UnknownDatabase, normalise_url, sqlite_url
 
 PREFIX = "ARMSYNTH_"
@@ -52,7 +54,12 @@ class Settings(BaseSettings):
     ``cors_origins``: cross-origin callers allowed (none by default);
     ``max_evaluations``: synchronous evaluations at once (each takes a core; more
     answer 503 with Retry-After); ``max_evaluation_s``: the longest one may take (then a
-    422: submit a job for more).
+    422: submit a job for more). A pushed catalog (POST /v1/catalogs): its zip at most
+    ``max_catalog_bytes`` (the request body's bound for that route), unpacked at most
+    ``max_catalog_unpacked_bytes``, at most ``max_catalog_parts`` parts and
+    ``max_catalog_triangles`` mesh triangles; a tenant stores at most
+    ``max_catalog_versions_per_tenant`` versions and ``max_catalog_bytes_per_tenant``
+    bytes of them.
     """
 
     model_config = SettingsConfigDict(env_prefix=PREFIX, frozen=True, extra="forbid")
@@ -87,6 +94,12 @@ class Settings(BaseSettings):
     )
     max_evaluations: int = Field(default=2, ge=1, le=256)
     max_evaluation_s: float = Field(default=20.0, gt=0, le=3600)
+    max_catalog_bytes: int = Field(default=20_000_000, ge=1024, le=2**31)
+    max_catalog_unpacked_bytes: int = Field(default=100_000_000, ge=1024, le=2**33)
+    max_catalog_parts: int = Field(default=1000, ge=1, le=100_000)
+    max_catalog_triangles: int = Field(default=2_000_000, ge=1, le=100_000_000)
+    max_catalog_versions_per_tenant: int = Field(default=50, ge=1, le=100_000)
+    max_catalog_bytes_per_tenant: int = Field(default=200_000_000, ge=1024, le=2**40)
 
     @field_validator("database_url")
     @classmethod
@@ -95,6 +108,22 @@ class Settings(BaseSettings):
             return None if url is None else normalise_url(url)
         except UnknownDatabase as exc:
             raise ValueError(str(exc)) from None
+
+    def catalog_limits(self) -> ArchiveLimits:
+        """The bounds on one pushed catalog."""
+        return ArchiveLimits(
+            max_zip_bytes=self.max_catalog_bytes,
+            max_unpacked_bytes=self.max_catalog_unpacked_bytes,
+            max_parts=self.max_catalog_parts,
+            max_triangles=self.max_catalog_triangles,
+        )
+
+    def catalog_quota(self) -> CatalogQuota:
+        """What one tenant may store of catalogs."""
+        return CatalogQuota(
+            max_versions=self.max_catalog_versions_per_tenant,
+            max_bytes=self.max_catalog_bytes_per_tenant,
+        )
 
     def database(self) -> str:
         """The database URL: ``database_url``, else SQLite in ``data_dir``."""

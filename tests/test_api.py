@@ -22,6 +22,7 @@ from sqlalchemy import create_engine
 from sqlalchemy.exc import DBAPIError
 
 from bench.postgres import TempPostgres
+from core.model.catalog import get_catalog
 from jobs.db import sqlite_url
 from service.app import create_app
 from service.problems import transient
@@ -610,6 +611,7 @@ def test_a_task_validates_as_a_job_would_and_nothing_is_queued(client: TestClien
         {
             "valid": True,
             "catalog": "hebi-x",
+            "catalog_version": get_catalog("hebi-x").version,
             "trajectories": len(ARC["trajectories"]),
             "frames": frames,
         },

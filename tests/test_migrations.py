@@ -192,7 +192,8 @@ def test_a_sqlite_database_copied_to_postgresql_keeps_its_rows_and_packages(
     first, second = copy(), copy()
     assert (first.returncode, first.stdout.strip()) == (
         0,
-        "copied 1 api_keys, 2 jobs, 4 job_events, 2 package_chunks, 1 package_files",
+        "copied 1 api_keys, 2 jobs, 4 job_events, 2 package_chunks, 0 catalog_versions, "
+        "1 package_files",
     )
     assert (second.returncode, "copy refused" in second.stderr) == (2, True)
     target = Queue(make_engine(target_url))

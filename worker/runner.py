@@ -19,7 +19,6 @@ from core.errors import ArmsynthError
 from core.export.package import design_document, package_name, write_package, zip_package
 from core.export.urdf import partial_urdf
 from core.kinematics.prepared import prepare
-from core.model.catalog import get_catalog
 from core.model.serial import to_json
 from core.model.task import parse_task
 from core.search import SearchProgress, search
@@ -143,7 +142,9 @@ def _run(
 ) -> str:
     started = time.perf_counter()  # the job's time limit counts from its claim
     try:
-        catalog = get_catalog(claimed.catalog)
+        catalog = queue.catalogs.resolve(
+            claimed.tenant, claimed.catalog, claimed.catalog_version
+        ).load()
         task = parse_task(claimed.task)
         prepared = prepare(task, catalog)
         reserve = package_reserve_s(prepared.mesh_triangles)

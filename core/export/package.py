@@ -102,6 +102,7 @@ def design_document(
     return {
         "name": task.name,
         "catalog": catalog.name,
+        "catalog_version": catalog.version,
         "one_line": design.one_line(catalog),
         "dof": design.dof(catalog),
         "parts": parts,

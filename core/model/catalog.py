@@ -13,6 +13,7 @@ interface z axis). The child's frame is then
 from __future__ import annotations
 
 import functools
+import hashlib
 import json
 import math
 import os
@@ -30,6 +31,7 @@ from core.model.parts import CUT_SEPARATOR, Mesh, Part, PartKind, can_connect, c
 from core.model.transforms import Matrix
 from parts_catalog import CATALOGS_DIR
 
+VERSION_DIGITS = 16  # hex digits of a catalog's content version
 FAMILY_TOLERANCE_M = 1e-6  # output translations this close to one line are on it
 CUT_GRID = 5  # lengths across a cut link's range tried besides the one its IK slid to
 # a cut link's extension in whole mm, written one way only (no sign, no leading zero, at
@@ -138,6 +140,7 @@ class Catalog:
     currency: str
     directory: str
     parts: Mapping[str, Part]
+    version: str = ""  # `content_version` of ``directory``
     variant_groups: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
     link_families: Mapping[str, LinkFamily] = field(default_factory=dict)
     _cuts: dict[str, Part] = field(default_factory=dict, repr=False, compare=False)
@@ -369,9 +372,35 @@ def load_catalog(directory: str | os.PathLike[str]) -> Catalog:
         currency=header.currency,
         directory=str(root.resolve()),
         parts=parts,
+        version=content_version(root),
         variant_groups=_group_variants(parts),
         link_families=_group_link_families(parts),
     )
+
+
+def catalog_files(root: Path) -> Iterator[tuple[str, Path]]:
+    """The files of a catalog directory as (relative POSIX path, path), in path order."""
+    found = []
+    for path in root.rglob("*"):
+        relative = path.relative_to(root)
+        if any(p.startswith(".") or p == "__pycache__" for p in relative.parts):
+            continue
+        if path.is_file():
+            found.append((relative.as_posix(), path))
+    yield from sorted(found)
+
+
+def content_version(root: str | os.PathLike[str]) -> str:
+    """The content version of the catalog directory ``root``: the SHA-256 of its files
+    (paths and bytes, in path order; hidden files and ``__pycache__`` left out), in
+    `VERSION_DIGITS` hex digits. It names what a job ran on: an uploaded catalog's
+    versions are these (`core.model.catalog_archive`)."""
+    digest = hashlib.sha256()
+    for relative, path in catalog_files(Path(root)):
+        data = path.read_bytes()
+        digest.update(f"{relative}\0{len(data)}\0".encode())
+        digest.update(data)
+    return digest.hexdigest()[:VERSION_DIGITS]
 
 
 def shipped_catalogs() -> tuple[str, ...]:

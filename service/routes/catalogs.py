@@ -1,20 +1,35 @@
-"""/v1/catalogs: the shipped catalogs and their parts."""
+"""/v1/catalogs: the shipped catalogs and each tenant's own (pushed as zips, kept as
+immutable versions: `jobs.catalogs`), their parts, meshes and kits.
+
+The shipped catalogs are public; a tenant's are seen by its keys only (another
+tenant's is a 404, as one that does not exist)."""
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
-from fastapi import APIRouter
+from fastapi import APIRouter, Query, Request, Response
+from fastapi.concurrency import run_in_threadpool
 from fastapi.responses import FileResponse
+from starlette.requests import ClientDisconnect
 
-from core.errors import InvalidDesign, UnknownCatalog
-from core.model.catalog import Catalog, get_catalog, shipped_catalogs
+from core.errors import InvalidDesign
+from core.model.catalog import Catalog, shipped_catalogs
 from core.model.design import Design
 from core.model.parts import Box, Cylinder, Interface, Mesh, Part, Sphere
+from jobs.catalogs import (
+    CatalogInfo,
+    CatalogRefused,
+    CatalogStore,
+    ResolvedCatalog,
+    UnknownTenantCatalog,
+)
+from service.auth import PrincipalDep, ReaderDep
+from service.jobs_view import iso
 from service.problems import Problem
-from service.schemas import CatalogDetail, CatalogOut, KitOut, PartOut
+from service.schemas import VERSION_PATTERN, CatalogDetail, CatalogOut, KitOut, PartOut
 
 router = APIRouter(prefix="/v1/catalogs", tags=["catalogs"])
 
@@ -31,7 +46,7 @@ def _interface(i: Interface | None) -> dict[str, object] | None:
     }
 
 
-def _geometry(catalog: str, p: Part) -> list[dict[str, Any]]:
+def _geometry(catalog: str, p: Part, query: str = "") -> list[dict[str, Any]]:
     out: list[dict[str, Any]] = []
     for index, g in enumerate(p.geometry):
         where = {"xyz_m": list(g.pose.xyz_m), "quat_xyzw": list(g.pose.quat_xyzw)}
@@ -44,12 +59,14 @@ def _geometry(catalog: str, p: Part) -> list[dict[str, Any]]:
         elif isinstance(s, Sphere):
             out.append({"shape": "sphere", "radius_m": s.radius_m} | where)
         else:
-            url = f"/v1/catalogs/{catalog}/parts/{p.id}/meshes/{index}"
+            url = f"/v1/catalogs/{catalog}/parts/{p.id}/meshes/{index}{query}"
             out.append({"shape": "mesh", "url": url, "scale": s.scale} | where)
     return out
 
 
-def part_out(p: Part, catalog: str) -> PartOut:
+def part_out(p: Part, catalog: str, query: str = "") -> PartOut:
+    """A part as the API shows it; ``query``: what its mesh URLs carry (a tenant's
+    catalog's ``?version=``)."""
     a = p.actuator
     return PartOut(
         id=p.id,
@@ -75,7 +92,7 @@ def part_out(p: Part, catalog: str) -> PartOut:
             "xyz_m": list(p.output_in_part().xyz_m),
             "quat_xyzw": list(p.output_in_part().quat_xyzw),
         },
-        geometry=_geometry(catalog, p),
+        geometry=_geometry(catalog, p, query),
         cut_to_length=None
         if p.cut is None
         else {
@@ -87,48 +104,208 @@ def part_out(p: Part, catalog: str) -> PartOut:
     )
 
 
-def _catalog(name: str) -> Catalog:
-    if name not in shipped_catalogs():
-        raise Problem(404, "Not found", str(UnknownCatalog(name, shipped_catalogs())))
-    return get_catalog(name)
+def _store(request: Request) -> CatalogStore:
+    store: CatalogStore = request.app.state.catalogs
+    return store
 
 
-@router.get("", response_model=list[CatalogOut])
-def list_catalogs() -> list[CatalogOut]:
-    """The shipped catalogs."""
-    out = []
-    for name in shipped_catalogs():
-        c = get_catalog(name)
-        out.append(
-            CatalogOut(
-                name=c.name, description=c.description, currency=c.currency, part_count=len(c.parts)
-            )
-        )
-    return out
+Version = Annotated[
+    str | None,
+    Query(pattern=VERSION_PATTERN, description="a version (16 hex digits); none: the newest"),
+]
 
 
-@router.get("/{name}", response_model=CatalogDetail)
-def get_catalog_detail(name: str) -> CatalogDetail:
-    """One catalog with all its parts."""
-    c = _catalog(name)
-    return CatalogDetail(
+def _resolve(request: Request, who: ReaderDep, name: str, version: str | None) -> ResolvedCatalog:
+    """The catalog ``name`` (of ``version``) as ``who`` sees it, else a 404."""
+    if who is None and name not in shipped_catalogs():
+        raise Problem(404, "Not found", str(UnknownTenantCatalog(name, version)))
+    try:
+        return _store(request).resolve(who.tenant if who else "", name, version)
+    except UnknownTenantCatalog as exc:
+        raise Problem(404, "Not found", str(exc)) from None
+
+
+def _query(resolved: ResolvedCatalog) -> str:
+    return "" if resolved.shipped else f"?version={resolved.version}"
+
+
+def _out(
+    c: Catalog, resolved: ResolvedCatalog, info: CatalogInfo | None, versions: int
+) -> CatalogOut:
+    return CatalogOut(
         name=c.name,
         description=c.description,
         currency=c.currency,
         part_count=len(c.parts),
-        parts=[part_out(p, c.name) for p in c],
+        version=resolved.version,
+        source="shipped" if resolved.shipped else "tenant",
+        extends=None if info is None else info.extends,
+        created_at=None if info is None else iso(info.created_at),
+        size_bytes=None if info is None else info.size_bytes,
+        versions=versions,
     )
 
 
+def _info_out(info: CatalogInfo, versions: int = 1) -> CatalogOut:
+    return CatalogOut(
+        name=info.name,
+        description=info.description,
+        currency=info.currency,
+        part_count=info.part_count,
+        version=info.version,
+        source="tenant",
+        extends=info.extends,
+        created_at=iso(info.created_at),
+        size_bytes=info.size_bytes,
+        versions=versions,
+    )
+
+
+@router.get("", response_model=list[CatalogOut])
+def list_catalogs(request: Request, who: ReaderDep) -> list[CatalogOut]:
+    """The shipped catalogs, then yours (each at its newest version; ``versions``: how
+    many it has)."""
+    out = []
+    for name in shipped_catalogs():
+        resolved = _store(request).resolve("", name)
+        out.append(_out(resolved.load(), resolved, None, 1))
+    if who is not None:
+        stored = _store(request).versions(who.tenant)
+        counts: dict[str, int] = {}
+        for info in stored:
+            counts[info.name] = counts.get(info.name, 0) + 1
+        newest: dict[str, CatalogInfo] = {}
+        for info in stored:  # newest first within each name
+            newest.setdefault(info.name, info)
+        out.extend(_info_out(info, counts[name]) for name, info in newest.items())
+    return out
+
+
+@router.post(
+    "",
+    status_code=201,
+    response_model=CatalogOut,
+    responses={
+        200: {"description": "the same content was pushed before: that version"},
+        201: {"description": "a new version"},
+        409: {"description": "over the tenant's catalog quota"},
+    },
+    openapi_extra={
+        "requestBody": {
+            "required": True,
+            "content": {"application/zip": {"schema": {"type": "string", "format": "binary"}}},
+            "description": "a zip of a catalog directory (catalog.json, part files, meshes)",
+        }
+    },
+)
+async def push_catalog(request: Request, who: PrincipalDep, response: Response) -> CatalogOut:
+    """Push a catalog (a zip of its directory, as `parts_catalog/` lays one out; it may
+    extend a shipped catalog): checked, then kept as an immutable version named by its
+    content. Each problem is a 422 naming the file, the part and the field."""
+    media = request.headers.get("content-type", "").split(";", 1)[0].strip().lower()
+    if media != "application/zip":
+        raise Problem(
+            415,
+            "Unsupported media type",
+            f"Content-Type {media!r}: a catalog is pushed as application/zip",
+        )
+    try:
+        data = await request.body()
+    except ClientDisconnect:
+        raise Problem(400, "Bad request", "the request body did not arrive") from None
+    try:
+        info, created = await run_in_threadpool(_store(request).push, who.tenant, data)
+    except CatalogRefused as exc:
+        raise Problem(409, "Catalog quota exceeded", str(exc)) from None
+    response.status_code = 201 if created else 200
+    response.headers["Location"] = f"/v1/catalogs/{info.name}?version={info.version}"
+    return _info_out(info, len(_store(request).versions(who.tenant, info.name)))
+
+
+@router.get("/{name}", response_model=CatalogDetail)
+def get_catalog_detail(
+    request: Request, who: ReaderDep, name: str, version: Version = None
+) -> CatalogDetail:
+    """One catalog with all its parts (a tenant's at ``version``, else its newest)."""
+    resolved = _resolve(request, who, name, version)
+    c = resolved.load()
+    info = None
+    versions = 1
+    if not resolved.shipped:
+        assert who is not None
+        info = _store(request).info(who.tenant, name, resolved.version)
+        versions = len(_store(request).versions(who.tenant, name))
+    summary = _out(c, resolved, info, versions)
+    return CatalogDetail(
+        **summary.model_dump(), parts=[part_out(p, c.name, _query(resolved)) for p in c]
+    )
+
+
+@router.get("/{name}/versions", response_model=list[CatalogOut])
+def get_catalog_versions(request: Request, who: ReaderDep, name: str) -> list[CatalogOut]:
+    """The versions of a catalog, newest first (a shipped catalog has one)."""
+    if name in shipped_catalogs():
+        resolved = _resolve(request, who, name, None)
+        return [_out(resolved.load(), resolved, None, 1)]
+    stored = [] if who is None else _store(request).versions(who.tenant, name)
+    if not stored:
+        raise Problem(404, "Not found", str(UnknownTenantCatalog(name, None)))
+    return [_info_out(info, len(stored)) for info in stored]
+
+
+@router.get(
+    "/{name}/archive",
+    response_class=Response,
+    responses={200: {"content": {"application/zip": {}}}},
+)
+def get_catalog_archive(
+    request: Request, who: ReaderDep, name: str, version: Version = None
+) -> Response:
+    """The catalog as a zip (a shipped one packed now; a tenant's as it was pushed):
+    what ``armsynth catalog pull`` unpacks."""
+    resolved = _resolve(request, who, name, version)
+    data = _store(request).archive(who.tenant if who else "", name, resolved.version)
+    filename = f"{name}-{resolved.version}.zip"
+    return Response(
+        data,
+        media_type="application/zip",
+        headers={"Content-Disposition": f'attachment; filename="{filename}"'},
+    )
+
+
+@router.delete(
+    "/{name}",
+    status_code=204,
+    responses={409: {"description": "a queued or running job uses it, or it is shipped"}},
+)
+def delete_catalog(
+    request: Request, who: PrincipalDep, name: str, version: Version = None
+) -> Response:
+    """Delete a version of your catalog (without ``version``: every version). Refused
+    (409) while a queued or running job uses it; a finished job keeps its record."""
+    if name in shipped_catalogs():
+        raise Problem(409, "Conflict", f"{name!r} is a shipped catalog: it cannot be deleted")
+    try:
+        _store(request).delete(who.tenant, name, version)
+    except UnknownTenantCatalog as exc:
+        raise Problem(404, "Not found", str(exc)) from None
+    except CatalogRefused as exc:
+        raise Problem(409, "Catalog in use", str(exc)) from None
+    return Response(status_code=204)
+
+
 @router.get("/{name}/parts/{part_id}", response_model=PartOut)
-def get_part(name: str, part_id: str) -> PartOut:
+def get_part(
+    request: Request, who: ReaderDep, name: str, part_id: str, version: Version = None
+) -> PartOut:
     """One part; ``<id>@<mm>mm`` is a link cut to length cut to that extension."""
-    c = _catalog(name)
+    resolved = _resolve(request, who, name, version)
+    c = resolved.load()
     try:
         part = c.part(part_id)
     except InvalidDesign as exc:
         raise Problem(404, "Not found", f"catalog {name!r} has no part {part_id!r}") from exc
-    return part_out(part, c.name)
+    return part_out(part, c.name, _query(resolved))
 
 
 @router.get(
@@ -136,9 +313,11 @@ def get_part(name: str, part_id: str) -> PartOut:
     response_class=FileResponse,
     responses={200: {"content": {"model/stl": {}}}},
 )
-def get_part_mesh(name: str, part_id: str, index: int) -> FileResponse:
+def get_part_mesh(
+    request: Request, who: ReaderDep, name: str, part_id: str, index: int, version: Version = None
+) -> FileResponse:
     """The STL file of one of a part's mesh shapes (its index in ``geometry``)."""
-    c = _catalog(name)
+    c = _resolve(request, who, name, version).load()
     if part_id not in c.parts:
         raise Problem(404, "Not found", f"catalog {name!r} has no part {part_id!r}")
     shapes = c.part(part_id).geometry
@@ -150,9 +329,9 @@ def get_part_mesh(name: str, part_id: str, index: int) -> FileResponse:
 
 
 @router.get("/{name}/kits", response_model=list[KitOut])
-def get_kits(name: str) -> list[KitOut]:
+def get_kits(request: Request, who: ReaderDep, name: str, version: Version = None) -> list[KitOut]:
     """The catalog's kits: each one's parts and its design in one line."""
-    c = _catalog(name)
+    c = _resolve(request, who, name, version).load()
     kits = []
     for path in sorted((Path(c.directory) / "kits").glob("*.json")):
         data = json.loads(path.read_text(encoding="utf-8"))

@@ -18,7 +18,7 @@ from fastapi.responses import FileResponse, JSONResponse, StreamingResponse
 
 from core.errors import FieldProblem
 from core.kinematics.prepared import check_task
-from core.model.catalog import Catalog, get_catalog, shipped_catalogs
+from jobs.catalogs import CatalogStore, ResolvedCatalog, UnknownTenantCatalog
 from jobs.db import TERMINAL, Job, JobStatus
 from jobs.packages import PackageFiles, read_package
 from jobs.queue import IdempotencyConflict, NewJob, Position
@@ -27,25 +27,33 @@ from service.bodies import parsed_body, request_body
 from service.deps import QueueDep, SettingsDep
 from service.jobs_view import etag, job_out
 from service.problems import Problem
-from service.schemas import JobCreate, JobOut, JobPage
+from service.schemas import CatalogRef, JobCreate, JobOut, JobPage
 
 router = APIRouter(prefix="/v1/jobs", tags=["jobs"])
 
 
-def api_catalog(name: str) -> Catalog:
-    """A shipped catalog by name; the API never opens a path it is given."""
-    if name not in shipped_catalogs():
-        known = ", ".join(shipped_catalogs())
-        problem = FieldProblem("catalog", f"unknown catalog {name!r}; shipped catalogs: {known}")
-        raise Problem(422, "Invalid request", str(problem), [problem])
-    return get_catalog(name)
+def api_catalog(request: Request, tenant: str, named: str | CatalogRef) -> ResolvedCatalog:
+    """The catalog a body names (a shipped one, or one of ``tenant``'s: `jobs.catalogs`),
+    else a 422 naming ``catalog``; the API never opens a path it is given."""
+    name, version = (named, None) if isinstance(named, str) else (named.name, named.version)
+    store: CatalogStore = request.app.state.catalogs
+    try:
+        return store.resolve(tenant, name, version)
+    except UnknownTenantCatalog as exc:
+        field = "catalog" if isinstance(named, str) else "catalog.version"
+        if not isinstance(named, str) and named.version is None:
+            field = "catalog.name"
+        problem = FieldProblem(field, str(exc))
+        raise Problem(422, "Invalid request", str(problem), [problem]) from None
 
 
 def total_frames(body: JobCreate) -> int:
     return sum(t.samples or len(t.frames) for t in body.task.trajectories)
 
 
-def check_job(body: JobCreate, max_frames: int, max_time_limit_s: float) -> None:
+def check_job(
+    body: JobCreate, catalog: ResolvedCatalog, max_frames: int, max_time_limit_s: float
+) -> None:
     """What a job's body must pass beyond its schema (each problem a 422 naming its
     field): the frame and time limits, and the task against its catalog."""
     problems = []
@@ -66,7 +74,7 @@ def check_job(body: JobCreate, max_frames: int, max_time_limit_s: float) -> None
         )
     if problems:
         raise Problem(422, "Invalid request", "; ".join(map(str, problems)), problems)
-    check_task(body.task, api_catalog(body.catalog))  # unknown end effector: 422
+    check_task(body.task, catalog.load())  # unknown end effector: 422
 
 
 def _load(queue: QueueDep, job_id: str, who: Principal) -> Job:
@@ -88,6 +96,7 @@ def create_job(
     queue: QueueDep,
     who: PrincipalDep,
     settings: SettingsDep,
+    request: Request,
     response: Response,
     idempotency_key: Annotated[str | None, Header(max_length=200)] = None,
 ) -> JobOut:
@@ -101,8 +110,9 @@ def create_job(
         )
     canonical = json.dumps(body.model_dump(mode="json"), sort_keys=True)
     digest = hashlib.sha256(canonical.encode()).hexdigest()
+    catalog = api_catalog(request, who.tenant, body.catalog)
     if idempotency_key is None or queue.get_by_key(idempotency_key, who.tenant) is None:
-        check_job(body, settings.max_job_frames, settings.max_time_limit_s)
+        check_job(body, catalog, settings.max_job_frames, settings.max_time_limit_s)
         waiting = queue.queued_count(who.tenant)
         if waiting >= settings.max_queued_per_tenant:
             raise Problem(
@@ -113,7 +123,8 @@ def create_job(
                 headers={"Retry-After": "30"},
             )
     new = NewJob(
-        catalog=body.catalog,
+        catalog=catalog.name,
+        catalog_version=catalog.version,
         task_json=json.dumps(body.task.model_dump(mode="json", exclude_none=True)),
         options_json=json.dumps(body.options.model_dump(mode="json")),
         task_name=body.task.name,

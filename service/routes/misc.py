@@ -49,7 +49,7 @@ def create_evaluation(
     body: Annotated[EvaluationRequest, Depends(parsed_body(EvaluationRequest))],
     settings: SettingsDep,
     request: Request,
-    _who: PrincipalDep,
+    who: PrincipalDep,
 ) -> dict[str, Any]:
     """Evaluate a design made by hand on a task, synchronously (bounded in frames, and
     in how many run at once: past ``max_evaluations``, 503 with Retry-After)."""
@@ -65,7 +65,8 @@ def create_evaluation(
             f"task.trajectories: {detail}",
             [FieldProblem("task.trajectories", detail)],
         )
-    catalog = api_catalog(body.catalog)
+    resolved = api_catalog(request, who.tenant, body.catalog)
+    catalog = resolved.load()
     parts = body.design.get("parts")
     if isinstance(parts, list) and len(parts) > 40:
         raise Problem(
@@ -79,7 +80,7 @@ def create_evaluation(
     pool: EvaluationPool = request.app.state.evaluations
     task = body.task.model_dump(mode="json", exclude_none=True)
     try:
-        result = pool.run(task, dict(body.design), body.catalog)
+        result = pool.run(task, dict(body.design), resolved.key)
     except BrokenProcessPool:
         raise Problem(
             503,

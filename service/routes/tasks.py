@@ -5,13 +5,13 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, Depends
+from fastapi import APIRouter, Depends, Request
 from pydantic import BaseModel, Field
 
 from service.auth import PrincipalDep
 from service.bodies import parsed_body, request_body
 from service.deps import SettingsDep
-from service.routes.jobs import check_job, total_frames
+from service.routes.jobs import api_catalog, check_job, total_frames
 from service.schemas import JobCreate
 
 router = APIRouter(prefix="/v1/tasks", tags=["tasks"])
@@ -22,6 +22,7 @@ class TaskCheck(BaseModel):
 
     valid: bool = Field(default=True, description="always true: an invalid body is a 422")
     catalog: str
+    catalog_version: str
     trajectories: int
     frames: int = Field(description="frames in all, after resampling")
 
@@ -36,10 +37,15 @@ def validate_task(
     body: Annotated[JobCreate, Depends(parsed_body(JobCreate))],
     who: PrincipalDep,
     settings: SettingsDep,
+    request: Request,
 ) -> TaskCheck:
     """Check a job's body (task, catalog, options) as POST /v1/jobs would, and queue
     nothing: 200 when it would be accepted, else the same 422 problem."""
-    check_job(body, settings.max_job_frames, settings.max_time_limit_s)
+    catalog = api_catalog(request, who.tenant, body.catalog)
+    check_job(body, catalog, settings.max_job_frames, settings.max_time_limit_s)
     return TaskCheck(
-        catalog=body.catalog, trajectories=len(body.task.trajectories), frames=total_frames(body)
+        catalog=catalog.name,
+        catalog_version=catalog.version,
+        trajectories=len(body.task.trajectories),
+        frames=total_frames(body),
     )
