@@ -358,7 +358,8 @@ def load_catalog(directory: str | os.PathLike[str]) -> Catalog:
                     problems.append(
                         FieldProblem(
                             f"{path.name}:part {entry.id}:geometry.{n}.mesh.file",
-                            f"no such file {g.shape.path}",
+                            f"no such file {os.path.relpath(g.shape.path, path.parent)!r} "
+                            "beside it",
                         )
                     )
             parts[entry.id] = part

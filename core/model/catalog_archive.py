@@ -11,15 +11,17 @@ it to extend.
 from __future__ import annotations
 
 import io
+import json
 import os
 import stat
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
 
-from core.errors import FieldProblem, InvalidCatalog, MeshUnreadable
+from core.errors import FieldProblem, InvalidCatalog, InvalidInput, MeshUnreadable
 from core.model.catalog import Catalog, catalog_files, load_catalog, shipped_catalogs
 from core.model.catalog_schema import CatalogHeader
+from core.model.design import Design
 from core.model.parts import Mesh
 from core.model.stl import parse_stl
 from parts_catalog import CATALOGS_DIR
@@ -138,6 +140,7 @@ def _check_parts(catalog: Catalog, root: Path, limits: ArchiveLimits) -> None:
                 triangles += len(parse_stl(path.read_bytes()))
             except MeshUnreadable as exc:
                 problems.append(FieldProblem(where, str(exc)))
+    problems.extend(_kit_problems(catalog, root))
     if triangles > limits.max_triangles:
         why = f"{triangles} mesh triangles in all; at most {limits.max_triangles}"
         problems.append(FieldProblem("meshes", why))
@@ -145,23 +148,50 @@ def _check_parts(catalog: Catalog, root: Path, limits: ArchiveLimits) -> None:
         raise InvalidCatalog(problems)
 
 
+def _kit_problems(catalog: Catalog, root: Path) -> list[FieldProblem]:
+    """What is wrong with the kits (``kits/*.json``: a name and a design of the
+    catalog's parts), each named by its file."""
+    problems = []
+    for path in sorted((root / "kits").glob("*.json")):
+        where = f"kits/{path.name}"
+        try:
+            data = json.loads(path.read_text(encoding="utf-8"))
+        except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+            problems.append(FieldProblem(where, f"cannot read JSON: {exc}"))
+            continue
+        if not isinstance(data, dict) or not isinstance(data.get("name"), str):
+            problems.append(FieldProblem(f"{where}:name", "a kit needs a name (text)"))
+            continue
+        try:
+            Design.from_json(data, catalog)
+        except InvalidInput as exc:
+            problems.extend(FieldProblem(f"{where}:{p.field}", p.problem) for p in exc.problems)
+    return problems
+
+
 def _shipped_dirs() -> tuple[Path, ...]:
     return tuple((CATALOGS_DIR / name).resolve() for name in shipped_catalogs())
+
+
+def extract_archive(data: bytes, dest: str | os.PathLike[str], limits: ArchiveLimits) -> None:
+    """Unpack the catalog zip ``data`` into ``dest`` as it is (no check of the catalog
+    itself): within ``limits``, every file inside ``dest`` (`InvalidCatalog` otherwise)."""
+    if len(data) > limits.max_zip_bytes:
+        why = f"{len(data)} bytes; at most {limits.max_zip_bytes}"
+        raise InvalidCatalog([FieldProblem("archive", why)])
+    try:
+        with zipfile.ZipFile(io.BytesIO(data)) as archive:
+            _extract(archive, _entries(archive, limits), Path(dest))
+    except (zipfile.BadZipFile, zipfile.LargeZipFile, NotImplementedError, EOFError) as exc:
+        raise InvalidCatalog([FieldProblem("archive", f"not a readable zip: {exc}")]) from None
 
 
 def unpack_catalog(data: bytes, dest: str | os.PathLike[str], limits: ArchiveLimits) -> Catalog:
     """Unpack the zip ``data`` into the empty directory ``dest`` and load it, checked
     against ``limits``; `InvalidCatalog` names each problem's file, part and field (the
     catalog's own name must not be a shipped one's)."""
-    if len(data) > limits.max_zip_bytes:
-        why = f"{len(data)} bytes; at most {limits.max_zip_bytes}"
-        raise InvalidCatalog([FieldProblem("archive", why)])
     root = Path(dest)
-    try:
-        with zipfile.ZipFile(io.BytesIO(data)) as archive:
-            _extract(archive, _entries(archive, limits), root)
-    except (zipfile.BadZipFile, zipfile.LargeZipFile, NotImplementedError, EOFError) as exc:
-        raise InvalidCatalog([FieldProblem("archive", f"not a readable zip: {exc}")]) from None
+    extract_archive(data, root, limits)
     catalog = load_catalog(root)
     _check_extends(CatalogHeader.model_validate_json((root / "catalog.json").read_bytes()))
     if catalog.name in shipped_catalogs():

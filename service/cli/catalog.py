@@ -1,11 +1,24 @@
-"""``armsynth catalog show``: the shipped catalogs, or one catalog's parts."""
+"""``armsynth catalog``: ``show`` the shipped catalogs or one catalog's parts (here);
+``push`` a catalog directory to a service, ``pull`` one from it, ``list`` and ``delete``
+a service's (its API: /v1/catalogs)."""
 
 from __future__ import annotations
 
 import argparse
+import json
+import sys
+from pathlib import Path
 
 from core.model.catalog import get_catalog, shipped_catalogs
-from service.cli.common import EXIT_OK
+from core.model.catalog_archive import ArchiveLimits, extract_archive, pack_catalog
+from service.cli.common import (
+    EXIT_BAD_INPUT,
+    EXIT_FAILED,
+    EXIT_OK,
+    BadInput,
+    add_server_options,
+    http_request,
+)
 
 
 def cmd_catalog_show(args: argparse.Namespace) -> int:
@@ -41,9 +54,83 @@ def cmd_catalog_show(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_catalog_push(args: argparse.Namespace) -> int:
+    """Pack a catalog directory (checked here first) and push it to the service."""
+    data = pack_catalog(args.directory)
+    headers = {"Content-Type": "application/zip"}
+    answer = http_request(args, "/v1/catalogs", "POST", data, headers)
+    if answer.status not in (200, 201):
+        print(f"error: {answer.problem()}", file=sys.stderr)
+        return EXIT_BAD_INPUT if answer.status == 422 else EXIT_FAILED
+    c = json.loads(answer.body)
+    state = "new version" if answer.status == 201 else "unchanged: the version stored before"
+    print(f"{c['name']}@{c['version']}  {c['part_count']} parts, {c['size_bytes']} bytes ({state})")
+    return EXIT_OK
+
+
+def cmd_catalog_pull(args: argparse.Namespace) -> int:
+    """Download a catalog from the service and unpack it into --out/NAME."""
+    query = f"?version={args.version}" if args.version else ""
+    answer = http_request(args, f"/v1/catalogs/{args.name}/archive{query}")
+    if answer.status != 200:
+        print(f"error: {answer.problem()}", file=sys.stderr)
+        return EXIT_FAILED
+    target = Path(args.out) / args.name
+    if target.exists() and any(target.iterdir()):
+        raise BadInput(f"{target} is there already and not empty: pull into another --out")
+    target.mkdir(parents=True, exist_ok=True)
+    extract_archive(answer.body, target, ArchiveLimits(max_zip_bytes=len(answer.body)))
+    print(f"{target}  ({get_catalog(str(target)).version})")
+    return EXIT_OK
+
+
+def cmd_catalog_list(args: argparse.Namespace) -> int:
+    """The service's catalogs: the shipped ones and yours."""
+    answer = http_request(args, "/v1/catalogs")
+    if answer.status != 200:
+        print(f"error: {answer.problem()}", file=sys.stderr)
+        return EXIT_FAILED
+    for c in json.loads(answer.body):
+        versions = f", {c['versions']} versions" if c["versions"] > 1 else ""
+        print(
+            f"{c['name']:16s} {c['version']}  {c['source']:7s} {c['part_count']:4d} parts"
+            f"{versions}  {c['description']}"
+        )
+    return EXIT_OK
+
+
+def cmd_catalog_delete(args: argparse.Namespace) -> int:
+    """Delete a version of your catalog on the service (without --version: all)."""
+    query = f"?version={args.version}" if args.version else ""
+    answer = http_request(args, f"/v1/catalogs/{args.name}{query}", "DELETE")
+    if answer.status != 204:
+        print(f"error: {answer.problem()}", file=sys.stderr)
+        return EXIT_FAILED
+    print(f"deleted {args.name}" + (f"@{args.version}" if args.version else " (every version)"))
+    return EXIT_OK
+
+
 def add_catalog_command(commands: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     cat = commands.add_parser("catalog", help="catalogs of parts")
     cat_commands = cat.add_subparsers(dest="catalog_command", required=True)
     show = cat_commands.add_parser("show", help="list catalogs, or one catalog's parts")
     show.add_argument("name", nargs="?", help="catalog name or directory")
     show.set_defaults(func=cmd_catalog_show)
+    push = cat_commands.add_parser("push", help="push a catalog directory to a service")
+    push.add_argument("directory")
+    add_server_options(push)
+    push.set_defaults(func=cmd_catalog_push)
+    pull = cat_commands.add_parser("pull", help="download a service's catalog into --out/NAME")
+    pull.add_argument("name")
+    pull.add_argument("--version", help="the version (default: the newest)")
+    pull.add_argument("--out", default=".", help="where the catalog's directory goes")
+    add_server_options(pull)
+    pull.set_defaults(func=cmd_catalog_pull)
+    listed = cat_commands.add_parser("list", help="a service's catalogs: shipped, and yours")
+    add_server_options(listed)
+    listed.set_defaults(func=cmd_catalog_list)
+    delete = cat_commands.add_parser("delete", help="delete your catalog on a service")
+    delete.add_argument("name")
+    delete.add_argument("--version", help="the version (default: every version)")
+    add_server_options(delete)
+    delete.set_defaults(func=cmd_catalog_delete)

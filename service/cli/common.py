@@ -6,9 +6,12 @@ import argparse
 import json
 import os
 import sys
+import urllib.error
+import urllib.request
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
+from core.defaults import DEFAULT_URL
 from core.errors import ArmsynthError, InvalidInput
 
 EXIT_OK = 0
@@ -57,6 +60,62 @@ def add_database_options(parser: argparse.ArgumentParser) -> None:
         help="sqlite:///PATH or postgresql+psycopg://USER@HOST:PORT/NAME "
         "(default $ARMSYNTH_DATABASE_URL, else SQLite in the data directory)",
     )
+
+
+class ServerAnswer(NamedTuple):
+    """What a server answered: status, headers, body."""
+
+    status: int
+    headers: dict[str, str]
+    body: bytes
+
+    def problem(self) -> str:
+        """The answer's problem in one line (title: detail, and each field's)."""
+        try:
+            found = json.loads(self.body or b"{}")
+        except json.JSONDecodeError:
+            found = {}
+        if not isinstance(found, dict):
+            found = {}
+        line = f"{found.get('title', self.status)}: {found.get('detail', '')}"
+        fields = [f"\n  {e['field']}: {e['problem']}" for e in found.get("errors") or ()]
+        return line + "".join(fields)
+
+
+class Unreachable(ArmsynthError):
+    """The server does not answer."""
+
+
+def add_server_options(parser: argparse.ArgumentParser) -> None:
+    """--url and --key, for the commands that talk to a running service."""
+    parser.add_argument("--url", default=DEFAULT_URL, help=f"the service (default {DEFAULT_URL})")
+    parser.add_argument(
+        "--key", default=None, help="an API key (default $ARMSYNTH_API_KEY; none on an open server)"
+    )
+
+
+def http_request(
+    args: argparse.Namespace,
+    path: str,
+    method: str = "GET",
+    body: bytes | None = None,
+    headers: dict[str, str] | None = None,
+) -> ServerAnswer:
+    """A request to the service of ``args`` (--url, with --key or $ARMSYNTH_API_KEY);
+    `Unreachable` when it does not answer."""
+    base = args.url.rstrip("/")
+    key = args.key or os.environ.get("ARMSYNTH_API_KEY")
+    sent = {"Authorization": f"Bearer {key}"} if key else {}
+    req = urllib.request.Request(
+        base + path, data=body, method=method, headers={**sent, **(headers or {})}
+    )
+    try:
+        with urllib.request.urlopen(req, timeout=60) as resp:
+            return ServerAnswer(resp.status, dict(resp.headers), resp.read())
+    except urllib.error.HTTPError as err:
+        return ServerAnswer(err.code, dict(err.headers), err.read())
+    except urllib.error.URLError as exc:
+        raise Unreachable(f"cannot reach {base}: {exc.reason}") from None
 
 
 def report_error(exc: ArmsynthError) -> int:

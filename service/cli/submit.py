@@ -7,30 +7,25 @@ import argparse
 import json
 import sys
 import time
-import urllib.error
-import urllib.request
 from pathlib import Path
-from typing import Any
 
-from core.defaults import DEFAULT_CATALOG, DEFAULT_TIME_LIMIT_S, DEFAULT_URL
-from service.cli.common import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, read_json
+from core.defaults import DEFAULT_CATALOG, DEFAULT_TIME_LIMIT_S
+from service.cli.common import (
+    EXIT_BAD_INPUT,
+    EXIT_FAILED,
+    EXIT_OK,
+    add_server_options,
+    http_request,
+    read_json,
+)
+
+JSON = {"Content-Type": "application/json"}
 
 
-def _request(
-    url: str, method: str = "GET", body: Any = None, headers: dict[str, str] | None = None
-) -> tuple[int, dict[str, str], bytes]:
-    data = None if body is None else json.dumps(body).encode()
-    req = urllib.request.Request(
-        url,
-        data=data,
-        method=method,
-        headers={"Content-Type": "application/json", **(headers or {})},
-    )
-    try:
-        with urllib.request.urlopen(req, timeout=30) as resp:
-            return resp.status, dict(resp.headers), resp.read()
-    except urllib.error.HTTPError as err:
-        return err.code, dict(err.headers), err.read()
+def catalog_ref(given: str) -> str | dict[str, str]:
+    """A catalog as a job names it: ``NAME``, or ``NAME@VERSION`` as {name, version}."""
+    name, at, version = given.partition("@")
+    return {"name": name, "version": version} if at else given
 
 
 def _figure(value: float | None) -> str:
@@ -43,22 +38,15 @@ def cmd_submit(args: argparse.Namespace) -> int:
     task = read_json(args.task, "task")
     body = {
         "task": task,
-        "catalog": args.catalog,
+        "catalog": catalog_ref(args.catalog),
         "options": {"epsilon": args.epsilon, "time_limit": args.time_limit, "seed": args.seed},
     }
     base = args.url.rstrip("/")
-    try:
-        status, headers, raw = _request(f"{base}/v1/jobs", "POST", body)
-    except urllib.error.URLError as exc:
-        print(f"error: cannot reach {base}: {exc.reason}", file=sys.stderr)
+    answer = http_request(args, "/v1/jobs", "POST", json.dumps(body).encode(), JSON)
+    if answer.status != 202:
+        print(f"error: {answer.problem()}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    if status != 202:
-        problem = json.loads(raw or b"{}")
-        print(
-            f"error: {problem.get('title', status)}: {problem.get('detail', '')}", file=sys.stderr
-        )
-        return EXIT_BAD_INPUT
-    job = json.loads(raw)
+    headers, job = answer.headers, json.loads(answer.body)
     location = headers.get("Location") or headers.get("location") or f"/v1/jobs/{job['id']}"
     print(f"job {job['id']} {job['status']}  {base}{location}", flush=True)
     if not args.wait:
@@ -66,11 +54,11 @@ def cmd_submit(args: argparse.Namespace) -> int:
     tag = ""
     while job["status"] in ("queued", "running"):
         time.sleep(1.0)
-        status, headers, raw = _request(f"{base}{location}", headers={"If-None-Match": tag})
-        if status == 304:
+        answer = http_request(args, location, headers={"If-None-Match": tag})
+        if answer.status == 304:
             continue
-        job = json.loads(raw)
-        tag = headers.get("ETag") or headers.get("etag") or ""
+        job = json.loads(answer.body)
+        tag = answer.headers.get("ETag") or answer.headers.get("etag") or ""
         p = job.get("progress") or {}
         print(
             f"  {job['status']:9s} {p.get('elapsed_s', 0):6.1f}s  evaluations "
@@ -92,11 +80,11 @@ def cmd_submit(args: argparse.Namespace) -> int:
         listed = ", ".join(f"{s['name']} {s['duration_s']:.2f} s" for s in segments)
         print(f"cycle    {result['motion']['cycle_time_s']:.2f} s: {listed}")
     print(f"verdict  {verdict}")
-    status, _, raw = _request(f"{base}{location}/package")
+    package = http_request(args, f"{location}/package")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     target = out / f"{job['task_name']}-{job['id'][:8]}.zip"
-    target.write_bytes(raw)
+    target.write_bytes(package.body)
     print(f"package  {target}")
     for note in result.get("notes") or ():
         print(f"note     {note['message']}")
@@ -106,8 +94,12 @@ def cmd_submit(args: argparse.Namespace) -> int:
 def add_submit_command(commands: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     submit = commands.add_parser("submit", help="submit a task to a running service")
     submit.add_argument("task")
-    submit.add_argument("--url", default=DEFAULT_URL)
-    submit.add_argument("--catalog", default=DEFAULT_CATALOG)
+    add_server_options(submit)
+    submit.add_argument(
+        "--catalog",
+        default=DEFAULT_CATALOG,
+        help="a shipped catalog or one pushed (NAME, or NAME@VERSION)",
+    )
     submit.add_argument("--epsilon", type=float, default=0.0)
     submit.add_argument("--time-limit", type=float, default=DEFAULT_TIME_LIMIT_S)
     submit.add_argument("--seed", type=int, default=0)

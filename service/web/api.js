@@ -43,6 +43,9 @@ export async function raw(path, options = {}) {
   return response;
 }
 
+// a catalog as a picker lists it: a tenant's own marked so
+export const catalogLabel = (c) => (c.source === "tenant" ? `${c.name} (yours)` : c.name);
+
 export async function get(path) {
   return (await raw(path)).json();
 }

@@ -3,7 +3,7 @@
 
 import * as THREE from "./vendor/three/build/three.module.js";
 import { STLLoader } from "./vendor/three/examples/jsm/loaders/STLLoader.js";
-import { bytes, get } from "./api.js";
+import { bytes, catalogLabel, get } from "./api.js";
 import { poseMatrix } from "./poses.js";
 import { Viewer } from "./scene.js";
 import { el } from "./dom.js";
@@ -34,7 +34,7 @@ async function shapes(part) {
 
 export async function render(main) {
   const catalogs = await get("/v1/catalogs");
-  const pick = el("select", { id: "catalog-select" }, ...catalogs.map((c) => el("option", { value: c.name }, c.name)));
+  const pick = el("select", { id: "catalog-select" }, ...catalogs.map((c) => el("option", { value: c.name }, catalogLabel(c))));
   const about = el("p", { class: "muted" });
   const table = el("tbody");
   const kits = el("tbody");
@@ -75,7 +75,10 @@ export async function render(main) {
 
   async function load() {
     const [c, kitList] = await Promise.all([get(`/v1/catalogs/${pick.value}`), get(`/v1/catalogs/${pick.value}/kits`)]);
-    about.textContent = `${c.description} (${c.part_count} parts, prices in ${c.currency})`;
+    const whose = c.source === "tenant"
+      ? `yours, version ${c.version} of ${c.versions}, pushed ${c.created_at}${c.extends ? `, extends ${c.extends}` : ""}`
+      : `shipped, version ${c.version}`;
+    about.textContent = `${c.description} (${c.part_count} parts, prices in ${c.currency}; ${whose})`;
     table.replaceChildren(...c.parts.map((p) => {
       const row = el("tr", { class: "clickable", "data-part": p.id },
         el("td", {}, p.name, el("br"), el("span", { class: "muted" }, p.id)), el("td", {}, p.kind),

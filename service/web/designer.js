@@ -2,7 +2,7 @@
 // the same task as JSON beside it (both editable), live validation against the API's
 // task schema with each error beside its field, and a 3D preview.
 
-import { ApiError, get, post } from "./api.js";
+import { ApiError, catalogLabel, get, post } from "./api.js";
 import { notify } from "./app.js";
 import { arc, line, outline, timed, toolFrame } from "./poses.js";
 import { Viewer } from "./scene.js";
@@ -453,7 +453,7 @@ export async function render(main) {
       el("fieldset", {}, el("legend", {}, "Task"),
         el("div", { class: "row" },
           textField("name", "name", state, "name"),
-          field("catalog", select("catalog", catalogs.map((c) => [c.name, c.name]), state.catalog, (v) => { state.catalog = v; build(); })),
+          field("catalog", select("catalog", catalogs.map((c) => [c.name, catalogLabel(c)]), state.catalog, (v) => { state.catalog = v; build(); })),
           field("end effector", select("end_effector", options, state.end_effector, (v) => { state.end_effector = v; }), "end_effector"),
           field("objective", objective === "custom"
             ? el("span", { class: "muted" }, "part weights (from JSON)")
