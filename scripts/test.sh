@@ -27,6 +27,9 @@ python3 -m venv .venv
 # HEBI's SDK pins numpy<2: it gets an environment of its own, driven through files
 python3 -m venv .venv-hebi
 .venv-hebi/bin/python -m pip install -q -c tests/oracles/hebi-constraints.txt hebi-py
+# timor-python pins Pinocchio below 3: an environment of its own too, driven by JSON
+python3 -m venv .venv-timor
+.venv-timor/bin/python -m pip install -q -c tests/oracles/timor-constraints.txt timor-python
 .venv/bin/ruff check .
 .venv/bin/mypy
 if [ $# -gt 0 ]; then

@@ -163,7 +163,7 @@ class PartSpec(Strict):
     kind: Literal["base", "actuator", "link", "bracket", "end_effector"]
     label: str | None = None
     price: NonNegative
-    mass_kg: Positive
+    mass_kg: NonNegative
     com_m: Vec3 = (0.0, 0.0, 0.0)
     inertia_kgm2: InertiaSpec
     geometry: tuple[GeometrySpec, ...] = ()

@@ -9,6 +9,7 @@ import json
 import sys
 from pathlib import Path
 
+from core.interop.timor_modules import convert_modules
 from core.model.catalog import get_catalog, shipped_catalogs
 from core.model.catalog_archive import ArchiveLimits, extract_archive, pack_catalog
 from service.cli.common import (
@@ -110,6 +111,17 @@ def cmd_catalog_delete(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_catalog_import_timor(args: argparse.Namespace) -> int:
+    """Convert a Timor module database (modules.json) into a catalog directory."""
+    converted = convert_modules(args.modules, args.out, args.name, args.skip_unsupported)
+    catalog = get_catalog(str(converted.directory))
+    print(f"{converted.directory}  {catalog.name}: {len(converted.parts_of)} modules, "
+          f"{len(catalog.parts)} parts ({catalog.version})")  # fmt: skip
+    for problem in converted.skipped:
+        print(f"  skipped {problem}")
+    return EXIT_OK
+
+
 def add_catalog_command(commands: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     cat = commands.add_parser("catalog", help="catalogs of parts")
     cat_commands = cat.add_subparsers(dest="catalog_command", required=True)
@@ -134,3 +146,15 @@ def add_catalog_command(commands: argparse._SubParsersAction[argparse.ArgumentPa
     delete.add_argument("--version", help="the version (default: every version)")
     add_server_options(delete)
     delete.set_defaults(func=cmd_catalog_delete)
+    timor = cat_commands.add_parser(
+        "import-timor", help="convert a Timor module database into a catalog directory"
+    )
+    timor.add_argument("modules", help="the module database (modules.json; meshes beside it)")
+    timor.add_argument("out", help="the catalog directory to write (new)")
+    timor.add_argument("--name", help="the catalog's name (default: the database's folder)")
+    timor.add_argument(
+        "--skip-unsupported",
+        action="store_true",
+        help="leave out the modules armsynth cannot express (listed), not refuse the database",
+    )
+    timor.set_defaults(func=cmd_catalog_import_timor)

@@ -1,0 +1,1 @@
+"""Exchange with other tools' formats: Timor's module databases and tasks."""

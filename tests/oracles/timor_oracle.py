@@ -1,0 +1,86 @@
+"""timor-python as an oracle, run in its own environment (.venv-timor: it pins
+Pinocchio below 3): reads a request (JSON) on standard input, answers JSON on standard
+output. Offline by construction: before Timor is imported, HOME is a directory of its
+own whose cobra.config points CoBRA's API at a closed loopback port and whose
+timor.config points at the schema files beside this script, and CoBRA's listing of
+further module sets is asked of its local cache only (none): nothing reaches the
+network.
+
+Requests (``{"do": ...}``):
+
+- ``module_dbs``: the module sets in Timor's wheel, ``{name: modules.json path}``.
+- ``assemblies``: ``{"modules_json", "assemblies": [{"modules": [ids], "q": [[...]],
+  "base": 4x4}]}``: for each assembly (its base placed at ``base``) its joint count,
+  mass and, at each q, the tcp pose (4x4, world) and the gravity torques (N·m).
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib
+import json
+import os
+import sys
+import tempfile
+from pathlib import Path
+from typing import Any
+
+SCHEMATA = Path(__file__).resolve().parent / "timor" / "schemata"
+
+
+def _offline() -> None:
+    home = Path(tempfile.mkdtemp(prefix="timor-home-"))
+    (home / ".config").mkdir()
+    (home / "cobra_cache" / "module_dbs" / "2022").mkdir(parents=True)  # none cached
+    (home / ".config" / "cobra.config").write_text(
+        "[LOGGING]\nfilemode = a\nlevel = WARNING\n"
+        f"filename = {home / 'cobra.log'}\n"
+        f"[FILE_LOCATIONS]\ncache = {home / 'cobra_cache'}\n"
+        "[API]\nbase_url = http://127.0.0.1:9/api/\nversion = 2022\n"
+    )
+    (home / ".config" / "timor.config").write_text(f"[FILE_LOCATIONS]\nschema_dir = {SCHEMATA}\n")
+    os.environ["HOME"] = str(home)
+    cobra_robots = importlib.import_module("cobra.robot.robot")
+    local = functools.partial(cobra_robots.get_available_module_dbs, locally=True)
+    cobra_robots.get_available_module_dbs = local  # (timor imports it from there)
+
+
+def _module_dbs() -> dict[str, str]:
+    from timor.utilities import file_locations
+
+    return {name: str(path / "modules.json") for name, path in file_locations.robots.items()}
+
+
+def _assemblies(request: dict[str, Any]) -> list[dict[str, Any]]:
+    import numpy as np
+    from timor.Module import ModuleAssembly, ModulesDB
+
+    db = ModulesDB.from_json_file(Path(request["modules_json"]))
+    out = []
+    for asked in request["assemblies"]:
+        robot = ModuleAssembly.from_serial_modules(db, asked["modules"]).robot
+        robot.set_base_placement(np.array(asked.get("base", np.eye(4)), dtype=float))
+        samples = []
+        for q in asked["q"]:
+            q = np.array(q, dtype=float)
+            tcp = robot.fk(q).homogeneous
+            samples.append({"tcp": tcp.tolist(), "gravity_nm": robot.static_torque(q).tolist()})
+        out.append({"dof": robot.dof, "mass_kg": robot.mass, "samples": samples})
+    return out
+
+
+def main() -> int:
+    request = json.load(sys.stdin)
+    _offline()
+    if request["do"] == "module_dbs":
+        answer: Any = _module_dbs()
+    elif request["do"] == "assemblies":
+        answer = _assemblies(request)
+    else:
+        raise SystemExit(f"unknown request {request['do']!r}")
+    json.dump(answer, sys.stdout)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
