@@ -99,7 +99,9 @@ def test_a_catalog_in_a_top_folder_unpacks_as_at_the_top(tmp_path: Path) -> None
 def test_a_bad_part_field_is_named_by_file_part_and_field(tmp_path: Path) -> None:
     """A negative mass: the problem names acme_tools.json, the part and mass_kg."""
     problems = _problems(_zip(_acme_files(mass_kg=-1.0)), tmp_path)
-    assert problems == ["acme_tools.json:part acme-torch:mass_kg: Input should be greater than 0"]
+    assert problems == [
+        "acme_tools.json:part acme-torch:mass_kg: Input should be greater than or equal to 0"
+    ]
 
 
 def test_a_path_outside_the_catalog_is_refused(tmp_path: Path) -> None:

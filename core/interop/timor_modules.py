@@ -72,14 +72,16 @@ class ConvertedCatalog:
         return [pid for m in module_ids for pid in self.parts_of[m]]
 
 
-def _matrix(value: Any, where: str) -> Matrix:
+def timor_matrix(value: Any, where: str) -> Matrix:
+    """A Timor pose (4x4 rows) as a matrix; `TimorUnsupported` naming ``where`` otherwise."""
     m = np.asarray(value, dtype=float)
     if m.shape != (4, 4) or not np.all(np.isfinite(m)):
         raise TimorUnsupported([FieldProblem(where, "not a 4x4 homogeneous transformation")])
     return m
 
 
-def _pose(m: Matrix) -> dict[str, Any]:
+def armsynth_pose(m: Matrix) -> dict[str, Any]:
+    """A 4x4 matrix as armsynth's pose JSON (xyz, quat_xyzw)."""
     x, y, z, w = matrix_to_quat(m[:3, :3])
     return {"xyz": [float(v) for v in m[:3, 3]], "quat_xyzw": [x, y, z, w]}
 
@@ -112,6 +114,14 @@ def read_vrml_triangles(text: str) -> NDArray[np.float64]:
     return np.array(triangles)
 
 
+def mesh_triangles(path: Path) -> NDArray[np.float64]:
+    """The triangles of a mesh file Timor names: STL, or VRML (``.wrl``) face sets."""
+    data = path.read_bytes()
+    if path.suffix.lower() == ".wrl":
+        return read_vrml_triangles(data.decode("utf-8"))
+    return parse_stl(data)
+
+
 class _Converter:
     def __init__(self, source_dir: Path, out_dir: Path) -> None:
         self.source_dir, self.out_dir = source_dir, out_dir
@@ -124,7 +134,9 @@ class _Converter:
         shapes = body.get("collision") or []
         for n, g in enumerate(shapes if isinstance(shapes, list) else [shapes]):
             at = f"{where}.collision.{n}"
-            pose = _pose(body_in_part @ _matrix(g.get("pose", np.eye(4)), f"{at}.pose"))
+            pose = armsynth_pose(
+                body_in_part @ timor_matrix(g.get("pose", np.eye(4)), f"{at}.pose")
+            )
             p = g.get("parameters", {})
             kind = g.get("type")
             if kind == "box":
@@ -151,11 +163,7 @@ class _Converter:
         source = (self.source_dir / str(parameters["file"]).removeprefix("package://")).resolve()
         if source not in self.meshes:
             try:
-                data = source.read_bytes()
-                if source.suffix.lower() == ".wrl":
-                    tris = read_vrml_triangles(data.decode("utf-8"))
-                else:
-                    tris = parse_stl(data)
+                tris = mesh_triangles(source)
             except (OSError, ValueError, UnicodeDecodeError) as exc:
                 why = f"cannot read {parameters['file']!r} as STL or VRML: {exc}"
                 self.problems.append(FieldProblem(f"{where}.parameters.file", why))
@@ -231,7 +239,8 @@ class _Converter:
         c_in, c_out = ends
         parts = []
         body_in_part: Matrix = np.asarray(
-            np.linalg.inv(_matrix(c_in["pose"], f"{where}.connectors.pose") @ FLIP_X), np.float64
+            np.linalg.inv(timor_matrix(c_in["pose"], f"{where}.connectors.pose") @ FLIP_X),
+            np.float64,
         )
         for k, (body_id, joint) in enumerate(chain):
             body = bodies[body_id]
@@ -251,7 +260,9 @@ class _Converter:
                 part["input"] = {"type": f"{PRIVATE}:{part_id}", "polarity": "f"}
             if joint is not None:
                 j_at = f"{where}.joints.{joint['ID']}"
-                joint_in_part = body_in_part @ _matrix(joint["poseParent"], f"{j_at}.poseParent")
+                joint_in_part = body_in_part @ timor_matrix(
+                    joint["poseParent"], f"{j_at}.poseParent"
+                )
                 part["kind"] = "actuator"
                 part["actuator"] = _actuator(joint, joint_in_part)
                 for rating in ("peak_torque_nm", "max_speed_rad_s"):
@@ -261,18 +272,18 @@ class _Converter:
                         self.problems.append(FieldProblem(f"{j_at}.limits.{field}", why))
                 next_id = f"{module_id}.{k + 2}"
                 part["output"] = {"type": f"{PRIVATE}:{next_id}", "polarity": "m"}
-                body_in_part = _matrix(joint["poseChild"], f"{j_at}.poseChild")
+                body_in_part = timor_matrix(joint["poseChild"], f"{j_at}.poseChild")
             else:
-                out_in_part = body_in_part @ _matrix(c_out["pose"], f"{where}.connectors.pose")
+                out_in_part = body_in_part @ timor_matrix(c_out["pose"], f"{where}.connectors.pose")
                 if c_out.get("type") == "eef":
                     part["kind"] = "end_effector"
-                    part["tool_pose"] = _pose(out_in_part)
+                    part["tool_pose"] = armsynth_pose(out_in_part)
                 else:
                     part["kind"] = "base" if is_base and k == 0 else "link"
                     part["output"] = {
                         "type": _interface(c_out),
                         "polarity": "m",
-                        "pose": _pose(out_in_part),
+                        "pose": armsynth_pose(out_in_part),
                     }
             if is_base and k == 0 and part["kind"] != "base":
                 why = "a base module with a joint: armsynth's bases are rigid"
@@ -306,7 +317,7 @@ def _actuator(joint: Mapping[str, Any], joint_in_part: Matrix) -> dict[str, Any]
     torque = float(limits.get("peakTorque", math.inf))
     speed = float(limits.get("velocity", math.inf))
     out: dict[str, Any] = {
-        "joint_pose": _pose(joint_in_part),
+        "joint_pose": armsynth_pose(joint_in_part),
         # Timor gives one torque limit: it is both the peak and the continuous rating
         "peak_torque_nm": torque,
         "continuous_torque_nm": torque,

@@ -20,6 +20,7 @@ COMMANDS = {
     "design": "service.cli.design:add_design_command",
     "evaluate": "service.cli.evaluate:add_evaluate_command",
     "catalog": "service.cli.catalog:add_catalog_command",
+    "task": "service.cli.task:add_task_command",
     "serve": "service.cli.serve:add_serve_command",
     "worker": "service.cli.worker:add_worker_command",
     "submit": "service.cli.submit:add_submit_command",

@@ -69,6 +69,55 @@ def _assemblies(request: dict[str, Any]) -> list[dict[str, Any]]:
     return out
 
 
+def _tasks(request: dict[str, Any]) -> list[dict[str, Any]]:
+    """Each task file loaded by Timor (checked by its task schema): its goals (type, the
+    nominal pose in the world of each at or reach goal and each follow goal's poses, and
+    whether each probe pose meets the goal's tolerance), the base placement's nominal
+    pose and whether each base probe meets it, and how many obstacle geometries."""
+    import numpy as np
+    from timor.task.Task import Task
+    from timor.utilities.transformation import Transformation
+
+    out = []
+    for asked in request["tasks"]:
+        task = Task.from_json_file(Path(asked["file"]))
+        goals = []
+        for goal in task.goals:
+            entry: dict[str, Any] = {"ID": goal.id, "type": type(goal).__name__}
+            tolerated = getattr(goal, "goal_pose", None)
+            if tolerated is not None:
+                entry["nominal"] = tolerated.nominal.in_world_coordinates().homogeneous.tolist()
+                probes = asked.get("probes", {}).get(goal.id, [])
+                entry["valid"] = [
+                    bool(tolerated.valid(Transformation(np.array(p)))) for p in probes
+                ]
+            if type(goal).__name__ == "Follow":
+                entry["poses"] = [
+                    p.nominal.in_world_coordinates().homogeneous.tolist()
+                    for p in goal.trajectory.pose
+                ]
+            goals.append(entry)
+        placement = None
+        try:
+            base = task.base_constraint
+        except AttributeError:  # none
+            base = None
+        if base is not None:
+            pose = base.base_pose
+            placement = {
+                "nominal": pose.nominal.in_world_coordinates().homogeneous.tolist(),
+                "valid": [
+                    bool(pose.valid(Transformation(np.array(p))))
+                    for p in asked.get("base_probes", [])
+                ],
+            }
+        count = sum(
+            len(getattr(o.collision, "composing_geometries", [o.collision])) for o in task.obstacles
+        )
+        out.append({"goals": goals, "base": placement, "obstacle_geometries": count})
+    return out
+
+
 def main() -> int:
     request = json.load(sys.stdin)
     _offline()
@@ -76,6 +125,8 @@ def main() -> int:
         answer: Any = _module_dbs()
     elif request["do"] == "assemblies":
         answer = _assemblies(request)
+    elif request["do"] == "tasks":
+        answer = _tasks(request)
     else:
         raise SystemExit(f"unknown request {request['do']!r}")
     json.dump(answer, sys.stdout)
