@@ -1,10 +1,6 @@
 """timor-python as an oracle, run in its own environment (.venv-timor: it pins
 Pinocchio below 3): reads a request (JSON) on standard input, answers JSON on standard
-output. Offline by construction: before Timor is imported, HOME is a directory of its
-own whose cobra.config points CoBRA's API at a closed loopback port and whose
-timor.config points at the schema files beside this script, and CoBRA's listing of
-further module sets is asked of its local cache only (none): nothing reaches the
-network.
+output. Offline by construction (`bench/timor/offline.py`: nothing reaches the network).
 
 Requests (``{"do": ...}``):
 
@@ -16,33 +12,13 @@ Requests (``{"do": ...}``):
 
 from __future__ import annotations
 
-import functools
-import importlib
 import json
-import os
 import sys
-import tempfile
 from pathlib import Path
 from typing import Any
 
-SCHEMATA = Path(__file__).resolve().parent / "timor" / "schemata"
-
-
-def _offline() -> None:
-    home = Path(tempfile.mkdtemp(prefix="timor-home-"))
-    (home / ".config").mkdir()
-    (home / "cobra_cache" / "module_dbs" / "2022").mkdir(parents=True)  # none cached
-    (home / ".config" / "cobra.config").write_text(
-        "[LOGGING]\nfilemode = a\nlevel = WARNING\n"
-        f"filename = {home / 'cobra.log'}\n"
-        f"[FILE_LOCATIONS]\ncache = {home / 'cobra_cache'}\n"
-        "[API]\nbase_url = http://127.0.0.1:9/api/\nversion = 2022\n"
-    )
-    (home / ".config" / "timor.config").write_text(f"[FILE_LOCATIONS]\nschema_dir = {SCHEMATA}\n")
-    os.environ["HOME"] = str(home)
-    cobra_robots = importlib.import_module("cobra.robot.robot")
-    local = functools.partial(cobra_robots.get_available_module_dbs, locally=True)
-    cobra_robots.get_available_module_dbs = local  # (timor imports it from there)
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "bench" / "timor"))
+from offline import offline
 
 
 def _module_dbs() -> dict[str, str]:
@@ -120,7 +96,7 @@ def _tasks(request: dict[str, Any]) -> list[dict[str, Any]]:
 
 def main() -> int:
     request = json.load(sys.stdin)
-    _offline()
+    offline()
     if request["do"] == "module_dbs":
         answer: Any = _module_dbs()
     elif request["do"] == "assemblies":
