@@ -29,7 +29,8 @@ python3 -m venv .venv-hebi
 .venv-hebi/bin/python -m pip install -q -c tests/oracles/hebi-constraints.txt hebi-py
 # timor-python pins Pinocchio below 3: an environment of its own too, driven by JSON
 python3 -m venv .venv-timor
-.venv-timor/bin/python -m pip install -q -c tests/oracles/timor-constraints.txt timor-python
+# (its genetic algorithm imports tqdm, which it does not declare)
+.venv-timor/bin/python -m pip install -q -c tests/oracles/timor-constraints.txt timor-python tqdm
 .venv/bin/ruff check .
 .venv/bin/mypy
 if [ $# -gt 0 ]; then

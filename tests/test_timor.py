@@ -17,7 +17,7 @@ from core.interop.timor_modules import (
     convert_modules,
     read_vrml_triangles,
 )
-from core.kinematics.arm import ArmContext, build_arm, tcp_pose
+from core.kinematics.arm import ArmContext, build_arm, colliding_pairs, tcp_pose
 from core.model.catalog import load_catalog
 from core.model.design import Design
 from tests.helpers import armsynth
@@ -146,3 +146,65 @@ def test_a_vrml_face_set_is_read_as_triangles() -> None:
         [[0, 0, 0], [1, 1, 0], [0, 1, 0]],
         [[0, 0, 0], [1, 0, 0], [0, 0, 1]],
     ]
+
+
+def test_a_goal_whose_orientation_is_free_is_solved_for_its_position(
+    module_dbs: dict[str, str], tmp_path: Path
+) -> None:
+    """A 4-joint IMPROV arm cannot match a pose's orientation as well as its position:
+    with the orientation tolerance at π (any orientation, as a Timor goal without
+    Theta_R is) its evaluation reaches both goals, positions within 1 cm."""
+    from core.evaluation.solve import evaluate
+    from core.kinematics.prepared import prepare
+    from core.model.task import parse_task
+
+    converted = _convert(module_dbs, "IMPROV", tmp_path)
+    catalog = load_catalog(converted.directory)
+    design = Design.of(converted.chain(["1", "23", "5", "29", "7", "12"]))
+    arm = build_arm(list(zip(design.parts(catalog), design.chain, strict=True)), ArmContext())
+    goals = []
+    for k, q in enumerate(([0.5, 0.5, -0.6, 0.7], [1.2, 0.3, -0.5, 0.4])):
+        pose = tcp_pose(arm, np.array(q))
+        xyz = [float(v) for v in pose[:3, 3]]
+        goals.append({"name": f"goal_{k + 1}", "frames": [{"xyz": xyz, "rpy": [0.4, -1.1, 2.0]}]})
+    task = {
+        "end_effector": "12",
+        "trajectories": goals,
+        "tolerance": {"position": 0.01, "orientation": 3.1416},
+        "order": "any",
+    }
+    evaluation = evaluate(design, prepare(parse_task(task), catalog))
+    assert (evaluation.ok, evaluation.frames_reached) == (True, 2)
+
+
+def test_self_contacts_are_timors_to_ten_micrometres(
+    module_dbs: dict[str, str], tmp_path: Path
+) -> None:
+    """At 40 random configurations of each IMPROV assembly (its bodies one joint apart
+    never count, as its database says): armsynth finds a self-contact exactly where
+    Timor does, but where the nearest bodies touch to within 10 µm; both find some."""
+    converted = _convert(module_dbs, "IMPROV", tmp_path)
+    catalog = load_catalog(converted.directory)
+    rng = np.random.default_rng(5)
+    asked, ours = [], []
+    for modules in ASSEMBLIES["IMPROV"]:
+        design = Design.of(converted.chain(modules))
+        context = ArmContext(self_contact_joints=catalog.self_contact_joints)
+        arm = build_arm(list(zip(design.parts(catalog), design.chain, strict=True)), context)
+        qs = rng.uniform(-2.5, 2.5, (40, arm.nq))
+        asked.append({"modules": modules, "q": qs.tolist()})
+        for q in qs:
+            pin.updateGeometryPlacements(arm.model, arm.data, arm.geometry, arm.geometry_data, q)
+            nearest = min(
+                pin.computeDistance(arm.geometry, arm.geometry_data, k).min_distance
+                for k in arm.self_pairs
+            )
+            hit = any(k in arm.self_pairs for k in colliding_pairs(arm, q))
+            ours.append((hit, nearest))
+    theirs = run_timor(
+        {"do": "assemblies", "modules_json": module_dbs["IMPROV"], "assemblies": asked}
+    )
+    said = [s["self_collision"] for t in theirs for s in t["samples"]]
+    differ = [abs(d) for (hit, d), timor in zip(ours, said, strict=True) if hit != timor]
+    assert (catalog.self_contact_joints, all(d < 1e-5 for d in differ)) == (2, True)
+    assert sum(said) > 5 and sum(hit for hit, _ in ours) > 5

@@ -33,6 +33,7 @@ def offline() -> Path:
     (home / ".config" / "timor.config").write_text(f"[FILE_LOCATIONS]\nschema_dir = {SCHEMATA}\n")
     os.environ["HOME"] = str(home)
     cobra_robots = importlib.import_module("cobra.robot.robot")
-    local = functools.partial(cobra_robots.get_available_module_dbs, locally=True)
-    cobra_robots.get_available_module_dbs = local  # (timor imports it from there)
+    listing = getattr(cobra_robots, "get_available_module_dbs")  # noqa: B009 (not typed)
+    # (timor imports it from there)
+    setattr(cobra_robots, "get_available_module_dbs", functools.partial(listing, locally=True))  # noqa: B010
     return home

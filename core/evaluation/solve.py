@@ -26,7 +26,7 @@ from core.evaluation.judge import Branch, static_loads, trajectory_reasons, traj
 from core.evaluation.result import Evaluation, FrameResult, TrajectoryResult
 from core.kinematics.arm import ArmModel, build_arm, colliding_pairs, least_distances
 from core.kinematics.batch_ik import ChainArrays, ChainIk, chain_transforms
-from core.kinematics.ik import IkOptions, IkResult, IkSolver
+from core.kinematics.ik import IkOptions, IkResult, IkSolver, orientation_weight
 from core.kinematics.prepared import PreparedTask
 from core.model.catalog import Connection
 from core.model.design import Design
@@ -106,7 +106,7 @@ class _Run:
         self.fine = ChainIk(chain, fine, tol.position, tol.orientation, tol.free_axis)
         self.tol_p = tol.position
         self.tol_o = tol.orientation
-        self.w = options.ik.orientation_weight_m_per_rad
+        self.w = orientation_weight(options.ik, tol.orientation)
         self.iterations = 0
         self.branches = 0  # branches followed, over all trajectories
         self.rng = np.random.default_rng(options.seed)

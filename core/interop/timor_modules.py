@@ -21,6 +21,11 @@ A module becomes one part per body, in the order of its joint chain from the fem
 The module with a ``base`` connector is a base part; a module whose male connector is
 of type ``eef`` is an end effector, its tool point that connector's frame (Timor's tcp).
 
+A database that ignores contacts between bodies one joint apart (``ignore_collisions``
+``rigid_via_joint``, as IMPROV does) becomes a catalog with ``self_contact_joints`` 2;
+otherwise armsynth's rule holds (parts next to each other, and parts on one body, never
+count), which is Timor's ``via_joint``.
+
 What armsynth cannot express is refused, naming the module and the field: prismatic,
 passive or fixed joints, branching modules (more than two connectors), hermaphroditic
 connectors (which end faces the base is not said), non-uniform mesh scales, meshes
@@ -380,11 +385,13 @@ def convert_modules(
         raise TimorUnsupported([FieldProblem("modules", "no module armsynth can express")])
     catalog_name = name or re.sub(r"[^A-Za-z0-9_.-]", "-", source.parent.name or "timor")
     out.mkdir(parents=True, exist_ok=True)
-    header = {
+    header: dict[str, Any] = {
         "name": catalog_name,
         "description": f"Timor module database {source.parent.name!r}, converted",
         "currency": "EUR",
     }
+    if isinstance(data, dict) and data.get("ignore_collisions") == "rigid_via_joint":
+        header["self_contact_joints"] = 2  # bodies one joint apart do not count
     (out / "catalog.json").write_text(json.dumps(header, indent=1), encoding="utf-8")
     (out / "parts.json").write_text(json.dumps({"parts": parts}, indent=1), encoding="utf-8")
     for file, data in converter.files.items():

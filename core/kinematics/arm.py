@@ -101,6 +101,8 @@ class ArmContext:
     ``clearance_m``: the arm's moving parts but the end effector (which works at the
     obstacles) closer than this to an obstacle are in contact with it; the end effector
     and the parts fixed to the base are in contact when they touch.
+    ``self_contact_joints``: the catalog's (`core.model.catalog.Catalog`): how many
+    joints apart two parts' bodies must be for their contact to count.
     """
 
     base_in_world: Matrix = field(default_factory=lambda: np.eye(4))
@@ -108,6 +110,7 @@ class ArmContext:
     payload_com_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
     obstacles: tuple[Obstacle, ...] = ()
     clearance_m: float = 0.0
+    self_contact_joints: int = 1  # `core.model.catalog.Catalog.self_contact_joints`
 
 
 @dataclass(slots=True)
@@ -263,7 +266,7 @@ def _kinematic_tree(
 
 
 def _collision_model(
-    placements: Sequence[_Placement], obstacles: Sequence[Obstacle]
+    placements: Sequence[_Placement], obstacles: Sequence[Obstacle], self_contact_joints: int
 ) -> tuple[pin.GeometryModel, list[int], list[int], list[int]]:
     """Every part's collision geometry on the joint it rides, then the obstacles and the
     pairs the evaluator checks: the model, each arm geometry's chain index, and the
@@ -278,7 +281,7 @@ def _collision_model(
             geometry_parts.append(placed.index)
             geometry_joint.append(placed.joint)
     self_pairs, obstacle_pairs = _collision_pairs(
-        geometry, geometry_parts, geometry_joint, obstacles
+        geometry, geometry_parts, geometry_joint, obstacles, self_contact_joints
     )
     return geometry, geometry_parts, self_pairs, obstacle_pairs
 
@@ -305,7 +308,7 @@ def build_arm(
     tree = _kinematic_tree(items, context, points)
     obstacles = context.obstacles if with_geometry else ()
     geometry, geometry_parts, self_pairs, obstacle_pairs = _collision_model(
-        tree.placements if with_geometry else (), obstacles
+        tree.placements if with_geometry else (), obstacles, context.self_contact_joints
     )
     centers, radii, joints = _bounding_spheres(geometry)
     lower_a = np.array(tree.lower, dtype=np.float64)
@@ -355,12 +358,14 @@ def _collision_pairs(
     geometry_parts: Sequence[int],
     geometry_joint: Sequence[int],
     obstacles: Sequence[Obstacle],
+    self_contact_joints: int = 1,
 ) -> tuple[list[int], list[int]]:
     """Add the obstacles and the pairs the evaluator checks; their indices, (self, obstacle).
 
-    Self pairs: arm geometries of parts more than one apart in the chain and on different
-    bodies. Obstacle pairs: every arm geometry but the base's (it stands on the
-    environment) against each obstacle.
+    Self pairs: arm geometries of parts more than one apart in the chain whose bodies
+    are at least ``self_contact_joints`` joints apart (1: on different bodies). Obstacle
+    pairs: every arm geometry but the base's (it stands on the environment) against each
+    obstacle.
     """
     n_arm = len(geometry_parts)
     for obstacle in obstacles:
@@ -373,7 +378,7 @@ def _collision_pairs(
         for b in range(a + 1, n_arm):
             if abs(geometry_parts[a] - geometry_parts[b]) <= 1:
                 continue
-            if geometry_joint[a] == geometry_joint[b]:
+            if abs(geometry_joint[a] - geometry_joint[b]) < self_contact_joints:
                 continue
             self_pairs.append(len(geometry.collisionPairs))
             geometry.addCollisionPair(pin.CollisionPair(a, b))

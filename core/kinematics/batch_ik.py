@@ -24,7 +24,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from core.kinematics.chain import mounted, place
-from core.kinematics.ik import IkOptions, IkResult
+from core.kinematics.ik import IkOptions, IkResult, orientation_weight
 from core.kinematics.lm_kernel import forward_rows, solve_rows
 from core.model.catalog import Connection, LinkFamily
 from core.model.parts import Part
@@ -247,7 +247,7 @@ class BatchIk:
             np.ascontiguousarray(target, dtype=np.float64),
             np.ascontiguousarray(q_start, dtype=np.float64),
             max_iterations,
-            opt.orientation_weight_m_per_rad,
+            orientation_weight(opt, self.tol_o),
             opt.damping,
             self.tol_p * opt.converged_fraction,
             self.tol_o * opt.converged_fraction,

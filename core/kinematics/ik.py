@@ -40,6 +40,16 @@ class IkOptions:
     max_step_rad: float = 0.6
 
 
+ANY_ORIENTATION_RAD = math.pi  # an orientation tolerance this wide lets the tool turn freely
+
+
+def orientation_weight(options: IkOptions, tolerance_rad: float) -> float:
+    """The weight (m/rad) of the orientation error in the solve and its scores:
+    ``options.orientation_weight_m_per_rad``, or 0 when any orientation is within the
+    tolerance (the tool may point anywhere: the solve is for the position alone)."""
+    return 0.0 if tolerance_rad >= ANY_ORIENTATION_RAD else options.orientation_weight_m_per_rad
+
+
 @dataclass(frozen=True, slots=True)
 class IkResult:
     """One frame's solution: joint values (rad) and the remaining errors (m, rad)."""
@@ -101,7 +111,7 @@ class IkSolver:
         """Solve for the tool frame at ``target`` (4x4, world), starting at ``q_start``."""
         arm, opt = self.arm, self.options
         model, data, fid = arm.model, arm.data, arm.tcp_frame
-        w = opt.orientation_weight_m_per_rad
+        w = orientation_weight(opt, self.tol_o)
         done_p = self.tol_p * opt.converged_fraction
         done_o = self.tol_o * opt.converged_fraction
         lower, upper, limited = arm.lower_rad, arm.upper_rad, arm.limited.any()

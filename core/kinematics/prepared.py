@@ -167,5 +167,6 @@ def prepare(task: Task, catalog: Catalog) -> PreparedTask:
         payload_com_m=task.payload.com,
         obstacles=_obstacles(task),
         clearance_m=task.clearance_m or 0.0,
+        self_contact_joints=catalog.self_contact_joints,
     )
     return PreparedTask(task, catalog, resolve_task(task), context, part, region, placement)

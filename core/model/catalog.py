@@ -141,6 +141,7 @@ class Catalog:
     directory: str
     parts: Mapping[str, Part]
     version: str = ""  # `content_version` of ``directory``
+    self_contact_joints: int = 1  # `core.model.catalog_schema.CatalogHeader`
     variant_groups: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
     link_families: Mapping[str, LinkFamily] = field(default_factory=dict)
     _cuts: dict[str, Part] = field(default_factory=dict, repr=False, compare=False)
@@ -374,6 +375,7 @@ def load_catalog(directory: str | os.PathLike[str]) -> Catalog:
         directory=str(root.resolve()),
         parts=parts,
         version=content_version(root),
+        self_contact_joints=header.self_contact_joints,
         variant_groups=_group_variants(parts),
         link_families=_group_link_families(parts),
     )

@@ -205,6 +205,14 @@ class CatalogHeader(Strict):
     name: str = Field(min_length=1, pattern=r"^[A-Za-z0-9_.\-]+$")
     description: str = ""
     currency: str = "USD"
+    self_contact_joints: int = Field(
+        default=1,
+        ge=1,
+        le=2,
+        description="how many joints apart two parts' bodies must be for a contact between "
+        "them to count (parts next to each other never count): 1, the default, or 2 for "
+        "modules whose bodies one joint apart may overlap (Timor's rigid_via_joint)",
+    )
     extends: str | None = Field(
         default=None,
         description="a catalog whose part files this one also has (a shipped catalog's "

@@ -36,6 +36,7 @@ from core.kinematics.batch_ik import (
     forward,
     stack_chains,
 )
+from core.kinematics.ik import orientation_weight
 from core.kinematics.prepared import PreparedTask
 from core.model.catalog import Catalog, Connection, LinkFamily
 from core.model.design import Design
@@ -665,7 +666,7 @@ def _relaxed_placement(
     targets = np.tile(frames, (len(seeds), 1, 1))
     solver = BatchIk(chains, options.ik, *settings.tolerance, settings.base_slack_m)
     sol = solver.solve(rows, targets, q0, options.ik.first_frame_iterations)
-    w = options.ik.orientation_weight_m_per_rad
+    w = orientation_weight(options.ik, settings.tolerance[1])
     weighted = sol.position_error_m + w * sol.orientation_error_rad
     pick = np.argmin(weighted.reshape(len(seeds), len(frames)), axis=0) * len(frames)
     pick += np.arange(len(frames))

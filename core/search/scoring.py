@@ -21,7 +21,7 @@ from scipy.stats import qmc
 from core.budget import Budget, check
 from core.errors import FieldProblem, InvalidOptions
 from core.kinematics.batch_ik import Array, BatchIk, ChainArrays
-from core.kinematics.ik import IkOptions
+from core.kinematics.ik import IkOptions, orientation_weight
 from core.kinematics.reach import within_reach
 from core.model.targets import Targets, between, sampled_frames
 from core.model.transforms import wrap_rad
@@ -97,7 +97,7 @@ def score_arrays(
     fixed, lower, upper = chains.fixed, chains.lower_rad, chains.upper_rad
     n = fixed.shape[1] - 1
     solver = BatchIk(chains, options, *settings.tolerance, settings.base_slack_m)
-    w = options.orientation_weight_m_per_rad
+    w = orientation_weight(options, settings.tolerance[1])
     count = len(fixed)
     error_sum = np.zeros(count)
     reached = np.zeros(count, dtype=np.int64)

@@ -7,7 +7,8 @@ Requests (``{"do": ...}``):
 - ``module_dbs``: the module sets in Timor's wheel, ``{name: modules.json path}``.
 - ``assemblies``: ``{"modules_json", "assemblies": [{"modules": [ids], "q": [[...]],
   "base": 4x4}]}``: for each assembly (its base placed at ``base``) its joint count,
-  mass and, at each q, the tcp pose (4x4, world) and the gravity torques (N·m).
+  mass and, at each q, the tcp pose (4x4, world), the gravity torques (N·m) and whether
+  it is in self-collision.
 """
 
 from __future__ import annotations
@@ -40,7 +41,13 @@ def _assemblies(request: dict[str, Any]) -> list[dict[str, Any]]:
         for q in asked["q"]:
             q = np.array(q, dtype=float)
             tcp = robot.fk(q).homogeneous
-            samples.append({"tcp": tcp.tolist(), "gravity_nm": robot.static_torque(q).tolist()})
+            samples.append(
+                {
+                    "tcp": tcp.tolist(),
+                    "gravity_nm": robot.static_torque(q).tolist(),
+                    "self_collision": bool(robot.has_self_collision(q)),
+                }
+            )
         out.append({"dof": robot.dof, "mass_kg": robot.mass, "samples": samples})
     return out
 
