@@ -44,10 +44,12 @@ def test_a_layer_does_not_import_the_layers_above_it(package: str) -> None:
 
 
 # the engine's rooms, each importing only those before it (and the roots core.errors,
-# core.budget and core.defaults); export sits beside search, above evaluation
+# core.budget and core.defaults); export sits beside search, above evaluation; interop
+# (other tools' formats) on the model alone
 ROOMS = ("model", "kinematics", "motion", "evaluation", "search")
 BELOW = {room: set(ROOMS[: k + 1]) for k, room in enumerate(ROOMS)}
 BELOW["export"] = {"model", "kinematics", "motion", "evaluation", "export"}
+BELOW["interop"] = {"model", "interop"}  # other tools' formats, read into the model
 ROOTS = {"errors", "budget", "defaults"}
 
 

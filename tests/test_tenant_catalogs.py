@@ -172,6 +172,7 @@ def store(database_url: str, tmp_path: Path) -> Iterator[CatalogStore]:
     engine.dispose()
 
 
+@pytest.mark.slow  # (PostgreSQL)
 def test_the_store_keeps_versions_per_tenant_on_both_backends(
     store: CatalogStore, tmp_path: Path
 ) -> None:
@@ -195,6 +196,7 @@ def test_the_store_keeps_versions_per_tenant_on_both_backends(
         store.resolve("other", "acme-cell")
 
 
+@pytest.mark.slow  # (PostgreSQL)
 def test_a_tenant_past_its_quota_is_refused(store: CatalogStore) -> None:
     """The fourth version of a tenant with a quota of 3 is refused; another's is not."""
     for price in (1.0, 2.0, 3.0):
@@ -204,6 +206,7 @@ def test_a_tenant_past_its_quota_is_refused(store: CatalogStore) -> None:
     assert store.push("other", _zip(_acme_files(price=4.0)))[1]
 
 
+@pytest.mark.slow  # (PostgreSQL)
 def test_a_version_a_queued_job_uses_is_not_deleted(store: CatalogStore) -> None:
     """DELETE of a version a queued job names is refused naming the job; once the job
     is cancelled the version goes, and the other version stays."""
@@ -364,6 +367,7 @@ def test_a_tenant_catalogs_parts_and_meshes_are_served_at_its_version(
     assert mesh.content == (root / "meshes" / "welding-torch-neck.stl").read_bytes()
 
 
+@pytest.mark.slow
 def test_a_job_on_a_pushed_catalog_runs_in_a_real_worker_and_pulls_back(
     service: Service, tmp_path: Path
 ) -> None:

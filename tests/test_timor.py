@@ -23,6 +23,8 @@ from core.model.design import Design
 from tests.helpers import armsynth
 from tests.oracles.timor_runner import run_timor
 
+pytestmark = pytest.mark.slow  # timor-python runs in a process of its own
+
 # serial assemblies, base first: IMPROV's with 4 joints, the primitives' with 3 (a
 # planar set: its joints are parallel to the base's z, so its base is laid on its side)
 ASSEMBLIES = {
@@ -208,3 +210,28 @@ def test_self_contacts_are_timors_to_ten_micrometres(
     differ = [abs(d) for (hit, d), timor in zip(ours, said, strict=True) if hit != timor]
     assert (catalog.self_contact_joints, all(d < 1e-5 for d in differ)) == (2, True)
     assert sum(said) > 5 and sum(hit for hit, _ in ours) > 5
+
+
+def test_a_body_of_massless_parts_compiles_in_mujoco_with_its_masses_kept(
+    module_dbs: dict[str, str], tmp_path: Path
+) -> None:
+    """Two IMPROV joint modules in a row: the body between them is two massless Timor
+    bodies. Its MuJoCo model compiles (a massless moving body given MuJoCo's least
+    mass), and every other body keeps Pinocchio's mass."""
+    import mujoco
+
+    from core.kinematics.prepared import prepare
+    from core.model.task import parse_task
+    from core.motion.mjcf import design_to_mjcf
+
+    converted = _convert(module_dbs, "IMPROV", tmp_path)
+    catalog = load_catalog(converted.directory)
+    design = Design.of(converted.chain(["1", "21", "21", "16"]))
+    task = {"end_effector": "16", "trajectories": [{"frames": [{"xyz": [0.3, 0.0, 0.3]}]}]}
+    prepared = prepare(parse_task(task), catalog)
+    model = mujoco.MjModel.from_xml_string(design_to_mjcf(design, catalog, prepared, "arm"))
+    arm = build_arm(list(zip(design.parts(catalog), design.chain, strict=True)), ArmContext())
+    ours = [float(arm.model.inertias[j].mass) for j in range(1, arm.model.njoints)]
+    theirs = [float(model.body(f"link_{j}").mass[0]) for j in range(1, arm.model.njoints)]
+    assert min(ours) == 0.0
+    assert theirs == pytest.approx([max(m, 1e-6) for m in ours], rel=1e-9)

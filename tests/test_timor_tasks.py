@@ -19,6 +19,8 @@ from core.model.transforms import orientation_error_rad, pose_matrix
 from tests.helpers import armsynth
 from tests.oracles.timor_runner import run_timor
 
+pytestmark = pytest.mark.slow  # timor-python runs in a process of its own
+
 EYE = np.eye(4).tolist()
 
 

@@ -189,10 +189,10 @@ def _armsynth_search(task: dict[str, Any], catalog_dir: str, budget_s: float) ->
     return out
 
 
-def _armsynth_accepts(
+def _armsynth_verdict(
     modules: list[str], task: dict[str, Any], converted: ConvertedCatalog
-) -> bool:
-    """armsynth's evaluator's verdict on a Timor assembly."""
+) -> tuple[bool, list[str]]:
+    """armsynth's evaluator's verdict on a Timor assembly, and its reasons."""
     from core.evaluation.solve import evaluate
     from core.kinematics.prepared import prepare
     from core.model.catalog import get_catalog
@@ -200,7 +200,8 @@ def _armsynth_accepts(
 
     catalog = get_catalog(str(converted.directory))
     design = Design.of(converted.chain(modules))
-    return bool(evaluate(design, prepare(parse_task(task), catalog)).ok)
+    evaluation = evaluate(design, prepare(parse_task(task), catalog))
+    return bool(evaluation.ok), [r.message for r in evaluation.reasons]
 
 
 def _modules_of(part_ids: list[str], converted: ConvertedCatalog) -> list[str]:
@@ -239,6 +240,7 @@ def run_task(
         )  # fmt: skip
         mine["modules"] = modules
         mine["timor_accepts"] = all(g["pose"] and g["constraints"] for g in checked.values())
+        mine["timor_verdict"] = checked
     for algorithm in ("exhaustive", "ga"):
         found = _timor(
             PEER,
@@ -250,7 +252,8 @@ def run_task(
         )  # fmt: skip
         best = found["best"]
         if best is not None:
-            found["armsynth_accepts"] = _armsynth_accepts(best["modules"], ours, converted)
+            ok, reasons = _armsynth_verdict(best["modules"], ours, converted)
+            found["armsynth_accepts"], found["armsynth_reasons"] = ok, reasons
         row[algorithm] = found
     return row
 
@@ -319,4 +322,3 @@ def main() -> int:
     args = parser.parse_args()
     print(timor_benchmark(args.runs, args.budget)["text"])
     return 0
-

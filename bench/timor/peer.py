@@ -8,7 +8,8 @@ is the modules' cost (`bench.timor` gives each module but the base a cost of 1).
 Requests (``{"do": ...}``):
 
 - ``search``: ``{"modules_json", "task_json", "algorithm": "exhaustive" | "ga",
-  "budget_s", "end_effector", "max_dof", "max_links_between_joints", "seed"}``: the
+  "budget_s", "end_effector", "max_dof", "max_links_between_joints", "seed"}``: with
+  the database's other end effectors left out (the task names its tool), the
   assemblies of Timor's exhaustive iterator (``Science2019``, in its order) or of its
   genetic algorithm (``GA``, fitness: minus the cost of a valid assembly, else minus a
   penalty and the goals missed), each checked, until the budget is spent. The answer:
@@ -44,8 +45,10 @@ def _reach_goals(task: Any) -> list[Any]:
     return [g for g in task.goals if type(g).__name__ in ("At", "Reach")]
 
 
-def _cost(assembly: Any) -> float:
-    return float(sum(m.header.cost for m in assembly.module_instances))
+def _cost(assembly: Any, costs: dict[str, float]) -> float:
+    """The modules' cost, each module as often as the assembly has it (the assembly's
+    module instances are a set: a module used twice is one there)."""
+    return float(sum(costs[m] for m in assembly.original_module_ids))
 
 
 def _attempt(assembly: Any, task: Any) -> tuple[int, dict[str, list[float]]]:
@@ -70,10 +73,24 @@ def _modules(assembly: Any) -> list[str]:
     return ids
 
 
+def _only_end_effector(db: Any, end_effector: str) -> Any:
+    """The database without the end effectors other than ``end_effector`` (the task
+    names its tool: Timor's searches then assemble only designs that end with it)."""
+    from timor.Module import ModulesDB
+    from timor.utilities.module_classification import divide_db_in_types
+
+    eefs = {m.id for m in divide_db_in_types(db, strict=False)[3]}
+    kept = [m for m in db if m.id not in eefs or m.id == end_effector]
+    # (with the database's collision rule: rigid_via_joint for IMPROV)
+    return ModulesDB(kept, name=db.name, **getattr(db, "_model_generation_kwargs", {}))
+
+
 def _search(request: dict[str, Any]) -> dict[str, Any]:
     import numpy as np
 
-    db, task = _load(request)
+    whole, task = _load(request)
+    db = _only_end_effector(whole, request["end_effector"])
+    costs = {m.id: float(m.header.cost) for m in whole}
     started = time.perf_counter()
     deadline = started + float(request["budget_s"])
     goals = len(_reach_goals(task))
@@ -83,7 +100,7 @@ def _search(request: dict[str, Any]) -> dict[str, Any]:
         state["checked"] += 1
         solved, qs = _attempt(assembly, task)
         if solved == goals:
-            cost = _cost(assembly)
+            cost = _cost(assembly, costs)
             if state["first_s"] is None:
                 state["first_s"] = time.perf_counter() - started
             if state["best"] is None or cost < state["best"]["cost"]:
@@ -112,7 +129,7 @@ def _search(request: dict[str, Any]) -> dict[str, Any]:
             if time.perf_counter() > deadline or not _ends_with(assembly, request["end_effector"]):
                 return -2 * PENALTY
             solved = check(assembly)
-            return -_cost(assembly) if solved == goals else -PENALTY - (goals - solved)
+            return -_cost(assembly, costs) if solved == goals else -PENALTY - (goals - solved)
 
         ga = GA(db, rng=np.random.default_rng(int(request["seed"])))
         hp = {"num_generations": 10_000, "population_size": 20, "num_parents_mating": 10}

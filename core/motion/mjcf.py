@@ -186,18 +186,35 @@ class _Writer:
         return names
 
 
+# the compiler: radians, limits where ranges are given, and the least mass (kg) and
+# principal moments (kg·m²) a moving body may have (MuJoCo needs both above 0: a body of
+# massless parts, as Timor's modules have, gets these; every real part is far above),
+# its moments made to meet the triangle inequality where a catalog's break it
+COMPILER = {
+    "angle": "radian",
+    "autolimits": "true",
+    "boundmass": "1e-6",
+    "boundinertia": "1e-10",
+    "balanceinertia": "true",
+}
+
+
 def _inertial(body: ET.Element, inertia: pin.Inertia) -> None:
+    """The body's inertial: ``fullinertia`` when the tensor is positive definite, else
+    its principal moments (negatives from rounding made 0) and axes, which the
+    compiler's bounds then lift (a body of massless parts: `COMPILER`)."""
     i = inertia.inertia
-    full = (i[0, 0], i[1, 1], i[2, 2], i[0, 1], i[0, 2], i[1, 2])
-    ET.SubElement(
-        body,
-        "inertial",
-        {
-            "pos": _text(inertia.lever),
-            "mass": repr(float(inertia.mass)),
-            "fullinertia": _text(full),
-        },
-    )
+    attributes = {"pos": _text(inertia.lever), "mass": repr(float(inertia.mass))}
+    moments, axes = np.linalg.eigh(i)
+    if moments[0] > 1e-12 * max(1.0, float(moments[-1])):
+        attributes["fullinertia"] = _text((i[0, 0], i[1, 1], i[2, 2], i[0, 1], i[0, 2], i[1, 2]))
+    else:
+        if np.linalg.det(axes) < 0:
+            axes[:, 0] = -axes[:, 0]
+        x, y, z, w = matrix_to_quat(axes)
+        attributes["diaginertia"] = _text(np.maximum(moments, 0.0))
+        attributes["quat"] = _text((w, x, y, z))
+    ET.SubElement(body, "inertial", attributes)
 
 
 @dataclass(frozen=True, slots=True)
@@ -242,7 +259,7 @@ def design_to_mjcf(
     arm = build_arm(list(zip(parts, design.chain, strict=True)), prepared.context)
     model, geometry = arm.model, arm.geometry
     root = ET.Element("mujoco", {"model": name})
-    ET.SubElement(root, "compiler", {"angle": "radian", "autolimits": "true"})
+    ET.SubElement(root, "compiler", COMPILER)
     option = {"timestep": "0.002", "integrator": "implicitfast"}
     if drive is not None:
         option["actuatorgroupdisable"] = str(MOTOR_GROUP)
