@@ -35,6 +35,7 @@ from bench.queue import queue_benchmark
 from bench.queue import table as queue_table
 from bench.recall import recall_benchmark
 from bench.service import service_benchmark
+from bench.timor.compare import timor_benchmark
 from bench.web import web_benchmark
 from core.kinematics.ik import IkOptions
 from core.model.catalog import get_catalog
@@ -411,6 +412,14 @@ PRODUCT_SECTIONS = (
         "long_paths",
     ),
     (
+        "A peer: timor-python",
+        "`python -m bench.timor --budget 30 --runs 3`: armsynth's A* beside Timor's "
+        "exhaustive iterator and genetic algorithm on Timor's IMPROV module set (each "
+        "module but the base at a cost of 1), Timor tasks made where IMPROV assemblies "
+        "reach, each search in a process of its own",
+        "timor",
+    ),
+    (
         "The queue",
         "`python -m bench.queue`: SQLite (polled every 0.05 s) and PostgreSQL 15 "
         "(LISTEN/NOTIFY) side by side, medians of 3",
@@ -539,6 +548,7 @@ def main(argv: list[str] | None = None) -> int:
         product["web"] = web_benchmark()
         product["placement"] = placement_benchmark(runs, 60.0)
         product["cycle"] = cycle_benchmark(runs, 30.0)
+        product["timor"] = timor_benchmark(runs, 30.0)
         print(product_sections(product), flush=True)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

@@ -216,8 +216,9 @@ def test_a_body_of_massless_parts_compiles_in_mujoco_with_its_masses_kept(
     module_dbs: dict[str, str], tmp_path: Path
 ) -> None:
     """Two IMPROV joint modules in a row: the body between them is two massless Timor
-    bodies. Its MuJoCo model compiles (a massless moving body given MuJoCo's least
-    mass), and every other body keeps Pinocchio's mass."""
+    bodies; then IMPROV's L5, whose moments break the triangle inequality. The MuJoCo
+    model compiles (a massless moving body given MuJoCo's least mass, L5's moments
+    balanced), and every other body keeps Pinocchio's mass."""
     import mujoco
 
     from core.kinematics.prepared import prepare
@@ -226,7 +227,7 @@ def test_a_body_of_massless_parts_compiles_in_mujoco_with_its_masses_kept(
 
     converted = _convert(module_dbs, "IMPROV", tmp_path)
     catalog = load_catalog(converted.directory)
-    design = Design.of(converted.chain(["1", "21", "21", "16"]))
+    design = Design.of(converted.chain(["1", "21", "21", "7", "21", "16"]))
     task = {"end_effector": "16", "trajectories": [{"frames": [{"xyz": [0.3, 0.0, 0.3]}]}]}
     prepared = prepare(parse_task(task), catalog)
     model = mujoco.MjModel.from_xml_string(design_to_mjcf(design, catalog, prepared, "arm"))

@@ -200,13 +200,15 @@ COMPILER = {
 
 
 def _inertial(body: ET.Element, inertia: pin.Inertia) -> None:
-    """The body's inertial: ``fullinertia`` when the tensor is positive definite, else
-    its principal moments (negatives from rounding made 0) and axes, which the
-    compiler's bounds then lift (a body of massless parts: `COMPILER`)."""
+    """The body's inertial: ``fullinertia`` when the tensor is a body's (positive
+    definite, its principal moments meeting the triangle inequality), else its principal
+    moments (negatives from rounding made 0) and axes, which the compiler then bounds and
+    balances (`COMPILER`: a body of massless parts, a catalog's impossible moments)."""
     i = inertia.inertia
     attributes = {"pos": _text(inertia.lever), "mass": repr(float(inertia.mass))}
     moments, axes = np.linalg.eigh(i)
-    if moments[0] > 1e-12 * max(1.0, float(moments[-1])):
+    positive = moments[0] > 1e-12 * max(1.0, float(moments[-1]))
+    if positive and moments[0] + moments[1] >= moments[2]:
         attributes["fullinertia"] = _text((i[0, 0], i[1, 1], i[2, 2], i[0, 1], i[0, 2], i[1, 2]))
     else:
         if np.linalg.det(axes) < 0:
