@@ -319,6 +319,10 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--runs", type=int, default=1)
     parser.add_argument("--budget", type=float, default=60.0, help="s a search")
+    parser.add_argument("--json", help="also write the runs and the table here")
     args = parser.parse_args()
-    print(timor_benchmark(args.runs, args.budget)["text"])
+    result = timor_benchmark(args.runs, args.budget)
+    if args.json:
+        Path(args.json).write_text(json.dumps(result, indent=1, default=str) + "\n")
+    print(result["text"])
     return 0
