@@ -104,6 +104,9 @@ def part_out(p: Part, catalog: str, query: str = "") -> PartOut:
     )
 
 
+ZIPS = ("application/zip", "application/octet-stream")  # what a pushed catalog may say it is
+
+
 def _store(request: Request) -> CatalogStore:
     store: CatalogStore = request.app.state.catalogs
     return store
@@ -193,7 +196,9 @@ def list_catalogs(request: Request, who: ReaderDep) -> list[CatalogOut]:
     openapi_extra={
         "requestBody": {
             "required": True,
-            "content": {"application/zip": {"schema": {"type": "string", "format": "binary"}}},
+            "content": {
+                media: {"schema": {"type": "string", "format": "binary"}} for media in ZIPS
+            },
             "description": "a zip of a catalog directory (catalog.json, part files, meshes)",
         }
     },
@@ -203,11 +208,12 @@ async def push_catalog(request: Request, who: PrincipalDep, response: Response) 
     extend a shipped catalog): checked, then kept as an immutable version named by its
     content. Each problem is a 422 naming the file, the part and the field."""
     media = request.headers.get("content-type", "").split(";", 1)[0].strip().lower()
-    if media != "application/zip":
+    if media not in ZIPS:
         raise Problem(
             415,
             "Unsupported media type",
-            f"Content-Type {media!r}: a catalog is pushed as application/zip",
+            f"Content-Type {media!r}: a catalog is pushed as application/zip "
+            "(or application/octet-stream)",
         )
     try:
         data = await request.body()
