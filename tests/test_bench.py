@@ -153,13 +153,14 @@ def test_the_timor_benchmark_runs_each_tool_and_checks_the_others_result(
 ) -> None:
     """The two reach goals on IMPROV, 10 s a search: armsynth finds a design Timor
     accepts at its joint values; Timor's exhaustive iterator finds one armsynth's
-    evaluator accepts, of the same cost."""
+    evaluator accepts, of the same cost (its genetic algorithm's long designs can take
+    armsynth's evaluator minutes: the benchmark's, not the suite's)."""
     from bench.timor.compare import improv_with_costs, run_task
     from core.interop.timor_modules import convert_modules
 
     modules_json = improv_with_costs(tmp_path)
     converted = convert_modules(modules_json, tmp_path / "catalog", name="improv")
-    row = run_task("two reach goals", converted, modules_json, tmp_path, 10.0, 0)
+    row = run_task("two reach goals", converted, modules_json, tmp_path, 10.0, 0, ("exhaustive",))
     mine, theirs = row["armsynth"], row["exhaustive"]
     assert (mine["timor_accepts"], theirs["armsynth_accepts"]) == (True, True)
     assert (mine["cost"], theirs["best"]["cost"]) == (4.0, 4.0)

@@ -221,8 +221,10 @@ def run_task(
     work: Path,
     budget_s: float,
     seed: int,
+    algorithms: tuple[str, ...] = ("exhaustive", "ga"),
 ) -> dict[str, Any]:
-    """The three searches on one task, each result checked by the other tool."""
+    """armsynth's search and Timor's (``algorithms``) on one task, each result checked by
+    the other tool."""
     timor = timor_task(name, converted)
     task_path = work / f"{timor['header']['ID']}.json"
     task_path.write_text(json.dumps(timor))
@@ -241,7 +243,7 @@ def run_task(
         mine["modules"] = modules
         mine["timor_accepts"] = all(g["pose"] and g["constraints"] for g in checked.values())
         mine["timor_verdict"] = checked
-    for algorithm in ("exhaustive", "ga"):
+    for algorithm in algorithms:
         found = _timor(
             PEER,
             {"do": "search", "modules_json": str(modules_json), "task_json": str(task_path),
