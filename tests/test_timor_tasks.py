@@ -150,24 +150,6 @@ def test_a_pick_and_place_task_becomes_a_cycle_in_order(tmp_path: Path) -> None:
     assert converted.notes[0].startswith("goal 'back' returns to the pose of 'pick'")
 
 
-def test_timor_reads_the_tasks_and_the_poses_are_its_own(tmp_path: Path) -> None:
-    """Timor loads both tasks (its schema passes them); each goal's pose in the world
-    (through the frame tree) is the converted trajectory's frame, to 1e-12."""
-    files = [_write(tmp_path, PICK_PLACE), _write(tmp_path, SEAM)]
-    theirs = run_timor({"do": "tasks", "tasks": [{"file": str(f)} for f in files]})
-    ours = [convert_task(f, "gripper").task for f in files]
-    pick = next(g for g in theirs[0]["goals"] if g["ID"] == "pick")
-    seam = theirs[1]["goals"][0]
-    ours_pick = pose_matrix(parse_task(ours[0]).trajectories[0].frames[0].to_pose())
-    ours_seam = [pose_matrix(f.to_pose()) for f in parse_task(ours[1]).trajectories[0].frames]
-    assert np.abs(ours_pick - np.array(pick["nominal"])).max() < 1e-12
-    assert (
-        max(np.abs(a - np.array(b)).max() for a, b in zip(ours_seam, seam["poses"], strict=True))
-        < 1e-12
-    )
-    assert (theirs[0]["obstacle_geometries"], len(ours[0]["obstacles"])) == (3, 3)
-
-
 def _nudged(
     target: np.ndarray, rng: np.random.Generator, reach_m: float, turn_rad: float
 ) -> np.ndarray:
@@ -183,47 +165,79 @@ def _nudged(
     return out
 
 
-def test_the_tolerance_accepts_what_timors_accepts(tmp_path: Path) -> None:
-    """200 poses about the pick goal, half beyond its tolerance: each one meets the
-    converted tolerance (position distance, rotation angle) exactly when it meets
-    Timor's r_sph and Theta_R."""
-    path = _write(tmp_path, PICK_PLACE)
-    task = parse_task(convert_task(path, "gripper").task)
-    target = pose_matrix(task.trajectories[0].frames[0].to_pose())
+BASE_GRID = [(x, y) for x in np.linspace(-0.2, 0.3, 11) for y in np.linspace(-0.2, 0.2, 9)]
+HAIR = 1e-9  # the base probes sit this far off the grid, off the region's edges
+
+
+@pytest.fixture(scope="module")
+def read_by_timor(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
+    """Both tasks written, converted, and read by Timor once: with 200 poses about the
+    pick goal (half beyond its tolerance) and base positions on a grid over and around
+    the base region, each asked of Timor's tolerances."""
+    root = tmp_path_factory.mktemp("timor-tasks")
+    files = [_write(root, PICK_PLACE), _write(root, SEAM)]
+    ours = [parse_task(convert_task(f, "gripper").task) for f in files]
+    target = pose_matrix(ours[0].trajectories[0].frames[0].to_pose())
     rng = np.random.default_rng(3)
     probes = [_nudged(target, rng, 0.02, 0.2) for _ in range(200)]
-    theirs = run_timor(
+    base_probes = [_at(x + HAIR, y + HAIR, 0.0) for x, y in BASE_GRID]
+    asked = [
         {
-            "do": "tasks",
-            "tasks": [{"file": str(path), "probes": {"pick": [p.tolist() for p in probes]}}],
-        }
-    )
+            "file": str(files[0]),
+            "probes": {"pick": [p.tolist() for p in probes]},
+            "base_probes": base_probes,
+        },
+        {"file": str(files[1])},
+    ]
+    theirs = run_timor({"do": "tasks", "tasks": asked})
+    return {"ours": ours, "theirs": theirs, "target": target, "probes": probes}
+
+
+def test_timor_reads_the_tasks_and_the_poses_are_its_own(read_by_timor: dict[str, Any]) -> None:
+    """Timor loads both tasks (its schema passes them); each goal's pose in the world
+    (through the frame tree) is the converted trajectory's frame, to 1e-12."""
+    ours, theirs = read_by_timor["ours"], read_by_timor["theirs"]
     pick = next(g for g in theirs[0]["goals"] if g["ID"] == "pick")
+    seam = theirs[1]["goals"][0]
+    ours_pick = pose_matrix(ours[0].trajectories[0].frames[0].to_pose())
+    ours_seam = [pose_matrix(f.to_pose()) for f in ours[1].trajectories[0].frames]
+    assert np.abs(ours_pick - np.array(pick["nominal"])).max() < 1e-12
+    assert (
+        max(np.abs(a - np.array(b)).max() for a, b in zip(ours_seam, seam["poses"], strict=True))
+        < 1e-12
+    )
+    assert (theirs[0]["obstacle_geometries"], len(ours[0].obstacles)) == (3, 3)
+
+
+def test_the_tolerance_accepts_what_timors_accepts(read_by_timor: dict[str, Any]) -> None:
+    """Each of the 200 poses about the pick goal meets the converted tolerance (position
+    distance, rotation angle) exactly when it meets Timor's r_sph and Theta_R."""
+    task, target = read_by_timor["ours"][0], read_by_timor["target"]
+    pick = next(g for g in read_by_timor["theirs"][0]["goals"] if g["ID"] == "pick")
     ours = [
         bool(np.linalg.norm(p[:3, 3] - target[:3, 3]) <= task.tolerance.position
              and orientation_error_rad(p[:3, :3], target, None) <= task.tolerance.orientation)
-        for p in probes
+        for p in read_by_timor["probes"]
     ]  # fmt: skip
     assert ours == pick["valid"]
     assert 40 < sum(ours) < 160
 
 
-def test_the_base_region_holds_what_timors_base_tolerance_holds(tmp_path: Path) -> None:
+def test_the_base_region_holds_what_timors_base_tolerance_holds(
+    read_by_timor: dict[str, Any],
+) -> None:
     """Base positions on a grid over and around the region: inside the converted region
     (centre ± half its size) exactly where Timor's x and y tolerances hold."""
-    path = _write(tmp_path, PICK_PLACE)
-    base = parse_task(convert_task(path, "gripper").task).base
+    base = read_by_timor["ours"][0].base
     assert base.region is not None
-    grid = [(x, y) for x in np.linspace(-0.2, 0.3, 11) for y in np.linspace(-0.2, 0.2, 9)]
-    probes = [_at(x + 1e-9, y + 1e-9, 0.0) for x, y in grid]  # off the edges by a hair
-    theirs = run_timor({"do": "tasks", "tasks": [{"file": str(path), "base_probes": probes}]})
     half = np.array(base.region.size_m) / 2
     centre = np.array(base.xyz)
     ours = [
-        bool(np.all(np.abs(np.array([x + 1e-9, y + 1e-9, 0.0]) - centre) <= half + 1e-12))
-        for x, y in grid
+        bool(np.all(np.abs(np.array([x + HAIR, y + HAIR, 0.0]) - centre) <= half + 1e-12))
+        for x, y in BASE_GRID
     ]
-    assert ours == theirs[0]["base"]["valid"]
+    assert ours == read_by_timor["theirs"][0]["base"]["valid"]
+    assert 0 < sum(ours) < len(ours)
 
 
 def test_what_armsynth_cannot_express_is_refused_by_name(tmp_path: Path) -> None:

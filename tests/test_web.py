@@ -656,7 +656,7 @@ def test_a_cycle_job_s_page_lists_its_segments_and_plays_the_whole_cycle(
 
 
 def test_a_pushed_catalog_is_listed_and_picked_in_the_designer(
-    browser: Browser, tmp_path: Path
+    web: Watched, server: Service, tmp_path: Path
 ) -> None:
     """A catalog pushed with `armsynth catalog push`: the catalog page lists it as
     yours with its version and parts, and the designer offers it, with its torch among
@@ -666,28 +666,21 @@ def test_a_pushed_catalog_is_listed_and_picked_in_the_designer(
     from tests.test_tenant_catalogs import acme_catalog
 
     root = acme_catalog(tmp_path / "acme")
-    own = Service(tmp_path / "data")
-    watching = _watch(browser, own.url)
-    w = next(watching)
-    try:
-        assert armsynth("catalog", "push", str(root), "--url", own.url).returncode == 0
-        page = w.page
-        page.goto(f"{own.url}/#/catalog")
-        page.wait_for_selector("#parts tbody tr")
-        page.select_option("#catalog-select", "acme-cell")
-        page.wait_for_selector("tr[data-part='acme-torch']")
-        about = page.inner_text("main p.muted")
-        w.shot("catalog-yours")
-        page.goto(f"{own.url}/#/designer")
-        page.wait_for_selector("select[data-path='catalog']")
-        page.select_option("select[data-path='catalog']", "acme-cell")
-        page.wait_for_selector(
-            "select[data-path='end_effector'] option[value='acme-torch']", state="attached"
-        )
-        label = page.inner_text("select[data-path='catalog'] option[value='acme-cell']")
-        assert f"yours, version {content_version(root)} of 1" in about
-        assert label == "acme-cell (yours)"
-        assert _clean(w) == ([], [])
-    finally:
-        watching.close()
-        own.stop()
+    assert armsynth("catalog", "push", str(root), "--url", server.url).returncode == 0
+    page = web.page
+    page.goto(f"{server.url}/#/catalog")
+    page.wait_for_selector("#parts tbody tr")
+    page.select_option("#catalog-select", "acme-cell")
+    page.wait_for_selector("tr[data-part='acme-torch']")
+    about = page.inner_text("main p.muted")
+    web.shot("catalog-yours")
+    page.goto(f"{server.url}/#/designer")
+    page.wait_for_selector("select[data-path='catalog']")
+    page.select_option("select[data-path='catalog']", "acme-cell")
+    page.wait_for_selector(
+        "select[data-path='end_effector'] option[value='acme-torch']", state="attached"
+    )
+    label = page.inner_text("select[data-path='catalog'] option[value='acme-cell']")
+    assert f"yours, version {content_version(root)} of 1" in about
+    assert label == "acme-cell (yours)"
+    assert _clean(web) == ([], [])
