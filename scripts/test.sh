@@ -22,17 +22,30 @@ dpkg -s "${ros[@]}" >/dev/null 2>&1 || missing+=("${ros[@]}")
 if [ ${#missing[@]} -gt 0 ]; then
     apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${missing[@]}"
 fi
+# the oracles' environments install while the main one installs and the code is checked
+# (pip waits on the network and the disk more than on a core); the tests wait for them
+oracles_log=$(mktemp)
+(
+    # HEBI's SDK pins numpy<2: it gets an environment of its own, driven through files
+    python3 -m venv .venv-hebi
+    .venv-hebi/bin/python -m pip install -q -c tests/oracles/hebi-constraints.txt hebi-py
+    # timor-python pins Pinocchio below 3: an environment of its own too, driven by JSON
+    # (its genetic algorithm imports tqdm, which it does not declare)
+    python3 -m venv .venv-timor
+    .venv-timor/bin/python -m pip install -q -c tests/oracles/timor-constraints.txt \
+        timor-python tqdm
+) >"$oracles_log" 2>&1 &
+oracles=$!
 python3 -m venv .venv
 .venv/bin/python -m pip install -q -c constraints.txt -e '.[dev]'
-# HEBI's SDK pins numpy<2: it gets an environment of its own, driven through files
-python3 -m venv .venv-hebi
-.venv-hebi/bin/python -m pip install -q -c tests/oracles/hebi-constraints.txt hebi-py
-# timor-python pins Pinocchio below 3: an environment of its own too, driven by JSON
-python3 -m venv .venv-timor
-# (its genetic algorithm imports tqdm, which it does not declare)
-.venv-timor/bin/python -m pip install -q -c tests/oracles/timor-constraints.txt timor-python tqdm
 .venv/bin/ruff check .
 .venv/bin/mypy
+if ! wait "$oracles"; then
+    cat "$oracles_log" >&2
+    echo "error: the oracles' environments (.venv-hebi, .venv-timor) did not install" >&2
+    exit 1
+fi
+rm -f "$oracles_log"
 if [ $# -gt 0 ]; then
     exec .venv/bin/python -m pytest "$@"
 fi
