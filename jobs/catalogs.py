@@ -26,7 +26,6 @@ from sqlmodel import Session, col, select
 from core.errors import ArmsynthError
 from core.model.catalog import Catalog, get_catalog, shipped_catalogs
 from core.model.catalog_archive import ArchiveLimits, pack_catalog, unpack_catalog
-from core.model.catalog_schema import CatalogHeader
 from jobs.db import Job, JobStatus, StoredCatalog
 from parts_catalog import CATALOGS_DIR
 
@@ -152,7 +151,7 @@ class CatalogStore:
                     version=catalog.version,
                     description=catalog.description,
                     currency=catalog.currency,
-                    extends=_extends(Path(tmp)),
+                    extends=catalog.extends,
                     part_count=len(catalog.parts),
                     size_bytes=len(data),
                     created_at=time.time(),
@@ -294,8 +293,3 @@ class CatalogStore:
             staging.rename(target)
         except OSError:  # another process put it there first: the same content
             shutil.rmtree(staging, ignore_errors=True)
-
-
-def _extends(root: Path) -> str | None:
-    header = CatalogHeader.model_validate_json((root / "catalog.json").read_bytes())
-    return header.extends

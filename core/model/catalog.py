@@ -142,6 +142,7 @@ class Catalog:
     parts: Mapping[str, Part]
     version: str = ""  # `content_version` of ``directory``
     self_contact_joints: int = 1  # `core.model.catalog_schema.CatalogHeader`
+    extends: str | None = None  # the catalog it extends, as its catalog.json names it
     variant_groups: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
     link_families: Mapping[str, LinkFamily] = field(default_factory=dict)
     _cuts: dict[str, Part] = field(default_factory=dict, repr=False, compare=False)
@@ -376,6 +377,7 @@ def load_catalog(directory: str | os.PathLike[str]) -> Catalog:
         parts=parts,
         version=content_version(root),
         self_contact_joints=header.self_contact_joints,
+        extends=header.extends,
         variant_groups=_group_variants(parts),
         link_families=_group_link_families(parts),
     )

@@ -20,7 +20,6 @@ from pathlib import Path, PurePosixPath
 
 from core.errors import FieldProblem, InvalidCatalog, InvalidInput, MeshUnreadable
 from core.model.catalog import Catalog, catalog_files, load_catalog, shipped_catalogs
-from core.model.catalog_schema import CatalogHeader
 from core.model.design import Design
 from core.model.parts import Mesh
 from core.model.stl import parse_stl
@@ -45,8 +44,7 @@ def pack_catalog(directory: str | os.PathLike[str]) -> bytes:
     """The zip of a catalog directory (validated first: `InvalidCatalog` otherwise, and
     when it extends anything but a shipped catalog)."""
     root = Path(directory)
-    load_catalog(root)
-    _check_extends(CatalogHeader.model_validate_json((root / "catalog.json").read_bytes()))
+    _check_extends(load_catalog(root).extends)
     out = io.BytesIO()
     with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as archive:
         for relative, path in catalog_files(root):
@@ -57,10 +55,10 @@ def pack_catalog(directory: str | os.PathLike[str]) -> bytes:
     return out.getvalue()
 
 
-def _check_extends(header: CatalogHeader) -> None:
-    if header.extends is not None and header.extends not in shipped_catalogs():
+def _check_extends(extends: str | None) -> None:
+    if extends is not None and extends not in shipped_catalogs():
         why = (
-            f"{header.extends!r} is not a shipped catalog: an uploaded catalog extends only "
+            f"{extends!r} is not a shipped catalog: an uploaded catalog extends only "
             f"a shipped one ({', '.join(shipped_catalogs())})"
         )
         raise InvalidCatalog([FieldProblem("catalog.json:extends", why)])
@@ -193,7 +191,7 @@ def unpack_catalog(data: bytes, dest: str | os.PathLike[str], limits: ArchiveLim
     root = Path(dest)
     extract_archive(data, root, limits)
     catalog = load_catalog(root)
-    _check_extends(CatalogHeader.model_validate_json((root / "catalog.json").read_bytes()))
+    _check_extends(catalog.extends)
     if catalog.name in shipped_catalogs():
         why = f"{catalog.name!r} is a shipped catalog's name: give yours another"
         raise InvalidCatalog([FieldProblem("catalog.json:name", why)])

@@ -132,20 +132,14 @@ def _query(resolved: ResolvedCatalog) -> str:
     return "" if resolved.shipped else f"?version={resolved.version}"
 
 
-def _out(
-    c: Catalog, resolved: ResolvedCatalog, info: CatalogInfo | None, versions: int
-) -> CatalogOut:
+def _shipped_out(c: Catalog) -> CatalogOut:
     return CatalogOut(
         name=c.name,
         description=c.description,
         currency=c.currency,
         part_count=len(c.parts),
-        version=resolved.version,
-        source="shipped" if resolved.shipped else "tenant",
-        extends=None if info is None else info.extends,
-        created_at=None if info is None else iso(info.created_at),
-        size_bytes=None if info is None else info.size_bytes,
-        versions=versions,
+        version=c.version,
+        source="shipped",
     )
 
 
@@ -170,8 +164,7 @@ def list_catalogs(request: Request, who: ReaderDep) -> list[CatalogOut]:
     many it has)."""
     out = []
     for name in shipped_catalogs():
-        resolved = _store(request).resolve("", name)
-        out.append(_out(resolved.load(), resolved, None, 1))
+        out.append(_shipped_out(_store(request).resolve("", name).load()))
     if who is not None:
         stored = _store(request).versions(who.tenant)
         counts: dict[str, int] = {}
@@ -235,13 +228,13 @@ def get_catalog_detail(
     """One catalog with all its parts (a tenant's at ``version``, else its newest)."""
     resolved = _resolve(request, who, name, version)
     c = resolved.load()
-    info = None
-    versions = 1
-    if not resolved.shipped:
+    if resolved.shipped:
+        summary = _shipped_out(c)
+    else:
         assert who is not None
-        info = _store(request).info(who.tenant, name, resolved.version)
-        versions = len(_store(request).versions(who.tenant, name))
-    summary = _out(c, resolved, info, versions)
+        stored = _store(request).versions(who.tenant, name)
+        info = next(v for v in stored if v.version == resolved.version)
+        summary = _info_out(info, len(stored))
     return CatalogDetail(
         **summary.model_dump(), parts=[part_out(p, c.name, _query(resolved)) for p in c]
     )
@@ -251,8 +244,7 @@ def get_catalog_detail(
 def get_catalog_versions(request: Request, who: ReaderDep, name: str) -> list[CatalogOut]:
     """The versions of a catalog, newest first (a shipped catalog has one)."""
     if name in shipped_catalogs():
-        resolved = _resolve(request, who, name, None)
-        return [_out(resolved.load(), resolved, None, 1)]
+        return [_shipped_out(_resolve(request, who, name, None).load())]
     stored = [] if who is None else _store(request).versions(who.tenant, name)
     if not stored:
         raise Problem(404, "Not found", str(UnknownTenantCatalog(name, None)))
