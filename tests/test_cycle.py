@@ -4,6 +4,7 @@ planned between trajectories (real OMPL, toppra and MuJoCo)."""
 from __future__ import annotations
 
 import csv
+import dataclasses
 import itertools
 import json
 import math
@@ -196,6 +197,45 @@ def test_the_cycle_time_is_the_transitions_and_the_report_gives_each_segment(
     ]
     assert motion.cycle_time_s == pytest.approx(motion.segments[1].duration_s, abs=1e-6)
     assert motion.cycle_time_s > 0.5
+
+
+def test_a_cycle_planned_before_is_replayed_along_its_own_corners(hebi: Catalog) -> None:
+    """Given the cycle with a corner added halfway along the first leg of a->b (a path
+    the planner would not give), the evaluation moves along exactly those corners."""
+    design, task = _wall_task(hebi)
+    prepared = prepare(task, hebi)
+    first = evaluate(design, prepared)
+    assert first.cycle is not None
+    (move,) = first.cycle.transitions
+    corners = np.array(move.waypoints_rad)
+    detour = np.insert(corners, 1, (corners[0] + corners[1]) / 2, axis=0)
+    known = dataclasses.replace(move, waypoints_rad=tuple(tuple(q) for q in detour.tolist()))
+    again = evaluate(design, prepared, cycle=dataclasses.replace(first.cycle, transitions=(known,)))
+    assert again.ok, [r.message for r in again.reasons]
+    assert again.cycle is not None
+    np.testing.assert_array_equal(np.array(again.cycle.transitions[0].waypoints_rad), detour)
+
+
+def test_a_cycle_planned_before_whose_move_is_not_clear_is_planned_again(
+    hebi: Catalog,
+) -> None:
+    """Given a cycle whose move a->b is the straight path through the post, the
+    evaluation plans its own: more than two corners."""
+    design, task = _wall_task(hebi)
+    prepared = prepare(task, hebi)
+    first = evaluate(design, prepared)
+    assert first.cycle is not None
+    (move,) = first.cycle.transitions
+    straight = dataclasses.replace(
+        move, waypoints_rad=(move.waypoints_rad[0], move.waypoints_rad[-1]), planned=False
+    )
+    again = evaluate(
+        design, prepared, cycle=dataclasses.replace(first.cycle, transitions=(straight,))
+    )
+    assert again.ok, [r.message for r in again.reasons]
+    assert again.cycle is not None
+    (planned,) = again.cycle.transitions
+    assert planned.planned and len(planned.waypoints_rad) > 2
 
 
 def test_a_dwell_adds_exactly_its_time_to_the_cycle(hebi: Catalog) -> None:

@@ -14,6 +14,11 @@ needs are then planned (`core.motion.planning`); a move no planner run joins is 
 (in every order), the choice made again, until every move of a choice is planned or
 none is left (`MAX_REPLANS`, or ``cycle_limit_s`` of planning): then the cycle fails,
 naming the two trajectories whose move failed.
+
+A cycle planned before (an earlier evaluation's, such as the goal check's) is replayed
+when its order, branches and home are among this evaluation's and each of its moves
+passes this evaluation's dense check: planned again, a move could take another path,
+and the cycle another time or another simulated run than the one already checked.
 """
 
 from __future__ import annotations
@@ -37,6 +42,7 @@ Array = NDArray[np.float64]
 EXHAUSTIVE_ORDER = 7  # up to this many trajectories, every order is weighed
 ORDERS_WEIGHED = 3  # orders of shortest straight moves planned, the shortest planned kept
 MAX_REPLANS = 8  # choices made again after a failed move
+SAME_JOINTS_RAD = 1e-9  # a replayed move joins joint values this close (rad, every joint)
 
 
 @dataclass(frozen=True, slots=True)
@@ -212,6 +218,61 @@ def _moves_time(transitions: Sequence[Transition], speeds_rad_s: Array) -> float
     )
 
 
+def _branch(candidates: Sequence[Array], q: Sequence[float]) -> int | None:
+    """The index of the candidate joint values equal to ``q`` (`SAME_JOINTS_RAD`)."""
+    for k, c in enumerate(candidates):
+        if (
+            len(c) == len(q)
+            and float(np.abs(c - np.asarray(q)).max(initial=0.0)) <= SAME_JOINTS_RAD
+        ):
+            return k
+    return None
+
+
+def replay_cycle(
+    checker: PathChecker,
+    stops: Sequence[Stop],
+    home: Stop | None,
+    known: CyclePlan,
+    budget: Budget | None = None,
+) -> tuple[CyclePlan, list[int]] | None:
+    """``known`` (a cycle planned before) through ``stops`` and ``home`` as they are now,
+    and the branch it keeps at each stop (in the task's order); None when its order,
+    home or a branch is not among them, or a move fails the dense check."""
+    began = time.perf_counter()
+    names = {s.name: k for k, s in enumerate(stops)}
+    if sorted(known.order) != sorted(names) or (home is None) != (known.home_rad is None):
+        return None
+    every = [*stops, home] if home is not None else list(stops)
+    chosen: dict[str, int] = {}
+    if home is not None and known.home_rad is not None:
+        at_home = _branch(home.lasts, known.home_rad)
+        if at_home is None:
+            return None
+        chosen[HOME] = at_home
+    by_name = {s.name: s for s in every}
+    for move in known.transitions:
+        start, end = by_name.get(move.start), by_name.get(move.end)
+        if start is None or end is None:
+            return None
+        a, b = (
+            _branch(start.lasts, move.waypoints_rad[0]),
+            _branch(end.firsts, move.waypoints_rad[-1]),
+        )
+        if a is None or b is None or chosen.setdefault(start.name, a) != a:
+            return None
+        if chosen.setdefault(end.name, b) != b:
+            return None
+    if any(name not in chosen for name in names) and known.transitions:
+        return None
+    for move in known.transitions:
+        if checker.first_contact(np.array(move.waypoints_rad), budget) is not None:
+            return None
+    spent = time.perf_counter() - began
+    branches = [chosen.get(s.name, 0) for s in stops]
+    return dataclasses.replace(known, planning_s=spent), branches
+
+
 def plan_cycle(
     checker: PathChecker,
     stops: Sequence[Stop],
@@ -219,12 +280,18 @@ def plan_cycle(
     any_order: bool,
     speeds_rad_s: Array,
     budget: Budget | None = None,
+    known: CyclePlan | None = None,
 ) -> tuple[CyclePlan | None, list[int], Reason | None]:
     """The cycle through ``stops`` (the task's trajectories, in the task's order) and the
     branch kept at each (indices into their branches, in the task's order); or no plan
     and the reason (see the module). ``speeds_rad_s``: each joint's top speed, which
     weighs the moves. With ``any_order`` the orders weighed are each planned, and the one
-    whose planned moves are quickest kept."""
+    whose planned moves are quickest kept. ``known``: a cycle planned before, replayed
+    when it still holds (`replay_cycle`)."""
+    if known is not None:
+        replayed = replay_cycle(checker, stops, home, known, budget)
+        if replayed is not None:
+            return replayed[0], replayed[1], None
     planner = _Planner(checker, speeds_rad_s, budget)
     best: tuple[float, CyclePlan, list[int]] | None = None
     for order in _orders(stops, home, any_order, speeds_rad_s):

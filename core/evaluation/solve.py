@@ -302,6 +302,7 @@ def evaluate(
     options: EvaluatorOptions | None = None,
     starts: Sequence[Sequence[NDArray[np.float64]]] = (),
     budget: Budget | None = None,
+    cycle: CyclePlan | None = None,
 ) -> Evaluation:
     """Evaluate ``design`` on the prepared task. Never raises for a design that fails:
     the verdict says why. Raises `InvalidDesign` for parts unknown to the catalog, and
@@ -309,7 +310,9 @@ def evaluate(
     every frame, clearance and dynamics step).
 
     ``starts``: per trajectory, first-frame joint values (rad) tried before the seeded
-    starts (such as the branches the search's thorough score found).
+    starts (such as the branches the search's thorough score found). ``cycle``: a cycle
+    planned before (the goal check's), replayed where it still holds
+    (`core.evaluation.cycle.replay_cycle`).
     """
     options = options or EvaluatorOptions()
     started = time.perf_counter()
@@ -359,9 +362,9 @@ def evaluate(
         run.trajectory(targets, number, options.cycle_branches if cyclic else 1)
         for number, targets in enumerate(prepared.targets)
     ]
-    cycle = None
+    known, cycle = cycle, None
     if cyclic and not reasons and all(c[0].failed == 0 for c in candidates):
-        cycle, kept, why = _cycle(run, candidates, budget)
+        cycle, kept, why = _cycle(run, candidates, budget, known)
         if why is not None:
             reasons.append(why)
         candidates = [[c[k]] for c, k in zip(candidates, kept, strict=True)]
@@ -463,7 +466,7 @@ def _home(run: _Run, checker: PathChecker, index: int) -> Stop | Reason:
 
 
 def _cycle(
-    run: _Run, candidates: list[list[Branch]], budget: Budget | None
+    run: _Run, candidates: list[list[Branch]], budget: Budget | None, known: CyclePlan | None
 ) -> tuple[CyclePlan | None, list[int], Reason | None]:
     """The task's cycle through the passing branches (`core.evaluation.cycle`), the home
     solved or checked first; when it fails with a single branch of a trajectory of many
@@ -492,7 +495,7 @@ def _cycle(
             for part in (run.parts[i] for i in arm.joint_parts)
         ]
     )
-    plan, kept, why = plan_cycle(checker, stops(), home, any_order, speeds, budget)
+    plan, kept, why = plan_cycle(checker, stops(), home, any_order, speeds, budget, known)
     few = [
         k
         for k, (targets, found) in enumerate(zip(prepared.targets, candidates, strict=True))

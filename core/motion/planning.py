@@ -14,7 +14,6 @@ missed, the planner runs again at half that resolution, up to ``attempts`` runs.
 
 from __future__ import annotations
 
-import gc
 import itertools
 import math
 import time
@@ -184,12 +183,6 @@ def _run_planner(
             [[path.getState(i)[k] for k in range(nq)] for i in range(path.getStateCount())]
         )
         corners[0], corners[-1] = q_from, q_to
-    del setup, info, done, start, goal, space, bounds
-    # A full collection costs 100-300 ms in a search's process and frees nothing the
-    # return would not. It stays until the final evaluation replays the goal check's
-    # moves: without it, on machine tending, the search admits a design whose final
-    # evaluation plans other transitions and misses in simulation (3.02 mm of 3 mm).
-    gc.collect()
     return corners
 
 

@@ -111,7 +111,8 @@ def _found(end: SearchEnd, best: Incumbent, how: Finishing) -> SearchResult:
     prepared = how.prepared if best.placement is None else how.prepared.placed(best.placement)
     if status != SearchStatus.CANCELLED:
         try:
-            evaluation = evaluate(best.design, prepared, how.final, best.starts, how.budget)
+            known = None if evaluation is None else evaluation.cycle  # replayed
+            evaluation = evaluate(best.design, prepared, how.final, best.starts, how.budget, known)
         except OutOfBudget as exc:
             if exc.cause == StopCause.STOPPED:
                 status, ended = SearchStatus.CANCELLED, EndCause.CANCELLED
