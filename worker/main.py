@@ -17,8 +17,8 @@ from sqlalchemy.exc import SQLAlchemyError
 
 from core.defaults import DEFAULT_CATALOG
 from core.evaluation.solve import evaluate
+from core.kinematics import gap_kernel, lm_kernel
 from core.kinematics.arm import ArmContext, build_arm, tcp_pose
-from core.kinematics.lm_kernel import compile_kernels
 from core.kinematics.prepared import prepare
 from core.model.catalog import get_catalog
 from core.model.design import Design
@@ -128,7 +128,8 @@ def warm_up() -> float:
     MuJoCo; the kernels' compilation, seconds, where no cache has them yet) are paid
     before a job's clock starts. Returns the time it took (s)."""
     started = time.perf_counter()
-    compile_kernels()
+    lm_kernel.compile_kernels()
+    gap_kernel.compile_kernels()
     catalog = get_catalog(DEFAULT_CATALOG)
     design = Design.of(["base-plate", "X5-1", "flange"])
     arm = build_arm(list(zip(design.parts(catalog), design.chain, strict=True)), ArmContext())

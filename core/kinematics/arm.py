@@ -18,6 +18,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from core.kinematics.chain import walk
+from core.kinematics.gap_kernel import pair_gaps
 from core.model.catalog import Connection
 from core.model.parts import Box, Cylinder, Geometry, Mesh, Part, PartKind, Sphere
 from core.model.stl import parse_stl
@@ -113,6 +114,19 @@ class ArmContext:
     self_contact_joints: int = 1  # `core.model.catalog.Catalog.self_contact_joints`
 
 
+@dataclass(frozen=True, slots=True)
+class _Bounds:
+    """Each geometry's bounding box (its shape's own axis-aligned box, placed) in its
+    joint's frame: centre (G, 3) m, axes (G, 3, 3) and half sizes (G, 3) m; the sphere
+    about the same centre through the box's corners, radius (G,) m; and the joint."""
+
+    center_m: NDArray[np.float64]
+    axes: NDArray[np.float64]
+    half_m: NDArray[np.float64]
+    radius_m: NDArray[np.float64]
+    joint: NDArray[np.int64]
+
+
 @dataclass(slots=True)
 class ArmModel:
     """A built design: Pinocchio model and data, collision model, and bookkeeping.
@@ -137,9 +151,7 @@ class ArmModel:
     lower_rad: NDArray[np.float64]
     upper_rad: NDArray[np.float64]
     limited: NDArray[np.bool_]
-    sphere_joint: NDArray[np.int64]
-    sphere_center_m: NDArray[np.float64]
-    sphere_radius_m: NDArray[np.float64]
+    bounds: _Bounds  # each geometry's bounding box and sphere
     pair_margin_m: NDArray[np.float64]  # per collision pair: the distance that counts as contact
     pair_first: NDArray[np.int64]
     pair_second: NDArray[np.int64]
@@ -310,7 +322,7 @@ def build_arm(
     geometry, geometry_parts, self_pairs, obstacle_pairs = _collision_model(
         tree.placements if with_geometry else (), obstacles, context.self_contact_joints
     )
-    centers, radii, joints = _bounding_spheres(geometry)
+    bounds = _bounding_boxes(geometry)
     lower_a = np.array(tree.lower, dtype=np.float64)
     upper_a = np.array(tree.upper, dtype=np.float64)
     geometry_data = pin.GeometryData(geometry)
@@ -343,9 +355,7 @@ def build_arm(
         lower_rad=lower_a,
         upper_rad=upper_a,
         limited=upper_a < CONTINUOUS_LIMIT_RAD,
-        sphere_joint=np.array(joints, dtype=np.int64),
-        sphere_center_m=np.array(centers, dtype=np.float64).reshape(-1, 3),
-        sphere_radius_m=np.array(radii, dtype=np.float64),
+        bounds=bounds,
         pair_first=np.array([p.first for p in geometry.collisionPairs], dtype=np.int64),
         pair_second=np.array([p.second for p in geometry.collisionPairs], dtype=np.int64),
         pair_margin_m=margins,
@@ -392,31 +402,45 @@ def _collision_pairs(
     return self_pairs, obstacle_pairs
 
 
-def _bounding_spheres(
-    geometry: pin.GeometryModel,
-) -> tuple[list[NDArray[np.float64]], list[float], list[int]]:
-    """Each geometry's bounding sphere: centre (m, in its joint's frame), radius (m), joint."""
-    centers, radii, joints = [], [], []
+def _bounding_boxes(geometry: pin.GeometryModel) -> _Bounds:
+    """Each geometry's bounding box and sphere (`_Bounds`)."""
+    centers, axes, halves, radii, joints = [], [], [], [], []
     for obj in geometry.geometryObjects:
         shape = obj.geometry
         shape.computeLocalAABB()
-        centers.append(obj.placement.act(np.asarray(shape.aabb_center)))
-        radii.append(float(shape.aabb_radius))
+        box = shape.aabb_local
+        low, high = np.asarray(box.min_), np.asarray(box.max_)
+        centers.append(obj.placement.act((low + high) / 2))
+        axes.append(np.array(obj.placement.rotation))
+        halves.append((high - low) / 2)
+        radii.append(float(np.linalg.norm(high - low) / 2))
         joints.append(obj.parentJoint)
-    return centers, radii, joints
+    return _Bounds(
+        np.array(centers, dtype=np.float64).reshape(-1, 3),
+        np.array(axes, dtype=np.float64).reshape(-1, 3, 3),
+        np.array(halves, dtype=np.float64).reshape(-1, 3),
+        np.array(radii, dtype=np.float64),
+        np.array(joints, dtype=np.int64),
+    )
 
 
 def _sphere_gaps(arm: ArmModel, q: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Lower bounds (m) on every pair's distance at ``q``: bounding-sphere gaps."""
+    """Lower bounds (m) on every pair's distance at ``q`` (`core.kinematics.gap_kernel`)."""
     model, data = arm.model, arm.data
     pin.forwardKinematics(model, data, q)
-    rotations = np.array([data.oMi[j].rotation for j in range(model.njoints)])
-    translations = np.array([data.oMi[j].translation for j in range(model.njoints)])
-    j = arm.sphere_joint
-    centers = np.einsum("gij,gj->gi", rotations[j], arm.sphere_center_m) + translations[j]
-    gap = np.linalg.norm(centers[arm.pair_first] - centers[arm.pair_second], axis=1)
-    gap -= arm.sphere_radius_m[arm.pair_first] + arm.sphere_radius_m[arm.pair_second]
-    return np.asarray(gap)
+    placements = np.array([m.homogeneous for m in data.oMi])
+    b = arm.bounds
+    return pair_gaps(
+        placements[:, :3, :3],
+        placements[:, :3, 3],
+        b.joint,
+        b.center_m,
+        b.axes,
+        b.half_m,
+        b.radius_m,
+        arm.pair_first,
+        arm.pair_second,
+    )
 
 
 def least_distances(

@@ -1,0 +1,98 @@
+"""Lower bounds on the distance of each collision pair, compiled (numba).
+
+Each geometry lies inside its bounding box (its shape's own axis-aligned box, placed in
+its joint's frame) and inside the sphere about the box's centre through its corners. A
+pair's distance is then at least the larger of the gap between the two spheres and
+each sphere's gap to the other's box. `core.kinematics.arm` keeps the boxes and calls
+`pair_gaps` with the joints' placements; coal checks exactly only the pairs whose bound
+is within their margin.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+Array = NDArray[np.float64]
+Indices = NDArray[np.int64]
+
+
+@njit(cache=True)
+def _sphere_to_box_m(offset: Array, axes: Array, half_m: Array, radius_m: float) -> float:
+    """The distance (m) from a sphere (its centre ``offset`` from a box's centre, world
+    axes; ``radius_m``) to the box (world ``axes`` (3, 3), ``half_m`` (3,)); at most 0
+    where they meet."""
+    total = 0.0
+    for i in range(3):
+        along = offset[0] * axes[0, i] + offset[1] * axes[1, i] + offset[2] * axes[2, i]
+        outside = abs(along) - half_m[i]
+        if outside > 0.0:
+            total += outside * outside
+    return math.sqrt(total) - radius_m
+
+
+@njit(cache=True)
+def pair_gaps(
+    rotations: Array,
+    translations: Array,
+    joint: Indices,
+    center_m: Array,
+    axes: Array,
+    half_m: Array,
+    radius_m: Array,
+    first: Indices,
+    second: Indices,
+) -> Array:
+    """Per pair (``first``, ``second``: geometry indices), a lower bound (m) on its
+    distance (see the module). ``rotations`` (J, 3, 3) and ``translations`` (J, 3): the
+    joints' placements in the world; per geometry, its ``joint``, and its box's
+    ``center_m`` (G, 3), ``axes`` (G, 3, 3) and ``half_m`` (G, 3) in that joint's frame,
+    and its sphere's ``radius_m`` (G,)."""
+    count = center_m.shape[0]
+    world_center = np.empty((count, 3))
+    world_axes = np.empty((count, 3, 3))
+    for g in range(count):
+        j = joint[g]
+        for i in range(3):
+            acc = translations[j, i]
+            for k in range(3):
+                acc += rotations[j, i, k] * center_m[g, k]
+            world_center[g, i] = acc
+            for c in range(3):
+                acc = 0.0
+                for k in range(3):
+                    acc += rotations[j, i, k] * axes[g, k, c]
+                world_axes[g, i, c] = acc
+    gaps = np.empty(first.shape[0])
+    apart = np.empty(3)
+    back = np.empty(3)
+    for p in range(first.shape[0]):
+        a, b = first[p], second[p]
+        for i in range(3):
+            apart[i] = world_center[a, i] - world_center[b, i]
+            back[i] = -apart[i]
+        distance = math.sqrt(apart[0] ** 2 + apart[1] ** 2 + apart[2] ** 2)
+        gap = distance - radius_m[a] - radius_m[b]
+        gap = max(gap, _sphere_to_box_m(apart, world_axes[b], half_m[b], radius_m[a]))
+        gap = max(gap, _sphere_to_box_m(back, world_axes[a], half_m[a], radius_m[b]))
+        gaps[p] = gap
+    return gaps
+
+
+def compile_kernels() -> None:
+    """Compile (or load from numba's cache) `pair_gaps` for the types the arm passes."""
+    one = np.zeros(1, dtype=np.int64)
+    pair_gaps(
+        np.eye(3)[None],
+        np.zeros((1, 3)),
+        one,
+        np.zeros((1, 3)),
+        np.eye(3)[None],
+        np.ones((1, 3)),
+        np.ones(1),
+        one,
+        one,
+    )

@@ -1,0 +1,91 @@
+"""The bounds that spare coal most collision pairs (`core.kinematics.gap_kernel`): never
+above a pair's distance, and tight enough to rule out a floor a sphere cannot."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from core.kinematics.arm import ArmModel, _sphere_gaps, build_arm
+from core.kinematics.prepared import prepare
+from core.model.catalog import Catalog
+from core.model.task import parse_task
+from tests.helpers import kit
+
+OBSTACLES: list[dict[str, Any]] = [
+    {"name": "floor", "box": {"size": [2.0, 2.0, 0.02]}, "pose": {"xyz": [0, 0, -0.5]}},
+    {"name": "post", "box": {"size": [0.05, 0.3, 0.6]}, "pose": {"xyz": [0.3, 0.1, 0.2]}},
+    {"name": "ball", "sphere": {"radius": 0.08}, "pose": {"xyz": [-0.2, 0.3, 0.3]}},
+    {
+        "name": "pipe",
+        "cylinder": {"radius": 0.04, "length": 0.5},
+        "pose": {"xyz": [0.0, -0.3, 0.25], "quat_xyzw": [0.383, 0.0, 0.0, 0.924]},
+    },
+]
+
+
+def _arm(hebi: Catalog) -> ArmModel:
+    design = kit("A-2085-06", hebi)
+    task = parse_task(
+        {
+            "end_effector": design.chain[-1].part_id,
+            "trajectories": [{"frames": [{"xyz": [0.4, 0.0, 0.3]}]}],
+            "obstacles": OBSTACLES,
+        }
+    )
+    prepared = prepare(task, hebi)
+    chain = list(zip(design.parts(hebi), design.chain, strict=True))
+    return build_arm(chain, prepared.context)
+
+
+def _distances(arm: ArmModel, q: np.ndarray) -> np.ndarray:
+    pin.forwardKinematics(arm.model, arm.data, q)
+    pin.updateGeometryPlacements(arm.model, arm.data, arm.geometry, arm.geometry_data)
+    return np.array(
+        [
+            pin.computeDistance(arm.geometry, arm.geometry_data, k).min_distance
+            for k in range(len(arm.geometry.collisionPairs))
+        ]
+    )
+
+
+def test_no_bound_is_above_coals_distance_at_200_random_joint_values(hebi: Catalog) -> None:
+    """For every pair of the 6-joint kit among a floor, a post, a ball and a tilted pipe,
+    at 200 random joint values, the bound is at most coal's distance (1e-9 m; 0 where
+    coal says they overlap)."""
+    arm = _arm(hebi)
+    rng = np.random.default_rng(3)
+    worst = -np.inf
+    for _ in range(200):
+        q = rng.uniform(-np.pi, np.pi, arm.nq)
+        apart = np.maximum(_distances(arm, q), 0.0)
+        worst = max(worst, float((_sphere_gaps(arm, q) - apart).max()))
+    assert worst <= 1e-9
+
+
+def _centre(arm: ArmModel, geometry: int) -> np.ndarray:
+    """Geometry ``geometry``'s bounding-box centre in the world (after the placements)."""
+    placement = arm.data.oMi[int(arm.bounds.joint[geometry])]
+    return np.asarray(placement.act(arm.bounds.center_m[geometry]))
+
+
+def test_a_floor_wider_than_the_arm_is_ruled_out_without_coal(hebi: Catalog) -> None:
+    """At q = 0, 0.45 m above a 2 m floor plate, no floor pair is left for coal, though
+    the plate's bounding sphere (1.41 m radius) meets every part's."""
+    arm = _arm(hebi)
+    floor = arm.arm_geometry_count + arm.obstacle_names.index("floor")
+    pairs = arm.geometry.collisionPairs
+    on_floor = [k for k in arm.obstacle_pairs if pairs[k].second == floor]
+    q = np.zeros(arm.nq)
+    gaps = _sphere_gaps(arm, q)  # (places the joints)
+    radius = arm.bounds.radius_m
+    spheres = [
+        float(np.linalg.norm(_centre(arm, pairs[k].first) - _centre(arm, floor)))
+        - radius[pairs[k].first]
+        - radius[floor]
+        for k in on_floor
+    ]
+    assert len(on_floor) > 10 and max(spheres) < 0.0
+    assert [k for k in on_floor if gaps[k] <= arm.pair_margin_m[k]] == []
