@@ -1,16 +1,24 @@
-"""The reach bound (`core.kinematics.reach`): it never turns away a frame a chain reaches,
-and it does turn away frames beyond the wrist's reach."""
+"""The reach bounds (`core.kinematics.reach`): they never turn away a frame a chain
+reaches, and they do turn away frames beyond the wrist's reach, and poses a chain of
+three or four joints cannot take."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from core.kinematics.batch_ik import ChainArrays, chain_transforms, forward, stack_chains
-from core.kinematics.reach import within_reach
+from core.kinematics.batch_ik import (
+    BatchIk,
+    ChainArrays,
+    chain_transforms,
+    forward,
+    stack_chains,
+)
+from core.kinematics.ik import IkOptions
+from core.kinematics.reach import may_reach_few_joints, within_reach
 from core.model.catalog import Catalog
-from core.model.transforms import rot_x, rot_z
-from tests.helpers import KITS, kit
+from core.model.transforms import rot_x, rot_y, rot_z
+from tests.helpers import KITS, enumerate_designs, kit
 
 
 def _chains(hebi: Catalog, base: np.ndarray, relaxed: bool = False) -> list[ChainArrays]:
@@ -79,3 +87,88 @@ def test_a_frame_whose_wrist_is_beyond_the_links_is_turned_away(hebi: Catalog) -
         frames[k, :3, 3] = o_1 + (links + 0.5 * float(np.linalg.norm(v))) * out
     ok = within_reach(chain, frames, (0.002, 0.02, None))
     assert ok.tolist() == [[False, True, False, True]]
+
+
+def _rotation(rng: np.random.Generator, angle_rad: float) -> np.ndarray:
+    """A rotation of ``angle_rad`` about a random axis."""
+    axis = rng.normal(size=3)
+    axis /= np.linalg.norm(axis)
+    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    return np.eye(3) + np.sin(angle_rad) * k + (1 - np.cos(angle_rad)) * k @ k
+
+
+@pytest.mark.parametrize("slack_m", [(0.0, 0.0, 0.0), (0.05, 0.02, 0.1)])
+def test_every_pose_a_three_or_four_joint_kit_takes_passes_the_joint_search(
+    hebi: Catalog, slack_m: tuple[float, float, float]
+) -> None:
+    """Kits A-2085-03 and -04 on a base turned and raised, at 300 random joint values
+    each: the tcp frames they reach, moved by up to the tolerance (9 mm, 0.099 rad) and,
+    with a base free to move, shifted within its box, all pass."""
+    rng = np.random.default_rng(11)
+    base = np.eye(4)
+    base[:3, :3] = rot_z(-0.4) @ rot_y(0.3)
+    base[:3, 3] = (0.2, 0.1, 0.4)
+    chains = [c for c in _chains(hebi, base) if len(c.lower_rad) in (3, 4)]
+    assert len(chains) == 2
+    for chain in chains:
+        q = rng.uniform(-np.pi, np.pi, (300, len(chain.lower_rad)))
+        tool, _, _ = forward(stack_chains([chain] * 300), q)
+        shift = rng.uniform(-1.0, 1.0, (300, 3)) * np.array(slack_m)
+        passed = []
+        for k in range(300):
+            frame = tool[k].copy()
+            frame[:3, 3] += rng.normal(size=3) * 0.003 + shift[k]  # 9 mm at 3 sigma
+            frame[:3, :3] = _rotation(rng, 0.099) @ frame[:3, :3]
+            ok = may_reach_few_joints(stack_chains([chain]), frame, (0.01, 0.1, None), slack_m)
+            passed.append(bool(ok[0]))
+        assert all(passed)
+
+
+def _reached_from_many_starts(chain: ChainArrays, frame: np.ndarray, starts: int) -> bool:
+    """Whether IK from ``starts`` random starts brings ``chain`` to ``frame`` (2 mm, 0.02
+    rad), with no bound in the way."""
+    stacked = stack_chains([chain])
+    solver = BatchIk(stacked, IkOptions(first_frame_iterations=200), 0.002, 0.02, None)
+    rng = np.random.default_rng(5)
+    q0 = rng.uniform(-np.pi, np.pi, (starts, len(chain.lower_rad)))
+    sol = solver.solve(
+        np.zeros(starts, dtype=np.intp), np.broadcast_to(frame, (starts, 4, 4)), q0, 200
+    )
+    return bool(((sol.position_error_m <= 0.002) & (sol.orientation_error_rad <= 0.02)).any())
+
+
+def test_the_four_joint_kit_cannot_take_the_poses_the_joint_search_turns_away(
+    hebi: Catalog,
+) -> None:
+    """Kit A-2085-04's tcp positions at 40 random joint values, each with its tool turned
+    0.4 rad about a random axis: the joint search turns most away (over 30), and IK from
+    256 starts reaches none of those."""
+    rng = np.random.default_rng(13)
+    (chain,) = [c for c in _chains(hebi, np.eye(4)) if len(c.lower_rad) == 4]
+    q = rng.uniform(-np.pi, np.pi, (40, 4))
+    tool, _, _ = forward(stack_chains([chain] * 40), q)
+    away = []
+    for k in range(40):
+        frame = tool[k].copy()
+        frame[:3, :3] = _rotation(rng, 0.4) @ frame[:3, :3]
+        if not may_reach_few_joints(stack_chains([chain]), frame, (0.002, 0.02, None))[0]:
+            away.append(frame)
+    assert len(away) > 30
+    assert [k for k, frame in enumerate(away) if _reached_from_many_starts(chain, frame, 256)] == []
+
+
+def test_no_tiny_design_the_joint_search_turns_away_reaches_the_frame(tiny: Catalog) -> None:
+    """Every 3-joint design of the tiny catalog (brute force over its connectors) against
+    a frame one of them reaches: those the joint search turns away, IK from 256 starts
+    does not bring there; some are turned away, and the one made from is not."""
+    designs = [d for d in enumerate_designs(tiny, 3, 1) if d.dof(tiny) == 3]
+    chains = [
+        chain_transforms(list(zip(d.parts(tiny), d.chain, strict=True)), np.eye(4)) for d in designs
+    ]
+    made_from = 0
+    tool, _, _ = forward(stack_chains([chains[made_from]]), np.array([[0.3, 0.8, -0.6]]))
+    frame = tool[0]
+    ok = may_reach_few_joints(stack_chains(chains), frame, (0.002, 0.02, None))
+    away = np.flatnonzero(~ok)
+    assert ok[made_from] and len(away) > 0
+    assert [int(k) for k in away if _reached_from_many_starts(chains[k], frame, 256)] == []

@@ -17,7 +17,7 @@ from sqlalchemy.exc import SQLAlchemyError
 
 from core.defaults import DEFAULT_CATALOG
 from core.evaluation.solve import evaluate
-from core.kinematics import gap_kernel, lm_kernel
+from core.kinematics import gap_kernel, lm_kernel, reach
 from core.kinematics.arm import ArmContext, build_arm, tcp_pose
 from core.kinematics.prepared import prepare
 from core.model.catalog import get_catalog
@@ -130,6 +130,7 @@ def warm_up() -> float:
     started = time.perf_counter()
     lm_kernel.compile_kernels()
     gap_kernel.compile_kernels()
+    reach.compile_kernels()
     catalog = get_catalog(DEFAULT_CATALOG)
     design = Design.of(["base-plate", "X5-1", "flange"])
     arm = build_arm(list(zip(design.parts(catalog), design.chain, strict=True)), ArmContext())

@@ -110,9 +110,16 @@ def _found(end: SearchEnd, best: Incumbent, how: Finishing) -> SearchResult:
     evaluation, cut = best.evaluation, False
     prepared = how.prepared if best.placement is None else how.prepared.placed(best.placement)
     if status != SearchStatus.CANCELLED:
+        known = None if evaluation is None else evaluation.cycle
         try:
-            known = None if evaluation is None else evaluation.cycle  # replayed
-            evaluation = evaluate(best.design, prepared, how.final, best.starts, how.budget, known)
+            evaluation = evaluate(best.design, prepared, how.final, best.starts, how.budget)
+            if not evaluation.ok and known is not None:
+                # its own cycle planned other moves than the goal check's, and failed: the
+                # goal check's cycle, which the design passed with, replayed
+                replayed = evaluate(
+                    best.design, prepared, how.final, best.starts, how.budget, known
+                )
+                evaluation = replayed if replayed.ok else evaluation
         except OutOfBudget as exc:
             if exc.cause == StopCause.STOPPED:
                 status, ended = SearchStatus.CANCELLED, EndCause.CANCELLED

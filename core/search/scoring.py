@@ -22,7 +22,7 @@ from core.budget import Budget, check
 from core.errors import FieldProblem, InvalidOptions
 from core.kinematics.batch_ik import Array, BatchIk, ChainArrays
 from core.kinematics.ik import IkOptions, orientation_weight
-from core.kinematics.reach import within_reach
+from core.kinematics.reach import may_reach_few_joints, within_reach
 from core.model.targets import Targets, between, sampled_frames
 from core.model.transforms import wrap_rad
 
@@ -313,13 +313,16 @@ def thorough_arrays(
             settings.tolerance,
             settings.base_slack_m,
         )
+        first = targets.tool_in_world[frames[0]]
+        reach[:, 0] &= may_reach_few_joints(
+            stacked.rows(chains), first, settings.tolerance, settings.base_slack_m
+        )
         hopeless = ~reach.all(axis=1)
         missed[chains[hopeless]] = True
         chains = chains[~hopeless]
         # the screen: the first ``screen_starts`` spread starts (q = 0 and the warm start
         # were the quick score's); a chain none of them brings to the first frame gets
         # no more (most designs due are too short or too stiff for the task)
-        first = targets.tool_in_world[frames[0]]
         screen = spread[: thorough.screen_starts]
         rows, q_first, ok = _solve_first(solver, first, screen, chains, options)
         more = np.unique(rows[ok])
