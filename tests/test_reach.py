@@ -124,6 +124,47 @@ def test_every_pose_a_three_or_four_joint_kit_takes_passes_the_joint_search(
         assert all(passed)
 
 
+def _with_slide(chain: ChainArrays, joint: int, range_m: float) -> ChainArrays:
+    """``chain`` with a sliding joint (0 to ``range_m``, along z) inserted before joint
+    ``joint`` (its count: after the last joint), right after that joint's fixed
+    transform."""
+    fixed = np.insert(chain.fixed, joint + 1, np.eye(4), axis=0)
+    return ChainArrays(
+        fixed,
+        np.insert(chain.lower_rad, joint, 0.0),
+        np.insert(chain.upper_rad, joint, range_m),
+        np.insert(chain.sliding, joint, True),
+    )
+
+
+@pytest.mark.parametrize("joint", [0, 2, 4])
+def test_every_pose_a_four_joint_kit_with_a_slide_takes_passes_the_joint_search(
+    hebi: Catalog, joint: int
+) -> None:
+    """Kit A-2085-04 with a 0.3 m slide before joint 1, between joints 2 and 3, or after
+    joint 4, at 300 random joint values and slides each: the tcp frames it reaches pass
+    at a tolerance of 0.5 mm and 0.002 rad, and moved by up to 9 mm and 0.099 rad at
+    1 cm and 0.1 rad; and the search decides such chains (it turns away some frames)."""
+    rng = np.random.default_rng(17 + joint)
+    (four,) = [c for c in _chains(hebi, np.eye(4)) if len(c.lower_rad) == 4]
+    chain = _with_slide(four, joint, 0.3)
+    q = rng.uniform(-np.pi, np.pi, (300, 5))
+    q[:, joint] = rng.uniform(0.0, 0.3, 300)
+    tool, _, _ = forward(stack_chains([chain] * 300), q)
+    passed, turned = [], 0
+    for k in range(300):
+        exact = may_reach_few_joints(stack_chains([chain]), tool[k], (0.0005, 0.002, None))
+        frame = tool[k].copy()
+        frame[:3, 3] += rng.normal(size=3) * 0.003
+        frame[:3, :3] = _rotation(rng, 0.099) @ frame[:3, :3]
+        moved = may_reach_few_joints(stack_chains([chain]), frame, (0.01, 0.1, None))
+        passed.append(bool(exact[0] and moved[0]))
+        away = frame.copy()
+        away[:3, :3] = _rotation(rng, 0.6) @ away[:3, :3]
+        turned += not may_reach_few_joints(stack_chains([chain]), away, (0.002, 0.02, None))[0]
+    assert all(passed) and turned > 0
+
+
 def _reached_from_many_starts(chain: ChainArrays, frame: np.ndarray, starts: int) -> bool:
     """Whether IK from ``starts`` random starts brings ``chain`` to ``frame`` (2 mm, 0.02
     rad), with no bound in the way."""

@@ -83,30 +83,37 @@ def within_reach(
     return np.asarray(ok)
 
 
-# -- chains of three or four joints -------------------------------------------------------
+# -- chains of few joints -------------------------------------------------------------------
 #
-# With the tool at (p*, R*), the frame after the last joint J_n is F = T* A_n⁻¹: its
-# origin o_n and its z axis (the last joint's) do not depend on q_n. Seen from joint 1
-# (in A_0's frame), F's origin and axis are Rz(q_1)·g and Rz(q_1)·e, with g and e those
-# of A_1 J_2 A_2 J_3 A_3 alone, a function of (q_2, q_3). Turning about z keeps five
-# figures of a point and a direction: the height g_z, the radius |g_xy|, the axis's
-# e_z, and g_xy·e_xy and g_xy×e_xy. A frame is reached only if some (q_2, q_3) gives all
-# five within the tolerances' reach of the frame's own: ε + θ|v| for the point (v as
-# above), θ for the direction, and what follows for the products. Five conditions on
-# two joints: most frames a four-joint chain cannot reach fail them. The joints' square
-# is searched cell by cell (`FOUR_JOINT_CELLS` a side, each cell halved up to
-# `FOUR_JOINT_DEPTH` times): over a cell of half-widths w_2, w_3 the point moves at most
-# (|t_2| + |t_3|)·w_2 + |t_3|·w_3 and the direction w_2 + w_3, so a cell whose centre
-# misses a figure by more than that cannot hold a solution. A chain is turned away only
-# when every cell is; a search past `FOUR_JOINT_MOST_CELLS` cells gives up (reachable).
-FOUR_JOINT_CELLS = 16
-FOUR_JOINT_DEPTH = 5
-FOUR_JOINT_MOST_CELLS = 20_000
-
-
-@njit(cache=True)
-def _turn_z(c: float, s: float, x: float, y: float) -> tuple[float, float]:
-    return c * x - s * y, s * x + c * y
+# Let J_a be the chain's first revolute joint and J_b its last: T = P J_a G J_b S, with P
+# the part before J_a (A_0 and a sliding joint before it), G the part between and S the
+# part after. With the tool at (p*, R*), the frame F = T* S⁻¹ after J_b has an origin and
+# a z axis (J_b's) that do not depend on J_b's angle. Seen from J_a (in P's frame) they
+# are Rz(q_a)·g and Rz(q_a)·e, g and e those of G alone, a function of the other joints.
+# Turning about z keeps five figures of a point and a direction: the height g_z, the
+# radius |g_xy|, the axis's e_z, and g_xy·e_xy and g_xy×e_xy. A frame is reached only if
+# some values of the other joints give all five within the tolerances' reach of the
+# frame's own: ε + θ|v| for the point (v: S's lever, as above), θ for the direction, and
+# what follows for the products. Five conditions on at most three joints: most frames
+# such a chain cannot reach fail them.
+#
+# The other revolute joints (at most two) are searched cell by cell (`FEW_JOINT_CELLS`
+# a side, each cell halved up to `FEW_JOINT_DEPTH` times): over a cell a joint of G moves
+# g by at most its half-width times the length after it (slides at their longest), and
+# e by the half-width, so a cell whose centre misses a figure by more than that cannot
+# hold a solution. A slide (at most one, anywhere) moves points along a line and turns
+# nothing: at a cell's centre the height, dot and cross differences are affine in it,
+# and each keeps the slide to an interval; the cell fails when the intervals miss each
+# other, or when the radii differ by more than the tolerance plus twice the distance to
+# the middle of their overlap (each radius changes by at most the slide's change). A
+# chain is turned away only when every cell is; a search past `FEW_JOINT_MOST_CELLS`
+# cells gives up (reachable).
+FEW_JOINT_CELLS = 8
+FEW_JOINT_DEPTH = 6
+FEW_JOINT_MOST_CELLS = 20_000
+FEW_JOINT_TURNS = 2  # revolute joints besides the first and last
+FEW_JOINT_SLIDES = 1
+Flags = NDArray[np.bool_]
 
 
 @njit(cache=True)
@@ -126,32 +133,225 @@ def _length(m: Array) -> float:
 
 
 @njit(cache=True)
-def _figures(fixed: Array, q2: float, q3: float, out: Array) -> None:
-    """Height, radius, axis z, dot and cross (``out``, 5) of A_1 J_2 A_2 J_3 A_3's origin
-    and z axis, for a chain's fixed transforms ``fixed`` (5, 4, 4)."""
-    c2, s2, c3, s3 = math.cos(q2), math.sin(q2), math.cos(q3), math.sin(q3)
-    a3, b3 = fixed[3], fixed[2]
-    tx, ty = _turn_z(c3, s3, a3[0, 3], a3[1, 3])
-    zx, zy = _turn_z(c3, s3, a3[0, 2], a3[1, 2])
-    ux, uy, uz = _apply(b3, tx, ty, a3[2, 3])
-    ux, uy, uz = ux + b3[0, 3], uy + b3[1, 3], uz + b3[2, 3]
-    vx, vy, vz = _apply(b3, zx, zy, a3[2, 2])
-    ux, uy = _turn_z(c2, s2, ux, uy)
-    vx, vy = _turn_z(c2, s2, vx, vy)
-    a1 = fixed[1]
-    gx, gy, gz = _apply(a1, ux, uy, uz)
-    gx, gy, gz = gx + a1[0, 3], gy + a1[1, 3], gz + a1[2, 3]
-    ex, ey, ez = _apply(a1, vx, vy, vz)
-    out[0] = gz
-    out[1] = math.sqrt(gx * gx + gy * gy)
-    out[2] = ez
-    out[3] = gx * ex + gy * ey
-    out[4] = gx * ey - gy * ex
+def _span(
+    fixed: Array,
+    sliding: Flags,
+    values: Array,
+    start: int,
+    stop: int,
+    out: Array,
+    work: Array,
+    axes: Array,
+) -> None:
+    """``out`` = fixed[start] M_start fixed[start+1] … M_{stop-1} fixed[stop], each joint
+    M_j at ``values[j]`` (rad, or m where it slides); ``axes[j]`` (6,): joint j's origin
+    and axis in ``fixed[start]``'s frame; ``work`` (4, 4) is scratch."""
+    out[:, :] = fixed[start]
+    for j in range(start, stop):
+        for i in range(3):
+            axes[j, i] = out[i, 3]
+            axes[j, 3 + i] = out[i, 2]
+        if sliding[j]:  # · Tz(s): the translation moves along the z column
+            for i in range(3):
+                out[i, 3] += values[j] * out[i, 2]
+        else:  # · Rz(q): the x and y columns turn
+            c, s = math.cos(values[j]), math.sin(values[j])
+            for i in range(3):
+                x, y = out[i, 0], out[i, 1]
+                out[i, 0] = c * x + s * y
+                out[i, 1] = c * y - s * x
+        nxt = fixed[j + 1]
+        for i in range(3):
+            for k in range(4):
+                work[i, k] = out[i, 0] * nxt[0, k] + out[i, 1] * nxt[1, k] + out[i, 2] * nxt[2, k]
+            work[i, 3] += out[i, 3]
+        out[:3, :] = work[:3, :]
 
 
 @njit(cache=True)
-def _may_reach_four(
+def _figures(point: Array, axis: Array, out: Array) -> None:
+    """The five figures of a point and a direction (see the section), then the point's x,
+    y and distance (``out``, 8)."""
+    out[0] = point[2]
+    out[1] = math.sqrt(point[0] ** 2 + point[1] ** 2)
+    out[2] = axis[2]
+    out[3] = point[0] * axis[0] + point[1] * axis[1]
+    out[4] = point[0] * axis[1] - point[1] * axis[0]
+    out[5], out[6] = point[0], point[1]
+    out[7] = math.sqrt(point[0] ** 2 + point[1] ** 2 + point[2] ** 2)
+
+
+@njit(cache=True)
+def _leans(end: Array, axes: Array, turns: NDArray[np.int64], leans: Array) -> None:
+    """Per joint of ``turns``, raise ``leans`` (m, 2) to at least the distance (m) of
+    ``end``'s origin from its axis (``axes``) and the sine of its z axis's angle to it."""
+    for k in range(turns.shape[0]):
+        a = axes[turns[k]]
+        rx, ry, rz = end[0, 3] - a[0], end[1, 3] - a[1], end[2, 3] - a[2]
+        zx, zy, zz = a[3], a[4], a[5]
+        cx, cy, cz = ry * zz - rz * zy, rz * zx - rx * zz, rx * zy - ry * zx
+        leans[k, 0] = max(leans[k, 0], math.sqrt(cx * cx + cy * cy + cz * cz))
+        ex, ey, ez = end[0, 2], end[1, 2], end[2, 2]
+        sx, sy, sz = ey * zz - ez * zy, ez * zx - ex * zz, ex * zy - ey * zx
+        leans[k, 1] = max(leans[k, 1], math.sqrt(sx * sx + sy * sy + sz * sz))
+
+
+@njit(cache=True)
+def _wanted(
     fixed: Array,
+    sliding: Flags,
+    values: Array,
+    joints: tuple[int, int],
+    target: Array,
+    scratch: Array,
+    out: Array,
+) -> None:
+    """The figures (``out``) of the frame after J_b at ``target``, seen from J_a
+    (``joints``: a and b), the joints before J_a and after J_b at ``values``;
+    ``scratch`` (4, 4, 4)."""
+    first, last = joints
+    n = sliding.shape[0]
+    pre, post, work = scratch[0], scratch[1], scratch[2]
+    spare = np.empty((n, 6))
+    _span(fixed, sliding, values, 0, first, pre, work, spare)
+    _span(fixed, sliding, values, last + 1, n, post, work, spare)
+    lx, ly, lz = _apply(post.T, post[0, 3], post[1, 3], post[2, 3])  # rot(S)ᵀ t_S
+    ox, oy, oz = _apply(target, lx, ly, lz)
+    ox, oy, oz = target[0, 3] - ox, target[1, 3] - oy, target[2, 3] - oz
+    dx, dy, dz = _apply(target, post[2, 0], post[2, 1], post[2, 2])
+    p = scratch[3, 0, :3]
+    d = scratch[3, 1, :3]
+    p[0], p[1], p[2] = _apply(pre.T, ox - pre[0, 3], oy - pre[1, 3], oz - pre[2, 3])
+    d[0], d[1], d[2] = _apply(pre.T, dx, dy, dz)
+    _figures(p, d, out)
+
+
+@njit(cache=True)
+def _box_cells(lo: Array, width: Array, cells: NDArray[np.int64], stack: Array) -> int:
+    """The box's first cells into ``stack`` (rows: centres, half-widths, level 0); how
+    many."""
+    m = lo.shape[0]
+    total = 1
+    for k in range(m):
+        total *= cells[k]
+    index = np.zeros(m, dtype=np.int64)
+    for row in range(total):
+        for k in range(m):
+            half = width[k] / cells[k] / 2.0
+            stack[row, k] = lo[k] + (2 * index[k] + 1) * half
+            stack[row, m + k] = half
+        stack[row, 2 * m] = 0.0
+        for k in range(m):  # the next cell, odometer-wise
+            index[k] += 1
+            if index[k] < cells[k]:
+                break
+            index[k] = 0
+    return total
+
+
+@njit(cache=True)
+def _split(stack: Array, top: int, m: int) -> int:
+    """Replace the cell at ``top`` by its children (each dimension of some width
+    halved); the new top."""
+    parent = stack[top].copy()
+    spread = 0
+    for k in range(m):
+        if parent[m + k] > 0.0:
+            spread += 1
+    for child in range(1 << spread):
+        bit = 0
+        for k in range(m):
+            half = parent[m + k]
+            if half > 0.0:
+                side = 1.0 if (child >> bit) & 1 else -1.0
+                bit += 1
+                stack[top, k] = parent[k] + side * half / 2.0
+                stack[top, m + k] = half / 2.0
+            else:
+                stack[top, k] = parent[k]
+                stack[top, m + k] = 0.0
+        stack[top, 2 * m] = parent[2 * m] + 1.0
+        top += 1
+    return top
+
+
+@njit(cache=True)
+def _keep(low: float, high: float, at_0: float, at_1: float, allowed: float) -> tuple[float, float]:
+    """[low, high] ∩ {t : |at_0 + t (at_1 - at_0)| <= allowed} (possibly empty: low > high)."""
+    slope = at_1 - at_0
+    if abs(slope) < 1e-15:
+        return (low, high) if abs(at_0) <= allowed else (1.0, 0.0)
+    a, b = (-allowed - at_0) / slope, (allowed - at_0) / slope
+    return max(low, min(a, b)), min(high, max(a, b))
+
+
+@njit(cache=True)
+def _cell_holds(
+    have: Array, want: Array, slide_m: float, near: float, bent: float, products: float
+) -> bool:
+    """Whether a cell may hold a solution: ``have`` and ``want`` (2, 8), the chain's and
+    the frame's figures and points' x and y at the slide's two ends (the same twice
+    without a slide), ``slide_m`` apart; ``near``, ``bent`` and ``products``: what the
+    height and radius, the axis, and the products may differ by."""
+    if abs(have[0, 2] - want[0, 2]) > bent:
+        return False
+    low, high = 0.0, 1.0
+    for f in (0, 3, 4):
+        allowed = near if f == 0 else products
+        low, high = _keep(low, high, have[0, f] - want[0, f], have[1, f] - want[1, f], allowed)
+        if low > high:
+            return False
+    t = (low + high) / 2.0  # the radii there, from the points' xy (affine in the slide)
+    gx, gy = have[0, 5] + t * (have[1, 5] - have[0, 5]), have[0, 6] + t * (have[1, 6] - have[0, 6])
+    px, py = want[0, 5] + t * (want[1, 5] - want[0, 5]), want[0, 6] + t * (want[1, 6] - want[0, 6])
+    radius = math.sqrt(gx * gx + gy * gy) - math.sqrt(px * px + py * py)
+    return abs(radius) <= near + slide_m * (high - low)
+
+
+@njit(cache=True)
+def _layout(sliding: Flags) -> tuple[int, int, int, int]:
+    """The chain's first and last revolute joints, its last sliding one and how many
+    slide (-1 where there is none)."""
+    first, last, slide, slides = -1, -1, -1, 0
+    for j in range(sliding.shape[0]):
+        if sliding[j]:
+            slide, slides = j, slides + 1
+        else:
+            first = j if first < 0 else first
+            last = j
+    return first, last, slide, slides
+
+
+@njit(cache=True)
+def _box(low: Array, high: Array) -> tuple[Array, Array, NDArray[np.int64]]:
+    """The revolute joints' box: each range's start and width (rad; a full turn where
+    it is unlimited) and its first cells."""
+    m = low.shape[0]
+    lo, width = np.empty(m), np.empty(m)
+    cells = np.ones(m, dtype=np.int64)
+    for k in range(m):
+        a, b = low[k], high[k]
+        if not (math.isfinite(a) and math.isfinite(b)) or b - a > 2 * math.pi:
+            a, b = -math.pi, math.pi
+        cells[k] = FEW_JOINT_CELLS if b > a else 1
+        lo[k], width[k] = a, b - a
+    return lo, width, cells
+
+
+@njit(cache=True)
+def _lever_m(fixed: Array, last: int, slide: int, travel_m: float) -> float:
+    """The most S's lever is (m): its lengths after joint ``last``, the slide (``slide``,
+    -1 for none) at its longest (``travel_m``)."""
+    lever = 0.0
+    for j in range(last + 1, fixed.shape[0]):
+        lever += _length(fixed[j]) + (travel_m if j == slide else 0.0)
+    return lever
+
+
+@njit(cache=True)
+def _may_reach(
+    fixed: Array,
+    sliding: Flags,
     low: Array,
     high: Array,
     target: Array,
@@ -159,106 +359,85 @@ def _may_reach_four(
     orientation_rad: float,
     slack_m: float,
 ) -> bool:
-    """Whether a four-joint chain (``fixed`` (5, 4, 4), joints 2 and 3 within ``low`` and
-    ``high`` (2,), rad) may reach ``target`` (4, 4) (see the section's comment)."""
-    a0, a4 = fixed[0], fixed[4]
-    # the tool point from the last joint's frame, in the tool's axes: rot(A_n)ᵀ t_n
-    lx, ly, lz = _apply(a4.T, a4[0, 3], a4[1, 3], a4[2, 3])
-    ox, oy, oz = _apply(target, lx, ly, lz)
-    ox, oy, oz = target[0, 3] - ox, target[1, 3] - oy, target[2, 3] - oz
-    dx, dy, dz = _apply(target, a4[2, 0], a4[2, 1], a4[2, 2])  # R* rot(A_n)ᵀ e_z
-    # both seen from A_0's frame
-    p = _apply(a0.T, ox - a0[0, 3], oy - a0[1, 3], oz - a0[2, 3])
-    d = _apply(a0.T, dx, dy, dz)
-    want = np.empty(5)
-    want[0] = p[2]
-    want[1] = math.sqrt(p[0] * p[0] + p[1] * p[1])
-    want[2] = d[2]
-    want[3] = p[0] * d[0] + p[1] * d[1]
-    want[4] = p[0] * d[1] - p[1] * d[0]
-    point = position_m + orientation_rad * math.sqrt(lx * lx + ly * ly + lz * lz)
-    point += slack_m + SLACK_M
+    """Whether a chain (``fixed`` (n+1, 4, 4), ``sliding`` (n,), limits (n,)) may reach
+    ``target`` (4, 4) (see the section's comment); True for a chain it does not decide."""
+    n = sliding.shape[0]
+    first, last, slide, slides = _layout(sliding)
+    turns = np.array([j for j in range(first + 1, last) if not sliding[j]], dtype=np.int64)
+    m = len(turns)
+    if first < 0 or first == last or m > FEW_JOINT_TURNS or slides > FEW_JOINT_SLIDES:
+        return True
+    lo, width, cells = _box(low[turns], high[turns])
+    ends = np.zeros(2)  # the slide's two ends (m)
+    if slide >= 0:
+        ends[0], ends[1] = low[slide], high[slide]
+    lever = _lever_m(fixed, last, slide, max(abs(ends[0]), abs(ends[1])))
+    point = position_m + orientation_rad * lever + slack_m + SLACK_M
     turn = orientation_rad + SLACK_M
-    products = point + want[1] * turn
-    allowed = np.array([point, point, turn, products, products])
-    length_3 = _length(fixed[3])
-    arm_2 = _length(fixed[2]) + length_3
-    farthest = _length(fixed[1]) + arm_2
-    span = np.empty(2)
-    cells = np.empty(2, dtype=np.int64)
-    start = np.empty(2)
-    for k in range(2):
-        lo, hi = low[k], high[k]
-        if not (math.isfinite(lo) and math.isfinite(hi)) or hi - lo > 2.0 * math.pi:
-            lo, hi = -math.pi, math.pi
-        span[k] = hi - lo
-        cells[k] = FOUR_JOINT_CELLS if span[k] > 0.0 else 1
-        start[k] = lo
-    # depth first over cells: centre q2, centre q3, half-widths w2, w3, and level
-    stack = np.empty((cells[0] * cells[1] + 4 * (FOUR_JOINT_DEPTH + 1), 5))
-    top = 0
-    w2, w3 = span[0] / cells[0] / 2.0, span[1] / cells[1] / 2.0
-    for i in range(cells[0]):
-        for j in range(cells[1]):
-            stack[top, 0] = start[0] + (2 * i + 1) * w2
-            stack[top, 1] = start[1] + (2 * j + 1) * w3
-            stack[top, 2] = w2
-            stack[top, 3] = w3
-            stack[top, 4] = 0.0
-            top += 1
-    have = np.empty(5)
+    values = np.zeros(n)
+    scratch = np.zeros((4, 4, 4))
+    mid = np.empty((4, 4))
+    axes = np.empty((n, 6))
+    leans = np.zeros((m, 2))
+    want = np.empty((2, 8))
+    have = np.empty((2, 8))
+    joints = (first, last)
+    for e in range(2):  # the frame's figures (its slide, if any, before J_a or after J_b)
+        if slide >= 0:
+            values[slide] = ends[e]
+        _wanted(fixed, sliding, values, joints, target, scratch, want[e])
+    stack = np.empty((int(np.prod(cells)) + 4 * (FEW_JOINT_DEPTH + 1), 2 * m + 1))
+    top = _box_cells(lo, width, cells, stack)
     tried = 0
     while top > 0:
         top -= 1
-        q2, q3 = stack[top, 0], stack[top, 1]
-        w2, w3, level = stack[top, 2], stack[top, 3], stack[top, 4]
         tried += 1
-        if tried > FOUR_JOINT_MOST_CELLS:
+        if tried > FEW_JOINT_MOST_CELLS:
             return True
-        _figures(fixed, q2, q3, have)
-        moved = arm_2 * w2 + length_3 * w3
-        bent = w2 + w3
-        outside = (
-            abs(have[0] - want[0]) > allowed[0] + moved
-            or abs(have[1] - want[1]) > allowed[1] + moved
-            or abs(have[2] - want[2]) > allowed[2] + bent
-            or abs(have[3] - want[3]) > allowed[3] + moved + farthest * bent
-            or abs(have[4] - want[4]) > allowed[4] + moved + farthest * bent
-        )
-        if outside:
+        for k in range(m):
+            values[turns[k]] = stack[top, k]
+        leans[:, :] = 0.0
+        for e in range(2 if slide >= 0 else 1):
+            if slide >= 0:
+                values[slide] = ends[e]
+            _span(fixed, sliding, values, first + 1, last, mid, scratch[2], axes)
+            _figures(mid[:3, 3], mid[:3, 2], have[e])
+            _leans(mid, axes, turns, leans)
+        if slide < 0:
+            have[1] = have[0]
+        # over the cell, from the last joint of G back: how far its turn moves G's end
+        # (its distance from the axis, and what the joints after it move it) and axis
+        moved, bent = 0.0, 0.0
+        for k in range(m - 1, -1, -1):
+            half = stack[top, m + k]
+            moved, bent = moved + (leans[k, 0] + moved) * half, bent + (leans[k, 1] + bent) * half
+        near = point + moved
+        farthest = max(have[0, 7], have[1, 7]) + moved
+        products = near + max(want[0, 1], want[1, 1]) * turn + farthest * bent
+        bent += turn
+        if not _cell_holds(have, want, ends[1] - ends[0], near, bent, products):
             continue
-        if level >= FOUR_JOINT_DEPTH:
+        if stack[top, 2 * m] >= FEW_JOINT_DEPTH:
             return True
-        h2, h3 = w2 / 2.0, w3 / 2.0
-        for a in range(2):
-            if w2 == 0.0 and a == 1:
-                continue
-            for b in range(2):
-                if w3 == 0.0 and b == 1:
-                    continue
-                stack[top, 0] = q2 + (2 * a - 1) * h2
-                stack[top, 1] = q3 + (2 * b - 1) * h3
-                stack[top, 2] = h2
-                stack[top, 3] = h3
-                stack[top, 4] = level + 1.0
-                top += 1
+        top = _split(stack, top, m)
     return False
 
 
 @njit(cache=True)
 def _may_reach_rows(
     fixed: Array,
+    sliding: Flags,
     low: Array,
     high: Array,
     target: Array,
     position_m: float,
     orientation_rad: float,
     slack_m: float,
-) -> NDArray[np.bool_]:
+) -> Flags:
     out = np.empty(fixed.shape[0], dtype=np.bool_)
     for b in range(fixed.shape[0]):
-        out[b] = _may_reach_four(
-            fixed[b], low[b], high[b], target, position_m, orientation_rad, slack_m
+        out[b] = _may_reach(
+            fixed[b], sliding[b], low[b], high[b], target, position_m, orientation_rad, slack_m
         )
     return out
 
@@ -270,39 +449,27 @@ def may_reach_few_joints(
     base_slack_m: tuple[float, float, float] = (0.0, 0.0, 0.0),
 ) -> NDArray[np.bool_]:
     """(B,): whether each of B stacked chains may reach ``frame_in_world`` (4, 4) within
-    ``tolerance`` (as `within_reach`); False only where it provably cannot. Decides
-    chains of three or four joints, none sliding, with the tool's orientation held (no
-    free axis): others pass. A three-joint chain is searched as a four-joint one whose
-    third joint stays at 0."""
+    ``tolerance`` (as `within_reach`); False only where it provably cannot (see the
+    section's comment). Decides chains with the tool's orientation held (no free axis)
+    and, besides their first and last revolute joints, at most `FEW_JOINT_TURNS`
+    revolute and `FEW_JOINT_SLIDES` sliding ones: others pass."""
     fixed = chains.fixed
     count, n = fixed.shape[0], fixed.shape[1] - 1
-    out = np.ones(count, dtype=np.bool_)
     position_m, orientation_rad, free_axis = tolerance
-    if free_axis is not None or n not in (3, 4) or count == 0:
-        return out
-    rows = np.flatnonzero(~chains.sliding.any(axis=1))
-    if not len(rows):
-        return out
-    low = chains.lower_rad[rows, 1:3]
-    high = chains.upper_rad[rows, 1:3]
-    four = fixed[rows]
-    if n == 3:  # a third joint held at 0: A_0 J_1 A_1 J_2 A_2 · I · J_3 A_3
-        four = np.concatenate(
-            [four[:, :3], np.tile(np.eye(4), (len(rows), 1, 1, 1)), four[:, 3:]], axis=1
+    if free_axis is not None or n < 2 or n - 2 > FEW_JOINT_TURNS + FEW_JOINT_SLIDES or count == 0:
+        return np.ones(count, dtype=np.bool_)
+    return np.asarray(
+        _may_reach_rows(
+            np.ascontiguousarray(fixed),
+            np.ascontiguousarray(chains.sliding),
+            np.ascontiguousarray(chains.lower_rad),
+            np.ascontiguousarray(chains.upper_rad),
+            np.ascontiguousarray(frame_in_world, dtype=np.float64),
+            position_m,
+            orientation_rad,
+            float(np.linalg.norm(base_slack_m)),
         )
-        low = np.stack([low[:, 0], np.zeros(len(rows))], axis=1)
-        high = np.stack([high[:, 0], np.zeros(len(rows))], axis=1)
-    slack = float(np.linalg.norm(base_slack_m))
-    out[rows] = _may_reach_rows(
-        np.ascontiguousarray(four),
-        np.ascontiguousarray(low),
-        np.ascontiguousarray(high),
-        np.ascontiguousarray(frame_in_world, dtype=np.float64),
-        position_m,
-        orientation_rad,
-        slack,
     )
-    return out
 
 
 def compile_kernels() -> None:
