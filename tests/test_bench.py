@@ -12,6 +12,7 @@ import pytest
 from bench import cycle, placement, unseen
 from bench.__main__ import EXTRA, SOLVERS, UNBATCHED, main, report, run_one
 from bench.budget import run_cancelled, run_limited
+from bench.proofs import proofs_table
 
 TASKS = Path(__file__).resolve().parents[1] / "bench" / "tasks"
 
@@ -114,6 +115,14 @@ def test_side_by_side_runs_both_checkouts_in_turn(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
+def test_the_proofs_benchmark_gives_a_row_per_task_with_its_proof() -> None:
+    """bench.proofs on the arc, twice: one row, found 2/2, cost 2, gap 0, proven."""
+    table = proofs_table(["arc-1dof"], 2, 5.0)
+    (row,) = [line for line in table.splitlines() if line.startswith("| arc-1dof |")]
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    assert (cells[1], cells[2], cells[3], cells[6]) == ("2/2", "2.0", "0.0", "optimal")
+
+
 def test_the_budget_benchmark_times_a_proof_and_a_cancel() -> None:
     """bench.budget on two unseen tasks: the long reach is proven (its proof time is its
     end), and a stop asked 3 s into the unreachable seam's 60 s search returns within 2 s."""
