@@ -114,6 +114,7 @@ FEW_JOINT_MOST_CELLS = 20_000
 FEW_JOINT_TURNS = 2  # revolute joints besides the first and last
 FEW_JOINT_SLIDES = 1
 Flags = NDArray[np.bool_]
+Within = tuple[float, float, float]  # position (m), orientation (rad), base slack (m)
 
 
 @njit(cache=True)
@@ -350,17 +351,12 @@ def _lever_m(fixed: Array, last: int, slide: int, travel_m: float) -> float:
 
 @njit(cache=True)
 def _may_reach(
-    fixed: Array,
-    sliding: Flags,
-    low: Array,
-    high: Array,
-    target: Array,
-    position_m: float,
-    orientation_rad: float,
-    slack_m: float,
+    fixed: Array, sliding: Flags, low: Array, high: Array, target: Array, within: Within
 ) -> bool:
     """Whether a chain (``fixed`` (n+1, 4, 4), ``sliding`` (n,), limits (n,)) may reach
-    ``target`` (4, 4) (see the section's comment); True for a chain it does not decide."""
+    ``target`` (4, 4) within ``within`` (see the section's comment); True for a chain it
+    does not decide."""
+    position_m, orientation_rad, slack_m = within
     n = sliding.shape[0]
     first, last, slide, slides = _layout(sliding)
     turns = np.array([j for j in range(first + 1, last) if not sliding[j]], dtype=np.int64)
@@ -425,20 +421,11 @@ def _may_reach(
 
 @njit(cache=True)
 def _may_reach_rows(
-    fixed: Array,
-    sliding: Flags,
-    low: Array,
-    high: Array,
-    target: Array,
-    position_m: float,
-    orientation_rad: float,
-    slack_m: float,
+    fixed: Array, sliding: Flags, low: Array, high: Array, target: Array, within: Within
 ) -> Flags:
     out = np.empty(fixed.shape[0], dtype=np.bool_)
     for b in range(fixed.shape[0]):
-        out[b] = _may_reach(
-            fixed[b], sliding[b], low[b], high[b], target, position_m, orientation_rad, slack_m
-        )
+        out[b] = _may_reach(fixed[b], sliding[b], low[b], high[b], target, within)
     return out
 
 
@@ -465,9 +452,7 @@ def may_reach_few_joints(
             np.ascontiguousarray(chains.lower_rad),
             np.ascontiguousarray(chains.upper_rad),
             np.ascontiguousarray(frame_in_world, dtype=np.float64),
-            position_m,
-            orientation_rad,
-            float(np.linalg.norm(base_slack_m)),
+            (float(position_m), float(orientation_rad), float(np.linalg.norm(base_slack_m))),
         )
     )
 
