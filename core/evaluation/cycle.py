@@ -150,13 +150,10 @@ class _Planner:
     """The moves planned so far (by stops and branches, for every order weighed), those
     barred, and the last that failed."""
 
-    def __init__(
-        self, checker: PathChecker, speeds_rad_s: Array, budget: Budget | None, limit_s: float
-    ) -> None:
+    def __init__(self, checker: PathChecker, speeds_rad_s: Array, budget: Budget | None) -> None:
         self.checker = checker
         self.speeds_rad_s = speeds_rad_s
         self.budget = budget
-        self.limit_s = limit_s
         self.planned: dict[Move, TransitionPath | None] = {}
         self.barred: set[Move] = set()
         self.failed: Move | None = None
@@ -178,7 +175,7 @@ class _Planner:
 
     def out_of_time(self) -> bool:
         spent = time.perf_counter() - self.began
-        return self.failed is not None and spent > self.limit_s
+        return self.failed is not None and spent > self.checker.options.cycle_limit_s
 
     def cycle(
         self, sequence: Sequence[Stop], closed: bool
@@ -284,21 +281,18 @@ def plan_cycle(
     speeds_rad_s: Array,
     budget: Budget | None = None,
     known: CyclePlan | None = None,
-    limit_s: float | None = None,
 ) -> tuple[CyclePlan | None, list[int], Reason | None]:
     """The cycle through ``stops`` (the task's trajectories, in the task's order) and the
     branch kept at each (indices into their branches, in the task's order); or no plan
     and the reason (see the module). ``speeds_rad_s``: each joint's top speed, which
     weighs the moves. With ``any_order`` the orders weighed are each planned, and the one
     whose planned moves are quickest kept. ``known``: a cycle planned before, replayed
-    when it still holds (`replay_cycle`). ``limit_s``: the planning time after which a
-    failed move ends it (default: the checker's ``cycle_limit_s``)."""
+    when it still holds (`replay_cycle`)."""
     if known is not None:
         replayed = replay_cycle(checker, stops, home, known, budget)
         if replayed is not None:
             return replayed[0], replayed[1], None
-    limit = checker.options.cycle_limit_s if limit_s is None else limit_s
-    planner = _Planner(checker, speeds_rad_s, budget, limit)
+    planner = _Planner(checker, speeds_rad_s, budget)
     best: tuple[float, CyclePlan, list[int]] | None = None
     for order in _orders(stops, home, any_order, speeds_rad_s):
         sequence = [stops[k] for k in order]

@@ -495,25 +495,15 @@ def _cycle(
             for part in (run.parts[i] for i in arm.joint_parts)
         ]
     )
-    began = time.perf_counter()
     plan, kept, why = plan_cycle(checker, stops(), home, any_order, speeds, budget, known)
-    left_s = options.planning.cycle_limit_s - (time.perf_counter() - began)
     few = [
         k
         for k, (targets, found) in enumerate(zip(prepared.targets, candidates, strict=True))
         if len(targets) > 1 and len(found) < options.cycle_branches
     ]
-    if (
-        plan is None
-        and few
-        and left_s > 0
-        and why is not None
-        and why.code == ReasonCode.NO_TRANSITION
-    ):  # the cycle's planning time, both rounds
+    if plan is None and few and why is not None and why.code == ReasonCode.NO_TRANSITION:
         for k in few:
             more = run.trajectory(prepared.targets[k], k, options.cycle_branches)
             candidates[k] = more if more[0].failed == 0 else candidates[k]
-        plan, kept, why = plan_cycle(
-            checker, stops(), home, any_order, speeds, budget, limit_s=left_s
-        )
+        plan, kept, why = plan_cycle(checker, stops(), home, any_order, speeds, budget)
     return plan, kept, why
