@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from core.kinematics.arm import ArmModel, _sphere_gaps, build_arm
+from core.kinematics.arm import ArmModel, _pair_gaps, build_arm
 from core.kinematics.prepared import prepare
 from core.model.catalog import Catalog
 from core.model.task import parse_task
@@ -61,7 +61,7 @@ def test_no_bound_is_above_coals_distance_at_200_random_joint_values(hebi: Catal
     for _ in range(200):
         q = rng.uniform(-np.pi, np.pi, arm.nq)
         apart = np.maximum(_distances(arm, q), 0.0)
-        worst = max(worst, float((_sphere_gaps(arm, q) - apart).max()))
+        worst = max(worst, float((_pair_gaps(arm, q) - apart).max()))
     assert worst <= 1e-9
 
 
@@ -79,7 +79,7 @@ def test_a_floor_wider_than_the_arm_is_ruled_out_without_coal(hebi: Catalog) -> 
     pairs = arm.geometry.collisionPairs
     on_floor = [k for k in arm.obstacle_pairs if pairs[k].second == floor]
     q = np.zeros(arm.nq)
-    gaps = _sphere_gaps(arm, q)  # (places the joints)
+    gaps = _pair_gaps(arm, q)  # (places the joints)
     radius = arm.bounds.radius_m
     spheres = [
         float(np.linalg.norm(_centre(arm, pairs[k].first) - _centre(arm, floor)))

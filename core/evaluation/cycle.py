@@ -240,17 +240,16 @@ def replay_cycle(
     and the branch it keeps at each stop (in the task's order); None when its order,
     home or a branch is not among them, or a move fails the dense check."""
     began = time.perf_counter()
-    names = {s.name: k for k, s in enumerate(stops)}
-    if sorted(known.order) != sorted(names) or (home is None) != (known.home_rad is None):
+    by_name = {s.name: s for s in stops}
+    if sorted(known.order) != sorted(by_name) or (home is None) != (known.home_rad is None):
         return None
-    every = [*stops, home] if home is not None else list(stops)
     chosen: dict[str, int] = {}
     if home is not None and known.home_rad is not None:
         at_home = _branch(home.lasts, known.home_rad)
         if at_home is None:
             return None
         chosen[HOME] = at_home
-    by_name = {s.name: s for s in every}
+        by_name[HOME] = home
     for move in known.transitions:
         start, end = by_name.get(move.start), by_name.get(move.end)
         if start is None or end is None:
@@ -263,7 +262,7 @@ def replay_cycle(
             return None
         if chosen.setdefault(end.name, b) != b:
             return None
-    if any(name not in chosen for name in names) and known.transitions:
+    if any(s.name not in chosen for s in stops) and known.transitions:
         return None
     for move in known.transitions:
         if checker.first_contact(np.array(move.waypoints_rad), budget) is not None:

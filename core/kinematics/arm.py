@@ -424,7 +424,7 @@ def _bounding_boxes(geometry: pin.GeometryModel) -> _Bounds:
     )
 
 
-def _sphere_gaps(arm: ArmModel, q: NDArray[np.float64]) -> NDArray[np.float64]:
+def _pair_gaps(arm: ArmModel, q: NDArray[np.float64]) -> NDArray[np.float64]:
     """Lower bounds (m) on every pair's distance at ``q`` (`core.kinematics.gap_kernel`)."""
     model, data = arm.model, arm.data
     pin.forwardKinematics(model, data, q)
@@ -453,7 +453,7 @@ def least_distances(
     """
     if not len(arm.pair_first):
         return dict.fromkeys(groups, float("inf"))
-    gap = _sphere_gaps(arm, q)
+    gap = _pair_gaps(arm, q)
     pin.updateGeometryPlacements(arm.model, arm.data, arm.geometry, arm.geometry_data)
     out = {}
     for name, pairs in groups.items():
@@ -479,7 +479,7 @@ def colliding_pairs(arm: ArmModel, q: NDArray[np.float64]) -> list[int]:
     model, data = arm.model, arm.data
     if not len(arm.pair_first):
         return []
-    gap = _sphere_gaps(arm, q)
+    gap = _pair_gaps(arm, q)
     candidates = np.flatnonzero(gap <= arm.pair_margin_m)
     if not len(candidates):
         return []

@@ -22,9 +22,9 @@ Indices = NDArray[np.int64]
 
 @njit(cache=True)
 def _sphere_to_box_m(offset: Array, axes: Array, half_m: Array, radius_m: float) -> float:
-    """The distance (m) from a sphere (its centre ``offset`` from a box's centre, world
-    axes; ``radius_m``) to the box (world ``axes`` (3, 3), ``half_m`` (3,)); at most 0
-    where they meet."""
+    """The distance (m) from a sphere (its centre ``offset`` from a box's centre, or the
+    opposite: the box is symmetric; world axes; ``radius_m``) to the box (world ``axes``
+    (3, 3), ``half_m`` (3,)); at most 0 where they meet."""
     total = 0.0
     for i in range(3):
         along = offset[0] * axes[0, i] + offset[1] * axes[1, i] + offset[2] * axes[2, i]
@@ -68,16 +68,14 @@ def pair_gaps(
                 world_axes[g, i, c] = acc
     gaps = np.empty(first.shape[0])
     apart = np.empty(3)
-    back = np.empty(3)
     for p in range(first.shape[0]):
         a, b = first[p], second[p]
         for i in range(3):
             apart[i] = world_center[a, i] - world_center[b, i]
-            back[i] = -apart[i]
         distance = math.sqrt(apart[0] ** 2 + apart[1] ** 2 + apart[2] ** 2)
         gap = distance - radius_m[a] - radius_m[b]
         gap = max(gap, _sphere_to_box_m(apart, world_axes[b], half_m[b], radius_m[a]))
-        gap = max(gap, _sphere_to_box_m(back, world_axes[a], half_m[a], radius_m[b]))
+        gap = max(gap, _sphere_to_box_m(apart, world_axes[a], half_m[a], radius_m[b]))
         gaps[p] = gap
     return gaps
 

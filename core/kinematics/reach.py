@@ -99,15 +99,16 @@ def within_reach(
 #
 # The other revolute joints (at most two) are searched cell by cell (`FEW_JOINT_CELLS`
 # a side, each cell halved up to `FEW_JOINT_DEPTH` times): over a cell a joint of G moves
-# g by at most its half-width times the length after it (slides at their longest), and
-# e by the half-width, so a cell whose centre misses a figure by more than that cannot
-# hold a solution. A slide (at most one, anywhere) moves points along a line and turns
-# nothing: at a cell's centre the height, dot and cross differences are affine in it,
-# and each keeps the slide to an interval; the cell fails when the intervals miss each
-# other, or when the radii differ by more than the tolerance plus twice the distance to
-# the middle of their overlap (each radius changes by at most the slide's change). A
-# chain is turned away only when every cell is; a search past `FEW_JOINT_MOST_CELLS`
-# cells gives up (reachable).
+# g by at most its half-width times g's distance from its axis at the cell's centre, and
+# e by the half-width times the sine of e's angle to it, each grown by what the joints
+# after it move (a distance from an axis is largest at a slide's ends), so a cell whose
+# centre misses a figure by more than that cannot hold a solution. A slide (at most
+# one, anywhere) moves points along a line and turns nothing: at a cell's centre the
+# height, dot and cross differences are affine in it, and each keeps the slide to an
+# interval; the cell fails when the intervals miss each other, or when the radii differ
+# by more than the tolerance plus twice the distance to the middle of their overlap
+# (each radius changes by at most the slide's change). A chain is turned away only when
+# every cell is; a search past `FEW_JOINT_MOST_CELLS` cells gives up (reachable).
 FEW_JOINT_CELLS = 8
 FEW_JOINT_DEPTH = 6
 FEW_JOINT_MOST_CELLS = 20_000

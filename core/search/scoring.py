@@ -307,16 +307,12 @@ def thorough_arrays(
         check(budget)
         frames = settings.frames(targets)
         # chains that provably cannot reach a sampled frame are not solved at all
+        left = stacked.rows(chains)
         reach = within_reach(
-            stacked.rows(chains),
-            targets.tool_in_world[frames],
-            settings.tolerance,
-            settings.base_slack_m,
+            left, targets.tool_in_world[frames], settings.tolerance, settings.base_slack_m
         )
         first = targets.tool_in_world[frames[0]]
-        reach[:, 0] &= may_reach_few_joints(
-            stacked.rows(chains), first, settings.tolerance, settings.base_slack_m
-        )
+        reach[:, 0] &= may_reach_few_joints(left, first, settings.tolerance, settings.base_slack_m)
         hopeless = ~reach.all(axis=1)
         missed[chains[hopeless]] = True
         chains = chains[~hopeless]
