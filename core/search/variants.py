@@ -30,6 +30,7 @@ from core.model.parts import Part
 GRAVITY_UP_M_S2 = np.array([0.0, 0.0, 9.81])
 MAX_ASSIGNMENTS = 60_000
 MAX_RANKED = 8  # feasible assignments handed on, cheapest first, for the dynamic checks
+ASSIGNMENT_CHUNK = 32  # assignments whose torques are checked together
 
 
 @dataclass(frozen=True, slots=True)
@@ -60,26 +61,44 @@ def static_torque_model(
     """The static torques (N·m) at every frame as a linear model of the variants:
     ``base[f]`` without any actuator housing's mass, ``contributions[f, j, v]`` what
     variant v of actuator j adds at every joint (see the module)."""
+    model, data = arm.model, arm.data
     n = arm.nq
     widest = max(len(v) for v in options)
-    contributions = np.zeros((len(frames), n, widest, n))
-    base_torque = np.zeros((len(frames), n))
+    # the points in their joints' frames, and the joints (velocity indices) moving them
+    point_joint = [model.frames[fid].parentJoint for fid in arm.point_frames]
+    point_in_joint_m = np.array(
+        [model.frames[fid].placement.translation for fid in arm.point_frames]
+    )
+    moves = np.zeros((len(point_joint), n))
+    for k, joint in enumerate(point_joint):
+        for ancestor in model.supports[joint][1:]:
+            moves[k, model.joints[ancestor].idx_v] = 1.0
+    base_torque = np.empty((len(frames), n))
+    columns = np.empty((len(frames), 6, n))  # the joints' spatial axes in the world frame
+    joints_in_world = np.empty((len(frames), model.njoints, 4, 4))
     for f, q in enumerate(frames):
-        base_torque[f] = pin.computeGeneralizedGravity(arm.model, arm.data, q)
-        k = 0
-        for j, variants in enumerate(options):
-            for v, variant in enumerate(variants):
-                fid = arm.point_frames[k]
-                jac = pin.computeFrameJacobian(
-                    arm.model, arm.data, q, fid, pin.LOCAL_WORLD_ALIGNED
-                ).reshape(6, n)
-                contributions[f, j, v] = catalog.part(variant).inertial.mass_kg * (
-                    jac[:3].T @ GRAVITY_UP_M_S2
-                )
-                k += 1
-            # the built model carries the representative's mass: take it out
-            rep = options[j].index(parts[actuator_index[j]].id)
-            base_torque[f] -= contributions[f, j, rep]
+        base_torque[f] = pin.computeGeneralizedGravity(model, data, q)
+        columns[f] = pin.computeJointJacobians(model, data, q).reshape(6, n)
+        joints_in_world[f] = [m.homogeneous for m in data.oMi]
+    held = joints_in_world[:, point_joint]
+    points_m = np.einsum("fkab,kb->fka", held[..., :3, :3], point_in_joint_m) + held[..., :3, 3]
+    # a point's upward speed per joint speed: v_z + ω_x p_y - ω_y p_x (world-frame axes)
+    lift = (
+        columns[:, None, 2, :]
+        + columns[:, None, 3, :] * points_m[:, :, 1, None]
+        - columns[:, None, 4, :] * points_m[:, :, 0, None]
+    ) * moves
+    masses_kg = np.zeros((n, widest))
+    slot = np.zeros((n, widest), dtype=np.intp)  # the point of variant v of actuator j
+    k = 0
+    for j, variants in enumerate(options):
+        for v, variant in enumerate(variants):
+            masses_kg[j, v] = catalog.part(variant).inertial.mass_kg
+            slot[j, v] = k
+            k += 1
+    contributions = masses_kg[None, :, :, None] * GRAVITY_UP_M_S2[2] * lift[:, slot, :]
+    for j in range(n):  # the built model carries the representative's mass: take it out
+        base_torque -= contributions[:, j, options[j].index(parts[actuator_index[j]].id)]
     return base_torque, contributions
 
 
@@ -133,13 +152,22 @@ def assign_variants(
             )
         allowed.append(np.flatnonzero(ok))
     combos = np.array(list(itertools.islice(itertools.product(*allowed), MAX_ASSIGNMENTS)))
-    torque = base_torque[:, None, :].repeat(len(combos), axis=1)
-    for j in range(n):
-        torque += contributions[:, j, combos[:, j], :]
-    peak = np.abs(torque).max(axis=0)  # (combos, joints)
-    limits = np.stack([cont[j][combos[:, j]] for j in range(n)], axis=1)
-    feasible = np.all(peak <= limits + 1e-9, axis=1)
     total = sum(costs[j][combos[:, j]] for j in range(n))
+    limits = np.stack([cont[j][combos[:, j]] for j in range(n)], axis=1)
+    # cheapest first (ties to the catalog's order), checked a chunk at a time until
+    # MAX_RANKED are feasible: the frames × assignments torques of all are rarely needed
+    order = np.lexsort((np.arange(len(combos)), total))
+    peak = np.full((len(combos), n), np.inf)  # the largest |torque| (N·m), where checked
+    feasible = np.zeros(len(combos), dtype=bool)
+    for start in range(0, len(order), ASSIGNMENT_CHUNK):
+        chunk = order[start : start + ASSIGNMENT_CHUNK]
+        torque = np.repeat(base_torque[:, None, :], len(chunk), axis=1)
+        for j in range(n):
+            torque += contributions[:, j, combos[chunk, j], :]
+        peak[chunk] = np.abs(torque).max(axis=0)
+        feasible[chunk] = np.all(peak[chunk] <= limits[chunk] + 1e-9, axis=1)
+        if feasible.sum() >= MAX_RANKED:
+            break
     fixed = sum(
         cost_of(c.part_id)
         for i, c in enumerate(design.chain[1:], start=1)
@@ -157,14 +185,13 @@ def assign_variants(
             ),
             joint=worst + 1,
         )
-    order = np.lexsort((np.arange(len(combos)), np.where(feasible, total, np.inf)))
     ranked = []
-    for pick in order[: min(MAX_RANKED, int(feasible.sum()))]:
+    for pick in order[feasible[order]][:MAX_RANKED]:
         chain = list(design.chain)
         for j, i in enumerate(actuator_index):
             chain[i] = Connection(options[j][int(combos[pick, j])], chain[i].orientation_deg)
         ranked.append((Design(tuple(chain)), float(total[pick] + fixed)))
-    best = int(order[0])
+    best = int(order[feasible[order]][0])
     return VariantChoice(
         ranked[0][0], ranked[0][1], tuple(float(v) for v in peak[best]), ranked=tuple(ranked)
     )
