@@ -9,6 +9,7 @@ import numpy as np
 import pinocchio as pin
 
 from core.kinematics.arm import ArmModel, _pair_gaps, build_arm
+from core.kinematics.gap_kernel import joints_in_world
 from core.kinematics.prepared import prepare
 from core.model.catalog import Catalog
 from core.model.task import parse_task
@@ -89,3 +90,17 @@ def test_a_floor_wider_than_the_arm_is_ruled_out_without_coal(hebi: Catalog) -> 
     ]
     assert len(on_floor) > 10 and max(spheres) < 0.0
     assert [k for k in on_floor if gaps[k] <= arm.pair_margin_m[k]] == []
+
+
+def test_the_compiled_chain_places_every_joint_where_pinocchio_does(hebi: Catalog) -> None:
+    """At 50 random joint values of the 6-joint kit, the joints' placements of
+    `joints_in_world` equal Pinocchio's forward kinematics (1e-12)."""
+    arm = _arm(hebi)
+    rng = np.random.default_rng(5)
+    for _ in range(50):
+        q = rng.uniform(-np.pi, np.pi, arm.nq)
+        rotations, translations = joints_in_world(arm.bounds.joint_in_parent, q)
+        pin.forwardKinematics(arm.model, arm.data, q)
+        expected = np.array([m.homogeneous for m in arm.data.oMi])
+        np.testing.assert_allclose(rotations, expected[:, :3, :3], atol=1e-12)
+        np.testing.assert_allclose(translations, expected[:, :3, 3], atol=1e-12)

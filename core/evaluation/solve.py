@@ -107,6 +107,8 @@ class _Run:
         self.tol_p = tol.position
         self.tol_o = tol.orientation
         self.w = orientation_weight(options.ik, tol.orientation)
+        self.lowest_rad = arm.lower_rad - 1e-9  # the joint limits, as a frame checks them
+        self.highest_rad = arm.upper_rad + 1e-9
         self.iterations = 0
         self.branches = 0  # branches followed, over all trajectories
         self.rng = np.random.default_rng(options.seed)
@@ -149,9 +151,8 @@ class _Run:
     def frame(self, q: NDArray[np.float64], p_err: float, o_err: float) -> FrameResult:
         reached = p_err <= self.tol_p and o_err <= self.tol_o
         hits = self.contacts(q) if reached else ()
-        arm = self.arm
-        within = bool(np.all((q >= arm.lower_rad - 1e-9) & (q <= arm.upper_rad + 1e-9)))
-        return FrameResult(tuple(float(v) for v in q), p_err, o_err, reached, hits, (), within)
+        within = bool(((q >= self.lowest_rad) & (q <= self.highest_rad)).all())
+        return FrameResult(tuple(q.tolist()), p_err, o_err, reached, hits, (), within)
 
     # -- one trajectory -----------------------------------------------------------------
     def first_frame_starts(self, trajectory: int) -> list[NDArray[np.float64]]:

@@ -18,7 +18,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from core.kinematics.chain import walk
-from core.kinematics.gap_kernel import pair_gaps
+from core.kinematics.gap_kernel import joints_in_world, pair_gaps
 from core.model.catalog import Connection
 from core.model.parts import Box, Cylinder, Geometry, Mesh, Part, PartKind, Sphere
 from core.model.stl import parse_stl
@@ -118,13 +118,15 @@ class ArmContext:
 class _Bounds:
     """Each geometry's bounding box (its shape's own axis-aligned box, placed) in its
     joint's frame: centre (G, 3) m, axes (G, 3, 3) and half sizes (G, 3) m; the sphere
-    about the same centre through the box's corners, radius (G,) m; and the joint."""
+    about the same centre through the box's corners, radius (G,) m; and the joint; with
+    each joint's placement in its parent's frame (J, 4, 4), which places them."""
 
     center_m: NDArray[np.float64]
     axes: NDArray[np.float64]
     half_m: NDArray[np.float64]
     radius_m: NDArray[np.float64]
     joint: NDArray[np.int64]
+    joint_in_parent: NDArray[np.float64]
 
 
 @dataclass(slots=True)
@@ -322,7 +324,7 @@ def build_arm(
     geometry, geometry_parts, self_pairs, obstacle_pairs = _collision_model(
         tree.placements if with_geometry else (), obstacles, context.self_contact_joints
     )
-    bounds = _bounding_boxes(geometry)
+    bounds = _bounding_boxes(tree.model, geometry)
     lower_a = np.array(tree.lower, dtype=np.float64)
     upper_a = np.array(tree.upper, dtype=np.float64)
     geometry_data = pin.GeometryData(geometry)
@@ -402,8 +404,9 @@ def _collision_pairs(
     return self_pairs, obstacle_pairs
 
 
-def _bounding_boxes(geometry: pin.GeometryModel) -> _Bounds:
-    """Each geometry's bounding box and sphere (`_Bounds`)."""
+def _bounding_boxes(model: pin.Model, geometry: pin.GeometryModel) -> _Bounds:
+    """Each geometry's bounding box and sphere (`_Bounds`) on ``model``'s joints (a serial
+    chain of joints about z: `_kinematic_tree`)."""
     centers, axes, halves, radii, joints = [], [], [], [], []
     for obj in geometry.geometryObjects:
         shape = obj.geometry
@@ -421,18 +424,17 @@ def _bounding_boxes(geometry: pin.GeometryModel) -> _Bounds:
         np.array(halves, dtype=np.float64).reshape(-1, 3),
         np.array(radii, dtype=np.float64),
         np.array(joints, dtype=np.int64),
+        np.array([m.homogeneous for m in model.jointPlacements], dtype=np.float64),
     )
 
 
 def _pair_gaps(arm: ArmModel, q: NDArray[np.float64]) -> NDArray[np.float64]:
     """Lower bounds (m) on every pair's distance at ``q`` (`core.kinematics.gap_kernel`)."""
-    model, data = arm.model, arm.data
-    pin.forwardKinematics(model, data, q)
-    placements = np.array([m.homogeneous for m in data.oMi])
     b = arm.bounds
+    rotations, translations = joints_in_world(b.joint_in_parent, np.asarray(q, dtype=np.float64))
     return pair_gaps(
-        placements[:, :3, :3],
-        placements[:, :3, 3],
+        rotations,
+        translations,
         b.joint,
         b.center_m,
         b.axes,
@@ -454,7 +456,7 @@ def least_distances(
     if not len(arm.pair_first):
         return dict.fromkeys(groups, float("inf"))
     gap = _pair_gaps(arm, q)
-    pin.updateGeometryPlacements(arm.model, arm.data, arm.geometry, arm.geometry_data)
+    pin.updateGeometryPlacements(arm.model, arm.data, arm.geometry, arm.geometry_data, q)
     out = {}
     for name, pairs in groups.items():
         best = float("inf")
@@ -483,7 +485,7 @@ def colliding_pairs(arm: ArmModel, q: NDArray[np.float64]) -> list[int]:
     candidates = np.flatnonzero(gap <= arm.pair_margin_m)
     if not len(candidates):
         return []
-    pin.updateGeometryPlacements(model, data, arm.geometry, arm.geometry_data)
+    pin.updateGeometryPlacements(model, data, arm.geometry, arm.geometry_data, q)
     gm, gd = arm.geometry, arm.geometry_data
     return [int(k) for k in candidates if pin.computeCollision(gm, gd, int(k))]
 

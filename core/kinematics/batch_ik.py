@@ -279,16 +279,38 @@ class ChainIk:
             free_axis,
         )
         self.row = np.zeros(1, dtype=np.intp)
+        # a path solves frame after frame: the kernel's arguments but the target and the
+        # start are made once (their conversions cost as much as a short solve)
+        b = self.batch
+        self._fixed = np.ascontiguousarray(b.fixed)
+        self._sliding = np.ascontiguousarray(b.sliding)
+        self._lower = np.ascontiguousarray(b.lower)
+        self._upper = np.ascontiguousarray(b.upper)
+        self._rules = (
+            orientation_weight(options, orientation_tolerance_rad),
+            options.damping,
+            position_tolerance_m * options.converged_fraction,
+            orientation_tolerance_rad * options.converged_fraction,
+            options.min_improvement,
+            options.max_step_rad,
+            -1 if b.axis is None else b.axis,
+            b.slack,
+        )
 
     def solve(self, target: Matrix, q_start: Array, max_iterations: int) -> IkResult:
         """Solve for the tool frame at ``target`` (4x4, world), starting at ``q_start``."""
-        sol = self.batch.solve(self.row, target[None], q_start[None], max_iterations)
-        return IkResult(
-            sol.q_rad[0],
-            float(sol.position_error_m[0]),
-            float(sol.orientation_error_rad[0]),
-            sol.iterations,
+        q, p_err, o_err, iterations = solve_rows(
+            self._fixed,
+            self._sliding,
+            self._lower,
+            self._upper,
+            self.batch.limited,
+            np.ascontiguousarray(target[None], dtype=np.float64),
+            np.array(q_start, dtype=np.float64).reshape(1, -1),
+            max_iterations,
+            *self._rules,
         )
+        return IkResult(q[0], float(p_err[0]), float(o_err[0]), iterations)
 
 
 def chain_arrays(

@@ -4,8 +4,9 @@ Each geometry lies inside its bounding box (its shape's own axis-aligned box, pl
 its joint's frame) and inside the sphere about the box's centre through its corners. A
 pair's distance is then at least the larger of the gap between the two spheres and
 each sphere's gap to the other's box. `core.kinematics.arm` keeps the boxes and calls
-`pair_gaps` with the joints' placements; coal checks exactly only the pairs whose bound
-is within their margin.
+`pair_gaps` with the joints' placements (`joints_in_world`: the serial chain's forward
+kinematics without Pinocchio's per-joint Python objects); coal checks exactly only the
+pairs whose bound is within their margin.
 """
 
 from __future__ import annotations
@@ -32,6 +33,36 @@ def _sphere_to_box_m(offset: Array, axes: Array, half_m: Array, radius_m: float)
         if outside > 0.0:
             total += outside * outside
     return math.sqrt(total) - radius_m
+
+
+@njit(cache=True)
+def joints_in_world(joint_in_parent: Array, q: Array) -> tuple[Array, Array]:
+    """The placements in the world of a serial chain's joints: rotations (J, 3, 3) and
+    translations (J, 3), joint 0 the world itself, joint k at ``joint_in_parent[k]``
+    (J, 4, 4) in joint k-1's frame and turned by ``q[k - 1]`` (rad) about its z."""
+    count = joint_in_parent.shape[0]
+    rotations = np.empty((count, 3, 3))
+    translations = np.zeros((count, 3))
+    rotations[0] = np.eye(3)
+    placed = np.empty((3, 3))
+    for k in range(1, count):
+        p = joint_in_parent[k]
+        for i in range(3):
+            acc = translations[k - 1, i]
+            for m in range(3):
+                acc += rotations[k - 1, i, m] * p[m, 3]
+                placed[i, m] = (
+                    rotations[k - 1, i, 0] * p[0, m]
+                    + rotations[k - 1, i, 1] * p[1, m]
+                    + rotations[k - 1, i, 2] * p[2, m]
+                )
+            translations[k, i] = acc
+        c, s = math.cos(q[k - 1]), math.sin(q[k - 1])
+        for i in range(3):
+            rotations[k, i, 0] = c * placed[i, 0] + s * placed[i, 1]
+            rotations[k, i, 1] = -s * placed[i, 0] + c * placed[i, 1]
+            rotations[k, i, 2] = placed[i, 2]
+    return rotations, translations
 
 
 @njit(cache=True)
@@ -81,7 +112,8 @@ def pair_gaps(
 
 
 def compile_kernels() -> None:
-    """Compile (or load from numba's cache) `pair_gaps` for the types the arm passes."""
+    """Compile (or load from numba's cache) the kernels for the types the arm passes."""
+    joints_in_world(np.eye(4)[None].repeat(2, axis=0), np.zeros(1))
     one = np.zeros(1, dtype=np.int64)
     pair_gaps(
         np.eye(3)[None],
