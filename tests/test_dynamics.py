@@ -16,11 +16,13 @@ from core.kinematics.arm import ArmContext, build_arm
 from core.kinematics.prepared import prepare
 from core.model.catalog import Catalog
 from core.model.design import Design
+from core.model.objective import part_cost
 from core.model.reasons import ReasonCode
 from core.model.task import parse_task
 from core.model.transforms import rot_x
 from core.motion.timing import TimingOptions, TimingRequest, time_trajectory
 from core.search import SearchOptions, search
+from core.search.acceptance import Stage, accept_complete
 from tests.helpers import ROOT, fk_frames, kit, smooth_motion, task_json
 
 ARC = json.loads((ROOT / "examples" / "arc-1dof.json").read_text())
@@ -164,6 +166,34 @@ def test_the_search_takes_a_stronger_variant_for_a_short_duration(hebi: Catalog)
     assert timed.design == Design.of(["base-plate", "X5-4", "welding-torch"])
     assert timed.evaluation is not None and timed.evaluation.motion.cycle_time_s == pytest.approx(
         3.0
+    )
+
+
+def test_a_brief_test_times_one_assignment_and_says_it_stopped_short(hebi: Catalog) -> None:
+    """The arc with 6 kg held 0.5 m out in 3 s: the brief test times the X5-1 alone, turns
+    it away (its RMS torque over the rating) and says the other assignments are untried;
+    the full test goes on to the X5-4 and admits it."""
+    task = copy.deepcopy(ARC)
+    task["payload"] = {"mass": 6.0, "com": [0.5, 0.0, 0.0]}
+    task["trajectories"][0]["duration_s"] = 3.0
+    prepared = prepare(parse_task(task), hebi)
+    design = Design.of(["base-plate", "X5-1", "welding-torch"])
+
+    def cost_of(part_id: str) -> float:
+        return part_cost(hebi.part(part_id), "count")
+
+    goal = SearchOptions().goal
+    brief = accept_complete(design, prepared, goal, cost_of, brief=True)
+    full = accept_complete(design, prepared, goal, cost_of)
+    assert (brief.stage, brief.code, brief.cut_short) == (
+        Stage.DYNAMICS,
+        ReasonCode.OVER_RMS,
+        True,
+    )
+    assert (full.stage, full.choice.design, full.cut_short) == (
+        Stage.ADMITTED,
+        Design.of(["base-plate", "X5-4", "welding-torch"]),
+        False,
     )
 
 

@@ -111,6 +111,9 @@ class Acceptance:
     evaluation: Evaluation | None = None
     # where the base stands (a task with a base region; None: the task's base pose)
     placement: BasePlacement | None = None
+    # a brief test stopped before the dynamic checks of every assignment: a full one may
+    # still admit the design
+    cut_short: bool = False
 
     @property
     def admitted(self) -> bool:
@@ -128,6 +131,10 @@ class Acceptance:
 
 
 TIED_VARIANTS = 6  # variant assignments of the same cost timed, ties broken by the cycle
+# a brief test (the search's first goal check of a completion) times this many assignments
+# before it gives up on the rest for now (`Acceptance.cut_short`): a timed and simulated
+# cycle costs 0.1-0.5 s, and assignments of one design mostly pass or fail together
+BRIEF_VARIANTS = 1
 
 
 def base_xyz(prepared: PreparedTask) -> tuple[float, float, float]:
@@ -305,15 +312,20 @@ def accept_thorough(
     cost_of: Callable[[str], float],
     branches: Sequence[Sequence[Array]],
     budget: Budget | None = None,
+    brief: bool = False,
 ) -> Acceptance:
     """Stages (2) to (4) from the first-frame solutions of the branches a thorough score
     passed (per trajectory): all of them first; when the branch the evaluation keeps
     fails the variant assignment (another branch loads the joints otherwise) or the
-    simulated tracking, each of the next `RETRIED_BRANCHES` branches on its own."""
-    result = accept_complete(design, prepared, goal, cost_of, branches, budget)
+    simulated tracking, each of the next `RETRIED_BRANCHES` branches on its own (not
+    in a ``brief`` test, which is `cut_short` then)."""
+    result = accept_complete(design, prepared, goal, cost_of, branches, budget, brief)
     if result.stage not in (Stage.VARIANTS, Stage.DYNAMICS) or not result.retry_thorough:
         return result
-    for k in range(1, min(RETRIED_BRANCHES + 1, max(len(b) for b in branches))):
+    others = range(1, min(RETRIED_BRANCHES + 1, max(len(b) for b in branches)))
+    if brief:
+        return dataclasses.replace(result, cut_short=result.cut_short or bool(others))
+    for k in others:
         alone = tuple((b[min(k, len(b) - 1)],) for b in branches)
         other = accept_complete(design, prepared, goal, cost_of, alone, budget)
         if other.admitted:
@@ -337,11 +349,13 @@ def accept_complete(
     cost_of: Callable[[str], float],
     starts: Sequence[Sequence[Array]] = (),
     budget: Budget | None = None,
+    brief: bool = False,
 ) -> Acceptance:
     """Stages (2) to (4) of the test: the goal evaluation (first frames also from
     ``starts``, per trajectory; when it fails in contact, again from
     `CONTACT_RETRY_STARTS` starts), the variant assignment and the dynamic checks, all
-    checking ``budget`` (`core.budget.OutOfBudget` leaves the test unfinished).
+    checking ``budget`` (`core.budget.OutOfBudget` leaves the test unfinished). A
+    ``brief`` test times at most `BRIEF_VARIANTS` assignments that fail.
 
     Returns the concrete design and its cost, or ``design=None`` with the reason.
 
@@ -349,7 +363,7 @@ def accept_complete(
     base fixed at each of its `placements` in turn; the first admitted stands.
     """
     if prepared.base_free:
-        return _accept_placed(design, prepared, goal, cost_of, starts, budget)
+        return _accept_placed(design, prepared, goal, cost_of, starts, budget, brief)
     kinematic = dataclasses.replace(goal, dynamics=None)
     ev = evaluate(design, prepared, kinematic, starts, budget)
     if goal.check_collisions and not ev.ok and any(r.code in _CONTACT for r in ev.reasons):
@@ -382,6 +396,8 @@ def accept_complete(
             break  # (with ties broken by the cycle: the variants of the same cost are timed)
         if quickest is not None and tried >= TIED_VARIANTS:
             break
+        if quickest is None and brief and tried >= BRIEF_VARIANTS:
+            break
         tried += 1
         check(budget)
         motion = check_motion(candidate, prepared, paths, goal.dynamics, budget, ev.cycle)
@@ -405,7 +421,8 @@ def accept_complete(
         rejected=fastest,
         rejected_cycle_s=cycle,
     )
-    return Acceptance(Stage.DYNAMICS, rejected, code=first.code)
+    untried = tried < len(choice.ranked)
+    return Acceptance(Stage.DYNAMICS, rejected, code=first.code, cut_short=untried)
 
 
 def _accept_placed(
@@ -415,20 +432,25 @@ def _accept_placed(
     cost_of: Callable[[str], float],
     starts: Sequence[Sequence[Array]],
     budget: Budget | None,
+    brief: bool,
 ) -> Acceptance:
     yaw = prepared.base_yaw_rad is not None  # the starts lead with the base's yaw then
     own = [[q[1:] if yaw else q for q in t] for t in starts]
     passing = placements(design, prepared, goal, starts, budget)
     answer: Acceptance | None = None
+    cut_short = False  # at some placement
     for placement in passing:
         check(budget)
-        result = _accept_at(placement, design, prepared, goal, cost_of, own, budget)
+        result = _accept_at(placement, design, prepared, goal, cost_of, own, budget, brief)
         if result.admitted:
             if prepared.region is not None and prepared.region.prefer is not None:
                 return _preferred(design, prepared, goal, cost_of, own, budget, result, passing)
             return result
         answer = answer or result
-    return answer or _turned_away(
+        cut_short = cut_short or result.cut_short
+    if answer is not None:
+        return dataclasses.replace(answer, cut_short=cut_short)
+    return _turned_away(
         "quick score at every base placement tried (or the base in an obstacle there)"
     )
 
@@ -441,10 +463,12 @@ def _accept_at(
     cost_of: Callable[[str], float],
     starts: Sequence[Sequence[Array]],
     budget: Budget | None,
+    brief: bool = False,
 ) -> Acceptance:
     """Stages (2) to (4) with the base fixed at ``placement`` (``starts`` without the
     base's yaw), the answer saying where it stood."""
-    result = accept_complete(design, prepared.placed(placement), goal, cost_of, starts, budget)
+    prepared_there = prepared.placed(placement)
+    result = accept_complete(design, prepared_there, goal, cost_of, starts, budget, brief)
     return dataclasses.replace(result, placement=placement)
 
 

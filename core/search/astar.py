@@ -179,11 +179,12 @@ class _Search:
         self.history: list[tuple[float, float]] = []
         self.by_cycle = by_cycle_time(prepared.task.objective)
         self.ties = _Ties()
-        # completions the goal check's brief planning turned away, cheapest first
-        self.moves_due: list[
+        # completions the goal check's brief form turned away, cheapest first: it planned
+        # their transitions briefly, or timed only their first variant assignments
+        self.recheck_due: list[
             tuple[float, int, Design, tuple[Array, ...], tuple[tuple[Array, ...], ...]]
         ] = []
-        self.moves_count = itertools.count()
+        self.recheck_count = itertools.count()
         full = EvaluatorOptions().planning  # an evaluation's own planning
         self.goal_full = dataclasses.replace(self.goal, planning=full)
         self.closest: int | None = None
@@ -276,14 +277,15 @@ class _Search:
         cost: float,
         first_q_rad: tuple[Array, ...],
         passed_branches: tuple[tuple[Array, ...], ...] = (),
-        moves_again: bool = False,
+        fully: bool = False,
     ) -> None:
         """Accept or reject a completion of cost ``cost``; one that fails its evaluation or
         variants on the branch the evaluator kept is due for a thorough score (its quick
         score's first-frame solutions ``first_q_rad`` warm-start it). ``passed_branches``: the
-        branches a thorough score passed, tried instead. One whose only fault is a
-        transition the goal check's brief planning did not find is due for a check with
-        the evaluator's full planning (``moves_again``) before a bound passes its cost."""
+        branches a thorough score passed, tried instead. The check is brief (planning
+        briefly, timing the first variant assignments alone) unless ``fully``: a
+        completion it turned away for a transition it did not find, or with assignments
+        untimed, is due for a full check before a bound passes its cost."""
         if self.tie_put_off(complete, cost, first_q_rad, passed_branches):
             return
         self.evaluations += 1
@@ -292,20 +294,23 @@ class _Search:
         def cost_of(part_id: str) -> float:
             return part_cost(self.catalog.part(part_id), self.objective)
 
-        goal = self.goal_full if moves_again else self.goal
+        goal = self.goal_full if fully else self.goal
+        brief = not fully
         if passed_branches:
             acceptance = accept_thorough(
-                complete, self.prepared, goal, cost_of, passed_branches, self.budget
+                complete, self.prepared, goal, cost_of, passed_branches, self.budget, brief
             )
         else:
-            acceptance = accept_complete(complete, self.prepared, goal, cost_of, (), self.budget)
+            acceptance = accept_complete(
+                complete, self.prepared, goal, cost_of, (), self.budget, brief
+            )
             if acceptance.retry_thorough and self.options.thorough is not None:
                 design = Design(complete.chain[:-1])
                 tool = self.prefix(design, relaxed=False).tool(self.ee)
                 self.make_due(design, cost, first_q_rad, tool)
-        if acceptance.code == ReasonCode.NO_TRANSITION and not moves_again:
-            item = (cost, next(self.moves_count), complete, first_q_rad, passed_branches)
-            heapq.heappush(self.moves_due, item)
+        if brief and (acceptance.code == ReasonCode.NO_TRANSITION or acceptance.cut_short):
+            item = (cost, next(self.recheck_count), complete, first_q_rad, passed_branches)
+            heapq.heappush(self.recheck_due, item)
         choice = acceptance.choice
         if choice.design is None:
             log.debug("variants", extra={"action": "variants_infeasible", "why": choice.reason})
@@ -662,16 +667,16 @@ class _Search:
             picked.append(index)
         return picked
 
-    def moves_again(self, lower: float) -> bool:
-        """Check again, with the full planning, the cheapest completion the brief planning
-        turned away once every open bound is up to its cost (it can still improve on the
+    def recheck(self, lower: float) -> bool:
+        """Check again, fully, the cheapest completion the brief goal check turned away
+        once every open bound is up to its cost (it can still improve on the
         incumbent); whether one was checked."""
-        while self.moves_due and self.moves_due[0][0] >= self.cutoff():
-            heapq.heappop(self.moves_due)  # no cheaper than the incumbent
-        if not self.moves_due or self.moves_due[0][0] > lower + COST_TOLERANCE:
+        while self.recheck_due and self.recheck_due[0][0] >= self.cutoff():
+            heapq.heappop(self.recheck_due)  # no cheaper than the incumbent
+        if not self.recheck_due or self.recheck_due[0][0] > lower + COST_TOLERANCE:
             return False
-        cost, _, complete, first_q, branches = heapq.heappop(self.moves_due)
-        self.goal_check(complete, cost, first_q, branches, moves_again=True)
+        cost, _, complete, first_q, branches = heapq.heappop(self.recheck_due)
+        self.goal_check(complete, cost, first_q, branches, fully=True)
         return True
 
     def ties_settled(self, lower: float) -> bool:
@@ -764,7 +769,7 @@ class _Search:
             # past the bound go on meanwhile (finding designs), the proof waits for both
             self.score_due()
             lower = self.lowest_open_f()
-            if self.moves_again(lower):
+            if self.recheck(lower):
                 continue
             if (
                 self.best is not None
@@ -785,7 +790,7 @@ class _Search:
                     continue
                 if self.due and self.score_due():
                     continue
-                if self.moves_again(math.inf):
+                if self.recheck(math.inf):
                     continue
                 if self.best:
                     if not self.ties_settled(math.inf):
