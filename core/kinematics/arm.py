@@ -18,7 +18,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from core.kinematics.chain import walk
-from core.kinematics.gap_kernel import joints_in_world, pair_gaps
+from core.kinematics.gap_kernel import joints_in_world, near_pairs, pair_gaps
 from core.model.catalog import Connection
 from core.model.parts import Box, Cylinder, Geometry, Mesh, Part, PartKind, Sphere
 from core.model.stl import parse_stl
@@ -59,11 +59,17 @@ def coal_shape(shape: Box | Cylinder | Sphere | Mesh) -> coal.CollisionGeometry:
 
 @dataclass(frozen=True, slots=True)
 class Obstacle:
-    """A static obstacle: a name, a coal shape and its pose in the world (4x4)."""
+    """A static obstacle: a name, a coal shape and its pose in the world (4x4), and the
+    ``pieces`` the collision model checks instead of the shape (none: the shape)."""
 
     name: str
     shape: coal.CollisionGeometry
     pose_in_world: Matrix
+    pieces: tuple[coal.CollisionGeometry, ...] = ()
+
+    @property
+    def collision_shapes(self) -> tuple[coal.CollisionGeometry, ...]:
+        return self.pieces or (self.shape,)
 
 
 BASE_SINK_M = 1e-3  # how deep a base may rest in the surface it stands on (m)
@@ -89,9 +95,35 @@ def base_sunk_into(base: Part, base_in_world: Matrix, obstacles: Sequence[Obstac
     return out
 
 
+# a mesh obstacle is checked in pieces, each with its own bounding box: the arm inside an
+# enclosure, or a tool at a window's frame, is inside the whole mesh's box at every pose,
+# and far from most of its pieces' (`core.kinematics.gap_kernel` rules those pairs out)
+MESH_SPLITS = 4  # halvings: at most 16 pieces
+MESH_PIECE_TRIANGLES = 8  # a piece this small is not halved again
+
+
+def mesh_pieces(
+    triangles: NDArray[np.float64], splits: int = MESH_SPLITS
+) -> list[NDArray[np.float64]]:
+    """Triangles (n, 3, 3) halved ``splits`` times, each time by their centres along the
+    longest side of the centres' box (a piece of at most twice `MESH_PIECE_TRIANGLES`
+    stays whole). Every triangle is in one piece."""
+    if splits == 0 or len(triangles) <= 2 * MESH_PIECE_TRIANGLES:
+        return [triangles]
+    centres = triangles.mean(axis=1)
+    axis = int(np.argmax(np.ptp(centres, axis=0)))
+    order = np.argsort(centres[:, axis], kind="stable")
+    half = len(triangles) // 2
+    return mesh_pieces(triangles[order[:half]], splits - 1) + mesh_pieces(
+        triangles[order[half:]], splits - 1
+    )
+
+
 def mesh_obstacle(name: str, triangles: NDArray[np.float64], pose_in_world: Matrix) -> Obstacle:
-    """An obstacle of triangles (n, 3, 3) in metres."""
-    return Obstacle(name, _triangles_to_bvh(triangles), pose_in_world)
+    """An obstacle of triangles (n, 3, 3) in metres, checked in `mesh_pieces`."""
+    pieces = mesh_pieces(triangles)
+    shapes = tuple(_triangles_to_bvh(t) for t in pieces) if len(pieces) > 1 else ()
+    return Obstacle(name, _triangles_to_bvh(triangles), pose_in_world, shapes)
 
 
 @dataclass(frozen=True, slots=True)
@@ -135,8 +167,9 @@ class ArmModel:
 
     ``joint_parts[k]``: chain index of the actuator of joint k (q[k]).
     ``geometry_parts[g]``: chain index of the part of arm geometry g; obstacles follow
-    the arm geometries and have index -1. ``obstacle_pairs`` / ``self_pairs``: indices
-    into the collision pairs of ``geometry``.
+    the arm geometries and have index -1, ``obstacle_names`` naming each (a mesh's
+    pieces, `Obstacle.pieces`, its name each). ``obstacle_pairs`` / ``self_pairs``:
+    indices into the collision pairs of ``geometry``.
     """
 
     model: pin.Model
@@ -350,8 +383,9 @@ def build_arm(
         tcp_frame=tree.tcp_frame,
         tool0_frame=tree.tool0_frame,
         joint_parts=tuple(tree.joint_parts),
-        geometry_parts=tuple(geometry_parts) + (-1,) * len(obstacles),
-        obstacle_names=tuple(o.name for o in obstacles),
+        geometry_parts=tuple(geometry_parts)
+        + (-1,) * (len(geometry.geometryObjects) - len(geometry_parts)),
+        obstacle_names=tuple(o.name for o in obstacles for _ in o.collision_shapes),
         obstacle_pairs=tuple(obstacle_pairs),
         self_pairs=tuple(self_pairs),
         lower_rad=lower_a,
@@ -381,10 +415,11 @@ def _collision_pairs(
     """
     n_arm = len(geometry_parts)
     for obstacle in obstacles:
-        obj = pin.GeometryObject(
-            f"obstacle:{obstacle.name}", 0, _se3(obstacle.pose_in_world), obstacle.shape
-        )
-        geometry.addGeometryObject(obj)
+        for k, shape in enumerate(obstacle.collision_shapes):
+            name = f"obstacle:{obstacle.name}" + (f":{k}" if obstacle.pieces else "")
+            geometry.addGeometryObject(
+                pin.GeometryObject(name, 0, _se3(obstacle.pose_in_world), shape)
+            )
     self_pairs: list[int] = []
     for a in range(n_arm):
         for b in range(a + 1, n_arm):
@@ -395,7 +430,7 @@ def _collision_pairs(
             self_pairs.append(len(geometry.collisionPairs))
             geometry.addCollisionPair(pin.CollisionPair(a, b))
     obstacle_pairs: list[int] = []
-    for o in range(len(obstacles)):
+    for o in range(len(geometry.geometryObjects) - n_arm):  # each obstacle geometry
         for a in range(n_arm):
             if geometry_parts[a] == 0:
                 continue
@@ -472,22 +507,44 @@ def least_distances(
     return out
 
 
+def _near_pairs(arm: ArmModel, q: NDArray[np.float64]) -> list[int]:
+    """The pairs coal checks at ``q``: those the bounds do not rule out, with coal's
+    placements updated when there are any."""
+    if not len(arm.pair_first):
+        return []
+    b = arm.bounds
+    near: list[int] = near_pairs(
+        b.joint_in_parent,
+        np.asarray(q, dtype=np.float64),
+        b.joint,
+        b.center_m,
+        b.axes,
+        b.half_m,
+        b.radius_m,
+        arm.pair_first,
+        arm.pair_second,
+        arm.pair_margin_m,
+    ).tolist()
+    if near:
+        pin.updateGeometryPlacements(arm.model, arm.data, arm.geometry, arm.geometry_data, q)
+    return near
+
+
 def colliding_pairs(arm: ArmModel, q: NDArray[np.float64]) -> list[int]:
     """Indices of the collision pairs in contact at ``q`` (rad): the arm against itself
     touching, against an obstacle closer than the task's clearance (`ArmContext`).
 
-    Bounding spheres rule out most pairs in numpy; coal checks the rest exactly.
+    Bounding boxes and spheres rule out most pairs (`core.kinematics.gap_kernel`); coal
+    checks the rest exactly.
     """
-    model, data = arm.model, arm.data
-    if not len(arm.pair_first):
-        return []
-    gap = _pair_gaps(arm, q)
-    candidates = np.flatnonzero(gap <= arm.pair_margin_m)
-    if not len(candidates):
-        return []
-    pin.updateGeometryPlacements(model, data, arm.geometry, arm.geometry_data, q)
     gm, gd = arm.geometry, arm.geometry_data
-    return [int(k) for k in candidates if pin.computeCollision(gm, gd, int(k))]
+    return [k for k in _near_pairs(arm, q) if pin.computeCollision(gm, gd, k)]
+
+
+def in_contact(arm: ArmModel, q: NDArray[np.float64]) -> bool:
+    """Whether any pair is in contact at ``q`` (`colliding_pairs`, stopping at the first)."""
+    gm, gd = arm.geometry, arm.geometry_data
+    return any(pin.computeCollision(gm, gd, k) for k in _near_pairs(arm, q))
 
 
 def _add_geometry(

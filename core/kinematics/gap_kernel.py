@@ -111,18 +111,32 @@ def pair_gaps(
     return gaps
 
 
+@njit(cache=True)
+def near_pairs(
+    joint_in_parent: Array,
+    q: Array,
+    joint: Indices,
+    center_m: Array,
+    axes: Array,
+    half_m: Array,
+    radius_m: Array,
+    first: Indices,
+    second: Indices,
+    margin_m: Array,
+) -> Indices:
+    """The pairs whose bound (`pair_gaps`, the joints placed by `joints_in_world` at
+    ``q``) is within their ``margin_m``: those coal must check (one call for both)."""
+    rotations, translations = joints_in_world(joint_in_parent, q)
+    gaps = pair_gaps(
+        rotations, translations, joint, center_m, axes, half_m, radius_m, first, second
+    )
+    return np.flatnonzero(gaps <= margin_m)
+
+
 def compile_kernels() -> None:
     """Compile (or load from numba's cache) the kernels for the types the arm passes."""
     joints_in_world(np.eye(4)[None].repeat(2, axis=0), np.zeros(1))
     one = np.zeros(1, dtype=np.int64)
-    pair_gaps(
-        np.eye(3)[None],
-        np.zeros((1, 3)),
-        one,
-        np.zeros((1, 3)),
-        np.eye(3)[None],
-        np.ones((1, 3)),
-        np.ones(1),
-        one,
-        one,
-    )
+    boxes = (one, np.zeros((1, 3)), np.eye(3)[None], np.ones((1, 3)), np.ones(1), one, one)
+    pair_gaps(np.eye(3)[None], np.zeros((1, 3)), *boxes)
+    near_pairs(np.eye(4)[None].repeat(2, axis=0), np.zeros(1), *boxes, np.zeros(1))

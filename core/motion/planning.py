@@ -4,7 +4,7 @@ The straight joint path is tried first (the shortest there is); when it is not c
 OMPL's RRT-Connect plans in joint space (the joints' limits as the space's bounds; a
 joint without limits gets a turn either way of its two ends) and the path is simplified
 (shortcuts, smoothing). Validity is the evaluator's collision model: the same coal
-geometry, the same pairs and the task's clearance margin (`colliding_pairs`), and the
+geometry, the same pairs and the task's clearance margin (`in_contact`), and the
 joints' limits. A path is accepted only after a dense check of its own
 (`PathChecker.dense`): at most ``max_joint_step_rad`` of any joint's motion and
 ``max_tcp_step_m`` of tool-point travel between two checked joint values, whatever
@@ -26,7 +26,7 @@ from ompl import geometric as og
 from ompl import util as ou
 
 from core.budget import Budget, check
-from core.kinematics.arm import ArmModel, colliding_pairs, tcp_pose
+from core.kinematics.arm import ArmModel, in_contact, tcp_pose
 
 Array = NDArray[np.float64]
 LIMIT_SLACK_RAD = 1e-9
@@ -76,9 +76,9 @@ class PathChecker:
 
     def valid(self, q: Array) -> bool:
         self.checks += 1
-        if np.any(q < self.lower_rad) or np.any(q > self.upper_rad):
+        if ((q < self.lower_rad) | (q > self.upper_rad)).any():
             return False
-        return not colliding_pairs(self.arm, q)
+        return not in_contact(self.arm, q)
 
     def dense(self, waypoints: Array) -> Array:
         """The path through ``waypoints`` subdivided (linearly in joint space) so that no
