@@ -69,7 +69,7 @@ def envelope_of(actuators: Sequence[ActuatorSpec]) -> Callable[[Array], Array]:
         )
     peak = np.array([a.peak_torque_nm for a in actuators])
     no_load = np.array([a.max_speed_rad_s for a in actuators])
-    return lambda speeds: peak * np.clip(1.0 - np.abs(speeds) / no_load, 0.0, 1.0)
+    return lambda speeds: peak * np.maximum(1.0 - np.abs(speeds) / no_load, 0.0)
 
 
 def _push(model: mujoco.MjModel, data: mujoco.MjData, site: int, body: int, load: ToolLoad) -> None:
@@ -138,14 +138,20 @@ def simulate(
         ff = np.stack(
             [np.interp(t_sim, motion.t_s, motion.tau_nm[:, j]) for j in range(model.nv)], axis=1
         )
-        # the tcp at each frame's exact time, interpolated between the steps around it
+        # the command's terms that do not depend on the state: ff + kp·q_ref + kd·qd_ref
+        planned = ff + kp * q_ref + kd * qd_ref
+        # the tcp at each frame's exact time, interpolated between the steps around it (the
+        # tcp is read only at the steps either side of a frame's time)
+        times = frame_times.tolist()
         before_p, before_r = data.site_xpos[site].copy(), data.site_xmat[site].reshape(3, 3).copy()
         pending = 0
         for step in range(steps + 1):
             now = step * step_s
-            after_p = data.site_xpos[site].copy()
-            after_r = data.site_xmat[site].reshape(3, 3).copy()
-            while pending < len(frame_times) and frame_times[pending] <= now + 1e-12:
+            due = pending < len(times) and times[pending] <= now + 1e-12
+            if due:
+                after_p = data.site_xpos[site].copy()
+                after_r = data.site_xmat[site].reshape(3, 3).copy()
+            while pending < len(times) and times[pending] <= now + 1e-12:
                 u = 1.0 - (now - frame_times[pending]) / step_s if step else 1.0
                 position = before_p + min(max(u, 0.0), 1.0) * (after_p - before_p)
                 rotation = after_r if u >= 0.5 else before_r
@@ -163,10 +169,12 @@ def simulate(
                 break
             if step % BUDGET_STEPS == 0:
                 check(budget)
-            before_p, before_r = after_p, after_r
-            command = ff[step] + kp * (q_ref[step] - data.qpos) + kd * (qd_ref[step] - data.qvel)
+            if pending < len(times) and times[pending] <= now + step_s + 1e-12:
+                before_p = data.site_xpos[site].copy()  # a frame falls before the next step
+                before_r = data.site_xmat[site].reshape(3, 3).copy()
+            command = planned[step] - kp * data.qpos - kd * data.qvel
             limit = envelope(data.qvel)
-            data.ctrl[:] = np.clip(command, -limit, limit)
+            data.ctrl[:] = np.minimum(np.maximum(command, -limit), limit)
             if motion.load is not None:  # the process pushes on the tool
                 _push(model, data, site, tool_body, motion.load)
             mujoco.mj_step(model, data)
