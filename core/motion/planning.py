@@ -38,14 +38,16 @@ ou.setLogLevel(ou.LOG_NONE)
 class PlanningOptions:
     """Settings of transition planning: ``time_limit_s`` for each planner run,
     ``simplify_s`` for its simplification, ``attempts`` runs per transition (each checked
-    densely), ``cycle_limit_s`` for all the transitions of a cycle (and its choices made
-    again), the dense check's steps (see the module), and ``seed``, OMPL's random seed
-    set before each run (so that a transition is planned the same way each time: OMPL's
-    samplers draw their seeds from it)."""
+    densely; after a run that found no path only when ``rerun_unfound``),
+    ``cycle_limit_s`` for all the transitions of a cycle (and its choices made again),
+    the dense check's steps (see the module), and ``seed``, OMPL's random seed set before
+    each run (so that a transition is planned the same way each time: OMPL's samplers
+    draw their seeds from it)."""
 
     time_limit_s: float = 2.0
     simplify_s: float = 0.3
     attempts: int = 3
+    rerun_unfound: bool = True
     cycle_limit_s: float = 20.0
     seed: int = 1
     max_joint_step_rad: float = 0.05
@@ -208,6 +210,8 @@ def plan_transition(
         check(budget)
         corners = _run_planner(checker, q_from, q_to, resolution, checker.options, budget, attempt)
         check(budget)
+        if corners is None and not checker.options.rerun_unfound:
+            break
         if corners is not None:
             if checker.first_contact(corners, budget) is None:
                 return TransitionPath(corners, True, time.perf_counter() - began)

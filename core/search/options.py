@@ -44,7 +44,9 @@ def _quick_evaluator() -> EvaluatorOptions:
 def _goal_evaluator() -> EvaluatorOptions:
     # a goal check plans a cycle's transitions briefly: a design whose moves take longer
     # to find is not admitted (the evaluation of a design alone plans them longer)
-    planning = PlanningOptions(time_limit_s=0.3, attempts=2, cycle_limit_s=1.5)
+    planning = PlanningOptions(
+        time_limit_s=0.15, simplify_s=0.05, rerun_unfound=False, cycle_limit_s=1.0
+    )
     return EvaluatorOptions(
         clearance=False, check_torque=False, stop_at_first_failure=True, planning=planning
     )
