@@ -11,6 +11,7 @@ import math
 import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -320,6 +321,28 @@ def test_goals_no_transition_joins_fail_with_a_reason_naming_both(tiny: Catalog)
     evaluation = evaluate(design, prepare(task, tiny), options)
     assert [r.code for r in evaluation.reasons] == [ReasonCode.NO_TRANSITION]
     assert "from 'a' to 'b'" in evaluation.reasons[0].message
+
+
+def test_a_transition_not_found_is_not_searched_again_when_reruns_are_off(
+    tiny: Catalog,
+) -> None:
+    """The one-joint arm's goals either side of the wall, 3 attempts of 0.2 s without
+    `rerun_unfound`: one planner run, so the evaluation fails within 0.4 s (three runs
+    take 0.6 s), and the reason says one run."""
+    design = Design.of(list(ONE_JOINT))
+    fa, fb = fk_frames(design, tiny, [np.array([-1.0]), np.array([1.0])])
+    task = parse_task(
+        {
+            "end_effector": "tip",
+            "trajectories": [_goal(fa, "a"), _goal(fb, "b")],
+            "obstacles": [ONE_JOINT_WALL],
+        }
+    )
+    planning = PlanningOptions(time_limit_s=0.2, attempts=3, rerun_unfound=False)
+    began = time.perf_counter()
+    evaluation = evaluate(design, prepare(task, tiny), EvaluatorOptions(planning=planning))
+    assert time.perf_counter() - began < 0.4
+    assert "(straight, then 1 planner run of 0.2 s," in evaluation.reasons[0].message
 
 
 def test_a_push_on_the_tool_adds_minus_j_transpose_f_to_every_joint(tiny: Catalog) -> None:

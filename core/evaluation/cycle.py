@@ -35,7 +35,7 @@ from numpy.typing import NDArray
 
 from core.budget import Budget, check
 from core.model.reasons import Reason, ReasonCode
-from core.motion.planning import PathChecker, TransitionPath, plan_transition
+from core.motion.planning import PathChecker, PlanningOptions, TransitionPath, plan_transition
 from core.motion.results import HOME, CyclePlan, Transition
 
 Array = NDArray[np.float64]
@@ -272,6 +272,12 @@ def replay_cycle(
     return dataclasses.replace(known, planning_s=spent), branches
 
 
+def _runs(options: PlanningOptions) -> str:
+    """The planner runs a transition not found had (`PlanningOptions.rerun_unfound`)."""
+    runs = options.attempts if options.rerun_unfound else 1
+    return f"{runs} planner run" + ("s" if runs != 1 else "")
+
+
 def plan_cycle(
     checker: PathChecker,
     stops: Sequence[Stop],
@@ -318,7 +324,7 @@ def plan_cycle(
     reason = Reason(
         ReasonCode.NO_TRANSITION,
         f"no collision-free transition from {start!r} to {end!r} was found (straight, then "
-        f"{checker.options.attempts} planner runs of {checker.options.time_limit_s:g} s, "
+        f"{_runs(checker.options)} of {checker.options.time_limit_s:g} s, "
         "for each branch tried)",
         trajectory=end if end != HOME else start,
     )
