@@ -197,6 +197,50 @@ def test_a_brief_test_times_one_assignment_and_says_it_stopped_short(hebi: Catal
     )
 
 
+def _arc_held_out(objective: Any) -> dict[str, Any]:
+    task = copy.deepcopy(ARC)
+    task["payload"] = {"mass": 4.0, "com": [0.5, 0.0, 0.0]}
+    task["objective"] = objective
+    return task
+
+
+def test_a_brief_test_with_ties_by_cycle_time_admits_its_first_assignment_for_now(
+    hebi: Catalog,
+) -> None:
+    """The arc with 4 kg held 0.5 m out, ["count", "cycle_time"]: the brief test admits
+    the X5-1 (the first assignment, a 3.4 s cycle) saying the rest are untimed; the full
+    test times them and admits the X5-4 (2.2 s)."""
+    prepared = prepare(parse_task(_arc_held_out(["count", "cycle_time"])), hebi)
+    design = Design.of(["base-plate", "X5-1", "welding-torch"])
+
+    def cost_of(part_id: str) -> float:
+        return part_cost(hebi.part(part_id), prepared.task.objective)
+
+    goal = SearchOptions().goal
+    brief = accept_complete(design, prepared, goal, cost_of, brief=True)
+    full = accept_complete(design, prepared, goal, cost_of)
+    assert (brief.stage, brief.choice.design, brief.cut_short) == (
+        Stage.ADMITTED,
+        design,
+        True,
+    )
+    assert (full.stage, full.choice.design, full.cut_short) == (
+        Stage.ADMITTED,
+        Design.of(["base-plate", "X5-4", "welding-torch"]),
+        False,
+    )
+    assert brief.evaluation is not None and full.evaluation is not None
+    assert full.evaluation.motion.cycle_time_s < brief.evaluation.motion.cycle_time_s - 0.5
+
+
+def test_the_search_weighs_a_designs_untimed_assignments_as_ties(hebi: Catalog) -> None:
+    """The same arc searched under ["count", "cycle_time"]: the X5-4, the faster of the
+    assignments the goal check left untimed, is returned."""
+    result = search(parse_task(_arc_held_out(["count", "cycle_time"])), hebi)
+    assert result.design == Design.of(["base-plate", "X5-4", "welding-torch"])
+    assert result.ties is not None and result.ties.checked >= 2
+
+
 def test_a_too_heavy_payload_names_the_joint_and_the_torque(hebi: Catalog) -> None:
     """Kit A-2085-03 holding 20 kg: the reason names the joint and its torque."""
     design, prepared = _kit_task(hebi, payload={"mass": 20.0})

@@ -112,7 +112,7 @@ class Acceptance:
     # where the base stands (a task with a base region; None: the task's base pose)
     placement: BasePlacement | None = None
     # a brief test stopped before the dynamic checks of every assignment: a full one may
-    # still admit the design
+    # still admit the design (or, ties broken by the cycle time, time a faster one)
     cut_short: bool = False
 
     @property
@@ -133,7 +133,8 @@ class Acceptance:
 TIED_VARIANTS = 6  # variant assignments of the same cost timed, ties broken by the cycle
 # a brief test (the search's first goal check of a completion) times this many assignments
 # before it gives up on the rest for now (`Acceptance.cut_short`): a timed and simulated
-# cycle costs 0.1-0.5 s, and assignments of one design mostly pass or fail together
+# cycle costs 0.1-0.5 s, and assignments of one design mostly pass or fail together; its
+# first that passes stands (with ties broken by the cycle time, the rest are timed later)
 BRIEF_VARIANTS = 1
 
 
@@ -394,8 +395,8 @@ def accept_complete(
     for candidate, cost in choice.ranked:
         if quickest is not None and (not by_cycle or cost > quickest[2] + COST_TOLERANCE):
             break  # (with ties broken by the cycle: the variants of the same cost are timed)
-        if quickest is not None and tried >= TIED_VARIANTS:
-            break
+        if quickest is not None and (brief or tried >= TIED_VARIANTS):
+            break  # (a brief test's first that passes stands for now)
         if quickest is None and brief and tried >= BRIEF_VARIANTS:
             break
         tried += 1
@@ -410,7 +411,8 @@ def accept_complete(
         _, chosen, cost, motion = quickest
         admitted = VariantChoice(chosen, cost, choice.max_torque_nm)
         passed = dataclasses.replace(ev, design=chosen.one_line(prepared.catalog), motion=motion)
-        return Acceptance(Stage.ADMITTED, admitted, given, evaluation=passed)
+        untried = by_cycle and brief and tried < min(TIED_VARIANTS, len(choice.ranked))
+        return Acceptance(Stage.ADMITTED, admitted, given, evaluation=passed, cut_short=untried)
     cycle, fastest, _ = min(failures, key=lambda f: f[0])
     first = failures[0][2]
     rejected = VariantChoice(

@@ -285,7 +285,8 @@ class _Search:
         branches a thorough score passed, tried instead. The check is brief (planning
         briefly, timing the first variant assignments alone) unless ``fully``: a
         completion it turned away for a transition it did not find, or with assignments
-        untimed, is due for a full check before a bound passes its cost."""
+        untimed, is due for a full check before a bound passes its cost; one it admitted
+        with assignments untimed (ties broken by the cycle time) is weighed as a tie."""
         if self.tie_put_off(complete, cost, first_q_rad, passed_branches):
             return
         self.evaluations += 1
@@ -319,6 +320,8 @@ class _Search:
             ):
                 self.fastest_rejected = (choice.rejected, choice.rejected_cycle_s)
             return
+        if acceptance.admitted and acceptance.cut_short:  # its other variants: weighed as a tie
+            self.ties.deferred.append((complete, cost, first_q_rad, passed_branches))
         if self.best is not None and self.by_cycle and not self.cheaper(choice.cost):
             self.weigh_tie(choice.design, acceptance)
             return
@@ -695,8 +698,8 @@ class _Search:
         if now - ties.since_s >= self.options.tie_break_s:
             ties.stopped = bool(ties.deferred) or lower <= best.cost + COST_TOLERANCE
             return True
-        if ties.deferred:
-            self.goal_check(*ties.deferred.pop(0))
+        if ties.deferred:  # checked fully: every variant of the tie timed
+            self.goal_check(*ties.deferred.pop(0), fully=True)
             return False
         return lower > best.cost + COST_TOLERANCE
 
