@@ -305,9 +305,8 @@ def test_home_joints_of_another_count_fail_naming_both_counts(hebi: Catalog) -> 
     ]
 
 
-def test_goals_no_transition_joins_fail_with_a_reason_naming_both(tiny: Catalog) -> None:
-    """A one-joint arm (limits ±2.8 rad) with a wall between its goals: no way round, and
-    the reason names a and b."""
+def _walled_goals(tiny: Catalog) -> tuple[Design, Task]:
+    """The one-joint arm and two reach goals either side of the wall (q = -1 and 1)."""
     design = Design.of(list(ONE_JOINT))
     fa, fb = fk_frames(design, tiny, [np.array([-1.0]), np.array([1.0])])
     task = parse_task(
@@ -317,6 +316,13 @@ def test_goals_no_transition_joins_fail_with_a_reason_naming_both(tiny: Catalog)
             "obstacles": [ONE_JOINT_WALL],
         }
     )
+    return design, task
+
+
+def test_goals_no_transition_joins_fail_with_a_reason_naming_both(tiny: Catalog) -> None:
+    """A one-joint arm (limits ±2.8 rad) with a wall between its goals: no way round, and
+    the reason names a and b."""
+    design, task = _walled_goals(tiny)
     options = EvaluatorOptions(planning=PlanningOptions(time_limit_s=0.2, attempts=1))
     evaluation = evaluate(design, prepare(task, tiny), options)
     assert [r.code for r in evaluation.reasons] == [ReasonCode.NO_TRANSITION]
@@ -329,15 +335,7 @@ def test_a_transition_not_found_is_not_searched_again_when_reruns_are_off(
     """The one-joint arm's goals either side of the wall, 3 attempts of 0.2 s without
     `rerun_unfound`: one planner run, so the evaluation fails within 0.4 s (three runs
     take 0.6 s), and the reason says one run."""
-    design = Design.of(list(ONE_JOINT))
-    fa, fb = fk_frames(design, tiny, [np.array([-1.0]), np.array([1.0])])
-    task = parse_task(
-        {
-            "end_effector": "tip",
-            "trajectories": [_goal(fa, "a"), _goal(fb, "b")],
-            "obstacles": [ONE_JOINT_WALL],
-        }
-    )
+    design, task = _walled_goals(tiny)
     planning = PlanningOptions(time_limit_s=0.2, attempts=3, rerun_unfound=False)
     began = time.perf_counter()
     evaluation = evaluate(design, prepare(task, tiny), EvaluatorOptions(planning=planning))

@@ -18,7 +18,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from core.kinematics.chain import walk
-from core.kinematics.gap_kernel import joints_in_world, near_pairs, pair_gaps
+from core.kinematics.gap_kernel import Boxes, joints_in_world, near_pairs, pair_gaps
 from core.model.catalog import Connection
 from core.model.parts import Box, Cylinder, Geometry, Mesh, Part, PartKind, Sphere
 from core.model.stl import parse_stl
@@ -196,6 +196,20 @@ class ArmModel:
     def nq(self) -> int:
         """Number of joints."""
         return int(self.model.nq)
+
+    @property
+    def pair_boxes(self) -> Boxes:
+        """The geometries' boxes and the pairs, as the bound kernels take them."""
+        b = self.bounds
+        return (
+            b.joint,
+            b.center_m,
+            b.axes,
+            b.half_m,
+            b.radius_m,
+            self.pair_first,
+            self.pair_second,
+        )
 
     @property
     def arm_geometry_count(self) -> int:
@@ -465,19 +479,9 @@ def _bounding_boxes(model: pin.Model, geometry: pin.GeometryModel) -> _Bounds:
 
 def _pair_gaps(arm: ArmModel, q: NDArray[np.float64]) -> NDArray[np.float64]:
     """Lower bounds (m) on every pair's distance at ``q`` (`core.kinematics.gap_kernel`)."""
-    b = arm.bounds
-    rotations, translations = joints_in_world(b.joint_in_parent, np.asarray(q, dtype=np.float64))
-    return pair_gaps(
-        rotations,
-        translations,
-        b.joint,
-        b.center_m,
-        b.axes,
-        b.half_m,
-        b.radius_m,
-        arm.pair_first,
-        arm.pair_second,
-    )
+    q = np.asarray(q, dtype=np.float64)
+    rotations, translations = joints_in_world(arm.bounds.joint_in_parent, q)
+    return pair_gaps(rotations, translations, arm.pair_boxes)
 
 
 def least_distances(
@@ -512,18 +516,9 @@ def _near_pairs(arm: ArmModel, q: NDArray[np.float64]) -> list[int]:
     placements updated when there are any."""
     if not len(arm.pair_first):
         return []
-    b = arm.bounds
+    q = np.asarray(q, dtype=np.float64)
     near: list[int] = near_pairs(
-        b.joint_in_parent,
-        np.asarray(q, dtype=np.float64),
-        b.joint,
-        b.center_m,
-        b.axes,
-        b.half_m,
-        b.radius_m,
-        arm.pair_first,
-        arm.pair_second,
-        arm.pair_margin_m,
+        arm.bounds.joint_in_parent, q, arm.pair_boxes, arm.pair_margin_m
     ).tolist()
     if near:
         pin.updateGeometryPlacements(arm.model, arm.data, arm.geometry, arm.geometry_data, q)

@@ -19,6 +19,9 @@ from numpy.typing import NDArray
 
 Array = NDArray[np.float64]
 Indices = NDArray[np.int64]
+# per geometry its joint, its box's centre (G, 3) m, axes (G, 3, 3) and half sizes (G, 3)
+# m in that joint's frame, its sphere's radius (G,) m; then per pair its two geometries
+Boxes = tuple[Indices, Array, Array, Array, Array, Indices, Indices]
 
 
 @njit(cache=True)
@@ -66,22 +69,11 @@ def joints_in_world(joint_in_parent: Array, q: Array) -> tuple[Array, Array]:
 
 
 @njit(cache=True)
-def pair_gaps(
-    rotations: Array,
-    translations: Array,
-    joint: Indices,
-    center_m: Array,
-    axes: Array,
-    half_m: Array,
-    radius_m: Array,
-    first: Indices,
-    second: Indices,
-) -> Array:
-    """Per pair (``first``, ``second``: geometry indices), a lower bound (m) on its
-    distance (see the module). ``rotations`` (J, 3, 3) and ``translations`` (J, 3): the
-    joints' placements in the world; per geometry, its ``joint``, and its box's
-    ``center_m`` (G, 3), ``axes`` (G, 3, 3) and ``half_m`` (G, 3) in that joint's frame,
-    and its sphere's ``radius_m`` (G,)."""
+def pair_gaps(rotations: Array, translations: Array, boxes: Boxes) -> Array:
+    """Per pair of ``boxes`` (`Boxes`), a lower bound (m) on its distance (see the
+    module). ``rotations`` (J, 3, 3) and ``translations`` (J, 3): the joints' placements
+    in the world."""
+    joint, center_m, axes, half_m, radius_m, first, second = boxes
     count = center_m.shape[0]
     world_center = np.empty((count, 3))
     world_axes = np.empty((count, 3, 3))
@@ -112,25 +104,11 @@ def pair_gaps(
 
 
 @njit(cache=True)
-def near_pairs(
-    joint_in_parent: Array,
-    q: Array,
-    joint: Indices,
-    center_m: Array,
-    axes: Array,
-    half_m: Array,
-    radius_m: Array,
-    first: Indices,
-    second: Indices,
-    margin_m: Array,
-) -> Indices:
+def near_pairs(joint_in_parent: Array, q: Array, boxes: Boxes, margin_m: Array) -> Indices:
     """The pairs whose bound (`pair_gaps`, the joints placed by `joints_in_world` at
     ``q``) is within their ``margin_m``: those coal must check (one call for both)."""
     rotations, translations = joints_in_world(joint_in_parent, q)
-    gaps = pair_gaps(
-        rotations, translations, joint, center_m, axes, half_m, radius_m, first, second
-    )
-    return np.flatnonzero(gaps <= margin_m)
+    return np.flatnonzero(pair_gaps(rotations, translations, boxes) <= margin_m)
 
 
 def compile_kernels() -> None:
@@ -138,5 +116,5 @@ def compile_kernels() -> None:
     joints_in_world(np.eye(4)[None].repeat(2, axis=0), np.zeros(1))
     one = np.zeros(1, dtype=np.int64)
     boxes = (one, np.zeros((1, 3)), np.eye(3)[None], np.ones((1, 3)), np.ones(1), one, one)
-    pair_gaps(np.eye(3)[None], np.zeros((1, 3)), *boxes)
-    near_pairs(np.eye(4)[None].repeat(2, axis=0), np.zeros(1), *boxes, np.zeros(1))
+    pair_gaps(np.eye(3)[None], np.zeros((1, 3)), boxes)
+    near_pairs(np.eye(4)[None].repeat(2, axis=0), np.zeros(1), boxes, np.zeros(1))
