@@ -332,15 +332,15 @@ def test_goals_no_transition_joins_fail_with_a_reason_naming_both(tiny: Catalog)
 def test_a_transition_not_found_is_not_searched_again_when_reruns_are_off(
     tiny: Catalog,
 ) -> None:
-    """The one-joint arm's goals either side of the wall, 3 attempts of 0.2 s without
-    `rerun_unfound`: one planner run, so the evaluation fails within 0.4 s (three runs
-    take 0.6 s), and the reason says one run."""
+    """The one-joint arm's goals either side of the wall, 3 attempts of 0.3 s without
+    `rerun_unfound`: one planner run, so the evaluation fails within 0.6 s (three runs
+    take 0.9 s), and the reason says one run."""
     design, task = _walled_goals(tiny)
-    planning = PlanningOptions(time_limit_s=0.2, attempts=3, rerun_unfound=False)
+    planning = PlanningOptions(time_limit_s=0.3, attempts=3, rerun_unfound=False)
     began = time.perf_counter()
     evaluation = evaluate(design, prepare(task, tiny), EvaluatorOptions(planning=planning))
-    assert time.perf_counter() - began < 0.4
-    assert "(straight, then 1 planner run of 0.2 s," in evaluation.reasons[0].message
+    assert time.perf_counter() - began < 0.6
+    assert "(straight, then 1 planner run of 0.3 s," in evaluation.reasons[0].message
 
 
 def test_a_push_on_the_tool_adds_minus_j_transpose_f_to_every_joint(tiny: Catalog) -> None:
