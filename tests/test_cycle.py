@@ -332,15 +332,21 @@ def test_goals_no_transition_joins_fail_with_a_reason_naming_both(tiny: Catalog)
 def test_a_transition_not_found_is_not_searched_again_when_reruns_are_off(
     tiny: Catalog,
 ) -> None:
-    """The one-joint arm's goals either side of the wall, 3 attempts of 0.3 s without
-    `rerun_unfound`: one planner run, so the evaluation fails within 0.6 s (three runs
-    take 0.9 s), and the reason says one run."""
+    """The one-joint arm's goals either side of the wall, 3 attempts of 0.3 s: with
+    `rerun_unfound` the three runs take at least 0.9 s; without, one run, under 0.6 s,
+    and the reason says one run."""
     design, task = _walled_goals(tiny)
-    planning = PlanningOptions(time_limit_s=0.3, attempts=3, rerun_unfound=False)
-    began = time.perf_counter()
-    evaluation = evaluate(design, prepare(task, tiny), EvaluatorOptions(planning=planning))
-    assert time.perf_counter() - began < 0.6
-    assert "(straight, then 1 planner run of 0.3 s," in evaluation.reasons[0].message
+    prepared = prepare(task, tiny)
+    elapsed, reasons = [], []
+    for rerun in (True, False):
+        planning = PlanningOptions(time_limit_s=0.3, attempts=3, rerun_unfound=rerun)
+        began = time.perf_counter()
+        evaluation = evaluate(design, prepared, EvaluatorOptions(planning=planning))
+        elapsed.append(time.perf_counter() - began)
+        reasons.append(evaluation.reasons[0].message)
+    assert elapsed[0] >= 0.9 and elapsed[1] < 0.6
+    assert "(straight, then 3 planner runs of 0.3 s," in reasons[0]
+    assert "(straight, then 1 planner run of 0.3 s," in reasons[1]
 
 
 def test_a_push_on_the_tool_adds_minus_j_transpose_f_to_every_joint(tiny: Catalog) -> None:
