@@ -232,12 +232,22 @@ class BatchIk:
         self.tol_o = orientation_tolerance_rad
         self.axis = AXES[free_axis] if free_axis else None
         self.slack = np.array(base_slack_m, dtype=np.float64)
+        # the kernel's arguments after the chains, the targets, the starts and the count
+        self.rules = (
+            orientation_weight(options, orientation_tolerance_rad),
+            options.damping,
+            position_tolerance_m * options.converged_fraction,
+            orientation_tolerance_rad * options.converged_fraction,
+            options.min_improvement,
+            options.max_step_rad,
+            -1 if self.axis is None else self.axis,
+            self.slack,
+        )
 
     def solve(
         self, rows: NDArray[np.intp], target: Array, q_start: Array, max_iterations: int
     ) -> BatchSolve:
         """Solve chains ``rows`` (indices into the batch) to targets (B, 4, 4)."""
-        opt = self.options
         q, p_err, o_err, iterations = solve_rows(
             np.ascontiguousarray(self.fixed[rows]),
             np.ascontiguousarray(self.sliding[rows]),
@@ -247,14 +257,7 @@ class BatchIk:
             np.ascontiguousarray(target, dtype=np.float64),
             np.ascontiguousarray(q_start, dtype=np.float64),
             max_iterations,
-            orientation_weight(opt, self.tol_o),
-            opt.damping,
-            self.tol_p * opt.converged_fraction,
-            self.tol_o * opt.converged_fraction,
-            opt.min_improvement,
-            opt.max_step_rad,
-            -1 if self.axis is None else self.axis,
-            self.slack,
+            *self.rules,
         )
         return BatchSolve(q, p_err, o_err, iterations)
 
@@ -278,24 +281,13 @@ class ChainIk:
             orientation_tolerance_rad,
             free_axis,
         )
-        self.row = np.zeros(1, dtype=np.intp)
-        # a path solves frame after frame: the kernel's arguments but the target and the
-        # start are made once (their conversions cost as much as a short solve)
+        # a path solves frame after frame: the chain's arrays are made contiguous once
+        # (their conversions cost as much as a short solve)
         b = self.batch
         self._fixed = np.ascontiguousarray(b.fixed)
         self._sliding = np.ascontiguousarray(b.sliding)
         self._lower = np.ascontiguousarray(b.lower)
         self._upper = np.ascontiguousarray(b.upper)
-        self._rules = (
-            orientation_weight(options, orientation_tolerance_rad),
-            options.damping,
-            position_tolerance_m * options.converged_fraction,
-            orientation_tolerance_rad * options.converged_fraction,
-            options.min_improvement,
-            options.max_step_rad,
-            -1 if b.axis is None else b.axis,
-            b.slack,
-        )
 
     def solve(self, target: Matrix, q_start: Array, max_iterations: int) -> IkResult:
         """Solve for the tool frame at ``target`` (4x4, world), starting at ``q_start``."""
@@ -308,7 +300,7 @@ class ChainIk:
             np.ascontiguousarray(target[None], dtype=np.float64),
             np.array(q_start, dtype=np.float64).reshape(1, -1),
             max_iterations,
-            *self._rules,
+            *self.batch.rules,
         )
         return IkResult(q[0], float(p_err[0]), float(o_err[0]), iterations)
 

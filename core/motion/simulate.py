@@ -147,12 +147,11 @@ def simulate(
         pending = 0
         for step in range(steps + 1):
             now = step * step_s
-            due = pending < len(times) and times[pending] <= now + 1e-12
-            if due:
+            if pending < len(times) and times[pending] <= now + 1e-12:
                 after_p = data.site_xpos[site].copy()
                 after_r = data.site_xmat[site].reshape(3, 3).copy()
             while pending < len(times) and times[pending] <= now + 1e-12:
-                u = 1.0 - (now - frame_times[pending]) / step_s if step else 1.0
+                u = 1.0 - (now - times[pending]) / step_s if step else 1.0
                 position = before_p + min(max(u, 0.0), 1.0) * (after_p - before_p)
                 rotation = after_r if u >= 0.5 else before_r
                 assert target is not None
@@ -161,7 +160,7 @@ def simulate(
                 o_err = orientation_error_rad(rotation, frame, axis)
                 position_errors.append(p_err)
                 orientation_errors.append(o_err)
-                per_frame.append((motion.name, float(frame_times[pending]), p_err))
+                per_frame.append((motion.name, times[pending], p_err))
                 if p_err / tolerance[0] > worst[2]:
                     worst = (motion.name, pending, p_err / tolerance[0])
                 pending += 1

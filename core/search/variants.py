@@ -185,13 +185,14 @@ def assign_variants(
             ),
             joint=worst + 1,
         )
+    passing = order[feasible[order]]  # cheapest first
     ranked = []
-    for pick in order[feasible[order]][:MAX_RANKED]:
+    for pick in passing[:MAX_RANKED]:
         chain = list(design.chain)
         for j, i in enumerate(actuator_index):
             chain[i] = Connection(options[j][int(combos[pick, j])], chain[i].orientation_deg)
         ranked.append((Design(tuple(chain)), float(total[pick] + fixed)))
-    best = int(order[feasible[order]][0])
+    best = int(passing[0])
     return VariantChoice(
         ranked[0][0], ranked[0][1], tuple(float(v) for v in peak[best]), ranked=tuple(ranked)
     )
