@@ -23,7 +23,7 @@ from sqlalchemy.exc import DBAPIError
 
 from bench.postgres import TempPostgres
 from core.model.catalog import get_catalog
-from jobs.db import sqlite_url
+from jobs.db import make_engine, sqlite_url
 from service.app import create_app
 from service.problems import transient
 from service.settings import Settings
@@ -56,7 +56,12 @@ def _submit(client: TestClient, task: dict[str, Any] | None = None, **options: A
 
 
 def _run_queue(data_dir: Path) -> int:
-    return work(sqlite_url(data_dir), "test-worker", threading.Event(), WorkerOptions(burst=True))
+    return work(
+        make_engine(sqlite_url(data_dir)),
+        "test-worker",
+        threading.Event(),
+        WorkerOptions(burst=True),
+    )
 
 
 def _fields(r: Any) -> list[str]:

@@ -64,7 +64,10 @@ def test_the_authorization_matrix(client: TestClient, data_dir: Path) -> None:
     """Each job route × no key, a wrong key, another tenant, the owner, an admin."""
     keys = _keys(data_dir)
     job = client.post("/v1/jobs", json={"task": ARC}, headers=_as(keys["alice"])).json()
-    assert work(sqlite_url(data_dir), "w", threading.Event(), WorkerOptions(burst=True)) == 1
+    assert (
+        work(make_engine(sqlite_url(data_dir)), "w", threading.Event(), WorkerOptions(burst=True))
+        == 1
+    )
     url = f"/v1/jobs/{job['id']}"
     routes: list[tuple[str, str, Any]] = [
         ("GET", url, None),

@@ -16,7 +16,7 @@ from typing import Any
 import pytest
 from fastapi.testclient import TestClient
 
-from jobs.db import sqlite_url
+from jobs.db import make_engine, sqlite_url
 from service.app import create_app
 from service.routes.web import WEB
 from service.settings import Settings
@@ -44,7 +44,7 @@ def served(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[TestClien
             r = c.post("/v1/jobs", json={"task": task, "options": {"time_limit": 10}})
             assert r.status_code == 202, r.text
             ids.append(r.json()["id"])
-        work(sqlite_url(data), "w", threading.Event(), WorkerOptions(burst=True))
+        work(make_engine(sqlite_url(data)), "w", threading.Event(), WorkerOptions(burst=True))
         yield c, ids[0], ids[1]
 
 

@@ -13,6 +13,7 @@ import time
 from types import FrameType
 
 import numpy as np
+from sqlalchemy import Engine
 from sqlalchemy.exc import SQLAlchemyError
 
 from core.defaults import DEFAULT_CATALOG
@@ -24,7 +25,6 @@ from core.model.catalog import get_catalog
 from core.model.design import Design
 from core.model.task import parse_task
 from core.model.transforms import Pose
-from jobs.db import make_engine
 from jobs.queue import Queue
 from jobs.wakeup import Wakeups
 from worker.logs import setup_logging
@@ -36,12 +36,12 @@ DISK_FULL_FIRST_S = 5.0  # a worker whose job met a full disk waits this long, d
 DISK_FULL_MOST_S = 60.0
 
 
-def work(database_url: str, name: str, stop: threading.Event, options: WorkerOptions) -> int:
-    """Claim and run jobs from the database at ``database_url`` until ``stop`` is set (or
-    the queue is empty, in burst mode).
+def work(database: Engine, name: str, stop: threading.Event, options: WorkerOptions) -> int:
+    """Claim and run jobs from ``database`` (`jobs.db.make_engine`) until ``stop`` is set
+    (or the queue is empty, in burst mode).
 
     Returns the number of jobs run."""
-    queue = Queue(make_engine(database_url), options.lease_s)
+    queue = Queue(database, options.lease_s)
     wakeups = Wakeups(queue.engine, options.poll_s)
     wakeups.listen()
     done = 0
@@ -145,7 +145,7 @@ def warm_up() -> float:
     return time.perf_counter() - started
 
 
-def worker_process(database_url: str, index: int, options: WorkerOptions) -> None:
+def worker_process(database: Engine, index: int, options: WorkerOptions) -> None:
     """The body of one worker process of a pool: SIGTERM stops it (warm, then cold);
     SIGINT is ignored, because a terminal's Ctrl-C reaches the whole process group and
     the pool forwards it once. The engine is warmed up (`warm_up`) before the first
@@ -161,4 +161,4 @@ def worker_process(database_url: str, index: int, options: WorkerOptions) -> Non
         )
         watch.start()
     warm_up()
-    work(database_url, f"{socket.gethostname()}:{os.getpid()}:{index}", stop, options)
+    work(database, f"{socket.gethostname()}:{os.getpid()}:{index}", stop, options)

@@ -37,8 +37,10 @@ ORPHAN_POLL_S = 0.2  # how often a loading worker looks whether its pool is stil
 
 def _worker_process(database_url: str, index: int, options: WorkerOptions) -> None:
     """A worker process's entry point (`worker.main.worker_process`), imported here, in
-    the child, so that the pool's own process does not load the engine. While the engine
-    loads (seconds), a pool that is gone ends the process at once: it holds no job yet."""
+    the child, so that the pool's own process does not load the engine. The database is
+    opened first: one the process cannot open ends it within a second, before the engine
+    loads (seconds), so that a crash loop is found as fast. While the engine loads, a
+    pool that is gone ends the process at once: it holds no job yet."""
     loaded = threading.Event()
     parent = mp.parent_process()
     if parent is not None and parent.pid is not None:
@@ -46,10 +48,13 @@ def _worker_process(database_url: str, index: int, options: WorkerOptions) -> No
             target=_orphaned_while_loading, args=(parent.pid, loaded), daemon=True
         )
         watch.start()
+    from jobs.db import make_engine
+
+    database = make_engine(database_url)
     from worker.main import worker_process
 
     loaded.set()
-    worker_process(database_url, index, options)
+    worker_process(database, index, options)
 
 
 def _orphaned_while_loading(parent: int, loaded: threading.Event) -> None:
