@@ -3,7 +3,9 @@
 
 Each search runs in a fresh process of its own, with the checkout's code on its path,
 baseline and this one interleaved run by run, so that a busy machine weighs on both
-alike. A task is a file of ``bench/tasks`` or ``examples`` (without ``.json``), read
+alike. Each checkout is warmed up first, untimed: a checkout new to this machine
+compiles its kernels (tens of seconds) in its first process, which would otherwise be
+its first timed run. A task is a file of ``bench/tasks`` or ``examples`` (without ``.json``), read
 from each checkout. Prints medians over ``--runs`` (default 3) and their ratio.
 """
 
@@ -45,6 +47,30 @@ print(json.dumps({"s": time.perf_counter() - started, "status": str(result.statu
                   "cost": result.cost}))
 """
 
+# untimed, before a checkout's first run: its kernels compiled into numba's cache
+_WARM_UP = """
+try:
+    from worker.main import warm_up
+except ImportError:  # a checkout from before the warm-up
+    raise SystemExit(3)
+warm_up()
+"""
+_NO_WARM_UP = 3
+
+
+def warm_checkout(checkout: Path, task: str) -> None:
+    """Compile ``checkout``'s kernels (or find them in numba's cache) in a process of its
+    own: its `worker.main.warm_up`, or in a checkout without one, a 2 s search of
+    ``task``."""
+    env = {**os.environ, "PYTHONPATH": str(checkout)}
+    done = subprocess.run(
+        [sys.executable, "-c", _WARM_UP], cwd=checkout, env=env, capture_output=True, timeout=600
+    )
+    if done.returncode == _NO_WARM_UP:
+        one_search(checkout, task, 2.0)
+    else:
+        done.check_returncode()
+
 
 def one_search(checkout: Path, task: str, time_limit_s: float) -> dict[str, Any]:
     """One search of ``task`` by the code of ``checkout``, in a process of its own."""
@@ -73,6 +99,8 @@ def side_by_side(
     found: dict[str, dict[str, list[dict[str, Any]]]] = {
         t: {"baseline": [], "this": []} for t in tasks
     }
+    for checkout in (baseline, this):
+        warm_checkout(checkout, tasks[0])
     for _ in range(runs):
         for task in tasks:
             for side, checkout in (("baseline", baseline), ("this", this)):

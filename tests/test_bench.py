@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import os
+import shutil
 import subprocess
 from pathlib import Path
 
@@ -97,6 +99,21 @@ def test_the_catalog_size_benchmark_runs_each_search_on_each_catalog() -> None:
     assert result["text"].count("| kit-3dof |") == 7
 
 
+def _share_compiled_kernels(source: Path, clone: Path) -> None:
+    """Numba's cache of ``source``'s engine copied into ``clone``, each source file the
+    two share given its modification time (numba checks it), so that the clone does not
+    compile its kernels again (tens of seconds)."""
+    for cached in source.glob("core/**/__pycache__/*.nb[ic]"):
+        copy = clone / cached.relative_to(source)
+        copy.parent.mkdir(exist_ok=True)
+        shutil.copy2(cached, copy)
+    for module in source.glob("core/**/*.py"):
+        theirs = clone / module.relative_to(source)
+        if theirs.is_file() and theirs.read_bytes() == module.read_bytes():
+            stat = module.stat()
+            os.utime(theirs, ns=(stat.st_atime_ns, stat.st_mtime_ns))
+
+
 @pytest.mark.slow
 def test_side_by_side_runs_both_checkouts_in_turn(tmp_path: Path) -> None:
     """A baseline checkout (a clone of this one) against this one on kit-3dof, twice:
@@ -105,6 +122,7 @@ def test_side_by_side_runs_both_checkouts_in_turn(tmp_path: Path) -> None:
 
     baseline = tmp_path / "baseline"
     subprocess.run(["git", "clone", "-q", str(HERE), str(baseline)], check=True, timeout=120)
+    _share_compiled_kernels(HERE, baseline)
     result = side_by_side(baseline, ("kit-3dof",), runs=2, time_limit_s=60)
     (row,) = result["rows"]
     outcomes = [(r["status"], r["cost"]) for side in row["runs"].values() for r in side]
