@@ -16,7 +16,7 @@ import pytest
 import yourdfpy
 
 from core.errors import InvalidTask
-from core.evaluation.solve import evaluate
+from core.evaluation.solve import EvaluatorOptions, evaluate
 from core.export.package import package_name, write_package
 from core.kinematics.batch_ik import BatchIk, chain_transforms, forward, stack_chains
 from core.kinematics.ik import IkOptions
@@ -28,8 +28,17 @@ from core.model.serial import to_json
 from core.model.task import BaseIn, parse_task
 from core.model.transforms import Pose
 from core.search import SearchOptions, SearchStatus, search
+from core.search.acceptance import placements, placements_of
 from core.search.tree import DesignTree, TreeLimits
-from tests.helpers import ROOT, accepted_cost, brute_force_cost, task_json, tiny_3r_frames
+from tests.helpers import (
+    ROOT,
+    TINY_3R,
+    accepted_cost,
+    brute_force_cost,
+    enumerate_designs,
+    task_json,
+    tiny_3r_frames,
+)
 from tests.test_e2e import Service, _call
 
 SMALL = SearchOptions(max_dof=3, max_parts=9, time_limit_s=120)
@@ -117,6 +126,22 @@ def test_the_search_s_optimum_equals_brute_force_over_the_region_s_grid(tiny: Ca
     assert result.status == SearchStatus.OPTIMAL
     assert result.cost == pytest.approx(min(costs.values()))
     assert result.placement is not None and result.placement in grid
+
+
+def test_designs_placed_in_one_batch_get_the_placements_each_gets_alone(tiny: Catalog) -> None:
+    """The 3-joint arm the frames were made with and every 3-joint tiny design, their
+    placements in a region with a free yaw looked for in one batch (`placements_of`):
+    each design's list is the one `placements` gives it alone, and some designs have
+    placements and some none."""
+    region = {"size_m": [0.8, 0.6, 0.0], "yaw_rad": [-0.2, 0.2]}
+    prepared = prepare(_task(tiny, {"xyz": NOMINAL, "region": region}), tiny)
+    others = [d for d in enumerate_designs(tiny, 3, 1) if d.dof(tiny) == 3]
+    designs = [Design.of(TINY_3R), *others]
+    options = EvaluatorOptions()
+    batch = placements_of(designs, prepared, options, [()] * len(designs))
+    alone = [placements(d, prepared, options) for d in designs]
+    assert batch == alone
+    assert any(batch) and not all(batch)
 
 
 def test_a_yaw_range_lets_the_search_turn_the_base(tiny: Catalog) -> None:

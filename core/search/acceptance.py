@@ -351,6 +351,7 @@ def accept_complete(
     starts: Sequence[Sequence[Array]] = (),
     budget: Budget | None = None,
     brief: bool = False,
+    placed: list[BasePlacement] | None = None,
 ) -> Acceptance:
     """Stages (2) to (4) of the test: the goal evaluation (first frames also from
     ``starts``, per trajectory; when it fails in contact, again from
@@ -361,10 +362,11 @@ def accept_complete(
     Returns the concrete design and its cost, or ``design=None`` with the reason.
 
     A task whose base the search places (`PreparedTask.base_free`) is tested with the
-    base fixed at each of its `placements` in turn; the first admitted stands.
+    base fixed at each of its `placements` in turn (``placed``, where they were found
+    already); the first admitted stands.
     """
     if prepared.base_free:
-        return _accept_placed(design, prepared, goal, cost_of, starts, budget, brief)
+        return _accept_placed(design, prepared, goal, cost_of, starts, budget, brief, placed)
     kinematic = dataclasses.replace(goal, dynamics=None)
     ev = evaluate(design, prepared, kinematic, starts, budget)
     if goal.check_collisions and not ev.ok and any(r.code in _CONTACT for r in ev.reasons):
@@ -435,10 +437,11 @@ def _accept_placed(
     starts: Sequence[Sequence[Array]],
     budget: Budget | None,
     brief: bool,
+    placed: list[BasePlacement] | None,
 ) -> Acceptance:
     yaw = prepared.base_yaw_rad is not None  # the starts lead with the base's yaw then
     own = [[q[1:] if yaw else q for q in t] for t in starts]
-    passing = placements(design, prepared, goal, starts, budget)
+    passing = placed if placed is not None else placements(design, prepared, goal, starts, budget)
     answer: Acceptance | None = None
     cut_short = False  # at some placement
     for placement in passing:
@@ -560,7 +563,7 @@ def placements(
     (at most `MAX_EVALUATED_PLACEMENTS`).
 
     They are looked for by a pattern search on the quick score, one batch a round,
-    from where the relaxed IK puts the base (`_relaxed_placement`) and the region's
+    from where the relaxed IK puts the base (`_relaxed_placements`) and the region's
     centre (and, on a grid of at most `MAX_PLACEMENTS` points, every point): each round
     scores the placements one scale away, either way, along one free coordinate at a
     time (the position axes with extent, the yaw when it is free: a compass search, 7
@@ -569,38 +572,115 @@ def placements(
     (most frames reached, then least error); the scale starts at half the region and is
     a third of the last each round (`PLACEMENT_ROUNDS`; on a grid never under its step).
     """
-    region = prepared.region
-    assert region is not None
-    first = _relaxed_placement(design, prepared, options, starts)
-    half = region.extent_row
-    floor = np.array([region.step_m or 0.0] * 3 + [0.0])
-    free = np.flatnonzero(half > 0.0)
-    directions = np.zeros((1 + 2 * len(free), 4))  # stay, or one step along one coordinate
-    for k, axis in enumerate(free):
-        directions[1 + 2 * k, axis], directions[2 + 2 * k, axis] = -1.0, 1.0
-    scale = half / 2
-    fixed_base = _FixedBase.of(design, prepared, options)
-    seen: dict[tuple[float, ...], QuickScore] = {}
-    centre = first.row
-    tried = [centre[None], np.array([[0.0, 0.0, 0.0, first.yaw_rad]])]
-    if (region.grid_size() or MAX_PLACEMENTS + 1) <= MAX_PLACEMENTS:
-        grid = _grid(region)
-        tried.append(np.column_stack([grid, np.full(len(grid), first.yaw_rad)]))
+    return placements_of([design], prepared, options, [starts], budget)[0]
+
+
+def placements_of(
+    designs: Sequence[Design],
+    prepared: PreparedTask,
+    options: EvaluatorOptions,
+    starts: Sequence[Sequence[Sequence[Array]]],
+    budget: Budget | None = None,
+) -> list[list[BasePlacement]]:
+    """`placements` of complete designs of one joint count (``starts`` per design), their
+    pattern searches run in step: each round's placements of them all are scored in one
+    batch. Each design's are those it has alone (a chain's quick score does not depend
+    on the batch); a batch of many costs a fraction of as many batches of one."""
+    if not designs:
+        return []
+    firsts = _relaxed_placements(designs, prepared, options, starts)
+    searches = [
+        _PatternSearch.start(d, prepared, options, first)
+        for d, first in zip(designs, firsts, strict=True)
+    ]
     for _ in range(PLACEMENT_ROUNDS):
         check(budget)
-        tried.append(centre + directions * np.maximum(scale, floor))
-        seen.update(fixed_base.scores(np.concatenate(tried), seen, budget))
-        best = min(seen, key=lambda p: (-seen[p].frames_reached, seen[p].ik_error))
-        centre = np.array(best)
-        scale = scale / 3
-        tried = []
-    passing = sorted((p for p in seen if seen[p].all_reached), key=lambda p: seen[p].ik_error)
-    out: list[BasePlacement] = []
-    for row in passing:
-        placement = region.placement(np.array(row))
-        if len(out) < MAX_EVALUATED_PLACEMENTS and base_stands(design, prepared, placement):
-            out.append(placement)
-    return out
+        fresh = [s.fresh() for s in searches]
+        if not any(fresh):
+            for search in searches:
+                search.advance({})
+            continue
+        chains = [s.fixed_base.chains(rows) for s, rows in zip(searches, fresh, strict=True)]
+        stacked = ChainArrays(*(np.concatenate(arrays) for arrays in zip(*chains, strict=True)))
+        scored = iter(score_arrays(stacked, searches[0].fixed_base.settings, budget=budget))
+        for search, rows in zip(searches, fresh, strict=True):
+            search.advance({row: next(scored) for row in rows})
+    return [s.passing(d, prepared) for s, d in zip(searches, designs, strict=True)]
+
+
+@dataclass(slots=True)
+class _PatternSearch:
+    """One design's pattern search over base placements (`placements`), round by round:
+    the placements it scored, the next round's centre and scale, and the rows it adds."""
+
+    fixed_base: _FixedBase
+    directions: Array  # (D, 4): stay, or one step either way along one free coordinate
+    floor: Array  # (4,): the least step (the grid's)
+    seen: dict[tuple[float, ...], QuickScore]
+    centre: Array
+    scale: Array
+    first_rows: list[Array]
+
+    @staticmethod
+    def start(
+        design: Design,
+        prepared: PreparedTask,
+        options: EvaluatorOptions,
+        first: BasePlacement,
+    ) -> _PatternSearch:
+        """The search from ``first`` (`_relaxed_placements`) and the region's centre."""
+        region = prepared.region
+        assert region is not None
+        half = region.extent_row
+        free = np.flatnonzero(half > 0.0)
+        directions = np.zeros((1 + 2 * len(free), 4))
+        for k, axis in enumerate(free):
+            directions[1 + 2 * k, axis], directions[2 + 2 * k, axis] = -1.0, 1.0
+        rows = [first.row[None], np.array([[0.0, 0.0, 0.0, first.yaw_rad]])]
+        if (region.grid_size() or MAX_PLACEMENTS + 1) <= MAX_PLACEMENTS:
+            grid = _grid(region)
+            rows.append(np.column_stack([grid, np.full(len(grid), first.yaw_rad)]))
+        return _PatternSearch(
+            _FixedBase.of(design, prepared, options),
+            directions,
+            np.array([region.step_m or 0.0] * 3 + [0.0]),
+            {},
+            first.row,
+            half / 2,
+            rows,
+        )
+
+    def fresh(self) -> list[tuple[float, ...]]:
+        """This round's placements not scored yet: one scale away from the centre either
+        way along each free coordinate (in the first round, also the starting rows)."""
+        rows = [
+            *self.first_rows,
+            self.centre + self.directions * np.maximum(self.scale, self.floor),
+        ]
+        self.first_rows = []
+        return self.fixed_base.fresh(np.concatenate(rows), self.seen)
+
+    def advance(self, scores: dict[tuple[float, ...], QuickScore]) -> None:
+        """Take this round's ``scores``; move to the best placement so far (most frames
+        reached, then least error) and a third of the scale."""
+        self.seen.update(scores)
+        seen = self.seen
+        self.centre = np.array(min(seen, key=lambda p: (-seen[p].frames_reached, seen[p].ik_error)))
+        self.scale = self.scale / 3
+
+    def passing(self, design: Design, prepared: PreparedTask) -> list[BasePlacement]:
+        """The placements that reached every sampled frame, least error first, where the
+        base stands (at most `MAX_EVALUATED_PLACEMENTS`)."""
+        region = prepared.region
+        assert region is not None
+        seen = self.seen
+        passing = sorted((p for p in seen if seen[p].all_reached), key=lambda p: seen[p].ik_error)
+        out: list[BasePlacement] = []
+        for row in passing:
+            placement = region.placement(np.array(row))
+            if len(out) < MAX_EVALUATED_PLACEMENTS and base_stands(design, prepared, placement):
+                out.append(placement)
+        return out
 
 
 def base_stands(design: Design, prepared: PreparedTask, placement: BasePlacement) -> bool:
@@ -634,21 +714,30 @@ class _FixedBase:
             dataclasses.replace(settings, base_slack_m=(0.0, 0.0, 0.0)),
         )
 
-    def scores(
-        self,
-        rows: Array,
-        known: Mapping[tuple[float, ...], QuickScore] | None = None,
-        budget: Budget | None = None,
-    ) -> dict[tuple[float, ...], QuickScore]:
-        """The quick scores at each placement of ``rows`` ((P, 4): offset m, yaw rad;
-        snapped into the region first), in one batch, by snapped row; rows ``known``
-        already are not scored again."""
+    def fresh(
+        self, rows: Array, known: Mapping[tuple[float, ...], QuickScore]
+    ) -> list[tuple[float, ...]]:
+        """The placements of ``rows`` ((P, 4): offset m, yaw rad) snapped into the region,
+        once each, but those ``known``."""
         snapped = self.region.snap_rows(rows)
-        fresh = [r for r in dict.fromkeys(map(tuple, snapped)) if r not in (known or {})]
+        return [r for r in dict.fromkeys(map(tuple, snapped)) if r not in known]
+
+    def chains(self, rows: list[tuple[float, ...]]) -> ChainArrays:
+        """The chain at each placement of ``rows`` (snapped), stacked."""
+        if not rows:
+            return _placed(self.at_origin, np.empty((0, 4, 4)))
+        return _placed(self.at_origin, base_matrices(self.base, np.array(rows)))
+
+    def scores(
+        self, rows: Array, budget: Budget | None = None
+    ) -> dict[tuple[float, ...], QuickScore]:
+        """The quick scores at each placement of ``rows`` (`fresh`), in one batch, by
+        snapped row."""
+        fresh = self.fresh(rows, {})
         if not fresh:
             return {}
-        chains = _placed(self.at_origin, base_matrices(self.base, np.array(fresh)))
-        return dict(zip(fresh, score_arrays(chains, self.settings, budget=budget), strict=True))
+        scored = score_arrays(self.chains(fresh), self.settings, budget=budget)
+        return dict(zip(fresh, scored, strict=True))
 
 
 def _placed(at_origin: ChainArrays, bases: Array) -> ChainArrays:
@@ -665,46 +754,58 @@ def _placed(at_origin: ChainArrays, bases: Array) -> ChainArrays:
     )
 
 
-def _relaxed_placement(
-    design: Design,
+def _relaxed_placements(
+    designs: Sequence[Design],
     prepared: PreparedTask,
     options: EvaluatorOptions,
-    starts: Sequence[Sequence[Array]],
-) -> BasePlacement:
-    """Where the relaxed IK puts the base: each sampled frame (at most
+    starts: Sequence[Sequence[Sequence[Array]]],
+) -> list[BasePlacement]:
+    """Where the relaxed IK puts each design's base: each sampled frame (at most
     `RELAXED_FRAMES`) solved with the base free in its region, from q = 0, the first of
-    ``starts`` and random starts, says how far the base would move (the position error
-    its region took up, and its yaw joint); the median over the frames it reached (all,
-    when none), snapped into the region."""
+    the design's ``starts`` and random starts, says how far the base would move (the
+    position error its region took up, and its yaw joint); the median over the frames it
+    reached (all, when none), snapped into the region. The designs (of one joint count)
+    are solved in one batch; each one's placement is the one it has alone."""
     region = prepared.region
     assert region is not None
     settings = score_settings(prepared, options)
-    chains = _chain(design, prepared)
+    chains = stack_chains([_chain(design, prepared).rows(0) for design in designs])
     n = chains.lower_rad.shape[1]
     frames = np.concatenate([t.tool_in_world[settings.frames(t)] for t in settings.trajectories])
     keep = np.unique(np.linspace(0, len(frames) - 1, RELAXED_FRAMES).round().astype(int))
     frames = frames[keep]
-    rng = np.random.default_rng(options.seed)
-    given = [np.zeros(n), *(q for t in starts for q in t[:1])]
-    seeds = np.concatenate([given, rng.uniform(-np.pi, np.pi, (PLACEMENT_SEEDS - 1, n))])
-    q0 = np.clip(np.repeat(seeds, len(frames), axis=0), chains.lower_rad, chains.upper_rad)
-    rows = np.zeros(len(q0), dtype=np.intp)
-    targets = np.tile(frames, (len(seeds), 1, 1))
+    f = len(frames)
+    seeds_of: list[int] = []  # per design, its starts
+    q_from: list[Array] = []
+    for own in starts:
+        rng = np.random.default_rng(options.seed)
+        given = [np.zeros(n), *(q for t in own for q in t[:1])]
+        seeds = np.concatenate([given, rng.uniform(-np.pi, np.pi, (PLACEMENT_SEEDS - 1, n))])
+        seeds_of.append(len(seeds))
+        q_from.append(np.repeat(seeds, f, axis=0))
+    rows = np.repeat(np.arange(len(designs), dtype=np.intp), np.array(seeds_of) * f)
+    q0 = np.clip(np.concatenate(q_from), chains.lower_rad[rows], chains.upper_rad[rows])
+    targets = np.tile(frames, (len(rows) // f, 1, 1))
     solver = BatchIk(chains, options.ik, *settings.tolerance, settings.base_slack_m)
     sol = solver.solve(rows, targets, q0, options.ik.first_frame_iterations)
     w = orientation_weight(options.ik, settings.tolerance[1])
     weighted = sol.position_error_m + w * sol.orientation_error_rad
-    pick = np.argmin(weighted.reshape(len(seeds), len(frames)), axis=0) * len(frames)
-    pick += np.arange(len(frames))
-    tools, _, _ = forward(chains.rows(rows[pick]), sol.q_rad[pick])
     half = np.asarray(region.half_m)
-    moved = np.clip(frames[:, :3, 3] - tools[:, :3, 3], -half, half)  # (F, 3)
-    reached = (sol.position_error_m[pick] <= solver.tol_p) & (
-        sol.orientation_error_rad[pick] <= solver.tol_o
-    )
-    use = reached if reached.any() else np.ones(len(frames), dtype=bool)
-    yaw = float(np.median(sol.q_rad[pick][use, 0])) if region.yaw_free else region.yaw_rad[0]
-    return region.snap(np.median(moved[use], axis=0), yaw)
+    out = []
+    at = 0  # the design's first row
+    for count in seeds_of:
+        mine = slice(at, at + count * f)
+        pick = np.argmin(weighted[mine].reshape(count, f), axis=0) * f + np.arange(f) + at
+        at += count * f
+        tools, _, _ = forward(chains.rows(rows[pick]), sol.q_rad[pick])
+        moved = np.clip(frames[:, :3, 3] - tools[:, :3, 3], -half, half)  # (F, 3)
+        reached = (sol.position_error_m[pick] <= solver.tol_p) & (
+            sol.orientation_error_rad[pick] <= solver.tol_o
+        )
+        use = reached if reached.any() else np.ones(f, dtype=bool)
+        yaw = float(np.median(sol.q_rad[pick][use, 0])) if region.yaw_free else region.yaw_rad[0]
+        out.append(region.snap(np.median(moved[use], axis=0), yaw))
+    return out
 
 
 def _grid(region: BaseRegion) -> Array:

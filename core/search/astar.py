@@ -38,6 +38,7 @@ from core.model.catalog import Catalog, Connection
 from core.model.design import Design
 from core.model.objective import by_cycle_time, part_cost
 from core.model.parts import PartKind
+from core.model.placement import BasePlacement
 from core.model.reasons import ReasonCode
 from core.model.task import Task
 from core.search.acceptance import (
@@ -45,6 +46,7 @@ from core.search.acceptance import (
     accept_complete,
     accept_thorough,
     acceptance_settings,
+    placements_of,
     score_settings,
 )
 from core.search.assembly import Finishing, Incumbent, SearchEnd, assemble
@@ -278,11 +280,13 @@ class _Search:
         first_q_rad: tuple[Array, ...],
         passed_branches: tuple[tuple[Array, ...], ...] = (),
         fully: bool = False,
+        placed: list[BasePlacement] | None = None,
     ) -> None:
         """Accept or reject a completion of cost ``cost``; one that fails its evaluation or
         variants on the branch the evaluator kept is due for a thorough score (its quick
         score's first-frame solutions ``first_q_rad`` warm-start it). ``passed_branches``: the
-        branches a thorough score passed, tried instead. The check is brief (planning
+        branches a thorough score passed, tried instead. ``placed``: where a free base
+        may stand (`placements`), found already. The check is brief (planning
         briefly, timing the first variant assignments alone) unless ``fully``: a
         completion it turned away for a transition it did not find, or with assignments
         untimed, is due for a full check before a bound passes its cost; one it admitted
@@ -303,7 +307,7 @@ class _Search:
             )
         else:
             acceptance = accept_complete(
-                complete, self.prepared, goal, cost_of, (), self.budget, brief
+                complete, self.prepared, goal, cost_of, (), self.budget, brief, placed
             )
             if acceptance.retry_thorough and self.options.thorough is not None:
                 design = Design(complete.chain[:-1])
@@ -426,15 +430,29 @@ class _Search:
             self.budget.check()
             designs, chunk = members.chunk(start, start + MEMBER_BATCH)
             scores = self.quick_stacked(chunk, [warm] * len(designs))
+            placed = self.placements_of(designs, scores)
             for k, score in enumerate(scores):
                 member, member_cost = designs[k], float(members.costs[start + k])
                 if member_cost >= self.cutoff():
                     return
                 if score.all_reached:
                     complete = member.append(Connection(self.ee.id))
-                    self.goal_check(complete, member_cost, score.first_q_rad)
+                    self.goal_check(complete, member_cost, score.first_q_rad, placed=placed.get(k))
                 elif self.options.thorough is not None:
                     self.make_due(member, member_cost, score.first_q_rad, chunk.rows(k))
+
+    def placements_of(
+        self, designs: list[Design], scores: list[QuickScore]
+    ) -> dict[int, list[BasePlacement]]:
+        """With a free base, where each of ``designs`` that reached every sampled frame
+        (by index) may stand, their pattern searches in one batch (`placements_of`);
+        nothing with a fixed base."""
+        if not self.prepared.base_free:
+            return {}
+        passed = [k for k, score in enumerate(scores) if score.all_reached]
+        completes = [designs[k].append(Connection(self.ee.id)) for k in passed]
+        found = placements_of(completes, self.prepared, self.goal, [()] * len(passed), self.budget)
+        return dict(zip(passed, found, strict=True))
 
     def due_members(self, due: Due, starts: tuple[tuple[Array, ...], ...]) -> None:
         """Queue for thorough scores the designs a relaxed completion due stands for,
