@@ -349,6 +349,29 @@ def test_a_transition_not_found_is_not_searched_again_when_reruns_are_off(
     assert "(straight, then 1 planner run of 0.3 s," in reasons[1]
 
 
+def test_a_coarser_planner_step_checks_fewer_states_and_the_path_stays_clear(
+    hebi: Catalog, wall_package: tuple[Path, Task]
+) -> None:
+    """The 4-joint kit's move past the post, planned with OMPL's step along a motion at
+    0.05 and at 0.1 rad: both paths are planned (not straight) and clear of the post at
+    ≤ 0.05 rad and ≤ 1 cm steps by the independent check on the design's URDF, and the
+    coarser step checks fewer states."""
+    design, _ = _wall_task(hebi)
+    package, task = wall_package
+    prepared = prepare(task, hebi)
+    arm = build_arm(list(zip(design.parts(hebi), design.chain, strict=True)), prepared.context)
+    checks, paths = [], []
+    for step in (0.05, 0.1):
+        checker = PathChecker(arm, PlanningOptions(planner_step_rad=step))
+        path = plan_transition(checker, QA, QB)
+        assert path is not None and path.planned
+        checks.append(checker.checks)
+        paths.append(path.waypoints_rad)
+    replay = _UrdfReplay(package, task)
+    assert [k for p in paths for k, q in enumerate(_dense(replay, p)) if replay.hits(q)] == []
+    assert checks[1] < checks[0]
+
+
 def test_a_push_on_the_tool_adds_minus_j_transpose_f_to_every_joint(tiny: Catalog) -> None:
     """A 40 N push along the world's x on a timed path of the 3-joint arm: each joint's
     torque grows by -(axis × lever)·f, computed by hand from the joint axes and the tool

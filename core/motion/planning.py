@@ -8,8 +8,9 @@ geometry, the same pairs and the task's clearance margin (`in_contact`), and the
 joints' limits. A path is accepted only after a dense check of its own
 (`PathChecker.dense`): at most ``max_joint_step_rad`` of any joint's motion and
 ``max_tcp_step_m`` of tool-point travel between two checked joint values, whatever
-resolution OMPL checked it at. When the dense check finds a contact OMPL's resolution
-missed, the planner runs again at half that resolution, up to ``attempts`` runs.
+resolution OMPL checked it at (``planner_step_rad`` along each of its motions). When
+the dense check finds a contact OMPL's resolution missed, the planner runs again at half
+that resolution, up to ``attempts`` runs.
 """
 
 from __future__ import annotations
@@ -40,9 +41,10 @@ class PlanningOptions:
     ``simplify_s`` for its simplification, ``attempts`` runs per transition (each checked
     densely; after a run that found no path only when ``rerun_unfound``),
     ``cycle_limit_s`` for all the transitions of a cycle (and its choices made again),
-    the dense check's steps (see the module), and ``seed``, OMPL's random seed set before
-    each run (so that a transition is planned the same way each time: OMPL's samplers
-    draw their seeds from it)."""
+    the dense check's steps and OMPL's step along a motion, ``planner_step_rad`` (see
+    the module), and ``seed``, OMPL's random seed set before each run (so that a
+    transition is planned the same way each time: OMPL's samplers draw their seeds from
+    it)."""
 
     time_limit_s: float = 2.0
     simplify_s: float = 0.3
@@ -52,6 +54,7 @@ class PlanningOptions:
     seed: int = 1
     max_joint_step_rad: float = 0.05
     max_tcp_step_m: float = 0.01
+    planner_step_rad: float = 0.05
 
 
 @dataclass(frozen=True, slots=True)
@@ -205,7 +208,7 @@ def plan_transition(
         return TransitionPath(straight, False, time.perf_counter() - began)
     if not checker.valid(q_from) or not checker.valid(q_to):
         return None
-    resolution = checker.options.max_joint_step_rad
+    resolution = checker.options.planner_step_rad
     for attempt in range(checker.options.attempts):
         check(budget)
         corners = _run_planner(checker, q_from, q_to, resolution, checker.options, budget, attempt)

@@ -45,7 +45,11 @@ def _goal_evaluator() -> EvaluatorOptions:
     # a goal check plans a cycle's transitions briefly: a design whose moves take longer
     # to find is not admitted (the evaluation of a design alone plans them longer)
     planning = PlanningOptions(
-        time_limit_s=0.15, simplify_s=0.05, rerun_unfound=False, cycle_limit_s=1.0
+        time_limit_s=0.15,
+        simplify_s=0.05,
+        rerun_unfound=False,
+        cycle_limit_s=1.0,
+        planner_step_rad=0.1,
     )
     return EvaluatorOptions(
         clearance=False, check_torque=False, stop_at_first_failure=True, planning=planning
