@@ -25,6 +25,7 @@ even grid, with Pinocchio's inverse dynamics (RNEA, payload included) at every s
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from collections.abc import Callable, Sequence
@@ -303,6 +304,24 @@ def _tcp_acceleration(
     return float(np.linalg.norm(a, axis=1).max())
 
 
+_AT_BOTH_ENDS = toppra.constraint.DiscretizationType.Interpolation  # of each grid segment
+
+
+@functools.lru_cache(maxsize=256)
+def _joint_box(kind: str, upper: tuple[float, ...]) -> toppra.constraint.LinearConstraint:
+    """TOPP-RA's joint ``kind`` ("velocity" or "acceleration") limits, ±``upper`` (rad/s
+    or rad/s²), held at both ends of each grid segment: made once per limits, since its
+    constructor formats every joint's limits into a string (about 0.1 ms a joint; a
+    timed cycle makes dozens), and its constraint parameters depend on the path alone."""
+    limits = np.stack([-np.array(upper), np.array(upper)], axis=1)
+    if kind == "velocity":
+        made = toppra.constraint.JointVelocityConstraint(limits)
+    else:
+        made = toppra.constraint.JointAccelerationConstraint(limits)
+    made.set_discretization_type(_AT_BOTH_ENDS)
+    return made
+
+
 def time_trajectory(
     model: pin.Model,
     tcp_frame: int,
@@ -341,18 +360,16 @@ def time_trajectory(
                 _tcp_speed_limits(model, data, tcp_frame, path, request.max_tcp_speed_m_s, cap)
             )
         else:
-            speed = toppra.constraint.JointVelocityConstraint(np.stack([-cap, cap], axis=1))
+            speed = _joint_box("velocity", tuple(cap.tolist()))
         effort = toppra.constraint.JointTorqueConstraint(
             rnea, np.stack([-torque, torque], axis=1), np.zeros(nq)
         )
+        effort.set_discretization_type(_AT_BOTH_ENDS)
+        speed.set_discretization_type(_AT_BOTH_ENDS)
         constraints = [speed, effort]
         if options.max_joint_acceleration_rad_s2 is not None:
-            top = np.full(nq, options.max_joint_acceleration_rad_s2)
-            constraints.append(
-                toppra.constraint.JointAccelerationConstraint(np.stack([-top, top], axis=1))
-            )
-        for constraint in constraints:  # hold the limits at both ends of each segment
-            constraint.set_discretization_type(toppra.constraint.DiscretizationType.Interpolation)
+            top = (options.max_joint_acceleration_rad_s2,) * nq
+            constraints.append(_joint_box("acceleration", top))
         instance = toppra.algorithm.TOPPRA(constraints, path.spline, gridpoints=grid)
         _, sd, _, _ = instance.compute_parameterization(0.0, 0.0, return_data=True)
         if sd is None or np.isnan(sd).any():
