@@ -22,6 +22,7 @@ import pytest
 from fastapi.testclient import TestClient
 
 from core.budget import Budget, OutOfBudget, StopCause
+from core.evaluation.cycle import Stop, plan_cycle
 from core.evaluation.solve import EvaluatorOptions, evaluate
 from core.export.package import write_package
 from core.kinematics.arm import ArmContext, build_arm, tcp_pose
@@ -370,6 +371,36 @@ def test_a_coarser_planner_step_checks_fewer_states_and_the_path_stays_clear(
     replay = _UrdfReplay(package, task)
     assert [k for p in paths for k, q in enumerate(_dense(replay, p)) if replay.hits(q)] == []
     assert checks[1] < checks[0]
+
+
+def test_planning_a_cycle_again_shares_the_cycle_s_limit(tiny: Catalog) -> None:
+    """The one-joint arm's goals either side of the wall, three branches each, planned
+    with 0.1 s runs and a 0.5 s cycle limit: counted from now, the planner tries branch
+    after branch for at least 0.5 s; counted from 10 s ago (as when a first round took
+    the time), it gives up at its first failed move, within 0.25 s; both say why."""
+    design, task = _walled_goals(tiny)
+    context = prepare(task, tiny).context
+    arm = build_arm(list(zip(design.parts(tiny), design.chain, strict=True)), context)
+    options = PlanningOptions(time_limit_s=0.1, attempts=1, cycle_limit_s=0.5)
+    sides = [
+        Stop(name, values, values)
+        for name, values in (
+            ("a", tuple(np.array([q]) for q in (-1.0, -1.2, -1.4))),
+            ("b", tuple(np.array([q]) for q in (1.0, 1.2, 1.4))),
+        )
+    ]
+    elapsed, reasons = [], []
+    for ago_s in (0.0, 10.0):
+        checker = PathChecker(arm, options)
+        began = time.perf_counter()
+        plan, _, why = plan_cycle(
+            checker, sides, None, False, np.ones(1), None, None, began - ago_s
+        )
+        elapsed.append(time.perf_counter() - began)
+        reasons.append(None if why is None else why.code)
+        assert plan is None
+    assert elapsed[0] >= 0.5 and elapsed[1] < 0.25
+    assert reasons == [ReasonCode.NO_TRANSITION] * 2
 
 
 def test_a_push_on_the_tool_adds_minus_j_transpose_f_to_every_joint(tiny: Catalog) -> None:

@@ -150,14 +150,16 @@ class _Planner:
     """The moves planned so far (by stops and branches, for every order weighed), those
     barred, and the last that failed."""
 
-    def __init__(self, checker: PathChecker, speeds_rad_s: Array, budget: Budget | None) -> None:
+    def __init__(
+        self, checker: PathChecker, speeds_rad_s: Array, budget: Budget | None, began: float
+    ) -> None:
         self.checker = checker
         self.speeds_rad_s = speeds_rad_s
         self.budget = budget
         self.planned: dict[Move, TransitionPath | None] = {}
         self.barred: set[Move] = set()
         self.failed: Move | None = None
-        self.began = time.perf_counter()
+        self.began = began
 
     def move(
         self, sequence: Sequence[Stop], choice: Sequence[int], i: int
@@ -286,18 +288,22 @@ def plan_cycle(
     speeds_rad_s: Array,
     budget: Budget | None = None,
     known: CyclePlan | None = None,
+    began: float | None = None,
 ) -> tuple[CyclePlan | None, list[int], Reason | None]:
     """The cycle through ``stops`` (the task's trajectories, in the task's order) and the
     branch kept at each (indices into their branches, in the task's order); or no plan
     and the reason (see the module). ``speeds_rad_s``: each joint's top speed, which
     weighs the moves. With ``any_order`` the orders weighed are each planned, and the one
     whose planned moves are quickest kept. ``known``: a cycle planned before, replayed
-    when it still holds (`replay_cycle`)."""
+    when it still holds (`replay_cycle`). ``began``: when the cycle's planning began
+    (`time.perf_counter`; now by default), which `PlanningOptions.cycle_limit_s` counts
+    from, so that planning it again (with more branches) shares the limit."""
+    began = time.perf_counter() if began is None else began
     if known is not None:
         replayed = replay_cycle(checker, stops, home, known, budget)
         if replayed is not None:
             return replayed[0], replayed[1], None
-    planner = _Planner(checker, speeds_rad_s, budget)
+    planner = _Planner(checker, speeds_rad_s, budget, began)
     best: tuple[float, CyclePlan, list[int]] | None = None
     for order in _orders(stops, home, any_order, speeds_rad_s):
         sequence = [stops[k] for k in order]

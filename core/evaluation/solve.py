@@ -471,7 +471,8 @@ def _cycle(
 ) -> tuple[CyclePlan | None, list[int], Reason | None]:
     """The task's cycle through the passing branches (`core.evaluation.cycle`), the home
     solved or checked first; when it fails with a single branch of a trajectory of many
-    frames, such trajectories get more branches and it is planned again."""
+    frames, such trajectories get more branches and it is planned again, within what is
+    left of the cycle's planning limit (`PlanningOptions.cycle_limit_s`)."""
     prepared, arm, options = run.prepared, run.arm, run.options
     task = prepared.task
     checker = PathChecker(arm, options.planning)
@@ -496,7 +497,8 @@ def _cycle(
             for part in (run.parts[i] for i in arm.joint_parts)
         ]
     )
-    plan, kept, why = plan_cycle(checker, stops(), home, any_order, speeds, budget, known)
+    began = time.perf_counter()
+    plan, kept, why = plan_cycle(checker, stops(), home, any_order, speeds, budget, known, began)
     few = [
         k
         for k, (targets, found) in enumerate(zip(prepared.targets, candidates, strict=True))
@@ -506,5 +508,5 @@ def _cycle(
         for k in few:
             more = run.trajectory(prepared.targets[k], k, options.cycle_branches)
             candidates[k] = more if more[0].failed == 0 else candidates[k]
-        plan, kept, why = plan_cycle(checker, stops(), home, any_order, speeds, budget)
+        plan, kept, why = plan_cycle(checker, stops(), home, any_order, speeds, budget, None, began)
     return plan, kept, why

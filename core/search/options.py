@@ -48,7 +48,7 @@ def _goal_evaluator() -> EvaluatorOptions:
         time_limit_s=0.15,
         simplify_s=0.05,
         rerun_unfound=False,
-        cycle_limit_s=1.0,
+        cycle_limit_s=0.6,
         planner_step_rad=0.1,
     )
     return EvaluatorOptions(
