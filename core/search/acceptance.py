@@ -17,11 +17,12 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from enum import StrEnum
 
 import numpy as np
+from numpy.typing import NDArray
 
 from core.budget import Budget, check
 from core.evaluation.notes import SELF
@@ -588,21 +589,27 @@ def placements_of(
     on the batch); a batch of many costs a fraction of as many batches of one."""
     if not designs:
         return []
+    region = prepared.region
+    assert region is not None
     firsts = _relaxed_placements(designs, prepared, options, starts)
-    searches = [
-        _PatternSearch.start(d, prepared, options, first)
-        for d, first in zip(designs, firsts, strict=True)
-    ]
+    fixed_bases = [_FixedBase.of(d, prepared, options) for d in designs]
+    at_origin = stack_chains([f.at_origin.rows(0) for f in fixed_bases])
+    searches = [_PatternSearch.start(region, first) for first in firsts]
     for _ in range(PLACEMENT_ROUNDS):
         check(budget)
-        fresh = [s.fresh() for s in searches]
-        if not any(fresh):
+        candidates = [s.candidates() for s in searches]
+        snapped = iter(map(tuple, region.snap_rows(np.concatenate(candidates))))
+        fresh = [
+            s.fresh([next(snapped) for _ in c]) for s, c in zip(searches, candidates, strict=True)
+        ]
+        owner = np.repeat(np.arange(len(designs)), [len(rows) for rows in fresh])
+        if not len(owner):
             for search in searches:
                 search.advance({})
             continue
-        chains = [s.fixed_base.chains(rows) for s, rows in zip(searches, fresh, strict=True)]
-        stacked = ChainArrays(*(np.concatenate(arrays) for arrays in zip(*chains, strict=True)))
-        scored = iter(score_arrays(stacked, searches[0].fixed_base.settings, budget=budget))
+        bases = base_matrices(prepared.task.base, np.array([r for rows in fresh for r in rows]))
+        chains = _placed(at_origin, bases, owner)
+        scored = iter(score_arrays(chains, fixed_bases[0].settings, budget=budget))
         for search, rows in zip(searches, fresh, strict=True):
             search.advance({row: next(scored) for row in rows})
     return [s.passing(d, prepared) for s, d in zip(searches, designs, strict=True)]
@@ -613,7 +620,6 @@ class _PatternSearch:
     """One design's pattern search over base placements (`placements`), round by round:
     the placements it scored, the next round's centre and scale, and the rows it adds."""
 
-    fixed_base: _FixedBase
     directions: Array  # (D, 4): stay, or one step either way along one free coordinate
     floor: Array  # (4,): the least step (the grid's)
     seen: dict[tuple[float, ...], QuickScore]
@@ -622,15 +628,8 @@ class _PatternSearch:
     first_rows: list[Array]
 
     @staticmethod
-    def start(
-        design: Design,
-        prepared: PreparedTask,
-        options: EvaluatorOptions,
-        first: BasePlacement,
-    ) -> _PatternSearch:
+    def start(region: BaseRegion, first: BasePlacement) -> _PatternSearch:
         """The search from ``first`` (`_relaxed_placements`) and the region's centre."""
-        region = prepared.region
-        assert region is not None
         half = region.extent_row
         free = np.flatnonzero(half > 0.0)
         directions = np.zeros((1 + 2 * len(free), 4))
@@ -641,7 +640,6 @@ class _PatternSearch:
             grid = _grid(region)
             rows.append(np.column_stack([grid, np.full(len(grid), first.yaw_rad)]))
         return _PatternSearch(
-            _FixedBase.of(design, prepared, options),
             directions,
             np.array([region.step_m or 0.0] * 3 + [0.0]),
             {},
@@ -650,15 +648,20 @@ class _PatternSearch:
             rows,
         )
 
-    def fresh(self) -> list[tuple[float, ...]]:
-        """This round's placements not scored yet: one scale away from the centre either
-        way along each free coordinate (in the first round, also the starting rows)."""
+    def candidates(self) -> Array:
+        """This round's placements ((P, 4), before they are snapped into the region): one
+        scale away from the centre either way along each free coordinate (in the first
+        round, also the starting rows)."""
         rows = [
             *self.first_rows,
             self.centre + self.directions * np.maximum(self.scale, self.floor),
         ]
         self.first_rows = []
-        return self.fixed_base.fresh(np.concatenate(rows), self.seen)
+        return np.concatenate(rows)
+
+    def fresh(self, snapped: list[tuple[float, ...]]) -> list[tuple[float, ...]]:
+        """The ``snapped`` candidates not scored yet, once each."""
+        return [r for r in dict.fromkeys(snapped) if r not in self.seen]
 
     def advance(self, scores: dict[tuple[float, ...], QuickScore]) -> None:
         """Take this round's ``scores``; move to the best placement so far (most frames
@@ -714,44 +717,29 @@ class _FixedBase:
             dataclasses.replace(settings, base_slack_m=(0.0, 0.0, 0.0)),
         )
 
-    def fresh(
-        self, rows: Array, known: Mapping[tuple[float, ...], QuickScore]
-    ) -> list[tuple[float, ...]]:
-        """The placements of ``rows`` ((P, 4): offset m, yaw rad) snapped into the region,
-        once each, but those ``known``."""
-        snapped = self.region.snap_rows(rows)
-        return [r for r in dict.fromkeys(map(tuple, snapped)) if r not in known]
-
-    def chains(self, rows: list[tuple[float, ...]]) -> ChainArrays:
-        """The chain at each placement of ``rows`` (snapped), stacked."""
-        if not rows:
-            return _placed(self.at_origin, np.empty((0, 4, 4)))
-        return _placed(self.at_origin, base_matrices(self.base, np.array(rows)))
-
     def scores(
         self, rows: Array, budget: Budget | None = None
     ) -> dict[tuple[float, ...], QuickScore]:
-        """The quick scores at each placement of ``rows`` (`fresh`), in one batch, by
-        snapped row."""
-        fresh = self.fresh(rows, {})
+        """The quick scores at each placement of ``rows`` ((P, 4): offset m, yaw rad;
+        snapped into the region first), in one batch, by snapped row."""
+        fresh = list(dict.fromkeys(map(tuple, self.region.snap_rows(rows))))
         if not fresh:
             return {}
-        scored = score_arrays(self.chains(fresh), self.settings, budget=budget)
+        chains = _placed(self.at_origin, base_matrices(self.base, np.array(fresh)))
+        scored = score_arrays(chains, self.settings, budget=budget)
         return dict(zip(fresh, scored, strict=True))
 
 
-def _placed(at_origin: ChainArrays, bases: Array) -> ChainArrays:
-    """One chain (built with its base at the origin) stacked once per base frame
-    ((P, 4, 4), world): each copy's first fixed transform carried by its base."""
-    fixed = np.repeat(at_origin.fixed, len(bases), axis=0)
+def _placed(
+    at_origin: ChainArrays, bases: Array, owner: NDArray[np.intp] | None = None
+) -> ChainArrays:
+    """Chains built with their bases at the origin (stacked), one per base frame
+    ((P, 4, 4), world): chain ``owner[p]`` (the first, by default) on base p, its first
+    fixed transform carried by it."""
+    picked = at_origin.rows(np.zeros(len(bases), dtype=np.intp) if owner is None else owner)
+    fixed = picked.fixed.copy()
     fixed[:, 0] = bases @ fixed[:, 0]
-    count = len(bases)
-    return ChainArrays(
-        fixed,
-        np.repeat(at_origin.lower_rad, count, axis=0),
-        np.repeat(at_origin.upper_rad, count, axis=0),
-        np.repeat(at_origin.sliding, count, axis=0),
-    )
+    return picked._replace(fixed=fixed)
 
 
 def _relaxed_placements(
