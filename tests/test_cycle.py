@@ -373,6 +373,30 @@ def test_a_coarser_planner_step_checks_fewer_states_and_the_path_stays_clear(
     assert checks[1] < checks[0]
 
 
+def test_a_cycle_is_planned_again_with_more_branches_only_when_asked(tiny: Catalog) -> None:
+    """The one-joint arm's moves either side of the wall, three frames each (one branch
+    each, fewer than the cycle weighs), 0.3 s planner runs: with `more_branches` the
+    failed cycle is planned again (two runs, at least 0.6 s); without, once (under
+    0.5 s); both fail naming the move from a to b."""
+    design = Design.of(list(ONE_JOINT))
+    sides = [[np.array([q]) for q in (-1.2, -1.1, -1.0)], [np.array([q]) for q in (1.0, 1.1, 1.2)]]
+    moves = [
+        {"name": name, "frames": fk_frames(design, tiny, qs)}
+        for name, qs in zip(("a", "b"), sides, strict=True)
+    ]
+    task = parse_task({"end_effector": "tip", "trajectories": moves, "obstacles": [ONE_JOINT_WALL]})
+    prepared = prepare(task, tiny)
+    elapsed, reasons = [], []
+    for again in (True, False):
+        planning = PlanningOptions(time_limit_s=0.3, attempts=1, more_branches=again)
+        began = time.perf_counter()
+        evaluation = evaluate(design, prepared, EvaluatorOptions(planning=planning))
+        elapsed.append(time.perf_counter() - began)
+        reasons.append([(r.code, "from 'a' to 'b'" in r.message) for r in evaluation.reasons])
+    assert elapsed[0] >= 0.6 and elapsed[1] < 0.5
+    assert reasons == [[(ReasonCode.NO_TRANSITION, True)]] * 2
+
+
 def test_planning_a_cycle_again_shares_the_cycle_s_limit(tiny: Catalog) -> None:
     """The one-joint arm's goals either side of the wall, three branches each, planned
     with 0.1 s runs and a 0.5 s cycle limit: counted from now, the planner tries branch

@@ -472,7 +472,8 @@ def _cycle(
     """The task's cycle through the passing branches (`core.evaluation.cycle`), the home
     solved or checked first; when it fails with a single branch of a trajectory of many
     frames, such trajectories get more branches and it is planned again, within what is
-    left of the cycle's planning limit (`PlanningOptions.cycle_limit_s`)."""
+    left of the cycle's planning limit (`PlanningOptions.cycle_limit_s`; unless
+    `PlanningOptions.more_branches` is off)."""
     prepared, arm, options = run.prepared, run.arm, run.options
     task = prepared.task
     checker = PathChecker(arm, options.planning)
@@ -504,7 +505,8 @@ def _cycle(
         for k, (targets, found) in enumerate(zip(prepared.targets, candidates, strict=True))
         if len(targets) > 1 and len(found) < options.cycle_branches
     ]
-    if plan is None and few and why is not None and why.code == ReasonCode.NO_TRANSITION:
+    again = few and options.planning.more_branches
+    if plan is None and again and why is not None and why.code == ReasonCode.NO_TRANSITION:
         for k in few:
             more = run.trajectory(prepared.targets[k], k, options.cycle_branches)
             candidates[k] = more if more[0].failed == 0 else candidates[k]

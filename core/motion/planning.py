@@ -41,6 +41,8 @@ class PlanningOptions:
     ``simplify_s`` for its simplification, ``attempts`` runs per transition (each checked
     densely; after a run that found no path only when ``rerun_unfound``),
     ``cycle_limit_s`` for all the transitions of a cycle (and its choices made again),
+    ``more_branches``: whether a cycle that fails with one branch of a trajectory of many
+    frames is planned again with more (`core.evaluation.solve`),
     the dense check's steps and OMPL's step along a motion, ``planner_step_rad`` (see
     the module), and ``seed``, OMPL's random seed set before each run (so that a
     transition is planned the same way each time: OMPL's samplers draw their seeds from
@@ -51,6 +53,7 @@ class PlanningOptions:
     attempts: int = 3
     rerun_unfound: bool = True
     cycle_limit_s: float = 20.0
+    more_branches: bool = True
     seed: int = 1
     max_joint_step_rad: float = 0.05
     max_tcp_step_m: float = 0.01

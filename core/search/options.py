@@ -50,6 +50,7 @@ def _goal_evaluator() -> EvaluatorOptions:
         rerun_unfound=False,
         cycle_limit_s=0.6,
         planner_step_rad=0.1,
+        more_branches=False,
     )
     return EvaluatorOptions(
         clearance=False, check_torque=False, stop_at_first_failure=True, planning=planning
