@@ -56,7 +56,9 @@ export async function render(main) {
     if (selected) selected.classList.remove("selected");
     selected = row;
     row.classList.add("selected");
-    viewer.set("part", await shapes(part));
+    const drawn = await shapes(part);
+    if (selected !== row) return; // another part was picked while these meshes loaded
+    viewer.set("part", drawn);
     const frames = [part.input, part.output_in_part].filter(Boolean).map((i) => ({ xyz: i.xyz_m, quat_xyzw: i.quat_xyzw }));
     viewer.setFrames("interfaces", frames, { size: 0.05, path: false });
     viewer.fit();
