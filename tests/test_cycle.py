@@ -23,10 +23,11 @@ from fastapi.testclient import TestClient
 
 from core.budget import Budget, OutOfBudget, StopCause
 from core.evaluation.cycle import Stop, plan_cycle
+from core.evaluation.result import Evaluation
 from core.evaluation.solve import EvaluatorOptions, evaluate
 from core.export.package import write_package
 from core.kinematics.arm import ArmContext, build_arm, tcp_pose
-from core.kinematics.prepared import prepare
+from core.kinematics.prepared import PreparedTask, prepare
 from core.model.catalog import Catalog
 from core.model.design import Design
 from core.model.reasons import ReasonCode
@@ -330,6 +331,19 @@ def test_goals_no_transition_joins_fail_with_a_reason_naming_both(tiny: Catalog)
     assert "from 'a' to 'b'" in evaluation.reasons[0].message
 
 
+def _timed_evaluations(
+    design: Design, prepared: PreparedTask, plannings: list[PlanningOptions]
+) -> list[tuple[float, Evaluation]]:
+    """The design evaluated with each of ``plannings``: the time it took (s), and the
+    evaluation."""
+    out = []
+    for planning in plannings:
+        began = time.perf_counter()
+        evaluation = evaluate(design, prepared, EvaluatorOptions(planning=planning))
+        out.append((time.perf_counter() - began, evaluation))
+    return out
+
+
 def test_a_transition_not_found_is_not_searched_again_when_reruns_are_off(
     tiny: Catalog,
 ) -> None:
@@ -337,14 +351,13 @@ def test_a_transition_not_found_is_not_searched_again_when_reruns_are_off(
     `rerun_unfound` the three runs take at least 0.9 s; without, one run, under 0.6 s,
     and the reason says one run."""
     design, task = _walled_goals(tiny)
-    prepared = prepare(task, tiny)
-    elapsed, reasons = [], []
-    for rerun in (True, False):
-        planning = PlanningOptions(time_limit_s=0.3, attempts=3, rerun_unfound=rerun)
-        began = time.perf_counter()
-        evaluation = evaluate(design, prepared, EvaluatorOptions(planning=planning))
-        elapsed.append(time.perf_counter() - began)
-        reasons.append(evaluation.reasons[0].message)
+    plannings = [
+        PlanningOptions(time_limit_s=0.3, attempts=3, rerun_unfound=rerun)
+        for rerun in (True, False)
+    ]
+    runs = _timed_evaluations(design, prepare(task, tiny), plannings)
+    elapsed = [s for s, _ in runs]
+    reasons = [e.reasons[0].message for _, e in runs]
     assert elapsed[0] >= 0.9 and elapsed[1] < 0.6
     assert "(straight, then 3 planner runs of 0.3 s," in reasons[0]
     assert "(straight, then 1 planner run of 0.3 s," in reasons[1]
@@ -385,14 +398,13 @@ def test_a_cycle_is_planned_again_with_more_branches_only_when_asked(tiny: Catal
         for name, qs in zip(("a", "b"), sides, strict=True)
     ]
     task = parse_task({"end_effector": "tip", "trajectories": moves, "obstacles": [ONE_JOINT_WALL]})
-    prepared = prepare(task, tiny)
-    elapsed, reasons = [], []
-    for again in (True, False):
-        planning = PlanningOptions(time_limit_s=0.3, attempts=1, more_branches=again)
-        began = time.perf_counter()
-        evaluation = evaluate(design, prepared, EvaluatorOptions(planning=planning))
-        elapsed.append(time.perf_counter() - began)
-        reasons.append([(r.code, "from 'a' to 'b'" in r.message) for r in evaluation.reasons])
+    plannings = [
+        PlanningOptions(time_limit_s=0.3, attempts=1, more_branches=again)
+        for again in (True, False)
+    ]
+    runs = _timed_evaluations(design, prepare(task, tiny), plannings)
+    elapsed = [s for s, _ in runs]
+    reasons = [[(r.code, "from 'a' to 'b'" in r.message) for r in e.reasons] for _, e in runs]
     assert elapsed[0] >= 0.6 and elapsed[1] < 0.5
     assert reasons == [[(ReasonCode.NO_TRANSITION, True)]] * 2
 
