@@ -142,45 +142,45 @@ def _span(
     start: int,
     stop: int,
     out: Array,
-    work: Array,
     axes: Array,
 ) -> None:
     """``out`` = fixed[start] M_start fixed[start+1] … M_{stop-1} fixed[stop], each joint
     M_j at ``values[j]`` (rad, or m where it slides); ``axes[j]`` (6,): joint j's origin
-    and axis in ``fixed[start]``'s frame; ``work`` (4, 4) is scratch."""
-    out[:, :] = fixed[start]
+    and axis in ``fixed[start]``'s frame."""
+    for i in range(4):
+        for k in range(4):
+            out[i, k] = fixed[start, i, k]
     for j in range(start, stop):
         for i in range(3):
             axes[j, i] = out[i, 3]
             axes[j, 3 + i] = out[i, 2]
-        if sliding[j]:  # · Tz(s): the translation moves along the z column
-            for i in range(3):
-                out[i, 3] += values[j] * out[i, 2]
-        else:  # · Rz(q): the x and y columns turn
-            c, s = math.cos(values[j]), math.sin(values[j])
-            for i in range(3):
-                x, y = out[i, 0], out[i, 1]
-                out[i, 0] = c * x + s * y
-                out[i, 1] = c * y - s * x
-        nxt = fixed[j + 1]
-        for i in range(3):
+        slides = sliding[j]
+        value = values[j]
+        c, s = (1.0, 0.0) if slides else (math.cos(value), math.sin(value))
+        for i in range(3):  # row by row: · Tz(s) or · Rz(q), then · fixed[j + 1]
+            x, y, z, t = out[i, 0], out[i, 1], out[i, 2], out[i, 3]
+            if slides:  # the translation moves along the z column
+                t += value * z
+            else:  # the x and y columns turn
+                x, y = c * x + s * y, c * y - s * x
             for k in range(4):
-                work[i, k] = out[i, 0] * nxt[0, k] + out[i, 1] * nxt[1, k] + out[i, 2] * nxt[2, k]
-            work[i, 3] += out[i, 3]
-        out[:3, :] = work[:3, :]
+                out[i, k] = x * fixed[j + 1, 0, k] + y * fixed[j + 1, 1, k] + z * fixed[j + 1, 2, k]
+            out[i, 3] += t
 
 
 @njit(cache=True)
-def _figures(point: Array, axis: Array, out: Array) -> None:
+def _figures(
+    px: float, py: float, pz: float, ax: float, ay: float, az: float, out: Array, row: int
+) -> None:
     """The five figures of a point and a direction (see the section), then the point's x,
-    y and distance (``out``, 8)."""
-    out[0] = point[2]
-    out[1] = math.sqrt(point[0] ** 2 + point[1] ** 2)
-    out[2] = axis[2]
-    out[3] = point[0] * axis[0] + point[1] * axis[1]
-    out[4] = point[0] * axis[1] - point[1] * axis[0]
-    out[5], out[6] = point[0], point[1]
-    out[7] = math.sqrt(point[0] ** 2 + point[1] ** 2 + point[2] ** 2)
+    y and distance (``out[row]``, 8)."""
+    out[row, 0] = pz
+    out[row, 1] = math.sqrt(px * px + py * py)
+    out[row, 2] = az
+    out[row, 3] = px * ax + py * ay
+    out[row, 4] = px * ay - py * ax
+    out[row, 5], out[row, 6] = px, py
+    out[row, 7] = math.sqrt(px * px + py * py + pz * pz)
 
 
 @njit(cache=True)
@@ -207,25 +207,24 @@ def _wanted(
     target: Array,
     scratch: Array,
     out: Array,
+    row: int,
 ) -> None:
     """The figures (``out``) of the frame after J_b at ``target``, seen from J_a
     (``joints``: a and b), the joints before J_a and after J_b at ``values``;
-    ``scratch`` (4, 4, 4)."""
+    ``scratch`` (2, 4, 4)."""
     first, last = joints
     n = sliding.shape[0]
-    pre, post, work = scratch[0], scratch[1], scratch[2]
+    pre, post = scratch[0], scratch[1]
     spare = np.empty((n, 6))
-    _span(fixed, sliding, values, 0, first, pre, work, spare)
-    _span(fixed, sliding, values, last + 1, n, post, work, spare)
+    _span(fixed, sliding, values, 0, first, pre, spare)
+    _span(fixed, sliding, values, last + 1, n, post, spare)
     lx, ly, lz = _apply(post.T, post[0, 3], post[1, 3], post[2, 3])  # rot(S)ᵀ t_S
     ox, oy, oz = _apply(target, lx, ly, lz)
     ox, oy, oz = target[0, 3] - ox, target[1, 3] - oy, target[2, 3] - oz
     dx, dy, dz = _apply(target, post[2, 0], post[2, 1], post[2, 2])
-    p = scratch[3, 0, :3]
-    d = scratch[3, 1, :3]
-    p[0], p[1], p[2] = _apply(pre.T, ox - pre[0, 3], oy - pre[1, 3], oz - pre[2, 3])
-    d[0], d[1], d[2] = _apply(pre.T, dx, dy, dz)
-    _figures(p, d, out)
+    px, py, pz = _apply(pre.T, ox - pre[0, 3], oy - pre[1, 3], oz - pre[2, 3])
+    ax, ay, az = _apply(pre.T, dx, dy, dz)
+    _figures(px, py, pz, ax, ay, az, out, row)
 
 
 @njit(cache=True)
@@ -252,10 +251,10 @@ def _box_cells(lo: Array, width: Array, cells: NDArray[np.int64], stack: Array) 
 
 
 @njit(cache=True)
-def _split(stack: Array, top: int, m: int) -> int:
+def _split(stack: Array, top: int, m: int, parent: Array) -> int:
     """Replace the cell at ``top`` by its children (each dimension of some width
-    halved); the new top."""
-    parent = stack[top].copy()
+    halved); the new top. ``parent`` (a row of ``stack``) is scratch."""
+    parent[:] = stack[top]
     spread = 0
     for k in range(m):
         if parent[m + k] > 0.0:
@@ -351,6 +350,38 @@ def _lever_m(fixed: Array, last: int, slide: int, travel_m: float) -> float:
 
 
 @njit(cache=True)
+def _cell_figures(
+    fixed: Array,
+    sliding: Flags,
+    values: Array,
+    joints: tuple[int, int],
+    slide: int,
+    ends: Array,
+    turns: NDArray[np.int64],
+    mid: Array,
+    axes: Array,
+    have: Array,
+    leans: Array,
+) -> None:
+    """At a cell's centre (``values``), G's figures (``have``, at the slide's two ends:
+    the same twice without a slide) and the joints' ``leans`` (as `_leans`, over both
+    ends); ``mid`` and ``axes`` are scratch."""
+    first, last = joints
+    for k in range(turns.shape[0]):
+        leans[k, 0] = 0.0
+        leans[k, 1] = 0.0
+    for e in range(2 if slide >= 0 else 1):
+        if slide >= 0:
+            values[slide] = ends[e]
+        _span(fixed, sliding, values, first + 1, last, mid, axes)
+        _figures(mid[0, 3], mid[1, 3], mid[2, 3], mid[0, 2], mid[1, 2], mid[2, 2], have, e)
+        _leans(mid, axes, turns, leans)
+    if slide < 0:
+        for f in range(8):
+            have[1, f] = have[0, f]
+
+
+@njit(cache=True)
 def _may_reach(
     fixed: Array, sliding: Flags, low: Array, high: Array, target: Array, within: Within
 ) -> bool:
@@ -372,7 +403,7 @@ def _may_reach(
     point = position_m + orientation_rad * lever + slack_m + SLACK_M
     turn = orientation_rad + SLACK_M
     values = np.zeros(n)
-    scratch = np.zeros((4, 4, 4))
+    scratch = np.zeros((2, 4, 4))
     mid = np.empty((4, 4))
     axes = np.empty((n, 6))
     leans = np.zeros((m, 2))
@@ -382,8 +413,9 @@ def _may_reach(
     for e in range(2):  # the frame's figures (its slide, if any, before J_a or after J_b)
         if slide >= 0:
             values[slide] = ends[e]
-        _wanted(fixed, sliding, values, joints, target, scratch, want[e])
+        _wanted(fixed, sliding, values, joints, target, scratch, want, e)
     stack = np.empty((int(np.prod(cells)) + 4 * (FEW_JOINT_DEPTH + 1), 2 * m + 1))
+    parent = np.empty(2 * m + 1)
     top = _box_cells(lo, width, cells, stack)
     tried = 0
     while top > 0:
@@ -393,15 +425,9 @@ def _may_reach(
             return True
         for k in range(m):
             values[turns[k]] = stack[top, k]
-        leans[:, :] = 0.0
-        for e in range(2 if slide >= 0 else 1):
-            if slide >= 0:
-                values[slide] = ends[e]
-            _span(fixed, sliding, values, first + 1, last, mid, scratch[2], axes)
-            _figures(mid[:3, 3], mid[:3, 2], have[e])
-            _leans(mid, axes, turns, leans)
-        if slide < 0:
-            have[1] = have[0]
+        _cell_figures(
+            fixed, sliding, values, (first, last), slide, ends, turns, mid, axes, have, leans
+        )
         # over the cell, from the last joint of G back: how far its turn moves G's end
         # (its distance from the axis, and what the joints after it move it) and axis
         moved, bent = 0.0, 0.0
@@ -416,7 +442,7 @@ def _may_reach(
             continue
         if stack[top, 2 * m] >= FEW_JOINT_DEPTH:
             return True
-        top = _split(stack, top, m)
+        top = _split(stack, top, m, parent)
     return False
 
 
