@@ -11,6 +11,7 @@ import pytest
 from bench.recall import feasible_cases, judge
 from core.kinematics.arm import ArmContext, build_arm, tcp_pose
 from core.kinematics.batch_ik import (
+    BatchIk,
     ChainArrays,
     chain_arrays,
     chain_transforms,
@@ -18,12 +19,14 @@ from core.kinematics.batch_ik import (
     forward,
     stack_chains,
 )
+from core.kinematics.ik import IkOptions
 from core.kinematics.prepared import prepare
 from core.model.catalog import Catalog, Connection
 from core.model.design import Design
 from core.model.task import parse_task
 from core.search import SearchNode, SearchOptions, SearchStatus, search
-from core.search.acceptance import Stage, quick_score, relaxed_kind
+from core.search.acceptance import Stage, quick_score, relaxed_kind, score_settings
+from core.search.scoring import ScoreSettings, beyond_reach
 from tests.helpers import (
     ENLARGED,
     accepted_cost,
@@ -188,6 +191,56 @@ def test_fixing_the_slides_gives_each_members_own_chain(hebi: Catalog) -> None:
         design = Design.of(concrete)
         own = chain_arrays([list(zip(design.parts(hebi), design.chain, strict=True))], np.eye(4))
         np.testing.assert_allclose(fixed.fixed[row], own.fixed[0], atol=1e-12)
+
+
+def test_the_members_beyond_reach_are_those_ik_cannot_bring_to_every_sampled_frame(
+    hebi: Catalog,
+) -> None:
+    """A motion one of the 25 members of a relaxed 3-joint chain with two sliding links
+    traces: `beyond_reach` flags every other member, and for each, IK from 256 starts
+    misses some sampled frame (it brings the traced one to every one)."""
+    ids = ["base-plate", "X5-4", "link-150-90", "X8-9", "link-150-0", "X5-1", "gripper"]
+    first, second = hebi.link_families["link-150-90"], hebi.link_families["link-150-0"]
+    traced = [*ids]
+    traced[2], traced[4] = first.members[2], second.members[3]
+    qs = smooth_motion(np.array([0.3, 0.8, -0.6]), np.array([0.4, 0.3, 0.5]), 24)
+    frames = fk_frames(Design.of(traced), hebi, qs)
+    prepared = prepare(parse_task(task_json("gripper", frames)), hebi)
+    settings = score_settings(prepared, SearchOptions().quick)
+    picks = [(a, b) for a in range(5) for b in range(5)]
+    slides = np.array([[first.extensions_m[a], second.extensions_m[b]] for a, b in picks])
+    members = fix_slides(_relaxed_chain(hebi, ids).rows(0), slides)
+    flagged = np.flatnonzero(beyond_reach(members, settings))
+    (targets,) = settings.trajectories
+    sampled = targets.tool_in_world[settings.frames(targets)]
+    assert flagged.tolist() == [k for k in range(25) if picks[k] != (2, 3)]
+    reached = [
+        all(_reached_from_many_starts(members.rows(k), frame, settings) for frame in sampled)
+        for k in range(25)
+    ]
+    assert [k for k in range(25) if reached[k]] == [picks.index((2, 3))]
+
+
+def _reached_from_many_starts(
+    chain: ChainArrays, frame: np.ndarray, settings: ScoreSettings
+) -> bool:
+    """Whether IK from 256 random starts brings ``chain`` to ``frame`` within the
+    tolerances of ``settings``, with no bound in the way."""
+    position_m, orientation_rad, free_axis = settings.tolerance
+    solver = BatchIk(
+        stack_chains([chain]),
+        IkOptions(first_frame_iterations=200),
+        position_m,
+        orientation_rad,
+        free_axis,
+    )
+    q0 = np.random.default_rng(5).uniform(-np.pi, np.pi, (256, len(chain.lower_rad)))
+    sol = solver.solve(np.zeros(256, dtype=np.intp), np.broadcast_to(frame, (256, 4, 4)), q0, 200)
+    return bool(
+        (
+            (sol.position_error_m <= position_m) & (sol.orientation_error_rad <= orientation_rad)
+        ).any()
+    )
 
 
 @pytest.mark.parametrize(("joints", "index"), [(5, 9), (5, 11)])

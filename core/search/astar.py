@@ -65,6 +65,7 @@ from core.search.result import (
 )
 from core.search.scoring import (
     QuickScore,
+    beyond_reach,
     member_starts,
     warm_starts,
 )
@@ -463,6 +464,12 @@ class _Search:
         members = self.members.rank(
             due.design, due.cost, due.tool, first, self.cutoff() + COST_TOLERANCE
         )
+        # most members of a relaxed chain are out of reach where it is not (a link
+        # length in between reached): their thorough scores would fail at the bound
+        hopeless = beyond_reach(members.chains(), self.settings)
+        self.evaluations += int(hopeless.sum())
+        self.thorough_scored += int(hopeless.sum())
+        members = members.without(hopeless)
         warm = tuple(q[~due.tool.sliding] for q in first)
         for start in range(0, len(members.costs), MEMBER_BATCH):
             self.budget.check()

@@ -8,6 +8,7 @@ and made a chunk at a time (three links of a 24-length catalog stand for 13,824)
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -49,6 +50,17 @@ class Members:
                 chain[i] = Connection(self.families[k].members[pick[k]], chain[i].orientation_deg)
             designs.append(Design(tuple(chain)))
         return designs, fix_slides(self.tool, self.slides_m[start:stop])
+
+    def chains(self) -> ChainArrays:
+        """Every member's chain, in rank order."""
+        return fix_slides(self.tool, self.slides_m)
+
+    def without(self, dropped: NDArray[np.bool_]) -> Members:
+        """The members but those ``dropped`` (a flag per member, in rank order)."""
+        kept = ~dropped
+        return dataclasses.replace(
+            self, costs=self.costs[kept], picks=self.picks[kept], slides_m=self.slides_m[kept]
+        )
 
 
 class MemberRanking:

@@ -26,6 +26,8 @@ from core.kinematics.reach import may_reach_few_joints, within_reach
 from core.model.targets import Targets, between, sampled_frames
 from core.model.transforms import wrap_rad
 
+Flags = NDArray[np.bool_]
+
 
 @dataclass(frozen=True, slots=True)
 class QuickScore:
@@ -307,13 +309,8 @@ def thorough_arrays(
         check(budget)
         frames = settings.frames(targets)
         # chains that provably cannot reach a sampled frame are not solved at all
-        left = stacked.rows(chains)
-        reach = within_reach(
-            left, targets.tool_in_world[frames], settings.tolerance, settings.base_slack_m
-        )
+        hopeless = out_of_reach(stacked.rows(chains), settings, targets)
         first = targets.tool_in_world[frames[0]]
-        reach[:, 0] &= may_reach_few_joints(left, first, settings.tolerance, settings.base_slack_m)
-        hopeless = ~reach.all(axis=1)
         missed[chains[hopeless]] = True
         chains = chains[~hopeless]
         # the screen: the first ``screen_starts`` spread starts (q = 0 and the warm start
@@ -362,6 +359,31 @@ def thorough_arrays(
         ThoroughScore(all(len(p) for p in mine), tuple(tuple(p) for p in mine), bool(missed[i]))
         for i, mine in enumerate(passing)
     ]
+
+
+def out_of_reach(chains: ChainArrays, settings: ScoreSettings, targets: Targets) -> Flags:
+    """(B,): which stacked chains provably cannot reach a frame of ``targets`` that
+    ``settings`` samples: by their reach at every sampled frame (`within_reach`), and
+    by the joint search at the first (`may_reach_few_joints`, on the others alone)."""
+    frames = settings.frames(targets)
+    tolerance, slack = settings.tolerance, settings.base_slack_m
+    reach: Flags = np.asarray(
+        within_reach(chains, targets.tool_in_world[frames], tolerance, slack).all(axis=1)
+    )
+    near = np.flatnonzero(reach)
+    first = targets.tool_in_world[frames[0]]
+    reach[near] = may_reach_few_joints(chains.rows(near), first, tolerance, slack)
+    return ~reach
+
+
+def beyond_reach(chains: ChainArrays, settings: ScoreSettings) -> Flags:
+    """(B,): which stacked chains provably cannot reach some trajectory's sampled
+    frames (`out_of_reach`). Their thorough scores would fail: their IK is saved."""
+    hopeless = np.zeros(len(chains.fixed), dtype=np.bool_)
+    for targets in settings.trajectories:
+        left = np.flatnonzero(~hopeless)
+        hopeless[left] = out_of_reach(chains.rows(left), settings, targets)
+    return hopeless
 
 
 def _spread_starts(n: int, count: int, seed: int) -> Array:
