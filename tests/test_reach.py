@@ -165,6 +165,69 @@ def test_every_pose_a_four_joint_kit_with_a_slide_takes_passes_the_joint_search(
     assert all(passed) and turned > 0
 
 
+def _with_slides(chain: ChainArrays, joints: tuple[int, int], range_m: float) -> ChainArrays:
+    """``chain`` with two sliding joints (`_with_slide`), before joints ``joints`` of
+    ``chain`` (a count past the last: after it)."""
+    for joint in sorted(joints, reverse=True):
+        chain = _with_slide(chain, joint, range_m)
+    return chain
+
+
+TWO_SLIDES = [(0, 4), (1, 2), (2, 4), (0, 3)]  # before, between, after joints 1 to 4
+
+
+@pytest.mark.parametrize("joints", TWO_SLIDES)
+def test_every_pose_a_four_joint_kit_with_two_slides_takes_passes_the_joint_search(
+    hebi: Catalog, joints: tuple[int, int]
+) -> None:
+    """Kit A-2085-04 with two 0.3 m slides, before, between or after its joints, at 300
+    random joint values and slides each: the tcp frames it reaches pass at 0.5 mm and
+    0.002 rad, and moved by up to 9 mm and 0.099 rad at 1 cm and 0.1 rad; and the
+    search decides such chains (it turns away some frames)."""
+    rng = np.random.default_rng(23 + 5 * joints[0] + joints[1])
+    (four,) = [c for c in _chains(hebi, np.eye(4)) if len(c.lower_rad) == 4]
+    chain = _with_slides(four, joints, 0.3)
+    q = rng.uniform(-np.pi, np.pi, (300, 6))
+    q[:, chain.sliding] = rng.uniform(0.0, 0.3, (300, 2))
+    tool, _, _ = forward(stack_chains([chain] * 300), q)
+    failed, turned = [], 0
+    for k in range(300):
+        exact = may_reach_few_joints(stack_chains([chain]), tool[k], (0.0005, 0.002, None))
+        frame = tool[k].copy()
+        frame[:3, 3] += rng.normal(size=3) * 0.003
+        frame[:3, :3] = _rotation(rng, 0.099) @ frame[:3, :3]
+        moved = may_reach_few_joints(stack_chains([chain]), frame, (0.01, 0.1, None))
+        if not (exact[0] and moved[0]):
+            failed.append(k)
+        away = frame.copy()
+        away[:3, :3] = _rotation(rng, 0.6) @ away[:3, :3]
+        turned += not may_reach_few_joints(stack_chains([chain]), away, (0.002, 0.02, None))[0]
+    assert failed == [] and turned > 0
+
+
+@pytest.mark.parametrize("joints", TWO_SLIDES)
+def test_a_kit_with_two_slides_cannot_take_the_poses_the_joint_search_turns_away(
+    hebi: Catalog, joints: tuple[int, int]
+) -> None:
+    """Kit A-2085-04 with two 0.3 m slides: of its tcp frames at 30 random joint values,
+    each turned 0.4 rad about a random axis, the joint search turns some away, and IK
+    from 256 starts (slides included) reaches none of those."""
+    rng = np.random.default_rng(29 + 5 * joints[0] + joints[1])
+    (four,) = [c for c in _chains(hebi, np.eye(4)) if len(c.lower_rad) == 4]
+    chain = _with_slides(four, joints, 0.3)
+    q = rng.uniform(-np.pi, np.pi, (30, 6))
+    q[:, chain.sliding] = rng.uniform(0.0, 0.3, (30, 2))
+    tool, _, _ = forward(stack_chains([chain] * 30), q)
+    away = []
+    for k in range(30):
+        frame = tool[k].copy()
+        frame[:3, :3] = _rotation(rng, 0.4) @ frame[:3, :3]
+        if not may_reach_few_joints(stack_chains([chain]), frame, (0.002, 0.02, None))[0]:
+            away.append(frame)
+    assert len(away) > 0
+    assert [k for k, frame in enumerate(away) if _reached_from_many_starts(chain, frame, 256)] == []
+
+
 def _reached_from_many_starts(chain: ChainArrays, frame: np.ndarray, starts: int) -> bool:
     """Whether IK from ``starts`` random starts brings ``chain`` to ``frame`` (2 mm, 0.02
     rad), with no bound in the way."""
@@ -172,6 +235,7 @@ def _reached_from_many_starts(chain: ChainArrays, frame: np.ndarray, starts: int
     solver = BatchIk(stacked, IkOptions(first_frame_iterations=200), 0.002, 0.02, None)
     rng = np.random.default_rng(5)
     q0 = rng.uniform(-np.pi, np.pi, (starts, len(chain.lower_rad)))
+    q0 = np.clip(q0, chain.lower_rad, chain.upper_rad)  # (slides within their range)
     sol = solver.solve(
         np.zeros(starts, dtype=np.intp), np.broadcast_to(frame, (starts, 4, 4)), q0, 200
     )

@@ -86,7 +86,7 @@ def within_reach(
 # -- chains of few joints -------------------------------------------------------------------
 #
 # Let J_a be the chain's first revolute joint and J_b its last: T = P J_a G J_b S, with P
-# the part before J_a (A_0 and a sliding joint before it), G the part between and S the
+# the part before J_a (A_0 and any sliding joints before it), G the part between and S the
 # part after. With the tool at (p*, R*), the frame F = T* S⁻¹ after J_b has an origin and
 # a z axis (J_b's) that do not depend on J_b's angle. Seen from J_a (in P's frame) they
 # are Rz(q_a)·g and Rz(q_a)·e, g and e those of G alone, a function of the other joints.
@@ -103,17 +103,19 @@ def within_reach(
 # e by the half-width times the sine of e's angle to it, each grown by what the joints
 # after it move (a distance from an axis is largest at a slide's ends), so a cell whose
 # centre misses a figure by more than that cannot hold a solution. A slide (at most
-# one, anywhere) moves points along a line and turns nothing: at a cell's centre the
-# height, dot and cross differences are affine in it, and each keeps the slide to an
-# interval; the cell fails when the intervals miss each other, or when the radii differ
-# by more than the tolerance plus twice the distance to the middle of their overlap
-# (each radius changes by at most the slide's change). A chain is turned away only when
-# every cell is; a search past `FEW_JOINT_MOST_CELLS` cells gives up (reachable).
+# two, anywhere) moves points along a line and turns nothing: at a cell's centre the
+# height, dot and cross differences are affine in the slides (figured at their box's
+# corners), and each keeps them to a strip; the cell fails when the strips leave
+# nothing of the box (an interval for one slide, a convex polygon for two), or when the
+# radii differ by more than the tolerance plus twice the most the slides move from the
+# middle of what is left (each radius changes by at most the slides' change). A chain
+# is turned away only when every cell is; a search past `FEW_JOINT_MOST_CELLS` cells
+# gives up (reachable).
 FEW_JOINT_CELLS = 8
 FEW_JOINT_DEPTH = 6
 FEW_JOINT_MOST_CELLS = 20_000
 FEW_JOINT_TURNS = 2  # revolute joints besides the first and last
-FEW_JOINT_SLIDES = 1
+FEW_JOINT_SLIDES = 2
 Flags = NDArray[np.bool_]
 Within = tuple[float, float, float]  # position (m), orientation (rad), base slack (m)
 
@@ -134,7 +136,7 @@ def _length(m: Array) -> float:
     return math.sqrt(m[0, 3] ** 2 + m[1, 3] ** 2 + m[2, 3] ** 2)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _span(
     fixed: Array,
     sliding: Flags,
@@ -168,7 +170,7 @@ def _span(
             out[i, 3] += t
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _figures(
     px: float, py: float, pz: float, ax: float, ay: float, az: float, out: Array, row: int
 ) -> None:
@@ -183,19 +185,38 @@ def _figures(
     out[row, 7] = math.sqrt(px * px + py * py + pz * pz)
 
 
-@njit(cache=True)
-def _leans(end: Array, axes: Array, turns: NDArray[np.int64], leans: Array) -> None:
-    """Per joint of ``turns``, raise ``leans`` (m, 2) to at least the distance (m) of
-    ``end``'s origin from its axis (``axes``) and the sine of its z axis's angle to it."""
+@njit(cache=True, inline="always")
+def _leans(
+    mid: Array,
+    axes: Array,
+    turns: NDArray[np.int64],
+    slides: NDArray[np.int64],
+    moves: Array,
+    leans: Array,
+) -> None:
+    """Per joint of ``turns``, ``leans`` (m, 2): the most distance (m) of G's end
+    (``mid``, with the slides at their low ends) from its axis (``axes``) over the
+    slides' box (``moves`` (s, 3): each slide's move from its low end to its high in G,
+    zero outside G; a distance from a line is largest at a corner, and only the slides
+    after a joint move G's end away from its axis), and the sine of G's z axis's angle
+    to it (the slides turn nothing)."""
+    s = slides.shape[0]
     for k in range(turns.shape[0]):
         a = axes[turns[k]]
-        rx, ry, rz = end[0, 3] - a[0], end[1, 3] - a[1], end[2, 3] - a[2]
         zx, zy, zz = a[3], a[4], a[5]
-        cx, cy, cz = ry * zz - rz * zy, rz * zx - rx * zz, rx * zy - ry * zx
-        leans[k, 0] = max(leans[k, 0], math.sqrt(cx * cx + cy * cy + cz * cz))
-        ex, ey, ez = end[0, 2], end[1, 2], end[2, 2]
+        lean = 0.0
+        x, y, z = mid[0, 3] - a[0], mid[1, 3] - a[1], mid[2, 3] - a[2]
+        for corner in range(1 << s):
+            rx, ry, rz = x, y, z
+            for i in range(s):
+                if (corner >> i) & 1 and slides[i] > turns[k]:
+                    rx, ry, rz = rx + moves[i, 0], ry + moves[i, 1], rz + moves[i, 2]
+            cx, cy, cz = ry * zz - rz * zy, rz * zx - rx * zz, rx * zy - ry * zx
+            lean = max(lean, cx * cx + cy * cy + cz * cz)
+        leans[k, 0] = math.sqrt(lean)
+        ex, ey, ez = mid[0, 2], mid[1, 2], mid[2, 2]
         sx, sy, sz = ey * zz - ez * zy, ez * zx - ex * zz, ex * zy - ey * zx
-        leans[k, 1] = max(leans[k, 1], math.sqrt(sx * sx + sy * sy + sz * sz))
+        leans[k, 1] = math.sqrt(sx * sx + sy * sy + sz * sz)
 
 
 @njit(cache=True)
@@ -276,7 +297,7 @@ def _split(stack: Array, top: int, m: int, parent: Array) -> int:
     return top
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _keep(low: float, high: float, at_0: float, at_1: float, allowed: float) -> tuple[float, float]:
     """[low, high] ∩ {t : |at_0 + t (at_1 - at_0)| <= allowed} (possibly empty: low > high)."""
     slope = at_1 - at_0
@@ -286,41 +307,124 @@ def _keep(low: float, high: float, at_0: float, at_1: float, allowed: float) -> 
     return max(low, min(a, b)), min(high, max(a, b))
 
 
-@njit(cache=True)
-def _cell_holds(
-    have: Array, want: Array, slide_m: float, near: float, bent: float, products: float
-) -> bool:
-    """Whether a cell may hold a solution: ``have`` and ``want`` (2, 8), the chain's and
-    the frame's figures and points' x and y at the slide's two ends (the same twice
-    without a slide), ``slide_m`` apart; ``near``, ``bent`` and ``products``: what the
-    height and radius, the axis, and the products may differ by."""
-    if abs(have[0, 2] - want[0, 2]) > bent:
-        return False
+@njit(cache=True, inline="always")
+def _radius_at(figures: Array, t_0: float, t_1: float) -> float:
+    """The radius of a point at slide fractions (``t_0``, ``t_1``), from its x and y at
+    the corners (``figures`` rows 0, 1 and, with two slides, 2; affine in the slides)."""
+    x, y = figures[0, 5], figures[0, 6]
+    gx, gy = x + t_0 * (figures[1, 5] - x), y + t_0 * (figures[1, 6] - y)
+    if figures.shape[0] > 2:
+        gx, gy = gx + t_1 * (figures[2, 5] - x), gy + t_1 * (figures[2, 6] - y)
+    return math.sqrt(gx * gx + gy * gy)
+
+
+@njit(cache=True, inline="always")
+def _holds_one(have: Array, want: Array, slide_m: float, near: float, products: float) -> bool:
+    """`_cell_holds` with at most one slide (``slide_m`` long; rows 0 and 1 its ends)."""
     low, high = 0.0, 1.0
     for f in (0, 3, 4):
         allowed = near if f == 0 else products
         low, high = _keep(low, high, have[0, f] - want[0, f], have[1, f] - want[1, f], allowed)
         if low > high:
             return False
-    t = (low + high) / 2.0  # the radii there, from the points' xy (affine in the slide)
-    gx, gy = have[0, 5] + t * (have[1, 5] - have[0, 5]), have[0, 6] + t * (have[1, 6] - have[0, 6])
-    px, py = want[0, 5] + t * (want[1, 5] - want[0, 5]), want[0, 6] + t * (want[1, 6] - want[0, 6])
-    radius = math.sqrt(gx * gx + gy * gy) - math.sqrt(px * px + py * py)
+    t = (low + high) / 2.0  # the radii there
+    radius = _radius_at(have, t, 0.0) - _radius_at(want, t, 0.0)
     return abs(radius) <= near + slide_m * (high - low)
 
 
 @njit(cache=True)
-def _layout(sliding: Flags) -> tuple[int, int, int, int]:
-    """The chain's first and last revolute joints, its last sliding one and how many
-    slide (-1 where there is none)."""
-    first, last, slide, slides = -1, -1, -1, 0
+def _clip(polygon: Array, count: int, a: float, b: float, c: float, out: Array) -> int:
+    """The convex ``polygon`` (its first ``count`` rows) cut to a t_0 + b t_1 <= c, into
+    ``out``; its new count (0: nothing is left)."""
+    kept = 0
+    for v in range(count):
+        x, y = polygon[v, 0], polygon[v, 1]
+        u, w = polygon[(v + 1) % count, 0], polygon[(v + 1) % count, 1]
+        here, there = a * x + b * y - c, a * u + b * w - c
+        if here <= 0.0:
+            out[kept, 0], out[kept, 1] = x, y
+            kept += 1
+        if (here <= 0.0) != (there <= 0.0):
+            r = here / (here - there)
+            out[kept, 0], out[kept, 1] = x + r * (u - x), y + r * (w - y)
+            kept += 1
+    return kept
+
+
+@njit(cache=True)
+def _holds_two(
+    have: Array, want: Array, slides_m: Array, near: float, products: float, polygons: Array
+) -> bool:
+    """`_cell_holds` with two slides (``slides_m`` long; rows 0, 1, 2 and 3 the corners
+    low-low, high-low, low-high, high-high): the fractions of the slides each affine
+    difference keeps form a convex polygon (``polygons`` (2, 16, 2) is scratch)."""
+    square = ((0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0))
+    for v in range(4):
+        polygons[0, v, 0], polygons[0, v, 1] = square[v]
+    count, side = 4, 0
+    for f in (0, 3, 4):
+        allowed = near if f == 0 else products
+        at = have[0, f] - want[0, f]
+        d_0, d_1 = have[1, f] - want[1, f] - at, have[2, f] - want[2, f] - at
+        for sign in (1.0, -1.0):  # sign · (at + d_0 t_0 + d_1 t_1) <= allowed
+            count = _clip(
+                polygons[side],
+                count,
+                sign * d_0,
+                sign * d_1,
+                allowed - sign * at,
+                polygons[1 - side],
+            )
+            side = 1 - side
+            if count == 0:
+                return False
+    t_0, t_1 = 0.0, 0.0  # the radii at the polygon's centre
+    for v in range(count):
+        t_0, t_1 = t_0 + polygons[side, v, 0] / count, t_1 + polygons[side, v, 1] / count
+    spread = 0.0  # the most the slides move from there (m), over the polygon
+    for v in range(count):
+        apart = abs(polygons[side, v, 0] - t_0) * slides_m[0]
+        spread = max(spread, apart + abs(polygons[side, v, 1] - t_1) * slides_m[1])
+    radius = _radius_at(have, t_0, t_1) - _radius_at(want, t_0, t_1)
+    return abs(radius) <= near + 2.0 * spread
+
+
+@njit(cache=True, inline="always")
+def _cell_holds(
+    have: Array,
+    want: Array,
+    slides_m: Array,
+    slide_m: float,
+    near: float,
+    bent: float,
+    products: float,
+    polygons: Array,
+) -> bool:
+    """Whether a cell may hold a solution: ``have`` and ``want`` (4, 8), the chain's and
+    the frame's figures and points' x and y at the slides' corners (`_corner`; rows 0
+    and 1 the same without a slide), the slides ``slides_m`` long (``slide_m``: one
+    slide's length, 0 without); ``near``, ``bent``
+    and ``products``: what the height and radius, the axis, and the products may differ
+    by. The radii differ by at most the tolerance plus twice the most the slides move
+    from the middle of what the other figures leave (each radius changes by at most
+    the slides' change)."""
+    if abs(have[0, 2] - want[0, 2]) > bent:
+        return False
+    if slides_m.shape[0] < 2:
+        return _holds_one(have, want, slide_m, near, products)
+    return _holds_two(have, want, slides_m, near, products, polygons)
+
+
+@njit(cache=True)
+def _layout(sliding: Flags) -> tuple[int, int, NDArray[np.int64]]:
+    """The chain's first and last revolute joints (-1 where there is none) and its
+    sliding ones."""
+    first, last = -1, -1
     for j in range(sliding.shape[0]):
-        if sliding[j]:
-            slide, slides = j, slides + 1
-        else:
+        if not sliding[j]:
             first = j if first < 0 else first
             last = j
-    return first, last, slide, slides
+    return first, last, np.flatnonzero(sliding)
 
 
 @njit(cache=True)
@@ -340,45 +444,60 @@ def _box(low: Array, high: Array) -> tuple[Array, Array, NDArray[np.int64]]:
 
 
 @njit(cache=True)
-def _lever_m(fixed: Array, last: int, slide: int, travel_m: float) -> float:
-    """The most S's lever is (m): its lengths after joint ``last``, the slide (``slide``,
-    -1 for none) at its longest (``travel_m``)."""
+def _lever_m(fixed: Array, last: int, travel_m: Array) -> float:
+    """The most S's lever is (m): its lengths after joint ``last``, each slide at its
+    longest (``travel_m`` (n,): zero for a revolute joint)."""
     lever = 0.0
+    n = travel_m.shape[0]
     for j in range(last + 1, fixed.shape[0]):
-        lever += _length(fixed[j]) + (travel_m if j == slide else 0.0)
+        lever += _length(fixed[j]) + (travel_m[j] if j < n else 0.0)
     return lever
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
+def _corner(values: Array, slides: NDArray[np.int64], ends: Array, corner: int) -> None:
+    """The slides at a corner of their box: slide i at its high end where bit i is set."""
+    for i in range(slides.shape[0]):
+        values[slides[i]] = ends[i, (corner >> i) & 1]
+
+
+@njit(cache=True, inline="always")
 def _cell_figures(
     fixed: Array,
     sliding: Flags,
     values: Array,
     joints: tuple[int, int],
-    slide: int,
+    slides: NDArray[np.int64],
     ends: Array,
     turns: NDArray[np.int64],
     mid: Array,
     axes: Array,
+    moves: Array,
     have: Array,
     leans: Array,
 ) -> None:
-    """At a cell's centre (``values``), G's figures (``have``, at the slide's two ends:
-    the same twice without a slide) and the joints' ``leans`` (as `_leans`, over both
-    ends); ``mid`` and ``axes`` are scratch."""
+    """At a cell's centre (``values``), G's figures at the slides' corners (``have``:
+    G's end moves along each slide inside G, its axis stays) and the joints' ``leans``
+    (`_leans`); ``mid``, ``axes`` and ``moves`` are scratch."""
     first, last = joints
-    for k in range(turns.shape[0]):
-        leans[k, 0] = 0.0
-        leans[k, 1] = 0.0
-    for e in range(2 if slide >= 0 else 1):
-        if slide >= 0:
-            values[slide] = ends[e]
-        _span(fixed, sliding, values, first + 1, last, mid, axes)
-        _figures(mid[0, 3], mid[1, 3], mid[2, 3], mid[0, 2], mid[1, 2], mid[2, 2], have, e)
-        _leans(mid, axes, turns, leans)
-    if slide < 0:
+    _corner(values, slides, ends, 0)
+    _span(fixed, sliding, values, first + 1, last, mid, axes)
+    for i in range(slides.shape[0]):
+        j = slides[i]
+        inside = first < j < last
+        for x in range(3):
+            moves[i, x] = (ends[i, 1] - ends[i, 0]) * axes[j, 3 + x] if inside else 0.0
+    _figures(mid[0, 3], mid[1, 3], mid[2, 3], mid[0, 2], mid[1, 2], mid[2, 2], have, 0)
+    for corner in range(1, 1 << slides.shape[0]):
+        px, py, pz = mid[0, 3], mid[1, 3], mid[2, 3]
+        for i in range(slides.shape[0]):
+            if (corner >> i) & 1:
+                px, py, pz = px + moves[i, 0], py + moves[i, 1], pz + moves[i, 2]
+        _figures(px, py, pz, mid[0, 2], mid[1, 2], mid[2, 2], have, corner)
+    if slides.shape[0] == 0:
         for f in range(8):
             have[1, f] = have[0, f]
+    _leans(mid, axes, turns, slides, moves, leans)
 
 
 @njit(cache=True)
@@ -390,30 +509,36 @@ def _may_reach(
     does not decide."""
     position_m, orientation_rad, slack_m = within
     n = sliding.shape[0]
-    first, last, slide, slides = _layout(sliding)
+    first, last, slides = _layout(sliding)
     turns = np.array([j for j in range(first + 1, last) if not sliding[j]], dtype=np.int64)
-    m = len(turns)
-    if first < 0 or first == last or m > FEW_JOINT_TURNS or slides > FEW_JOINT_SLIDES:
+    m, s = len(turns), len(slides)
+    if first < 0 or first == last or m > FEW_JOINT_TURNS or s > FEW_JOINT_SLIDES:
         return True
     lo, width, cells = _box(low[turns], high[turns])
-    ends = np.zeros(2)  # the slide's two ends (m)
-    if slide >= 0:
-        ends[0], ends[1] = low[slide], high[slide]
-    lever = _lever_m(fixed, last, slide, max(abs(ends[0]), abs(ends[1])))
+    ends = np.empty((s, 2))  # each slide's two ends (m)
+    travel = np.zeros(n)
+    for i in range(s):
+        ends[i, 0], ends[i, 1] = low[slides[i]], high[slides[i]]
+        travel[slides[i]] = max(abs(ends[i, 0]), abs(ends[i, 1]))
+    slides_m = ends[:, 1] - ends[:, 0]
+    slide_m = slides_m[0] if s == 1 else 0.0  # (one slide: its length)
+    lever = _lever_m(fixed, last, travel)
     point = position_m + orientation_rad * lever + slack_m + SLACK_M
     turn = orientation_rad + SLACK_M
     values = np.zeros(n)
     scratch = np.zeros((2, 4, 4))
     mid = np.empty((4, 4))
     axes = np.empty((n, 6))
+    moves = np.empty((s, 3))
     leans = np.zeros((m, 2))
-    want = np.empty((2, 8))
-    have = np.empty((2, 8))
+    polygons = np.empty((2, 16, 2))
+    corners = max(2, 1 << s)  # (rows 0 and 1 the same without a slide)
+    want = np.empty((corners, 8))
+    have = np.empty((corners, 8))
     joints = (first, last)
-    for e in range(2):  # the frame's figures (its slide, if any, before J_a or after J_b)
-        if slide >= 0:
-            values[slide] = ends[e]
-        _wanted(fixed, sliding, values, joints, target, scratch, want, e)
+    for corner in range(corners):  # the frame's figures (slides before J_a, after J_b)
+        _corner(values, slides, ends, corner)
+        _wanted(fixed, sliding, values, joints, target, scratch, want, corner)
     stack = np.empty((int(np.prod(cells)) + 4 * (FEW_JOINT_DEPTH + 1), 2 * m + 1))
     parent = np.empty(2 * m + 1)
     top = _box_cells(lo, width, cells, stack)
@@ -426,7 +551,7 @@ def _may_reach(
         for k in range(m):
             values[turns[k]] = stack[top, k]
         _cell_figures(
-            fixed, sliding, values, (first, last), slide, ends, turns, mid, axes, have, leans
+            fixed, sliding, values, joints, slides, ends, turns, mid, axes, moves, have, leans
         )
         # over the cell, from the last joint of G back: how far its turn moves G's end
         # (its distance from the axis, and what the joints after it move it) and axis
@@ -435,10 +560,13 @@ def _may_reach(
             half = stack[top, m + k]
             moved, bent = moved + (leans[k, 0] + moved) * half, bent + (leans[k, 1] + bent) * half
         near = point + moved
-        farthest = max(have[0, 7], have[1, 7]) + moved
-        products = near + max(want[0, 1], want[1, 1]) * turn + farthest * bent
+        farthest, radius = 0.0, 0.0
+        for corner in range(corners):
+            farthest, radius = max(farthest, have[corner, 7]), max(radius, want[corner, 1])
+        farthest += moved
+        products = near + radius * turn + farthest * bent
         bent += turn
-        if not _cell_holds(have, want, ends[1] - ends[0], near, bent, products):
+        if not _cell_holds(have, want, slides_m, slide_m, near, bent, products, polygons):
             continue
         if stack[top, 2 * m] >= FEW_JOINT_DEPTH:
             return True
