@@ -393,6 +393,12 @@ class _Search:
                 extra={"action": "incumbent", "cost": self.best.cost},
             )
 
+    def count_out_of_reach(self, count: int) -> None:
+        """Count ``count`` members the reach bounds turned away before any IK as scored
+        thoroughly (their thorough scores would have turned them away so)."""
+        self.evaluations += count
+        self.thorough_scored += count
+
     def make_due(
         self,
         design: Design,
@@ -429,11 +435,18 @@ class _Search:
             if members.costs[start] >= self.cutoff():
                 return
             self.budget.check()
-            designs, chunk = members.chunk(start, start + MEMBER_BATCH)
+            chains = members.chains(start, start + MEMBER_BATCH)
+            # a member out of reach would miss its quick score and its thorough one
+            hopeless = beyond_reach(chains, self.settings)
+            self.count_out_of_reach(int(hopeless.sum()))
+            rows = np.flatnonzero(~hopeless)
+            if not len(rows):
+                continue
+            designs, chunk = members.designs(start + rows), chains.rows(rows)
             scores = self.quick_stacked(chunk, [warm] * len(designs))
             placed = self.placements_of(designs, scores)
             for k, score in enumerate(scores):
-                member, member_cost = designs[k], float(members.costs[start + k])
+                member, member_cost = designs[k], float(members.costs[start + rows[k]])
                 if member_cost >= self.cutoff():
                     return
                 if score.all_reached:
@@ -466,16 +479,17 @@ class _Search:
         )
         # most members of a relaxed chain are out of reach where it is not (a link
         # length in between reached): their thorough scores would fail at the bound
-        hopeless = beyond_reach(members.chains(), self.settings)
-        self.evaluations += int(hopeless.sum())
-        self.thorough_scored += int(hopeless.sum())
-        members = members.without(hopeless)
         warm = tuple(q[~due.tool.sliding] for q in first)
         for start in range(0, len(members.costs), MEMBER_BATCH):
             self.budget.check()
-            designs, chunk = members.chunk(start, start + MEMBER_BATCH)
+            chains = members.chains(start, start + MEMBER_BATCH)
+            hopeless = beyond_reach(chains, self.settings)
+            self.count_out_of_reach(int(hopeless.sum()))
+            rows = np.flatnonzero(~hopeless)
+            designs = members.designs(start + rows)
             for k, member in enumerate(designs):
-                self.make_due(member, float(members.costs[start + k]), warm, chunk.rows(k))
+                cost = float(members.costs[start + rows[k]])
+                self.make_due(member, cost, warm, chains.rows(int(rows[k])))
 
     def quick(
         self,

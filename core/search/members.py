@@ -8,7 +8,6 @@ and made a chunk at a time (three links of a 24-length catalog stand for 13,824)
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -41,26 +40,20 @@ class Members:
     slides_m: Array
     tool: ChainArrays
 
-    def chunk(self, start: int, stop: int) -> tuple[list[Design], ChainArrays]:
-        """Members ``start`` to ``stop`` (past the end: up to it) and their chains."""
+    def designs(self, rows: NDArray[np.intp]) -> list[Design]:
+        """The members of rank ``rows``."""
         designs = []
-        for pick in self.picks[start:stop]:
+        for pick in self.picks[rows]:
             chain = list(self.design.chain)
             for k, i in enumerate(self.slots):
                 chain[i] = Connection(self.families[k].members[pick[k]], chain[i].orientation_deg)
             designs.append(Design(tuple(chain)))
-        return designs, fix_slides(self.tool, self.slides_m[start:stop])
+        return designs
 
-    def chains(self) -> ChainArrays:
-        """Every member's chain, in rank order."""
-        return fix_slides(self.tool, self.slides_m)
-
-    def without(self, dropped: NDArray[np.bool_]) -> Members:
-        """The members but those ``dropped`` (a flag per member, in rank order)."""
-        kept = ~dropped
-        return dataclasses.replace(
-            self, costs=self.costs[kept], picks=self.picks[kept], slides_m=self.slides_m[kept]
-        )
+    def chains(self, start: int = 0, stop: int | None = None) -> ChainArrays:
+        """The chains of the members of rank ``start`` to ``stop`` (past the end, or
+        None: up to it)."""
+        return fix_slides(self.tool, self.slides_m[start:stop])
 
 
 class MemberRanking:
