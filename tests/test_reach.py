@@ -147,22 +147,31 @@ def test_every_pose_a_four_joint_kit_with_a_slide_takes_passes_the_joint_search(
     1 cm and 0.1 rad; and the search decides such chains (it turns away some frames)."""
     rng = np.random.default_rng(17 + joint)
     (four,) = [c for c in _chains(hebi, np.eye(4)) if len(c.lower_rad) == 4]
-    chain = _with_slide(four, joint, 0.3)
-    q = rng.uniform(-np.pi, np.pi, (300, 5))
-    q[:, joint] = rng.uniform(0.0, 0.3, 300)
+    failed, turned = _reached_poses_failing(_with_slide(four, joint, 0.3), rng)
+    assert failed == [] and turned > 0
+
+
+def _reached_poses_failing(chain: ChainArrays, rng: np.random.Generator) -> tuple[list[int], int]:
+    """``chain`` (its slides from 0 to 0.3 m) at 300 random joint values: those whose tcp
+    frame fails the joint search at 0.5 mm and 0.002 rad, or moved by up to 9 mm and
+    0.099 rad fails it at 1 cm and 0.1 rad; and how many of the moved frames, turned
+    0.6 rad more, it turns away at 2 mm and 0.02 rad."""
+    q = rng.uniform(-np.pi, np.pi, (300, len(chain.lower_rad)))
+    q[:, chain.sliding] = rng.uniform(0.0, 0.3, (300, int(chain.sliding.sum())))
     tool, _, _ = forward(stack_chains([chain] * 300), q)
-    passed, turned = [], 0
+    failed, turned = [], 0
     for k in range(300):
         exact = may_reach_few_joints(stack_chains([chain]), tool[k], (0.0005, 0.002, None))
         frame = tool[k].copy()
         frame[:3, 3] += rng.normal(size=3) * 0.003
         frame[:3, :3] = _rotation(rng, 0.099) @ frame[:3, :3]
         moved = may_reach_few_joints(stack_chains([chain]), frame, (0.01, 0.1, None))
-        passed.append(bool(exact[0] and moved[0]))
+        if not (exact[0] and moved[0]):
+            failed.append(k)
         away = frame.copy()
         away[:3, :3] = _rotation(rng, 0.6) @ away[:3, :3]
         turned += not may_reach_few_joints(stack_chains([chain]), away, (0.002, 0.02, None))[0]
-    assert all(passed) and turned > 0
+    return failed, turned
 
 
 def _with_slides(chain: ChainArrays, joints: tuple[int, int], range_m: float) -> ChainArrays:
@@ -186,22 +195,7 @@ def test_every_pose_a_four_joint_kit_with_two_slides_takes_passes_the_joint_sear
     search decides such chains (it turns away some frames)."""
     rng = np.random.default_rng(23 + 5 * joints[0] + joints[1])
     (four,) = [c for c in _chains(hebi, np.eye(4)) if len(c.lower_rad) == 4]
-    chain = _with_slides(four, joints, 0.3)
-    q = rng.uniform(-np.pi, np.pi, (300, 6))
-    q[:, chain.sliding] = rng.uniform(0.0, 0.3, (300, 2))
-    tool, _, _ = forward(stack_chains([chain] * 300), q)
-    failed, turned = [], 0
-    for k in range(300):
-        exact = may_reach_few_joints(stack_chains([chain]), tool[k], (0.0005, 0.002, None))
-        frame = tool[k].copy()
-        frame[:3, 3] += rng.normal(size=3) * 0.003
-        frame[:3, :3] = _rotation(rng, 0.099) @ frame[:3, :3]
-        moved = may_reach_few_joints(stack_chains([chain]), frame, (0.01, 0.1, None))
-        if not (exact[0] and moved[0]):
-            failed.append(k)
-        away = frame.copy()
-        away[:3, :3] = _rotation(rng, 0.6) @ away[:3, :3]
-        turned += not may_reach_few_joints(stack_chains([chain]), away, (0.002, 0.02, None))[0]
+    failed, turned = _reached_poses_failing(_with_slides(four, joints, 0.3), rng)
     assert failed == [] and turned > 0
 
 
@@ -217,15 +211,22 @@ def test_a_kit_with_two_slides_cannot_take_the_poses_the_joint_search_turns_away
     chain = _with_slides(four, joints, 0.3)
     q = rng.uniform(-np.pi, np.pi, (30, 6))
     q[:, chain.sliding] = rng.uniform(0.0, 0.3, (30, 2))
-    tool, _, _ = forward(stack_chains([chain] * 30), q)
+    away = _turned_away(chain, q, rng)
+    assert len(away) > 0
+    assert [k for k, frame in enumerate(away) if _reached_from_many_starts(chain, frame, 256)] == []
+
+
+def _turned_away(chain: ChainArrays, q: np.ndarray, rng: np.random.Generator) -> list[np.ndarray]:
+    """The tcp frames of ``chain`` at joint values ``q``, each turned 0.4 rad about a
+    random axis, that the joint search turns away at 2 mm and 0.02 rad."""
+    tool, _, _ = forward(stack_chains([chain] * len(q)), q)
     away = []
-    for k in range(30):
+    for k in range(len(q)):
         frame = tool[k].copy()
         frame[:3, :3] = _rotation(rng, 0.4) @ frame[:3, :3]
         if not may_reach_few_joints(stack_chains([chain]), frame, (0.002, 0.02, None))[0]:
             away.append(frame)
-    assert len(away) > 0
-    assert [k for k, frame in enumerate(away) if _reached_from_many_starts(chain, frame, 256)] == []
+    return away
 
 
 def _reached_from_many_starts(chain: ChainArrays, frame: np.ndarray, starts: int) -> bool:
@@ -250,14 +251,7 @@ def test_the_four_joint_kit_cannot_take_the_poses_the_joint_search_turns_away(
     256 starts reaches none of those."""
     rng = np.random.default_rng(13)
     (chain,) = [c for c in _chains(hebi, np.eye(4)) if len(c.lower_rad) == 4]
-    q = rng.uniform(-np.pi, np.pi, (40, 4))
-    tool, _, _ = forward(stack_chains([chain] * 40), q)
-    away = []
-    for k in range(40):
-        frame = tool[k].copy()
-        frame[:3, :3] = _rotation(rng, 0.4) @ frame[:3, :3]
-        if not may_reach_few_joints(stack_chains([chain]), frame, (0.002, 0.02, None))[0]:
-            away.append(frame)
+    away = _turned_away(chain, rng.uniform(-np.pi, np.pi, (40, 4)), rng)
     assert len(away) > 30
     assert [k for k, frame in enumerate(away) if _reached_from_many_starts(chain, frame, 256)] == []
 
