@@ -4,12 +4,14 @@ brute-force oracle of the search on tiny catalogs."""
 from __future__ import annotations
 
 import dataclasses
+import functools
 import itertools
 import json
 import math
 import shutil
 import subprocess
 import sys
+import threading
 from pathlib import Path
 from typing import Any
 
@@ -27,7 +29,10 @@ from core.model.task import Task, parse_task
 from core.model.transforms import IDENTITY, Pose
 from core.search import SearchOptions
 from core.search.acceptance import acceptance_test
+from jobs.db import make_engine, sqlite_url
 from parts_catalog import CATALOGS_DIR
+from worker.main import warm_up, work
+from worker.pool import WorkerOptions
 
 ROOT = Path(__file__).resolve().parent.parent
 KITS = ("A-2085-03", "A-2085-04", "A-2085-05", "A-2085-06")
@@ -234,3 +239,18 @@ def armsynth(*args: str) -> subprocess.CompletedProcess[str]:
         timeout=120,
         check=False,
     )
+
+
+@functools.cache
+def _warmed_up() -> float:
+    """`warm_up`, once a test process."""
+    return warm_up()
+
+
+def run_queued_jobs(data_dir: Path) -> int:
+    """Run the jobs queued in the service at ``data_dir`` here, until none is left, as a
+    worker process does: warmed up first (a job's clock then does not pay the kernels'
+    compilation, tens of seconds on a clean clone); how many it ran."""
+    _warmed_up()
+    engine = make_engine(sqlite_url(data_dir))
+    return work(engine, "test-worker", threading.Event(), WorkerOptions(burst=True))

@@ -23,13 +23,10 @@ from sqlalchemy.exc import DBAPIError
 
 from bench.postgres import TempPostgres
 from core.model.catalog import get_catalog
-from jobs.db import make_engine, sqlite_url
 from service.app import create_app
 from service.problems import transient
 from service.settings import Settings
-from tests.helpers import ROOT
-from worker.main import work
-from worker.pool import WorkerOptions
+from tests.helpers import ROOT, run_queued_jobs
 
 ARC = json.loads((ROOT / "examples" / "arc-1dof.json").read_text())
 KIT_03 = json.loads((ROOT / "parts_catalog" / "hebi-x" / "kits" / "A-2085-03.json").read_text())
@@ -53,15 +50,6 @@ def _submit(client: TestClient, task: dict[str, Any] | None = None, **options: A
     )
     assert r.status_code == 202, r.text
     return r
-
-
-def _run_queue(data_dir: Path) -> int:
-    return work(
-        make_engine(sqlite_url(data_dir)),
-        "test-worker",
-        threading.Event(),
-        WorkerOptions(burst=True),
-    )
 
 
 def _fields(r: Any) -> list[str]:
@@ -166,7 +154,7 @@ def test_design_and_package_are_409_until_the_job_is_done(client: TestClient) ->
 def test_a_finished_job_serves_its_design_and_package(client: TestClient, data_dir: Path) -> None:
     """After a worker runs it: the design JSON and a zip with the URDF."""
     url = _submit(client).headers["location"]
-    assert _run_queue(data_dir) == 1
+    assert run_queued_jobs(data_dir) == 1
     job = client.get(url).json()
     assert job["status"] == "succeeded"
     assert job["result"]["design"] == "base-plate > X5-1 > welding-torch"
@@ -181,7 +169,7 @@ def test_a_finished_job_serves_its_design_and_package(client: TestClient, data_d
 def test_the_download_name_carries_no_path_or_quote(client: TestClient, data_dir: Path) -> None:
     """A task named like a path downloads as a plain file name (RFC 6266)."""
     url = _submit(client, {**ARC, "name": '../../etc/cron.d/x"; y'}).headers["location"]
-    assert _run_queue(data_dir) == 1
+    assert run_queued_jobs(data_dir) == 1
     disposition = client.get(f"{url}/package").headers["content-disposition"]
     job_id = url.rsplit("/", 1)[1]
     assert disposition == f'attachment; filename="etc_cron.d_x_y-{job_id[:8]}.zip"'
@@ -551,7 +539,7 @@ def test_a_job_asked_to_relax_lengths_says_so_in_its_result(
     settings say the lengths were relaxed; with false, each link was scored as it is."""
     relaxed = _submit(client).headers["location"]
     plain = _submit(client, relax_lengths=False).headers["location"]
-    assert _run_queue(data_dir) == 2
+    assert run_queued_jobs(data_dir) == 2
     assert client.get(relaxed).json()["result"]["acceptance"]["link_lengths"] == "relaxed"
     assert client.get(plain).json()["result"]["acceptance"]["link_lengths"] == "each"
 

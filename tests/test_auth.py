@@ -6,7 +6,6 @@ import json
 import socket
 import subprocess
 import sys
-import threading
 import time
 import urllib.error
 import urllib.request
@@ -21,9 +20,7 @@ from jobs.db import make_engine, sqlite_url
 from jobs.queue import Queue
 from service.app import create_app
 from service.settings import Settings
-from tests.helpers import ROOT, armsynth
-from worker.main import work
-from worker.pool import WorkerOptions
+from tests.helpers import ROOT, armsynth, run_queued_jobs
 
 ARC = json.loads((ROOT / "examples" / "arc-1dof.json").read_text())
 KIT = json.loads((ROOT / "parts_catalog" / "hebi-x" / "kits" / "A-2085-03.json").read_text())
@@ -64,10 +61,7 @@ def test_the_authorization_matrix(client: TestClient, data_dir: Path) -> None:
     """Each job route × no key, a wrong key, another tenant, the owner, an admin."""
     keys = _keys(data_dir)
     job = client.post("/v1/jobs", json={"task": ARC}, headers=_as(keys["alice"])).json()
-    assert (
-        work(make_engine(sqlite_url(data_dir)), "w", threading.Event(), WorkerOptions(burst=True))
-        == 1
-    )
+    assert run_queued_jobs(data_dir) == 1
     url = f"/v1/jobs/{job['id']}"
     routes: list[tuple[str, str, Any]] = [
         ("GET", url, None),

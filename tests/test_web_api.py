@@ -7,7 +7,6 @@ from __future__ import annotations
 import hashlib
 import json
 import re
-import threading
 import zipfile
 from collections.abc import Iterator
 from pathlib import Path
@@ -16,13 +15,10 @@ from typing import Any
 import pytest
 from fastapi.testclient import TestClient
 
-from jobs.db import make_engine, sqlite_url
 from service.app import create_app
 from service.routes.web import WEB
 from service.settings import Settings
-from tests.helpers import ROOT
-from worker.main import work
-from worker.pool import WorkerOptions
+from tests.helpers import ROOT, run_queued_jobs
 
 ARC = json.loads((ROOT / "examples" / "arc-1dof.json").read_text())
 VENDOR = WEB / "vendor"
@@ -44,7 +40,7 @@ def served(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[TestClien
             r = c.post("/v1/jobs", json={"task": task, "options": {"time_limit": 10}})
             assert r.status_code == 202, r.text
             ids.append(r.json()["id"])
-        work(make_engine(sqlite_url(data)), "w", threading.Event(), WorkerOptions(burst=True))
+        run_queued_jobs(data)
         yield c, ids[0], ids[1]
 
 
