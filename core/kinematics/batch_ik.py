@@ -163,26 +163,27 @@ def fix_slides(chain: ChainArrays, slides_m: Array) -> ChainArrays:
     of ``slides_m`` (B, s), each sliding joint fixed at that value (m) and folded into
     the fixed transforms around it. ``chain`` is one chain, not a stack."""
     count = len(slides_m)
-    current = np.broadcast_to(chain.fixed[0], (count, 4, 4))
-    fixed: list[Array] = []
-    k = 0
-    for j, slides in enumerate(chain.sliding):
-        after = chain.fixed[j + 1]
-        if slides:
-            moved = np.broadcast_to(after, (count, 4, 4)).copy()
-            moved[:, 2, :] += slides_m[:, k, None] * after[3]
-            current = current @ moved
-            k += 1
-        else:
-            fixed.append(current)
-            current = np.broadcast_to(after, (count, 4, 4))
-    fixed.append(current)
     keep = ~chain.sliding
     n = int(keep.sum())
+    fixed = np.empty((count, n + 1, 4, 4))
+    current: Array = chain.fixed[0]  # (4, 4) until a slide makes it one per row
+    k = slot = 0
+    for j, slides in enumerate(chain.sliding):
+        after = chain.fixed[j + 1]
+        if slides:  # Tz(s) · after: the slide adds s times after's last row to its third
+            lift = np.zeros((4, 4))
+            lift[2] = after[3]
+            current = current @ (after + slides_m[:, k, None, None] * lift)
+            k += 1
+        else:
+            fixed[:, slot] = current
+            slot += 1
+            current = after
+    fixed[:, slot] = current
     return ChainArrays(
-        np.stack(fixed, axis=1),
-        np.broadcast_to(chain.lower_rad[keep], (count, n)).copy(),
-        np.broadcast_to(chain.upper_rad[keep], (count, n)).copy(),
+        fixed,
+        np.tile(chain.lower_rad[keep], (count, 1)),
+        np.tile(chain.upper_rad[keep], (count, 1)),
         np.zeros((count, n), dtype=np.bool_),
     )
 
