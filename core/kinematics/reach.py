@@ -335,9 +335,12 @@ def _holds_one(have: Array, want: Array, slide_m: float, near: float, products: 
 @njit(cache=True)
 def _clip(polygon: Array, count: int, a: float, b: float, c: float, out: Array) -> int:
     """The convex ``polygon`` (its first ``count`` rows) cut to a t_0 + b t_1 <= c, into
-    ``out``; its new count (0: nothing is left)."""
+    ``out``; its new count (0: nothing is left; -1: more corners than ``out`` holds,
+    which rounding on a polygon nearly a line could make)."""
     kept = 0
     for v in range(count):
+        if kept + 2 > out.shape[0]:
+            return -1
         x, y = polygon[v, 0], polygon[v, 1]
         u, w = polygon[(v + 1) % count, 0], polygon[(v + 1) % count, 1]
         here, there = a * x + b * y - c, a * u + b * w - c
@@ -357,7 +360,8 @@ def _holds_two(
 ) -> bool:
     """`_cell_holds` with two slides (``slides_m`` long; rows 0, 1, 2 and 3 the corners
     low-low, high-low, low-high, high-high): the fractions of the slides each affine
-    difference keeps form a convex polygon (``polygons`` (2, 16, 2) is scratch)."""
+    difference keeps form a convex polygon (``polygons`` (2, 16, 2) is scratch; six cuts
+    of a square leave at most ten corners)."""
     square = ((0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0))
     for v in range(4):
         polygons[0, v, 0], polygons[0, v, 1] = square[v]
@@ -378,6 +382,8 @@ def _holds_two(
             side = 1 - side
             if count == 0:
                 return False
+            if count < 0:
+                return True  # (undecided: the cell may hold a solution)
     t_0, t_1 = 0.0, 0.0  # the radii at the polygon's centre
     for v in range(count):
         t_0, t_1 = t_0 + polygons[side, v, 0] / count, t_1 + polygons[side, v, 1] / count
