@@ -408,12 +408,12 @@ def _cell_holds(
 ) -> bool:
     """Whether a cell may hold a solution: ``have`` and ``want`` (4, 8), the chain's and
     the frame's figures and points' x and y at the slides' corners (`_corner`; rows 0
-    and 1 the same without a slide), the slides ``slides_m`` long (``slide_m``: one
-    slide's length, 0 without); ``near``, ``bent``
-    and ``products``: what the height and radius, the axis, and the products may differ
-    by. The radii differ by at most the tolerance plus twice the most the slides move
-    from the middle of what the other figures leave (each radius changes by at most
-    the slides' change)."""
+    and 1 the same without a slide), the slides ``slides_m`` long (``slide_m``: the
+    first's length, 0 without a slide, passed apart as the kernel's hot path reads it);
+    ``near``, ``bent`` and ``products``: what the height and radius, the axis, and the
+    products may differ by. The radii differ by at most the tolerance plus twice the
+    most the slides move from the middle of what the other figures leave (each radius
+    changes by at most the slides' change)."""
     if abs(have[0, 2] - want[0, 2]) > bent:
         return False
     if slides_m.shape[0] < 2:

@@ -27,6 +27,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import NDArray
 
 from core.budget import Budget, OutOfBudget, StopCause
 from core.errors import FieldProblem, InvalidOptions
@@ -52,7 +53,7 @@ from core.search.acceptance import (
 from core.search.assembly import Finishing, Incumbent, SearchEnd, assemble
 from core.search.costs import COST_TOLERANCE, CostModel, build_cost_model
 from core.search.frontier import Frontier
-from core.search.members import MEMBER_BATCH, MemberRanking
+from core.search.members import MEMBER_BATCH, MemberRanking, Members
 from core.search.options import SearchOptions, Strategy
 from core.search.parallel import ParallelScorer
 from core.search.result import (
@@ -393,11 +394,20 @@ class _Search:
                 extra={"action": "incumbent", "cost": self.best.cost},
             )
 
-    def count_out_of_reach(self, count: int) -> None:
-        """Count ``count`` members the reach bounds turned away before any IK as scored
-        thoroughly (their thorough scores would have turned them away so)."""
-        self.evaluations += count
-        self.thorough_scored += count
+    def members_in_reach(
+        self, members: Members, start: int
+    ) -> tuple[NDArray[np.intp], list[Design], ChainArrays]:
+        """Of the `MEMBER_BATCH` members from rank ``start``, those the reach bounds do
+        not turn away (`beyond_reach`): their ranks, designs and chains. Most members of
+        a relaxed chain are out of reach where it is not (it reached with a length in
+        between); those are counted as thoroughly scored (their thorough scores would
+        turn them away at the same bounds) and get no IK."""
+        chains = members.chains(start, start + MEMBER_BATCH)
+        hopeless = beyond_reach(chains, self.settings)
+        self.evaluations += int(hopeless.sum())
+        self.thorough_scored += int(hopeless.sum())
+        rows = np.flatnonzero(~hopeless)
+        return start + rows, members.designs(start + rows), chains.rows(rows)
 
     def make_due(
         self,
@@ -435,18 +445,13 @@ class _Search:
             if members.costs[start] >= self.cutoff():
                 return
             self.budget.check()
-            chains = members.chains(start, start + MEMBER_BATCH)
-            # a member out of reach would miss its quick score and its thorough one
-            hopeless = beyond_reach(chains, self.settings)
-            self.count_out_of_reach(int(hopeless.sum()))
-            rows = np.flatnonzero(~hopeless)
-            if not len(rows):
+            ranks, designs, chunk = self.members_in_reach(members, start)
+            if not len(ranks):
                 continue
-            designs, chunk = members.designs(start + rows), chains.rows(rows)
             scores = self.quick_stacked(chunk, [warm] * len(designs))
             placed = self.placements_of(designs, scores)
             for k, score in enumerate(scores):
-                member, member_cost = designs[k], float(members.costs[start + rows[k]])
+                member, member_cost = designs[k], float(members.costs[ranks[k]])
                 if member_cost >= self.cutoff():
                     return
                 if score.all_reached:
@@ -477,19 +482,12 @@ class _Search:
         members = self.members.rank(
             due.design, due.cost, due.tool, first, self.cutoff() + COST_TOLERANCE
         )
-        # most members of a relaxed chain are out of reach where it is not (a link
-        # length in between reached): their thorough scores would fail at the bound
         warm = tuple(q[~due.tool.sliding] for q in first)
         for start in range(0, len(members.costs), MEMBER_BATCH):
             self.budget.check()
-            chains = members.chains(start, start + MEMBER_BATCH)
-            hopeless = beyond_reach(chains, self.settings)
-            self.count_out_of_reach(int(hopeless.sum()))
-            rows = np.flatnonzero(~hopeless)
-            designs = members.designs(start + rows)
+            ranks, designs, chains = self.members_in_reach(members, start)
             for k, member in enumerate(designs):
-                cost = float(members.costs[start + rows[k]])
-                self.make_due(member, cost, warm, chains.rows(int(rows[k])))
+                self.make_due(member, float(members.costs[ranks[k]]), warm, chains.rows(k))
 
     def quick(
         self,

@@ -50,9 +50,9 @@ class Members:
             designs.append(Design(tuple(chain)))
         return designs
 
-    def chains(self, start: int = 0, stop: int | None = None) -> ChainArrays:
-        """The chains of the members of rank ``start`` to ``stop`` (past the end, or
-        None: up to it)."""
+    def chains(self, start: int, stop: int) -> ChainArrays:
+        """The chains of the members of rank ``start`` to ``stop`` (past the end: up to
+        it)."""
         return fix_slides(self.tool, self.slides_m[start:stop])
 
 

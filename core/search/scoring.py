@@ -22,11 +22,9 @@ from core.budget import Budget, check
 from core.errors import FieldProblem, InvalidOptions
 from core.kinematics.batch_ik import Array, BatchIk, ChainArrays
 from core.kinematics.ik import IkOptions, orientation_weight
-from core.kinematics.reach import may_reach_few_joints, within_reach
+from core.kinematics.reach import Flags, may_reach_few_joints, within_reach
 from core.model.targets import Targets, between, sampled_frames
 from core.model.transforms import wrap_rad
-
-Flags = NDArray[np.bool_]
 
 
 @dataclass(frozen=True, slots=True)
