@@ -11,11 +11,16 @@ from core.kinematics.batch_ik import (
     BatchIk,
     ChainArrays,
     chain_transforms,
+    fix_slides,
     forward,
     stack_chains,
 )
 from core.kinematics.ik import IkOptions
-from core.kinematics.reach import may_reach_few_joints, within_reach
+from core.kinematics.reach import (
+    may_reach_few_joints,
+    members_may_reach_few_joints,
+    within_reach,
+)
 from core.model.catalog import Catalog
 from core.model.transforms import rot_x, rot_y, rot_z
 from tests.helpers import KITS, enumerate_designs, kit
@@ -271,3 +276,34 @@ def test_no_tiny_design_the_joint_search_turns_away_reaches_the_frame(tiny: Cata
     away = np.flatnonzero(~ok)
     assert ok[made_from] and len(away) > 0
     assert [int(k) for k in away if _reached_from_many_starts(chains[k], frame, 256)] == []
+
+
+@pytest.mark.parametrize(
+    ("joints", "slack_m"),
+    [((0,), 0.0), ((2,), 0.0), ((4,), 0.05), ((1, 2), 0.0), ((0, 4), 0.05), ((0, 2, 4), 0.0)],
+)
+def test_the_members_of_a_chain_with_slides_get_the_decisions_of_their_own_searches(
+    hebi: Catalog, joints: tuple[int, ...], slack_m: float
+) -> None:
+    """Kit A-2085-04 with 0.3 m slides before, between or after its joints: at 10 of its
+    tcp frames (at random joint values and slides, turned up to 0.3 rad), the search made
+    once for 64 members of random lengths decides each as `may_reach_few_joints` decides
+    the member's own chain (`fix_slides`), and some are turned away and some not."""
+    rng = np.random.default_rng(31 + sum(4**j for j in joints))
+    (four,) = [c for c in _chains(hebi, np.eye(4)) if len(c.lower_rad) == 4]
+    chain = _with_slides(four, joints, 0.3)
+    q = rng.uniform(-np.pi, np.pi, (10, len(chain.lower_rad)))
+    q[:, chain.sliding] = rng.uniform(0.0, 0.3, (10, len(joints)))
+    tool, _, _ = forward(stack_chains([chain] * 10), q)
+    slack = (slack_m, slack_m, 0.0)
+    together, alone = [], []
+    for k in range(10):
+        frame = tool[k].copy()
+        frame[:3, :3] = _rotation(rng, 0.03 * k) @ frame[:3, :3]
+        lengths_m = rng.uniform(0.0, 0.3, (64, len(joints)))
+        members = fix_slides(chain, lengths_m)
+        together += list(
+            members_may_reach_few_joints(chain, lengths_m, frame, (0.002, 0.02, None), slack)
+        )
+        alone += list(may_reach_few_joints(members, frame, (0.002, 0.02, None), slack))
+    assert together == alone and 0 < sum(alone) < len(alone)

@@ -590,6 +590,179 @@ def _may_reach_rows(
     return out
 
 
+# -- the members of a relaxed chain ---------------------------------------------------------
+#
+# The members of a chain with slides (each slide fixed at a length) are chains without
+# them, which the joint search decides one by one. They share their revolute joints and
+# so their cells: the search is run once, each cell's G figured once with the slides at
+# zero, and each member still alive in the cell checked there at its own lengths. A slide
+# inside G moves G's end (and the joints after it) along its axis and turns nothing, so a
+# member's figures, its distances from the joints' axes and so its leans follow from the
+# cell's with a few products; the frame's figures and S's lever are each member's own,
+# figured once. Each member is so held to the very tests its own search makes, cell by
+# cell, in the same order (and gives up where it would): the decisions are its own.
+
+
+@njit(cache=True)
+def _members_wanted(
+    fixed: Array,
+    sliding: Flags,
+    slides: NDArray[np.int64],
+    lengths_m: Array,
+    joints: tuple[int, int],
+    target: Array,
+    within: Within,
+) -> tuple[Array, Array]:
+    """Each member's frame figures (P, 8; `_wanted`) and what its height and radius may
+    differ by (P,; m, its own lever in)."""
+    position_m, orientation_rad, slack_m = within
+    count = lengths_m.shape[0]
+    values = np.zeros(sliding.shape[0])
+    scratch = np.zeros((2, 4, 4))
+    want = np.empty((count, 8))
+    point = np.empty(count)
+    for p in range(count):
+        for i in range(slides.shape[0]):
+            values[slides[i]] = lengths_m[p, i]
+        _wanted(fixed, sliding, values, joints, target, scratch, want, p)
+        point[p] = position_m + orientation_rad * _length(scratch[1]) + slack_m + SLACK_M
+    return want, point
+
+
+@njit(cache=True, inline="always")
+def _cell_bent(mid: Array, axes: Array, turns: NDArray[np.int64], halves: Array) -> float:
+    """How far the cell's turns move G's axis (rad; as `_may_reach`, the slides turn
+    nothing): the same for every member."""
+    ex, ey, ez = mid[0, 2], mid[1, 2], mid[2, 2]
+    bent = 0.0
+    for k in range(turns.shape[0] - 1, -1, -1):
+        a = axes[turns[k]]
+        sx, sy, sz = ey * a[5] - ez * a[4], ez * a[3] - ex * a[5], ex * a[4] - ey * a[3]
+        bent = bent + (math.sqrt(sx * sx + sy * sy + sz * sz) + bent) * halves[k]
+    return bent
+
+
+@njit(cache=True, inline="always")
+def _member_holds(
+    mid: Array,
+    axes: Array,
+    turns: NDArray[np.int64],
+    moving: NDArray[np.int64],
+    lengths_m: Array,
+    halves: Array,
+    want: Array,
+    point: float,
+    bent: float,
+    turn: float,
+) -> bool:
+    """`_cell_holds` for one member (its lengths ``lengths_m`` of the slides at
+    ``moving``, those inside G): G's end moved along those slides' axes, its distance
+    from each turn's axis by the slides after that turn alone (the others move the axis
+    as much), its figures against the member's own (``want``, ``point``)."""
+    ex, ey = mid[0, 2], mid[1, 2]
+    px, py, pz = mid[0, 3], mid[1, 3], mid[2, 3]
+    for i in range(moving.shape[0]):
+        b = axes[moving[i]]
+        px, py, pz = px + lengths_m[i] * b[3], py + lengths_m[i] * b[4], pz + lengths_m[i] * b[5]
+    moved = 0.0
+    for k in range(turns.shape[0] - 1, -1, -1):
+        a = axes[turns[k]]
+        rx, ry, rz = px - a[0], py - a[1], pz - a[2]
+        for i in range(moving.shape[0]):
+            if moving[i] < turns[k]:
+                b = axes[moving[i]]
+                rx, ry, rz = (
+                    rx - lengths_m[i] * b[3],
+                    ry - lengths_m[i] * b[4],
+                    rz - lengths_m[i] * b[5],
+                )
+        cx, cy, cz = ry * a[5] - rz * a[4], rz * a[3] - rx * a[5], rx * a[4] - ry * a[3]
+        moved = moved + (math.sqrt(cx * cx + cy * cy + cz * cz) + moved) * halves[k]
+    near = point + moved
+    products = near + want[1] * turn + (math.sqrt(px * px + py * py + pz * pz) + moved) * bent
+    return bool(
+        abs(pz - want[0]) <= near
+        and abs(px * ex + py * ey - want[3]) <= products
+        and abs(px * ey - py * ex - want[4]) <= products
+        and abs(math.sqrt(px * px + py * py) - want[1]) <= near
+    )
+
+
+@njit(cache=True)
+def _members_may_reach(
+    fixed: Array,
+    sliding: Flags,
+    low: Array,
+    high: Array,
+    lengths_m: Array,
+    target: Array,
+    within: Within,
+) -> Flags:
+    """`_may_reach` of each member of one chain (``fixed`` (n+1, 4, 4), ``sliding`` and
+    limits (n,)): the chain with its s slides fixed at a row of ``lengths_m`` (P, s)."""
+    count = lengths_m.shape[0]
+    first, last, slides = _layout(sliding)
+    turns = np.array([j for j in range(first + 1, last) if not sliding[j]], dtype=np.int64)
+    m = len(turns)
+    out = np.ones(count, dtype=np.bool_)
+    if first < 0 or first == last or m > FEW_JOINT_TURNS:
+        return out
+    out[:] = False
+    inside = np.array([i for i in range(len(slides)) if first < slides[i] < last], dtype=np.int64)
+    moving = slides[inside]
+    lengths_inside = np.ascontiguousarray(lengths_m[:, inside])
+    want, point = _members_wanted(fixed, sliding, slides, lengths_m, (first, last), target, within)
+    turn = within[1] + SLACK_M
+    values = np.zeros(sliding.shape[0])  # (the slides at zero)
+    lo, width, cells = _box(low[turns], high[turns])
+    capacity = int(np.prod(cells)) + 4 * (FEW_JOINT_DEPTH + 1)
+    stack = np.empty((capacity, 2 * m + 1))
+    parent = np.empty(2 * m + 1)
+    alive_from = np.zeros(capacity, dtype=np.int64)  # each cell's members: a run of
+    alive_count = np.zeros(capacity, dtype=np.int64)  # `alive`, their parent's survivors
+    alive = np.empty((FEW_JOINT_DEPTH + 2) * count, dtype=np.int64)
+    alive[:count] = np.arange(count)
+    tried = np.zeros(count, dtype=np.int64)
+    decided = np.zeros(count, dtype=np.bool_)  # a member is decided at its first leaf
+    mid = np.empty((4, 4))
+    axes = np.empty((sliding.shape[0], 6))
+    top = _box_cells(lo, width, cells, stack)
+    alive_count[:top] = count
+    while top > 0:
+        top -= 1
+        start, size = alive_from[top], alive_count[top]
+        free = start + size  # (later runs belong to cells already done)
+        for k in range(m):
+            values[turns[k]] = stack[top, k]
+        _span(fixed, sliding, values, first + 1, last, mid, axes)
+        halves = stack[top, m : 2 * m]
+        bent = _cell_bent(mid, axes, turns, halves)
+        held = 0
+        for r in range(start, start + size):
+            p = alive[r]
+            if decided[p]:
+                continue
+            tried[p] += 1
+            if tried[p] > FEW_JOINT_MOST_CELLS:
+                out[p], decided[p] = True, True
+            elif abs(mid[2, 2] - want[p, 2]) <= bent + turn and _member_holds(
+                mid, axes, turns, moving, lengths_inside[p], halves, want[p], point[p], bent, turn
+            ):
+                alive[free + held] = p
+                held += 1
+        if held == 0:
+            continue
+        if stack[top, 2 * m] >= FEW_JOINT_DEPTH:
+            for r in range(free, free + held):
+                out[alive[r]], decided[alive[r]] = True, True
+            continue
+        children = _split(stack, top, m, parent)
+        alive_from[top:children] = free
+        alive_count[top:children] = held
+        top = children
+    return out
+
+
 def may_reach_few_joints(
     chains: ChainArrays,
     frame_in_world: Array,
@@ -618,6 +791,35 @@ def may_reach_few_joints(
     )
 
 
+def members_may_reach_few_joints(
+    chain: ChainArrays,
+    lengths_m: Array,
+    frame_in_world: Array,
+    tolerance: tuple[float, float, str | None],
+    base_slack_m: tuple[float, float, float] = (0.0, 0.0, 0.0),
+) -> NDArray[np.bool_]:
+    """(P,): `may_reach_few_joints` of each member of ``chain`` (one chain, not a
+    stack): the chain with its sliding joints fixed at a row of ``lengths_m`` (P, s),
+    as `core.kinematics.batch_ik.fix_slides` makes them. The same decisions, the cells
+    searched once for all (see the section's comment)."""
+    count = len(lengths_m)
+    revolute = int((~chain.sliding).sum())
+    free_axis = tolerance[2]
+    if free_axis is not None or revolute < 2 or revolute - 2 > FEW_JOINT_TURNS or count == 0:
+        return np.ones(count, dtype=np.bool_)
+    return np.asarray(
+        _members_may_reach(
+            np.ascontiguousarray(chain.fixed, dtype=np.float64),
+            np.ascontiguousarray(chain.sliding),
+            np.ascontiguousarray(chain.lower_rad, dtype=np.float64),
+            np.ascontiguousarray(chain.upper_rad, dtype=np.float64),
+            np.ascontiguousarray(lengths_m, dtype=np.float64).reshape(count, -1),
+            np.ascontiguousarray(frame_in_world, dtype=np.float64),
+            (float(tolerance[0]), float(tolerance[1]), float(np.linalg.norm(base_slack_m))),
+        )
+    )
+
+
 def compile_kernels() -> None:
     """Compile (or load from numba's cache) the joint search for the types it is given."""
     chain = ChainArrays(
@@ -627,3 +829,10 @@ def compile_kernels() -> None:
         np.zeros((1, 4), dtype=np.bool_),
     )
     may_reach_few_joints(chain, np.eye(4), (0.001, 0.01, None))
+    relaxed = ChainArrays(
+        np.tile(np.eye(4), (5, 1, 1)),
+        np.zeros(4),
+        np.full(4, 0.1),
+        np.array([False, True, False, False]),
+    )
+    members_may_reach_few_joints(relaxed, np.zeros((1, 1)), np.eye(4), (0.001, 0.01, None))

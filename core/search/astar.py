@@ -403,7 +403,8 @@ class _Search:
         between); those are counted as thoroughly scored (their thorough scores would
         turn them away at the same bounds) and get no IK."""
         chains = members.chains(start, start + MEMBER_BATCH)
-        hopeless = beyond_reach(chains, self.settings)
+        lengths_m = members.slides_m[start : start + MEMBER_BATCH]
+        hopeless = beyond_reach(chains, self.settings, (members.tool, lengths_m))
         self.evaluations += int(hopeless.sum())
         self.thorough_scored += int(hopeless.sum())
         rows = np.flatnonzero(~hopeless)

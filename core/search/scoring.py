@@ -22,7 +22,12 @@ from core.budget import Budget, check
 from core.errors import FieldProblem, InvalidOptions
 from core.kinematics.batch_ik import Array, BatchIk, ChainArrays
 from core.kinematics.ik import IkOptions, orientation_weight
-from core.kinematics.reach import Flags, may_reach_few_joints, within_reach
+from core.kinematics.reach import (
+    Flags,
+    may_reach_few_joints,
+    members_may_reach_few_joints,
+    within_reach,
+)
 from core.model.targets import Targets, between, sampled_frames
 from core.model.transforms import wrap_rad
 
@@ -307,7 +312,7 @@ def thorough_arrays(
         check(budget)
         frames = settings.frames(targets)
         # chains that provably cannot reach a sampled frame are not solved at all
-        hopeless = out_of_reach(stacked.rows(chains), settings, targets)
+        hopeless = out_of_reach(stacked.rows(chains), settings, targets, None)
         first = targets.tool_in_world[frames[0]]
         missed[chains[hopeless]] = True
         chains = chains[~hopeless]
@@ -359,10 +364,17 @@ def thorough_arrays(
     ]
 
 
-def out_of_reach(chains: ChainArrays, settings: ScoreSettings, targets: Targets) -> Flags:
+Relaxed = tuple[ChainArrays, Array]  # one chain with slides, and lengths (m) to fix them at
+
+
+def out_of_reach(
+    chains: ChainArrays, settings: ScoreSettings, targets: Targets, members_of: Relaxed | None
+) -> Flags:
     """(B,): which stacked chains provably cannot reach a frame of ``targets`` that
     ``settings`` samples: by their reach at every sampled frame (`within_reach`), and
-    by the joint search at the first (`may_reach_few_joints`, on the others alone)."""
+    by the joint search at the first (`may_reach_few_joints`, on the others alone).
+    ``members_of``: the relaxed chain ``chains`` are members of, and each one's lengths
+    (a row per chain), for the search made once for all its members."""
     frames = settings.frames(targets)
     tolerance, slack = settings.tolerance, settings.base_slack_m
     reach: Flags = np.asarray(
@@ -370,17 +382,25 @@ def out_of_reach(chains: ChainArrays, settings: ScoreSettings, targets: Targets)
     )
     near = np.flatnonzero(reach)
     first = targets.tool_in_world[frames[0]]
-    reach[near] = may_reach_few_joints(chains.rows(near), first, tolerance, slack)
+    if members_of is None:
+        reach[near] = may_reach_few_joints(chains.rows(near), first, tolerance, slack)
+    else:
+        tool, lengths_m = members_of
+        reach[near] = members_may_reach_few_joints(tool, lengths_m[near], first, tolerance, slack)
     return ~reach
 
 
-def beyond_reach(chains: ChainArrays, settings: ScoreSettings) -> Flags:
+def beyond_reach(
+    chains: ChainArrays, settings: ScoreSettings, members_of: Relaxed | None = None
+) -> Flags:
     """(B,): which stacked chains provably cannot reach some trajectory's sampled
-    frames (`out_of_reach`). Their thorough scores would fail: their IK is saved."""
+    frames (`out_of_reach`; ``members_of`` as there). Their thorough scores would fail:
+    their IK is saved."""
     hopeless = np.zeros(len(chains.fixed), dtype=np.bool_)
     for targets in settings.trajectories:
         left = np.flatnonzero(~hopeless)
-        hopeless[left] = out_of_reach(chains.rows(left), settings, targets)
+        of = None if members_of is None else (members_of[0], members_of[1][left])
+        hopeless[left] = out_of_reach(chains.rows(left), settings, targets, of)
     return hopeless
 
 
