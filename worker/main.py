@@ -3,6 +3,8 @@ stopped (warm, then cold); `worker.pool` starts and replaces these processes."""
 
 from __future__ import annotations
 
+import atexit
+import gc
 import logging
 import multiprocessing as mp
 import os
@@ -126,7 +128,8 @@ def warm_up() -> float:
     design on a two-frame task, dynamics and simulated run included, so that the
     libraries' first-call costs (about 0.4 s of imports inside TOPP-RA, SciPy and
     MuJoCo; the kernels' compilation, seconds, where no cache has them yet) are paid
-    before a job's clock starts. Returns the time it took (s)."""
+    before a job's clock starts; then collects and freezes the process's objects (below).
+    Returns the time it took (s)."""
     started = time.perf_counter()
     lm_kernel.compile_kernels()
     gap_kernel.compile_kernels()
@@ -142,6 +145,13 @@ def warm_up() -> float:
         {"end_effector": "flange", "trajectories": [{"frames": frames, "samples": 4}]}
     )
     evaluate(design, prepare(task, catalog))
+    # what the process has made so far (modules, catalogs, kernels: some 350,000
+    # objects) lives as long as it does: collected once and frozen, it is skipped by the
+    # collector's full passes during a search (0.2 to 0.5 s of a 7 s proof); thawed at
+    # exit, for the bindings that count what is left at shutdown (nanobind's, in OMPL)
+    gc.collect()
+    gc.freeze()
+    atexit.register(gc.unfreeze)
     return time.perf_counter() - started
 
 
