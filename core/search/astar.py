@@ -53,7 +53,7 @@ from core.search.acceptance import (
 from core.search.assembly import Finishing, Incumbent, SearchEnd, assemble
 from core.search.costs import COST_TOLERANCE, CostModel, build_cost_model
 from core.search.frontier import Frontier
-from core.search.members import MEMBER_BATCH, MemberRanking, Members
+from core.search.members import MEMBER_BATCH, SCREEN_BATCH, MemberRanking, Members
 from core.search.options import SearchOptions, Strategy
 from core.search.parallel import ParallelScorer
 from core.search.result import (
@@ -397,13 +397,13 @@ class _Search:
     def members_in_reach(
         self, members: Members, start: int
     ) -> tuple[NDArray[np.intp], list[Design], ChainArrays]:
-        """Of the `MEMBER_BATCH` members from rank ``start``, those the reach bounds do
+        """Of the `SCREEN_BATCH` members from rank ``start``, those the reach bounds do
         not turn away (`beyond_reach`): their ranks, designs and chains. Most members of
         a relaxed chain are out of reach where it is not (it reached with a length in
         between); those are counted as thoroughly scored (their thorough scores would
         turn them away at the same bounds) and get no IK."""
-        chains = members.chains(start, start + MEMBER_BATCH)
-        lengths_m = members.slides_m[start : start + MEMBER_BATCH]
+        chains = members.chains(start, start + SCREEN_BATCH)
+        lengths_m = members.slides_m[start : start + SCREEN_BATCH]
         hopeless = beyond_reach(chains, self.settings, (members.tool, lengths_m))
         self.evaluations += int(hopeless.sum())
         self.thorough_scored += int(hopeless.sum())
@@ -442,24 +442,42 @@ class _Search:
             return
         members = self.members.rank(design, cost, tool, first_q_rad, self.cutoff() + COST_TOLERANCE)
         warm = tuple(q[~tool.sliding] for q in first_q_rad)
-        for start in range(0, len(members.costs), MEMBER_BATCH):
-            if members.costs[start] >= self.cutoff():
+        for block in range(0, len(members.costs), SCREEN_BATCH):
+            if members.costs[block] >= self.cutoff():
                 return
             self.budget.check()
-            ranks, designs, chunk = self.members_in_reach(members, start)
-            if not len(ranks):
-                continue
-            scores = self.quick_stacked(chunk, [warm] * len(designs))
-            placed = self.placements_of(designs, scores)
-            for k, score in enumerate(scores):
-                member, member_cost = designs[k], float(members.costs[ranks[k]])
-                if member_cost >= self.cutoff():
+            in_reach, in_block, chains = self.members_in_reach(members, block)
+            for start in range(0, len(in_reach), MEMBER_BATCH):
+                ranks = in_reach[start : start + MEMBER_BATCH]
+                if members.costs[ranks[0]] >= self.cutoff():
                     return
-                if score.all_reached:
-                    complete = member.append(Connection(self.ee.id))
-                    self.goal_check(complete, member_cost, score.first_q_rad, placed=placed.get(k))
-                elif self.options.thorough is not None:
-                    self.make_due(member, member_cost, score.first_q_rad, chunk.rows(k))
+                self.budget.check()
+                designs = in_block[start : start + MEMBER_BATCH]
+                chunk = chains.rows(slice(start, start + MEMBER_BATCH))
+                self.quick_members(members, ranks, designs, chunk, warm)
+
+    def quick_members(
+        self,
+        members: Members,
+        ranks: NDArray[np.intp],
+        designs: list[Design],
+        chains: ChainArrays,
+        warm: tuple[Array, ...],
+    ) -> None:
+        """Quick-score members (of rank ``ranks``) together, cheapest first, and goal-check
+        each that reaches every sampled frame, until one is accepted (the rest cost no
+        less); one that misses a frame is due for a thorough score."""
+        scores = self.quick_stacked(chains, [warm] * len(designs))
+        placed = self.placements_of(designs, scores)
+        for k, score in enumerate(scores):
+            member, member_cost = designs[k], float(members.costs[ranks[k]])
+            if member_cost >= self.cutoff():
+                return
+            if score.all_reached:
+                complete = member.append(Connection(self.ee.id))
+                self.goal_check(complete, member_cost, score.first_q_rad, placed=placed.get(k))
+            elif self.options.thorough is not None:
+                self.make_due(member, member_cost, score.first_q_rad, chains.rows(k))
 
     def placements_of(
         self, designs: list[Design], scores: list[QuickScore]
@@ -484,7 +502,7 @@ class _Search:
             due.design, due.cost, due.tool, first, self.cutoff() + COST_TOLERANCE
         )
         warm = tuple(q[~due.tool.sliding] for q in first)
-        for start in range(0, len(members.costs), MEMBER_BATCH):
+        for start in range(0, len(members.costs), SCREEN_BATCH):
             self.budget.check()
             ranks, designs, chains = self.members_in_reach(members, start)
             for k, member in enumerate(designs):

@@ -22,6 +22,7 @@ from core.search.costs import COST_TOLERANCE, CostModel
 from core.search.tree import DesignTree
 
 MEMBER_BATCH = 64  # a relaxed completion's member designs scored together
+SCREEN_BATCH = 4096  # and put to the reach bounds together (their cells searched once)
 _MOST_CACHED = 100_000  # families whose member costs are kept
 
 
