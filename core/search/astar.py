@@ -417,9 +417,11 @@ class _Search:
         first_q_rad: tuple[Array, ...],
         tool: ChainArrays,
         relaxed: bool = False,
+        in_reach: bool = False,
     ) -> None:
-        """Queue ``design``'s completion (of cost ``cost``) for a thorough score."""
-        self.due.push(Due(design, cost, first_q_rad, tool, relaxed))
+        """Queue ``design``'s completion (of cost ``cost``) for a thorough score;
+        ``in_reach``: the reach bounds have passed it (a member: `members_in_reach`)."""
+        self.due.push(Due(design, cost, first_q_rad, tool, relaxed, in_reach))
 
     def prefix(self, design: Design, relaxed: bool = True) -> ChainPrefix:
         """The design's kinematics, part by part (cheap: only expanded nodes need it);
@@ -477,7 +479,7 @@ class _Search:
                 complete = member.append(Connection(self.ee.id))
                 self.goal_check(complete, member_cost, score.first_q_rad, placed=placed.get(k))
             elif self.options.thorough is not None:
-                self.make_due(member, member_cost, score.first_q_rad, chains.rows(k))
+                self.make_due(member, member_cost, score.first_q_rad, chains.rows(k), in_reach=True)
 
     def placements_of(
         self, designs: list[Design], scores: list[QuickScore]
@@ -506,7 +508,8 @@ class _Search:
             self.budget.check()
             ranks, designs, chains = self.members_in_reach(members, start)
             for k, member in enumerate(designs):
-                self.make_due(member, float(members.costs[ranks[k]]), warm, chains.rows(k))
+                cost = float(members.costs[ranks[k]])
+                self.make_due(member, cost, warm, chains.rows(k), in_reach=True)
 
     def quick(
         self,

@@ -288,11 +288,13 @@ def thorough_arrays(
     thorough: ThoroughSettings,
     warm_q: Array | None = None,
     budget: Budget | None = None,
+    in_reach: bool = False,
 ) -> list[ThoroughScore]:
     """Thorough scores of stacked chains (see `ThoroughSettings`); ``warm_q`` and
     ``budget`` as in `score_arrays`, the warm start tried after the screen. Each chain's
     result is independent of the others (the starts are the same for every chain,
-    scaled to its limits)."""
+    scaled to its limits). ``in_reach``: the chains have passed the reach bounds
+    (`beyond_reach`), which are not tried again."""
     options = settings.options
     fixed, lower, upper = stacked.fixed, stacked.lower_rad, stacked.upper_rad
     n = fixed.shape[1] - 1
@@ -312,7 +314,11 @@ def thorough_arrays(
         check(budget)
         frames = settings.frames(targets)
         # chains that provably cannot reach a sampled frame are not solved at all
-        hopeless = out_of_reach(stacked.rows(chains), settings, targets, None)
+        hopeless = (
+            np.zeros(len(chains), dtype=np.bool_)
+            if in_reach
+            else out_of_reach(stacked.rows(chains), settings, targets, None)
+        )
         first = targets.tool_in_world[frames[0]]
         missed[chains[hopeless]] = True
         chains = chains[~hopeless]

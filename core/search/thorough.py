@@ -37,6 +37,7 @@ class Due:
     first_q_rad: tuple[Array, ...]
     tool: ChainArrays  # the chain with the end effector, as the batched IK takes it
     relaxed: bool = False
+    in_reach: bool = False  # the reach bounds have passed it (it needs them no more)
 
 
 class DueQueue:
@@ -81,18 +82,18 @@ def score_thorough(
     pass (a relaxed one: reached every first frame) with the first-frame solutions of
     their passing branches, cheapest first. ``families``: the tree has link families
     (a concrete design then screens from `ThoroughSettings.member_screen_starts`)."""
-    groups: dict[tuple[int, bool], list[Due]] = {}
+    groups: dict[tuple[int, bool, bool], list[Due]] = {}
     for due in batch:
-        groups.setdefault((len(due.tool.lower_rad), due.relaxed), []).append(due)
+        groups.setdefault((len(due.tool.lower_rad), due.relaxed, due.in_reach), []).append(due)
     passed: list[tuple[Due, Branches]] = []
-    for (_, relaxed), group in groups.items():
+    for (_, relaxed, in_reach), group in groups.items():
         chains = stack_chains([d.tool for d in group])
         warm = warm_starts([d.first_q_rad for d in group], chains.lower_rad.shape[1])
         if relaxed:
             settings = relaxed_screen(thorough)
         else:
             settings = member_screen(thorough) if families else thorough
-        scored = thorough_arrays(chains, quick, settings, warm, budget)
+        scored = thorough_arrays(chains, quick, settings, warm, budget, in_reach)
         for due, result in zip(group, scored, strict=True):
             if result.all_reached or (due.relaxed and not result.first_frame_missed):
                 passed.append((due, result.first_q_rad))
