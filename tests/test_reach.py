@@ -16,14 +16,19 @@ from core.kinematics.batch_ik import (
     stack_chains,
 )
 from core.kinematics.ik import IkOptions
+from core.kinematics.prepared import prepare
 from core.kinematics.reach import (
     may_reach_few_joints,
     members_may_reach_few_joints,
     within_reach,
 )
 from core.model.catalog import Catalog
-from core.model.transforms import rot_x, rot_y, rot_z
-from tests.helpers import KITS, enumerate_designs, kit
+from core.model.task import parse_task
+from core.model.transforms import Pose, rot_x, rot_y, rot_z
+from core.search import SearchOptions
+from core.search.acceptance import score_settings
+from core.search.scoring import ScoreSettings, beyond_reach
+from tests.helpers import KITS, enumerate_designs, kit, task_json
 
 
 def _chains(hebi: Catalog, base: np.ndarray, relaxed: bool = False) -> list[ChainArrays]:
@@ -307,3 +312,35 @@ def test_the_members_of_a_chain_with_slides_get_the_decisions_of_their_own_searc
         )
         alone += list(may_reach_few_joints(members, frame, (0.002, 0.02, None), slack))
     assert together == alone and 0 < sum(alone) < len(alone)
+
+
+def _settings(hebi: Catalog, end_effector: str, frames: list[np.ndarray]) -> ScoreSettings:
+    """The search's quick-score settings on a one-trajectory task through ``frames``."""
+    poses = [Pose.from_matrix(f) for f in frames]
+    listed = [{"xyz": list(p.xyz_m), "quat_xyzw": list(p.quat_xyzw)} for p in poses]
+    prepared = prepare(parse_task(task_json(end_effector, listed)), hebi)
+    return score_settings(prepared, SearchOptions().quick)
+
+
+def test_a_chain_that_takes_the_first_frame_but_not_the_halfway_one_is_beyond_reach(
+    hebi: Catalog,
+) -> None:
+    """Kit A-2085-04 on nine of its tcp frames (three sampled), the halfway one turned
+    0.4 rad, which the joint search turns away and the wrist's reach does not:
+    `beyond_reach` flags the chain; with the halfway frame as it was, it does not."""
+    rng = np.random.default_rng(37)
+    design = kit("A-2085-04", hebi)
+    (chain,) = [c for c in _chains(hebi, np.eye(4)) if len(c.lower_rad) == 4]
+    stacked = stack_chains([chain])
+    tool, _, _ = forward(stack_chains([chain] * 9), rng.uniform(-np.pi, np.pi, (9, 4)))
+    own = _settings(hebi, design.chain[-1].part_id, list(tool))
+    turned = [tool[4].copy() for _ in range(10)]
+    for frame in turned:
+        frame[:3, :3] = _rotation(rng, 0.4) @ frame[:3, :3]
+    away = next(f for f in turned if not may_reach_few_joints(stacked, f, own.tolerance)[0])
+    settings = _settings(hebi, design.chain[-1].part_id, [*tool[:4], away, *tool[5:]])
+    (targets,) = settings.trajectories
+    sampled = targets.tool_in_world[settings.frames(targets)]
+    assert len(sampled) == 3 and within_reach(stacked, sampled, settings.tolerance).all()
+    assert beyond_reach(stacked, settings).tolist() == [True]
+    assert beyond_reach(stacked, own).tolist() == [False]

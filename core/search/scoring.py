@@ -378,7 +378,8 @@ def out_of_reach(
 ) -> Flags:
     """(B,): which stacked chains provably cannot reach a frame of ``targets`` that
     ``settings`` samples: by their reach at every sampled frame (`within_reach`), and
-    by the joint search at the first (`may_reach_few_joints`, on the others alone).
+    by the joint search (`may_reach_few_joints`, on the others alone) at some of them
+    in turn (`JOINT_SEARCH_FRAMES`).
     ``members_of``: the relaxed chain ``chains`` are members of, and each one's lengths
     (a row per chain), for the search made once for all its members."""
     frames = settings.frames(targets)
@@ -387,13 +388,40 @@ def out_of_reach(
         within_reach(chains, targets.tool_in_world[frames], tolerance, slack).all(axis=1)
     )
     near = np.flatnonzero(reach)
-    first = targets.tool_in_world[frames[0]]
-    if members_of is None:
-        reach[near] = may_reach_few_joints(chains.rows(near), first, tolerance, slack)
-    else:
-        tool, lengths_m = members_of
-        reach[near] = members_may_reach_few_joints(tool, lengths_m[near], first, tolerance, slack)
+    slides = (
+        0
+        if members_of is not None or not len(near)
+        else int(chains.sliding[near].sum(axis=1).max())
+    )
+    for index in _searched_frames(frames, JOINT_SEARCH_FRAMES[min(slides, 2)]):
+        frame = targets.tool_in_world[index]
+        if members_of is None:
+            ok = may_reach_few_joints(chains.rows(near), frame, tolerance, slack)
+        else:
+            tool, lengths_m = members_of
+            ok = members_may_reach_few_joints(tool, lengths_m[near], frame, tolerance, slack)
+        reach[near[~ok]] = False
+        near = near[ok]
     return ~reach
+
+
+# the sampled frames the joint search is put to, by a chain's slides (0, 1, 2 or more):
+# on the kit-5dof proof on the 12-extension catalog, three frames leave 1,405 of the
+# 7,121 members the first leaves for IK; a chain with two slides searches at 235 µs a
+# frame, more than IK would save it
+JOINT_SEARCH_FRAMES = (3, 3, 1)
+
+
+def _searched_frames(frames: Sequence[int], most: int) -> list[int]:
+    """Up to ``most`` of the sampled ``frames``, spread: the first, then the one halfway,
+    then those a quarter and three quarters of the way, and so on."""
+    picked = [frames[0]]
+    parts = 2
+    while len(picked) < min(most, len(frames)):
+        for k in range(1, parts, 2):
+            picked.append(frames[k * (len(frames) - 1) // parts])
+        parts *= 2
+    return list(dict.fromkeys(picked))[:most]
 
 
 def beyond_reach(
