@@ -192,6 +192,15 @@ def _figures(
 
 
 @njit(cache=True, inline="always")
+def _off_axis(x: float, y: float, z: float, axis: Array) -> float:
+    """The length of (x, y, z) × ``axis[3:6]`` (a unit axis): a point's distance from
+    the axis's line (from a point on it), or the sine of a direction's angle to it."""
+    zx, zy, zz = axis[3], axis[4], axis[5]
+    cx, cy, cz = y * zz - z * zy, z * zx - x * zz, x * zy - y * zx
+    return math.sqrt(cx * cx + cy * cy + cz * cz)
+
+
+@njit(cache=True, inline="always")
 def _leans(
     mid: Array,
     axes: Array,
@@ -209,7 +218,6 @@ def _leans(
     s = slides.shape[0]
     for k in range(turns.shape[0]):
         a = axes[turns[k]]
-        zx, zy, zz = a[3], a[4], a[5]
         lean = 0.0
         x, y, z = mid[0, 3] - a[0], mid[1, 3] - a[1], mid[2, 3] - a[2]
         for corner in range(1 << s):
@@ -217,12 +225,9 @@ def _leans(
             for i in range(s):
                 if (corner >> i) & 1 and slides[i] > turns[k]:
                     rx, ry, rz = rx + moves[i, 0], ry + moves[i, 1], rz + moves[i, 2]
-            cx, cy, cz = ry * zz - rz * zy, rz * zx - rx * zz, rx * zy - ry * zx
-            lean = max(lean, cx * cx + cy * cy + cz * cz)
-        leans[k, 0] = math.sqrt(lean)
-        ex, ey, ez = mid[0, 2], mid[1, 2], mid[2, 2]
-        sx, sy, sz = ey * zz - ez * zy, ez * zx - ex * zz, ex * zy - ey * zx
-        leans[k, 1] = math.sqrt(sx * sx + sy * sy + sz * sz)
+            lean = max(lean, _off_axis(rx, ry, rz, a))
+        leans[k, 0] = lean
+        leans[k, 1] = _off_axis(mid[0, 2], mid[1, 2], mid[2, 2], a)
 
 
 @njit(cache=True)
@@ -642,9 +647,7 @@ def _cell_bent(mid: Array, axes: Array, turns: NDArray[np.int64], halves: Array)
     ex, ey, ez = mid[0, 2], mid[1, 2], mid[2, 2]
     bent = 0.0
     for k in range(turns.shape[0] - 1, -1, -1):
-        a = axes[turns[k]]
-        sx, sy, sz = ey * a[5] - ez * a[4], ez * a[3] - ex * a[5], ex * a[4] - ey * a[3]
-        bent = bent + (math.sqrt(sx * sx + sy * sy + sz * sz) + bent) * halves[k]
+        bent = bent + (_off_axis(ex, ey, ez, axes[turns[k]]) + bent) * halves[k]
     return bent
 
 
@@ -682,8 +685,7 @@ def _member_holds(
                     ry - lengths_m[i] * b[4],
                     rz - lengths_m[i] * b[5],
                 )
-        cx, cy, cz = ry * a[5] - rz * a[4], rz * a[3] - rx * a[5], rx * a[4] - ry * a[3]
-        moved = moved + (math.sqrt(cx * cx + cy * cy + cz * cz) + moved) * halves[k]
+        moved = moved + (_off_axis(rx, ry, rz, a) + moved) * halves[k]
     near = point + moved
     products = near + want[1] * turn + (math.sqrt(px * px + py * py + pz * pz) + moved) * bent
     return bool(
