@@ -24,7 +24,7 @@ from core.kinematics.prepared import prepare
 from core.model.catalog import Catalog, Connection
 from core.model.design import Design
 from core.model.task import parse_task
-from core.search import SearchNode, SearchOptions, SearchStatus, search
+from core.search import SearchNode, SearchOptions, SearchStatus, astar, search
 from core.search.acceptance import Stage, quick_score, relaxed_kind, score_settings
 from core.search.scoring import ScoreSettings, beyond_reach
 from tests.helpers import (
@@ -257,3 +257,19 @@ def test_a_member_is_scored_when_its_relaxed_node_reaches_only_the_first_frames(
     assert node.first_frames_reached and not node.all_reached
     verdict = judge(case, hebi, SearchOptions(relax_lengths=True))
     assert (verdict.stage, verdict.precise) == (Stage.ADMITTED, True)
+
+
+@pytest.mark.parametrize("objective", ["count", "price"])
+def test_members_the_greedy_dive_leaves_are_covered_by_the_proof(
+    tiny_rods: Catalog, objective: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """With the dive quick-scoring one member of each relaxed completion (not 256), the
+    rest left for the completion's thorough score: on tiny with five rods the search
+    still proves exactly the brute-force minimum."""
+    monkeypatch.setattr(astar, "GREEDY_MEMBERS", 1)
+    prepared = rods_task(
+        tiny_rods, ["tbase", "J1", "rod-275", "J1", "rod-425", "J1", "tip"], objective
+    )
+    result = search(prepared, tiny_rods, ENLARGED)
+    assert result.status == SearchStatus.OPTIMAL
+    assert result.cost == pytest.approx(brute_force_cost(prepared, ENLARGED))

@@ -53,7 +53,13 @@ from core.search.acceptance import (
 from core.search.assembly import Finishing, Incumbent, SearchEnd, assemble
 from core.search.costs import COST_TOLERANCE, CostModel, build_cost_model
 from core.search.frontier import Frontier
-from core.search.members import MEMBER_BATCH, SCREEN_BATCH, MemberRanking, Members
+from core.search.members import (
+    GREEDY_MEMBERS,
+    MEMBER_BATCH,
+    SCREEN_BATCH,
+    MemberRanking,
+    Members,
+)
 from core.search.options import SearchOptions, Strategy
 from core.search.parallel import ParallelScorer
 from core.search.result import (
@@ -395,15 +401,15 @@ class _Search:
             )
 
     def members_in_reach(
-        self, members: Members, start: int
+        self, members: Members, start: int, count: int = SCREEN_BATCH
     ) -> tuple[NDArray[np.intp], list[Design], ChainArrays]:
-        """Of the `SCREEN_BATCH` members from rank ``start``, those the reach bounds do
-        not turn away (`beyond_reach`): their ranks, designs and chains. Most members of
-        a relaxed chain are out of reach where it is not (it reached with a length in
+        """Of the ``count`` members from rank ``start``, those the reach bounds do not
+        turn away (`beyond_reach`): their ranks, designs and chains. Most members of a
+        relaxed chain are out of reach where it is not (it reached with a length in
         between); those are counted as thoroughly scored (their thorough scores would
         turn them away at the same bounds) and get no IK."""
-        chains = members.chains(start, start + SCREEN_BATCH)
-        lengths_m = members.slides_m[start : start + SCREEN_BATCH]
+        chains = members.chains(start, start + count)
+        lengths_m = members.slides_m[start : start + count]
         hopeless = beyond_reach(chains, self.settings, (members.tool, lengths_m))
         self.evaluations += int(hopeless.sum())
         self.thorough_scored += int(hopeless.sum())
@@ -438,17 +444,25 @@ class _Search:
         """Goal-check the designs a relaxed completion that reached every first frame
         stands for, cheapest first, each scored as it would be alone (one that misses a
         frame is due for a thorough score), until one is accepted: the rest cost no
-        less. A completion without slides is goal-checked as it is."""
+        less. A completion without slides is goal-checked as it is. During the greedy
+        dive only the first `GREEDY_MEMBERS` are (the nearest the lengths its IK slid
+        to); the completion is then due for a thorough score, which queues them all
+        (`due_members`)."""
         if not tool.sliding.any():
             self.goal_check(design.append(Connection(self.ee.id)), cost, first_q_rad)
             return
         members = self.members.rank(design, cost, tool, first_q_rad, self.cutoff() + COST_TOLERANCE)
         warm = tuple(q[~tool.sliding] for q in first_q_rad)
-        for block in range(0, len(members.costs), SCREEN_BATCH):
+        diving = self.greedy and self.options.thorough is not None
+        size = GREEDY_MEMBERS if diving else SCREEN_BATCH
+        for block in range(0, len(members.costs), size):
             if members.costs[block] >= self.cutoff():
                 return
+            if diving and block >= GREEDY_MEMBERS:  # the rest wait for the proof
+                self.make_due(design, cost, first_q_rad, tool, relaxed=True)
+                return
             self.budget.check()
-            in_reach, in_block, chains = self.members_in_reach(members, block)
+            in_reach, in_block, chains = self.members_in_reach(members, block, size)
             for start in range(0, len(in_reach), MEMBER_BATCH):
                 ranks = in_reach[start : start + MEMBER_BATCH]
                 if members.costs[ranks[0]] >= self.cutoff():

@@ -23,6 +23,7 @@ from core.search.tree import DesignTree
 
 MEMBER_BATCH = 64  # a relaxed completion's member designs scored together
 SCREEN_BATCH = 4096  # and put to the reach bounds together (their cells searched once)
+GREEDY_MEMBERS = 256  # quick-scored during the greedy dive; the rest wait for the proof
 _MOST_CACHED = 100_000  # families whose member costs are kept
 
 
