@@ -433,15 +433,16 @@ def _cell_holds(
 
 
 @njit(cache=True)
-def _layout(sliding: Flags) -> tuple[int, int, NDArray[np.int64]]:
-    """The chain's first and last revolute joints (-1 where there is none) and its
-    sliding ones."""
+def _layout(sliding: Flags) -> tuple[int, int, NDArray[np.int64], NDArray[np.int64]]:
+    """The chain's first and last revolute joints (-1 where there is none), its
+    sliding ones and the revolute ones between the first and last (G's turns)."""
     first, last = -1, -1
     for j in range(sliding.shape[0]):
         if not sliding[j]:
             first = j if first < 0 else first
             last = j
-    return first, last, np.flatnonzero(sliding)
+    turns = np.array([j for j in range(first + 1, last) if not sliding[j]], dtype=np.int64)
+    return first, last, np.flatnonzero(sliding), turns
 
 
 @njit(cache=True)
@@ -458,6 +459,25 @@ def _box(low: Array, high: Array) -> tuple[Array, Array, NDArray[np.int64]]:
         cells[k] = FEW_JOINT_CELLS if b > a else 1
         lo[k], width[k] = a, b - a
     return lo, width, cells
+
+
+@njit(cache=True)
+def _first_cells(low: Array, high: Array) -> tuple[Array, Array, int]:
+    """The search's stack of cells over the turns' box (limits ``low``, ``high``),
+    holding its first cells (`_box_cells`) and room for the splits of a depth-first
+    search; a row of scratch for `_split`; how many cells it holds."""
+    lo, width, cells = _box(low, high)
+    m = low.shape[0]
+    stack = np.empty((int(np.prod(cells)) + 4 * (FEW_JOINT_DEPTH + 1), 2 * m + 1))
+    return stack, np.empty(2 * m + 1), _box_cells(lo, width, cells, stack)
+
+
+@njit(cache=True, inline="always")
+def _allowance_m(within: Within, lever_m: float) -> float:
+    """How far (m) a point's height and radius may differ: the position tolerance, the
+    orientation tolerance times the lever after the last joint, the base's slack."""
+    position_m, orientation_rad, slack_m = within
+    return position_m + orientation_rad * lever_m + slack_m + SLACK_M
 
 
 @njit(cache=True)
@@ -524,14 +544,11 @@ def _may_reach(
     """Whether a chain (``fixed`` (n+1, 4, 4), ``sliding`` (n,), limits (n,)) may reach
     ``target`` (4, 4) within ``within`` (see the section's comment); True for a chain it
     does not decide."""
-    position_m, orientation_rad, slack_m = within
     n = sliding.shape[0]
-    first, last, slides = _layout(sliding)
-    turns = np.array([j for j in range(first + 1, last) if not sliding[j]], dtype=np.int64)
+    first, last, slides, turns = _layout(sliding)
     m, s = len(turns), len(slides)
     if first < 0 or first == last or m > FEW_JOINT_TURNS or s > FEW_JOINT_SLIDES:
         return True
-    lo, width, cells = _box(low[turns], high[turns])
     ends = np.empty((s, 2))  # each slide's two ends (m)
     travel = np.zeros(n)
     for i in range(s):
@@ -539,9 +556,8 @@ def _may_reach(
         travel[slides[i]] = max(abs(ends[i, 0]), abs(ends[i, 1]))
     slides_m = ends[:, 1] - ends[:, 0]
     slide_m = slides_m[0] if s == 1 else 0.0  # (one slide: its length)
-    lever = _lever_m(fixed, last, travel)
-    point = position_m + orientation_rad * lever + slack_m + SLACK_M
-    turn = orientation_rad + SLACK_M
+    point = _allowance_m(within, _lever_m(fixed, last, travel))
+    turn = within[1] + SLACK_M
     values = np.zeros(n)
     scratch = np.zeros((2, 4, 4))
     mid = np.empty((4, 4))
@@ -556,9 +572,7 @@ def _may_reach(
     for corner in range(corners):  # the frame's figures (slides before J_a, after J_b)
         _corner(values, slides, ends, corner)
         _wanted(fixed, sliding, values, joints, target, scratch, want, corner)
-    stack = np.empty((int(np.prod(cells)) + 4 * (FEW_JOINT_DEPTH + 1), 2 * m + 1))
-    parent = np.empty(2 * m + 1)
-    top = _box_cells(lo, width, cells, stack)
+    stack, parent, top = _first_cells(low[turns], high[turns])
     tried = 0
     while top > 0:
         top -= 1
@@ -626,7 +640,6 @@ def _members_wanted(
 ) -> tuple[Array, Array]:
     """Each member's frame figures (P, 8; `_wanted`) and what its height and radius may
     differ by (P,; m, its own lever in)."""
-    position_m, orientation_rad, slack_m = within
     count = lengths_m.shape[0]
     values = np.zeros(sliding.shape[0])
     scratch = np.zeros((2, 4, 4))
@@ -636,7 +649,7 @@ def _members_wanted(
         for i in range(slides.shape[0]):
             values[slides[i]] = lengths_m[p, i]
         _wanted(fixed, sliding, values, joints, target, scratch, want, p)
-        point[p] = position_m + orientation_rad * _length(scratch[1]) + slack_m + SLACK_M
+        point[p] = _allowance_m(within, _length(scratch[1]))
     return want, point
 
 
@@ -709,8 +722,7 @@ def _members_may_reach(
     """`_may_reach` of each member of one chain (``fixed`` (n+1, 4, 4), ``sliding`` and
     limits (n,)): the chain with its s slides fixed at a row of ``lengths_m`` (P, s)."""
     count = lengths_m.shape[0]
-    first, last, slides = _layout(sliding)
-    turns = np.array([j for j in range(first + 1, last) if not sliding[j]], dtype=np.int64)
+    first, last, slides, turns = _layout(sliding)
     m = len(turns)
     out = np.ones(count, dtype=np.bool_)
     if first < 0 or first == last or m > FEW_JOINT_TURNS:
@@ -722,10 +734,8 @@ def _members_may_reach(
     want, point = _members_wanted(fixed, sliding, slides, lengths_m, (first, last), target, within)
     turn = within[1] + SLACK_M
     values = np.zeros(sliding.shape[0])  # (the slides at zero)
-    lo, width, cells = _box(low[turns], high[turns])
-    capacity = int(np.prod(cells)) + 4 * (FEW_JOINT_DEPTH + 1)
-    stack = np.empty((capacity, 2 * m + 1))
-    parent = np.empty(2 * m + 1)
+    stack, parent, top = _first_cells(low[turns], high[turns])
+    capacity = stack.shape[0]
     alive_from = np.zeros(capacity, dtype=np.int64)  # each cell's members: a run of
     alive_count = np.zeros(capacity, dtype=np.int64)  # `alive`, their parent's survivors
     alive = np.empty((FEW_JOINT_DEPTH + 2) * count, dtype=np.int64)
@@ -734,7 +744,6 @@ def _members_may_reach(
     decided = np.zeros(count, dtype=np.bool_)  # a member is decided at its first leaf
     mid = np.empty((4, 4))
     axes = np.empty((sliding.shape[0], 6))
-    top = _box_cells(lo, width, cells, stack)
     alive_count[:top] = count
     while top > 0:
         top -= 1
