@@ -22,7 +22,7 @@ from core.kinematics.reach import (
     members_may_reach_few_joints,
     within_reach,
 )
-from core.model.catalog import Catalog
+from core.model.catalog import Catalog, Connection
 from core.model.task import parse_task
 from core.model.transforms import Pose, rot_x, rot_y, rot_z
 from core.search import SearchOptions
@@ -311,6 +311,38 @@ def test_the_members_of_a_chain_with_slides_get_the_decisions_of_their_own_searc
             members_may_reach_few_joints(chain, lengths_m, frame, (0.002, 0.02, None), slack)
         )
         alone += list(may_reach_few_joints(members, frame, (0.002, 0.02, None), slack))
+    assert together == alone and 0 < sum(alone) < len(alone)
+
+
+def test_a_grid_of_members_gets_the_decisions_of_their_own_searches(hebi: Catalog) -> None:
+    """Kit A-2085-04 with its two links sliding over their family's range, its members on
+    a grid of 24 lengths a link (576, as a 24-length catalog makes them), at ten of its
+    tcp frames (at random joint values and lengths, moved about 1 cm and turned up to
+    0.09 rad): the search made once, through its tree of boxes of lengths, decides each
+    member as `may_reach_few_joints` decides its own chain, and some are turned away
+    and some not."""
+    rng = np.random.default_rng(41)
+    families = hebi.sliding_families(True)
+    shortest = {member: f.members[0] for f in families.values() for member in f.members}
+    parts = []
+    for conn in kit("A-2085-04", hebi).chain:
+        part_id = shortest.get(conn.part_id, conn.part_id)
+        parts.append((hebi.part(part_id), Connection(part_id, conn.orientation_deg)))
+    chain = chain_transforms(parts, np.eye(4), families)
+    slid = np.flatnonzero(chain.sliding)
+    q = rng.uniform(-np.pi, np.pi, (10, len(chain.lower_rad)))
+    q[:, slid] = rng.uniform(0.0, chain.upper_rad[slid], (10, len(slid)))
+    tool, _, _ = forward(stack_chains([chain] * 10), q)
+    grid = np.meshgrid(*(np.linspace(0.0, chain.upper_rad[j], 24) for j in slid), indexing="ij")
+    lengths_m = np.stack(grid, axis=-1).reshape(-1, len(slid))
+    members = fix_slides(chain, lengths_m)
+    together, alone = [], []
+    for k in range(10):
+        frame = tool[k].copy()
+        frame[:3, :3] = _rotation(rng, 0.01 * k) @ frame[:3, :3]
+        frame[:3, 3] += rng.normal(size=3) * 0.006
+        together += list(members_may_reach_few_joints(chain, lengths_m, frame, (0.002, 0.02, None)))
+        alone += list(may_reach_few_joints(members, frame, (0.002, 0.02, None)))
     assert together == alone and 0 < sum(alone) < len(alone)
 
 

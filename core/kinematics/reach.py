@@ -620,12 +620,28 @@ def _may_reach_rows(
 # The members of a chain with slides (each slide fixed at a length) are chains without
 # them, which the joint search decides one by one. They share their revolute joints and
 # so their cells: the search is run once, each cell's G figured once with the slides at
-# zero, and each member still alive in the cell checked there at its own lengths. A slide
-# inside G moves G's end (and the joints after it) along its axis and turns nothing, so a
-# member's figures, its distances from the joints' axes and so its leans follow from the
-# cell's with a few products; the frame's figures and S's lever are each member's own,
-# figured once. Each member is so held to the very tests its own search makes, cell by
-# cell, in the same order (and gives up where it would): the decisions are its own.
+# zero. A slide inside G moves G's end (and the joints after it) along its axis and turns
+# nothing, so a member's figures, its distances from the joints' axes and so its leans
+# follow from the cell's with a few products; the frame's figures and S's lever are each
+# member's own, figured once.
+#
+# The members are held in a tree of boxes of their lengths (`_member_tree`, split along
+# the widest side), each node with the range of its members' frame figures and the most
+# their allowance is. A cell tests a node as a whole (`_node_holds`): over the node's box
+# G's end moves by at most the half-widths along the slides' axes, so each figure by at
+# most their sum weighted by how it changes along each axis, the leans grow by the
+# half-widths times the slides' distances from the joints' axes, and the figures must
+# come within the allowance of the range of the members'. A node the cell fails has no
+# member the cell holds. A node whose lengths spread more than the cell's joints move G's
+# end (or any node, in a cell of the deepest level) is split there and its halves tested;
+# the others go to the cell's children as they are. A single member is held to the test
+# its own search makes (`_member_holds`), and at a cell of the deepest level it is
+# decided reachable only if it also holds in every cell above (the path is kept as the
+# search goes down): the cells its own search reaches that one by. So each member gets
+# the decision of its own search, and where the cells are wide their tests are made a box
+# of members at a time. The search gives up (all still undecided may reach) past
+# `FEW_JOINT_MOST_CELLS` tests a member, the most their own searches make together.
+MEMBER_SPLIT = 1.0  # a node is split in a cell where its spread (m) > this x the cell's move
 
 
 @njit(cache=True)
@@ -670,43 +686,281 @@ def _member_holds(
     axes: Array,
     turns: NDArray[np.int64],
     moving: NDArray[np.int64],
-    lengths_m: Array,
     halves: Array,
-    want: Array,
-    point: float,
     bent: float,
     turn: float,
+    lengths_m: Array,
+    want: Array,
+    point: Array,
+    p: int,
 ) -> bool:
-    """`_cell_holds` for one member (its lengths ``lengths_m`` of the slides at
-    ``moving``, those inside G): G's end moved along those slides' axes, its distance
-    from each turn's axis by the slides after that turn alone (the others move the axis
-    as much), its figures against the member's own (``want``, ``point``)."""
+    """`_cell_holds` for member ``p`` (its lengths ``lengths_m[p]`` of the slides at
+    ``moving``, those inside G): G's axis against the member's (``want[p]``), G's end
+    moved along those slides' axes, its distance from each turn's axis by the slides
+    after that turn alone (the others move the axis as much), its figures against the
+    member's own (``want[p]``, ``point[p]``). (Rows are read by index: no array views.)"""
+    if abs(mid[2, 2] - want[p, 2]) > bent + turn:
+        return False
     ex, ey = mid[0, 2], mid[1, 2]
     px, py, pz = mid[0, 3], mid[1, 3], mid[2, 3]
     for i in range(moving.shape[0]):
-        b = axes[moving[i]]
-        px, py, pz = px + lengths_m[i] * b[3], py + lengths_m[i] * b[4], pz + lengths_m[i] * b[5]
+        b, length = moving[i], lengths_m[p, i]
+        px, py, pz = px + length * axes[b, 3], py + length * axes[b, 4], pz + length * axes[b, 5]
     moved = 0.0
     for k in range(turns.shape[0] - 1, -1, -1):
-        a = axes[turns[k]]
-        rx, ry, rz = px - a[0], py - a[1], pz - a[2]
+        a = turns[k]
+        rx, ry, rz = px - axes[a, 0], py - axes[a, 1], pz - axes[a, 2]
         for i in range(moving.shape[0]):
-            if moving[i] < turns[k]:
-                b = axes[moving[i]]
+            if moving[i] < a:
+                b, length = moving[i], lengths_m[p, i]
                 rx, ry, rz = (
-                    rx - lengths_m[i] * b[3],
-                    ry - lengths_m[i] * b[4],
-                    rz - lengths_m[i] * b[5],
+                    rx - length * axes[b, 3],
+                    ry - length * axes[b, 4],
+                    rz - length * axes[b, 5],
                 )
-        moved = moved + (_off_axis(rx, ry, rz, a) + moved) * halves[k]
-    near = point + moved
-    products = near + want[1] * turn + (math.sqrt(px * px + py * py + pz * pz) + moved) * bent
+        zx, zy, zz = axes[a, 3], axes[a, 4], axes[a, 5]  # (`_off_axis`)
+        cx, cy, cz = ry * zz - rz * zy, rz * zx - rx * zz, rx * zy - ry * zx
+        moved = moved + (math.sqrt(cx * cx + cy * cy + cz * cz) + moved) * halves[k]
+    near = point[p] + moved
+    products = near + want[p, 1] * turn + (math.sqrt(px * px + py * py + pz * pz) + moved) * bent
     return bool(
-        abs(pz - want[0]) <= near
-        and abs(px * ex + py * ey - want[3]) <= products
-        and abs(px * ey - py * ex - want[4]) <= products
-        and abs(math.sqrt(px * px + py * py) - want[1]) <= near
+        abs(pz - want[p, 0]) <= near
+        and abs(px * ex + py * ey - want[p, 3]) <= products
+        and abs(px * ey - py * ex - want[p, 4]) <= products
+        and abs(math.sqrt(px * px + py * py) - want[p, 1]) <= near
     )
+
+
+@njit(cache=True, inline="always")
+def _halve(
+    lengths_m: Array, order: NDArray[np.int64], a: int, b: int, low: Array, high: Array
+) -> int:
+    """Order the members ``order[a:b]`` (their lengths from ``low`` to ``high``) so that
+    those shorter than the middle of their widest length come first; where the others
+    start (the middle of the run if their lengths are all the same)."""
+    widest = np.argmax(high - low)
+    if high[widest] <= low[widest]:
+        return (a + b) // 2
+    cut, middle, last = (low[widest] + high[widest]) / 2.0, a, b - 1
+    while middle <= last:
+        if lengths_m[order[middle], widest] < cut:
+            middle += 1
+        else:
+            order[middle], order[last] = order[last], order[middle]
+            last -= 1
+    return middle
+
+
+@njit(cache=True)
+def _member_tree(
+    lengths_m: Array, inside: NDArray[np.int64], want: Array, point: Array
+) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64], NDArray[np.int64], Array]:
+    """A tree of the members (their lengths ``lengths_m`` (P, s); the slides inside G at
+    columns ``inside``; frame figures ``want`` (P, 8) and allowances ``point`` (P,)),
+    each node splitting its members at the middle of their widest length: its two
+    children (-1 and its member at a leaf), its parent (-1 at the root), each node's
+    member count, each member's leaf, and per node a row of `_node_holds`' figures: the
+    centre and half-widths of its box of inside lengths (m), its members' lowest and
+    highest figures 0 to 4, the most their allowance is (m) and its spread (m: its
+    half-widths' sum, or half the spread of a figure its members' lengths outside G
+    change)."""
+    count, s = lengths_m.shape
+    si = inside.shape[0]
+    capacity = 2 * count
+    children = np.full((capacity, 2), -1, dtype=np.int64)
+    up = np.full(capacity, -1, dtype=np.int64)
+    start = np.zeros(capacity, dtype=np.int64)
+    stop = np.zeros(capacity, dtype=np.int64)
+    rows = np.empty((capacity, 2 * si + 12))
+    order = np.arange(count)
+    leaf = np.empty(count, dtype=np.int64)
+    low, high = np.empty(s), np.empty(s)
+    todo = np.empty(capacity, dtype=np.int64)
+    todo[0], waiting, nodes = 0, 1, 1
+    stop[0] = count
+    while waiting > 0:  # top-down: each node's box, and its split
+        waiting -= 1
+        node = todo[waiting]
+        a, b = start[node], stop[node]
+        low[:], high[:] = np.inf, -np.inf
+        for r in range(a, b):
+            for k in range(s):
+                low[k] = min(low[k], lengths_m[order[r], k])
+                high[k] = max(high[k], lengths_m[order[r], k])
+        for i in range(si):
+            rows[node, i] = (low[inside[i]] + high[inside[i]]) / 2.0
+            rows[node, si + i] = (high[inside[i]] - low[inside[i]]) / 2.0
+        if b - a == 1:
+            leaf[order[a]], children[node, 1] = node, order[a]
+            continue
+        middle = _halve(lengths_m, order, a, b, low, high)
+        for side, (x, y) in enumerate(((a, middle), (middle, b))):
+            children[node, side], up[nodes] = nodes, node
+            start[nodes], stop[nodes] = x, y
+            todo[waiting] = nodes
+            waiting, nodes = waiting + 1, nodes + 1
+    figures = 2 * si
+    for node in range(nodes - 1, -1, -1):  # bottom-up: the ranges of figures
+        if children[node, 0] < 0:
+            p = order[start[node]]
+            for f in range(5):
+                rows[node, figures + f] = rows[node, figures + 5 + f] = want[p, f]
+            rows[node, figures + 10] = point[p]
+        else:
+            x, y = children[node, 0], children[node, 1]
+            for f in range(5):
+                rows[node, figures + f] = min(rows[x, figures + f], rows[y, figures + f])
+                rows[node, figures + 5 + f] = max(
+                    rows[x, figures + 5 + f], rows[y, figures + 5 + f]
+                )
+            rows[node, figures + 10] = max(rows[x, figures + 10], rows[y, figures + 10])
+        spread = 0.0
+        for i in range(si):
+            spread += rows[node, si + i]
+        for f in (0, 1, 3, 4):
+            spread = max(spread, (rows[node, figures + 5 + f] - rows[node, figures + f]) / 2.0)
+        rows[node, figures + 11] = spread
+    return children[:nodes], up[:nodes], stop[:nodes] - start[:nodes], leaf, rows[:nodes]
+
+
+@njit(cache=True, inline="always")
+def _slide_coefficients(
+    mid: Array, axes: Array, turns: NDArray[np.int64], moving: NDArray[np.int64], out: Array
+) -> None:
+    """Per slide inside G (at ``moving``), how much a metre of it changes, at most, G's
+    end's height, dot and cross products with G's axis and radius, and then its distance
+    from each turn's axis (zero for a turn after the slide: the slide moves that axis
+    as much); ``out`` (si, 4 + m)."""
+    ex, ey = mid[0, 2], mid[1, 2]
+    for i in range(moving.shape[0]):
+        b = axes[moving[i]]
+        bx, by, bz = b[3], b[4], b[5]
+        out[i, 0] = abs(bz)
+        out[i, 1] = abs(bx * ex + by * ey)
+        out[i, 2] = abs(bx * ey - by * ex)
+        out[i, 3] = math.sqrt(bx * bx + by * by)
+        for k in range(turns.shape[0]):
+            out[i, 4 + k] = _off_axis(bx, by, bz, axes[turns[k]]) if moving[i] > turns[k] else 0.0
+
+
+@njit(cache=True, inline="always")
+def _axis_within(rows: Array, node: int, lowest: int, axis: float, allowed: float) -> bool:
+    """Whether G's axis's z (``axis``) comes within ``allowed`` of the range of the
+    node's members' (`_member_tree`'s columns ``lowest`` and ``lowest + 5``)."""
+    return bool(rows[node, lowest] - allowed <= axis <= rows[node, lowest + 5] + allowed)
+
+
+@njit(cache=True, inline="always")
+def _node_holds(
+    mid: Array,
+    axes: Array,
+    turns: NDArray[np.int64],
+    moving: NDArray[np.int64],
+    rows: Array,
+    node: int,
+    halves: Array,
+    bent: float,
+    turn: float,
+    coefficients: Array,
+) -> tuple[bool, float]:
+    """Whether a cell may hold a member of ``node`` (its row of `_member_tree`'s
+    figures): `_member_holds` over the node's box and its members' figures, each
+    bounded (see the section's comment; ``coefficients``: `_slide_coefficients`); and
+    the most the cell's joints move G's end (m) over the box."""
+    si = moving.shape[0]
+    figures = 2 * si
+    px, py, pz = mid[0, 3], mid[1, 3], mid[2, 3]
+    for i in range(si):
+        b, c = moving[i], rows[node, i]
+        px, py, pz = px + c * axes[b, 3], py + c * axes[b, 4], pz + c * axes[b, 5]
+    moved = 0.0
+    for k in range(turns.shape[0] - 1, -1, -1):
+        a = turns[k]
+        rx, ry, rz = px - axes[a, 0], py - axes[a, 1], pz - axes[a, 2]
+        grown = 0.0
+        for i in range(si):
+            b = moving[i]
+            if b < a:  # (a slide before the turn moves its axis too)
+                c = rows[node, i]
+                rx, ry, rz = rx - c * axes[b, 3], ry - c * axes[b, 4], rz - c * axes[b, 5]
+            else:
+                grown += rows[node, si + i] * coefficients[i, 4 + k]
+        zx, zy, zz = axes[a, 3], axes[a, 4], axes[a, 5]  # (`_off_axis`, on a row of axes)
+        cx, cy, cz = ry * zz - rz * zy, rz * zx - rx * zz, rx * zy - ry * zx
+        moved = moved + (math.sqrt(cx * cx + cy * cy + cz * cz) + grown + moved) * halves[k]
+    height, radius, dot, cross, spread = 0.0, 0.0, 0.0, 0.0, 0.0
+    for i in range(si):
+        half = rows[node, si + i]
+        spread += half
+        height += half * coefficients[i, 0]
+        dot += half * coefficients[i, 1]
+        cross += half * coefficients[i, 2]
+        radius += half * coefficients[i, 3]
+    near = rows[node, figures + 10] + moved + SLACK_M
+    low, high = figures, figures + 5  # (columns: the members' lowest and highest figures)
+    if pz + height < rows[node, low] - near or pz - height > rows[node, high] + near:
+        return False, moved
+    r = math.sqrt(px * px + py * py)
+    if r + radius < rows[node, low + 1] - near or r - radius > rows[node, high + 1] + near:
+        return False, moved
+    farthest = math.sqrt(r * r + pz * pz) + spread
+    products = near + rows[node, high + 1] * turn + (farthest + moved) * bent + SLACK_M
+    ex, ey = mid[0, 2], mid[1, 2]
+    d, x = px * ex + py * ey, px * ey - py * ex
+    if d + dot < rows[node, low + 3] - products or d - dot > rows[node, high + 3] + products:
+        return False, moved
+    if x + cross < rows[node, low + 4] - products or x - cross > rows[node, high + 4] + products:
+        return False, moved
+    return True, moved
+
+
+@njit(cache=True)
+def _decide(
+    held: NDArray[np.int64],
+    level: int,
+    path: tuple[Array, Array, Array, Array],
+    tree: tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]],
+    turns: NDArray[np.int64],
+    moving: NDArray[np.int64],
+    members: tuple[Array, Array, Array],
+    turn: float,
+    out: Flags,
+) -> None:
+    """In a cell of the deepest level, decide reachable (``out``) each member held
+    there (``held``: their leaves) that also holds in each cell above it (``path``: their
+    G, axes, half-widths and how far their turns move G's axis, by level): the cells its
+    own search reaches this one by. ``tree``: `_member_tree`'s children, parents and
+    undecided counts, kept; ``members``: their lengths inside G, frame figures and
+    allowances."""
+    path_mid, path_axes, path_halves, path_bent = path
+    children, up, undecided = tree
+    lengths_m, want, point = members
+    for leaf in held:
+        p = children[leaf, 1]
+        if out[p]:
+            continue
+        above = 0
+        while above < level and _member_holds(
+            path_mid[above],
+            path_axes[above],
+            turns,
+            moving,
+            path_halves[above],
+            path_bent[above],
+            turn,
+            lengths_m,
+            want,
+            point,
+            p,
+        ):
+            above += 1
+        if above < level:
+            continue
+        out[p] = True
+        node = leaf
+        while node >= 0:
+            undecided[node] -= 1
+            node = up[node]
 
 
 @njit(cache=True)
@@ -732,51 +986,94 @@ def _members_may_reach(
     moving = slides[inside]
     lengths_inside = np.ascontiguousarray(lengths_m[:, inside])
     want, point = _members_wanted(fixed, sliding, slides, lengths_m, (first, last), target, within)
+    children, up, undecided, leaf, rows = _member_tree(lengths_m, inside, want, point)
+    axis_at, spread_at = 2 * len(inside) + 2, 2 * len(inside) + 11  # (`_member_tree`)
     turn = within[1] + SLACK_M
-    values = np.zeros(sliding.shape[0])  # (the slides at zero)
+    n = sliding.shape[0]
+    values = np.zeros(n)  # (the slides at zero)
     stack, parent, top = _first_cells(low[turns], high[turns])
     capacity = stack.shape[0]
-    alive_from = np.zeros(capacity, dtype=np.int64)  # each cell's members: a run of
-    alive_count = np.zeros(capacity, dtype=np.int64)  # `alive`, their parent's survivors
-    alive = np.empty((FEW_JOINT_DEPTH + 2) * count, dtype=np.int64)
-    alive[:count] = np.arange(count)
-    tried = np.zeros(count, dtype=np.int64)
-    decided = np.zeros(count, dtype=np.bool_)  # a member is decided at its first leaf
-    mid = np.empty((4, 4))
-    axes = np.empty((sliding.shape[0], 6))
-    alive_count[:top] = count
+    alive_from = np.zeros(capacity, dtype=np.int64)  # each cell's nodes: a run of
+    alive_count = np.zeros(capacity, dtype=np.int64)  # `alive`, those its parent held
+    alive = np.zeros((FEW_JOINT_DEPTH + 2) * count, dtype=np.int64)  # (the root first)
+    alive_count[:top] = 1
+    mid, axes = np.empty((4, 4)), np.empty((n, 6))
+    coefficients = np.empty((len(inside), 4 + m))
+    path_mid = np.empty((FEW_JOINT_DEPTH + 1, 4, 4))
+    path_axes = np.empty((FEW_JOINT_DEPTH + 1, n, 6))
+    path_halves = np.empty((FEW_JOINT_DEPTH + 1, m))
+    path_bent = np.empty(FEW_JOINT_DEPTH + 1)
+    nodes = np.empty(len(up) + 1, dtype=np.int64)  # those a cell splits, to test
+    tried, most = 0, FEW_JOINT_MOST_CELLS * count  # (tests, as many as their own searches)
     while top > 0:
+        if tried > most:  # (it gives up: those undecided may reach)
+            out[undecided[leaf] > 0] = True
+            break
         top -= 1
         start, size = alive_from[top], alive_count[top]
-        free = start + size  # (later runs belong to cells already done)
+        free, held = start + size, 0  # (later runs belong to cells already done)
         for k in range(m):
             values[turns[k]] = stack[top, k]
         _span(fixed, sliding, values, first + 1, last, mid, axes)
         halves = stack[top, m : 2 * m]
         bent = _cell_bent(mid, axes, turns, halves)
-        held = 0
-        for r in range(start, start + size):
-            p = alive[r]
-            if decided[p]:
-                continue
-            tried[p] += 1
-            if tried[p] > FEW_JOINT_MOST_CELLS:
-                out[p], decided[p] = True, True
-            elif abs(mid[2, 2] - want[p, 2]) <= bent + turn and _member_holds(
-                mid, axes, turns, moving, lengths_inside[p], halves, want[p], point[p], bent, turn
-            ):
-                alive[free + held] = p
-                held += 1
+        level = int(stack[top, 2 * m])
+        path_mid[level], path_axes[level], path_halves[level], path_bent[level] = (
+            mid,
+            axes,
+            halves,
+            bent,
+        )
+        _slide_coefficients(mid, axes, turns, moving, coefficients)
+        for r in range(start, free):
+            nodes[0], waiting = alive[r], 1
+            while waiting > 0:
+                waiting -= 1
+                node = nodes[waiting]
+                if undecided[node] == 0:
+                    continue
+                tried += 1
+                if children[node, 0] < 0:  # a member, tested as its own search tests it
+                    p = children[node, 1]
+                    if _member_holds(
+                        mid, axes, turns, moving, halves, bent, turn, lengths_inside, want, point, p
+                    ):
+                        alive[free + held] = node
+                        held += 1
+                    continue
+                if not _axis_within(rows, node, axis_at, mid[2, 2], bent + turn + SLACK_M):
+                    continue
+                holds, moved = _node_holds(
+                    mid, axes, turns, moving, rows, node, halves, bent, turn, coefficients
+                )
+                if not holds:
+                    continue
+                if level >= FEW_JOINT_DEPTH or rows[node, spread_at] > MEMBER_SPLIT * moved:
+                    nodes[waiting], nodes[waiting + 1] = children[node, 0], children[node, 1]
+                    waiting += 2
+                else:
+                    alive[free + held] = node
+                    held += 1
         if held == 0:
             continue
-        if stack[top, 2 * m] >= FEW_JOINT_DEPTH:
-            for r in range(free, free + held):
-                out[alive[r]], decided[alive[r]] = True, True
+        if level >= FEW_JOINT_DEPTH:  # (held: members alone)
+            members = (lengths_inside, want, point)
+            _decide(
+                alive[free : free + held],
+                level,
+                (path_mid, path_axes, path_halves, path_bent),
+                (children, up, undecided),
+                turns,
+                moving,
+                members,
+                turn,
+                out,
+            )
             continue
-        children = _split(stack, top, m, parent)
-        alive_from[top:children] = free
-        alive_count[top:children] = held
-        top = children
+        children_at = _split(stack, top, m, parent)
+        alive_from[top:children_at] = free
+        alive_count[top:children_at] = held
+        top = children_at
     return out
 
 
