@@ -26,7 +26,7 @@ from core.model.design import Design
 from core.model.task import parse_task
 from core.search import SearchNode, SearchOptions, SearchStatus, astar, search
 from core.search.acceptance import Stage, quick_score, relaxed_kind, score_settings
-from core.search.scoring import ScoreSettings, beyond_reach
+from core.search.scoring import ScoreSettings, beyond_reach, members_beyond_reach
 from tests.helpers import (
     ENLARGED,
     accepted_cost,
@@ -219,6 +219,30 @@ def test_the_members_beyond_reach_are_those_ik_cannot_bring_to_every_sampled_fra
         for k in range(25)
     ]
     assert [k for k in range(25) if reached[k]] == [picks.index((2, 3))]
+
+
+def test_the_members_screened_from_their_lengths_are_flagged_as_their_chains_are(
+    hebi: Catalog,
+) -> None:
+    """The 25 members of the relaxed 3-joint chain with two sliding links, on a motion
+    one of them traces, at 3 cm and 0.3 rad: `members_beyond_reach`, the joint search made from
+    their lengths first, flags the members `beyond_reach` flags on their own chains, and
+    gives the chains of the others as `fix_slides` makes them."""
+    ids = ["base-plate", "X5-4", "link-150-90", "X8-9", "link-150-0", "X5-1", "gripper"]
+    first, second = hebi.link_families["link-150-90"], hebi.link_families["link-150-0"]
+    traced = [*ids]
+    traced[2], traced[4] = first.members[1], second.members[2]
+    qs = smooth_motion(np.array([0.3, 0.8, -0.6]), np.array([0.4, 0.3, 0.5]), 24)
+    frames = fk_frames(Design.of(traced), hebi, qs)
+    tolerance = {"position": 0.03, "orientation": 0.3}
+    prepared = prepare(parse_task(task_json("gripper", frames, tolerance=tolerance)), hebi)
+    settings = score_settings(prepared, SearchOptions().quick)
+    slides = np.array([[a, b] for a in first.extensions_m for b in second.extensions_m])
+    relaxed = _relaxed_chain(hebi, ids).rows(0)
+    hopeless, chains = members_beyond_reach(relaxed, slides, settings)
+    own = beyond_reach(fix_slides(relaxed, slides), settings)
+    assert hopeless.tolist() == own.tolist() and 0 < own.sum() < 25
+    np.testing.assert_array_equal(chains.fixed, fix_slides(relaxed, slides[~own]).fixed)
 
 
 def _reached_from_many_starts(

@@ -72,8 +72,8 @@ from core.search.result import (
 )
 from core.search.scoring import (
     QuickScore,
-    beyond_reach,
     member_starts,
+    members_beyond_reach,
     warm_starts,
 )
 from core.search.thorough import Due, DueQueue, score_thorough
@@ -404,17 +404,16 @@ class _Search:
         self, members: Members, start: int, count: int = SCREEN_BATCH
     ) -> tuple[NDArray[np.intp], list[Design], ChainArrays]:
         """Of the ``count`` members from rank ``start``, those the reach bounds do not
-        turn away (`beyond_reach`): their ranks, designs and chains. Most members of a
-        relaxed chain are out of reach where it is not (it reached with a length in
+        turn away (`members_beyond_reach`): their ranks, designs and chains. Most members
+        of a relaxed chain are out of reach where it is not (it reached with a length in
         between); those are counted as thoroughly scored (their thorough scores would
         turn them away at the same bounds) and get no IK."""
-        chains = members.chains(start, start + count)
         lengths_m = members.slides_m[start : start + count]
-        hopeless = beyond_reach(chains, self.settings, (members.tool, lengths_m))
+        hopeless, chains = members_beyond_reach(members.tool, lengths_m, self.settings)
         self.evaluations += int(hopeless.sum())
         self.thorough_scored += int(hopeless.sum())
-        rows = np.flatnonzero(~hopeless)
-        return start + rows, members.designs(start + rows), chains.rows(rows)
+        rows = start + np.flatnonzero(~hopeless)
+        return rows, members.designs(rows), chains
 
     def make_due(
         self,

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from core.kinematics.batch_ik import Array, ChainArrays, fix_slides
+from core.kinematics.batch_ik import Array, ChainArrays
 from core.model.catalog import Catalog, Connection, LinkFamily
 from core.model.design import Design
 from core.model.objective import part_cost
@@ -51,11 +51,6 @@ class Members:
                 chain[i] = Connection(self.families[k].members[pick[k]], chain[i].orientation_deg)
             designs.append(Design(tuple(chain)))
         return designs
-
-    def chains(self, start: int, stop: int) -> ChainArrays:
-        """The chains of the members of rank ``start`` to ``stop`` (past the end: up to
-        it)."""
-        return fix_slides(self.tool, self.slides_m[start:stop])
 
 
 class MemberRanking:

@@ -20,7 +20,7 @@ from scipy.stats import qmc
 
 from core.budget import Budget, check
 from core.errors import FieldProblem, InvalidOptions
-from core.kinematics.batch_ik import Array, BatchIk, ChainArrays
+from core.kinematics.batch_ik import Array, BatchIk, ChainArrays, fix_slides
 from core.kinematics.ik import IkOptions, orientation_weight
 from core.kinematics.reach import (
     Flags,
@@ -317,7 +317,7 @@ def thorough_arrays(
         hopeless = (
             np.zeros(len(chains), dtype=np.bool_)
             if in_reach
-            else out_of_reach(stacked.rows(chains), settings, targets, None)
+            else out_of_reach(stacked.rows(chains), settings, targets)
         )
         first = targets.tool_in_world[frames[0]]
         missed[chains[hopeless]] = True
@@ -370,39 +370,35 @@ def thorough_arrays(
     ]
 
 
-Relaxed = tuple[ChainArrays, Array]  # one chain with slides, and lengths (m) to fix them at
-
-
-def out_of_reach(
-    chains: ChainArrays, settings: ScoreSettings, targets: Targets, members_of: Relaxed | None
-) -> Flags:
+def out_of_reach(chains: ChainArrays, settings: ScoreSettings, targets: Targets) -> Flags:
     """(B,): which stacked chains provably cannot reach a frame of ``targets`` that
     ``settings`` samples: by their reach at every sampled frame (`within_reach`), and
     by the joint search (`may_reach_few_joints`, on the others alone) at some of them
-    in turn (`JOINT_SEARCH_FRAMES`).
-    ``members_of``: the relaxed chain ``chains`` are members of, and each one's lengths
-    (a row per chain), for the search made once for all its members."""
-    frames = settings.frames(targets)
-    tolerance, slack = settings.tolerance, settings.base_slack_m
-    reach: Flags = np.asarray(
-        within_reach(chains, targets.tool_in_world[frames], tolerance, slack).all(axis=1)
-    )
+    in turn (`JOINT_SEARCH_FRAMES`)."""
+    reach = ~_wrist_out(chains, settings, targets)
     near = np.flatnonzero(reach)
-    slides = (
-        0
-        if members_of is not None or not len(near)
-        else int(chains.sliding[near].sum(axis=1).max())
-    )
+    slides = int(chains.sliding[near].sum(axis=1).max()) if len(near) else 0
+    frames = settings.frames(targets)
     for index in _searched_frames(frames, JOINT_SEARCH_FRAMES[min(slides, 2)]):
         frame = targets.tool_in_world[index]
-        if members_of is None:
-            ok = may_reach_few_joints(chains.rows(near), frame, tolerance, slack)
-        else:
-            tool, lengths_m = members_of
-            ok = members_may_reach_few_joints(tool, lengths_m[near], frame, tolerance, slack)
+        ok = may_reach_few_joints(chains.rows(near), frame, *_within(settings))
         reach[near[~ok]] = False
         near = near[ok]
     return ~reach
+
+
+def _wrist_out(chains: ChainArrays, settings: ScoreSettings, targets: Targets) -> Flags:
+    """(B,): which stacked chains some sampled frame of ``targets`` is beyond the reach
+    of (`within_reach`)."""
+    frames = targets.tool_in_world[settings.frames(targets)]
+    return ~np.asarray(within_reach(chains, frames, *_within(settings)).all(axis=1))
+
+
+def _within(
+    settings: ScoreSettings,
+) -> tuple[tuple[float, float, str | None], tuple[float, float, float]]:
+    """The tolerance and base slack the reach bounds are held to."""
+    return settings.tolerance, settings.base_slack_m
 
 
 # the sampled frames the joint search is put to, by a chain's slides (0, 1, 2 or more):
@@ -424,18 +420,40 @@ def _searched_frames(frames: Sequence[int], most: int) -> list[int]:
     return list(dict.fromkeys(picked))[:most]
 
 
-def beyond_reach(
-    chains: ChainArrays, settings: ScoreSettings, members_of: Relaxed | None = None
-) -> Flags:
+def beyond_reach(chains: ChainArrays, settings: ScoreSettings) -> Flags:
     """(B,): which stacked chains provably cannot reach some trajectory's sampled
-    frames (`out_of_reach`; ``members_of`` as there). Their thorough scores would fail:
-    their IK is saved."""
+    frames (`out_of_reach`). Their thorough scores would fail: their IK is saved."""
     hopeless = np.zeros(len(chains.fixed), dtype=np.bool_)
     for targets in settings.trajectories:
         left = np.flatnonzero(~hopeless)
-        of = None if members_of is None else (members_of[0], members_of[1][left])
-        hopeless[left] = out_of_reach(chains.rows(left), settings, targets, of)
+        hopeless[left] = out_of_reach(chains.rows(left), settings, targets)
     return hopeless
+
+
+def members_beyond_reach(
+    relaxed: ChainArrays, lengths_m: Array, settings: ScoreSettings
+) -> tuple[Flags, ChainArrays]:
+    """`beyond_reach` of the members of one chain with slides (``relaxed``), each its
+    slides fixed at a row of ``lengths_m`` (P, s); and the chains of those not flagged
+    (`fix_slides`). The joint search comes first, made once for all the members
+    (`members_may_reach_few_joints`) from their lengths alone: it turns most away, and
+    only the others' chains are made and put to their reach at every sampled frame.
+    The same flags as `beyond_reach` of the members' chains."""
+    hopeless = np.zeros(len(lengths_m), dtype=np.bool_)
+    for targets in settings.trajectories:
+        frames = settings.frames(targets)
+        for index in _searched_frames(frames, JOINT_SEARCH_FRAMES[0]):
+            near = np.flatnonzero(~hopeless)
+            frame = targets.tool_in_world[index]
+            ok = members_may_reach_few_joints(relaxed, lengths_m[near], frame, *_within(settings))
+            hopeless[near[~ok]] = True
+    near = np.flatnonzero(~hopeless)
+    chains = fix_slides(relaxed, lengths_m[near])
+    out = np.zeros(len(near), dtype=np.bool_)
+    for targets in settings.trajectories:
+        out |= _wrist_out(chains, settings, targets)
+    hopeless[near[out]] = True
+    return hopeless, chains.rows(np.flatnonzero(~out))
 
 
 def _spread_starts(n: int, count: int, seed: int) -> Array:
