@@ -655,13 +655,21 @@ def _members_wanted(
     within: Within,
 ) -> tuple[Array, Array]:
     """Each member's frame figures (P, 8; `_wanted`) and what its height and radius may
-    differ by (P,; m, its own lever in)."""
+    differ by (P,; m, its own lever in): figured once where every slide is inside G
+    (the slides before J_a and after J_b alone change them)."""
     count = lengths_m.shape[0]
     values = np.zeros(sliding.shape[0])
     scratch = np.zeros((2, 4, 4))
     want = np.empty((count, 8))
     point = np.empty(count)
+    first, last = joints
+    outside = 0
+    for i in range(slides.shape[0]):
+        outside += not first < slides[i] < last
     for p in range(count):
+        if p > 0 and outside == 0:
+            want[p], point[p] = want[0], point[0]
+            continue
         for i in range(slides.shape[0]):
             values[slides[i]] = lengths_m[p, i]
         _wanted(fixed, sliding, values, joints, target, scratch, want, p)
