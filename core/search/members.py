@@ -25,6 +25,8 @@ MEMBER_BATCH = 64  # a relaxed completion's member designs scored together
 SCREEN_BATCH = 4096  # and put to the reach bounds together (their cells searched once)
 GREEDY_MEMBERS = 256  # quick-scored during the greedy dive; the rest wait for the proof
 _MOST_CACHED = 100_000  # families whose member costs are kept
+_MOST_COMBINATIONS = 1_000_000  # combinations kept (about 50 MB with three families)
+Key = tuple[tuple[tuple[str, ...], ...], tuple[str, ...]]  # families' members, representatives
 
 
 @dataclass(frozen=True, slots=True)
@@ -65,6 +67,7 @@ class MemberRanking:
         self.costs = costs
         self.tree = tree
         self._extra: dict[tuple[str, ...], Array] = {}  # by family members
+        self._combinations: dict[Key, tuple[NDArray[np.intp], Array, Array]] = {}
 
     def extra_cost(self, family: LinkFamily, representative: str) -> Array:
         """Each member's cost above the cost of ``representative``, which stands for
@@ -76,6 +79,29 @@ class MemberRanking:
             costs = [part_cost(self.catalog.part(p), self.objective) for p in family.members]
             self._extra[family.members] = np.array(costs) - self.costs.cost(representative)
         return self._extra[family.members]
+
+    def combinations(
+        self, families: tuple[LinkFamily, ...], representatives: tuple[str, ...]
+    ) -> tuple[NDArray[np.intp], Array, Array]:
+        """Every choice of a member per family (``representatives``: the parts standing
+        for them in the tree), in odometer order: the members picked (combinations,
+        families), their cost above the representatives' (objective units) and their
+        lengths beyond the shortest's (m); remembered per families."""
+        key = (tuple(f.members for f in families), representatives)
+        if key not in self._combinations:
+            if sum(len(c[1]) for c in self._combinations.values()) > _MOST_COMBINATIONS:
+                self._combinations.clear()
+            grid = np.meshgrid(*(np.arange(len(f.members)) for f in families), indexing="ij")
+            picks = np.stack([g.ravel() for g in grid], axis=1)
+            extra = sum(
+                self.extra_cost(f, r)[picks[:, k]]
+                for k, (f, r) in enumerate(zip(families, representatives, strict=True))
+            )
+            slides_m = np.stack(
+                [np.array(f.extensions_m)[picks[:, k]] for k, f in enumerate(families)], axis=1
+            )
+            self._combinations[key] = (picks, np.asarray(extra, dtype=np.float64), slides_m)
+        return self._combinations[key]
 
     def rank(
         self,
@@ -95,19 +121,14 @@ class MemberRanking:
         relaxed = (self.tree.family(design.chain[i].part_id) for i in slots)
         slid = np.mean([q[tool.sliding] for q in first_q_rad], axis=0)
         families = tuple(f.candidates(float(s)) for f, s in zip(relaxed, slid, strict=True) if f)
-        grid = np.meshgrid(*(np.arange(len(f.members)) for f in families), indexing="ij")
-        picks = np.stack([g.ravel() for g in grid], axis=1)  # (combinations, families)
-        extra = np.stack(
-            [
-                self.extra_cost(f, design.chain[i].part_id)[picks[:, k]]
-                for k, (f, i) in enumerate(zip(families, slots, strict=True))
-            ]
+        picks, extra, slides_m = self.combinations(
+            families, tuple(design.chain[i].part_id for i in slots)
         )
-        costs: Array = cost + extra.sum(axis=0)
-        slides_m = np.stack(
-            [np.array(f.extensions_m)[picks[:, k]] for k, f in enumerate(families)], axis=1
-        )
+        costs: Array = cost + extra
         keep = np.flatnonzero(costs < best_cost - COST_TOLERANCE)
         distance = np.abs(slides_m[keep] - slid).sum(axis=1)
-        order = keep[np.lexsort((distance, costs[keep]))]
+        if np.ptp(extra) == 0.0:  # (one cost: nearest first, as the lexsort would)
+            order = keep[np.argsort(distance, kind="stable")]
+        else:
+            order = keep[np.lexsort((distance, costs[keep]))]
         return Members(design, slots, families, costs[order], picks[order], slides_m[order], tool)
