@@ -192,10 +192,11 @@ def _figures(
 
 
 @njit(cache=True, inline="always")
-def _off_axis(x: float, y: float, z: float, axis: Array) -> float:
-    """The length of (x, y, z) × ``axis[3:6]`` (a unit axis): a point's distance from
-    the axis's line (from a point on it), or the sine of a direction's angle to it."""
-    zx, zy, zz = axis[3], axis[4], axis[5]
+def _off_axis(x: float, y: float, z: float, axes: Array, row: int) -> float:
+    """The length of (x, y, z) × ``axes[row, 3:6]`` (a unit axis; read by index, no
+    array view): a point's distance from the axis's line (from a point on it), or the
+    sine of a direction's angle to it."""
+    zx, zy, zz = axes[row, 3], axes[row, 4], axes[row, 5]
     cx, cy, cz = y * zz - z * zy, z * zx - x * zz, x * zy - y * zx
     return math.sqrt(cx * cx + cy * cy + cz * cz)
 
@@ -225,9 +226,9 @@ def _leans(
             for i in range(s):
                 if (corner >> i) & 1 and slides[i] > turns[k]:
                     rx, ry, rz = rx + moves[i, 0], ry + moves[i, 1], rz + moves[i, 2]
-            lean = max(lean, _off_axis(rx, ry, rz, a))
+            lean = max(lean, _off_axis(rx, ry, rz, axes, turns[k]))
         leans[k, 0] = lean
-        leans[k, 1] = _off_axis(mid[0, 2], mid[1, 2], mid[2, 2], a)
+        leans[k, 1] = _off_axis(mid[0, 2], mid[1, 2], mid[2, 2], axes, turns[k])
 
 
 @njit(cache=True)
@@ -684,7 +685,7 @@ def _cell_bent(mid: Array, axes: Array, turns: NDArray[np.int64], halves: Array)
     ex, ey, ez = mid[0, 2], mid[1, 2], mid[2, 2]
     bent = 0.0
     for k in range(turns.shape[0] - 1, -1, -1):
-        bent = bent + (_off_axis(ex, ey, ez, axes[turns[k]]) + bent) * halves[k]
+        bent = bent + (_off_axis(ex, ey, ez, axes, turns[k]) + bent) * halves[k]
     return bent
 
 
@@ -726,9 +727,7 @@ def _member_holds(
                     ry - length * axes[b, 4],
                     rz - length * axes[b, 5],
                 )
-        zx, zy, zz = axes[a, 3], axes[a, 4], axes[a, 5]  # (`_off_axis`)
-        cx, cy, cz = ry * zz - rz * zy, rz * zx - rx * zz, rx * zy - ry * zx
-        moved = moved + (math.sqrt(cx * cx + cy * cy + cz * cz) + moved) * halves[k]
+        moved = moved + (_off_axis(rx, ry, rz, axes, a) + moved) * halves[k]
     near = point[p] + moved
     products = near + want[p, 1] * turn + (math.sqrt(px * px + py * py + pz * pz) + moved) * bent
     return bool(
@@ -848,7 +847,7 @@ def _slide_coefficients(
         out[i, 2] = abs(bx * ey - by * ex)
         out[i, 3] = math.sqrt(bx * bx + by * by)
         for k in range(turns.shape[0]):
-            out[i, 4 + k] = _off_axis(bx, by, bz, axes[turns[k]]) if moving[i] > turns[k] else 0.0
+            out[i, 4 + k] = _off_axis(bx, by, bz, axes, turns[k]) if moving[i] > turns[k] else 0.0
 
 
 @njit(cache=True, inline="always")
@@ -893,9 +892,7 @@ def _node_holds(
                 rx, ry, rz = rx - c * axes[b, 3], ry - c * axes[b, 4], rz - c * axes[b, 5]
             else:
                 grown += rows[node, si + i] * coefficients[i, 4 + k]
-        zx, zy, zz = axes[a, 3], axes[a, 4], axes[a, 5]  # (`_off_axis`, on a row of axes)
-        cx, cy, cz = ry * zz - rz * zy, rz * zx - rx * zz, rx * zy - ry * zx
-        moved = moved + (math.sqrt(cx * cx + cy * cy + cz * cz) + grown + moved) * halves[k]
+        moved = moved + (_off_axis(rx, ry, rz, axes, a) + grown + moved) * halves[k]
     height, radius, dot, cross, spread = 0.0, 0.0, 0.0, 0.0, 0.0
     for i in range(si):
         half = rows[node, si + i]
